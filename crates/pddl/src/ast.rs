@@ -99,7 +99,10 @@ impl Requirement {
     pub const ALL: [(Requirement, &'static str); 16] = [
         (Requirement::Strips, ":strips"),
         (Requirement::Typing, ":typing"),
-        (Requirement::NegativePreconditions, ":negative-preconditions"),
+        (
+            Requirement::NegativePreconditions,
+            ":negative-preconditions",
+        ),
         (
             Requirement::DisjunctivePreconditions,
             ":disjunctive-preconditions",

@@ -8,12 +8,16 @@
 //! keeps a [`Span`] for `file:line:column` messages.
 
 pub mod ast;
+pub mod parse;
 pub mod plan;
+pub mod print;
 pub mod sexp;
 pub mod span;
 pub mod types;
 
 pub use ast::*;
+pub use parse::{PddlFile, parse_any, parse_domain, parse_problem};
 pub use plan::{Plan, PlanStep, parse_plan};
+pub use print::{print_domain, print_problem};
 pub use span::{Diagnostic, Diagnostics, LineCol, LineIndex, Span};
 pub use types::{Objects, TypeTree};

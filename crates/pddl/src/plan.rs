@@ -268,7 +268,10 @@ mod tests {
         assert_eq!(p.steps[0].duration, Some(5.5));
         assert_eq!(p.steps[1].time, Some(1.5));
         assert_eq!(p.steps[2].time, None);
-        assert_eq!(p.to_string(), "0.000: (navigate r w1 w2) [5.500]\n1.500: (x)\n(y a)\n");
+        assert_eq!(
+            p.to_string(),
+            "0.000: (navigate r w1 w2) [5.500]\n1.500: (x)\n(y a)\n"
+        );
         assert_eq!(parse_plan(&p.to_string()).unwrap(), p);
     }
 

@@ -142,7 +142,10 @@ impl Diagnostics {
         let mut out = String::new();
         for d in &self.0 {
             let lc = index.line_col(d.span.start);
-            out.push_str(&format!("{file}:{}:{}: {}\n", lc.line, lc.column, d.message));
+            out.push_str(&format!(
+                "{file}:{}:{}: {}\n",
+                lc.line, lc.column, d.message
+            ));
         }
         out
     }

@@ -104,7 +104,11 @@ impl Objects {
     }
 
     /// The objects that may stand where `ty` is expected, in declaration order.
-    pub fn of_type<'a>(&'a self, tree: &'a TypeTree, ty: &'a Type) -> impl Iterator<Item = &'a str> {
+    pub fn of_type<'a>(
+        &'a self,
+        tree: &'a TypeTree,
+        ty: &'a Type,
+    ) -> impl Iterator<Item = &'a str> {
         self.order.iter().filter_map(move |o| {
             let t = self.types.get(o)?;
             tree.admits(ty, t).then_some(o.as_str())
