@@ -8,6 +8,7 @@
 //! keeps a [`Span`] for `file:line:column` messages.
 
 pub mod ast;
+pub mod check;
 pub mod parse;
 pub mod plan;
 pub mod print;
@@ -16,6 +17,7 @@ pub mod span;
 pub mod types;
 
 pub use ast::*;
+pub use check::{check_domain, check_problem};
 pub use parse::{PddlFile, parse_any, parse_domain, parse_problem};
 pub use plan::{Plan, PlanStep, parse_plan};
 pub use print::{print_domain, print_problem};

@@ -83,6 +83,14 @@ fn every_benchmark_parses_checks_and_round_trips() {
                 continue;
             }
         };
+        let faults = pddl::check_domain(&domain);
+        if !faults.is_empty() {
+            failures.push(pddl::Diagnostics(faults).render(&dpath.display().to_string(), &dtext));
+        }
+        let faults = pddl::check_problem(&domain, &problem);
+        if !faults.is_empty() {
+            failures.push(pddl::Diagnostics(faults).render(&ppath.display().to_string(), &ptext));
+        }
         let printed = pddl::print_domain(&domain);
         match pddl::parse_domain(&printed) {
             Ok(again) if again == domain => {}
