@@ -44,6 +44,7 @@ struct Checker<'a> {
     functions: HashMap<&'a str, &'a Signature>,
     processes: HashSet<&'a str>,
     errors: Vec<Diagnostic>,
+    reported: HashSet<(u32, String)>,
     /// Variables in scope, innermost last.
     scope: Vec<(String, Type)>,
     /// Whether `?duration` may appear.
@@ -83,13 +84,18 @@ impl<'a> Checker<'a> {
             functions: first_by_name(&domain.functions),
             processes: domain.processes.iter().map(|p| p.as_str()).collect(),
             errors: Vec::new(),
+            reported: HashSet::new(),
             scope: Vec::new(),
             in_durative: false,
         }
     }
 
     fn error(&mut self, span: Span, message: impl Into<String>) {
-        self.errors.push(Diagnostic::new(span, message));
+        let d = Diagnostic::new(span, message);
+        // One type written once for several names (`a b - t`) is one fault, not several.
+        if self.reported.insert((d.span.start, d.message.clone())) {
+            self.errors.push(d);
+        }
     }
 
     fn duplicates<'n>(&mut self, what: &str, names: impl IntoIterator<Item = &'n Name>) {

@@ -136,11 +136,13 @@ impl fmt::Display for Diagnostic {
 pub struct Diagnostics(pub Vec<Diagnostic>);
 
 impl Diagnostics {
-    /// Renders every fault as `file:line:column: message`, one a line.
+    /// Renders every fault as `file:line:column: message`, one a line, in file order.
     pub fn render(&self, file: &str, text: &str) -> String {
         let index = LineIndex::new(text);
         let mut out = String::new();
-        for d in &self.0 {
+        let mut sorted: Vec<&Diagnostic> = self.0.iter().collect();
+        sorted.sort_by_key(|d| d.span.start);
+        for d in sorted {
             let lc = index.line_col(d.span.start);
             out.push_str(&format!(
                 "{file}:{}:{}: {}\n",

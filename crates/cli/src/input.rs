@@ -1,0 +1,31 @@
+//! Reading input files, with faults rendered as `file:line:column: message`.
+
+use std::path::Path;
+
+/// A source file read into memory.
+pub struct Source {
+    /// The path as the user gave it (used in messages).
+    pub name: String,
+    /// The whole text.
+    pub text: String,
+}
+
+/// Reads `path` as UTF-8 text, or says why it cannot (as `file:line:column: message` for
+/// bytes that are not UTF-8).
+pub fn read(path: &Path) -> Result<Source, String> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| format!("{name}: cannot read: {e}"))?;
+    match String::from_utf8(bytes) {
+        Ok(text) => Ok(Source { name, text }),
+        Err(e) => {
+            let good = e.utf8_error().valid_up_to();
+            let bytes = e.into_bytes();
+            let prefix = String::from_utf8_lossy(&bytes[..good]);
+            let lc = pddl::LineIndex::new(&prefix).line_col(u32::try_from(good).unwrap_or(u32::MAX));
+            Err(format!(
+                "{name}:{}:{}: expected UTF-8 text, found an invalid byte",
+                lc.line, lc.column
+            ))
+        }
+    }
+}

@@ -1,0 +1,98 @@
+//! The `hpom` binary as a user runs it: real files, real processes, exit codes and messages
+//! as SPEC §6 fixes them.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn hpom(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_hpom"))
+        .args(args)
+        .current_dir(workspace())
+        .output()
+        .expect("run hpom")
+}
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+fn scratch(name: &str, content: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("hpom-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join(name);
+    std::fs::write(&path, content).expect("write scratch file");
+    path
+}
+
+const DOMAIN: &str = "tests/pddl/rover-comm/domain.pddl";
+const PROBLEM: &str = "tests/pddl/rover-comm/p01.pddl";
+
+#[test]
+fn check_accepts_a_well_formed_domain_and_problem() {
+    let out = hpom(&["pddl", "check", DOMAIN, PROBLEM]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("ok (problem rover-comm-p01)"));
+}
+
+#[test]
+fn check_reports_every_fault_with_its_location_and_exits_2() {
+    let bad = scratch(
+        "bad-problem.pddl",
+        "(define (problem p) (:domain rover-comm)\n  (:objects r - rover)\n  (:init (at r nowhere) (= (energy r) 1e999))\n  (:goal (done_downlink r)))\n",
+    );
+    let out = hpom(&["pddl", "check", DOMAIN, bad.to_str().expect("utf-8 path")]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("bad-problem.pddl:3:39: number '1e999' is out of range"), "{err}");
+
+    let bad = scratch(
+        "bad-types.pddl",
+        "(define (problem p) (:domain rover-comm)\n  (:objects r - rover)\n  (:init (at r nowhere) (at 5 (done_perceive r r)))\n  (:goal (done_downlink r)))\n",
+    );
+    let out = hpom(&["pddl", "check", DOMAIN, bad.to_str().expect("utf-8 path")]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(err.contains("bad-types.pddl:3:16: undeclared constant or object 'nowhere'"), "{err}");
+    assert!(err.contains("bad-types.pddl:3:31: predicate 'done_perceive' takes 1 argument(s)"), "{err}");
+}
+
+#[test]
+fn check_rejects_missing_and_non_utf8_files() {
+    let out = hpom(&["pddl", "check", "no/such/domain.pddl"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains("no/such/domain.pddl: cannot read"));
+    let path = std::env::temp_dir().join(format!("hpom-cli-bin-{}.pddl", std::process::id()));
+    std::fs::write(&path, b"(define\n  (domain \xff))").expect("write");
+    let out = hpom(&["pddl", "check", path.to_str().expect("utf-8 path")]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(text(&out.stderr).contains(":2:11: expected UTF-8 text"), "{}", text(&out.stderr));
+}
+
+#[test]
+fn fmt_prints_a_canonical_form_that_checks_the_same() {
+    let out = hpom(&["pddl", "fmt", DOMAIN]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let printed = text(&out.stdout);
+    assert!(printed.starts_with("(define (domain rover-comm)\n  (:requirements"), "{printed}");
+    let again = scratch("fmt-domain.pddl", &printed);
+    let out = hpom(&["pddl", "check", again.to_str().expect("utf-8 path"), PROBLEM]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let out = hpom(&["pddl", "fmt", again.to_str().expect("utf-8 path")]);
+    assert_eq!(text(&out.stdout), printed, "fmt is idempotent");
+}
+
+#[test]
+fn help_names_every_subcommand() {
+    let out = hpom(&["--help"]);
+    assert_eq!(out.status.code(), Some(0));
+    let help = text(&out.stdout);
+    for cmd in ["pddl", "validate"] {
+        assert!(help.contains(cmd), "{help}");
+    }
+    let out = hpom(&["pddl", "check", "--help"]);
+    assert!(text(&out.stdout).contains("file:line:column"));
+}

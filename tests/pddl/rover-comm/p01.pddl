@@ -1,0 +1,13 @@
+(define (problem rover-comm-p01)
+  (:domain rover-comm)
+  (:objects yutu2 - rover s1 s2 - location)
+  (:init
+    (at yutu2 s1)
+    (reachable s1 s2)
+    (= (energy yutu2) 100)
+    (= (distance s1 s2) 10)
+    ; the window [66, 188] s: open at 66, closed from 189 (SPEC §3)
+    (at 66 (communication_accessible))
+    (at 189 (not (communication_accessible))))
+  (:goal (and (at yutu2 s2) (done_downlink yutu2)))
+  (:metric minimize (total-time)))
