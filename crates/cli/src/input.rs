@@ -21,7 +21,8 @@ pub fn read(path: &Path) -> Result<Source, String> {
             let good = e.utf8_error().valid_up_to();
             let bytes = e.into_bytes();
             let prefix = String::from_utf8_lossy(&bytes[..good]);
-            let lc = pddl::LineIndex::new(&prefix).line_col(u32::try_from(good).unwrap_or(u32::MAX));
+            let lc =
+                pddl::LineIndex::new(&prefix).line_col(u32::try_from(good).unwrap_or(u32::MAX));
             Err(format!(
                 "{name}:{}:{}: expected UTF-8 text, found an invalid byte",
                 lc.line, lc.column

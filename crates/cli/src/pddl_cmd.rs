@@ -84,7 +84,11 @@ fn check(domain: PathBuf, problems: Vec<PathBuf>) -> ExitCode {
             None => ok = false,
         }
     }
-    if ok { ExitCode::SUCCESS } else { ExitCode::from(2) }
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(2)
+    }
 }
 
 fn fmt(file: PathBuf) -> ExitCode {

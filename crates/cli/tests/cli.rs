@@ -47,7 +47,10 @@ fn check_reports_every_fault_with_its_location_and_exits_2() {
     let out = hpom(&["pddl", "check", DOMAIN, bad.to_str().expect("utf-8 path")]);
     assert_eq!(out.status.code(), Some(2));
     let err = text(&out.stderr);
-    assert!(err.contains("bad-problem.pddl:3:39: number '1e999' is out of range"), "{err}");
+    assert!(
+        err.contains("bad-problem.pddl:3:39: number '1e999' is out of range"),
+        "{err}"
+    );
 
     let bad = scratch(
         "bad-types.pddl",
@@ -56,8 +59,14 @@ fn check_reports_every_fault_with_its_location_and_exits_2() {
     let out = hpom(&["pddl", "check", DOMAIN, bad.to_str().expect("utf-8 path")]);
     assert_eq!(out.status.code(), Some(2));
     let err = text(&out.stderr);
-    assert!(err.contains("bad-types.pddl:3:16: undeclared constant or object 'nowhere'"), "{err}");
-    assert!(err.contains("bad-types.pddl:3:31: predicate 'done_perceive' takes 1 argument(s)"), "{err}");
+    assert!(
+        err.contains("bad-types.pddl:3:16: undeclared constant or object 'nowhere'"),
+        "{err}"
+    );
+    assert!(
+        err.contains("bad-types.pddl:3:31: predicate 'done_perceive' takes 1 argument(s)"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -69,7 +78,11 @@ fn check_rejects_missing_and_non_utf8_files() {
     std::fs::write(&path, b"(define\n  (domain \xff))").expect("write");
     let out = hpom(&["pddl", "check", path.to_str().expect("utf-8 path")]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains(":2:11: expected UTF-8 text"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains(":2:11: expected UTF-8 text"),
+        "{}",
+        text(&out.stderr)
+    );
 }
 
 #[test]
@@ -77,9 +90,17 @@ fn fmt_prints_a_canonical_form_that_checks_the_same() {
     let out = hpom(&["pddl", "fmt", DOMAIN]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let printed = text(&out.stdout);
-    assert!(printed.starts_with("(define (domain rover-comm)\n  (:requirements"), "{printed}");
+    assert!(
+        printed.starts_with("(define (domain rover-comm)\n  (:requirements"),
+        "{printed}"
+    );
     let again = scratch("fmt-domain.pddl", &printed);
-    let out = hpom(&["pddl", "check", again.to_str().expect("utf-8 path"), PROBLEM]);
+    let out = hpom(&[
+        "pddl",
+        "check",
+        again.to_str().expect("utf-8 path"),
+        PROBLEM,
+    ]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let out = hpom(&["pddl", "fmt", again.to_str().expect("utf-8 path")]);
     assert_eq!(text(&out.stdout), printed, "fmt is idempotent");

@@ -23,7 +23,11 @@ fn largest_problem(root: &Path) -> Option<(PathBuf, PathBuf)> {
             }
             let size = e.metadata().ok()?.len();
             let own = dir.join(format!("domain-{name}"));
-            let domain = if own.exists() { own } else { dir.join("domain.pddl") };
+            let domain = if own.exists() {
+                own
+            } else {
+                dir.join("domain.pddl")
+            };
             if best.as_ref().is_none_or(|b| size > b.0) {
                 best = Some((size, domain, p));
             }
@@ -47,13 +51,20 @@ fn median_time(runs: usize, mut f: impl FnMut()) -> Duration {
 fn main() {
     let root = std::env::var_os("HPOM_BENCHMARKS")
         .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/benchmarks"));
+        .unwrap_or_else(|| {
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/benchmarks")
+        });
     let Some((dpath, ppath)) = largest_problem(&root) else {
-        println!("no benchmarks at {} (set HPOM_BENCHMARKS); nothing measured", root.display());
+        println!(
+            "no benchmarks at {} (set HPOM_BENCHMARKS); nothing measured",
+            root.display()
+        );
         return;
     };
-    let (Ok(dtext), Ok(ptext)) = (std::fs::read_to_string(&dpath), std::fs::read_to_string(&ppath))
-    else {
+    let (Ok(dtext), Ok(ptext)) = (
+        std::fs::read_to_string(&dpath),
+        std::fs::read_to_string(&ppath),
+    ) else {
         println!("cannot read {}", ppath.display());
         return;
     };
@@ -71,6 +82,14 @@ fn main() {
         }
     });
     println!("file: {} ({:.3} MB)", ppath.display(), mb);
-    println!("parse:         {:>8.2} ms  {:>7.1} MB/s", parse.as_secs_f64() * 1e3, mb / parse.as_secs_f64());
-    println!("parse + check: {:>8.2} ms  {:>7.1} MB/s", both.as_secs_f64() * 1e3, mb / both.as_secs_f64());
+    println!(
+        "parse:         {:>8.2} ms  {:>7.1} MB/s",
+        parse.as_secs_f64() * 1e3,
+        mb / parse.as_secs_f64()
+    );
+    println!(
+        "parse + check: {:>8.2} ms  {:>7.1} MB/s",
+        both.as_secs_f64() * 1e3,
+        mb / both.as_secs_f64()
+    );
 }
