@@ -62,11 +62,14 @@ fn tokens(text: &str) -> Vec<(Tok, Span)> {
             while i < bytes.len() && bytes[i] != b'\n' {
                 i += 1;
             }
-        } else if b.is_ascii_whitespace() {
+        } else if crate::sexp::is_space(b) {
             i += 1;
         } else {
             let start = i;
-            while i < bytes.len() && !b"()[]:; \t\r\n\x0b\x0c".contains(&bytes[i]) {
+            while i < bytes.len()
+                && !b"()[]:;".contains(&bytes[i])
+                && !crate::sexp::is_space(bytes[i])
+            {
                 i += 1;
             }
             out.push((
@@ -279,6 +282,13 @@ mod tests {
     fn reports_every_bad_line() {
         let e = parse_plan("0.0 (a)\nx: (b)\n2: (c) [q]\n3: (ok)\n").unwrap_err();
         assert_eq!(e.0.len(), 3);
+    }
+
+    #[test]
+    fn vertical_tab_separates_tokens() {
+        let p = parse_plan("Q\n\n\x0b").unwrap_err();
+        assert_eq!(p.0.len(), 1);
+        assert_eq!(parse_plan("(a\x0bb)").unwrap().steps[0].args.len(), 1);
     }
 
     #[test]

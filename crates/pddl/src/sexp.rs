@@ -43,6 +43,12 @@ impl Sexp {
     }
 }
 
+/// Whether `b` separates tokens: ASCII whitespace including vertical tab (which
+/// `u8::is_ascii_whitespace` leaves out).
+pub fn is_space(b: u8) -> bool {
+    b.is_ascii_whitespace() || b == 0x0b
+}
+
 /// Reads every top-level expression of `text`.
 pub fn read_all(text: &str) -> Result<Vec<Sexp>, Diagnostic> {
     let bytes = text.as_bytes();
@@ -81,12 +87,12 @@ pub fn read_all(text: &str) -> Result<Vec<Sexp>, Diagnostic> {
                 }
                 i += 1;
             }
-            _ if b.is_ascii_whitespace() => i += 1,
+            _ if is_space(b) => i += 1,
             _ => {
                 let start = i;
                 while i < bytes.len() {
                     let c = bytes[i];
-                    if c == b'(' || c == b')' || c == b';' || c.is_ascii_whitespace() {
+                    if c == b'(' || c == b')' || c == b';' || is_space(c) {
                         break;
                     }
                     i += 1;
