@@ -4,8 +4,11 @@
 //! to output and exit codes. Exit codes are part of the interface: 0 success, 1 a negative
 //! verdict (plan invalid), 2 bad input, each fault printed as `file:line:column: message`.
 
+mod bench_cmd;
 mod input;
 mod pddl_cmd;
+mod plan_cmd;
+mod validate_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -26,11 +29,30 @@ enum Command {
     /// Work with PDDL files: check them, print them in canonical form.
     #[command(subcommand)]
     Pddl(pddl_cmd::PddlCommand),
+    /// Solve a PDDL 2.1 temporal problem; print the plan in the IPC format on stdout.
+    ///
+    /// Keeps improving the plan until the time limit (or stops at the first with --first);
+    /// each improvement is reported on stderr. Exit 0 solved, 1 proved unsolvable, 2 bad input
+    /// (file:line:column on stderr), 3 time or memory limit reached without a plan.
+    Plan(plan_cmd::PlanArgs),
+    /// Run the planner over benchmark folders and print a table of results with totals.
+    ///
+    /// Per problem: solved or not, time to the first plan, best value, when it was found, and
+    /// whether the printed plan validated.
+    Bench(bench_cmd::BenchArgs),
+    /// Validate a temporal plan with VAL's semantics (`Validate -t 0.001`).
+    ///
+    /// Exit 0 valid (prints `Plan valid` and `Value: X`), 1 invalid (prints the first failing
+    /// happening and why), 2 bad input (faults as `file:line:column: message` on stderr).
+    Validate(validate_cmd::ValidateArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.command {
         Command::Pddl(cmd) => pddl_cmd::run(cmd),
+        Command::Validate(args) => validate_cmd::run(args),
+        Command::Plan(args) => plan_cmd::run(args),
+        Command::Bench(args) => bench_cmd::run(args),
     }
 }

@@ -1,6 +1,8 @@
 //! The `hpom` binary as a user runs it: real files, real processes, exit codes and messages
 //! as SPEC §6 fixes them.
 
+#![allow(clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -116,4 +118,59 @@ fn help_names_every_subcommand() {
     }
     let out = hpom(&["pddl", "check", "--help"]);
     assert!(text(&out.stdout).contains("file:line:column"));
+}
+
+#[test]
+fn validate_accepts_a_valid_plan_and_prints_its_value() {
+    let out = hpom(&[
+        "validate",
+        DOMAIN,
+        PROBLEM,
+        "tests/pddl/rover-comm/p01.plan",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    assert_eq!(text(&out.stdout), "Plan valid\nValue: 86.001\n");
+}
+
+#[test]
+fn validate_names_the_failing_happening_and_exits_1() {
+    let out = hpom(&[
+        "validate",
+        DOMAIN,
+        PROBLEM,
+        "tests/pddl/rover-comm/p01-before-window.plan",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let msg = text(&out.stdout);
+    assert!(msg.starts_with("Plan invalid\n"), "{msg}");
+    assert!(msg.contains("50.002"), "{msg}");
+    assert!(msg.contains("(downlink yutu2)"), "{msg}");
+    assert!(msg.contains("(communication_accessible)"), "{msg}");
+}
+
+#[test]
+fn validate_rejects_a_malformed_plan_with_its_location_and_exits_2() {
+    let plan = scratch(
+        "bad.plan",
+        "0.000: (perceive yutu2 s1) [30]\n1.0 (move yutu2 s1 s2) [20]\n",
+    );
+    let out = hpom(&[
+        "validate",
+        DOMAIN,
+        PROBLEM,
+        plan.to_str().expect("utf-8 path"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("bad.plan:2:5: expected ':' after the start time"),
+        "{err}"
+    );
+    let out = hpom(&[
+        "validate",
+        DOMAIN,
+        "no-such-problem.pddl",
+        "tests/pddl/rover-comm/p01.plan",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
 }

@@ -1,0 +1,328 @@
+//! The grounder: from a parsed domain and problem to the ground [`Task`].
+//!
+//! Three stages (see the submodules for details):
+//! 1. *Compile* each schema, the goal and the metric into a lifted form with variables as
+//!    slots and formulas in negation normal form; decide which predicates and functions are
+//!    fluent (changed by some effect or TIL) and which are static.
+//! 2. *Explore* the delete-relaxed task lifted, as Fast Downward's translator does (Helmert
+//!    2009), so that only reachable ground actions are ever built: a semi-naive fixpoint
+//!    joining each schema's positive atoms against the reached and static atoms.
+//! 3. *Build and simplify*: instantiate the reachable bindings with static facts and values
+//!    folded in, then repeat simplification and ground reachability until nothing changes,
+//!    and number what is left.
+
+mod build;
+mod hash;
+mod lifted;
+mod reach;
+mod simplify;
+
+use crate::task::{GroundStats, Metric, Task, TaskIndex, Til};
+use build::{AtomSt, Builder, Knowledge, NumSt, Renumber, simplify_rounds};
+use lifted::{UNBOUND, World, compile_goal, compile_metric, compile_schema, plan_all};
+use reach::Reach;
+use simplify::split;
+
+/// Bounds on the size of the ground task, so that a problem too big to ground fails fast
+/// with a typed error instead of exhausting memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GroundLimits {
+    /// The most ground actions the relaxed exploration may reach (also bounds the bindings
+    /// one join may produce).
+    pub max_actions: usize,
+    /// The most fluent ground atoms the relaxed exploration may reach.
+    pub max_facts: usize,
+}
+
+impl Default for GroundLimits {
+    /// 5 million of each: a few gigabytes at most.
+    fn default() -> Self {
+        GroundLimits {
+            max_actions: 5_000_000,
+            max_facts: 5_000_000,
+        }
+    }
+}
+
+/// Why a task could not be grounded.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum GroundError {
+    /// More ground actions than [`GroundLimits::max_actions`].
+    #[error(
+        "grounding limit exceeded: more than {limit} ground actions (limit max_actions), \
+         while grounding action `{schema}`"
+    )]
+    TooManyActions {
+        /// The limit.
+        limit: usize,
+        /// The schema being grounded when it was exceeded.
+        schema: String,
+    },
+    /// More reachable facts than [`GroundLimits::max_facts`].
+    #[error(
+        "grounding limit exceeded: more than {limit} reachable facts (limit max_facts), \
+         reaching {fact}"
+    )]
+    TooManyFacts {
+        /// The limit.
+        limit: usize,
+        /// The fact that exceeded it.
+        fact: String,
+    },
+    /// A duration or effect refers to an HPOM `:processes` procedure.
+    #[error(
+        "{place} uses procedure `{procedure}`: the planner needs the problem in its standard \
+         PDDL 2.1 form, with the values the procedures compute filled in as numbers"
+    )]
+    Procedure {
+        /// Where (an action, the goal, the metric).
+        place: String,
+        /// The procedure's name.
+        procedure: String,
+    },
+    /// An undeclared predicate.
+    #[error("{place}: unknown predicate `{name}`")]
+    UnknownPredicate {
+        /// Where.
+        place: String,
+        /// The name.
+        name: String,
+    },
+    /// An undeclared function.
+    #[error("{place}: unknown function `{name}`")]
+    UnknownFunction {
+        /// Where.
+        place: String,
+        /// The name.
+        name: String,
+    },
+    /// An undeclared object or constant.
+    #[error("{place}: unknown object `{name}`")]
+    UnknownObject {
+        /// Where.
+        place: String,
+        /// The name.
+        name: String,
+    },
+    /// An undeclared type.
+    #[error("{place}: unknown type `{name}`")]
+    UnknownType {
+        /// Where.
+        place: String,
+        /// The name.
+        name: String,
+    },
+    /// A variable that is not a parameter or quantified variable in scope.
+    #[error("{place}: unknown variable `?{name}`")]
+    UnknownVariable {
+        /// Where.
+        place: String,
+        /// The name, without `?`.
+        name: String,
+    },
+    /// A predicate or function applied to the wrong number of arguments.
+    #[error("{place}: `{name}` takes {expected} arguments, found {found}")]
+    Arity {
+        /// Where.
+        place: String,
+        /// The predicate or function.
+        name: String,
+        /// Its declared arity.
+        expected: usize,
+        /// The arguments given.
+        found: usize,
+    },
+    /// `?duration` outside a durative action, or inside its own duration constraint.
+    #[error("{place}: `?duration` is not allowed here")]
+    MisplacedDuration {
+        /// Where.
+        place: String,
+    },
+    /// `total-time` outside the metric.
+    #[error("{place}: `total-time` may only appear in the metric")]
+    MisplacedTotalTime {
+        /// Where.
+        place: String,
+    },
+    /// A timed initial literal at a negative or non-finite time.
+    #[error(
+        "timed initial literal {fact} at time {time}: the time must be finite and non-negative"
+    )]
+    InvalidTil {
+        /// The time written.
+        time: f64,
+        /// The literal's atom.
+        fact: String,
+    },
+    /// The metric reads a value no initial state or action defines.
+    #[error("the metric reads a numeric value that is never defined")]
+    UndefinedMetric,
+}
+
+/// Grounds `problem` over `domain`.
+///
+/// The problem should have passed [`pddl::check_problem`]; faults the checker reports are
+/// returned here as typed errors too, never panics. HPOM procedures are rejected
+/// ([`GroundError::Procedure`]): the planner works on the standard form.
+pub fn ground(
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    limits: &GroundLimits,
+) -> Result<Task, GroundError> {
+    let mut world = World::new(domain, problem)?;
+    let mut schemas = domain
+        .actions
+        .iter()
+        .enumerate()
+        .map(|(i, def)| compile_schema(&mut world, i, def))
+        .collect::<Result<Vec<_>, _>>()?;
+    plan_all(&world, &mut schemas);
+    let (goal, goal_slots) = compile_goal(&mut world, &problem.goal)?;
+    let metric = match &problem.metric {
+        Some(m) => Some((m.optimization, compile_metric(&mut world, &m.expr)?)),
+        None => None,
+    };
+    let world = world;
+
+    let mut reach = Reach::new(&world, &schemas, *limits);
+    reach.run()?;
+    let reachable_atoms = reach.reached_count();
+    let (atoms, is_static, reached, mut instances) = reach.into_parts();
+    let bindings = instances.len();
+    instances.retain(|i| i.accepted);
+    instances.sort_unstable_by(|a, b| (a.schema, &a.args).cmp(&(b.schema, &b.args)));
+    let static_atoms = is_static.iter().filter(|s| **s).count();
+
+    let mut b = Builder::new(&world, atoms, is_static.clone(), reached);
+    let mut actions = Vec::with_capacity(instances.len());
+    for inst in &instances {
+        if let Some(s) = schemas.get(inst.schema as usize)
+            && let Some(a) = b.action(inst.schema, s, &inst.args)
+        {
+            actions.push(a);
+        }
+    }
+    let dropped_at_build = instances.len() - actions.len();
+    drop(instances);
+    let mut genv = vec![UNBOUND; goal_slots.len()];
+    let goal = b.formula(&goal, &mut genv);
+    let metric = match metric {
+        Some((optimization, e)) => Some((
+            optimization,
+            b.expr(&e, &[]).ok_or(GroundError::UndefinedMetric)?,
+        )),
+        None => None,
+    };
+
+    // What is known of each atom and numeric variable before the rounds.
+    let n_atoms = b.atoms.len();
+    let mut atom = vec![AtomSt::False; n_atoms];
+    for (i, st) in atom.iter_mut().enumerate() {
+        if is_static.get(i).copied().unwrap_or(false) {
+            *st = AtomSt::True;
+        } else if b.reached.get(i).copied().unwrap_or(false) {
+            *st = AtomSt::Fluent;
+        }
+    }
+    let mut init = vec![false; n_atoms];
+    for key in &world.init_atoms {
+        if let Some(id) = b.atoms.get(key) {
+            init[id as usize] = true;
+        }
+    }
+    let tils: Vec<(f64, u32, bool)> = world
+        .tils
+        .iter()
+        .filter_map(|t| Some((t.time, b.atoms.get(&t.key)?, t.positive)))
+        .collect();
+    let mut k = Knowledge {
+        atom,
+        num: vec![NumSt::Fluent; b.nums.len()],
+        init,
+        tils,
+        num_init: b.num_init.clone(),
+    };
+    let fluent_before = k.atom.iter().filter(|s| **s == AtomSt::Fluent).count();
+    let (rounds, dropped_in_rounds) = simplify_rounds(&mut actions, &mut k);
+
+    let ren = Renumber::new(&world, &b.atoms, &b.nums, &k);
+    let kept = actions.len();
+    let mut out_actions = Vec::with_capacity(kept);
+    let mut dropped_at_emit = 0;
+    for a in actions {
+        match schemas
+            .get(a.schema as usize)
+            .and_then(|s| ren.action(&a, &world, s, &k))
+        {
+            Some(x) => out_actions.push(x),
+            None => dropped_at_emit += 1,
+        }
+    }
+    let mut task_tils: Vec<Til> = k
+        .tils
+        .iter()
+        .filter_map(|(time, f, add)| {
+            Some(Til {
+                time: *time,
+                fact: ren.fact.get(*f as usize).copied().flatten()?,
+                add: *add,
+            })
+        })
+        .collect();
+    task_tils.sort_by(|a, b| a.time.total_cmp(&b.time));
+    let mut init_facts: Vec<_> = k
+        .init
+        .iter()
+        .enumerate()
+        .filter(|(_, i)| **i)
+        .filter_map(|(f, _)| ren.fact.get(f).copied().flatten())
+        .collect();
+    init_facts.sort_unstable();
+    let init_nums: Vec<f64> = ren
+        .num_old
+        .iter()
+        .map(|old| {
+            k.num_init
+                .get(*old as usize)
+                .copied()
+                .flatten()
+                .unwrap_or(f64::NAN)
+        })
+        .collect();
+    let goal = split(ren.formula(&goal, &k));
+    let metric = match metric {
+        Some((optimization, e)) => Some(Metric {
+            optimization,
+            expr: ren.expr(&e, &k).ok_or(GroundError::UndefinedMetric)?,
+        }),
+        None => None,
+    };
+    let folded_nums = k.num.iter().filter(|s| **s != NumSt::Fluent).count();
+    let stats = GroundStats {
+        objects: world.objects.len(),
+        schemas: schemas.len(),
+        static_atoms,
+        bindings,
+        reachable_atoms,
+        reachable_actions: kept + dropped_at_build + dropped_in_rounds,
+        pruned_actions: dropped_at_build + dropped_in_rounds + dropped_at_emit,
+        folded_atoms: fluent_before.saturating_sub(ren.facts.len()),
+        folded_nums,
+        rounds,
+    };
+    let index = TaskIndex::new(&out_actions, ren.facts.len(), ren.nums.len());
+    Ok(Task {
+        domain: domain.name.text.clone(),
+        problem: problem.name.text.clone(),
+        facts: ren.facts,
+        nums: ren.nums,
+        init: init_facts,
+        init_nums,
+        actions: out_actions,
+        tils: task_tils,
+        goal,
+        metric,
+        index,
+        stats,
+    })
+}

@@ -1,0 +1,802 @@
+//! Forward search over snap actions with explicit time (decision epochs).
+//!
+//! A state holds the true facts, the numeric values, the running durative actions with their
+//! end times, the index of the next timed initial literal, and the time of the last
+//! happening. From a state the search may
+//!
+//! - *start* a durative action (or apply an instantaneous one) at the next free instant, one
+//!   tick (ε = 1 ms) after the last happening and at least ε before the next scheduled event;
+//! - *advance* to the next event: the earliest end of a running action or the next timed
+//!   literal.
+//!
+//! This is the decision-epoch model of Sapa and Temporal Fast Downward (Do & Kambhampati
+//! 2003; Eyerich et al. 2009), chosen over POPF's partial-order/STN search for a first engine
+//! because every state has concrete times: timed literals, deadlines and numeric effects at
+//! either end are plain state updates, and every plan it finds is valid by construction under
+//! VAL's semantics when happenings are kept ε apart — which the engine does for *all*
+//! happenings (interfering or not), and which `schedule` then tightens. Its known limit is the
+//! one Cushing et al. (2007) describe: actions start only at decision epochs (ε after a
+//! happening), so plans that need a start at some other instant are missed.
+//!
+//! Search: lazy greedy best-first with two queues, all successors and helpful ones, popped in
+//! turn (Richter & Helmert 2009), on the relaxed-plan heuristic of [`crate::relaxed`].
+//! Duplicates are states with the same facts, values, running actions (with their remaining
+//! times) and pending literals; of two, the earlier one is kept. After the first plan the
+//! search goes on (anytime), pruning every state not earlier than the best plan's makespan.
+
+use crate::relaxed::{Relaxation, Scratch};
+use crate::task::{
+    ActionId, ActionKind, Condition, Effects, FactId, FactSet, NumEffect, Task, TimedCondition,
+};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
+
+/// Pops from the helpful-actions queue granted for each new best heuristic value.
+const BOOST: u32 = 1000;
+
+/// The grid of start times, and the least separation of two happenings: 1 ms.
+pub const TICK: f64 = 0.001;
+
+/// Why a search stopped before it was done.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stop {
+    /// The wall-clock limit was reached.
+    Timeout,
+    /// The memory limit was reached.
+    Memory,
+    /// The caller cancelled.
+    Cancelled,
+    /// The phase's expansion budget ran out (internal to the planner's portfolio).
+    Budget,
+}
+
+/// Figures of a search in progress.
+#[derive(Clone, Debug, Default)]
+pub struct Progress {
+    /// States expanded.
+    pub expanded: u64,
+    /// States generated (before duplicate detection).
+    pub generated: u64,
+    /// Heuristic evaluations.
+    pub evaluated: u64,
+    /// States stored.
+    pub stored: usize,
+    /// Approximate bytes held by stored states.
+    pub memory: usize,
+    /// Makespan of the best plan so far.
+    pub best: Option<f64>,
+}
+
+/// What the caller provides: when to stop and where to report.
+pub trait Control {
+    /// Asked every few hundred expansions; `Some` stops the search.
+    fn check(&mut self, progress: &Progress) -> Option<Stop>;
+    /// A plan better than all before was found.
+    fn improved(&mut self, _plan: &Schedule, _progress: &Progress) {}
+}
+
+/// One step of a found plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    /// The ground action.
+    pub action: ActionId,
+    /// Start time in seconds.
+    pub time: f64,
+    /// Duration (durative actions only).
+    pub duration: Option<f64>,
+}
+
+/// A timed plan: steps in start-time order.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Schedule {
+    /// The steps.
+    pub steps: Vec<Step>,
+}
+
+impl Schedule {
+    /// The time of the last happening (start or end).
+    pub fn makespan(&self) -> f64 {
+        self.steps
+            .iter()
+            .map(|s| s.time + s.duration.unwrap_or(0.0))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// How the search ended.
+#[derive(Clone, Debug)]
+pub enum Outcome {
+    /// Plans were found; the best is last.
+    Solved {
+        /// Every improving plan, in the order found.
+        plans: Vec<Schedule>,
+        /// Why the search stopped before exhausting the space, if it did.
+        stopped: Option<Stop>,
+    },
+    /// The reachable space was exhausted without a plan.
+    Exhausted,
+    /// Even relaxed, these goal facts cannot be reached.
+    Unreachable(Vec<FactId>),
+    /// Stopped before any plan.
+    Stopped(Stop),
+}
+
+/// Tunables of the search.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Stop at the first plan.
+    pub first_only: bool,
+    /// Stop when stored states take about this many bytes.
+    pub memory_limit: usize,
+    /// Run one action at a time: a start only when nothing runs (durative actions are
+    /// *compressed*, as in Kairos' M2 or YAHSP). Always valid, far fewer states, but blind to
+    /// concurrency the problem may need; the scheduler restores parallelism afterwards.
+    pub sequential: bool,
+    /// Prune states whose time reaches this makespan (an incumbent found elsewhere).
+    pub bound: f64,
+    /// Stop after this many expansions (a share of the budget for one phase).
+    pub max_expansions: u64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            first_only: false,
+            memory_limit: 4 << 30,
+            sequential: false,
+            bound: f64::INFINITY,
+            max_expansions: u64::MAX,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Running {
+    action: ActionId,
+    end: f64,
+    duration: f64,
+}
+
+#[derive(Clone, Debug)]
+struct State {
+    facts: FactSet,
+    nums: Vec<f64>,
+    /// Sorted by end time.
+    running: Vec<Running>,
+    next_til: usize,
+    /// Time of the last happening; `None` before the first.
+    last: Option<f64>,
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Op {
+    Root,
+    Start {
+        action: ActionId,
+        tick: i64,
+        duration: f64,
+    },
+    Instant {
+        action: ActionId,
+        tick: i64,
+    },
+    Advance,
+}
+
+struct Node {
+    state: State,
+    parent: u32,
+    op: Op,
+    /// `Some` once evaluated; `Some(None)` is a dead end.
+    h: Option<Option<u32>>,
+    replaced: bool,
+}
+
+fn time_of(tick: i64) -> f64 {
+    tick as f64 * TICK
+}
+
+/// The first tick at or after `t` (with slack for rounding of values on the grid).
+fn tick_at_or_after(t: f64) -> i64 {
+    ((t / TICK) - 1e-6).ceil() as i64
+}
+
+struct Engine<'a> {
+    task: &'a Task,
+    relax: Relaxation,
+    scratch: Scratch,
+    nodes: Vec<Node>,
+    seen: HashMap<Box<[u64]>, u32>,
+    open: [BinaryHeap<Reverse<(u32, u64, u32)>>; 2],
+    seq: u64,
+    progress: Progress,
+    til_times: Vec<f64>,
+}
+
+fn apply_effects(
+    e: &Effects,
+    when: fn(&TimedCondition) -> &Condition,
+    pre: &State,
+    duration: Option<f64>,
+    out: &mut State,
+) -> bool {
+    let mut num_updates: Vec<(usize, f64)> = Vec::new();
+    let num = |n: &NumEffect, out: &mut Vec<(usize, f64)>| -> bool {
+        let Some(v) = n.value.eval(&pre.nums, duration) else {
+            return false;
+        };
+        let Some(old) = pre.nums.get(n.var.index()) else {
+            return false;
+        };
+        let new = n.op.apply(*old, v);
+        if !new.is_finite() {
+            return false;
+        }
+        out.push((n.var.index(), new));
+        true
+    };
+    for f in &e.del {
+        out.facts.remove(*f);
+    }
+    let fired: Vec<usize> = e
+        .conditional
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| {
+            let cond = when(&c.condition);
+            cond.holds_in(&pre.facts, &pre.nums, duration)
+        })
+        .map(|(i, _)| i)
+        .collect();
+    for &i in &fired {
+        for f in &e.conditional[i].del {
+            out.facts.remove(*f);
+        }
+    }
+    for f in &e.add {
+        out.facts.insert(*f);
+    }
+    for &i in &fired {
+        for f in &e.conditional[i].add {
+            out.facts.insert(*f);
+        }
+    }
+    for n in &e.num {
+        if !num(n, &mut num_updates) {
+            return false;
+        }
+    }
+    for &i in &fired {
+        for n in &e.conditional[i].num {
+            if !num(n, &mut num_updates) {
+                return false;
+            }
+        }
+    }
+    for (i, v) in num_updates {
+        out.nums[i] = if v == 0.0 { 0.0 } else { v };
+    }
+    true
+}
+
+fn at_start(c: &TimedCondition) -> &Condition {
+    &c.at_start
+}
+
+fn at_end(c: &TimedCondition) -> &Condition {
+    &c.at_end
+}
+
+impl<'a> Engine<'a> {
+    fn new(task: &'a Task) -> Self {
+        Engine {
+            task,
+            relax: Relaxation::new(task),
+            scratch: Scratch::default(),
+            nodes: Vec::new(),
+            seen: HashMap::new(),
+            open: [BinaryHeap::new(), BinaryHeap::new()],
+            seq: 0,
+            progress: Progress::default(),
+            til_times: task.tils.iter().map(|t| t.time).collect(),
+        }
+    }
+
+    fn initial(&self) -> State {
+        let mut facts = FactSet::new(self.task.facts.len());
+        for f in &self.task.init {
+            facts.insert(*f);
+        }
+        State {
+            facts,
+            nums: self.task.init_nums.clone(),
+            running: Vec::new(),
+            next_til: 0,
+            last: None,
+        }
+    }
+
+    fn key(&self, s: &State) -> Box<[u64]> {
+        let mut k =
+            Vec::with_capacity(s.facts.words().len() + s.nums.len() + 2 * s.running.len() + 1);
+        k.extend_from_slice(s.facts.words());
+        k.extend(s.nums.iter().map(|v| v.to_bits()));
+        k.push(s.next_til as u64);
+        let base = s.last.unwrap_or(0.0);
+        for r in &s.running {
+            k.push(u64::from(r.action.0));
+            k.push((((r.end - base) * 1e6).round() as i64) as u64);
+        }
+        k.into_boxed_slice()
+    }
+
+    fn next_event(&self, s: &State) -> f64 {
+        let end = s.running.first().map_or(f64::INFINITY, |r| r.end);
+        let til = self
+            .til_times
+            .get(s.next_til)
+            .copied()
+            .unwrap_or(f64::INFINITY);
+        end.min(til)
+    }
+
+    fn first_free_tick(s: &State) -> i64 {
+        match s.last {
+            Some(t) => tick_at_or_after(t + TICK),
+            None => 0,
+        }
+    }
+
+    /// Whether `t` lies within ε of a running end or a pending timed literal.
+    fn collides(&self, s: &State, t: f64) -> Option<f64> {
+        if let Some(r) = s.running.iter().find(|r| (r.end - t).abs() < TICK) {
+            return Some(r.end);
+        }
+        let tils = &self.til_times[s.next_til.min(self.til_times.len())..];
+        let i = tils.partition_point(|x| *x <= t - TICK);
+        tils.get(i).copied().filter(|x| (x - t).abs() < TICK)
+    }
+
+    fn invariants_hold(&self, s: &State) -> bool {
+        s.running.iter().all(|r| {
+            self.task.actions[r.action.index()]
+                .durative()
+                .is_none_or(|d| d.over_all.holds_in(&s.facts, &s.nums, Some(r.duration)))
+        })
+    }
+
+    fn choose_duration(&self, s: &State, a: ActionId) -> Option<f64> {
+        let d = self.task.actions[a.index()].durative()?;
+        let b = d.bounds_in(&s.nums)?;
+        if !b.is_feasible() {
+            return None;
+        }
+        if b.is_fixed() {
+            return (b.min == 0.0 || b.min >= TICK).then_some(b.min);
+        }
+        let v = if b.min_strict { b.min + TICK } else { b.min }.max(TICK);
+        let ok = v.is_finite() && (v < b.max || (v == b.max && !b.max_strict));
+        ok.then_some(v)
+    }
+
+    fn successors(&self, s: &State, sequential: bool, out: &mut Vec<(Op, State)>) {
+        if sequential && !s.running.is_empty() {
+            if let Some(n) = self.advance(s) {
+                out.push((Op::Advance, n));
+            }
+            return;
+        }
+        let next = self.next_event(s);
+        let first = Self::first_free_tick(s);
+        let latest = next - TICK;
+        for (i, action) in self.task.actions.iter().enumerate() {
+            let id = ActionId(i as u32);
+            match &action.kind {
+                ActionKind::Instant(inst) => {
+                    let t = time_of(first);
+                    if t > latest + 1e-9 || !inst.precondition.holds_in(&s.facts, &s.nums, None) {
+                        continue;
+                    }
+                    let mut n = s.clone();
+                    if !apply_effects(&inst.effects, at_start, s, None, &mut n) {
+                        continue;
+                    }
+                    n.last = Some(t);
+                    if self.invariants_hold(&n) {
+                        out.push((
+                            Op::Instant {
+                                action: id,
+                                tick: first,
+                            },
+                            n,
+                        ));
+                    }
+                }
+                ActionKind::Durative(d) => {
+                    if !d.at_start.pos.iter().all(|f| s.facts.contains(*f)) {
+                        continue;
+                    }
+                    if s.running.iter().any(|r| r.action == id) {
+                        continue;
+                    }
+                    let Some(dur) = self.choose_duration(s, id) else {
+                        continue;
+                    };
+                    if !d.at_start.holds_in(&s.facts, &s.nums, Some(dur)) {
+                        continue;
+                    }
+                    if dur == 0.0 {
+                        // Start and end form one happening: both conditions in the state
+                        // before it, then both effects (VAL's `Happening::applyTo`).
+                        let t = time_of(first);
+                        if t > latest + 1e-9 || !d.at_end.holds_in(&s.facts, &s.nums, Some(0.0)) {
+                            continue;
+                        }
+                        let mut n = s.clone();
+                        if !apply_effects(&d.start, at_start, s, Some(0.0), &mut n)
+                            || !apply_effects(&d.end, at_end, s, Some(0.0), &mut n)
+                        {
+                            continue;
+                        }
+                        n.last = Some(t);
+                        if self.invariants_hold(&n) {
+                            out.push((
+                                Op::Start {
+                                    action: id,
+                                    tick: first,
+                                    duration: 0.0,
+                                },
+                                n,
+                            ));
+                        }
+                        continue;
+                    }
+                    let mut tick = first;
+                    let mut placed = false;
+                    for _ in 0..8 {
+                        let t = time_of(tick);
+                        if t > latest + 1e-9 {
+                            break;
+                        }
+                        match self.collides(s, t + dur) {
+                            Some(e) => tick = tick_at_or_after(e + TICK - dur).max(tick + 1),
+                            None => {
+                                placed = true;
+                                break;
+                            }
+                        }
+                    }
+                    if !placed {
+                        continue;
+                    }
+                    let t = time_of(tick);
+                    let mut n = s.clone();
+                    if !apply_effects(&d.start, at_start, s, Some(dur), &mut n) {
+                        continue;
+                    }
+                    n.last = Some(t);
+                    let run = Running {
+                        action: id,
+                        end: t + dur,
+                        duration: dur,
+                    };
+                    let pos = n.running.partition_point(|r| r.end <= run.end);
+                    n.running.insert(pos, run);
+                    if self.invariants_hold(&n) {
+                        out.push((
+                            Op::Start {
+                                action: id,
+                                tick,
+                                duration: dur,
+                            },
+                            n,
+                        ));
+                    }
+                }
+            }
+        }
+        if let Some(n) = self.advance(s) {
+            out.push((Op::Advance, n));
+        }
+    }
+
+    /// The state after the next event (an action's end or the next timed literals).
+    fn advance(&self, s: &State) -> Option<State> {
+        let next = self.next_event(s);
+        if !next.is_finite() {
+            return None;
+        }
+        let mut n = s.clone();
+        let til_next = self
+            .til_times
+            .get(s.next_til)
+            .copied()
+            .unwrap_or(f64::INFINITY);
+        if til_next <= next {
+            let mut i = s.next_til;
+            // Literals at one time form one happening: deletes first, then adds.
+            let same = |j: usize| {
+                self.til_times
+                    .get(j)
+                    .is_some_and(|t| (t - til_next).abs() < 1e-9)
+            };
+            let mut j = i;
+            while same(j) {
+                let til = self.task.tils[j];
+                if !til.add {
+                    n.facts.remove(til.fact);
+                }
+                j += 1;
+            }
+            while same(i) {
+                let til = self.task.tils[i];
+                if til.add {
+                    n.facts.insert(til.fact);
+                }
+                i += 1;
+            }
+            n.next_til = i;
+            n.last = Some(til_next);
+        } else {
+            let r = n.running.remove(0);
+            let d = self.task.actions[r.action.index()].durative()?;
+            if !d.at_end.holds_in(&s.facts, &s.nums, Some(r.duration)) {
+                return None;
+            }
+            let mut pre = s.clone();
+            pre.running.remove(0);
+            if !apply_effects(&d.end, at_end, &pre, Some(r.duration), &mut n) {
+                return None;
+            }
+            n.last = Some(r.end);
+        }
+        self.invariants_hold(&n).then_some(n)
+    }
+
+    fn is_goal(&self, s: &State) -> bool {
+        if !s.running.is_empty() {
+            return false;
+        }
+        if s.next_til >= self.task.tils.len() {
+            return self.task.goal.holds_in(&s.facts, &s.nums, None);
+        }
+        // VAL checks the goal after every timed literal, also those after the plan.
+        let mut facts = s.facts.clone();
+        for til in &self.task.tils[s.next_til..] {
+            if til.add {
+                facts.insert(til.fact);
+            } else {
+                facts.remove(til.fact);
+            }
+        }
+        self.task.goal.holds_in(&facts, &s.nums, None)
+    }
+
+    fn soon(&self, s: &State) -> Vec<FactId> {
+        let mut soon = Vec::new();
+        for r in &s.running {
+            if let Some(d) = self.task.actions[r.action.index()].durative() {
+                soon.extend_from_slice(&d.end.add);
+            }
+        }
+        soon.extend(
+            self.task.tils[s.next_til.min(self.task.tils.len())..]
+                .iter()
+                .filter(|t| t.add)
+                .map(|t| t.fact),
+        );
+        soon
+    }
+
+    fn push(&mut self, prio: u32, node: u32, preferred: bool) {
+        self.seq += 1;
+        self.open[0].push(Reverse((prio, self.seq, node)));
+        if preferred {
+            self.open[1].push(Reverse((prio, self.seq, node)));
+        }
+    }
+
+    fn node_bytes(s: &State) -> usize {
+        std::mem::size_of::<Node>()
+            + 2 * (s.facts.words().len() + s.nums.len()) * 8
+            + s.running.len() * 40
+            + 48
+    }
+
+    fn extract(&self, mut idx: u32) -> Schedule {
+        let mut steps = Vec::new();
+        loop {
+            let node = &self.nodes[idx as usize];
+            match node.op {
+                Op::Root => break,
+                Op::Start {
+                    action,
+                    tick,
+                    duration,
+                } => steps.push(Step {
+                    action,
+                    time: time_of(tick),
+                    duration: Some(duration),
+                }),
+                Op::Instant { action, tick } => steps.push(Step {
+                    action,
+                    time: time_of(tick),
+                    duration: None,
+                }),
+                Op::Advance => {}
+            }
+            idx = node.parent;
+        }
+        steps.reverse();
+        Schedule { steps }
+    }
+
+    fn run(&mut self, options: &Options, control: &mut dyn Control) -> Outcome {
+        let init = self.initial();
+        let soon = self.soon(&init);
+        let reach = self.relax.reachable(&init.facts, &soon);
+        let unreachable: Vec<FactId> = self
+            .relax
+            .goal()
+            .iter()
+            .copied()
+            .filter(|g| !reach.get(g.index()).copied().unwrap_or(false))
+            .collect();
+        if !unreachable.is_empty() {
+            return Outcome::Unreachable(unreachable);
+        }
+        let key = self.key(&init);
+        self.progress.memory += Self::node_bytes(&init);
+        self.nodes.push(Node {
+            state: init,
+            parent: 0,
+            op: Op::Root,
+            h: None,
+            replaced: false,
+        });
+        self.seen.insert(key, 0);
+        self.push(0, 0, true);
+        let mut plans: Vec<Schedule> = Vec::new();
+        let mut bound = options.bound;
+        let mut turn = 0usize;
+        let mut best_h = u32::MAX;
+        let mut boost = 0u32;
+        let mut succ = Vec::new();
+        loop {
+            if self.progress.expanded.is_multiple_of(256) {
+                self.progress.stored = self.nodes.len();
+                if let Some(stop) = control.check(&self.progress) {
+                    return if plans.is_empty() {
+                        Outcome::Stopped(stop)
+                    } else {
+                        Outcome::Solved {
+                            plans,
+                            stopped: Some(stop),
+                        }
+                    };
+                }
+                if self.progress.expanded >= options.max_expansions {
+                    return if plans.is_empty() {
+                        Outcome::Stopped(Stop::Budget)
+                    } else {
+                        Outcome::Solved {
+                            plans,
+                            stopped: Some(Stop::Budget),
+                        }
+                    };
+                }
+                if self.progress.memory > options.memory_limit {
+                    return if plans.is_empty() {
+                        Outcome::Stopped(Stop::Memory)
+                    } else {
+                        Outcome::Solved {
+                            plans,
+                            stopped: Some(Stop::Memory),
+                        }
+                    };
+                }
+            }
+            turn += 1;
+            // Alternate the queues; after progress, favour helpful actions for a while
+            // (LAMA's preferred-operator boost).
+            let q = if (boost > 0 || turn.is_multiple_of(2)) && !self.open[1].is_empty() {
+                boost = boost.saturating_sub(1);
+                1
+            } else {
+                0
+            };
+            let q = if self.open[q].is_empty() { 1 - q } else { q };
+            let Some(Reverse((_, _, idx))) = self.open[q].pop() else {
+                break;
+            };
+            let node = &self.nodes[idx as usize];
+            if node.replaced || node.h.is_some() {
+                continue;
+            }
+            if node.state.last.unwrap_or(0.0) >= bound - TICK / 2.0 {
+                continue;
+            }
+            if self.is_goal(&node.state) {
+                let plan = self.extract(idx);
+                bound = node.state.last.unwrap_or(0.0);
+                self.progress.best = Some(plan.makespan());
+                control.improved(&plan, &self.progress);
+                plans.push(plan);
+                self.nodes[idx as usize].h = Some(Some(0));
+                if options.first_only {
+                    return Outcome::Solved {
+                        plans,
+                        stopped: None,
+                    };
+                }
+                continue;
+            }
+            let soon = self.soon(&self.nodes[idx as usize].state);
+            let est = self.relax.evaluate(
+                &self.nodes[idx as usize].state.facts,
+                &soon,
+                &mut self.scratch,
+            );
+            self.progress.evaluated += 1;
+            self.nodes[idx as usize].h = Some(est.h);
+            let Some(h) = est.h else { continue };
+            if h < best_h {
+                best_h = h;
+                boost += BOOST;
+            }
+            self.progress.expanded += 1;
+            succ.clear();
+            let state = self.nodes[idx as usize].state.clone();
+            self.successors(&state, options.sequential, &mut succ);
+            self.progress.generated += succ.len() as u64;
+            for (op, child) in succ.drain(..) {
+                if child.last.unwrap_or(0.0) >= bound - TICK / 2.0 {
+                    continue;
+                }
+                let key = self.key(&child);
+                let preferred = match op {
+                    Op::Start { action, .. } | Op::Instant { action, .. } => {
+                        est.helpful.contains(&action)
+                    }
+                    _ => est.waits || !state.running.is_empty(),
+                };
+                let new_idx = self.nodes.len() as u32;
+                match self.seen.get(&key).copied() {
+                    Some(old) => {
+                        let old_t = self.nodes[old as usize].state.last.unwrap_or(0.0);
+                        if old_t <= child.last.unwrap_or(0.0) {
+                            continue;
+                        }
+                        self.nodes[old as usize].replaced = true;
+                        self.seen.insert(key, new_idx);
+                    }
+                    None => {
+                        self.progress.memory += Self::node_bytes(&child) + key.len() * 8;
+                        self.seen.insert(key, new_idx);
+                    }
+                }
+                self.nodes.push(Node {
+                    state: child,
+                    parent: idx,
+                    op,
+                    h: None,
+                    replaced: false,
+                });
+                self.push(h, new_idx, preferred);
+            }
+        }
+        if plans.is_empty() {
+            Outcome::Exhausted
+        } else {
+            Outcome::Solved {
+                plans,
+                stopped: None,
+            }
+        }
+    }
+}
+
+/// Searches `task` for timed plans.
+pub fn search(task: &Task, options: &Options, control: &mut dyn Control) -> Outcome {
+    Engine::new(task).run(options, control)
+}

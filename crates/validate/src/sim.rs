@@ -1,0 +1,910 @@
+//! Building the events of a plan and executing them happening by happening, as VAL's
+//! `Plan.cpp`, `Validator.cpp`, `State.cpp` and `Action.cpp` do.
+
+use crate::Options;
+use crate::eval::{EvalError, State, reads};
+use crate::ground::{
+    Bindings, GCond, GDur, GEffects, GExpr, GSpanningWhen, GroundError, Grounder, Id, Show, Tables,
+};
+use crate::own::{Conflict, Owner, Ownership, Thing};
+use crate::report::{EventKind, Failure, FailureKind, Report};
+use pddl::ast::{ActionDef, AssignOp, CompOp, InitElement, Requirement};
+use pddl::plan::format_number;
+use pddl::{Domain, Plan, Problem};
+
+/// One event: an instantaneous action, one end of a durative action, or a TIL.
+struct Event {
+    time: f64,
+    kind: EventKind,
+    step: Option<usize>,
+    /// `(name args)`, or the literal of a TIL.
+    name: String,
+    pre: Option<GCond>,
+    durs: Vec<GDur>,
+    /// The plan's duration (durative events only).
+    duration: f64,
+    effects: GEffects,
+    /// The durative run this event starts or ends.
+    run: Option<usize>,
+}
+
+/// One durative step while it runs.
+struct Run {
+    step: usize,
+    name: String,
+    inv: Option<GCond>,
+    /// Indices into `Sim::spanning`.
+    spanning: std::ops::Range<usize>,
+}
+
+struct Spanning {
+    when: GSpanningWhen,
+    /// VAL's `CondCommunicationAction::status`: the condition has held so far.
+    status: bool,
+    run: usize,
+}
+
+/// An entry of VAL's `ExecutionContext`: what is monitored between happenings.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Monitor {
+    Invariant(usize),
+    Spanning(usize),
+}
+
+/// Why executing a happening stopped.
+enum Stop {
+    Eval(EvalError, &'static str),
+    Conflict(Conflict),
+}
+
+impl From<Conflict> for Stop {
+    fn from(c: Conflict) -> Self {
+        Stop::Conflict(c)
+    }
+}
+
+#[derive(Default)]
+struct Record {
+    dels: Vec<(Id, Owner)>,
+    adds: Vec<(Id, Owner)>,
+    updates: Vec<(Id, AssignOp, f64, Owner)>,
+}
+
+impl Record {
+    fn clear(&mut self) {
+        self.dels.clear();
+        self.adds.clear();
+        self.updates.clear();
+    }
+}
+
+struct Sim {
+    tables: Tables,
+    events: Vec<Event>,
+    runs: Vec<Run>,
+    spanning: Vec<Spanning>,
+    state: State,
+    tolerance: f64,
+}
+
+fn failure(time: f64, step: Option<usize>, action: Option<String>, kind: FailureKind) -> Failure {
+    Failure {
+        time,
+        step,
+        action,
+        event: None,
+        kind,
+    }
+}
+
+fn invalid(f: Failure, happenings: usize, makespan: f64) -> Report {
+    Report {
+        valid: false,
+        value: None,
+        failure: Some(f),
+        happenings,
+        makespan,
+    }
+}
+
+fn ground_failure(e: GroundError) -> FailureKind {
+    match e {
+        GroundError::Unbound(v) => FailureKind::Unsupported {
+            what: format!("variable ?{v} is not bound (check the domain)"),
+        },
+        GroundError::Unsupported(what) => FailureKind::Unsupported { what },
+    }
+}
+
+/// Validates `plan`; see the crate documentation for the semantics.
+pub(crate) fn run(domain: &Domain, problem: &Problem, plan: &Plan, options: &Options) -> Report {
+    let mut g = Grounder::new(domain, problem);
+    let mut events = Vec::new();
+    let mut runs = Vec::new();
+    let mut spanning = Vec::new();
+    // VAL times untimed steps 1, 2, 3, ... (`planBuilder::defaultTime`).
+    let mut default_time = 1.0;
+    for (i, step) in plan.steps.iter().enumerate() {
+        let time = step.time.unwrap_or_else(|| {
+            let t = default_time;
+            default_time += 1.0;
+            t
+        });
+        let mut name = format!("({}", step.action.text);
+        for a in &step.args {
+            name.push(' ');
+            name.push_str(&a.text);
+        }
+        name.push(')');
+        let fail = |kind| invalid(failure(time, Some(i), Some(name.clone()), kind), 0, 0.0);
+        let Some(def) = domain.action(step.action.as_str()) else {
+            return fail(FailureKind::UnknownAction {
+                name: step.action.text.clone(),
+            });
+        };
+        let params = def.parameters();
+        if params.len() != step.args.len() {
+            return fail(FailureKind::BadArguments {
+                reason: format!(
+                    "{} takes {} argument(s), the plan gives {}",
+                    def.name(),
+                    params.len(),
+                    step.args.len()
+                ),
+            });
+        }
+        let mut bindings: Bindings<'_> = Vec::with_capacity(params.len());
+        for (p, a) in params.iter().zip(&step.args) {
+            let Some(ty) = g.objects().type_of(a.as_str()) else {
+                return fail(FailureKind::BadArguments {
+                    reason: format!("'{}' is not an object of the problem", a.text),
+                });
+            };
+            if !g.types().admits(&p.ty, ty) {
+                let want: Vec<&str> = p.ty.names().iter().map(|n| n.as_str()).collect();
+                return fail(FailureKind::BadArguments {
+                    reason: format!(
+                        "'{}' is not of type {} (parameter ?{})",
+                        a.text,
+                        want.join(" or "),
+                        p.name
+                    ),
+                });
+            }
+            let Some(id) = g.tables.find_object(a.as_str()) else {
+                return fail(FailureKind::BadArguments {
+                    reason: format!("'{}' is not an object of the problem", a.text),
+                });
+            };
+            bindings.push((p.name.as_str(), id));
+        }
+        match def {
+            ActionDef::Instant(a) => {
+                let pre = match g.condition(&a.precondition, &mut bindings, 0.0) {
+                    Ok(c) => c,
+                    Err(e) => return fail(ground_failure(e)),
+                };
+                let effects = match g.effect(&a.effect, &mut bindings) {
+                    Ok(e) => e,
+                    Err(e) => return fail(ground_failure(e)),
+                };
+                events.push(Event {
+                    time,
+                    kind: EventKind::Action,
+                    step: Some(i),
+                    name,
+                    pre: Some(pre),
+                    durs: Vec::new(),
+                    duration: 0.0,
+                    effects,
+                    run: None,
+                });
+            }
+            ActionDef::Durative(da) => {
+                let Some(d) = step.duration else {
+                    return fail(FailureKind::MissingDuration);
+                };
+                let gd = match g.durative(da, &mut bindings, d) {
+                    Ok(gd) => gd,
+                    Err(e) => return fail(ground_failure(e)),
+                };
+                let r = runs.len();
+                let first = spanning.len();
+                spanning.extend(gd.spanning.into_iter().map(|when| Spanning {
+                    when,
+                    status: true,
+                    run: r,
+                }));
+                runs.push(Run {
+                    step: i,
+                    name: name.clone(),
+                    inv: gd.inv,
+                    spanning: first..spanning.len(),
+                });
+                events.push(Event {
+                    time,
+                    kind: EventKind::Start,
+                    step: Some(i),
+                    name: name.clone(),
+                    pre: gd.start_pre,
+                    durs: gd.start_durs,
+                    duration: d,
+                    effects: gd.start_effects,
+                    run: Some(r),
+                });
+                events.push(Event {
+                    time: time + d,
+                    kind: EventKind::End,
+                    step: Some(i),
+                    name,
+                    pre: gd.end_pre,
+                    durs: gd.end_durs,
+                    duration: d,
+                    effects: gd.end_effects,
+                    run: Some(r),
+                });
+            }
+        }
+    }
+
+    // Timed initial literals become actions of their own, after the plan's steps
+    // (`getTimedInitialLiteralActions`, Validate/main.cpp).
+    let mut til_count = 0usize;
+    let no_bindings: Bindings<'_> = Vec::new();
+    for el in &problem.init {
+        let InitElement::Timed(t, lit, _) = el else {
+            continue;
+        };
+        til_count += 1;
+        let atom = match g.atom(&lit.atom, &no_bindings) {
+            Ok(a) => a,
+            Err(e) => return invalid(failure(*t, None, None, ground_failure(e)), 0, 0.0),
+        };
+        let mut effects = GEffects::default();
+        let literal = if lit.positive {
+            effects.adds.push(atom);
+            g.tables.atom_name(atom)
+        } else {
+            effects.dels.push(atom);
+            format!("(not {})", g.tables.atom_name(atom))
+        };
+        events.push(Event {
+            time: *t,
+            kind: EventKind::TimedLiteral,
+            step: None,
+            name: format!("timed initial literal (at {} {literal})", format_number(*t)),
+            pre: None,
+            durs: Vec::new(),
+            duration: 0.0,
+            effects,
+            run: None,
+        });
+    }
+
+    let goal = match g.condition(&problem.goal, &mut Vec::new(), 0.0) {
+        Ok(c) => c,
+        Err(e) => return invalid(failure(0.0, None, None, ground_failure(e)), 0, 0.0),
+    };
+    let metric = match &problem.metric {
+        Some(m) => match g.expression(&m.expr, &no_bindings, 0.0) {
+            Ok(e) => Some(e),
+            Err(e) => return invalid(failure(0.0, None, None, ground_failure(e)), 0, 0.0),
+        },
+        None => None,
+    };
+
+    // The initial state.
+    let mut init_atoms = Vec::new();
+    let mut init_values = Vec::new();
+    for el in &problem.init {
+        match el {
+            InitElement::Atom(a) => match g.atom(a, &no_bindings) {
+                Ok(id) => init_atoms.push(id),
+                Err(e) => return invalid(failure(0.0, None, None, ground_failure(e)), 0, 0.0),
+            },
+            InitElement::Value(f, v, _) => match g.fluent(f, &no_bindings) {
+                Ok(id) => init_values.push((id, *v)),
+                Err(e) => return invalid(failure(0.0, None, None, ground_failure(e)), 0, 0.0),
+            },
+            InitElement::NotAtom(..) | InitElement::Timed(..) => {}
+        }
+    }
+    let tables = g.tables;
+    let mut state = State::new(tables.atom_count(), tables.fluent_count());
+    for a in init_atoms {
+        state.set(a, true);
+    }
+    for (f, v) in init_values {
+        if let Some(slot) = state.values.get_mut(f as usize) {
+            *slot = Some(v);
+        }
+    }
+    // VAL's step count (plan steps plus TILs): `total-time` outside durative domains and the
+    // value of a plan without a metric.
+    let step_count = (plan.steps.len() + til_count) as f64;
+    let durative = domain.has_requirement(Requirement::DurativeActions);
+    if !durative {
+        state.total_time_override = Some(step_count);
+    }
+
+    let mut sim = Sim {
+        tables,
+        events,
+        runs,
+        spanning,
+        state,
+        tolerance: options.tolerance,
+    };
+    sim.execute(&goal, metric.as_ref(), step_count)
+}
+
+impl Sim {
+    fn label(&self, owner: Owner) -> String {
+        let n = self.events.len();
+        let o = owner as usize;
+        if o < n {
+            let e = &self.events[o];
+            format!("{}{}", e.name, e.kind.suffix())
+        } else {
+            match self.spanning.get(o - n) {
+                Some(s) => format!(
+                    "{} - conditional effect",
+                    self.runs.get(s.run).map_or("?", |r| r.name.as_str())
+                ),
+                None => "?".into(),
+            }
+        }
+    }
+
+    fn thing(&self, t: Thing) -> String {
+        match t {
+            Thing::Atom(a) => self.tables.atom_name(a),
+            Thing::Fluent(f) => self.tables.fluent_name(f),
+        }
+    }
+
+    fn event_failure(&self, time: f64, ev: usize, kind: FailureKind) -> Failure {
+        let e = &self.events[ev];
+        Failure {
+            time,
+            step: e.step,
+            action: Some(e.name.clone()),
+            event: Some(e.kind),
+            kind,
+        }
+    }
+
+    fn eval_failure(&self, err: EvalError, context: &str) -> FailureKind {
+        match err {
+            EvalError::Undefined(f) => FailureKind::UndefinedFluent {
+                fluent: self.tables.fluent_name(f),
+                context: context.to_string(),
+            },
+            EvalError::DivisionByZero => FailureKind::DivisionByZero {
+                context: context.to_string(),
+            },
+        }
+    }
+
+    /// The first false part of `c`, with the values of compared numbers.
+    fn explain(&self, c: &GCond) -> String {
+        let show = Show(&self.tables);
+        match c {
+            GCond::And(cs) => {
+                for c in cs {
+                    if !self.state.check(c).unwrap_or(false) {
+                        return self.explain(c);
+                    }
+                }
+                show.cond_string(c)
+            }
+            GCond::Cmp { op, lhs, rhs, .. } => {
+                format!("{} {}", show.cond_string(c), self.values(*op, lhs, rhs))
+            }
+            GCond::Not(inner) => match inner.as_ref() {
+                GCond::Cmp { op, lhs, rhs, .. } => {
+                    format!("{} {}", show.cond_string(c), self.values(*op, lhs, rhs))
+                }
+                _ => show.cond_string(c),
+            },
+            _ => show.cond_string(c),
+        }
+    }
+
+    /// `(5 >= 8)`: a comparison with its operands' values.
+    fn values(&self, op: CompOp, lhs: &GExpr, rhs: &GExpr) -> String {
+        let v = |e: &GExpr| {
+            self.state
+                .eval(e)
+                .map_or_else(|_| "undefined".to_string(), |x| x.to_string())
+        };
+        format!("({} {} {})", v(lhs), op.symbol(), v(rhs))
+    }
+
+    fn execute(&mut self, goal: &GCond, metric: Option<&GExpr>, step_count: f64) -> Report {
+        // Sort by time; equal times keep creation order (VAL sorts by time, then by the
+        // address of the action object, which follows allocation order in practice).
+        let mut order: Vec<usize> = (0..self.events.len()).collect();
+        order.sort_by(|&a, &b| {
+            self.events[a]
+                .time
+                .total_cmp(&self.events[b].time)
+                .then(a.cmp(&b))
+        });
+        // Group into happenings: everything within tolerance/10 of the group's first event
+        // (`struct after`, Plan.h).
+        let window = self.tolerance / 10.0;
+        let mut happenings: Vec<(f64, Vec<usize>)> = Vec::new();
+        for &e in &order {
+            let t = self.events[e].time;
+            match happenings.last_mut() {
+                Some((t0, evs)) if t <= *t0 + window => evs.push(e),
+                _ => happenings.push((t, vec![e])),
+            }
+        }
+        // The last time of a plan step (not a TIL); later happenings are "after the plan".
+        let last_real = order
+            .iter()
+            .rev()
+            .map(|&e| &self.events[e])
+            .find(|e| e.kind != EventKind::TimedLiteral)
+            .map(|e| e.time);
+        let count = happenings.len();
+        let makespan = match last_real {
+            Some(d) => happenings
+                .iter()
+                .rev()
+                .find(|(t, _)| *t <= d)
+                .map_or(0.0, |(t, _)| *t),
+            None => 0.0,
+        };
+
+        let mut context: Vec<Monitor> = Vec::new();
+        let mut own = Ownership::default();
+        let mut record = Record::default();
+        let mut snapshot: Option<State> = None;
+        for k in 0..count {
+            let time = happenings[k].0;
+            let evs = std::mem::take(&mut happenings[k].1);
+            let after_plan = last_real.is_none_or(|d| time > d);
+            if k > 0 && !context.is_empty() {
+                let prev = happenings[k - 1].0;
+                if let Err(f) = self.check_monitors(&context, time, prev, &record) {
+                    return invalid(f, count, makespan);
+                }
+            }
+            if after_plan && snapshot.is_none() {
+                snapshot = Some(self.state.clone());
+            }
+            // VAL's `adjustContext`, before the happening executes.
+            for &e in &evs {
+                let ev = &self.events[e];
+                let Some(r) = ev.run else { continue };
+                match ev.kind {
+                    EventKind::Start => {
+                        if self.runs[r].inv.is_some() {
+                            context.push(Monitor::Invariant(r));
+                        }
+                        for s in self.runs[r].spanning.clone() {
+                            context.push(Monitor::Spanning(s));
+                        }
+                    }
+                    EventKind::End => {
+                        context.retain(|m| *m != Monitor::Invariant(r));
+                        for s in self.runs[r].spanning.clone() {
+                            if let Some(p) = context.iter().position(|m| *m == Monitor::Spanning(s))
+                            {
+                                context.remove(p);
+                            }
+                        }
+                    }
+                    EventKind::Action | EventKind::TimedLiteral => {}
+                }
+            }
+            if let Err(f) = self.check_happening(time, &evs) {
+                return invalid(f, count, makespan);
+            }
+            self.state.time = time;
+            if let Err(f) = self.apply_happening(time, &evs, &mut own, &mut record) {
+                return invalid(f, count, makespan);
+            }
+        }
+
+        let end_time = happenings.last().map_or(0.0, |h| h.0);
+        match self.state.check(goal) {
+            Ok(true) => {}
+            Ok(false) => {
+                let mut goals = Vec::new();
+                self.unsatisfied(goal, &mut goals);
+                return invalid(
+                    failure(
+                        end_time,
+                        None,
+                        None,
+                        FailureKind::GoalNotSatisfied { goals },
+                    ),
+                    count,
+                    makespan,
+                );
+            }
+            Err(e) => {
+                let kind = self.eval_failure(e, "the goal");
+                return invalid(failure(end_time, None, None, kind), count, makespan);
+            }
+        }
+        let final_state = snapshot.as_ref().unwrap_or(&self.state);
+        let value = match metric {
+            Some(m) => match final_state.eval(m) {
+                Ok(v) => v,
+                Err(e) => {
+                    let kind = self.eval_failure(e, "the metric");
+                    return invalid(failure(end_time, None, None, kind), count, makespan);
+                }
+            },
+            None => step_count,
+        };
+        Report {
+            valid: true,
+            value: Some(value),
+            failure: None,
+            happenings: count,
+            makespan,
+        }
+    }
+
+    /// The top-level conjuncts of the goal that are false.
+    fn unsatisfied(&self, g: &GCond, out: &mut Vec<String>) {
+        match g {
+            GCond::And(cs) => {
+                for c in cs {
+                    if !self.state.check(c).unwrap_or(false) {
+                        self.unsatisfied(c, out);
+                    }
+                }
+            }
+            _ => out.push(self.explain(g)),
+        }
+    }
+
+    /// VAL's invariant happening between two regular ones: every running action's `over all`
+    /// condition in the state after the previous happening, and the `over all` parts of
+    /// spanning conditional effects.
+    fn check_monitors(
+        &mut self,
+        context: &[Monitor],
+        time: f64,
+        prev_time: f64,
+        record: &Record,
+    ) -> Result<(), Failure> {
+        self.state.time = time;
+        for m in context {
+            match *m {
+                Monitor::Invariant(r) => {
+                    let Some(inv) = self.runs[r].inv.as_ref() else {
+                        continue;
+                    };
+                    let run_fail = |kind| Failure {
+                        time: prev_time,
+                        step: Some(self.runs[r].step),
+                        action: Some(self.runs[r].name.clone()),
+                        event: None,
+                        kind,
+                    };
+                    match self.state.check(inv) {
+                        Ok(true) => {}
+                        Ok(false) => {
+                            let condition = self.explain(inv);
+                            let broken_by = self.blame(inv, record);
+                            return Err(run_fail(FailureKind::InvariantViolated {
+                                condition,
+                                broken_by,
+                            }));
+                        }
+                        Err(e) => {
+                            return Err(run_fail(self.eval_failure(e, "an over all condition")));
+                        }
+                    }
+                }
+                Monitor::Spanning(s) => {
+                    let sp = &self.spanning[s];
+                    let Some(inv) = sp.when.inv.as_ref() else {
+                        continue;
+                    };
+                    if !sp.status {
+                        continue;
+                    }
+                    match self.state.check(inv) {
+                        Ok(true) => {}
+                        Ok(false) => self.spanning[s].status = false,
+                        Err(e) => {
+                            let r = sp.run;
+                            return Err(Failure {
+                                time: prev_time,
+                                step: Some(self.runs[r].step),
+                                action: Some(self.runs[r].name.clone()),
+                                event: None,
+                                kind: self.eval_failure(
+                                    e,
+                                    "the over all condition of a conditional effect",
+                                ),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The events of the last happening that changed something `inv` reads.
+    fn blame(&self, inv: &GCond, record: &Record) -> Option<String> {
+        let (mut atoms, mut fluents) = (Vec::new(), Vec::new());
+        reads(inv, &mut atoms, &mut fluents);
+        let mut who: Vec<Owner> = Vec::new();
+        let mut note = |o: Owner| {
+            if !who.contains(&o) {
+                who.push(o);
+            }
+        };
+        for (a, o) in record.dels.iter().chain(&record.adds) {
+            if atoms.contains(a) {
+                note(*o);
+            }
+        }
+        for (f, _, _, o) in &record.updates {
+            if fluents.contains(f) {
+                note(*o);
+            }
+        }
+        if who.is_empty() {
+            return None;
+        }
+        Some(
+            who.iter()
+                .map(|o| self.label(*o))
+                .collect::<Vec<_>>()
+                .join(", "),
+        )
+    }
+
+    /// VAL's `Happening::canHappen`: every event's conditions in the state before it.
+    fn check_happening(&mut self, time: f64, evs: &[usize]) -> Result<(), Failure> {
+        for &e in evs {
+            let ev = &self.events[e];
+            if ev.kind == EventKind::Start
+                && let Some(r) = ev.run
+            {
+                for s in self.runs[r].spanning.clone() {
+                    let status = match self.spanning[s].when.init.as_ref() {
+                        None => true,
+                        Some(c) => match self.state.check(c) {
+                            Ok(b) => b,
+                            Err(err) => {
+                                let kind =
+                                    self.eval_failure(err, "the condition of a conditional effect");
+                                return Err(self.event_failure(time, e, kind));
+                            }
+                        },
+                    };
+                    self.spanning[s].status = status;
+                }
+            }
+            let ev = &self.events[e];
+            for d in &ev.durs {
+                let bound = match self.state.eval(&d.rhs) {
+                    Ok(b) => b,
+                    Err(err) => {
+                        let kind = self.eval_failure(err, "the duration constraint");
+                        return Err(self.event_failure(time, e, kind));
+                    }
+                };
+                let actual = ev.duration;
+                let tol = self.tolerance;
+                let ok = match d.op {
+                    CompOp::Gt => actual > bound,
+                    CompOp::Lt => actual < bound,
+                    CompOp::Ge => tol >= bound - actual,
+                    CompOp::Le => actual - bound <= tol,
+                    CompOp::Eq => (actual - bound).abs() < tol,
+                };
+                if !ok {
+                    let show = Show(&self.tables);
+                    let constraint =
+                        format!("({} ?duration {})", d.op.symbol(), show.expr_string(&d.rhs));
+                    let tolerance = if matches!(d.op, CompOp::Gt | CompOp::Lt) {
+                        0.0
+                    } else {
+                        tol
+                    };
+                    return Err(self.event_failure(
+                        time,
+                        e,
+                        FailureKind::BadDuration {
+                            actual,
+                            constraint,
+                            bound,
+                            tolerance,
+                        },
+                    ));
+                }
+            }
+            if let Some(pre) = &ev.pre {
+                match self.state.check(pre) {
+                    Ok(true) => {}
+                    Ok(false) => {
+                        let condition = self.explain(pre);
+                        let timing = ev.kind;
+                        return Err(self.event_failure(
+                            time,
+                            e,
+                            FailureKind::UnsatisfiedPrecondition { timing, condition },
+                        ));
+                    }
+                    Err(err) => {
+                        let kind = self.eval_failure(err, "a condition");
+                        return Err(self.event_failure(time, e, kind));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// VAL's `Happening::applyTo`: ownership (mutex) checks, then all deletes, all adds and
+    /// the numeric updates, every right-hand side evaluated in the state before.
+    fn apply_happening(
+        &mut self,
+        time: f64,
+        evs: &[usize],
+        own: &mut Ownership,
+        record: &mut Record,
+    ) -> Result<(), Failure> {
+        own.clear();
+        record.clear();
+        let n = self.events.len() as Owner;
+        // Conditions are claimed only when the happening has more than one event.
+        let mark = evs.len() > 1;
+        if mark {
+            for &e in evs {
+                let by = e as Owner;
+                let ev = &self.events[e];
+                if ev.kind == EventKind::Start
+                    && let Some(r) = ev.run
+                {
+                    for s in self.runs[r].spanning.clone() {
+                        if let Some(c) = &self.spanning[s].when.init {
+                            let _ = own.mark_cond(by, c);
+                        }
+                    }
+                }
+                if let Some(pre) = &ev.pre {
+                    let _ = own.mark_cond(by, pre);
+                }
+                for d in &ev.durs {
+                    let _ = own.mark_expr(by, &d.rhs);
+                }
+            }
+        }
+        for &e in evs {
+            let ev = &self.events[e];
+            let by = e as Owner;
+            let mut result = self.effects(by, &ev.effects, mark, own, record);
+            if result.is_ok()
+                && ev.kind == EventKind::End
+                && let Some(r) = ev.run
+            {
+                for s in self.runs[r].spanning.clone() {
+                    if self.spanning[s].status {
+                        let sp_owner = n + s as Owner;
+                        result = self.effects(
+                            sp_owner,
+                            &self.spanning[s].when.effects,
+                            true,
+                            own,
+                            record,
+                        );
+                        if result.is_err() {
+                            break;
+                        }
+                    }
+                }
+            }
+            match result {
+                Ok(()) => {}
+                Err(Stop::Eval(err, context)) => {
+                    let kind = self.eval_failure(err, context);
+                    return Err(self.event_failure(time, e, kind));
+                }
+                Err(Stop::Conflict(mut c)) => {
+                    // Report from a plan step's side when a TIL is refused.
+                    let is_til = |o: Owner| {
+                        self.events
+                            .get(o as usize)
+                            .is_some_and(|e| e.kind == EventKind::TimedLiteral)
+                    };
+                    if let Some(o) = c.other
+                        && is_til(c.by)
+                        && (o as usize) < self.events.len()
+                        && !is_til(o)
+                    {
+                        c.other = Some(c.by);
+                        c.by = o;
+                    }
+                    let other = match c.other {
+                        Some(o) => self.label(o),
+                        None => "itself (it changes the same thing twice, or reads and changes it \
+                                 in incompatible ways)"
+                            .to_string(),
+                    };
+                    let on = self.thing(c.on);
+                    let culprit = if (c.by as usize) < self.events.len() {
+                        c.by as usize
+                    } else {
+                        e
+                    };
+                    return Err(self.event_failure(
+                        time,
+                        culprit,
+                        FailureKind::Mutex { other, on },
+                    ));
+                }
+            }
+        }
+        for (a, _) in &record.dels {
+            self.state.set(*a, false);
+        }
+        for (a, _) in &record.adds {
+            self.state.set(*a, true);
+        }
+        for (f, op, v, _) in &record.updates {
+            self.state.update(*f, *op, *v);
+        }
+        Ok(())
+    }
+
+    /// VAL's `Action::handleEffects`.
+    fn effects(
+        &self,
+        by: Owner,
+        effs: &GEffects,
+        mark: bool,
+        own: &mut Ownership,
+        record: &mut Record,
+    ) -> Result<(), Stop> {
+        for &a in &effs.adds {
+            own.add(by, a)?;
+            record.adds.push((a, by));
+        }
+        for &a in &effs.dels {
+            own.del(by, a)?;
+            record.dels.push((a, by));
+        }
+        for (c, sub) in &effs.conds {
+            let holds = self
+                .state
+                .check(c)
+                .map_err(|e| Stop::Eval(e, "the condition of a conditional effect"))?;
+            if holds {
+                if mark {
+                    own.mark_cond(by, c)?;
+                }
+                self.effects(by, sub, mark, own, record)?;
+            }
+        }
+        for asg in &effs.assigns {
+            let v = self
+                .state
+                .eval(&asg.rhs)
+                .map_err(|e| Stop::Eval(e, "a numeric effect"))?;
+            if asg.op == AssignOp::ScaleDown && v == 0.0 {
+                return Err(Stop::Eval(EvalError::DivisionByZero, "a scale-down effect"));
+            }
+            own.update(by, asg.fluent, asg.op, &asg.rhs)?;
+            record.updates.push((asg.fluent, asg.op, v, by));
+        }
+        for f in &effs.foralls {
+            self.effects(by, f, mark, own, record)?;
+        }
+        Ok(())
+    }
+}
