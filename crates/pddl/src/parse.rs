@@ -972,6 +972,16 @@ impl Parser {
                         );
                         None
                     }
+                    "+" | "-" | "*" | "/" => {
+                        self.error(
+                            *sp,
+                            format!(
+                                "expected a number or a function term, found operator '{a}' \
+                                 outside parentheses"
+                            ),
+                        );
+                        None
+                    }
                     _ if self.processes.contains(a.as_str()) => {
                         Some(NumExpr::Procedure(name(a, *sp)))
                     }
@@ -1107,7 +1117,11 @@ impl Parser {
                 };
                 let target = match target {
                     Sexp::List(t, ts) => self.fluent(t, *ts),
-                    Sexp::Atom(f, fs) if !f.starts_with('?') && !looks_numeric(f) => {
+                    Sexp::Atom(f, fs)
+                        if !f.starts_with('?')
+                            && !looks_numeric(f)
+                            && !matches!(f.as_str(), "+" | "-" | "*" | "/") =>
+                    {
                         Some(FluentRef {
                             function: name(f, *fs),
                             args: Vec::new(),
@@ -1449,6 +1463,14 @@ mod tests {
             let t = format!("(define (problem p) (:domain d) (:init (= (f) {bad})) (:goal (and)))");
             assert!(parse_problem(&t).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn operators_are_not_function_names() {
+        let t = "(define (domain d) (:functions (f)) (:durative-action a :parameters ()
+          :duration (= ?duration /) :condition (and) :effect (at end (increase / 1))))";
+        let e = parse_domain(t).unwrap_err();
+        assert_eq!(e.0.len(), 2, "{e:?}");
     }
 
     #[test]
