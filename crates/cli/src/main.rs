@@ -8,6 +8,8 @@ mod bench_cmd;
 mod input;
 mod pddl_cmd;
 mod plan_cmd;
+mod run_cmd;
+mod serve_cmd;
 mod validate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +47,16 @@ enum Command {
     /// Exit 0 valid (prints `Plan valid` and `Value: X`), 1 invalid (prints the first failing
     /// happening and why), 2 bad input (faults as `file:line:column: message` on stderr).
     Validate(validate_cmd::ValidateArgs),
+    /// Run a whole HITL planning session from a scenario, taking each stage's defaults.
+    ///
+    /// Prints the final fine plan as a table (or JSON), the iterations and whether it is
+    /// consistent. Exit 0 consistent, 1 awaiting revision, 2 bad input, 4 a stage failed.
+    Run(run_cmd::RunArgs),
+    /// Run the HTTP service: REST API under /api/v1, API docs at /api/v1/docs/.
+    ///
+    /// Stores libraries, jobs and planning runs in one SQLite file; options also come from
+    /// the environment variables shown. Stops gracefully on SIGTERM or SIGINT.
+    Serve(server::ServeArgs),
 }
 
 fn main() -> ExitCode {
@@ -52,7 +64,9 @@ fn main() -> ExitCode {
     match cli.command {
         Command::Pddl(cmd) => pddl_cmd::run(cmd),
         Command::Validate(args) => validate_cmd::run(args),
+        Command::Run(args) => run_cmd::run(args),
         Command::Plan(args) => plan_cmd::run(args),
         Command::Bench(args) => bench_cmd::run(args),
+        Command::Serve(args) => serve_cmd::run(args),
     }
 }

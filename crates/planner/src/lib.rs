@@ -91,6 +91,7 @@ pub mod schedule;
 pub mod search;
 pub mod solve;
 pub mod task;
+pub mod temporal;
 
 pub use ground::{GroundError, GroundLimits, ground};
 pub use solve::{Found, Observer, SolveError, SolveOptions, Solved, solve};

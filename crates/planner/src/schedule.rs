@@ -191,7 +191,7 @@ fn orderings(evs: &[Event], order: &[usize], facts: usize, nums: usize) -> Vec<(
 }
 
 fn ceil_tick(t: f64) -> f64 {
-    ((t / TICK) - 1e-6).ceil() * TICK
+    ((t / TICK) - 1e-6).ceil() / 1000.0
 }
 
 /// The plan with every step as early as its orderings allow, or `None` if the orderings

@@ -24,10 +24,11 @@
 //! times) and pending literals; of two, the earlier one is kept. After the first plan the
 //! search goes on (anytime), pruning every state not earlier than the best plan's makespan.
 
-use crate::relaxed::{Relaxation, Scratch};
+use crate::relaxed::{Estimate, Relaxation, Scratch};
 use crate::task::{
     ActionId, ActionKind, Condition, Effects, FactId, FactSet, NumEffect, Task, TimedCondition,
 };
+use crate::temporal::{TemporalRelaxation, TemporalScratch};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
 
@@ -193,7 +194,8 @@ struct Node {
 }
 
 fn time_of(tick: i64) -> f64 {
-    tick as f64 * TICK
+    // Division, not multiplication by 0.001, gives the double nearest to the decimal.
+    tick as f64 / 1000.0
 }
 
 /// The first tick at or after `t` (with slack for rounding of values on the grid).
@@ -204,6 +206,8 @@ fn tick_at_or_after(t: f64) -> i64 {
 struct Engine<'a> {
     task: &'a Task,
     relax: Relaxation,
+    temporal: Option<TemporalRelaxation>,
+    tscratch: TemporalScratch,
     scratch: Scratch,
     nodes: Vec<Node>,
     seen: HashMap<Box<[u64]>, u32>,
@@ -292,6 +296,8 @@ impl<'a> Engine<'a> {
         Engine {
             task,
             relax: Relaxation::new(task),
+            temporal: TemporalRelaxation::new(task),
+            tscratch: TemporalScratch::default(),
             scratch: Scratch::default(),
             nodes: Vec::new(),
             seen: HashMap::new(),
@@ -572,6 +578,31 @@ impl<'a> Engine<'a> {
         self.task.goal.holds_in(&facts, &s.nums, None)
     }
 
+    /// The heuristic estimate of a stored state: the temporal relaxation where the task has
+    /// timed literals, the layered one otherwise.
+    fn estimate(&mut self, idx: u32) -> Estimate {
+        let s = &self.nodes[idx as usize].state;
+        if let Some(t) = &self.temporal {
+            let mut pending = Vec::new();
+            for r in &s.running {
+                if let Some(d) = self.task.actions[r.action.index()].durative() {
+                    pending.extend(d.end.add.iter().map(|f| (*f, r.end)));
+                }
+            }
+            let now = s.last.unwrap_or(0.0);
+            return t.evaluate(
+                self.task,
+                &s.facts,
+                now,
+                &pending,
+                s.next_til,
+                &mut self.tscratch,
+            );
+        }
+        let soon = self.soon(s);
+        self.relax.evaluate(&s.facts, &soon, &mut self.scratch)
+    }
+
     fn soon(&self, s: &State) -> Vec<FactId> {
         let mut soon = Vec::new();
         for r in &s.running {
@@ -731,12 +762,7 @@ impl<'a> Engine<'a> {
                 }
                 continue;
             }
-            let soon = self.soon(&self.nodes[idx as usize].state);
-            let est = self.relax.evaluate(
-                &self.nodes[idx as usize].state.facts,
-                &soon,
-                &mut self.scratch,
-            );
+            let est = self.estimate(idx);
             self.progress.evaluated += 1;
             self.nodes[idx as usize].h = Some(est.h);
             let Some(h) = est.h else { continue };

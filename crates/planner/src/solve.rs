@@ -219,7 +219,7 @@ pub fn solve(
         .as_ref()
         .is_some_and(|m| m.optimization == pddl::Optimization::Maximize);
     let mut checker = Checker {
-        phase_share: 0.5,
+        phase_share: if task.tils.is_empty() { 0.5 } else { 0.15 },
         best_makespan: f64::INFINITY,
         domain,
         problem,

@@ -1,0 +1,1116 @@
+openapi: 3.1.0
+info:
+  title: hpom
+  description: 'Planning service for teleoperated planetary rovers. Every error has the body {code, message, details}. Authentication: `Authorization: Bearer KEY` with a key of role viewer (read, validate), operator (plan, jobs) or admin (libraries); a server without configured keys accepts every request and listens on loopback only.'
+  license:
+    name: Apache-2.0
+  version: 0.1.0
+paths:
+  /api/v1/jobs:
+    get:
+      tags:
+      - jobs
+      summary: Lists jobs, newest first.
+      operationId: list_jobs
+      parameters:
+      - name: limit
+        in: query
+        description: At most this many items (1 to 200, default 50).
+        required: false
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      - name: before
+        in: query
+        description: 'The `next` cursor of the previous page: only items older than it.'
+        required: false
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: A page of jobs
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+        '400':
+          description: Bad query (code invalid_query)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+    post:
+      tags:
+      - jobs
+      summary: Creates a job.
+      operationId: create_job
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/NewJobRequest'
+        required: true
+      responses:
+        '201':
+          description: Created
+          headers:
+            location:
+              schema:
+                type: string
+              description: The job's URL
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobView'
+        '400':
+          description: Malformed JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the limit
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/jobs/{id}:
+    get:
+      tags:
+      - jobs
+      summary: One job.
+      operationId: get_job
+      parameters:
+      - name: id
+        in: path
+        description: The job's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: The job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobView'
+        '400':
+          description: Not a UUID (code invalid_id)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/libraries:
+    get:
+      tags:
+      - libraries
+      summary: Lists library versions, newest first.
+      operationId: list_libraries
+      parameters:
+      - name: name
+        in: query
+        description: Only versions of the library of this name.
+        required: false
+        schema:
+          type: string
+      - name: limit
+        in: query
+        description: At most this many items (1 to 200, default 50).
+        required: false
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      - name: before
+        in: query
+        description: The `next` cursor of the previous page.
+        required: false
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: A page of versions
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LibraryList'
+        '400':
+          description: Bad query (code invalid_query)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+    post:
+      tags:
+      - libraries
+      summary: |-
+        Stores a library version. The same name, version and document again is a no-op (200);
+        the same name and version with another document is refused (409): versions are immutable.
+      operationId: create_library
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/LibraryDocument'
+        required: true
+      responses:
+        '200':
+          description: This exact version was already stored
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LibraryView'
+        '201':
+          description: Stored
+          headers:
+            location:
+              schema:
+                type: string
+              description: The new version's URL
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LibraryView'
+        '400':
+          description: Malformed JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: The version exists with another document (code library_version_exists)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the limit
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Not a library document (code invalid_library)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/libraries/{id}:
+    get:
+      tags:
+      - libraries
+      summary: One library version, with its document.
+      operationId: get_library
+      parameters:
+      - name: id
+        in: path
+        description: The version's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: The version
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LibraryView'
+        '400':
+          description: Not a UUID (code invalid_id)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such version
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/plan:
+    get:
+      tags:
+      - planning
+      summary: Lists planning runs, newest first.
+      operationId: list_planning_runs
+      parameters:
+      - name: limit
+        in: query
+        description: At most this many items (1 to 200, default 50).
+        required: false
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      - name: before
+        in: query
+        description: 'The `next` cursor of the previous page: only items older than it.'
+        required: false
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: A page of runs
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunList'
+        '400':
+          description: Bad query (code invalid_query)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+    post:
+      tags:
+      - planning
+      summary: |-
+        Queues a planning run. The domain and problem are parsed and checked first: faults are a
+        422 `invalid_pddl` whose `details.diagnostics` give file, line, column and message.
+      operationId: create_planning_run
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/PlanRequest'
+        required: true
+      responses:
+        '202':
+          description: Queued
+          headers:
+            location:
+              schema:
+                type: string
+              description: The run's URL
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunView'
+        '400':
+          description: Malformed JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the limit
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Bad PDDL (invalid_pddl), wrong fields (invalid_body) or limits (invalid_limits)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: The queue is full (queue_full)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/plan/{id}:
+    get:
+      tags:
+      - planning
+      summary: 'One planning run: status, progress, result.'
+      operationId: get_planning_run
+      parameters:
+      - name: id
+        in: path
+        description: The run's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: The run
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunView'
+        '400':
+          description: Not a UUID (code invalid_id)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such run
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+    delete:
+      tags:
+      - planning
+      summary: |-
+        Cancels a planning run. A queued run is cancelled at once (200, status `cancelled`); a
+        running one stops within moments (202, `cancel_requested`; watch its status or events).
+      operationId: cancel_planning_run
+      parameters:
+      - name: id
+        in: path
+        description: The run's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: Cancelled (it was queued)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunView'
+        '202':
+          description: Cancellation requested (it is running)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunView'
+        '400':
+          description: Not a UUID (code invalid_id)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such run
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Already finished (code run_finished)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/plan/{id}/events:
+    get:
+      tags:
+      - planning
+      summary: |-
+        The run's events as server-sent events: `status` (`{"status": ...}` at every change),
+        `progress` (about once a second while solving), `plan_found` (each improved plan), and
+        `cancel_requested`. Each event's id is its number; reconnect with `Last-Event-ID` to
+        resume. The stream ends after the run's final status.
+      operationId: planning_run_events
+      parameters:
+      - name: id
+        in: path
+        description: The run's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      - name: last-event-id
+        in: header
+        description: Resume after this event
+        required: false
+        schema:
+          type:
+          - integer
+          - 'null'
+          format: int64
+      - name: after
+        in: query
+        description: Start after this event number (the `Last-Event-ID` header, if sent, wins).
+        required: false
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: An event stream
+          content:
+            text/event-stream:
+              schema:
+                type: string
+        '400':
+          description: Bad id or Last-Event-ID
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such run
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/validate:
+    post:
+      tags:
+      - planning
+      summary: |-
+        Validates a plan with VAL's semantics (`Validate -t 0.001` by default). An invalid plan is
+        a 200 with `valid: false` and the first failure; PDDL or plan text that does not parse or
+        check is a 422 `invalid_pddl` with file, line and column.
+      operationId: validate_plan
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ValidateRequest'
+        required: true
+      responses:
+        '200':
+          description: The verdict
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ValidateResponse'
+        '400':
+          description: Malformed JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Body over the limit
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '415':
+          description: Not JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Bad PDDL or plan text (invalid_pddl), wrong fields (invalid_body), bad tolerance (invalid_tolerance)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /healthz:
+    get:
+      tags:
+      - health
+      summary: 'Liveness: the process answers.'
+      operationId: healthz
+      responses:
+        '200':
+          description: The server is alive
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+  /readyz:
+    get:
+      tags:
+      - health
+      summary: 'Readiness: the database answers.'
+      operationId: readyz
+      responses:
+        '200':
+          description: Ready to serve
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+        '503':
+          description: The database does not answer
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+components:
+  schemas:
+    FailureView:
+      type: object
+      description: Why a plan is not valid.
+      required:
+      - kind
+      - message
+      - time
+      properties:
+        action:
+          type:
+          - string
+          - 'null'
+          description: The ground action or timed literal at fault.
+        event:
+          type:
+          - string
+          - 'null'
+          description: 'Which point of the step: `action`, `start`, `end` or `timed_literal`.'
+        kind:
+          type: string
+          description: |-
+            A stable code: `unknown_action`, `bad_arguments`, `missing_duration`,
+            `unsatisfied_precondition`, `invariant_violated`, `bad_duration`, `mutex`,
+            `goal_not_satisfied`, `undefined_fluent`, `division_by_zero`, `unsupported`.
+        message:
+          type: string
+          description: The whole explanation, as `hpom validate` prints it.
+        plan_step:
+          type:
+          - integer
+          - 'null'
+          description: The plan step at fault, counted from 1.
+          minimum: 0
+        time:
+          type: number
+          format: double
+          description: The time of the failing happening.
+    Health:
+      type: object
+      description: The answer of `/healthz` and `/readyz`.
+      required:
+      - status
+      - version
+      properties:
+        queued:
+          type:
+          - integer
+          - 'null'
+          description: Planning runs waiting for a solver (readiness only).
+          minimum: 0
+        running:
+          type:
+          - integer
+          - 'null'
+          description: Planning runs being solved (readiness only).
+          minimum: 0
+        status:
+          type: string
+          description: '`ok` (alive) or `ready` (the database answers).'
+        version:
+          type: string
+          description: The server's version.
+    JobLibrary:
+      type: object
+      description: The library version of a job.
+      required:
+      - id
+      - name
+      - version
+      properties:
+        id:
+          type: string
+          format: uuid
+          description: The version's id.
+        name:
+          type: string
+          description: The library's name.
+        version:
+          type: string
+          description: The version.
+    JobList:
+      allOf:
+      - $ref: '#/components/schemas/PageInfo'
+        description: The cursor of the next page.
+      - type: object
+        required:
+        - items
+        properties:
+          items:
+            type: array
+            items:
+              $ref: '#/components/schemas/JobSummaryView'
+            description: The jobs.
+      description: A page of jobs, newest first.
+    JobSummaryView:
+      type: object
+      description: A job in a list.
+      required:
+      - id
+      - library_id
+      - created_at
+      properties:
+        created_at:
+          type: string
+          description: When it was created.
+        id:
+          type: string
+          format: uuid
+          description: Its id.
+        library_id:
+          type: string
+          format: uuid
+          description: The id of its library version.
+        name:
+          type:
+          - string
+          - 'null'
+          description: A name for people.
+    JobView:
+      type: object
+      description: A stored job.
+      required:
+      - id
+      - library
+      - scenario
+      - limits
+      - created_at
+      properties:
+        created_at:
+          type: string
+          description: When it was created.
+        id:
+          type: string
+          format: uuid
+          description: Its id.
+        library:
+          $ref: '#/components/schemas/JobLibrary'
+          description: The library version.
+        limits:
+          $ref: '#/components/schemas/PlanLimits'
+          description: Planner limits.
+        name:
+          type:
+          - string
+          - 'null'
+          description: A name for people.
+        scenario:
+          type: object
+          description: The scenario as sent.
+    LibraryDocument:
+      type: object
+      description: |-
+        A library document: any JSON object with a `name` and a `version` (for now; the HPOM core
+        will define and check the rest). Other fields are allowed and stored as sent.
+      required:
+      - name
+      - version
+      properties:
+        name:
+          type: string
+          description: The library's name (1 to 200 characters).
+        version:
+          type: string
+          description: The version (1 to 100 characters).
+    LibraryList:
+      allOf:
+      - $ref: '#/components/schemas/PageInfo'
+        description: The cursor of the next page.
+      - type: object
+        required:
+        - items
+        properties:
+          items:
+            type: array
+            items:
+              $ref: '#/components/schemas/LibrarySummaryView'
+            description: The versions.
+      description: A page of library versions, newest first.
+    LibraryRef:
+      type: object
+      description: Which library version a job uses.
+      required:
+      - name
+      - version
+      properties:
+        name:
+          type: string
+          description: The library's name.
+        version:
+          type: string
+          description: The version.
+      additionalProperties: false
+    LibrarySummaryView:
+      type: object
+      description: A library version in a list (without its document).
+      required:
+      - id
+      - name
+      - version
+      - created_at
+      properties:
+        created_at:
+          type: string
+          description: When it was stored.
+        id:
+          type: string
+          format: uuid
+          description: The id of this version.
+        name:
+          type: string
+          description: The library's name.
+        version:
+          type: string
+          description: The version.
+    LibraryView:
+      type: object
+      description: A stored library version.
+      required:
+      - id
+      - name
+      - version
+      - created_at
+      - body
+      properties:
+        body:
+          type: object
+          description: The document as it was sent.
+        created_at:
+          type: string
+          description: When it was stored.
+        id:
+          type: string
+          format: uuid
+          description: The id of this version.
+        name:
+          type: string
+          description: The library's name.
+        version:
+          type: string
+          description: The version.
+    NewJobRequest:
+      type: object
+      description: A job to create.
+      required:
+      - library
+      - scenario
+      properties:
+        library:
+          $ref: '#/components/schemas/LibraryRef'
+          description: The library version the scenario is written against (it must be stored).
+        limits:
+          $ref: '#/components/schemas/PlanLimits'
+          description: Planner limits for the job's solves.
+        name:
+          type:
+          - string
+          - 'null'
+          description: A name for people.
+        scenario:
+          type: object
+          description: 'The scenario: a JSON object (its fields are the HPOM core''s to define).'
+      additionalProperties: false
+    PageInfo:
+      type: object
+      description: The cursor part of a page.
+      properties:
+        next:
+          type:
+          - string
+          - 'null'
+          format: uuid
+          description: Pass as `before` to get the next (older) page; null on the last page.
+    PlanLimits:
+      type: object
+      description: Limits of one solve.
+      properties:
+        first_only:
+          type: boolean
+          description: Stop at the first plan instead of improving it until the limit.
+        memory_mib:
+          type: integer
+          format: int64
+          description: Memory for stored search states, in MiB (default 1024, from 16 to 16384).
+          default: 1024
+          maximum: 16384
+          minimum: 16
+        timeout_seconds:
+          type: number
+          format: double
+          description: |-
+            Wall-clock limit in seconds (default 10; at most the server's `--max-plan-seconds`).
+            The best plan found by then is the result.
+          default: 10.0
+          minimum: 0
+          exclusiveMinimum: 0
+      additionalProperties: false
+    PlanRequest:
+      type: object
+      description: A planning request.
+      required:
+      - domain
+      - problem
+      properties:
+        domain:
+          type: string
+          description: The domain, PDDL 2.1 text (faults are reported against `domain.pddl`).
+        limits:
+          $ref: '#/components/schemas/PlanLimits'
+          description: Limits of the solve.
+        problem:
+          type: string
+          description: The problem, PDDL text (faults are reported against `problem.pddl`).
+      additionalProperties: false
+    Problem:
+      type: object
+      description: The body of every error response.
+      required:
+      - code
+      - message
+      - details
+      properties:
+        code:
+          type: string
+          description: A stable, machine-readable code (`not_found`, `malformed_json`, `invalid_pddl`, ...).
+        details:
+          type:
+          - object
+          - 'null'
+          description: |-
+            Structured facts about the fault (the JSON pointer of a bad field, PDDL diagnostics
+            with file, line and column, the current revision, ...), or null.
+        message:
+          type: string
+          description: What went wrong, for people.
+    RunLinks:
+      type: object
+      description: Links of a run.
+      required:
+      - self
+      - events
+      properties:
+        events:
+          type: string
+          description: Its server-sent event stream.
+        self:
+          type: string
+          description: The run.
+    RunList:
+      allOf:
+      - $ref: '#/components/schemas/PageInfo'
+        description: The cursor of the next page.
+      - type: object
+        required:
+        - items
+        properties:
+          items:
+            type: array
+            items:
+              $ref: '#/components/schemas/RunSummaryView'
+            description: The runs.
+      description: A page of planning runs, newest first.
+    RunState:
+      type: string
+      description: Where a planning run is.
+      enum:
+      - queued
+      - running
+      - solved
+      - unsolvable
+      - no_plan
+      - cancelled
+      - error
+    RunSummaryView:
+      type: object
+      description: A planning run in a list.
+      required:
+      - id
+      - status
+      - created_at
+      properties:
+        created_at:
+          type: string
+          description: When it was queued.
+        finished_at:
+          type:
+          - string
+          - 'null'
+          description: When it finished.
+        id:
+          type: string
+          format: uuid
+          description: Its id.
+        status:
+          $ref: '#/components/schemas/RunState'
+          description: Where it is.
+    RunView:
+      type: object
+      description: A planning run.
+      required:
+      - id
+      - status
+      - cancel_requested
+      - attempts
+      - limits
+      - progress
+      - result
+      - created_at
+      - links
+      properties:
+        attempts:
+          type: integer
+          format: int64
+          description: 'How many times a solver started it (2 or more: resumed after a restart).'
+        cancel_requested:
+          type: boolean
+          description: Whether cancellation was asked for.
+        created_at:
+          type: string
+          description: When it was queued.
+        error:
+          oneOf:
+          - $ref: '#/components/schemas/Problem'
+            description: 'For `error`: what went wrong, in the shape of every error.'
+          - type: 'null'
+        finished_at:
+          type:
+          - string
+          - 'null'
+          description: When it finished.
+        id:
+          type: string
+          format: uuid
+          description: Its id.
+        limits:
+          $ref: '#/components/schemas/PlanLimits'
+          description: Its limits.
+        links:
+          $ref: '#/components/schemas/RunLinks'
+          description: Links.
+        progress:
+          type:
+          - object
+          - 'null'
+          description: |-
+            The last progress report: `elapsed_seconds`, `budget_used` (0 to 1), `expanded`,
+            `generated`, `evaluated`, `stored`, `memory_bytes`, `best`, `plans_found`.
+        result:
+          type:
+          - object
+          - 'null'
+          description: |-
+            The result once finished: for `solved`, `plan` (IPC format), `value`, `steps`,
+            `stopped` (why improving ended early, or null), `elapsed_seconds`, `statistics`; for
+            `unsolvable`, `reason`; for `no_plan` and `cancelled`, `stopped`.
+        started_at:
+          type:
+          - string
+          - 'null'
+          description: When a solver last started it.
+        status:
+          $ref: '#/components/schemas/RunState'
+          description: Where it is.
+    ValidateRequest:
+      type: object
+      description: A validation request.
+      required:
+      - domain
+      - problem
+      - plan
+      properties:
+        domain:
+          type: string
+          description: The domain, PDDL text (faults are reported against `domain.pddl`).
+        plan:
+          type: string
+          description: |-
+            The plan in the IPC format, `0.000: (action arg ...) [duration]` a line (faults
+            against `plan.txt`).
+        problem:
+          type: string
+          description: The problem, PDDL text (faults against `problem.pddl`).
+        tolerance:
+          type: number
+          format: double
+          description: |-
+            VAL's `-t`: the slack of duration constraints and ten times the width of a happening,
+            in seconds (default 0.001).
+          default: 0.001
+      additionalProperties: false
+    ValidateResponse:
+      type: object
+      description: The verdict.
+      required:
+      - valid
+      - makespan
+      - happenings
+      properties:
+        failure:
+          oneOf:
+          - $ref: '#/components/schemas/FailureView'
+            description: The first failure, when not valid.
+          - type: 'null'
+        happenings:
+          type: integer
+          description: How many happenings the plan has.
+          minimum: 0
+        makespan:
+          type: number
+          format: double
+          description: The time of the last happening holding a plan step.
+        valid:
+          type: boolean
+          description: Whether VAL would say `Plan valid`.
+        value:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The plan's value (the metric, or VAL's step count without one), when valid.
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+tags:
+- name: health
+  description: Liveness and readiness
+- name: libraries
+  description: HPOM domain libraries (immutable versions)
+- name: jobs
+  description: Scenarios to plan
+- name: planning
+  description: Direct planning and validation of PDDL

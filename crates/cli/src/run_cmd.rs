@@ -1,0 +1,153 @@
+//! `hpom run SCENARIO [--format table|json] [--timeout SECONDS]`: a whole HITL session
+//! without a person (SPEC §6).
+//!
+//! Reads the scenario and the library it names (relative to the scenario's folder), runs the
+//! seven stages taking each stage's defaults, and prints the final fine plan. Exit 0 when the
+//! session ends consistent (accepted), 1 when it waits for revision (infeasible or not
+//! consistent within the iteration limit; the report says why), 2 on bad input, 4 when a
+//! stage fails.
+
+use crate::input;
+use hpom::session::Stage;
+use planner::search::{Progress, Stop};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+/// Output formats of `hpom run`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+pub enum Format {
+    /// SPEC §5's table, then iterations, outcome and report.
+    Table,
+    /// The JSON of the HPOM core issue.
+    Json,
+}
+
+/// Arguments of `hpom run`.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// The scenario file (JSON); its `library` is read relative to it.
+    scenario: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    /// Wall-clock limit for each planner call, in seconds (the scenario's expansion budget
+    /// applies too).
+    #[arg(long, default_value_t = 60.0)]
+    timeout: f64,
+}
+
+/// Stops the planner at the scenario's expansion budget or at the deadline, whichever
+/// comes first.
+struct Limits {
+    budget: hpom::solve::ExpansionBudget,
+    start: Instant,
+    limit: Duration,
+}
+
+impl planner::Observer for Limits {
+    fn check(&mut self, p: &Progress) -> Option<Stop> {
+        if p.expanded < self.budget.expanded {
+            // A new solve: the budget and the clock start again.
+            self.start = Instant::now();
+        }
+        self.budget
+            .check(p)
+            .or_else(|| (self.start.elapsed() >= self.limit).then_some(Stop::Timeout))
+    }
+
+    fn budget_used(&self) -> Option<f64> {
+        let t = self.start.elapsed().as_secs_f64() / self.limit.as_secs_f64().max(1e-9);
+        Some(t.max(self.budget.budget_used().unwrap_or(0.0)))
+    }
+}
+
+/// Runs `hpom run`.
+pub fn run(args: RunArgs) -> ExitCode {
+    if !(args.timeout.is_finite() && args.timeout > 0.0) {
+        eprintln!(
+            "--timeout must be a positive number of seconds, found {}",
+            args.timeout
+        );
+        return ExitCode::from(2);
+    }
+    let scenario_src = match input::read(&args.scenario) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    let scenario = match hpom::parse_scenario(&scenario_src.text) {
+        Ok(s) => s,
+        Err(issues) => {
+            for i in &issues.0 {
+                eprintln!("{}: {i}", scenario_src.name);
+            }
+            return ExitCode::from(2);
+        }
+    };
+    let dir = args
+        .scenario
+        .parent()
+        .map(PathBuf::from)
+        .unwrap_or_default();
+    let library_path = dir.join(&scenario.library);
+    let library_src = match input::read(&library_path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    let registry = hpom::Registry::builtin();
+    let (compiled, scenario) = match hpom::load(&library_src.text, &scenario_src.text, &registry) {
+        Ok(x) => x,
+        Err(issues) => {
+            // Structural faults of either file, or semantic ones of the library, then the
+            // scenario's: say which file.
+            let lib_ok = hpom::parse_library(&library_src.text)
+                .ok()
+                .and_then(|l| hpom::check_library(&l, &registry).ok())
+                .is_some();
+            let file = if lib_ok {
+                &scenario_src.name
+            } else {
+                &library_src.name
+            };
+            for i in &issues.0 {
+                eprintln!("{file}: {i}");
+            }
+            return ExitCode::from(2);
+        }
+    };
+    let mut limits = Limits {
+        budget: hpom::solve::ExpansionBudget::new(scenario.settings.planner_expansions),
+        start: Instant::now(),
+        limit: Duration::from_secs_f64(args.timeout),
+    };
+    let session = match hpom::run(&compiled, &scenario, &registry, &mut limits) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{}: {e}", scenario_src.name);
+            return ExitCode::from(2);
+        }
+    };
+    let job = hpom::expand::job_of(&compiled.library, &scenario);
+    let out = hpom::output(&job, &session);
+    match args.format {
+        Format::Table => print!("{}", hpom::render_table(&out)),
+        Format::Json => match serde_json::to_string_pretty(&out) {
+            Ok(text) => println!("{text}"),
+            Err(e) => {
+                eprintln!("cannot print the result: {e}");
+                return ExitCode::from(4);
+            }
+        },
+    }
+    match session.stage {
+        Stage::Accepted => ExitCode::SUCCESS,
+        Stage::Failed => ExitCode::from(4),
+        _ => ExitCode::from(1),
+    }
+}

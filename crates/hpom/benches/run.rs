@@ -1,0 +1,188 @@
+//! Times a whole session (`hpom run`) on the CE-4 case and on generated traverses of about
+//! 10, 100 and 1 000 behaviors: `cargo bench -p hpom`.
+//!
+//! The generated scenarios use the CE-4 library: perception (option `quick`) and a blind
+//! move in turn along a line of waypoints 6 m apart, inside one long window, under a fixed
+//! forecast sun (so no lunar night interrupts them); charges are inserted where energy
+//! requires. Each case runs a few times; the table gives the best wall-clock time, the
+//! iterations, the time per iteration and per behavior.
+
+#![allow(clippy::unwrap_used, missing_docs)]
+
+use std::path::Path;
+use std::time::Instant;
+
+fn root() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/scenarios/ce4-yutu2")
+}
+
+fn generated(n_behaviors: usize) -> String {
+    let pairs = n_behaviors.div_ceil(2).max(1);
+    let mut waypoints = Vec::new();
+    let mut edges = Vec::new();
+    let mut ops = vec![serde_json::json!({"operation": "ttc_entry", "params": {"window": 0}})];
+    for k in 0..=pairs {
+        waypoints
+            .push(serde_json::json!({"name": format!("W{k}"), "x": -6.0 * k as f64, "y": 0.0}));
+        if k > 0 {
+            edges.push(serde_json::json!({"from": format!("W{}", k - 1), "to": format!("W{k}")}));
+        }
+    }
+    for k in 0..pairs {
+        ops.push(serde_json::json!({"operation": "perception_at", "option": "quick", "params": {"site": format!("W{k}")}}));
+        ops.push(
+            serde_json::json!({"operation": "move_to", "params": {"to": format!("W{}", k + 1)}}),
+        );
+    }
+    ops.truncate(n_behaviors.max(2));
+    let days = (n_behaviors as f64 * 1.2 / 24.0).ceil() as i64 + 30;
+    let start = hpom::time::Utc::parse("2019-12-23T22:31:50Z").unwrap();
+    let end = start.plus(days as f64 * 86_400.0);
+    serde_json::json!({
+        "format": "hpom-scenario", "version": 1,
+        "name": format!("generated-{n_behaviors}"),
+        "library": "library.json",
+        "start": start.to_iso(),
+        "site": {"longitude_deg": 177.59, "latitude_deg": -45.46},
+        "rover": {"position": "W0", "heading_deg": 270, "energy": 100, "work_mode": "idle"},
+        "forecasts": {
+            "communication": [{"start": start.to_iso(), "end": end.to_iso()}],
+            "sun": [
+                {"time": start.to_iso(), "azimuth_deg": 45.0, "elevation_deg": 30.0},
+                {"time": end.plus(86_400.0).to_iso(), "azimuth_deg": 45.0, "elevation_deg": 30.0}
+            ]
+        },
+        "map": {"waypoints": waypoints, "edges": edges},
+        "operations": ops,
+        "settings": {"max_iterations": 5, "planner_expansions": 2_000_000}
+    })
+    .to_string()
+}
+
+/// One session driven by hand, timing each automatic stage.
+fn stage_times(
+    lib: &hpom::Compiled,
+    sc: &hpom::Scenario,
+    registry: &hpom::Registry,
+) -> Vec<(hpom::Stage, f64)> {
+    use hpom::{Effect, Event};
+    let job = hpom::expand::job_of(&lib.library, sc);
+    let mut options = planner::SolveOptions::default();
+    options.search.first_only = true;
+    let ctx = hpom::StageContext {
+        ctx: hpom::expand::Ctx {
+            lib,
+            job: &job,
+            registry,
+        },
+        initial: hpom::expand::initial_state(&job, sc),
+        name: sc.name.clone(),
+        solve_options: options,
+    };
+    let mut budget = hpom::solve::ExpansionBudget::new(sc.settings.planner_expansions);
+    let (mut s, mut eff) = hpom::Session::new(lib, sc).unwrap();
+    let mut times: Vec<(hpom::Stage, f64)> = Vec::new();
+    while let Some(e) = eff
+        .iter()
+        .find(|e| !matches!(e, Effect::IterationRecorded { .. }))
+        .cloned()
+    {
+        let ev = match e {
+            Effect::RunStage { stage, .. } => {
+                let t = Instant::now();
+                let ev = hpom::run_stage(&ctx, &s, &mut budget);
+                let dt = t.elapsed().as_secs_f64();
+                match times.iter_mut().find(|(st, _)| *st == stage) {
+                    Some(x) => x.1 += dt,
+                    None => times.push((stage, dt)),
+                }
+                ev
+            }
+            Effect::AwaitOperator {
+                stage: hpom::Stage::AwaitingRevision,
+            } => break,
+            Effect::AwaitOperator { .. } => Event::Proceed,
+            _ => break,
+        };
+        let (n, e2) = hpom::transition(lib, &s, ev).unwrap();
+        s = n;
+        eff = e2;
+    }
+    times
+}
+
+fn main() {
+    let lib_text = std::fs::read_to_string(root().join("library.json")).unwrap();
+    let ce4 = std::fs::read_to_string(root().join("scenario.json")).unwrap();
+    let registry = hpom::Registry::builtin();
+    let cases: Vec<(String, String)> = vec![
+        ("ce4-yutu2".into(), ce4),
+        ("generated-10".into(), generated(10)),
+        ("generated-100".into(), generated(100)),
+        ("generated-1000".into(), generated(1000)),
+    ];
+    let mut breakdown = Vec::new();
+    println!(
+        "| case | behaviors | iterations | outcome | best run | per iteration | per behavior·iteration |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for (name, sc_text) in cases {
+        let (lib, sc) = hpom::load(&lib_text, &sc_text, &registry).unwrap();
+        let reps = if name.ends_with("1000") { 1 } else { 5 };
+        let mut best = f64::INFINITY;
+        let mut last = None;
+        for _ in 0..reps {
+            let t = Instant::now();
+            let s = hpom::run_with_budget(&lib, &sc, &registry).unwrap();
+            best = best.min(t.elapsed().as_secs_f64());
+            last = Some(s);
+        }
+        let s = last.unwrap();
+        if let Some(f) = &s.failure {
+            println!("{name}: failed: {f}");
+        }
+        if let Some(r) = s.report.as_ref().filter(|r| !r.consistent) {
+            let mut hist = std::collections::BTreeMap::new();
+            for item in &r.items {
+                *hist
+                    .entry((
+                        item.behavior.clone(),
+                        item.field.clone(),
+                        item.instruction.clone(),
+                    ))
+                    .or_insert(0) += 1;
+            }
+            println!("{name}: {hist:?}");
+            for item in r.items.iter().filter(|i| i.behavior != "charge").take(3) {
+                println!("{name}: {:?}: {}", item.severity, item.message);
+            }
+            for h in &s.history {
+                let c = h.report.as_ref().map_or(0, |r| r.items.len());
+                println!("{name}: iteration {} has {c} findings", h.iteration);
+            }
+        }
+        if let Some(i) = &s.infeasibility {
+            println!("{name}: infeasible: {}", i.summary);
+        }
+        let n = s.fine.as_ref().map_or(0, |f| f.behaviors.len());
+        let parts: Vec<String> = stage_times(&lib, &sc, &registry)
+            .into_iter()
+            .map(|(st, t)| format!("{st:?} {:.1} ms", t * 1e3))
+            .collect();
+        breakdown.push(format!("{name}: {}", parts.join(", ")));
+        let it = s.iteration.max(1);
+        println!(
+            "| {name} | {n} | {} | {:?} | {:.1} ms | {:.1} ms | {:.3} ms |",
+            s.iteration,
+            s.stage,
+            best * 1e3,
+            best * 1e3 / it as f64,
+            best * 1e3 / (it as f64 * n.max(1) as f64)
+        );
+    }
+    println!();
+    println!("time per stage, all iterations together:");
+    for b in breakdown {
+        println!("  {b}");
+    }
+}

@@ -1,0 +1,1219 @@
+//! Validation of libraries and scenarios: every fault at once, each at a JSON pointer.
+//!
+//! A library is checked as a whole: names are unique; every reference (instruction,
+//! sequence, behavior, operation, option, procedure and its output, work mode) resolves;
+//! sequences do not nest in a cycle; branch points are typed and their defaults fit; every
+//! name an expression reads is defined where it is evaluated (behavior parameters, branch
+//! variables, item arguments, earlier instruction parameters, the rover state); option
+//! bindings name a branch point of one of the option's behaviors and fit its type; option
+//! parameters name behavior parameters and read only operation parameters. A scenario is
+//! checked against its library.
+//!
+//! The result of a clean check is a [`Compiled`] library: the document plus every expression
+//! parsed once.
+
+use crate::expr::Expr;
+use crate::model::*;
+use crate::procedure::Registry;
+use crate::scenario::Scenario;
+use crate::value::{ParamType, Value};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::fmt;
+
+/// One fault: where (a JSON pointer into the document) and what.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Issue {
+    /// RFC 6901 pointer, e.g. `/operations/2/options/1/bindings/trial_shots`.
+    pub pointer: String,
+    /// What is wrong, in words.
+    pub message: String,
+}
+
+impl fmt::Display for Issue {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.pointer, self.message)
+    }
+}
+
+/// A list of faults.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error, Serialize, Deserialize)]
+#[error("{}", render(.0))]
+pub struct Issues(pub Vec<Issue>);
+
+fn render(issues: &[Issue]) -> String {
+    issues
+        .iter()
+        .map(Issue::to_string)
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Escapes one pointer segment (RFC 6901: `~` → `~0`, `/` → `~1`).
+pub fn escape(segment: &str) -> String {
+    segment.replace('~', "~0").replace('/', "~1")
+}
+
+/// The names of the rover state visible to every instruction source.
+pub const STATE_NAMES: [&str; 7] = [
+    "energy",
+    "heading",
+    "roll",
+    "pitch",
+    "time",
+    "work_mode",
+    "position",
+];
+
+/// A library that passed [`check_library`]: the document and its parsed expressions.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    /// The library.
+    pub library: Library,
+    exprs: HashMap<String, Expr>,
+    /// Every branch point reachable from each behavior's sequence, by behavior and name.
+    pub branch_points: BTreeMap<String, BTreeMap<String, BranchPoint>>,
+}
+
+impl Compiled {
+    /// The parsed form of `text` (every expression of the library is parsed once).
+    pub fn expr(&self, text: &str) -> Result<Expr, crate::expr::ExprError> {
+        match self.exprs.get(text) {
+            Some(e) => Ok(e.clone()),
+            None => Expr::parse(text),
+        }
+    }
+
+    /// The parsed form of `text`, borrowed when it is the library's.
+    pub fn expr_ref(&self, text: &str) -> Option<&Expr> {
+        self.exprs.get(text)
+    }
+}
+
+/// Reads a library from JSON text: the first structural fault with its pointer.
+pub fn parse_library(text: &str) -> Result<Library, Issues> {
+    parse_json(text)
+}
+
+/// Reads a scenario from JSON text: the first structural fault with its pointer.
+pub fn parse_scenario(text: &str) -> Result<Scenario, Issues> {
+    parse_json(text)
+}
+
+fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Issues> {
+    let de = &mut serde_json::Deserializer::from_str(text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let mut pointer = String::new();
+        for seg in e.path().iter() {
+            use serde_path_to_error::Segment;
+            match seg {
+                Segment::Seq { index } => pointer.push_str(&format!("/{index}")),
+                Segment::Map { key } | Segment::Enum { variant: key } => {
+                    pointer.push('/');
+                    pointer.push_str(&escape(key));
+                }
+                Segment::Unknown => pointer.push_str("/?"),
+            }
+        }
+        let inner = e.into_inner();
+        let message = if inner.is_syntax() || inner.is_eof() {
+            format!(
+                "invalid JSON at line {} column {}: {inner}",
+                inner.line(),
+                inner.column()
+            )
+        } else {
+            inner.to_string()
+        };
+        Issues(vec![Issue {
+            pointer: if pointer.is_empty() {
+                "/".into()
+            } else {
+                pointer
+            },
+            message,
+        }])
+    })
+}
+
+struct Checker<'a> {
+    lib: &'a Library,
+    registry: &'a Registry,
+    issues: Vec<Issue>,
+    exprs: HashMap<String, Expr>,
+}
+
+impl Checker<'_> {
+    fn issue(&mut self, pointer: impl Into<String>, message: impl Into<String>) {
+        let pointer = pointer.into();
+        let message = message.into();
+        if !self
+            .issues
+            .iter()
+            .any(|i| i.pointer == pointer && i.message == message)
+        {
+            self.issues.push(Issue { pointer, message });
+        }
+    }
+
+    /// Parses `text` (reporting a syntax fault at `at`) and returns its names.
+    fn parse(&mut self, at: &str, text: &str) -> Option<BTreeSet<String>> {
+        if let Some(e) = self.exprs.get(text) {
+            return Some(e.names());
+        }
+        match Expr::parse(text) {
+            Ok(e) => {
+                let names = e.names();
+                self.exprs.insert(text.to_string(), e);
+                Some(names)
+            }
+            Err(err) => {
+                self.issue(at, format!("expression '{text}': {err}"));
+                None
+            }
+        }
+    }
+
+    /// Parses and checks that every name is in `visible`.
+    fn expr_in(&mut self, at: &str, text: &str, visible: &BTreeSet<String>, whose: &str) {
+        if let Some(names) = self.parse(at, text) {
+            for n in names.difference(visible) {
+                self.issue(at, format!("reads '{n}', which {whose} does not define"));
+            }
+        }
+    }
+
+    fn unique<'b>(&mut self, base: &str, names: impl Iterator<Item = &'b str>, what: &str) {
+        let mut seen = BTreeSet::new();
+        for (i, n) in names.enumerate() {
+            if n.is_empty() {
+                self.issue(format!("{base}/{i}/name"), format!("{what} name is empty"));
+            } else if !seen.insert(n) {
+                self.issue(
+                    format!("{base}/{i}/name"),
+                    format!("duplicate {what} '{n}'"),
+                );
+            }
+        }
+    }
+
+    fn param_decls(&mut self, base: &str, params: &[ParamDecl]) {
+        self.unique(base, params.iter().map(|p| p.name.as_str()), "parameter");
+        for (i, p) in params.iter().enumerate() {
+            if p.ty == ParamType::Enum && p.values.is_empty() {
+                self.issue(format!("{base}/{i}/values"), "an enum needs its values");
+            }
+            if let Some(d) = &p.default {
+                self.json_value(&format!("{base}/{i}/default"), d, p.ty, &p.values);
+            }
+        }
+    }
+
+    fn json_value(&mut self, at: &str, v: &serde_json::Value, ty: ParamType, values: &[String]) {
+        match Value::from_json(v) {
+            None => self.issue(at, format!("'{v}' is not a value")),
+            Some(val) => {
+                if let Err(m) = ty.admit(&val, values) {
+                    self.issue(at, m);
+                }
+            }
+        }
+    }
+
+    fn source(&mut self, at: &str, src: &ValueSource, visible: &BTreeSet<String>, whose: &str) {
+        match src {
+            ValueSource::Number(x) => {
+                if !x.is_finite() {
+                    self.issue(at, "not a finite number");
+                }
+            }
+            ValueSource::Text(t) => self.expr_in(at, t, visible, whose),
+            ValueSource::Expr(e) => self.expr_in(&format!("{at}/expr"), &e.expr, visible, whose),
+            ValueSource::Const(c) => {
+                if Value::from_json(&c.value).is_none() {
+                    self.issue(
+                        format!("{at}/const"),
+                        format!("'{}' is not a value", c.value),
+                    );
+                }
+            }
+            ValueSource::Procedure(p) => {
+                match self.registry.get(&p.procedure) {
+                    None => {
+                        let known: Vec<&str> = self.registry.names().collect();
+                        self.issue(
+                            format!("{at}/procedure"),
+                            format!(
+                                "no procedure '{}' is registered (known: {})",
+                                p.procedure,
+                                known.join(", ")
+                            ),
+                        );
+                    }
+                    Some(proc_) => {
+                        let outs = proc_.outputs();
+                        if !outs.contains(&p.output) {
+                            self.issue(
+                                format!("{at}/output"),
+                                format!(
+                                    "procedure '{}' has no output '{}' (it has: {})",
+                                    p.procedure,
+                                    p.output,
+                                    outs.join(", ")
+                                ),
+                            );
+                        }
+                    }
+                }
+                for (k, text) in &p.inputs {
+                    self.expr_in(&format!("{at}/inputs/{}", escape(k)), text, visible, whose);
+                }
+            }
+        }
+    }
+
+    /// Checks an instruction on its own: types, parse, procedures; names against
+    /// `outer` (what the behavior provides) are checked per behavior in `walk`.
+    fn instruction(
+        &mut self,
+        i: usize,
+        ins: &VirtualInstruction,
+        outer: Option<(&BTreeSet<String>, &str)>,
+    ) {
+        let base = format!("/instructions/{i}");
+        let mut visible: BTreeSet<String> = STATE_NAMES.iter().map(|s| s.to_string()).collect();
+        if let Some((o, _)) = outer {
+            visible.extend(o.iter().cloned());
+        }
+        let whose = outer.map_or("the instruction".to_string(), |(_, w)| w.to_string());
+        let check_names = outer.is_some();
+        for (k, p) in ins.params.iter().enumerate() {
+            let at = format!("{base}/params/{k}/value");
+            if check_names {
+                self.source(&at, &p.value, &visible, &whose);
+            } else if p.ty == ParamType::Enum && p.values.is_empty() {
+                self.issue(
+                    format!("{base}/params/{k}/values"),
+                    "an enum needs its values",
+                );
+            }
+            if let (ValueSource::Const(c), false) = (&p.value, check_names) {
+                self.json_value(&format!("{at}/const"), &c.value, p.ty, &p.values);
+            }
+            visible.insert(p.name.clone());
+        }
+        if check_names {
+            self.source(&format!("{base}/duration"), &ins.duration, &visible, &whose);
+        }
+        visible.insert("duration".into());
+        if let (Some(e), true) = (&ins.energy, check_names) {
+            self.source(&format!("{base}/energy"), e, &visible, &whose);
+        }
+        if check_names {
+            for (field, v) in [
+                ("position", &ins.sets.position),
+                ("heading", &ins.sets.heading),
+                ("work_mode", &ins.sets.work_mode),
+            ] {
+                if let Some(t) = v {
+                    self.expr_in(&format!("{base}/sets/{field}"), t, &visible, &whose);
+                }
+            }
+        }
+    }
+
+    /// Walks a sequence for one behavior: references, cycles, branch points, and the names
+    /// each instruction reads.
+    #[allow(clippy::too_many_arguments)]
+    fn walk(
+        &mut self,
+        items: &[SequenceItem],
+        base: &str,
+        visible: &BTreeSet<String>,
+        stack: &mut Vec<String>,
+        branches: &mut BTreeMap<String, (BranchPoint, String)>,
+        whose: &str,
+        instruction_names: &mut BTreeSet<String>,
+    ) {
+        for (k, item) in items.iter().enumerate() {
+            let at = format!("{base}/{k}");
+            match item {
+                SequenceItem::Instruction(ii) => {
+                    let mut vis = visible.clone();
+                    for (name, text) in &ii.args {
+                        self.expr_in(&format!("{at}/args/{}", escape(name)), text, visible, whose);
+                        vis.insert(name.clone());
+                    }
+                    match self
+                        .lib
+                        .instructions
+                        .iter()
+                        .position(|x| x.name == ii.instruction)
+                    {
+                        None => self.issue(
+                            format!("{at}/instruction"),
+                            format!("no instruction '{}'", ii.instruction),
+                        ),
+                        Some(idx) => {
+                            let ins = &self.lib.instructions[idx];
+                            instruction_names.extend(ins.params.iter().map(|p| p.name.clone()));
+                            self.instruction(idx, ins, Some((&vis, whose)));
+                        }
+                    }
+                }
+                SequenceItem::Sequence(si) => {
+                    let mut vis = visible.clone();
+                    for (name, text) in &si.args {
+                        self.expr_in(&format!("{at}/args/{}", escape(name)), text, visible, whose);
+                        vis.insert(name.clone());
+                    }
+                    if stack.contains(&si.sequence) {
+                        let mut cycle = stack.clone();
+                        cycle.push(si.sequence.clone());
+                        self.issue(
+                            format!("{at}/sequence"),
+                            format!("sequences nest in a cycle: {}", cycle.join(" → ")),
+                        );
+                        continue;
+                    }
+                    match self
+                        .lib
+                        .sequences
+                        .iter()
+                        .position(|s| s.name == si.sequence)
+                    {
+                        None => self.issue(
+                            format!("{at}/sequence"),
+                            format!("no sequence '{}'", si.sequence),
+                        ),
+                        Some(idx) => {
+                            stack.push(si.sequence.clone());
+                            let items = &self.lib.sequences[idx].items;
+                            self.walk(
+                                items,
+                                &format!("/sequences/{idx}/items"),
+                                &vis,
+                                stack,
+                                branches,
+                                whose,
+                                instruction_names,
+                            );
+                            stack.pop();
+                        }
+                    }
+                }
+                SequenceItem::Branch(b) => {
+                    let bp = &b.branch;
+                    let bat = format!("{at}/branch");
+                    self.branch_point(&bat, bp);
+                    if let Some((prev, prev_at)) = branches.get(&bp.name) {
+                        if prev.kind != bp.kind || prev.ty != bp.ty || prev.default != bp.default {
+                            self.issue(
+                                format!("{bat}/name"),
+                                format!(
+                                    "branch point '{}' is declared differently at {prev_at}",
+                                    bp.name
+                                ),
+                            );
+                        }
+                    } else {
+                        branches.insert(bp.name.clone(), (bp.clone(), bat.clone()));
+                    }
+                    let mut vis = visible.clone();
+                    vis.insert(bp.name.clone());
+                    if bp.kind == BranchKind::Repeat {
+                        vis.insert("iteration".into());
+                    }
+                    self.walk(
+                        &bp.items,
+                        &format!("{bat}/items"),
+                        &vis,
+                        stack,
+                        branches,
+                        whose,
+                        instruction_names,
+                    );
+                    for (v, items) in &bp.variants {
+                        self.walk(
+                            items,
+                            &format!("{bat}/variants/{}", escape(v)),
+                            &vis,
+                            stack,
+                            branches,
+                            whose,
+                            instruction_names,
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    fn branch_point(&mut self, at: &str, bp: &BranchPoint) {
+        if bp.name.is_empty() {
+            self.issue(format!("{at}/name"), "branch point name is empty");
+        }
+        match bp.kind {
+            BranchKind::Repeat => {
+                if bp.ty != ParamType::Int {
+                    self.issue(format!("{at}/type"), "a repeat count is an int");
+                }
+                match bp.default.as_i64() {
+                    Some(n) if n >= 0 => {}
+                    _ => self.issue(
+                        format!("{at}/default"),
+                        format!("a repeat count is an int ≥ 0, found {}", bp.default),
+                    ),
+                }
+                if !bp.variants.is_empty() {
+                    self.issue(format!("{at}/variants"), "a repeat has items, not variants");
+                }
+            }
+            BranchKind::Optional => {
+                if bp.ty != ParamType::Bool {
+                    self.issue(format!("{at}/type"), "an optional branch is a bool");
+                }
+                if !bp.default.is_boolean() {
+                    self.issue(
+                        format!("{at}/default"),
+                        format!(
+                            "an optional branch defaults to true or false, found {}",
+                            bp.default
+                        ),
+                    );
+                }
+                if !bp.variants.is_empty() {
+                    self.issue(
+                        format!("{at}/variants"),
+                        "an optional branch has items, not variants",
+                    );
+                }
+            }
+            BranchKind::Choice => {
+                if bp.variants.is_empty() {
+                    self.issue(format!("{at}/variants"), "a choice needs variants");
+                }
+                if !bp.items.is_empty() {
+                    self.issue(format!("{at}/items"), "a choice has variants, not items");
+                }
+                let keys: Vec<String> = bp.variants.keys().cloned().collect();
+                if bp.ty == ParamType::Enum && !bp.values.is_empty() {
+                    let vals: BTreeSet<&String> = bp.values.iter().collect();
+                    let ks: BTreeSet<&String> = keys.iter().collect();
+                    if vals != ks {
+                        self.issue(
+                            format!("{at}/values"),
+                            "the enum's values must be exactly the variant names",
+                        );
+                    }
+                }
+                let d = choice_key(&bp.default);
+                if !bp.variants.contains_key(&d) {
+                    self.issue(
+                        format!("{at}/default"),
+                        format!(
+                            "default '{d}' is not one of the variants ({})",
+                            keys.join(", ")
+                        ),
+                    );
+                }
+            }
+        }
+    }
+
+    fn library(&mut self) {
+        let lib = self.lib;
+        if lib.format != LIBRARY_FORMAT {
+            self.issue(
+                "/format",
+                format!("expected '{LIBRARY_FORMAT}', found '{}'", lib.format),
+            );
+        }
+        if lib.version != LIBRARY_VERSION {
+            self.issue(
+                "/version",
+                format!(
+                    "this hpom reads version {LIBRARY_VERSION}, found {}",
+                    lib.version
+                ),
+            );
+        }
+        self.rover();
+        self.unique(
+            "/instructions",
+            lib.instructions.iter().map(|x| x.name.as_str()),
+            "instruction",
+        );
+        self.unique(
+            "/sequences",
+            lib.sequences.iter().map(|x| x.name.as_str()),
+            "sequence",
+        );
+        self.unique(
+            "/behaviors",
+            lib.behaviors.iter().map(|x| x.name.as_str()),
+            "behavior",
+        );
+        self.unique(
+            "/operations",
+            lib.operations.iter().map(|x| x.name.as_str()),
+            "operation",
+        );
+        for (i, ins) in lib.instructions.iter().enumerate() {
+            self.unique(
+                &format!("/instructions/{i}/params"),
+                ins.params.iter().map(|p| p.name.as_str()),
+                "parameter",
+            );
+            self.instruction(i, ins, None);
+        }
+        // Sequences on their own: cycles and references even when no behavior uses them.
+        for (i, s) in lib.sequences.iter().enumerate() {
+            let mut stack = vec![s.name.clone()];
+            self.walk_structure(&s.items, &format!("/sequences/{i}/items"), &mut stack);
+        }
+        let modes: BTreeSet<&String> = lib.rover.modes.keys().collect();
+        for (i, b) in lib.behaviors.iter().enumerate() {
+            let base = format!("/behaviors/{i}");
+            self.param_decls(&format!("{base}/params"), &b.params);
+            let params: BTreeSet<String> = b.params.iter().map(|p| p.name.clone()).collect();
+            let mut branches = BTreeMap::new();
+            let mut ins_names = BTreeSet::new();
+            match lib.sequences.iter().position(|s| s.name == b.sequence) {
+                None => self.issue(
+                    format!("{base}/sequence"),
+                    format!("no sequence '{}'", b.sequence),
+                ),
+                Some(idx) => {
+                    let whose = format!("behavior '{}'", b.name);
+                    let mut vis = params.clone();
+                    // Branch variables are visible everywhere in the behavior.
+                    let mut pre = BTreeMap::new();
+                    self.collect_branches(&lib.sequences[idx].items, &mut pre, &mut Vec::new());
+                    vis.extend(pre.keys().cloned());
+                    let mut stack = vec![b.sequence.clone()];
+                    self.walk(
+                        &lib.sequences[idx].items,
+                        &format!("/sequences/{idx}/items"),
+                        &vis,
+                        &mut stack,
+                        &mut branches,
+                        &whose,
+                        &mut ins_names,
+                    );
+                }
+            }
+            let branch_names: BTreeSet<String> = branches.keys().cloned().collect();
+            let whose = format!("behavior '{}'", b.name);
+            for (field, v) in [
+                ("preconditions/position", &b.preconditions.position),
+                ("effects/position", &b.effects.position),
+            ] {
+                if let Some(t) = v {
+                    self.expr_in(&format!("{base}/{field}"), t, &params, &whose);
+                }
+            }
+            for (k, m) in b.preconditions.work_mode.iter().enumerate() {
+                if !modes.contains(m) {
+                    self.issue(
+                        format!("{base}/preconditions/work_mode/{k}"),
+                        format!("the rover model has no work mode '{m}'"),
+                    );
+                }
+            }
+            if let Some(m) = &b.effects.work_mode
+                && !modes.contains(m)
+            {
+                self.issue(
+                    format!("{base}/effects/work_mode"),
+                    format!("the rover model has no work mode '{m}'"),
+                );
+            }
+            let mut cvis: BTreeSet<String> = params.union(&branch_names).cloned().collect();
+            cvis.insert("duration".into());
+            let c = &b.constraints;
+            for (field, v) in [
+                ("release", &c.release),
+                ("deadline", &c.deadline),
+                ("min_duration", &c.min_duration),
+                ("max_duration", &c.max_duration),
+                ("min_energy_at_start", &c.min_energy_at_start),
+            ] {
+                if let Some(t) = v {
+                    self.expr_in(&format!("{base}/constraints/{field}"), t, &cvis, &whose);
+                }
+            }
+            for (field, list) in [("after", &c.after), ("before", &c.before)] {
+                for (k, other) in list.iter().enumerate() {
+                    if lib.behavior(other).is_none() {
+                        self.issue(
+                            format!("{base}/constraints/{field}/{k}"),
+                            format!("no behavior '{other}'"),
+                        );
+                    }
+                }
+            }
+            if let Some(n) = &b.note {
+                let mut nvis = cvis.clone();
+                nvis.extend(ins_names.iter().cloned());
+                nvis.extend(["energy_start", "energy_end", "start", "end"].map(String::from));
+                nvis.extend(STATE_NAMES.iter().map(|s| s.to_string()));
+                self.expr_in(&format!("{base}/note"), n, &nvis, &whose);
+            }
+            if b.insertable && b.params.iter().any(|p| p.default.is_none()) {
+                self.issue(
+                    format!("{base}/insertable"),
+                    "a behavior the planner may insert needs a default for every parameter",
+                );
+            }
+        }
+        for (i, op) in lib.operations.iter().enumerate() {
+            self.operation(i, op);
+        }
+    }
+
+    /// References and cycles only (no name checks), for sequences on their own.
+    fn walk_structure(&mut self, items: &[SequenceItem], base: &str, stack: &mut Vec<String>) {
+        for (k, item) in items.iter().enumerate() {
+            let at = format!("{base}/{k}");
+            match item {
+                SequenceItem::Instruction(ii) => {
+                    for (name, text) in &ii.args {
+                        self.parse(&format!("{at}/args/{}", escape(name)), text);
+                    }
+                    if self.lib.instruction(&ii.instruction).is_none() {
+                        self.issue(
+                            format!("{at}/instruction"),
+                            format!("no instruction '{}'", ii.instruction),
+                        );
+                    }
+                }
+                SequenceItem::Sequence(si) => {
+                    for (name, text) in &si.args {
+                        self.parse(&format!("{at}/args/{}", escape(name)), text);
+                    }
+                    if stack.contains(&si.sequence) {
+                        let mut cycle = stack.clone();
+                        cycle.push(si.sequence.clone());
+                        self.issue(
+                            format!("{at}/sequence"),
+                            format!("sequences nest in a cycle: {}", cycle.join(" → ")),
+                        );
+                        continue;
+                    }
+                    match self
+                        .lib
+                        .sequences
+                        .iter()
+                        .position(|s| s.name == si.sequence)
+                    {
+                        None => self.issue(
+                            format!("{at}/sequence"),
+                            format!("no sequence '{}'", si.sequence),
+                        ),
+                        Some(idx) => {
+                            stack.push(si.sequence.clone());
+                            let items = &self.lib.sequences[idx].items;
+                            self.walk_structure(items, &format!("/sequences/{idx}/items"), stack);
+                            stack.pop();
+                        }
+                    }
+                }
+                SequenceItem::Branch(b) => {
+                    let bat = format!("{at}/branch");
+                    self.branch_point(&bat, &b.branch);
+                    self.walk_structure(&b.branch.items, &format!("{bat}/items"), stack);
+                    for (v, items) in &b.branch.variants {
+                        self.walk_structure(items, &format!("{bat}/variants/{}", escape(v)), stack);
+                    }
+                }
+            }
+        }
+    }
+
+    fn collect_branches(
+        &self,
+        items: &[SequenceItem],
+        out: &mut BTreeMap<String, BranchPoint>,
+        stack: &mut Vec<String>,
+    ) {
+        collect_branch_points(self.lib, items, out, stack);
+    }
+
+    fn operation(&mut self, i: usize, op: &Operation) {
+        let base = format!("/operations/{i}");
+        let lib = self.lib;
+        self.param_decls(&format!("{base}/params"), &op.params);
+        self.unique(
+            &format!("{base}/options"),
+            op.options.iter().map(|o| o.name.as_str()),
+            "option",
+        );
+        if op.options.is_empty() {
+            self.issue(
+                format!("{base}/options"),
+                "an operation needs at least one option",
+            );
+        }
+        if !op.options.iter().any(|o| o.name == op.default_option) {
+            self.issue(
+                format!("{base}/default_option"),
+                format!(
+                    "no option '{}' in operation '{}'",
+                    op.default_option, op.name
+                ),
+            );
+        }
+        for (k, kind) in op.default_order.iter().enumerate() {
+            if lib.behavior(kind).is_none() {
+                self.issue(
+                    format!("{base}/default_order/{k}"),
+                    format!("no behavior '{kind}'"),
+                );
+            }
+        }
+        let op_params: BTreeSet<String> = op.params.iter().map(|p| p.name.clone()).collect();
+        let whose = format!("operation '{}'", op.name);
+        for (j, opt) in op.options.iter().enumerate() {
+            let obase = format!("{base}/options/{j}");
+            if opt.behaviors.is_empty() {
+                self.issue(
+                    format!("{obase}/behaviors"),
+                    "an option needs at least one behavior",
+                );
+            }
+            let mut kinds: Vec<&Behavior> = Vec::new();
+            for (k, ob) in opt.behaviors.iter().enumerate() {
+                let bbase = format!("{obase}/behaviors/{k}");
+                let Some(b) = lib.behavior(&ob.behavior) else {
+                    self.issue(
+                        format!("{bbase}/behavior"),
+                        format!("no behavior '{}'", ob.behavior),
+                    );
+                    continue;
+                };
+                kinds.push(b);
+                for (name, text) in &ob.params {
+                    let at = format!("{bbase}/params/{}", escape(name));
+                    if !b.params.iter().any(|p| &p.name == name) {
+                        self.issue(
+                            at.clone(),
+                            format!("behavior '{}' has no parameter '{name}'", b.name),
+                        );
+                    }
+                    self.expr_in(&at, text, &op_params, &whose);
+                }
+                for p in &b.params {
+                    if p.default.is_none() && !ob.params.contains_key(&p.name) {
+                        self.issue(
+                            format!("{bbase}/params"),
+                            format!(
+                                "behavior '{}' needs parameter '{}' (it has no default)",
+                                b.name, p.name
+                            ),
+                        );
+                    }
+                }
+            }
+            for (key, value) in &opt.bindings {
+                let at = format!("{obase}/bindings/{}", escape(key));
+                let (only, var) = match key.split_once('.') {
+                    Some((b, v)) => (Some(b), v),
+                    None => (None, key.as_str()),
+                };
+                let targets: Vec<&Behavior> = kinds
+                    .iter()
+                    .copied()
+                    .filter(|b| only.is_none_or(|o| o == b.name))
+                    .collect();
+                if let Some(o) = only
+                    && targets.is_empty()
+                {
+                    self.issue(
+                        at.clone(),
+                        format!("option '{}' has no behavior '{o}'", opt.name),
+                    );
+                    continue;
+                }
+                let mut found = false;
+                for b in &targets {
+                    let mut pts = BTreeMap::new();
+                    if let Some(seq) = lib.sequence(&b.sequence) {
+                        collect_branch_points(lib, &seq.items, &mut pts, &mut Vec::new());
+                    }
+                    if let Some(bp) = pts.get(var) {
+                        found = true;
+                        if let Err(m) = branch_value(bp, value) {
+                            self.issue(
+                                at.clone(),
+                                format!("branch point '{var}' of behavior '{}': {m}", b.name),
+                            );
+                        }
+                    }
+                }
+                if !found {
+                    let names: Vec<String> =
+                        targets.iter().map(|b| format!("'{}'", b.name)).collect();
+                    let msg = if names.len() == 1 {
+                        format!("behavior {} has no branch point '{var}'", names[0])
+                    } else {
+                        format!(
+                            "none of the behaviors {} has a branch point '{var}'",
+                            names.join(", ")
+                        )
+                    };
+                    self.issue(at, msg);
+                }
+            }
+        }
+    }
+
+    fn rover(&mut self) {
+        let r = &self.lib.rover;
+        if !(r.battery_wh > 0.0 && r.battery_wh.is_finite()) {
+            self.issue("/rover/battery_wh", "the battery capacity must be positive");
+        }
+        if !(r.energy_max > 0.0 && r.energy_max.is_finite()) {
+            self.issue("/rover/energy_max", "must be positive");
+        }
+        if !(r.energy_floor >= 0.0 && r.energy_floor < r.energy_max) {
+            self.issue("/rover/energy_floor", "must lie in [0, energy_max)");
+        }
+        for (i, w) in r.wings.iter().enumerate() {
+            if !(w.area_m2 >= 0.0 && w.area_m2.is_finite()) {
+                self.issue(format!("/rover/wings/{i}/area_m2"), "must not be negative");
+            }
+            if !(0.0..=1.0).contains(&w.efficiency) {
+                self.issue(format!("/rover/wings/{i}/efficiency"), "must lie in [0, 1]");
+            }
+        }
+        for (m, w) in &r.modes {
+            if !(w.is_finite() && *w >= 0.0) {
+                self.issue(
+                    format!("/rover/modes/{}", escape(m)),
+                    "consumption must not be negative",
+                );
+            }
+        }
+        if !(r.drive.speed_m_s > 0.0 && r.drive.speed_m_s.is_finite()) {
+            self.issue("/rover/drive/speed_m_s", "must be positive");
+        }
+        if !(r.drive.turn_rate_deg_s > 0.0 && r.drive.turn_rate_deg_s.is_finite()) {
+            self.issue("/rover/drive/turn_rate_deg_s", "must be positive");
+        }
+        if !r.modes.contains_key(&r.drive.mode) {
+            self.issue(
+                "/rover/drive/mode",
+                format!("the rover model has no work mode '{}'", r.drive.mode),
+            );
+        }
+        if !r.modes.contains_key(&r.idle_mode) {
+            self.issue(
+                "/rover/idle_mode",
+                format!("the rover model has no work mode '{}'", r.idle_mode),
+            );
+        }
+        let t = &self.lib.tolerances;
+        for (f, v) in [
+            ("duration_s", t.duration_s),
+            ("duration_rel", t.duration_rel),
+            ("energy", t.energy),
+            ("angle_deg", t.angle_deg),
+            ("numeric_rel", t.numeric_rel),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                self.issue(format!("/tolerances/{f}"), "must not be negative");
+            }
+        }
+    }
+}
+
+/// The key of a choice's variant for a value (`true`, `3`, `high_rate`).
+pub fn choice_key(v: &serde_json::Value) -> String {
+    match v {
+        serde_json::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Checks a value for a branch point and returns it typed.
+pub fn branch_value(bp: &BranchPoint, v: &serde_json::Value) -> Result<Value, String> {
+    match bp.kind {
+        BranchKind::Repeat => match v.as_i64() {
+            Some(n) if n >= 0 => Ok(Value::Int(n)),
+            _ => Err(format!("a repeat count is an int ≥ 0, found {v}")),
+        },
+        BranchKind::Optional => v
+            .as_bool()
+            .map(Value::Bool)
+            .ok_or_else(|| format!("expected true or false, found {v}")),
+        BranchKind::Choice => {
+            let key = choice_key(v);
+            if bp.variants.contains_key(&key) {
+                Ok(Value::from_json(v).unwrap_or(Value::Str(key)))
+            } else {
+                Err(format!(
+                    "'{key}' is not one of the variants ({})",
+                    bp.variants.keys().cloned().collect::<Vec<_>>().join(", ")
+                ))
+            }
+        }
+    }
+}
+
+/// Every branch point reachable from `items` through sub-sequences (first declaration wins;
+/// cycles are cut).
+pub fn collect_branch_points(
+    lib: &Library,
+    items: &[SequenceItem],
+    out: &mut BTreeMap<String, BranchPoint>,
+    stack: &mut Vec<String>,
+) {
+    for item in items {
+        match item {
+            SequenceItem::Instruction(_) => {}
+            SequenceItem::Sequence(s) => {
+                if stack.contains(&s.sequence) || stack.len() > 64 {
+                    continue;
+                }
+                if let Some(seq) = lib.sequence(&s.sequence) {
+                    stack.push(s.sequence.clone());
+                    collect_branch_points(lib, &seq.items, out, stack);
+                    stack.pop();
+                }
+            }
+            SequenceItem::Branch(b) => {
+                out.entry(b.branch.name.clone())
+                    .or_insert_with(|| b.branch.clone());
+                collect_branch_points(lib, &b.branch.items, out, stack);
+                for items in b.branch.variants.values() {
+                    collect_branch_points(lib, items, out, stack);
+                }
+            }
+        }
+    }
+}
+
+/// Checks a library; on success returns it compiled.
+pub fn check_library(lib: &Library, registry: &Registry) -> Result<Compiled, Issues> {
+    let mut c = Checker {
+        lib,
+        registry,
+        issues: Vec::new(),
+        exprs: HashMap::new(),
+    };
+    c.library();
+    if !c.issues.is_empty() {
+        return Err(Issues(c.issues));
+    }
+    let mut branch_points = BTreeMap::new();
+    for b in &lib.behaviors {
+        let mut pts = BTreeMap::new();
+        if let Some(seq) = lib.sequence(&b.sequence) {
+            collect_branch_points(lib, &seq.items, &mut pts, &mut vec![b.sequence.clone()]);
+        }
+        branch_points.insert(b.name.clone(), pts);
+    }
+    Ok(Compiled {
+        library: lib.clone(),
+        exprs: c.exprs,
+        branch_points,
+    })
+}
+
+/// Checks a scenario against a (checked) library: every fault at once.
+pub fn check_scenario(sc: &Scenario, lib: &Library) -> Result<(), Issues> {
+    let mut issues = Vec::new();
+    let mut issue = |p: String, m: String| {
+        issues.push(Issue {
+            pointer: p,
+            message: m,
+        })
+    };
+    if sc.format != crate::scenario::SCENARIO_FORMAT {
+        issue(
+            "/format".into(),
+            format!(
+                "expected '{}', found '{}'",
+                crate::scenario::SCENARIO_FORMAT,
+                sc.format
+            ),
+        );
+    }
+    if sc.version != crate::scenario::SCENARIO_VERSION {
+        issue(
+            "/version".into(),
+            format!(
+                "this hpom reads version {}, found {}",
+                crate::scenario::SCENARIO_VERSION,
+                sc.version
+            ),
+        );
+    }
+    if !(-180.0..=360.0).contains(&sc.site.longitude_deg) {
+        issue(
+            "/site/longitude_deg".into(),
+            "must lie in [-180, 360]".into(),
+        );
+    }
+    if !(-90.0..=90.0).contains(&sc.site.latitude_deg) {
+        issue("/site/latitude_deg".into(), "must lie in [-90, 90]".into());
+    }
+    let mut names = BTreeSet::new();
+    for (i, w) in sc.map.waypoints.iter().enumerate() {
+        if !names.insert(w.name.as_str()) {
+            issue(
+                format!("/map/waypoints/{i}/name"),
+                format!("duplicate waypoint '{}'", w.name),
+            );
+        }
+        if !(w.x.is_finite() && w.y.is_finite()) {
+            issue(
+                format!("/map/waypoints/{i}"),
+                "coordinates must be finite".into(),
+            );
+        }
+    }
+    for (i, e) in sc.map.edges.iter().enumerate() {
+        for (f, n) in [("from", &e.from), ("to", &e.to)] {
+            if !names.contains(n.as_str()) {
+                issue(format!("/map/edges/{i}/{f}"), format!("no waypoint '{n}'"));
+            }
+        }
+        if !(e.cost > 0.0 && e.cost.is_finite()) {
+            issue(format!("/map/edges/{i}/cost"), "must be positive".into());
+        }
+    }
+    if let Some(g) = &sc.map.grid {
+        if g.width == 0 || g.height == 0 || g.width.saturating_mul(g.height) > 4_000_000 {
+            issue(
+                "/map/grid".into(),
+                "the grid needs 1 to 4 000 000 cells".into(),
+            );
+        }
+        if !g.elevation.is_empty() && g.elevation.len() != g.width.saturating_mul(g.height) {
+            issue(
+                "/map/grid/elevation".into(),
+                format!(
+                    "expected {} values, found {}",
+                    g.width * g.height,
+                    g.elevation.len()
+                ),
+            );
+        }
+        if !(g.cell_m > 0.0 && g.cell_m.is_finite()) {
+            issue("/map/grid/cell_m".into(), "must be positive".into());
+        }
+    }
+    if !names.contains(sc.rover.position.as_str()) {
+        issue(
+            "/rover/position".into(),
+            format!("no waypoint '{}'", sc.rover.position),
+        );
+    }
+    if !lib.rover.modes.contains_key(&sc.rover.work_mode) {
+        issue(
+            "/rover/work_mode".into(),
+            format!("the rover model has no work mode '{}'", sc.rover.work_mode),
+        );
+    }
+    if !(0.0..=lib.rover.energy_max).contains(&sc.rover.energy) {
+        issue(
+            "/rover/energy".into(),
+            format!("must lie in [0, {}]", lib.rover.energy_max),
+        );
+    }
+    let mut last_end = f64::NEG_INFINITY;
+    for (i, w) in sc.forecasts.communication.iter().enumerate() {
+        if w.end.0 <= w.start.0 {
+            issue(
+                format!("/forecasts/communication/{i}"),
+                "a window must end after it starts".into(),
+            );
+        }
+        if w.start.0 <= last_end {
+            issue(
+                format!("/forecasts/communication/{i}/start"),
+                "windows must be in time order and not overlap".into(),
+            );
+        }
+        last_end = w.end.0;
+    }
+    for (i, pair) in sc.forecasts.sun.windows(2).enumerate() {
+        if pair[1].time.0 <= pair[0].time.0 {
+            issue(
+                format!("/forecasts/sun/{}", i + 1),
+                "sun samples must be in time order".into(),
+            );
+        }
+    }
+    if sc.settings.max_iterations == 0 {
+        issue(
+            "/settings/max_iterations".into(),
+            "must be at least 1".into(),
+        );
+    }
+    if sc.operations.is_empty() {
+        issue(
+            "/operations".into(),
+            "nothing to plan: the scenario lists no operations".into(),
+        );
+    }
+    for (i, po) in sc.operations.iter().enumerate() {
+        let base = format!("/operations/{i}");
+        let Some(op) = lib.operation(&po.operation) else {
+            issue(
+                format!("{base}/operation"),
+                format!("the library has no operation '{}'", po.operation),
+            );
+            continue;
+        };
+        if let Some(o) = &po.option
+            && !op.options.iter().any(|x| &x.name == o)
+        {
+            let opts: Vec<&str> = op.options.iter().map(|x| x.name.as_str()).collect();
+            issue(
+                format!("{base}/option"),
+                format!(
+                    "operation '{}' has no option '{o}' (it has: {})",
+                    op.name,
+                    opts.join(", ")
+                ),
+            );
+        }
+        for (k, v) in &po.params {
+            match op.params.iter().find(|p| &p.name == k) {
+                None => issue(
+                    format!("{base}/params/{}", escape(k)),
+                    format!("operation '{}' has no parameter '{k}'", op.name),
+                ),
+                Some(p) => {
+                    if let Err(m) = p.ty.admit(v, &p.values) {
+                        issue(format!("{base}/params/{}", escape(k)), m);
+                    } else if p.ty == ParamType::Position
+                        && let Value::Str(s) = v
+                        && !names.contains(s.as_str())
+                    {
+                        issue(
+                            format!("{base}/params/{}", escape(k)),
+                            format!("no waypoint '{s}'"),
+                        );
+                    }
+                }
+            }
+        }
+        for p in &op.params {
+            if p.default.is_none() && !po.params.contains_key(&p.name) {
+                issue(
+                    format!("{base}/params"),
+                    format!("operation '{}' needs parameter '{}'", op.name, p.name),
+                );
+            }
+        }
+    }
+    if issues.is_empty() {
+        Ok(())
+    } else {
+        Err(Issues(issues))
+    }
+}

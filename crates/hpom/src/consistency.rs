@@ -1,0 +1,435 @@
+//! Stage 7 — fine-versus-coarse consistency analysis (SPEC §4): where the planner's timing
+//! changed what the instructions compute, and whether the fine plan still meets every
+//! constraint; then the next iteration's coarse plan, made of the fine values.
+//!
+//! Compared per behavior (duration, net energy) and per instruction (duration, energy, each
+//! parameter), with the library's tolerances: durations `max(duration_s, duration_rel ·
+//! coarse)`, energies `energy` points, angles `angle_deg`, other numbers `numeric_rel`
+//! relative, and a parameter's own `tolerance` when it has one. Re-checked on the fine plan:
+//! no behavior overlaps the next, link-needing work stays inside windows, releases and
+//! deadlines hold, the charge never goes below the floor nor below a behavior's threshold,
+//! durations stay within their bounds.
+//!
+//! Severity: `info` (a difference within tolerance worth showing: none are reported by
+//! default), `warning` (beyond tolerance; the next iteration re-plans with the fine value),
+//! `error` (a constraint the fine plan breaks). Each item says whether re-planning can fix it
+//! (`fixable`); what it cannot fix goes to the operator.
+
+use crate::construct::energy_needed;
+use crate::expand::{BehaviorSequence, CoarsePlan, Ctx, PlannedBehavior, window_close};
+use crate::solve::{FinePlan, Iterand};
+use crate::time::human_duration;
+use crate::value::{ParamType, Value};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// How serious a finding is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Severity {
+    /// For information.
+    Info,
+    /// Beyond tolerance; re-planning with the fine value resolves it.
+    Warning,
+    /// A constraint the fine plan breaks.
+    Error,
+}
+
+/// One finding of the analysis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReportItem {
+    /// How serious.
+    pub severity: Severity,
+    /// The behavior instance.
+    pub behavior_id: String,
+    /// Its kind.
+    pub behavior: String,
+    /// The instruction, by name, if the finding is about one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instruction: Option<String>,
+    /// Its position in the behavior's flat instruction list.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instruction_index: Option<usize>,
+    /// `duration`, `energy`, a parameter's name, or the constraint (`window`, `overlap`,
+    /// `energy_floor`, `energy_threshold`, `release`, `deadline`, `min_duration`,
+    /// `max_duration`).
+    pub field: String,
+    /// The coarse value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coarse: Option<Value>,
+    /// The fine value.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fine: Option<Value>,
+    /// Fine minus coarse, for numbers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub delta: Option<f64>,
+    /// The tolerance applied.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// What was found.
+    pub message: String,
+    /// What to do, in operator terms.
+    pub suggestion: String,
+    /// Whether re-planning with the fine values can resolve it.
+    pub fixable: bool,
+}
+
+/// Stage 7's result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ConsistencyReport {
+    /// The findings.
+    pub items: Vec<ReportItem>,
+    /// No warnings and no errors.
+    pub consistent: bool,
+    /// Every warning and error can be fixed by another iteration.
+    pub fixable: bool,
+}
+
+struct Cmp {
+    items: Vec<ReportItem>,
+}
+
+impl Cmp {
+    #[allow(clippy::too_many_arguments)]
+    fn number(
+        &mut self,
+        b: &PlannedBehavior,
+        ins: Option<(usize, &str)>,
+        field: &str,
+        coarse: f64,
+        fine: f64,
+        tol: f64,
+        unit: &str,
+    ) {
+        let delta = fine - coarse;
+        if delta.abs() <= tol + 1e-9 {
+            return;
+        }
+        let what = match ins {
+            Some((_, n)) => format!("{field} of instruction '{n}' in {} '{}'", b.id, b.behavior),
+            None => format!("{field} of {} '{}'", b.id, b.behavior),
+        };
+        let (c, f) = if unit == "s" {
+            (human_duration(coarse), human_duration(fine))
+        } else {
+            (format!("{coarse:.3}{unit}"), format!("{fine:.3}{unit}"))
+        };
+        self.items.push(ReportItem {
+            severity: Severity::Warning,
+            behavior_id: b.id.clone(),
+            behavior: b.behavior.clone(),
+            instruction: ins.map(|(_, n)| n.to_string()),
+            instruction_index: ins.map(|(k, _)| k),
+            field: field.into(),
+            coarse: Some(Value::Float(coarse)),
+            fine: Some(Value::Float(fine)),
+            delta: Some(delta),
+            tolerance: Some(tol),
+            message: format!("{what} changes from {c} (coarse) to {f} (fine) at the planned time"),
+            suggestion: "re-plan with the fine value (automatic)".into(),
+            fixable: true,
+        });
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn error(
+        &mut self,
+        b: &PlannedBehavior,
+        field: &str,
+        coarse: Option<Value>,
+        fine: Option<Value>,
+        message: String,
+        suggestion: String,
+        fixable: bool,
+    ) {
+        self.items.push(ReportItem {
+            severity: Severity::Error,
+            behavior_id: b.id.clone(),
+            behavior: b.behavior.clone(),
+            instruction: None,
+            instruction_index: None,
+            field: field.into(),
+            delta: match (&coarse, &fine) {
+                (Some(c), Some(f)) => c.as_f64().zip(f.as_f64()).map(|(c, f)| f - c),
+                _ => None,
+            },
+            coarse,
+            fine,
+            tolerance: None,
+            message,
+            suggestion,
+            fixable,
+        });
+    }
+}
+
+fn duration_tol(ctx: &Ctx, coarse: f64) -> f64 {
+    let t = &ctx.lib.library.tolerances;
+    t.duration_s.max(t.duration_rel * coarse.abs())
+}
+
+/// Stage 7 — consistency analysis of a fine plan against the coarse plan it came from.
+pub fn consistency_analysis(ctx: &Ctx, coarse: &CoarsePlan, fine: &FinePlan) -> ConsistencyReport {
+    let lib = &ctx.lib.library;
+    let tol = &lib.tolerances;
+    let mut cmp = Cmp { items: Vec::new() };
+    let by_id: BTreeMap<&str, &PlannedBehavior> = coarse
+        .behaviors
+        .iter()
+        .map(|b| (b.id.as_str(), b))
+        .collect();
+    for (k, fb) in fine.behaviors.iter().enumerate() {
+        let f = &fb.planned;
+        let c = by_id.get(f.id.as_str()).copied().or_else(|| {
+            coarse
+                .insertable
+                .iter()
+                .find(|i| i.behavior == f.behavior)
+                .and_then(|i| i.estimate.as_ref())
+        });
+        // Against what the planner scheduled.
+        cmp.number(
+            f,
+            None,
+            "duration",
+            fb.scheduled_duration,
+            f.duration,
+            duration_tol(ctx, fb.scheduled_duration),
+            "s",
+        );
+        if let Some(c) = c {
+            cmp.number(
+                f,
+                None,
+                "energy",
+                c.energy_delta(),
+                f.energy_delta(),
+                tol.energy,
+                " %",
+            );
+            for (i, (ci, fi)) in c.instructions.iter().zip(&f.instructions).enumerate() {
+                if ci.name != fi.name {
+                    continue;
+                }
+                let at = Some((i, fi.name.as_str()));
+                cmp.number(
+                    f,
+                    at,
+                    "duration",
+                    ci.duration,
+                    fi.duration,
+                    duration_tol(ctx, ci.duration),
+                    "s",
+                );
+                cmp.number(f, at, "energy", ci.energy, fi.energy, tol.energy, " %");
+                let defs = lib.instruction(&fi.name);
+                for (name, fv) in &fi.params {
+                    let Some(cv) = ci.params.get(name) else {
+                        continue;
+                    };
+                    let def = defs.and_then(|d| d.params.iter().find(|p| &p.name == name));
+                    let ty = def.map_or(ParamType::Float, |d| d.ty);
+                    match (cv.as_f64(), fv.as_f64()) {
+                        (Some(a), Some(b)) => {
+                            let t = def.and_then(|d| d.tolerance).unwrap_or(match ty {
+                                ParamType::Angle => tol.angle_deg,
+                                ParamType::Duration => duration_tol(ctx, a),
+                                _ => tol.numeric_rel * a.abs().max(1e-9),
+                            });
+                            let (a, b) = if ty == ParamType::Angle {
+                                (a, a + ((b - a + 540.0).rem_euclid(360.0) - 180.0))
+                            } else {
+                                (a, b)
+                            };
+                            let unit = if ty == ParamType::Angle { "°" } else { "" };
+                            cmp.number(f, at, name, a, b, t, unit);
+                        }
+                        _ if cv != fv => cmp.items.push(ReportItem {
+                            severity: Severity::Warning,
+                            behavior_id: f.id.clone(),
+                            behavior: f.behavior.clone(),
+                            instruction: Some(fi.name.clone()),
+                            instruction_index: Some(i),
+                            field: name.clone(),
+                            coarse: Some(cv.clone()),
+                            fine: Some(fv.clone()),
+                            delta: None,
+                            tolerance: None,
+                            message: format!(
+                                "{name} of instruction '{}' in {} changes from '{cv}' to '{fv}'",
+                                fi.name, f.id
+                            ),
+                            suggestion: "re-plan with the fine value (automatic)".into(),
+                            fixable: true,
+                        }),
+                        _ => {}
+                    }
+                }
+            }
+        }
+        // Constraints re-checked on the fine plan.
+        if let Some(next) = fine.behaviors.get(k + 1) {
+            let over = f.end() - next.planned.start;
+            if over > 0.0005 {
+                cmp.error(
+                    f,
+                    "overlap",
+                    Some(Value::Float(next.planned.start)),
+                    Some(Value::Float(f.end())),
+                    format!(
+                        "{} '{}' now ends at {}, {} after {} starts",
+                        f.id,
+                        f.behavior,
+                        ctx.job.origin.plus(f.end()).to_iso(),
+                        human_duration(over),
+                        next.planned.id
+                    ),
+                    "re-plan with the fine duration (automatic)".into(),
+                    true,
+                );
+            }
+        }
+        if f.comm_window {
+            let inside = ctx.job.windows.iter().any(|&(a, b)| {
+                f.start >= a - 1e-6 && f.end() <= window_close(ctx.job, b) - 0.001 + 1e-6
+            });
+            if !inside {
+                cmp.error(
+                    f,
+                    "window",
+                    None,
+                    Some(Value::Float(f.end())),
+                    format!(
+                        "{} '{}' needs the link from {} to {}, which is not inside one window",
+                        f.id,
+                        f.behavior,
+                        ctx.job.origin.plus(f.start).to_iso(),
+                        ctx.job.origin.plus(f.end()).to_iso()
+                    ),
+                    "re-plan with the fine duration; if it persists, choose a shorter option"
+                        .into(),
+                    true,
+                );
+            }
+        }
+        if let Some(r) = f.release
+            && f.start < r - 1e-6
+        {
+            cmp.error(
+                f,
+                "release",
+                Some(Value::Float(r)),
+                Some(Value::Float(f.start)),
+                format!(
+                    "{} starts before its release {}",
+                    f.id,
+                    ctx.job.origin.plus(r).to_iso()
+                ),
+                "re-plan (automatic)".into(),
+                true,
+            );
+        }
+        if let Some(d) = f.deadline
+            && f.end() > d + 0.001
+        {
+            cmp.error(f, "deadline", Some(Value::Float(d)), Some(Value::Float(f.end())),
+                    format!("{} ends at {}, after its deadline {}", f.id,
+                        ctx.job.origin.plus(f.end()).to_iso(), ctx.job.origin.plus(d).to_iso()),
+                    "re-plan with the fine duration; if it persists, move the deadline or shorten the behavior".into(), true);
+        }
+        let floor = lib.rover.energy_floor;
+        if f.energy_start - f.max_drop < floor - 1e-6 {
+            cmp.error(f, "energy_floor", Some(Value::Float(floor)), Some(Value::Float(f.energy_start - f.max_drop)),
+                format!("the charge falls to {:.2} % during {} '{}', below the floor of {floor:.1} %",
+                    f.energy_start - f.max_drop, f.id, f.behavior),
+                format!("re-plan with the fine energy (a charge before {}); if it persists, choose options that consume less", f.id),
+                true);
+        } else {
+            let need = energy_needed(ctx, f);
+            if f.energy_start < need - 0.001 {
+                cmp.error(
+                    f,
+                    "energy_threshold",
+                    Some(Value::Float(need)),
+                    Some(Value::Float(f.energy_start)),
+                    format!(
+                        "{} '{}' starts with {:.2} % but needs {need:.2} %",
+                        f.id, f.behavior, f.energy_start
+                    ),
+                    format!("re-plan with the fine energy (a charge before {})", f.id),
+                    true,
+                );
+            }
+        }
+        if let Some(m) = f.max_duration.filter(|m| f.duration > m + 1e-6) {
+            cmp.error(
+                f,
+                "max_duration",
+                Some(Value::Float(m)),
+                Some(Value::Float(f.duration)),
+                format!(
+                    "{} takes {} at its planned time, more than its maximum {}",
+                    f.id,
+                    human_duration(f.duration),
+                    human_duration(m)
+                ),
+                "choose another option or move the behavior".into(),
+                false,
+            );
+        }
+        if let Some(m) = f.min_duration.filter(|m| f.duration < m - 1e-6) {
+            cmp.error(
+                f,
+                "min_duration",
+                Some(Value::Float(m)),
+                Some(Value::Float(f.duration)),
+                format!(
+                    "{} takes {} at its planned time, less than its minimum {}",
+                    f.id,
+                    human_duration(f.duration),
+                    human_duration(m)
+                ),
+                "choose another option or move the behavior".into(),
+                false,
+            );
+        }
+    }
+    let items = cmp.items;
+    let consistent = !items.iter().any(|i| i.severity >= Severity::Warning);
+    let fixable = items
+        .iter()
+        .filter(|i| i.severity >= Severity::Warning)
+        .all(|i| i.fixable);
+    ConsistencyReport {
+        items,
+        consistent,
+        fixable,
+    }
+}
+
+/// The next iteration's input: the fine plan's behaviors (inserted ones pinned where the
+/// planner put them) with their fine values as the coarse suggestion.
+pub fn feed_back(
+    ctx: &Ctx,
+    fine: &FinePlan,
+    coarse: &CoarsePlan,
+) -> Result<(Iterand, CoarsePlan), crate::expand::StageError> {
+    let mut behaviors = Vec::with_capacity(fine.behaviors.len());
+    let mut sequences = Vec::with_capacity(fine.behaviors.len());
+    let mut planned = Vec::with_capacity(fine.behaviors.len());
+    for fb in &fine.behaviors {
+        sequences.push(crate::expand::resolve_behavior(ctx.lib, &fb.instance)?);
+        behaviors.push(fb.instance.clone());
+        planned.push(fb.planned.clone());
+    }
+    Ok((
+        Iterand {
+            behaviors: BehaviorSequence { behaviors },
+            sequences,
+        },
+        CoarsePlan {
+            behaviors: planned,
+            insertable: coarse.insertable.clone(),
+        },
+    ))
+}

@@ -1,0 +1,426 @@
+//! Stage 5 — automatic problem construction (SPEC §3): the coarse plan becomes a PDDL 2.1
+//! temporal domain and problem, in two forms.
+//!
+//! Each behavior instance is one durative action (`b03_blind_move`), so every instance keeps
+//! its own computed numbers and the plan maps back by name. The rules:
+//!
+//! - **Windows → timed initial literals.** Window `[a, b]` becomes
+//!   `(at a (communication_accessible))` and `(at c (not (communication_accessible)))` with
+//!   `c = b + 1` when `b` is a whole UTC second (the paper's rule, [66, 188] → 189) and
+//!   `c = b + 0.001` otherwise ([`crate::expand::window_close`]). Times are seconds from the
+//!   scenario's start, to the millisecond; a window open at the start is an initial fact.
+//!   Behaviors that need the link hold `(communication_accessible)` at start, over all and
+//!   at end.
+//! - **Ordering → `done_*` propositions.** Each behavior needs `(done_X)` of its predecessor
+//!   in the operator's order and of the behaviors its `after`/`before` constraints name;
+//!   it adds its own at its end. `(todo_X)`, true initially and deleted at the start, lets
+//!   each instance run once. One `(idle)` token makes the rover do one behavior at a time.
+//! - **Release and deadline → timed literals.** `(at r (released_X))` gates the start;
+//!   `(open_X)`, deleted at `d + 0.001`, must hold at the end.
+//! - **Position.** `(rover_at w)` must hold over all of a behavior that stands at `w`; a
+//!   behavior that moves deletes the old one at its start and adds the new one at its end.
+//! - **Energy** is the numeric fluent `(energy)` in percent. A behavior needs at its start
+//!   its own threshold and enough to stay above the floor through its largest drop; its net
+//!   change is one effect at its end.
+//! - **Insertable behaviors** (charge) are free actions without an instance: the planner may
+//!   use them any number of times. A charge to a target `assign`s the target.
+//!
+//! The *extended* form names procedures instead of numbers (`:duration (= ?duration
+//! blind_move_duration)`, `(increase (energy) blind_move_energy)`, declared in
+//! `(:processes ...)`), as the paper writes it; the *standard* form has the numbers filled in
+//! and is what the planner and the validator read. Both pass `pddl::check_domain` and
+//! `pddl::check_problem`.
+
+use crate::expand::{
+    CoarsePlan, Ctx, PlannedBehavior, SimState, StageError, round_ms, window_close,
+};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+
+/// What a PDDL action stands for.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "kind", content = "of", rename_all = "snake_case")]
+pub enum ActionRole {
+    /// A behavior instance, by id.
+    Behavior(String),
+    /// A free action of an insertable behavior kind.
+    Insert(String),
+}
+
+/// Stage 5's result: the two forms of domain and problem, and how to read a plan back.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProblemFiles {
+    /// Standard PDDL 2.1 domain (numbers filled in).
+    pub standard_domain: String,
+    /// Standard PDDL 2.1 problem.
+    pub standard_problem: String,
+    /// Extended domain (`:processes`, procedures by name).
+    pub extended_domain: String,
+    /// Extended problem (the same objects, facts and timed literals).
+    pub extended_problem: String,
+    /// PDDL action name → what it stands for.
+    pub actions: BTreeMap<String, ActionRole>,
+}
+
+/// A PDDL name from free text: lower case, `[a-z0-9_-]`, starting with a letter.
+pub fn pddl_name(s: &str) -> String {
+    let mut out: String = s
+        .to_lowercase()
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if !out.starts_with(|c: char| c.is_ascii_alphabetic()) {
+        out.insert(0, 'x');
+    }
+    out
+}
+
+/// Formats a PDDL number with at most three decimals.
+fn num(x: f64) -> String {
+    pddl::print::format_number(round_ms(x))
+}
+
+/// Rounds up to the millisecond (a duration or threshold never gets shorter or lower).
+fn ceil_ms(x: f64) -> f64 {
+    (x * 1000.0 - 1e-6).ceil() / 1000.0
+}
+
+/// The charge (percent) a behavior needs at its start.
+pub fn energy_needed(ctx: &Ctx, b: &PlannedBehavior) -> f64 {
+    let floor = ctx.job.rover.energy_floor;
+    b.min_energy_at_start
+        .unwrap_or(0.0)
+        .max(if b.max_drop > 0.0 {
+            floor + b.max_drop
+        } else {
+            0.0
+        })
+}
+
+struct Names {
+    waypoints: BTreeMap<String, String>,
+}
+
+impl Names {
+    fn new(ctx: &Ctx) -> Self {
+        let mut used = BTreeSet::new();
+        let mut waypoints = BTreeMap::new();
+        for w in &ctx.job.map.waypoints {
+            let mut n = pddl_name(&w.name);
+            while !used.insert(n.clone()) || n == "object" {
+                n.push('_');
+            }
+            waypoints.insert(w.name.clone(), n);
+        }
+        Names { waypoints }
+    }
+}
+
+/// Stage 5 — automatic problem construction: both forms of domain and problem from the
+/// coarse plan, checked with `pddl::check_*`.
+pub fn problem_construction(
+    ctx: &Ctx,
+    coarse: &CoarsePlan,
+    initial: &SimState,
+    problem_name: &str,
+) -> Result<ProblemFiles, StageError> {
+    let names = Names::new(ctx);
+    let domain_name = pddl_name(&ctx.lib.library.name);
+    let lib = &ctx.lib.library;
+    let mut preds: Vec<String> = vec![
+        "(idle)".into(),
+        "(communication_accessible)".into(),
+        "(rover_at ?w - waypoint)".into(),
+    ];
+    let mut init: Vec<String> = vec!["(idle)".into()];
+    let mut tils: Vec<(f64, String)> = Vec::new();
+    let mut goal = Vec::new();
+    let mut std_actions = String::new();
+    let mut ext_actions = String::new();
+    let mut processes: BTreeSet<String> = BTreeSet::new();
+    let mut actions = BTreeMap::new();
+    let action_name = |b: &PlannedBehavior| pddl_name(&format!("{}_{}", b.id, b.behavior));
+
+    // Ordering beyond the chain: the library's after/before constraints.
+    let n = coarse.behaviors.len();
+    let mut extra: Vec<BTreeSet<String>> = vec![BTreeSet::new(); n];
+    for (i, b) in coarse.behaviors.iter().enumerate() {
+        let Some(kind) = lib.behavior(&b.behavior) else {
+            continue;
+        };
+        for a in &kind.constraints.after {
+            if let Some(p) = coarse.behaviors[..i].iter().rposition(|x| &x.behavior == a) {
+                extra[i].insert(pddl_name(&coarse.behaviors[p].id));
+            }
+        }
+        for k in &kind.constraints.before {
+            if let Some(j) = coarse.behaviors[i + 1..]
+                .iter()
+                .position(|x| &x.behavior == k)
+            {
+                extra[i + 1 + j].insert(pddl_name(&b.id));
+            }
+        }
+    }
+    for (i, b) in coarse.behaviors.iter().enumerate() {
+        let id = pddl_name(&b.id);
+        let an = action_name(b);
+        actions.insert(an.clone(), ActionRole::Behavior(b.id.clone()));
+        preds.push(format!("(todo_{id})"));
+        preds.push(format!("(done_{id})"));
+        init.push(format!("(todo_{id})"));
+        goal.push(format!("(done_{id})"));
+        let mut cond: Vec<String> = vec![
+            "(at start (idle))".into(),
+            format!("(at start (todo_{id}))"),
+        ];
+        let mut eff: Vec<String> = vec![
+            "(at start (not (idle)))".into(),
+            format!("(at start (not (todo_{id})))"),
+            "(at end (idle))".into(),
+            format!("(at end (done_{id}))"),
+        ];
+        // Ordering: the predecessor in the operator's order, and the constraints.
+        let mut needs = std::mem::take(&mut extra[i]);
+        if i > 0 {
+            needs.insert(pddl_name(&coarse.behaviors[i - 1].id));
+        }
+        for n in &needs {
+            cond.push(format!("(at start (done_{n}))"));
+        }
+        if b.comm_window {
+            for t in ["at start", "over all", "at end"] {
+                cond.push(format!("({t} (communication_accessible))"));
+            }
+        }
+        if let Some(r) = b.release.filter(|r| *r > 0.0) {
+            preds.push(format!("(released_{id})"));
+            tils.push((round_ms(r), format!("(released_{id})")));
+            cond.push(format!("(at start (released_{id}))"));
+        }
+        if let Some(d) = b.deadline {
+            preds.push(format!("(open_{id})"));
+            let close = round_ms(d + 0.001);
+            if close > 0.0 {
+                init.push(format!("(open_{id})"));
+                tils.push((close, format!("(not (open_{id}))")));
+            }
+            cond.push(format!("(at end (open_{id}))"));
+        }
+        if let (Some(before), Some(after)) = (&b.position_before, &b.position_after) {
+            let (pb, pa) = (names.waypoints.get(before), names.waypoints.get(after));
+            if before == after {
+                if let Some(w) = pb {
+                    cond.push(format!("(at start (rover_at {w}))"));
+                    cond.push(format!("(over all (rover_at {w}))"));
+                }
+            } else if let (Some(wb), Some(wa)) = (pb, pa) {
+                cond.push(format!("(at start (rover_at {wb}))"));
+                eff.push(format!("(at start (not (rover_at {wb})))"));
+                eff.push(format!("(at end (rover_at {wa}))"));
+            }
+        }
+        let need = energy_needed(ctx, b);
+        if need > 0.0 {
+            cond.push(format!("(at start (>= (energy) {}))", num(ceil_ms(need))));
+        }
+        let delta = round_ms(b.energy_delta());
+        let kind = pddl_name(&b.behavior);
+        let (std_eff, ext_eff) = if delta < 0.0 {
+            (
+                Some(format!("(at end (decrease (energy) {}))", num(-delta))),
+                Some(format!("(at end (increase (energy) {kind}_energy))")),
+            )
+        } else if delta > 0.0 {
+            (
+                Some(format!("(at end (increase (energy) {}))", num(delta))),
+                Some(format!("(at end (increase (energy) {kind}_energy))")),
+            )
+        } else {
+            (None, None)
+        };
+        let duration = ceil_ms(b.duration.max(0.001));
+        processes.insert(format!("{kind}_duration"));
+        if ext_eff.is_some() {
+            processes.insert(format!("{kind}_energy"));
+        }
+        let render = |dur: &str, extra: &Option<String>| {
+            let mut e = eff.clone();
+            if let Some(x) = extra {
+                e.push(x.clone());
+            }
+            action_text(&an, dur, &cond, &e)
+        };
+        std_actions.push_str(&render(&num(duration), &std_eff));
+        ext_actions.push_str(&render(&format!("{kind}_duration"), &ext_eff));
+    }
+    for ins in &coarse.insertable {
+        let Some(est) = &ins.estimate else { continue };
+        let an = pddl_name(&ins.behavior);
+        actions.insert(an.clone(), ActionRole::Insert(ins.behavior.clone()));
+        let mut cond = vec!["(at start (idle))".to_string()];
+        let eff = vec![
+            "(at start (not (idle)))".to_string(),
+            "(at end (idle))".to_string(),
+        ];
+        if est.comm_window {
+            for t in ["at start", "over all", "at end"] {
+                cond.push(format!("({t} (communication_accessible))"));
+            }
+        }
+        let (std_e, ext_e) = match ins.target {
+            Some(t) => {
+                cond.push(format!("(at start (< (energy) {}))", num(t)));
+                let a = format!("(at end (assign (energy) {}))", num(t));
+                (Some(a.clone()), Some(a))
+            }
+            None => {
+                let d = round_ms(est.energy_delta());
+                if d == 0.0 {
+                    (None, None)
+                } else {
+                    processes.insert(format!("{an}_energy"));
+                    (
+                        Some(if d < 0.0 {
+                            format!("(at end (decrease (energy) {}))", num(-d))
+                        } else {
+                            format!("(at end (increase (energy) {}))", num(d))
+                        }),
+                        Some(format!("(at end (increase (energy) {an}_energy))")),
+                    )
+                }
+            }
+        };
+        processes.insert(format!("{an}_duration"));
+        let with = |x: &Option<String>| {
+            let mut e = eff.clone();
+            if let Some(x) = x {
+                e.push(x.clone());
+            }
+            e
+        };
+        std_actions.push_str(&action_text(
+            &an,
+            &num(ceil_ms(est.duration)),
+            &cond,
+            &with(&std_e),
+        ));
+        ext_actions.push_str(&action_text(
+            &an,
+            &format!("{an}_duration"),
+            &cond,
+            &with(&ext_e),
+        ));
+    }
+    // Windows.
+    for &(a, b) in &ctx.job.windows {
+        let open = round_ms(a);
+        let close = window_close(ctx.job, b);
+        if close <= 0.0 {
+            continue;
+        }
+        if open <= 0.0 {
+            init.push("(communication_accessible)".into());
+        } else {
+            tils.push((open, "(communication_accessible)".into()));
+        }
+        tils.push((close, "(not (communication_accessible))".into()));
+    }
+    if let Some(w) = initial
+        .waypoint
+        .as_ref()
+        .and_then(|w| names.waypoints.get(w))
+    {
+        init.push(format!("(rover_at {w})"));
+    }
+    init.push(format!("(= (energy) {})", num(initial.energy)));
+    tils.sort_by(|x, y| x.0.total_cmp(&y.0));
+
+    let objects: Vec<&str> = names.waypoints.values().map(String::as_str).collect();
+    let header = |ext: bool| {
+        let mut d = String::new();
+        let _ = writeln!(d, "(define (domain {domain_name})");
+        let _ = writeln!(
+            d,
+            "  (:requirements :typing :durative-actions :fluents :timed-initial-literals)"
+        );
+        let _ = writeln!(d, "  (:types waypoint)");
+        if !objects.is_empty() {
+            let _ = writeln!(d, "  (:constants {} - waypoint)", objects.join(" "));
+        }
+        let _ = writeln!(d, "  (:predicates\n    {})", preds.join("\n    "));
+        let _ = writeln!(d, "  (:functions (energy))");
+        if ext {
+            let ps: Vec<&str> = processes.iter().map(String::as_str).collect();
+            let _ = writeln!(d, "  (:processes {})", ps.join(" "));
+        }
+        d
+    };
+    let standard_domain = format!("{}{std_actions})\n", header(false));
+    let extended_domain = format!("{}{ext_actions})\n", header(true));
+    let mut problem = String::new();
+    let _ = writeln!(problem, "(define (problem {})", pddl_name(problem_name));
+    let _ = writeln!(problem, "  (:domain {domain_name})");
+    let _ = writeln!(problem, "  (:init");
+    for f in &init {
+        let _ = writeln!(problem, "    {f}");
+    }
+    for (t, lit) in &tils {
+        let _ = writeln!(problem, "    (at {} {lit})", num(*t));
+    }
+    let _ = writeln!(problem, "  )");
+    let _ = writeln!(problem, "  (:goal (and {}))", goal.join(" "));
+    let _ = writeln!(problem, "  (:metric minimize (total-time)))");
+    let files = ProblemFiles {
+        standard_domain,
+        standard_problem: problem.clone(),
+        extended_domain,
+        extended_problem: problem,
+        actions,
+    };
+    verify(&files)?;
+    Ok(files)
+}
+
+fn action_text(name: &str, duration: &str, cond: &[String], eff: &[String]) -> String {
+    format!(
+        "  (:durative-action {name}\n    :parameters ()\n    :duration (= ?duration {duration})\n    :condition (and {})\n    :effect (and {}))\n",
+        cond.join("\n      "),
+        eff.join("\n      ")
+    )
+}
+
+/// Parses and checks both forms; any fault is an hpom bug, reported, never ignored.
+pub fn verify(files: &ProblemFiles) -> Result<(pddl::Domain, pddl::Problem), StageError> {
+    let mut std_pair = None;
+    for (which, d, p) in [
+        ("standard", &files.standard_domain, &files.standard_problem),
+        ("extended", &files.extended_domain, &files.extended_problem),
+    ] {
+        let domain = pddl::parse_domain(d).map_err(|e| {
+            StageError::Pddl(format!("{which} domain: {}", e.render("domain.pddl", d)))
+        })?;
+        let problem = pddl::parse_problem(p).map_err(|e| {
+            StageError::Pddl(format!("{which} problem: {}", e.render("problem.pddl", p)))
+        })?;
+        let mut faults = pddl::check_domain(&domain);
+        faults.extend(pddl::check_problem(&domain, &problem));
+        if let Some(f) = faults.first() {
+            return Err(StageError::Pddl(format!(
+                "{which}: {}",
+                f.render("domain.pddl", d)
+            )));
+        }
+        if which == "standard" {
+            std_pair = Some((domain, problem));
+        }
+    }
+    std_pair.ok_or_else(|| StageError::Pddl("no standard form".into()))
+}

@@ -1,0 +1,1326 @@
+//! Stages 1–4 of SPEC §4: operations and their options → behavior instances with branch
+//! settings → multi-branch instruction sequences with every branch point set → flat lists
+//! of virtual instructions with every value computed (the coarse plan). The same
+//! instruction expansion, run at the planner's start times, gives the fine plan (stage 6).
+//!
+//! The rover's state is simulated along the way ([`SimState`]): each instruction starts
+//! where the previous one ended, sees the rover's time, position, heading, attitude, work
+//! mode and energy, and changes them (`sets`, its energy). Between behaviors the rover waits
+//! in the library's idle mode, charging or draining by the power model.
+
+use crate::check::{Compiled, branch_value, choice_key};
+use crate::expr::{Expr, Scope};
+use crate::model::*;
+use crate::procedure::{Job, Outputs, ProcedureRequest, Registry, RoverSnapshot};
+use crate::scenario::Scenario;
+use crate::value::{ParamType, Point, Value};
+use serde::{Deserialize, Serialize};
+use std::collections::{BTreeMap, HashMap};
+
+/// A fault of a stage, naming what failed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error, Serialize, Deserialize)]
+pub enum StageError {
+    /// The library or scenario is not valid.
+    #[error("{0}")]
+    Invalid(crate::check::Issues),
+    /// A value of an instruction could not be computed.
+    #[error(
+        "behavior {behavior_id} ('{behavior}'), instruction '{instruction}', {field}: {message}"
+    )]
+    Compute {
+        /// The behavior instance.
+        behavior_id: String,
+        /// Its kind.
+        behavior: String,
+        /// The instruction.
+        instruction: String,
+        /// `duration`, `energy`, `params/NAME` or `sets/FIELD`.
+        field: String,
+        /// Why.
+        message: String,
+    },
+    /// A behavior cannot be planned as ordered (a precondition, an ordering constraint, a
+    /// parameter).
+    #[error("behavior {behavior_id} ('{behavior}'): {message}")]
+    Behavior {
+        /// The behavior instance.
+        behavior_id: String,
+        /// Its kind.
+        behavior: String,
+        /// Why.
+        message: String,
+    },
+    /// An operator's edit does not apply.
+    #[error("{0}")]
+    Edit(String),
+    /// The generated PDDL was rejected (an hpom bug).
+    #[error("internal error: the generated PDDL is not well formed: {0}")]
+    Pddl(String),
+    /// The planner failed (not "unsolvable", which is an answer).
+    #[error("planner: {0}")]
+    Planner(String),
+}
+
+/// Stage 1: one operation of the plan with its option and parameters settled.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannedOp {
+    /// The library operation.
+    pub operation: String,
+    /// The chosen (or default) option.
+    pub option: String,
+    /// Parameters, defaults filled in.
+    pub params: BTreeMap<String, Value>,
+}
+
+/// Stage 1's result: the operations in logical order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OperationPlan {
+    /// The operations.
+    pub operations: Vec<PlannedOp>,
+}
+
+/// A behavior instance: a behavior kind made concrete (stage 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BehaviorInstance {
+    /// Unique id (`b01`, ...; `c01`, ... for behaviors the planner inserted).
+    pub id: String,
+    /// The behavior kind.
+    pub behavior: String,
+    /// Index of the operation it comes from (none when inserted by the planner).
+    pub operation_index: Option<usize>,
+    /// That operation's name.
+    pub operation: String,
+    /// The option chosen for it.
+    pub option: String,
+    /// Parameters, all set and typed.
+    pub params: BTreeMap<String, Value>,
+    /// Every branch point of its sequence, set.
+    pub branches: BTreeMap<String, Value>,
+    /// Inserted by the planner (a charge, a wait).
+    pub inserted: bool,
+}
+
+/// Stage 2's result: the behaviors in the order the operator accepted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BehaviorSequence {
+    /// The behaviors.
+    pub behaviors: Vec<BehaviorInstance>,
+}
+
+/// One item of a multi-branch instruction sequence with its branch point set (stage 3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "item", rename_all = "snake_case")]
+pub enum ResolvedItem {
+    /// A virtual instruction with its arguments evaluated.
+    Instruction {
+        /// The instruction.
+        name: String,
+        /// Item arguments in scope for it.
+        args: BTreeMap<String, Value>,
+    },
+    /// A sub-sequence.
+    Sequence {
+        /// Its name.
+        name: String,
+        /// Its items.
+        items: Vec<ResolvedItem>,
+    },
+    /// A repeat, with each iteration's items.
+    Repeat {
+        /// The branch variable.
+        name: String,
+        /// How many times.
+        count: u32,
+        /// The items of each iteration.
+        iterations: Vec<Vec<ResolvedItem>>,
+    },
+    /// A choice, with the chosen variant's items.
+    Choice {
+        /// The branch variable.
+        name: String,
+        /// The chosen value.
+        value: Value,
+        /// The variant's items.
+        items: Vec<ResolvedItem>,
+    },
+    /// An optional part.
+    Optional {
+        /// The branch variable.
+        name: String,
+        /// Whether it is included.
+        included: bool,
+        /// Its items (empty when not included).
+        items: Vec<ResolvedItem>,
+    },
+}
+
+/// Stage 3's result for one behavior.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InstanceSequence {
+    /// The behavior instance.
+    pub behavior_id: String,
+    /// The sequence's items with every branch point set.
+    pub items: Vec<ResolvedItem>,
+}
+
+/// A virtual instruction with every value computed (stage 4, and the fine plan).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannedInstruction {
+    /// The instruction.
+    pub name: String,
+    /// Command, delay or computation.
+    pub kind: InstructionKind,
+    /// Start, seconds from the origin.
+    pub start: f64,
+    /// Duration, seconds.
+    pub duration: f64,
+    /// Net energy change, percent.
+    pub energy: f64,
+    /// The parameter table's values.
+    pub params: BTreeMap<String, Value>,
+    /// Which of `params`, `duration`, `energy` are dynamic.
+    pub dynamic: Vec<String>,
+}
+
+/// A behavior with its computed duration, energy and instructions (stage 4: a coarse
+/// behavior; stage 6: a fine one).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlannedBehavior {
+    /// The instance id.
+    pub id: String,
+    /// The behavior kind.
+    pub behavior: String,
+    /// Start, seconds from the origin.
+    pub start: f64,
+    /// Duration (sum of its instructions), seconds.
+    pub duration: f64,
+    /// Battery charge at the start, percent.
+    pub energy_start: f64,
+    /// Battery charge at the end, percent.
+    pub energy_end: f64,
+    /// Largest drop below the starting charge during the behavior, percentage points.
+    pub max_drop: f64,
+    /// The waypoint the rover stands at when it starts.
+    pub position_before: Option<String>,
+    /// The waypoint it stands at when it ends.
+    pub position_after: Option<String>,
+    /// Needs the communication link over all.
+    pub comm_window: bool,
+    /// Not before (seconds from the origin).
+    pub release: Option<f64>,
+    /// Ends by (seconds from the origin).
+    pub deadline: Option<f64>,
+    /// Least duration allowed.
+    pub min_duration: Option<f64>,
+    /// Greatest duration allowed.
+    pub max_duration: Option<f64>,
+    /// Charge needed at the start, percent.
+    pub min_energy_at_start: Option<f64>,
+    /// The instructions, in order.
+    pub instructions: Vec<PlannedInstruction>,
+    /// The plan table's note.
+    pub note: String,
+    /// The rover's state when the behavior starts.
+    pub state_before: SimState,
+}
+
+impl PlannedBehavior {
+    /// End, seconds from the origin.
+    pub fn end(&self) -> f64 {
+        self.start + self.duration
+    }
+
+    /// The net energy change, percentage points.
+    pub fn energy_delta(&self) -> f64 {
+        self.energy_end - self.energy_start
+    }
+}
+
+/// The rover's simulated state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimState {
+    /// Seconds from the origin.
+    pub time: f64,
+    /// Where.
+    pub position: Point,
+    /// The waypoint, if at one.
+    pub waypoint: Option<String>,
+    /// Heading, degrees.
+    pub heading: f64,
+    /// Roll, degrees.
+    pub roll: f64,
+    /// Pitch, degrees.
+    pub pitch: f64,
+    /// Work mode.
+    pub work_mode: String,
+    /// Charge, percent.
+    pub energy: f64,
+}
+
+/// What the stages need: the compiled library, the job data and the procedures.
+#[derive(Clone, Copy)]
+pub struct Ctx<'a> {
+    /// The checked library.
+    pub lib: &'a Compiled,
+    /// Job data for procedures.
+    pub job: &'a Job,
+    /// The procedures.
+    pub registry: &'a Registry,
+}
+
+/// The job data of a scenario.
+pub fn job_of(lib: &Library, sc: &Scenario) -> Job {
+    Job {
+        origin: sc.start,
+        site: sc.site.clone(),
+        rover: lib.rover.clone(),
+        map: sc.map.clone(),
+        sun_forecast: sc.forecasts.sun.clone(),
+        windows: sc
+            .forecasts
+            .communication
+            .iter()
+            .map(|w| (w.start.since(sc.start), w.end.since(sc.start)))
+            .collect(),
+    }
+}
+
+/// The rover's state at the origin.
+pub fn initial_state(job: &Job, sc: &Scenario) -> SimState {
+    let wp = job.map.waypoint(&sc.rover.position);
+    SimState {
+        time: 0.0,
+        position: wp.map_or(Point { x: 0.0, y: 0.0 }, |w| w.point()),
+        waypoint: wp.map(|w| w.name.clone()),
+        heading: sc.rover.heading_deg.rem_euclid(360.0),
+        roll: sc.rover.roll_deg,
+        pitch: sc.rover.pitch_deg,
+        work_mode: sc.rover.work_mode.clone(),
+        energy: sc.rover.energy,
+    }
+}
+
+struct MapScope<'a> {
+    layers: Vec<&'a BTreeMap<String, Value>>,
+    extra: Option<(&'a SimState, &'a Job)>,
+}
+
+impl Scope for MapScope<'_> {
+    fn get(&self, name: &str) -> Option<Value> {
+        for l in &self.layers {
+            if let Some(v) = l.get(name) {
+                return Some(v.clone());
+            }
+        }
+        let (s, _) = self.extra?;
+        Some(match name {
+            "energy" => Value::Float(s.energy),
+            "heading" => Value::Float(s.heading),
+            "roll" => Value::Float(s.roll),
+            "pitch" => Value::Float(s.pitch),
+            "time" => Value::Float(s.time),
+            "work_mode" => Value::Str(s.work_mode.clone()),
+            "position" => s
+                .waypoint
+                .clone()
+                .map_or(Value::Point(s.position), Value::Str),
+            _ => return None,
+        })
+    }
+
+    fn call(&self, name: &str, args: &[Value]) -> Option<Result<Value, String>> {
+        let (_, job) = self.extra?;
+        let pick = |end: bool| -> Result<Value, String> {
+            let i = args
+                .first()
+                .and_then(Value::as_f64)
+                .filter(|i| i.fract() == 0.0 && *i >= 0.0)
+                .ok_or_else(|| format!("{name} needs a window index (0, 1, ...)"))?;
+            let w = job.windows.get(i as usize).ok_or_else(|| {
+                format!(
+                    "{name}({i}): the job has {} communication window(s)",
+                    job.windows.len()
+                )
+            })?;
+            Ok(Value::Float(if end { w.1 } else { w.0 }))
+        };
+        match name {
+            "window_start" => Some(pick(false)),
+            "window_end" => Some(pick(true)),
+            _ => None,
+        }
+    }
+}
+
+fn eval(lib: &Compiled, text: &str, scope: &dyn Scope) -> Result<Value, String> {
+    match lib.expr_ref(text) {
+        Some(e) => e.eval(scope).map_err(|e| format!("'{text}': {e}")),
+        None => Expr::parse(text)
+            .and_then(|e| e.eval(scope))
+            .map_err(|e| format!("'{text}': {e}")),
+    }
+}
+
+fn eval_f64(lib: &Compiled, text: &str, scope: &dyn Scope) -> Result<f64, String> {
+    let v = eval(lib, text, scope)?;
+    v.as_f64()
+        .filter(|x| x.is_finite())
+        .ok_or_else(|| format!("'{text}' gives '{v}', not a number"))
+}
+
+/// Stage 1 — operation planning: the scenario's operations with options and parameters
+/// settled (defaults filled in).
+pub fn operation_planning(lib: &Compiled, sc: &Scenario) -> Result<OperationPlan, StageError> {
+    crate::check::check_scenario(sc, &lib.library).map_err(StageError::Invalid)?;
+    let mut operations = Vec::with_capacity(sc.operations.len());
+    for po in &sc.operations {
+        let op = lib
+            .library
+            .operation(&po.operation)
+            .ok_or_else(|| StageError::Edit(format!("no operation '{}'", po.operation)))?;
+        let mut params = BTreeMap::new();
+        for p in &op.params {
+            let v = match (po.params.get(&p.name), &p.default) {
+                (Some(v), _) => v.clone(),
+                (None, Some(d)) => Value::from_json(d).unwrap_or(Value::Bool(false)),
+                (None, None) => {
+                    return Err(StageError::Edit(format!(
+                        "operation '{}' needs parameter '{}'",
+                        op.name, p.name
+                    )));
+                }
+            };
+            params.insert(
+                p.name.clone(),
+                p.ty.admit(&v, &p.values).map_err(StageError::Edit)?,
+            );
+        }
+        operations.push(PlannedOp {
+            operation: op.name.clone(),
+            option: po
+                .option
+                .clone()
+                .unwrap_or_else(|| op.default_option.clone()),
+            params,
+        });
+    }
+    Ok(OperationPlan { operations })
+}
+
+/// Width of behavior ids for `n` behaviors (`b01`, `b001`, ...).
+fn id_width(n: usize) -> usize {
+    n.max(1).to_string().len().max(2)
+}
+
+/// The behaviors one operation's option makes, in the operation's default order, with
+/// parameters and branch settings.
+pub fn option_behaviors(
+    lib: &Compiled,
+    index: usize,
+    planned: &PlannedOp,
+) -> Result<Vec<BehaviorInstance>, StageError> {
+    let library = &lib.library;
+    let op = library
+        .operation(&planned.operation)
+        .ok_or_else(|| StageError::Edit(format!("no operation '{}'", planned.operation)))?;
+    let opt = op
+        .options
+        .iter()
+        .find(|o| o.name == planned.option)
+        .ok_or_else(|| {
+            StageError::Edit(format!(
+                "operation '{}' has no option '{}'",
+                op.name, planned.option
+            ))
+        })?;
+    let scope = MapScope {
+        layers: vec![&planned.params],
+        extra: None,
+    };
+    let mut out = Vec::new();
+    for ob in &opt.behaviors {
+        let b = library
+            .behavior(&ob.behavior)
+            .ok_or_else(|| StageError::Edit(format!("no behavior '{}'", ob.behavior)))?;
+        let fail = |message: String| StageError::Behavior {
+            behavior_id: format!("operation {} ('{}')", index + 1, op.name),
+            behavior: b.name.clone(),
+            message,
+        };
+        let mut params = BTreeMap::new();
+        for p in &b.params {
+            let v = match (ob.params.get(&p.name), &p.default) {
+                (Some(text), _) => eval(lib, text, &scope).map_err(&fail)?,
+                (None, Some(d)) => Value::from_json(d)
+                    .ok_or_else(|| fail(format!("bad default for '{}'", p.name)))?,
+                (None, None) => return Err(fail(format!("parameter '{}' is not set", p.name))),
+            };
+            let v =
+                p.ty.admit(&v, &p.values)
+                    .map_err(|m| fail(format!("parameter '{}': {m}", p.name)))?;
+            params.insert(p.name.clone(), v);
+        }
+        let mut branches = BTreeMap::new();
+        if let Some(points) = lib.branch_points.get(&b.name) {
+            for (name, bp) in points {
+                let qualified = format!("{}.{name}", b.name);
+                let raw = opt
+                    .bindings
+                    .get(&qualified)
+                    .or_else(|| opt.bindings.get(name))
+                    .unwrap_or(&bp.default);
+                let v = branch_value(bp, raw)
+                    .map_err(|m| fail(format!("branch point '{name}': {m}")))?;
+                branches.insert(name.clone(), v);
+            }
+        }
+        out.push(BehaviorInstance {
+            id: String::new(),
+            behavior: b.name.clone(),
+            operation_index: Some(index),
+            operation: op.name.clone(),
+            option: opt.name.clone(),
+            params,
+            branches,
+            inserted: false,
+        });
+    }
+    if !op.default_order.is_empty() {
+        let rank = |kind: &str| {
+            op.default_order
+                .iter()
+                .position(|k| k == kind)
+                .unwrap_or(usize::MAX)
+        };
+        out.sort_by_key(|b| rank(&b.behavior));
+    }
+    Ok(out)
+}
+
+/// Stage 2 — coarse behavior sequence: every operation's option made concrete as behavior
+/// instances (parameters, branch settings), in the logical order.
+pub fn coarse_behaviors(
+    lib: &Compiled,
+    plan: &OperationPlan,
+) -> Result<BehaviorSequence, StageError> {
+    let mut behaviors = Vec::new();
+    for (i, op) in plan.operations.iter().enumerate() {
+        behaviors.extend(option_behaviors(lib, i, op)?);
+    }
+    let w = id_width(behaviors.len());
+    for (k, b) in behaviors.iter_mut().enumerate() {
+        b.id = format!("b{:0w$}", k + 1);
+    }
+    let seq = BehaviorSequence { behaviors };
+    check_order(lib, &seq)?;
+    Ok(seq)
+}
+
+/// Checks the library's `after`/`before` constraints on an order: each constrained
+/// behavior needs an instance of the named kind on the right side.
+pub fn check_order(lib: &Compiled, seq: &BehaviorSequence) -> Result<(), StageError> {
+    for (i, b) in seq.behaviors.iter().enumerate() {
+        let Some(kind) = lib.library.behavior(&b.behavior) else {
+            continue;
+        };
+        for a in &kind.constraints.after {
+            if !seq.behaviors[..i].iter().any(|x| &x.behavior == a) {
+                return Err(StageError::Behavior {
+                    behavior_id: b.id.clone(),
+                    behavior: b.behavior.clone(),
+                    message: format!("must come after a '{a}', and none comes before it"),
+                });
+            }
+        }
+        for a in &kind.constraints.before {
+            if !seq.behaviors[i + 1..].iter().any(|x| &x.behavior == a) {
+                return Err(StageError::Behavior {
+                    behavior_id: b.id.clone(),
+                    behavior: b.behavior.clone(),
+                    message: format!("must come before a '{a}', and none comes after it"),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The operator's reordering at stage 2: `order` lists every behavior id once.
+pub fn reorder(
+    lib: &Compiled,
+    seq: &BehaviorSequence,
+    order: &[String],
+) -> Result<BehaviorSequence, StageError> {
+    if order.len() != seq.behaviors.len() {
+        return Err(StageError::Edit(format!(
+            "the new order lists {} behaviors; the sequence has {}",
+            order.len(),
+            seq.behaviors.len()
+        )));
+    }
+    let mut out = Vec::with_capacity(order.len());
+    for id in order {
+        let b = seq
+            .behaviors
+            .iter()
+            .find(|b| &b.id == id)
+            .ok_or_else(|| StageError::Edit(format!("no behavior '{id}' in the sequence")))?;
+        if out.iter().any(|x: &BehaviorInstance| &x.id == id) {
+            return Err(StageError::Edit(format!("behavior '{id}' is listed twice")));
+        }
+        out.push(b.clone());
+    }
+    let seq = BehaviorSequence { behaviors: out };
+    check_order(lib, &seq)?;
+    Ok(seq)
+}
+
+/// Stage 3 — multi-branch instruction generation: each behavior's sequence with all its
+/// branch points set and item arguments evaluated.
+pub fn instruction_generation(
+    lib: &Compiled,
+    seq: &BehaviorSequence,
+) -> Result<Vec<InstanceSequence>, StageError> {
+    seq.behaviors
+        .iter()
+        .map(|b| resolve_behavior(lib, b))
+        .collect()
+}
+
+/// Stage 3 for one behavior.
+pub fn resolve_behavior(
+    lib: &Compiled,
+    b: &BehaviorInstance,
+) -> Result<InstanceSequence, StageError> {
+    let kind = lib
+        .library
+        .behavior(&b.behavior)
+        .ok_or_else(|| StageError::Behavior {
+            behavior_id: b.id.clone(),
+            behavior: b.behavior.clone(),
+            message: "no such behavior in the library".into(),
+        })?;
+    let seq = lib
+        .library
+        .sequence(&kind.sequence)
+        .ok_or_else(|| StageError::Behavior {
+            behavior_id: b.id.clone(),
+            behavior: b.behavior.clone(),
+            message: format!("no sequence '{}'", kind.sequence),
+        })?;
+    let mut depth = 0;
+    let items = resolve_items(lib, b, &seq.items, &BTreeMap::new(), &mut depth)?;
+    Ok(InstanceSequence {
+        behavior_id: b.id.clone(),
+        items,
+    })
+}
+
+fn resolve_items(
+    lib: &Compiled,
+    b: &BehaviorInstance,
+    items: &[SequenceItem],
+    args: &BTreeMap<String, Value>,
+    depth: &mut usize,
+) -> Result<Vec<ResolvedItem>, StageError> {
+    let fail = |message: String| StageError::Behavior {
+        behavior_id: b.id.clone(),
+        behavior: b.behavior.clone(),
+        message,
+    };
+    *depth += 1;
+    if *depth > 64 {
+        return Err(fail("sequences nest more than 64 deep".into()));
+    }
+    let eval_args =
+        |given: &BTreeMap<String, String>| -> Result<BTreeMap<String, Value>, StageError> {
+            let scope = MapScope {
+                layers: vec![args, &b.branches, &b.params],
+                extra: None,
+            };
+            let mut out = args.clone();
+            for (k, text) in given {
+                out.insert(k.clone(), eval(lib, text, &scope).map_err(&fail)?);
+            }
+            Ok(out)
+        };
+    let mut out = Vec::new();
+    for item in items {
+        match item {
+            SequenceItem::Instruction(ii) => out.push(ResolvedItem::Instruction {
+                name: ii.instruction.clone(),
+                args: eval_args(&ii.args)?,
+            }),
+            SequenceItem::Sequence(si) => {
+                let seq = lib
+                    .library
+                    .sequence(&si.sequence)
+                    .ok_or_else(|| fail(format!("no sequence '{}'", si.sequence)))?;
+                let inner = eval_args(&si.args)?;
+                out.push(ResolvedItem::Sequence {
+                    name: si.sequence.clone(),
+                    items: resolve_items(lib, b, &seq.items, &inner, depth)?,
+                });
+            }
+            SequenceItem::Branch(br) => {
+                let bp = &br.branch;
+                let value = b
+                    .branches
+                    .get(&bp.name)
+                    .cloned()
+                    .map_or_else(|| branch_value(bp, &bp.default), Ok)
+                    .map_err(|m| fail(format!("branch point '{}': {m}", bp.name)))?;
+                match bp.kind {
+                    BranchKind::Repeat => {
+                        let n = value
+                            .as_f64()
+                            .filter(|n| *n >= 0.0 && n.fract() == 0.0 && *n <= 10_000.0)
+                            .ok_or_else(|| {
+                                fail(format!(
+                                    "repeat '{}' needs a count 0..10000, found {value}",
+                                    bp.name
+                                ))
+                            })? as u32;
+                        let mut iterations = Vec::with_capacity(n as usize);
+                        for k in 0..n {
+                            let mut a = args.clone();
+                            a.insert("iteration".into(), Value::Int(i64::from(k)));
+                            iterations.push(resolve_items(lib, b, &bp.items, &a, depth)?);
+                        }
+                        out.push(ResolvedItem::Repeat {
+                            name: bp.name.clone(),
+                            count: n,
+                            iterations,
+                        });
+                    }
+                    BranchKind::Choice => {
+                        let key = choice_key(&value.to_json());
+                        let items = bp.variants.get(&key).ok_or_else(|| {
+                            fail(format!("choice '{}' has no variant '{key}'", bp.name))
+                        })?;
+                        out.push(ResolvedItem::Choice {
+                            name: bp.name.clone(),
+                            value,
+                            items: resolve_items(lib, b, items, args, depth)?,
+                        });
+                    }
+                    BranchKind::Optional => {
+                        let included = value.as_bool().unwrap_or(false);
+                        out.push(ResolvedItem::Optional {
+                            name: bp.name.clone(),
+                            included,
+                            items: if included {
+                                resolve_items(lib, b, &bp.items, args, depth)?
+                            } else {
+                                Vec::new()
+                            },
+                        });
+                    }
+                }
+            }
+        }
+    }
+    *depth -= 1;
+    Ok(out)
+}
+
+/// The instructions of a resolved sequence, flattened in order, with their arguments.
+pub fn flatten(items: &[ResolvedItem]) -> Vec<(&str, &BTreeMap<String, Value>)> {
+    fn go<'a>(items: &'a [ResolvedItem], out: &mut Vec<(&'a str, &'a BTreeMap<String, Value>)>) {
+        for it in items {
+            match it {
+                ResolvedItem::Instruction { name, args } => out.push((name, args)),
+                ResolvedItem::Sequence { items, .. }
+                | ResolvedItem::Choice { items, .. }
+                | ResolvedItem::Optional { items, .. } => go(items, out),
+                ResolvedItem::Repeat { iterations, .. } => {
+                    iterations.iter().for_each(|i| go(i, out));
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    go(items, &mut out);
+    out
+}
+
+fn snapshot(job: &Job, s: &SimState) -> RoverSnapshot {
+    RoverSnapshot {
+        time: job.origin.plus(s.time),
+        position: s.position,
+        waypoint: s.waypoint.clone(),
+        heading_deg: s.heading,
+        roll_deg: s.roll,
+        pitch_deg: s.pitch,
+        work_mode: s.work_mode.clone(),
+        energy: s.energy,
+    }
+}
+
+/// Lets the rover wait in the idle mode until `t` (seconds from the origin).
+pub fn idle_until(ctx: &Ctx, state: &mut SimState, t: f64) -> Result<(), String> {
+    if t <= state.time + 1e-9 {
+        return Ok(());
+    }
+    let mode = ctx.job.rover.idle_mode.clone();
+    let de = crate::procedure::power::energy_balance(
+        ctx.job,
+        &snapshot(ctx.job, state),
+        &mode,
+        t - state.time,
+    )?;
+    state.energy = (state.energy + de).min(ctx.job.rover.energy_max);
+    state.time = t;
+    Ok(())
+}
+
+/// Computes one behavior's instructions from `state` (which it advances to the behavior's
+/// end). With `previous` (the same behavior computed before), static values are taken from
+/// it and only dynamic ones are recomputed (SPEC §2: dynamic parameters follow timing).
+pub fn expand_behavior(
+    ctx: &Ctx,
+    inst: &BehaviorInstance,
+    seq: &InstanceSequence,
+    state: &mut SimState,
+    previous: Option<&PlannedBehavior>,
+) -> Result<PlannedBehavior, StageError> {
+    let lib = ctx.lib;
+    let kind = lib
+        .library
+        .behavior(&inst.behavior)
+        .ok_or_else(|| StageError::Behavior {
+            behavior_id: inst.id.clone(),
+            behavior: inst.behavior.clone(),
+            message: "no such behavior in the library".into(),
+        })?;
+    let bfail = |message: String| StageError::Behavior {
+        behavior_id: inst.id.clone(),
+        behavior: inst.behavior.clone(),
+        message,
+    };
+    let empty = BTreeMap::new();
+    let base_scope = MapScope {
+        layers: vec![&inst.branches, &inst.params],
+        extra: Some((state, ctx.job)),
+    };
+    // Preconditions.
+    if let Some(text) = &kind.preconditions.position {
+        let want = eval(lib, text, &base_scope).map_err(&bfail)?;
+        let here = base_scope.get("position");
+        if here.as_ref() != Some(&want) {
+            return Err(bfail(format!(
+                "needs the rover at '{want}', but it is at '{}'",
+                here.map_or("?".into(), |h| h.to_string())
+            )));
+        }
+    }
+    if !kind.preconditions.work_mode.is_empty()
+        && !kind.preconditions.work_mode.contains(&state.work_mode)
+    {
+        return Err(bfail(format!(
+            "needs work mode {}, but the rover is in '{}'",
+            kind.preconditions.work_mode.join(" or "),
+            state.work_mode
+        )));
+    }
+    drop(base_scope);
+    let state_before = state.clone();
+    let start = state.time;
+    let energy_start = state.energy;
+    let position_before = state.waypoint.clone();
+    let mut min_energy = state.energy;
+    let flat = flatten(&seq.items);
+    let mut instructions = Vec::with_capacity(flat.len());
+    let mut all_params: BTreeMap<String, Value> = BTreeMap::new();
+    for (k, (name, args)) in flat.iter().enumerate() {
+        let ins = lib
+            .library
+            .instruction(name)
+            .ok_or_else(|| bfail(format!("no instruction '{name}'")))?;
+        let prev = previous
+            .and_then(|p| p.instructions.get(k))
+            .filter(|p| p.name == *name);
+        let cfail = |field: &str, message: String| StageError::Compute {
+            behavior_id: inst.id.clone(),
+            behavior: inst.behavior.clone(),
+            instruction: name.to_string(),
+            field: field.to_string(),
+            message,
+        };
+        let mut locals: BTreeMap<String, Value> = BTreeMap::new();
+        let mut dynamic = Vec::new();
+        let mut cache: HashMap<String, Outputs> = HashMap::new();
+        let ins_start = state.time;
+        for p in &ins.params {
+            let reuse = prev
+                .filter(|_| !p.value.is_dynamic())
+                .and_then(|pp| pp.params.get(&p.name));
+            let v = match reuse {
+                Some(v) => v.clone(),
+                None => {
+                    let v =
+                        source_value(ctx, inst, name, &p.value, &locals, args, state, &mut cache)
+                            .map_err(|m| cfail(&format!("params/{}", p.name), m))?;
+                    p.ty.admit(&v, &p.values)
+                        .map_err(|m| cfail(&format!("params/{}", p.name), m))?
+                }
+            };
+            if p.value.is_dynamic() {
+                dynamic.push(p.name.clone());
+            }
+            locals.insert(p.name.clone(), v);
+        }
+        let duration = match prev.filter(|_| !ins.duration.is_dynamic()) {
+            Some(pp) => pp.duration,
+            None => source_value(
+                ctx,
+                inst,
+                name,
+                &ins.duration,
+                &locals,
+                args,
+                state,
+                &mut cache,
+            )
+            .map_err(|m| cfail("duration", m))?
+            .as_f64()
+            .filter(|d| d.is_finite() && *d >= 0.0)
+            .ok_or_else(|| cfail("duration", "must be a number of seconds ≥ 0".into()))?,
+        };
+        if ins.duration.is_dynamic() {
+            dynamic.push("duration".into());
+        }
+        locals.insert("duration".into(), Value::Float(duration));
+        let energy = match (&ins.energy, prev) {
+            (None, _) => 0.0,
+            (Some(src), Some(pp)) if !src.is_dynamic() => pp.energy,
+            (Some(src), _) => source_value(ctx, inst, name, src, &locals, args, state, &mut cache)
+                .map_err(|m| cfail("energy", m))?
+                .as_f64()
+                .filter(|e| e.is_finite())
+                .ok_or_else(|| cfail("energy", "must be a number (percent)".into()))?,
+        };
+        if ins.energy.as_ref().is_some_and(ValueSource::is_dynamic) {
+            dynamic.push("energy".into());
+        }
+        // State changes at the end of the instruction.
+        let sets: Vec<(&str, Value)> = {
+            let scope = MapScope {
+                layers: vec![&locals, args, &inst.branches, &inst.params],
+                extra: Some((state, ctx.job)),
+            };
+            let mut v = Vec::new();
+            for (field, text) in [
+                ("position", &ins.sets.position),
+                ("heading", &ins.sets.heading),
+                ("work_mode", &ins.sets.work_mode),
+            ] {
+                if let Some(t) = text {
+                    v.push((
+                        field,
+                        eval(lib, t, &scope).map_err(|m| cfail(&format!("sets/{field}"), m))?,
+                    ));
+                }
+            }
+            v
+        };
+        state.time += duration;
+        state.energy = (state.energy + energy).min(ctx.job.rover.energy_max);
+        min_energy = min_energy.min(state.energy);
+        for (field, v) in sets {
+            apply_set(ctx.job, state, field, v).map_err(|m| cfail(&format!("sets/{field}"), m))?;
+        }
+        for (k2, v) in &locals {
+            if k2 != "duration" {
+                all_params.insert(k2.clone(), v.clone());
+            }
+        }
+        locals.remove("duration");
+        instructions.push(PlannedInstruction {
+            name: name.to_string(),
+            kind: ins.kind,
+            start: ins_start,
+            duration,
+            energy,
+            params: locals,
+            dynamic,
+        });
+    }
+    // Effects.
+    {
+        let scope = MapScope {
+            layers: vec![&inst.branches, &inst.params],
+            extra: Some((state, ctx.job)),
+        };
+        let pos = match &kind.effects.position {
+            Some(text) => Some(eval(lib, text, &scope).map_err(&bfail)?),
+            None => None,
+        };
+        drop(scope);
+        if let Some(p) = pos {
+            apply_set(ctx.job, state, "position", p).map_err(&bfail)?;
+        }
+        if let Some(m) = &kind.effects.work_mode {
+            state.work_mode = m.clone();
+        }
+    }
+    let duration = state.time - start;
+    let mut cvars = BTreeMap::new();
+    cvars.insert("duration".to_string(), Value::Float(duration));
+    let scope = MapScope {
+        layers: vec![&cvars, &inst.branches, &inst.params],
+        extra: Some((state, ctx.job)),
+    };
+    let c = &kind.constraints;
+    let opt = |t: &Option<String>| -> Result<Option<f64>, StageError> {
+        t.as_ref()
+            .map(|t| eval_f64(lib, t, &scope).map_err(&bfail))
+            .transpose()
+    };
+    let release = opt(&c.release)?;
+    let deadline = opt(&c.deadline)?;
+    let min_duration = opt(&c.min_duration)?;
+    let max_duration = opt(&c.max_duration)?;
+    let min_energy_at_start = opt(&c.min_energy_at_start)?;
+    drop(scope);
+    let note = match &kind.note {
+        None => String::new(),
+        Some(text) => {
+            let mut vars = all_params;
+            vars.insert("energy_start".into(), Value::Float(energy_start));
+            vars.insert("energy_end".into(), Value::Float(state.energy));
+            vars.insert("start".into(), Value::Float(start));
+            vars.insert("end".into(), Value::Float(state.time));
+            vars.insert("duration".into(), Value::Float(duration));
+            let scope = MapScope {
+                layers: vec![&vars, &inst.branches, &inst.params, &empty],
+                extra: Some((state, ctx.job)),
+            };
+            match eval(lib, text, &scope) {
+                Ok(v) => v.to_string(),
+                Err(m) => format!("(note: {m})"),
+            }
+        }
+    };
+    Ok(PlannedBehavior {
+        id: inst.id.clone(),
+        behavior: inst.behavior.clone(),
+        start,
+        duration,
+        energy_start,
+        energy_end: state.energy,
+        max_drop: (energy_start - min_energy).max(0.0),
+        position_before,
+        position_after: state.waypoint.clone(),
+        comm_window: c.comm_window,
+        release,
+        deadline,
+        min_duration,
+        max_duration,
+        min_energy_at_start,
+        instructions,
+        note,
+        state_before,
+    })
+}
+
+fn apply_set(job: &Job, state: &mut SimState, field: &str, v: Value) -> Result<(), String> {
+    match (field, v) {
+        ("position", Value::Str(name)) => {
+            let w = job
+                .map
+                .waypoint(&name)
+                .ok_or_else(|| format!("no waypoint '{name}' on the map"))?;
+            state.position = w.point();
+            state.waypoint = Some(name);
+        }
+        ("position", Value::Point(p)) => {
+            state.position = p;
+            state.waypoint = job
+                .map
+                .waypoints
+                .iter()
+                .find(|w| w.point().distance(p) < 1e-6)
+                .map(|w| w.name.clone());
+        }
+        ("heading", v) => {
+            state.heading = v
+                .as_f64()
+                .filter(|h| h.is_finite())
+                .ok_or_else(|| format!("a heading is a number of degrees, found '{v}'"))?
+                .rem_euclid(360.0);
+        }
+        ("work_mode", Value::Str(m)) => {
+            if !job.rover.modes.contains_key(&m) {
+                return Err(format!("the rover model has no work mode '{m}'"));
+            }
+            state.work_mode = m;
+        }
+        (f, v) => return Err(format!("cannot set {f} to '{v}'")),
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn source_value(
+    ctx: &Ctx,
+    inst: &BehaviorInstance,
+    instruction: &str,
+    src: &ValueSource,
+    locals: &BTreeMap<String, Value>,
+    args: &BTreeMap<String, Value>,
+    state: &SimState,
+    cache: &mut HashMap<String, Outputs>,
+) -> Result<Value, String> {
+    let scope = MapScope {
+        layers: vec![locals, args, &inst.branches, &inst.params],
+        extra: Some((state, ctx.job)),
+    };
+    match src {
+        ValueSource::Number(x) => Ok(Value::Float(*x)),
+        ValueSource::Text(t) => eval(ctx.lib, t, &scope),
+        ValueSource::Expr(e) => eval(ctx.lib, &e.expr, &scope),
+        ValueSource::Const(c) => {
+            Value::from_json(&c.value).ok_or_else(|| format!("'{}' is not a value", c.value))
+        }
+        ValueSource::Procedure(p) => {
+            let mut inputs = BTreeMap::new();
+            for (k, text) in &p.inputs {
+                inputs.insert(k.clone(), eval(ctx.lib, text, &scope)?);
+            }
+            let key = format!(
+                "{}{}",
+                p.procedure,
+                serde_json::to_string(&inputs).unwrap_or_default()
+            );
+            if !cache.contains_key(&key) {
+                let req = ProcedureRequest {
+                    procedure: p.procedure.clone(),
+                    behavior_id: inst.id.clone(),
+                    behavior: inst.behavior.clone(),
+                    instruction: instruction.to_string(),
+                    state: snapshot(ctx.job, state),
+                    params: inst.params.clone(),
+                    branches: inst.branches.clone(),
+                    inputs,
+                };
+                let out = ctx
+                    .registry
+                    .call(ctx.job, &req)
+                    .map_err(|e| e.to_string())?;
+                cache.insert(key.clone(), out);
+            }
+            cache
+                .get(&key)
+                .and_then(|o| o.get(&p.output))
+                .cloned()
+                .ok_or_else(|| format!("procedure '{}' returned no '{}'", p.procedure, p.output))
+        }
+    }
+}
+
+/// The closing instant of a communication window `[a, b]` as a timed literal (SPEC §3):
+/// the link is lost at `b + 1 s` when `b` falls on a whole UTC second — the paper's rule
+/// (window [66, 188] → `(at 189 (not (communication_accessible)))`): forecasts are given to
+/// the second and the last second is usable to its end — and at `b + 1 ms` (one ε) when `b`
+/// has a fractional part: such a forecast is taken as exact, so work may end at `b` but not
+/// later.
+pub fn window_close(job: &Job, b: f64) -> f64 {
+    let ms = ((job.origin.0 + b) * 1000.0).round() as i64;
+    let whole = ms.rem_euclid(1000) == 0;
+    round_ms(b + if whole { 1.0 } else { 0.001 })
+}
+
+/// Rounds seconds to the millisecond.
+pub fn round_ms(t: f64) -> f64 {
+    (t * 1000.0).round() / 1000.0
+}
+
+/// The earliest start `s ≥ from` at which `[s, s + d]` fits inside a window (with the
+/// closing rule of [`window_close`], keeping one ε before the link is lost), if any.
+pub fn earliest_in_window(job: &Job, from: f64, d: f64) -> Option<f64> {
+    job.windows.iter().find_map(|&(a, b)| {
+        let s = from.max(a);
+        let close = window_close(job, b) - 0.001;
+        (s + d <= close + 1e-9).then_some(s)
+    })
+}
+
+/// Stage 4 — virtual instruction expansion: each behavior's instructions computed in order
+/// by their sub-planners, from the rover's simulated state, with a list schedule that waits
+/// for releases and windows. The result is the coarse plan: each behavior's suggested
+/// duration and energy, plus the estimates for behaviors the planner may insert.
+pub fn instruction_expansion(
+    ctx: &Ctx,
+    initial: &SimState,
+    seq: &BehaviorSequence,
+    sequences: &[InstanceSequence],
+) -> Result<CoarsePlan, StageError> {
+    let mut state = initial.clone();
+    let mut behaviors = Vec::with_capacity(seq.behaviors.len());
+    // Where a charge would first be needed (the planner inserts it there): the state before
+    // the first behavior whose energy need is not met; else the lowest charge.
+    let mut short: Option<SimState> = None;
+    let mut lowest: SimState = initial.clone();
+    for (inst, s) in seq.behaviors.iter().zip(sequences) {
+        let mut before = state.clone();
+        let mut trial = state.clone();
+        let mut planned = expand_behavior(ctx, inst, s, &mut trial, None)?;
+        let mut at = before.time;
+        if let Some(r) = planned.release {
+            at = at.max(r);
+        }
+        if planned.comm_window
+            && let Some(s2) = earliest_in_window(ctx.job, at, planned.duration)
+        {
+            at = s2;
+        }
+        if at > before.time + 1e-9 {
+            idle_until(ctx, &mut before, at).map_err(|m| StageError::Behavior {
+                behavior_id: inst.id.clone(),
+                behavior: inst.behavior.clone(),
+                message: m,
+            })?;
+            trial = before.clone();
+            planned = expand_behavior(ctx, inst, s, &mut trial, None)?;
+        }
+        if short.is_none() && before.energy < crate::construct::energy_needed(ctx, &planned) - 1e-9
+        {
+            short = Some(before.clone());
+        }
+        if before.energy < lowest.energy {
+            lowest = before;
+        }
+        state = trial;
+        behaviors.push(planned);
+    }
+    let insertable = insertable_estimates(ctx, short.as_ref().unwrap_or(&lowest));
+    Ok(CoarsePlan {
+        behaviors,
+        insertable,
+    })
+}
+
+/// The coarse plan (stage 4's result).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CoarsePlan {
+    /// The behaviors, in order, with suggested durations and energies.
+    pub behaviors: Vec<PlannedBehavior>,
+    /// For each insertable behavior kind: its estimate, or why it cannot be inserted.
+    pub insertable: Vec<Insertable>,
+}
+
+/// A behavior kind the planner may insert, with its coarse estimate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Insertable {
+    /// The behavior kind.
+    pub behavior: String,
+    /// The instance used for the estimate (default parameters and branches).
+    pub instance: BehaviorInstance,
+    /// The estimate at the coarse plan's lowest charge; `None` when it cannot be computed.
+    pub estimate: Option<PlannedBehavior>,
+    /// Why there is no estimate.
+    pub unavailable: Option<String>,
+    /// The charge (percent) it brings the battery to, if it charges to a target
+    /// (parameter `target`).
+    pub target: Option<f64>,
+}
+
+/// Least duration of an inserted behavior, seconds.
+pub const MIN_INSERTED_DURATION: f64 = 60.0;
+
+/// Estimates every insertable behavior kind at `state`.
+pub fn insertable_estimates(ctx: &Ctx, state: &SimState) -> Vec<Insertable> {
+    let lib = ctx.lib;
+    let mut out = Vec::new();
+    for b in lib.library.behaviors.iter().filter(|b| b.insertable) {
+        let mut params = BTreeMap::new();
+        let mut bad = None;
+        for p in &b.params {
+            match p.default.as_ref().and_then(Value::from_json) {
+                Some(v) => {
+                    params.insert(p.name.clone(), v);
+                }
+                None => bad = Some(format!("parameter '{}' has no default", p.name)),
+            }
+        }
+        let mut branches = BTreeMap::new();
+        if let Some(points) = lib.branch_points.get(&b.name) {
+            for (n, bp) in points {
+                if let Ok(v) = branch_value(bp, &bp.default) {
+                    branches.insert(n.clone(), v);
+                }
+            }
+        }
+        let target = params
+            .get("target")
+            .and_then(Value::as_f64)
+            .map(|t| t.min(ctx.job.rover.energy_max));
+        let instance = BehaviorInstance {
+            id: b.name.clone(),
+            behavior: b.name.clone(),
+            operation_index: None,
+            operation: String::new(),
+            option: String::new(),
+            params,
+            branches,
+            inserted: true,
+        };
+        let (estimate, unavailable) = match bad {
+            Some(m) => (None, Some(m)),
+            None => {
+                let mut s = state.clone();
+                match resolve_behavior(lib, &instance)
+                    .and_then(|seq| expand_behavior(ctx, &instance, &seq, &mut s, None))
+                {
+                    Ok(mut e) => {
+                        e.duration = e.duration.max(MIN_INSERTED_DURATION);
+                        (Some(e), None)
+                    }
+                    Err(err) => (None, Some(err.to_string())),
+                }
+            }
+        };
+        out.push(Insertable {
+            behavior: b.name.clone(),
+            instance,
+            estimate,
+            unavailable,
+            target,
+        });
+    }
+    out
+}
+
+/// The type of a behavior parameter, for operators' edits.
+pub fn param_type(lib: &Library, behavior: &str, param: &str) -> Option<ParamType> {
+    lib.behavior(behavior)?
+        .params
+        .iter()
+        .find(|p| p.name == param)
+        .map(|p| p.ty)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_closing_rule_for_whole_and_fractional_seconds() {
+        let mut job = crate::procedure::tests::job();
+        // The paper's example: [66, 188] closes at 189.
+        assert_eq!(window_close(&job, 188.0), 189.0);
+        // A forecast end with milliseconds is exact: one ε after it.
+        assert_eq!(window_close(&job, 188.25), 188.251);
+        // Whole UTC seconds, not whole plan seconds: an origin at .500 makes 10.5 whole.
+        job.origin = job.origin.plus(0.5);
+        assert_eq!(window_close(&job, 10.5), 11.5);
+        assert_eq!(window_close(&job, 10.0), 10.001);
+        // Fitting work into windows keeps one ε before the link is lost.
+        job.origin = job.origin.plus(-0.5);
+        job.windows = vec![(0.0, 100.0), (200.0, 500.0)];
+        assert_eq!(earliest_in_window(&job, 0.0, 100.999), Some(0.0));
+        assert_eq!(earliest_in_window(&job, 0.0, 101.5), Some(200.0));
+        assert_eq!(earliest_in_window(&job, 250.0, 400.0), None);
+    }
+}

@@ -1,0 +1,72 @@
+//! hpom: the hierarchical plan object model and its human-in-the-loop planning loop
+//! (SPEC §2–§5), after Gao, Shi, Cai and Zhang, "Research of a general teleoperation task
+//! intelligent planning method", Journal of Deep Space Exploration 8(2), 2021 — the method
+//! that planned Chang'E-4 Yutu-2's work on the lunar far side.
+//!
+//! Pure: no I/O, no clock. Time comes in as data (the scenario's start, forecasts), the
+//! planner is stopped by an [`planner::Observer`] the caller owns (an expansion budget here,
+//! [`solve::ExpansionBudget`]; a deadline in the service), and procedures come in as a
+//! [`procedure::Registry`] of trait objects.
+//!
+//! # Layout, by stage
+//!
+//! | module | what |
+//! |---|---|
+//! | [`model`], [`scenario`] | the versioned JSON documents: the domain library (four layers, rover model, tolerances) and the job |
+//! | [`check`] | validation with JSON-pointer paths, every fault at once; the compiled library |
+//! | [`expr`] | the expression language of libraries |
+//! | [`expand`] | stages 1–4: operations → behaviors → multi-branch sequences → computed virtual instructions (the coarse plan) |
+//! | [`procedure`] | sub-planners: the trait, registry, remote adapter; A* path planner, sun, power, downlink, delay |
+//! | [`construct`] | stage 5: PDDL 2.1 domain and problem, extended (`:processes`) and standard |
+//! | [`solve`] | stage 6: the planner, mapping back, the fine plan |
+//! | [`consistency`] | stage 7: fine versus coarse, constraint re-checks, feedback |
+//! | [`explain`] | infeasibility as data: which behaviors, window, energy budget |
+//! | [`session`] | the state machine `(session, event) -> (session, effects)` and the stage runner |
+//! | [`run`] | a whole session without a person (`hpom run`), and its table and JSON |
+//!
+//! # Choices, and why
+//!
+//! - **One durative action per behavior instance.** Each instance has its own computed
+//!   duration and energy (they depend on its start time, position and heading), so the
+//!   standard PDDL carries them as numbers in its own action and the plan maps back by
+//!   name. Ordering uses the paper's `done_*` propositions literally. Behaviors the planner
+//!   may insert (charge) are the only schema actions.
+//! - **Iteration feeds fine values back.** An inserted charge is pinned as an instance where
+//!   the planner put it, so its own fine duration is what the next iteration plans with;
+//!   iteration stops when fine equals coarse within the library's tolerances.
+//! - **Expressions are strings** parsed once at check time ([`check::Compiled`]), so a
+//!   library stays readable JSON and errors point at the string that is wrong.
+//! - **The sun** is Meeus's selenographic subsolar point (ch. 47, 53), checked against JPL
+//!   DE421 to 0.03° ([`procedure::sun`]); a forecast table in the job replaces it.
+//! - **The loop is a state machine** whose transitions are pure and whose automatic stages
+//!   are effects, so the service can persist each step and run stages in workers, and
+//!   `hpom run` is the same machine answered by a loop.
+
+pub mod check;
+pub mod consistency;
+pub mod construct;
+pub mod expand;
+pub mod explain;
+pub mod expr;
+pub mod model;
+pub mod procedure;
+pub mod run;
+pub mod scenario;
+pub mod session;
+pub mod solve;
+pub mod time;
+pub mod value;
+
+pub use check::{
+    Compiled, Issue, Issues, check_library, check_scenario, parse_library, parse_scenario,
+};
+pub use model::Library;
+pub use procedure::Registry;
+pub use run::{RunOutput, load, output, render_table, run, run_with_budget};
+pub use scenario::Scenario;
+pub use session::{Effect, Event, Session, Stage, StageContext, run_stage, transition};
+
+/// The JSON Schema of the domain library (checked in as `api/hpom-library.schema.json`).
+pub fn library_schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(model::Library)).unwrap_or(serde_json::Value::Null)
+}

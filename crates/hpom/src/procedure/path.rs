@@ -1,0 +1,456 @@
+//! The path planner: A* (Hart, Nilsson & Raphael 1968) over the job's terrain.
+//!
+//! Two kinds of map: a waypoint graph (traversable edges with a cost factor; with no edges
+//! and no grid, the straight line) searched with the Euclidean heuristic, or a grid with
+//! elevation and obstacle cells, 8-connected, where a step steeper than the rover's
+//! `max_slope_deg` is not traversable and a step costs its 3-D length; the octile distance is
+//! the heuristic. Both heuristics never overestimate, so the path is shortest.
+//!
+//! From the path: its length, the heading of every leg, the turns (the first from the
+//! rover's current heading), and the drive time `length / speed + turns / turn_rate`. The
+//! energy is the net balance of the drive mode over that time ([`super::power`]).
+
+use super::power::energy_balance;
+use super::{Job, Outputs, Procedure, ProcedureError, ProcedureRequest, outputs};
+use crate::scenario::{Grid, Map};
+use crate::value::{Point, Value};
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+/// Most nodes A* may expand before giving up.
+pub const MAX_EXPANSIONS: usize = 2_000_000;
+
+/// A planned path.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedPath {
+    /// The points, start and goal included.
+    pub points: Vec<Point>,
+    /// Its length, metres (3-D on a grid).
+    pub length_m: f64,
+}
+
+#[derive(PartialEq)]
+struct Open(f64, usize);
+impl Eq for Open {}
+impl PartialOrd for Open {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Open {
+    fn cmp(&self, o: &Self) -> Ordering {
+        // Min-heap on f, ties by node index for determinism.
+        o.0.total_cmp(&self.0).then_with(|| o.1.cmp(&self.1))
+    }
+}
+
+/// A* over nodes `0..n`: `neighbours(u)` lists `(v, cost)`, `h(u)` never overestimates.
+fn astar(
+    n: usize,
+    start: usize,
+    goal: usize,
+    neighbours: impl Fn(usize, &mut Vec<(usize, f64)>),
+    h: impl Fn(usize) -> f64,
+) -> Result<Option<(Vec<usize>, f64)>, String> {
+    let mut g: HashMap<usize, f64> = HashMap::new();
+    let mut parent: HashMap<usize, usize> = HashMap::new();
+    let mut heap = BinaryHeap::new();
+    let mut buf = Vec::new();
+    g.insert(start, 0.0);
+    heap.push(Open(h(start), start));
+    let mut expanded = 0usize;
+    while let Some(Open(_, u)) = heap.pop() {
+        if u == goal {
+            let mut path = vec![goal];
+            let mut c = goal;
+            while let Some(&p) = parent.get(&c) {
+                path.push(p);
+                c = p;
+            }
+            path.reverse();
+            return Ok(Some((path, g.get(&goal).copied().unwrap_or(0.0))));
+        }
+        expanded += 1;
+        if expanded > MAX_EXPANSIONS.min(n.saturating_mul(8).max(16)) {
+            return Err(format!("search gave up after {expanded} nodes"));
+        }
+        let gu = g.get(&u).copied().unwrap_or(f64::INFINITY);
+        buf.clear();
+        neighbours(u, &mut buf);
+        for &(v, c) in &buf {
+            let cand = gu + c;
+            if cand < g.get(&v).copied().unwrap_or(f64::INFINITY) - 1e-12 {
+                g.insert(v, cand);
+                parent.insert(v, u);
+                heap.push(Open(cand + h(v), v));
+            }
+        }
+    }
+    Ok(None)
+}
+
+/// Shortest path between two waypoints of a graph map (or the straight line when the map
+/// has no edges).
+pub fn plan_on_graph(map: &Map, from: &str, to: &str) -> Result<PlannedPath, String> {
+    let index: HashMap<&str, usize> = map
+        .waypoints
+        .iter()
+        .enumerate()
+        .map(|(i, w)| (w.name.as_str(), i))
+        .collect();
+    let idx = |name: &str| {
+        index
+            .get(name)
+            .copied()
+            .ok_or_else(|| format!("no waypoint '{name}' on the map"))
+    };
+    let (s, t) = (idx(from)?, idx(to)?);
+    let pts: Vec<Point> = map.waypoints.iter().map(|w| w.point()).collect();
+    if map.edges.is_empty() {
+        return Ok(PlannedPath {
+            points: vec![pts[s], pts[t]],
+            length_m: pts[s].distance(pts[t]),
+        });
+    }
+    let mut adj: Vec<Vec<(usize, f64)>> = vec![Vec::new(); pts.len()];
+    let mut min_factor = f64::INFINITY;
+    for e in &map.edges {
+        let (a, b) = (idx(&e.from)?, idx(&e.to)?);
+        let c = pts[a].distance(pts[b]) * e.cost;
+        min_factor = min_factor.min(e.cost);
+        adj[a].push((b, c));
+        adj[b].push((a, c));
+    }
+    let k = min_factor.clamp(0.0, 1.0);
+    let found = astar(
+        pts.len(),
+        s,
+        t,
+        |u, out| out.extend_from_slice(&adj[u]),
+        |u| pts[u].distance(pts[t]) * k,
+    )?;
+    let Some((nodes, _)) = found else {
+        return Err(format!("no traversable path from '{from}' to '{to}'"));
+    };
+    let points: Vec<Point> = nodes.iter().map(|&i| pts[i]).collect();
+    let length_m = points.windows(2).map(|w| w[0].distance(w[1])).sum();
+    Ok(PlannedPath { points, length_m })
+}
+
+/// Shortest traversable path over a grid between two points.
+pub fn plan_on_grid(
+    grid: &Grid,
+    from: Point,
+    to: Point,
+    max_slope_deg: f64,
+) -> Result<PlannedPath, String> {
+    let (w, h) = (grid.width, grid.height);
+    if w == 0 || h == 0 || grid.cell_m <= 0.0 {
+        return Err("the grid is empty".into());
+    }
+    let cell_of = |p: Point| -> Result<usize, String> {
+        let c = ((p.x - grid.origin.x) / grid.cell_m).floor();
+        let r = ((p.y - grid.origin.y) / grid.cell_m).floor();
+        if c < 0.0 || r < 0.0 || c >= w as f64 || r >= h as f64 {
+            return Err(format!("({}, {}) is outside the grid", p.x, p.y));
+        }
+        Ok(r as usize * w + c as usize)
+    };
+    let (s, t) = (cell_of(from)?, cell_of(to)?);
+    let mut blocked = vec![false; w * h];
+    for &(c, r) in &grid.obstacles {
+        if c < w && r < h {
+            blocked[r * w + c] = true;
+        }
+    }
+    for (cell, what) in [(s, "start"), (t, "goal")] {
+        if blocked[cell] {
+            return Err(format!("the {what} cell is an obstacle"));
+        }
+    }
+    let elev = |i: usize| grid.elevation.get(i).copied().unwrap_or(0.0);
+    let tan_max = max_slope_deg.to_radians().tan();
+    let cm = grid.cell_m;
+    let centre = |i: usize| Point {
+        x: grid.origin.x + ((i % w) as f64 + 0.5) * cm,
+        y: grid.origin.y + ((i / w) as f64 + 0.5) * cm,
+    };
+    let goal = centre(t);
+    let found = astar(
+        w * h,
+        s,
+        t,
+        |u, out| {
+            let (c, r) = ((u % w) as i64, (u / w) as i64);
+            for (dc, dr) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                let (nc, nr) = (c + dc, r + dr);
+                if nc < 0 || nr < 0 || nc >= w as i64 || nr >= h as i64 {
+                    continue;
+                }
+                let v = nr as usize * w + nc as usize;
+                if blocked[v] {
+                    continue;
+                }
+                let flat = cm * ((dc * dc + dr * dr) as f64).sqrt();
+                let rise = elev(v) - elev(u);
+                if rise.abs() > flat * tan_max {
+                    continue;
+                }
+                out.push((v, flat.hypot(rise)));
+            }
+        },
+        |u| {
+            let p = centre(u);
+            let (dx, dy) = ((p.x - goal.x).abs(), (p.y - goal.y).abs());
+            dx.max(dy) + (std::f64::consts::SQRT_2 - 1.0) * dx.min(dy)
+        },
+    )?;
+    let Some((cells, _)) = found else {
+        return Err("no traversable path across the grid".into());
+    };
+    let mut points = vec![from];
+    for &c in &cells[1..cells.len().saturating_sub(1)] {
+        points.push(centre(c));
+    }
+    points.push(to);
+    // Drop points on a straight line.
+    let mut simple: Vec<Point> = Vec::with_capacity(points.len());
+    for p in points {
+        if simple.len() >= 2 {
+            let a = simple[simple.len() - 2];
+            let b = simple[simple.len() - 1];
+            let cross = (b.x - a.x) * (p.y - b.y) - (b.y - a.y) * (p.x - b.x);
+            if cross.abs() < 1e-9 {
+                simple.pop();
+            }
+        }
+        simple.push(p);
+    }
+    let length_m = cells
+        .windows(2)
+        .map(|c| {
+            let (a, b) = (centre(c[0]), centre(c[1]));
+            a.distance(b).hypot(elev(c[1]) - elev(c[0]))
+        })
+        .sum::<f64>()
+        .max(from.distance(to).min(cm));
+    Ok(PlannedPath {
+        points: simple,
+        length_m,
+    })
+}
+
+/// Headings of the legs and the total turning (degrees), the first turn from `initial`.
+pub fn headings_and_turns(points: &[Point], initial: f64) -> (Vec<f64>, f64) {
+    let headings: Vec<f64> = points
+        .windows(2)
+        .filter(|w| w[0].distance(w[1]) > 1e-9)
+        .map(|w| w[0].heading_to(w[1]))
+        .collect();
+    let mut turn = 0.0;
+    let mut prev = initial;
+    for &hd in &headings {
+        turn += ((hd - prev + 540.0).rem_euclid(360.0) - 180.0).abs();
+        prev = hd;
+    }
+    (headings, turn)
+}
+
+/// `path_planner`: plans from the rover's position to input `to` (a waypoint name or a
+/// point). Outputs `path`, `length_m`, `headings_deg`, `final_heading_deg`, `turn_deg`,
+/// `duration` (s) and `energy` (net percent in the drive mode).
+pub struct PathPlanner;
+
+impl Procedure for PathPlanner {
+    fn name(&self) -> &str {
+        "path_planner"
+    }
+
+    fn outputs(&self) -> Vec<String> {
+        [
+            "path",
+            "length_m",
+            "headings_deg",
+            "final_heading_deg",
+            "turn_deg",
+            "duration",
+            "energy",
+        ]
+        .map(String::from)
+        .to_vec()
+    }
+
+    fn call(&self, job: &Job, req: &ProcedureRequest) -> Result<Outputs, ProcedureError> {
+        let bad = |m: String| ProcedureError::BadInput {
+            procedure: req.procedure.clone(),
+            input: "to".into(),
+            message: m,
+        };
+        let (to_point, to_name) = match req.input("to")? {
+            Value::Str(name) => (
+                job.map
+                    .waypoint(name)
+                    .map(|w| w.point())
+                    .ok_or_else(|| bad(format!("no waypoint '{name}' on the map")))?,
+                Some(name.clone()),
+            ),
+            Value::Point(p) => (*p, None),
+            v => return Err(bad(format!("expected a waypoint or a point, found '{v}'"))),
+        };
+        let from = req.state.position;
+        let path = if let Some(grid) = &job.map.grid {
+            plan_on_grid(grid, from, to_point, job.rover.drive.max_slope_deg)
+        } else {
+            match (&req.state.waypoint, &to_name) {
+                (Some(a), Some(b)) => plan_on_graph(&job.map, a, b),
+                _ => Ok(PlannedPath {
+                    points: vec![from, to_point],
+                    length_m: from.distance(to_point),
+                }),
+            }
+        }
+        .map_err(|m| req.failed(m))?;
+        let (headings, turn) = headings_and_turns(&path.points, req.state.heading_deg);
+        let d = &job.rover.drive;
+        if d.speed_m_s <= 0.0 || d.turn_rate_deg_s <= 0.0 {
+            return Err(req.failed("the drive model needs a positive speed and turn rate"));
+        }
+        let duration = path.length_m / d.speed_m_s + turn / d.turn_rate_deg_s;
+        let energy =
+            energy_balance(job, &req.state, &d.mode, duration).map_err(|m| req.failed(m))?;
+        let final_heading = headings.last().copied().unwrap_or(req.state.heading_deg);
+        Ok(outputs([
+            (
+                "path",
+                Value::List(path.points.into_iter().map(Value::Point).collect()),
+            ),
+            ("length_m", Value::Float(path.length_m)),
+            (
+                "headings_deg",
+                Value::List(headings.into_iter().map(Value::Float).collect()),
+            ),
+            ("final_heading_deg", Value::Float(final_heading)),
+            ("turn_deg", Value::Float(turn)),
+            ("duration", Value::Float(duration)),
+            ("energy", Value::Float(energy)),
+        ]))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::procedure::tests::{job, request};
+    use crate::scenario::{Edge, Waypoint};
+
+    fn wp(name: &str, x: f64, y: f64) -> Waypoint {
+        Waypoint {
+            name: name.into(),
+            x,
+            y,
+        }
+    }
+
+    fn edge(a: &str, b: &str, cost: f64) -> Edge {
+        Edge {
+            from: a.into(),
+            to: b.into(),
+            cost,
+        }
+    }
+
+    #[test]
+    fn graph_paths_are_shortest_by_cost() {
+        // A square A(0,0) B(10,0) C(10,10) D(0,10) with a costly diagonal A–C.
+        let map = Map {
+            waypoints: vec![
+                wp("A", 0.0, 0.0),
+                wp("B", 10.0, 0.0),
+                wp("C", 10.0, 10.0),
+                wp("D", 0.0, 10.0),
+            ],
+            edges: vec![
+                edge("A", "B", 1.0),
+                edge("B", "C", 1.0),
+                edge("A", "C", 1.5),
+                edge("C", "D", 1.0),
+            ],
+            grid: None,
+        };
+        // Diagonal costs 14.142 · 1.5 = 21.2 > 20 via B.
+        let p = plan_on_graph(&map, "A", "C").unwrap();
+        assert_eq!(p.points.len(), 3);
+        assert!((p.length_m - 20.0).abs() < 1e-9);
+        let p = plan_on_graph(&map, "D", "B").unwrap();
+        assert_eq!(
+            p.points,
+            vec![
+                map.waypoints[3].point(),
+                map.waypoints[2].point(),
+                map.waypoints[1].point()
+            ]
+        );
+        let mut cut = map.clone();
+        cut.edges.retain(|e| e.to != "D");
+        assert!(plan_on_graph(&cut, "A", "D").is_err());
+    }
+
+    #[test]
+    fn grid_paths_avoid_obstacles_and_steep_steps() {
+        // 5×3 grid of 1 m cells; a wall at column 2, rows 0–1: the path goes over row 2.
+        let grid = Grid {
+            origin: Point { x: 0.0, y: 0.0 },
+            cell_m: 1.0,
+            width: 5,
+            height: 3,
+            elevation: vec![],
+            obstacles: vec![(2, 0), (2, 1)],
+        };
+        let from = Point { x: 0.5, y: 0.5 };
+        let to = Point { x: 4.5, y: 0.5 };
+        let p = plan_on_grid(&grid, from, to, 20.0).unwrap();
+        // Cells (0,0)→(1,1)→(2,2)→(3,1)→(4,0): four diagonals, 4·√2.
+        assert!((p.length_m - 4.0 * 2f64.sqrt()).abs() < 1e-9, "{p:?}");
+        assert!(p.points.iter().any(|q| q.y > 2.0));
+        // Make row 2 a 1 m cliff: 45° steps exceed 20°, no path.
+        let mut steep = grid.clone();
+        steep.elevation = vec![0.0; 15];
+        for c in 0..5 {
+            steep.elevation[2 * 5 + c] = 1.0;
+        }
+        assert!(plan_on_grid(&steep, from, to, 20.0).is_err());
+        // A 40° limit lets it climb diagonally (1 m over 1.414 m is 35.3°).
+        assert!(plan_on_grid(&steep, from, to, 40.0).is_ok());
+    }
+
+    #[test]
+    fn drive_time_from_length_speed_and_turns() {
+        let mut j = job();
+        j.map.waypoints = vec![wp("S1", -26.7, -1.2), wp("S2", -32.5, -0.9)];
+        let mut r = request("path_planner", &[("to", Value::Str("S2".into()))]);
+        r.state.position = Point { x: -26.7, y: -1.2 };
+        r.state.waypoint = Some("S1".into());
+        r.state.heading_deg = 0.0;
+        let out = PathPlanner.call(&j, &r).unwrap();
+        let len = (5.8f64 * 5.8 + 0.3 * 0.3).sqrt();
+        assert!((out["length_m"].as_f64().unwrap() - len).abs() < 1e-9);
+        // Heading from S1 to S2: atan2(-5.8, 0.3) = 272.961°; the turn from north is 87.039°.
+        let hd = out["final_heading_deg"].as_f64().unwrap();
+        assert!((hd - 272.960_936_13).abs() < 1e-6, "{hd}");
+        let turn = out["turn_deg"].as_f64().unwrap();
+        assert!((turn - (360.0 - hd)).abs() < 1e-9);
+        // 0.05 m/s and 1°/s.
+        let dur = out["duration"].as_f64().unwrap();
+        assert!((dur - (len / 0.05 + turn)).abs() < 1e-9, "{dur}");
+        assert!(out["energy"].as_f64().is_some());
+    }
+}

@@ -1,0 +1,236 @@
+//! A job (scenario): which library, the rover's initial state, the forecasts (communication
+//! windows, optionally the sun), the map, and the operations to complete — SPEC §6's "job",
+//! and the input of `hpom run`.
+
+use crate::time::Utc;
+use crate::value::{Point, Value};
+use schemars::JsonSchema;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The `format` every scenario declares.
+pub const SCENARIO_FORMAT: &str = "hpom-scenario";
+/// The scenario format version this crate reads.
+pub const SCENARIO_VERSION: u32 = 1;
+
+/// A job.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Always `hpom-scenario`.
+    pub format: String,
+    /// Format version; 1.
+    pub version: u32,
+    /// Name.
+    pub name: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// The library, as a path relative to the scenario file (read by the caller; this crate
+    /// does no I/O).
+    pub library: String,
+    /// The plan's origin: nothing starts earlier. Plan times are seconds from here.
+    pub start: Utc,
+    /// Where on the body the rover is.
+    pub site: Site,
+    /// The rover's state at `start`.
+    pub rover: RoverState,
+    /// Forecasts.
+    pub forecasts: Forecasts,
+    /// The terrain.
+    pub map: Map,
+    /// Stage 1: the operations to complete, in logical order.
+    pub operations: Vec<PlannedOperation>,
+    /// Tunables of the run.
+    #[serde(default)]
+    pub settings: Settings,
+}
+
+/// The landing site.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Site {
+    /// Selenographic longitude, degrees east (mean-Earth frame).
+    pub longitude_deg: f64,
+    /// Selenographic latitude, degrees.
+    pub latitude_deg: f64,
+}
+
+/// The rover's state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RoverState {
+    /// The waypoint it stands at.
+    pub position: String,
+    /// Heading, degrees from north through east.
+    pub heading_deg: f64,
+    /// Roll, degrees (right side down positive).
+    #[serde(default)]
+    pub roll_deg: f64,
+    /// Pitch, degrees (nose up positive).
+    #[serde(default)]
+    pub pitch_deg: f64,
+    /// Battery charge, percent.
+    pub energy: f64,
+    /// Work mode.
+    pub work_mode: String,
+}
+
+/// Forecasts given with the job.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Forecasts {
+    /// Communication (TT&C) windows, in time order.
+    pub communication: Vec<Window>,
+    /// A sun forecast at the site; when given it is interpolated instead of the analytic
+    /// model.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sun: Vec<SunSample>,
+}
+
+/// A communication window, both ends included.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Window {
+    /// First instant with a link.
+    pub start: Utc,
+    /// Last instant with a link.
+    pub end: Utc,
+}
+
+/// One row of a sun forecast.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SunSample {
+    /// When.
+    pub time: Utc,
+    /// Azimuth, degrees from north through east.
+    pub azimuth_deg: f64,
+    /// Elevation above the horizon, degrees.
+    pub elevation_deg: f64,
+}
+
+/// The terrain: waypoints, and either traversable edges between them or a grid.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Map {
+    /// Named points of the local frame (x east, y north, metres).
+    pub waypoints: Vec<Waypoint>,
+    /// Traversable edges (both directions). Empty and no grid: every pair is traversable
+    /// in a straight line.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub edges: Vec<Edge>,
+    /// A terrain grid; when given, paths are planned over it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grid: Option<Grid>,
+}
+
+impl Map {
+    /// The waypoint named `name`.
+    pub fn waypoint(&self, name: &str) -> Option<&Waypoint> {
+        self.waypoints.iter().find(|w| w.name == name)
+    }
+}
+
+/// A named point.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Waypoint {
+    /// Name (`S1`, `target`).
+    pub name: String,
+    /// Metres east.
+    pub x: f64,
+    /// Metres north.
+    pub y: f64,
+}
+
+impl Waypoint {
+    /// The waypoint as a point.
+    pub fn point(&self) -> Point {
+        Point {
+            x: self.x,
+            y: self.y,
+        }
+    }
+}
+
+/// A traversable edge between two waypoints.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Edge {
+    /// One end.
+    pub from: String,
+    /// The other end.
+    pub to: String,
+    /// Cost factor (1: flat ground; 1.5: 50 % slower).
+    #[serde(default = "one")]
+    pub cost: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A terrain grid: cells of `cell_m` metres, row 0 at `origin` (south-west corner), rows
+/// going north.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    /// South-west corner of cell (0, 0).
+    pub origin: Point,
+    /// Cell size, metres.
+    pub cell_m: f64,
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+    /// Elevation of each cell, metres, row-major (`height * width` values); empty: flat.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub elevation: Vec<f64>,
+    /// Obstacle cells as (column, row).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<(usize, usize)>,
+}
+
+/// One operation of the job's plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlannedOperation {
+    /// The library operation.
+    pub operation: String,
+    /// The chosen option; absent: the operation's default.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub option: Option<String>,
+    /// Parameters of the operation.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub params: BTreeMap<String, Value>,
+}
+
+/// Tunables of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Settings {
+    /// Most iterations of stages 5–7 before the session waits for revision.
+    #[serde(default = "five")]
+    pub max_iterations: u32,
+    /// Planner budget per solve, in expanded states.
+    #[serde(default = "budget")]
+    pub planner_expansions: u64,
+}
+
+fn five() -> u32 {
+    5
+}
+
+fn budget() -> u64 {
+    200_000
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            max_iterations: five(),
+            planner_expansions: budget(),
+        }
+    }
+}

@@ -1,0 +1,749 @@
+//! The human-in-the-loop session as a pure state machine: `transition(session, event) ->
+//! (session, effects)`.
+//!
+//! The session is in one [`Stage`]: the seven of SPEC §4, then `awaiting_revision`,
+//! `accepted`, `cancelled` or `failed`. Stages 1 and 2 wait for the operator (edits, then
+//! [`Event::Proceed`]); stages 3–7 are automatic: the transition that enters one returns
+//! [`Effect::RunStage`], a worker calls [`run_stage`] (which calls that stage's one named
+//! function) and feeds its result back as [`Event::StageCompleted`] (or
+//! [`Event::StageFailed`]). The service persists exactly the session each transition returns
+//! and acts on its effects; `hpom run` does the same in a loop, answering every wait with
+//! `Proceed`.
+//!
+//! | from | event | to |
+//! |---|---|---|
+//! | operation_planning | choose_option, set_operation_param | operation_planning |
+//! | operation_planning | proceed | coarse_behaviors (runs) |
+//! | coarse_behaviors | stage_completed(behaviors) | coarse_behaviors (waits) |
+//! | coarse_behaviors | reorder | coarse_behaviors (waits) |
+//! | coarse_behaviors | proceed | instruction_generation (runs) |
+//! | instruction_generation | stage_completed(sequences) | instruction_expansion (runs) |
+//! | instruction_expansion | stage_completed(coarse) | problem_construction (runs) |
+//! | problem_construction | stage_completed(problem) | solving (runs) |
+//! | problem_construction | stage_completed(infeasible) | awaiting_revision |
+//! | solving | stage_completed(planned) | consistency_analysis (runs) |
+//! | solving | stage_completed(infeasible) | awaiting_revision |
+//! | consistency_analysis | stage_completed(consistent) | accepted |
+//! | consistency_analysis | stage_completed(fixable, iteration < max) | problem_construction (runs, next iteration) |
+//! | consistency_analysis | stage_completed(otherwise) | awaiting_revision |
+//! | awaiting_revision | revise(operation_planning \| coarse_behaviors) | that stage (waits) |
+//! | awaiting_revision | accept (a fine plan exists) | accepted |
+//! | any but terminal | cancel | cancelled |
+//! | any running stage | stage_failed | failed |
+//!
+//! The same table is [`TRANSITIONS`], and a test walks it.
+
+use crate::check::Compiled;
+use crate::consistency::{ConsistencyReport, consistency_analysis, feed_back};
+use crate::construct::{ProblemFiles, problem_construction};
+use crate::expand::{
+    BehaviorSequence, CoarsePlan, Ctx, InstanceSequence, OperationPlan, SimState, StageError,
+    coarse_behaviors, instruction_expansion, instruction_generation, operation_planning, reorder,
+};
+use crate::explain::{Infeasibility, precheck};
+use crate::scenario::Scenario;
+use crate::solve::{FinePlan, Iterand, SolveOutcome, solving};
+use crate::value::Value;
+use serde::{Deserialize, Serialize};
+
+/// Where a session is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// 1. The operator designs the operations and picks options.
+    OperationPlanning,
+    /// 2. Behaviors made concrete; the operator may reorder them.
+    CoarseBehaviors,
+    /// 3. Each behavior's sequence with its branch points set.
+    InstructionGeneration,
+    /// 4. Virtual instructions computed: the coarse plan.
+    InstructionExpansion,
+    /// 5. Domain and problem generated.
+    ProblemConstruction,
+    /// 6. Planned, mapped back, recomputed: the fine plan.
+    Solving,
+    /// 7. Fine versus coarse.
+    ConsistencyAnalysis,
+    /// Waiting for the operator to revise the top-level plan (or accept as is).
+    AwaitingRevision,
+    /// Done: the fine plan is the result.
+    Accepted,
+    /// Stopped by the operator.
+    Cancelled,
+    /// A stage failed (a bad library, a procedure error, a planner fault).
+    Failed,
+}
+
+impl Stage {
+    /// Whether nothing follows.
+    pub fn is_terminal(self) -> bool {
+        matches!(self, Stage::Accepted | Stage::Cancelled | Stage::Failed)
+    }
+
+    /// The stage's number in SPEC §4 (1–7), if it is one of the seven.
+    pub fn number(self) -> Option<u8> {
+        Some(match self {
+            Stage::OperationPlanning => 1,
+            Stage::CoarseBehaviors => 2,
+            Stage::InstructionGeneration => 3,
+            Stage::InstructionExpansion => 4,
+            Stage::ProblemConstruction => 5,
+            Stage::Solving => 6,
+            Stage::ConsistencyAnalysis => 7,
+            _ => return None,
+        })
+    }
+}
+
+/// What happened to an iteration of stages 5–7, kept for the record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct IterationRecord {
+    /// 1-based.
+    pub iteration: u32,
+    /// The coarse plan it planned.
+    pub coarse: CoarsePlan,
+    /// The PDDL files.
+    pub problem: Option<ProblemFiles>,
+    /// The fine plan.
+    pub fine: Option<FinePlan>,
+    /// The consistency report.
+    pub report: Option<ConsistencyReport>,
+    /// Why no plan.
+    pub infeasibility: Option<Infeasibility>,
+}
+
+/// A session's whole state (what the service persists).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Session {
+    /// Where it is.
+    pub stage: Stage,
+    /// A stage function is running for it (its result is awaited).
+    pub running: bool,
+    /// The current iteration of stages 5–7 (1-based; 0 before stage 5).
+    pub iteration: u32,
+    /// Iterations allowed before waiting for revision.
+    pub max_iterations: u32,
+    /// Stage 1's result.
+    pub operations: OperationPlan,
+    /// Stage 2's result.
+    pub behaviors: Option<BehaviorSequence>,
+    /// Stage 3's result (then the fed-back behaviors of later iterations).
+    pub iterand: Option<Iterand>,
+    /// Stage 4's result (then the fed-back coarse plan).
+    pub coarse: Option<CoarsePlan>,
+    /// Stage 5's result.
+    pub problem: Option<ProblemFiles>,
+    /// Stage 6's result.
+    pub fine: Option<FinePlan>,
+    /// Stage 7's result.
+    pub report: Option<ConsistencyReport>,
+    /// Why there is no plan, when there is none.
+    pub infeasibility: Option<Infeasibility>,
+    /// Every iteration so far.
+    pub history: Vec<IterationRecord>,
+    /// The stage error that failed the session.
+    pub failure: Option<StageError>,
+}
+
+/// What a stage function produced.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "output", rename_all = "snake_case")]
+pub enum StageOutput {
+    /// Stage 2.
+    Behaviors(BehaviorSequence),
+    /// Stage 3.
+    Sequences {
+        /// One per behavior.
+        sequences: Vec<InstanceSequence>,
+    },
+    /// Stage 4.
+    Coarse(CoarsePlan),
+    /// Stage 5: the problem files.
+    Problem(ProblemFiles),
+    /// Stage 5 or 6: no plan can exist.
+    Infeasible(Infeasibility),
+    /// Stage 6: the fine plan.
+    Fine(FinePlan),
+    /// Stage 7: the report and, unless consistent, the next iteration's input.
+    Analysis {
+        /// The report.
+        report: ConsistencyReport,
+        /// The fed-back behaviors and coarse plan.
+        next: Option<Box<(Iterand, CoarsePlan)>>,
+    },
+}
+
+/// Something that happens to a session.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum Event {
+    /// The operator accepts the current stage's state and goes on.
+    Proceed,
+    /// Stage 1: choose an option for the operation at `operation` (0-based).
+    ChooseOption {
+        /// Index in the plan.
+        operation: usize,
+        /// The option.
+        option: String,
+    },
+    /// Stage 1: set a parameter of an operation.
+    SetOperationParam {
+        /// Index in the plan.
+        operation: usize,
+        /// The parameter.
+        name: String,
+        /// Its value.
+        value: Value,
+    },
+    /// Stage 2: a new order of the behaviors (every id once).
+    Reorder {
+        /// Behavior ids.
+        order: Vec<String>,
+    },
+    /// A stage function finished.
+    StageCompleted {
+        /// Which stage ran.
+        stage: Stage,
+        /// What it produced.
+        output: Box<StageOutput>,
+    },
+    /// A stage function failed.
+    StageFailed {
+        /// Which stage ran.
+        stage: Stage,
+        /// Why.
+        error: StageError,
+    },
+    /// From awaiting revision: back to stage 1 or 2.
+    Revise {
+        /// `operation_planning` or `coarse_behaviors`.
+        to: Stage,
+    },
+    /// From awaiting revision: take the fine plan as it is.
+    Accept,
+    /// Stop the session.
+    Cancel,
+}
+
+/// What the caller must do after a transition.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "effect", rename_all = "snake_case")]
+pub enum Effect {
+    /// Run this stage's function ([`run_stage`]) and send back its result.
+    RunStage {
+        /// The stage.
+        stage: Stage,
+        /// The iteration it belongs to.
+        iteration: u32,
+    },
+    /// Show the stage's state to the operator and wait for an edit or `proceed`.
+    AwaitOperator {
+        /// The stage.
+        stage: Stage,
+    },
+    /// An iteration of stages 5–7 ended; its record is the last of `history`.
+    IterationRecorded {
+        /// Which.
+        iteration: u32,
+    },
+    /// The session reached a terminal stage.
+    Finished {
+        /// Accepted, cancelled or failed.
+        stage: Stage,
+    },
+}
+
+/// An event that does not apply in the session's state.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error, Serialize, Deserialize)]
+#[error("event '{event}' does not apply in stage '{stage:?}'{}", if .reason.is_empty() { String::new() } else { format!(": {}", .reason) })]
+pub struct TransitionError {
+    /// The session's stage.
+    pub stage: Stage,
+    /// The event's name.
+    pub event: String,
+    /// Why, when there is more to say.
+    pub reason: String,
+}
+
+/// The transition table: (from, event, to). `*` stands for "any non-terminal stage".
+pub const TRANSITIONS: &[(&str, &str, &str)] = &[
+    ("operation_planning", "choose_option", "operation_planning"),
+    (
+        "operation_planning",
+        "set_operation_param",
+        "operation_planning",
+    ),
+    ("operation_planning", "proceed", "coarse_behaviors"),
+    ("coarse_behaviors", "stage_completed", "coarse_behaviors"),
+    ("coarse_behaviors", "reorder", "coarse_behaviors"),
+    ("coarse_behaviors", "proceed", "instruction_generation"),
+    (
+        "instruction_generation",
+        "stage_completed",
+        "instruction_expansion",
+    ),
+    (
+        "instruction_expansion",
+        "stage_completed",
+        "problem_construction",
+    ),
+    ("problem_construction", "stage_completed", "solving"),
+    (
+        "problem_construction",
+        "stage_completed",
+        "awaiting_revision",
+    ),
+    ("solving", "stage_completed", "consistency_analysis"),
+    ("solving", "stage_completed", "awaiting_revision"),
+    ("consistency_analysis", "stage_completed", "accepted"),
+    (
+        "consistency_analysis",
+        "stage_completed",
+        "problem_construction",
+    ),
+    (
+        "consistency_analysis",
+        "stage_completed",
+        "awaiting_revision",
+    ),
+    ("awaiting_revision", "revise", "operation_planning"),
+    ("awaiting_revision", "revise", "coarse_behaviors"),
+    ("awaiting_revision", "accept", "accepted"),
+    ("*", "cancel", "cancelled"),
+    ("*", "stage_failed", "failed"),
+];
+
+fn event_name(e: &Event) -> &'static str {
+    match e {
+        Event::Proceed => "proceed",
+        Event::ChooseOption { .. } => "choose_option",
+        Event::SetOperationParam { .. } => "set_operation_param",
+        Event::Reorder { .. } => "reorder",
+        Event::StageCompleted { .. } => "stage_completed",
+        Event::StageFailed { .. } => "stage_failed",
+        Event::Revise { .. } => "revise",
+        Event::Accept => "accept",
+        Event::Cancel => "cancel",
+    }
+}
+
+impl Session {
+    /// A new session at stage 1, with the scenario's operations (stage 1's function,
+    /// [`operation_planning`], has run: the plan is checked and defaults are filled in).
+    pub fn new(lib: &Compiled, scenario: &Scenario) -> Result<(Session, Vec<Effect>), StageError> {
+        let operations = operation_planning(lib, scenario)?;
+        Ok((
+            Session {
+                stage: Stage::OperationPlanning,
+                running: false,
+                iteration: 0,
+                max_iterations: scenario.settings.max_iterations.max(1),
+                operations,
+                behaviors: None,
+                iterand: None,
+                coarse: None,
+                problem: None,
+                fine: None,
+                report: None,
+                infeasibility: None,
+                history: Vec::new(),
+                failure: None,
+            },
+            vec![Effect::AwaitOperator {
+                stage: Stage::OperationPlanning,
+            }],
+        ))
+    }
+
+    fn clear_from_stage2(&mut self) {
+        self.behaviors = None;
+        self.clear_from_stage3();
+    }
+
+    fn clear_from_stage3(&mut self) {
+        self.iterand = None;
+        self.coarse = None;
+        self.problem = None;
+        self.fine = None;
+        self.report = None;
+        self.infeasibility = None;
+        self.iteration = 0;
+    }
+
+    fn run(mut self, stage: Stage) -> (Session, Vec<Effect>) {
+        self.stage = stage;
+        self.running = true;
+        let iteration = self.iteration;
+        (self, vec![Effect::RunStage { stage, iteration }])
+    }
+
+    fn wait(mut self, stage: Stage) -> (Session, Vec<Effect>) {
+        self.stage = stage;
+        self.running = false;
+        (self, vec![Effect::AwaitOperator { stage }])
+    }
+
+    fn record(&mut self) -> Effect {
+        if let Some(coarse) = &self.coarse {
+            self.history.push(IterationRecord {
+                iteration: self.iteration,
+                coarse: coarse.clone(),
+                problem: self.problem.clone(),
+                fine: self.fine.clone(),
+                report: self.report.clone(),
+                infeasibility: self.infeasibility.clone(),
+            });
+        }
+        Effect::IterationRecorded {
+            iteration: self.iteration,
+        }
+    }
+}
+
+/// The pure transition function. Operator edits that need the library (choosing an option,
+/// reordering) are checked against `lib`.
+pub fn transition(
+    lib: &Compiled,
+    session: &Session,
+    event: Event,
+) -> Result<(Session, Vec<Effect>), TransitionError> {
+    let name = event_name(&event);
+    let reject = |reason: &str| TransitionError {
+        stage: session.stage,
+        event: name.to_string(),
+        reason: reason.to_string(),
+    };
+    if session.stage.is_terminal() {
+        return Err(reject("the session has ended"));
+    }
+    let mut s = session.clone();
+    match event {
+        Event::Cancel => {
+            s.stage = Stage::Cancelled;
+            s.running = false;
+            Ok((
+                s,
+                vec![Effect::Finished {
+                    stage: Stage::Cancelled,
+                }],
+            ))
+        }
+        Event::StageFailed { stage, error } => {
+            if !session.running || stage != session.stage {
+                return Err(reject("no such stage is running"));
+            }
+            s.stage = Stage::Failed;
+            s.running = false;
+            s.failure = Some(error);
+            Ok((
+                s,
+                vec![Effect::Finished {
+                    stage: Stage::Failed,
+                }],
+            ))
+        }
+        Event::ChooseOption {
+            operation,
+            ref option,
+        } if session.stage == Stage::OperationPlanning && !session.running => {
+            let op = s
+                .operations
+                .operations
+                .get_mut(operation)
+                .ok_or_else(|| reject("no such operation"))?;
+            let def = lib
+                .library
+                .operation(&op.operation)
+                .ok_or_else(|| reject("no such operation in the library"))?;
+            if !def.options.iter().any(|o| &o.name == option) {
+                return Err(reject(&format!(
+                    "operation '{}' has no option '{option}'",
+                    op.operation
+                )));
+            }
+            op.option = option.clone();
+            s.clear_from_stage2();
+            Ok(s.wait(Stage::OperationPlanning))
+        }
+        Event::SetOperationParam {
+            operation,
+            ref name,
+            ref value,
+        } if session.stage == Stage::OperationPlanning && !session.running => {
+            let op = s
+                .operations
+                .operations
+                .get_mut(operation)
+                .ok_or_else(|| reject("no such operation"))?;
+            let def = lib
+                .library
+                .operation(&op.operation)
+                .ok_or_else(|| reject("no such operation in the library"))?;
+            let p = def.params.iter().find(|p| &p.name == name).ok_or_else(|| {
+                reject(&format!(
+                    "operation '{}' has no parameter '{name}'",
+                    op.operation
+                ))
+            })?;
+            let v = p.ty.admit(value, &p.values).map_err(|m| reject(&m))?;
+            op.params.insert(name.clone(), v);
+            s.clear_from_stage2();
+            Ok(s.wait(Stage::OperationPlanning))
+        }
+        Event::Proceed if session.stage == Stage::OperationPlanning && !session.running => {
+            s.clear_from_stage2();
+            Ok(s.run(Stage::CoarseBehaviors))
+        }
+        Event::Reorder { ref order }
+            if session.stage == Stage::CoarseBehaviors && !session.running =>
+        {
+            let seq = s
+                .behaviors
+                .as_ref()
+                .ok_or_else(|| reject("no behaviors yet"))?;
+            let new = reorder(lib, seq, order).map_err(|e| reject(&e.to_string()))?;
+            s.behaviors = Some(new);
+            s.clear_from_stage3();
+            Ok(s.wait(Stage::CoarseBehaviors))
+        }
+        Event::Proceed
+            if session.stage == Stage::CoarseBehaviors
+                && !session.running
+                && session.behaviors.is_some() =>
+        {
+            s.clear_from_stage3();
+            Ok(s.run(Stage::InstructionGeneration))
+        }
+        Event::StageCompleted { stage, output } => {
+            if !session.running || stage != session.stage {
+                return Err(reject("no such stage is running"));
+            }
+            completed(s, *output).map_err(|m| reject(&m))
+        }
+        Event::Revise { to } if session.stage == Stage::AwaitingRevision => match to {
+            Stage::OperationPlanning => {
+                s.clear_from_stage2();
+                Ok(s.wait(Stage::OperationPlanning))
+            }
+            Stage::CoarseBehaviors if s.behaviors.is_some() => {
+                s.clear_from_stage3();
+                Ok(s.wait(Stage::CoarseBehaviors))
+            }
+            _ => Err(reject(
+                "revise goes back to operation_planning or coarse_behaviors",
+            )),
+        },
+        Event::Accept if session.stage == Stage::AwaitingRevision => {
+            if s.fine.is_none() {
+                return Err(reject("there is no fine plan to accept"));
+            }
+            s.stage = Stage::Accepted;
+            Ok((
+                s,
+                vec![Effect::Finished {
+                    stage: Stage::Accepted,
+                }],
+            ))
+        }
+        _ => Err(reject("")),
+    }
+}
+
+fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect>), String> {
+    match (s.stage, output) {
+        (Stage::CoarseBehaviors, StageOutput::Behaviors(b)) => {
+            s.behaviors = Some(b);
+            Ok(s.wait(Stage::CoarseBehaviors))
+        }
+        (Stage::InstructionGeneration, StageOutput::Sequences { sequences }) => {
+            let behaviors = s.behaviors.clone().ok_or("no behaviors")?;
+            s.iterand = Some(Iterand {
+                behaviors,
+                sequences,
+            });
+            Ok(s.run(Stage::InstructionExpansion))
+        }
+        (Stage::InstructionExpansion, StageOutput::Coarse(c)) => {
+            s.coarse = Some(c);
+            s.iteration = 1;
+            Ok(s.run(Stage::ProblemConstruction))
+        }
+        (Stage::ProblemConstruction, StageOutput::Problem(p)) => {
+            s.problem = Some(p);
+            Ok(s.run(Stage::Solving))
+        }
+        (Stage::ProblemConstruction | Stage::Solving, StageOutput::Infeasible(i)) => {
+            s.infeasibility = Some(i);
+            let rec = s.record();
+            let (s, mut eff) = s.wait(Stage::AwaitingRevision);
+            eff.insert(0, rec);
+            Ok((s, eff))
+        }
+        (Stage::Solving, StageOutput::Fine(f)) => {
+            s.fine = Some(f);
+            s.infeasibility = None;
+            Ok(s.run(Stage::ConsistencyAnalysis))
+        }
+        (Stage::ConsistencyAnalysis, StageOutput::Analysis { report, next }) => {
+            let consistent = report.consistent;
+            let fixable = report.fixable;
+            s.report = Some(report);
+            let rec = s.record();
+            if consistent {
+                s.stage = Stage::Accepted;
+                s.running = false;
+                return Ok((
+                    s,
+                    vec![
+                        rec,
+                        Effect::Finished {
+                            stage: Stage::Accepted,
+                        },
+                    ],
+                ));
+            }
+            match next {
+                Some(n) if fixable && s.iteration < s.max_iterations => {
+                    let (iterand, coarse) = *n;
+                    s.iterand = Some(iterand);
+                    s.coarse = Some(coarse);
+                    s.problem = None;
+                    s.iteration += 1;
+                    let (s, mut eff) = s.run(Stage::ProblemConstruction);
+                    eff.insert(0, rec);
+                    Ok((s, eff))
+                }
+                _ => {
+                    let (s, mut eff) = s.wait(Stage::AwaitingRevision);
+                    eff.insert(0, rec);
+                    Ok((s, eff))
+                }
+            }
+        }
+        (stage, out) => Err(format!(
+            "stage {stage:?} cannot take output {}",
+            serde_json::to_value(&out)
+                .ok()
+                .and_then(|v| v.get("output").and_then(|o| o.as_str()).map(String::from))
+                .unwrap_or_default()
+        )),
+    }
+}
+
+/// Everything the stage functions need besides the session.
+pub struct StageContext<'a> {
+    /// Library, job data, procedures.
+    pub ctx: Ctx<'a>,
+    /// The rover's state at the origin.
+    pub initial: SimState,
+    /// The scenario's name (for the PDDL problem's name).
+    pub name: String,
+    /// Planner options.
+    pub solve_options: planner::SolveOptions,
+}
+
+/// Runs the stage the session is in (after an [`Effect::RunStage`]) and returns the event
+/// to feed back: the stage's one named function does the work.
+pub fn run_stage(
+    sc: &StageContext,
+    session: &Session,
+    observer: &mut dyn planner::Observer,
+) -> Event {
+    let stage = session.stage;
+    let result: Result<StageOutput, StageError> = (|| match stage {
+        Stage::CoarseBehaviors => {
+            coarse_behaviors(sc.ctx.lib, &session.operations).map(StageOutput::Behaviors)
+        }
+        Stage::InstructionGeneration => {
+            let b = session
+                .behaviors
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no behaviors".into()))?;
+            instruction_generation(sc.ctx.lib, b)
+                .map(|sequences| StageOutput::Sequences { sequences })
+        }
+        Stage::InstructionExpansion => {
+            let it = session
+                .iterand
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no sequences".into()))?;
+            instruction_expansion(&sc.ctx, &sc.initial, &it.behaviors, &it.sequences)
+                .map(StageOutput::Coarse)
+        }
+        Stage::ProblemConstruction => {
+            let it = session
+                .iterand
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no sequences".into()))?;
+            let coarse = session
+                .coarse
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no coarse plan".into()))?;
+            if let Some(inf) = precheck(
+                &sc.ctx,
+                &session.operations,
+                &it.behaviors,
+                coarse,
+                sc.initial.energy,
+            ) {
+                return Ok(StageOutput::Infeasible(inf));
+            }
+            let name = format!("{}-iteration-{}", sc.name, session.iteration);
+            problem_construction(&sc.ctx, coarse, &sc.initial, &name).map(StageOutput::Problem)
+        }
+        Stage::Solving => {
+            let it = session
+                .iterand
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no sequences".into()))?;
+            let coarse = session
+                .coarse
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no coarse plan".into()))?;
+            let files = session
+                .problem
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no problem".into()))?;
+            solving(
+                &sc.ctx,
+                it,
+                coarse,
+                files,
+                &sc.initial,
+                &sc.solve_options,
+                observer,
+            )
+            .map(|o| match o {
+                SolveOutcome::Planned(f) => StageOutput::Fine(f),
+                SolveOutcome::Infeasible(i) => StageOutput::Infeasible(i),
+            })
+        }
+        Stage::ConsistencyAnalysis => {
+            let coarse = session
+                .coarse
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no coarse plan".into()))?;
+            let fine = session
+                .fine
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no fine plan".into()))?;
+            let report = consistency_analysis(&sc.ctx, coarse, fine);
+            let next = if report.consistent {
+                None
+            } else {
+                Some(Box::new(feed_back(&sc.ctx, fine, coarse)?))
+            };
+            Ok(StageOutput::Analysis { report, next })
+        }
+        other => Err(StageError::Edit(format!(
+            "stage {other:?} has no function to run"
+        ))),
+    })();
+    match result {
+        Ok(output) => Event::StageCompleted {
+            stage,
+            output: Box::new(output),
+        },
+        Err(error) => Event::StageFailed { stage, error },
+    }
+}

@@ -1,0 +1,196 @@
+//! Stage 6 — solving: the standard-form problem goes to the project's planner; its plan
+//! (already checked by the independent validator inside `planner::solve`, and checked again
+//! here) is mapped back to behavior instances; each behavior's virtual instructions are
+//! recomputed from the rover's state at its actual start (dynamic values only), giving the
+//! fine plan.
+
+use crate::construct::{ActionRole, ProblemFiles, verify};
+use crate::expand::{
+    BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, InstanceSequence, PlannedBehavior,
+    SimState, StageError, expand_behavior, idle_until, resolve_behavior,
+};
+use crate::explain::{Infeasibility, planner_failure};
+use planner::search::{Progress, Stop};
+use planner::{Observer, SolveOptions, Solved};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// A behavior of the fine plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FineBehavior {
+    /// The instance (inserted ones included).
+    pub instance: BehaviorInstance,
+    /// Its values recomputed at the planner's start time.
+    pub planned: PlannedBehavior,
+    /// The duration the planner scheduled (the coarse one).
+    pub scheduled_duration: f64,
+}
+
+/// Stage 6's result.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FinePlan {
+    /// Behaviors in start order.
+    pub behaviors: Vec<FineBehavior>,
+    /// The planner's plan in the IPC format.
+    pub plan: String,
+    /// The validator's verdict on it.
+    pub validated: bool,
+    /// Makespan of the planner's plan, seconds.
+    pub makespan: f64,
+}
+
+/// Stage 6's outcome.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "outcome", rename_all = "snake_case")]
+pub enum SolveOutcome {
+    /// A plan, refined.
+    Planned(FinePlan),
+    /// No plan: why.
+    Infeasible(Infeasibility),
+}
+
+/// An observer that stops the planner after a number of expanded states: a budget that is
+/// data, not a clock, so runs are reproducible.
+#[derive(Clone, Debug)]
+pub struct ExpansionBudget {
+    /// Most states to expand.
+    pub max_expanded: u64,
+    /// States expanded when last asked.
+    pub expanded: u64,
+}
+
+impl ExpansionBudget {
+    /// A budget of `max_expanded` states.
+    pub fn new(max_expanded: u64) -> Self {
+        ExpansionBudget {
+            max_expanded,
+            expanded: 0,
+        }
+    }
+}
+
+impl Observer for ExpansionBudget {
+    fn check(&mut self, progress: &Progress) -> Option<Stop> {
+        self.expanded = progress.expanded;
+        (progress.expanded >= self.max_expanded).then_some(Stop::Timeout)
+    }
+
+    fn budget_used(&self) -> Option<f64> {
+        Some(self.expanded as f64 / self.max_expanded.max(1) as f64)
+    }
+}
+
+/// The behaviors and sequences an iteration plans (the coarse plan's instances, in order).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Iterand {
+    /// The instances.
+    pub behaviors: BehaviorSequence,
+    /// Their resolved sequences (stage 3), aligned with `behaviors`.
+    pub sequences: Vec<InstanceSequence>,
+}
+
+/// Stage 6 — solving: plan, map back, recompute the instructions at the actual start times.
+pub fn solving(
+    ctx: &Ctx,
+    iterand: &Iterand,
+    coarse: &CoarsePlan,
+    files: &ProblemFiles,
+    initial: &SimState,
+    options: &SolveOptions,
+    observer: &mut dyn Observer,
+) -> Result<SolveOutcome, StageError> {
+    let (domain, problem) = verify(files)?;
+    let solved = planner::solve(&domain, &problem, options, observer)
+        .map_err(|e| StageError::Planner(e.to_string()))?;
+    let best = match solved {
+        Solved::Plan { best, .. } => best,
+        Solved::Unsolvable(why) => {
+            return Ok(SolveOutcome::Infeasible(planner_failure(ctx, coarse, &why)));
+        }
+        Solved::Stopped(s) => {
+            let why = format!("the search stopped ({s:?}) before any plan was found");
+            return Ok(SolveOutcome::Infeasible(planner_failure(ctx, coarse, &why)));
+        }
+    };
+    let report = validate::validate(&domain, &problem, &best.plan, &validate::Options::default());
+    if !report.valid {
+        return Err(StageError::Planner(format!(
+            "the plan does not validate: {}",
+            report
+                .failure
+                .map_or_else(|| "rejected".into(), |f| f.to_string())
+        )));
+    }
+    // Map back.
+    let mut steps: Vec<(f64, f64, &ActionRole)> = Vec::new();
+    for s in &best.plan.steps {
+        let role = files.actions.get(s.action.as_str()).ok_or_else(|| {
+            StageError::Planner(format!("the plan uses unknown action '{}'", s.action))
+        })?;
+        steps.push((s.time.unwrap_or(0.0), s.duration.unwrap_or(0.0), role));
+    }
+    steps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let by_id: BTreeMap<&str, usize> = iterand
+        .behaviors
+        .behaviors
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (b.id.as_str(), i))
+        .collect();
+    let mut inserted = iterand
+        .behaviors
+        .behaviors
+        .iter()
+        .filter(|b| b.inserted)
+        .count();
+    let width = 2usize.max(iterand.behaviors.behaviors.len().to_string().len());
+    let mut state = initial.clone();
+    let mut out = Vec::with_capacity(steps.len());
+    for (start, dur, role) in steps {
+        let (instance, sequence, previous) = match role {
+            ActionRole::Behavior(id) => {
+                let k = *by_id.get(id.as_str()).ok_or_else(|| {
+                    StageError::Planner(format!("the plan names unknown behavior '{id}'"))
+                })?;
+                (
+                    iterand.behaviors.behaviors[k].clone(),
+                    iterand.sequences[k].clone(),
+                    coarse.behaviors.get(k),
+                )
+            }
+            ActionRole::Insert(kind) => {
+                let ins = coarse
+                    .insertable
+                    .iter()
+                    .find(|i| &i.behavior == kind)
+                    .ok_or_else(|| StageError::Planner(format!("no insertable '{kind}'")))?;
+                inserted += 1;
+                let mut inst = ins.instance.clone();
+                inst.id = format!("c{inserted:0width$}");
+                let seq = resolve_behavior(ctx.lib, &inst)?;
+                (inst, seq, ins.estimate.as_ref())
+            }
+        };
+        if start > state.time {
+            idle_until(ctx, &mut state, start).map_err(|m| StageError::Behavior {
+                behavior_id: instance.id.clone(),
+                behavior: instance.behavior.clone(),
+                message: m,
+            })?;
+        } else {
+            state.time = start;
+        }
+        let planned = expand_behavior(ctx, &instance, &sequence, &mut state, previous)?;
+        out.push(FineBehavior {
+            instance,
+            planned,
+            scheduled_duration: dur,
+        });
+    }
+    Ok(SolveOutcome::Planned(FinePlan {
+        behaviors: out,
+        plan: best.plan.to_string(),
+        validated: report.valid,
+        makespan: report.makespan,
+    }))
+}

@@ -1,0 +1,374 @@
+//! The four layers: validation with JSON pointers, expansion with branch points (SPEC §2's
+//! two examples), and the session state machine.
+
+#![allow(clippy::unwrap_used)]
+
+use hpom::expand::{self, BehaviorInstance, ResolvedItem};
+use hpom::session::{Effect, Event, Stage, TRANSITIONS, transition};
+use hpom::{Compiled, Registry};
+use serde_json::{Value as Json, json};
+use std::path::Path;
+
+fn library_json() -> Json {
+    let p =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/scenarios/ce4-yutu2/library.json");
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn scenario_json() -> Json {
+    let p =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/scenarios/ce4-yutu2/scenario.json");
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+fn compile(j: &Json) -> Result<Compiled, hpom::Issues> {
+    let lib = hpom::parse_library(&j.to_string())?;
+    hpom::check_library(&lib, &Registry::builtin())
+}
+
+fn behaviors_of(lib: &Compiled, op: &str, option: &str, site: &str) -> Vec<BehaviorInstance> {
+    let planned = expand::PlannedOp {
+        operation: op.into(),
+        option: option.into(),
+        params: [("site".to_string(), hpom::value::Value::Str(site.into()))].into(),
+    };
+    expand::option_behaviors(lib, 0, &planned).unwrap()
+}
+
+fn names(lib: &Compiled, b: &BehaviorInstance) -> Vec<String> {
+    let seq = expand::resolve_behavior(lib, b).unwrap();
+    expand::flatten(&seq.items)
+        .into_iter()
+        .map(|(n, args)| match args.get("shot") {
+            Some(s) => format!("{n}:{s}"),
+            None => n.to_string(),
+        })
+        .collect()
+}
+
+#[test]
+fn trial_shots_3_gives_three_trial_photos_before_the_downlink() {
+    let lib = compile(&library_json()).unwrap();
+    // The default: one trial photo.
+    let b = &behaviors_of(&lib, "perception_at", "standard", "S1")[0];
+    let n = names(&lib, b);
+    assert_eq!(
+        n[..4],
+        [
+            "sun_check",
+            "mast_pointing",
+            "nav_camera_photo:trial",
+            "data_downlink"
+        ]
+    );
+    // trial_shots = 3 (with a full panorama) by the option's binding.
+    let b = &behaviors_of(&lib, "perception_at", "full_panorama", "S1")[0];
+    assert_eq!(b.branches["trial_shots"], hpom::value::Value::Int(3));
+    let n = names(&lib, b);
+    assert_eq!(
+        n[2..6],
+        [
+            "nav_camera_photo:trial",
+            "nav_camera_photo:trial",
+            "nav_camera_photo:trial",
+            "data_downlink"
+        ]
+    );
+    assert_eq!(
+        n.iter().filter(|x| *x == "nav_camera_photo:formal").count(),
+        12
+    );
+    // The resolved tree keeps the branch points with their settings.
+    let seq = expand::resolve_behavior(&lib, b).unwrap();
+    let ResolvedItem::Optional {
+        included, items, ..
+    } = &seq.items[2]
+    else {
+        panic!()
+    };
+    assert!(*included);
+    assert!(matches!(&items[0], ResolvedItem::Repeat { count: 3, .. }));
+}
+
+#[test]
+fn one_option_sets_trial_mode_in_perceive_and_rate_in_downlink() {
+    let lib = compile(&library_json()).unwrap();
+    let bs = behaviors_of(&lib, "perception_at", "high_rate_trial", "S2");
+    assert_eq!(bs.len(), 2);
+    assert_eq!(bs[0].behavior, "perceive");
+    assert_eq!(
+        bs[0].branches["trial_mode"],
+        hpom::value::Value::Str("high_rate".into())
+    );
+    assert_eq!(bs[1].behavior, "downlink");
+    assert_eq!(
+        bs[1].branches["rate"],
+        hpom::value::Value::Str("high".into())
+    );
+    // Both downlinks run at the high rate.
+    let seq = expand::resolve_behavior(&lib, &bs[1]).unwrap();
+    let flat = expand::flatten(&seq.items);
+    assert_eq!(flat[0].1["rate"], hpom::value::Value::Str("high".into()));
+    let seq = expand::resolve_behavior(&lib, &bs[0]).unwrap();
+    let down = expand::flatten(&seq.items)
+        .into_iter()
+        .find(|(n, _)| *n == "data_downlink")
+        .unwrap();
+    assert_eq!(down.1["rate"], hpom::value::Value::Str("high".into()));
+}
+
+#[test]
+fn validation_reports_every_fault_with_its_pointer() {
+    let mut j = library_json();
+    // An option binds a branch point its behavior does not have (the issue's example).
+    j["operations"][1]["options"][1]["bindings"]["trial_shotz"] = json!(3);
+    // A binding of the wrong type.
+    j["operations"][1]["options"][3]["bindings"]["trial_shots"] = json!("many");
+    // A sequence that includes itself.
+    j["sequences"][2]["items"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({"sequence": "formal_sector"}));
+    // An unknown instruction, procedure output and behavior parameter.
+    j["sequences"][0]["items"][0]["instruction"] = json!("sun_chek");
+    j["instructions"][0]["params"][0]["value"]["output"] = json!("azimuth");
+    j["operations"][2]["options"][0]["behaviors"][0]["params"]["speed"] = json!("2");
+    // An expression reading a name nobody defines.
+    j["instructions"][4]["duration"] = json!("120 + wind");
+    let issues = compile(&j).unwrap_err().0;
+    let text: Vec<String> = issues.iter().map(|i| i.to_string()).collect();
+    let has = |s: &str| text.iter().any(|t| t.contains(s));
+    assert!(
+        has(
+            "/operations/1/options/1/bindings/trial_shotz: behavior 'perceive' has no branch point 'trial_shotz'"
+        ),
+        "{text:#?}"
+    );
+    assert!(
+        has(
+            "/operations/1/options/3/bindings/trial_shots: branch point 'trial_shots' of behavior 'perceive': a repeat count is an int ≥ 0"
+        ),
+        "{text:#?}"
+    );
+    assert!(
+        has(
+            "/sequences/2/items/1/sequence: sequences nest in a cycle: formal_sector → formal_sector"
+        ),
+        "{text:#?}"
+    );
+    assert!(
+        has("/sequences/0/items/0/instruction: no instruction 'sun_chek'"),
+        "{text:#?}"
+    );
+    assert!(
+        has("/instructions/0/params/0/value/output: procedure 'sun' has no output 'azimuth'"),
+        "{text:#?}"
+    );
+    assert!(
+        has(
+            "/operations/2/options/0/behaviors/0/params/speed: behavior 'blind_move' has no parameter 'speed'"
+        ),
+        "{text:#?}"
+    );
+    assert!(
+        has("/instructions/4/duration: reads 'wind', which behavior 'perceive' does not define"),
+        "{text:#?}"
+    );
+    assert!(issues.len() >= 7);
+}
+
+#[test]
+fn structural_faults_point_into_the_document() {
+    let mut j = library_json();
+    j["behaviors"][1]["constraints"]["comm_window"] = json!("yes");
+    let e = hpom::parse_library(&j.to_string()).unwrap_err();
+    assert_eq!(e.0[0].pointer, "/behaviors/1/constraints/comm_window");
+    let e = hpom::parse_library("{\"format\": ").unwrap_err();
+    assert!(e.0[0].message.contains("line 1"), "{}", e.0[0].message);
+}
+
+#[test]
+fn scenarios_are_checked_against_the_library() {
+    let lib = compile(&library_json()).unwrap();
+    let mut s = scenario_json();
+    s["operations"][1]["option"] = json!("fastest");
+    s["operations"][2]["params"]["to"] = json!("S9");
+    s["forecasts"]["communication"][1]["end"] = json!("2019-12-24T00:00:00Z");
+    let sc = hpom::parse_scenario(&s.to_string()).unwrap();
+    let issues = hpom::check_scenario(&sc, &lib.library).unwrap_err().0;
+    let text: Vec<String> = issues.iter().map(|i| i.to_string()).collect();
+    assert!(
+        text.iter().any(|t| t.starts_with(
+            "/operations/1/option: operation 'perception_at' has no option 'fastest'"
+        )),
+        "{text:#?}"
+    );
+    assert!(
+        text.iter()
+            .any(|t| t == "/operations/2/params/to: no waypoint 'S9'"),
+        "{text:#?}"
+    );
+    assert!(text.iter().any(|t| t.starts_with("/forecasts/communication/1: a window must end after it starts")), "{text:#?}");
+}
+
+fn stage_name(s: Stage) -> String {
+    serde_json::to_value(s)
+        .unwrap()
+        .as_str()
+        .unwrap()
+        .to_string()
+}
+
+#[test]
+fn the_session_walks_its_transition_table() {
+    let lib = compile(&library_json()).unwrap();
+    let sc = hpom::parse_scenario(&scenario_json().to_string()).unwrap();
+    let registry = Registry::builtin();
+    let job = expand::job_of(&lib.library, &sc);
+    let ctx = expand::Ctx {
+        lib: &lib,
+        job: &job,
+        registry: &registry,
+    };
+    let mut opts = planner::SolveOptions::default();
+    opts.search.first_only = true;
+    let stage_ctx = hpom::StageContext {
+        ctx,
+        initial: expand::initial_state(&job, &sc),
+        name: sc.name.clone(),
+        solve_options: opts,
+    };
+    let (mut s, eff) = hpom::Session::new(&lib, &sc).unwrap();
+    assert_eq!(
+        eff,
+        [Effect::AwaitOperator {
+            stage: Stage::OperationPlanning
+        }]
+    );
+    // Edits at stage 1.
+    assert!(
+        transition(
+            &lib,
+            &s,
+            Event::ChooseOption {
+                operation: 1,
+                option: "nope".into()
+            }
+        )
+        .is_err()
+    );
+    let (s1, _) = transition(
+        &lib,
+        &s,
+        Event::ChooseOption {
+            operation: 1,
+            option: "quick".into(),
+        },
+    )
+    .unwrap();
+    assert_eq!(s1.operations.operations[1].option, "quick");
+    // Events that do not apply.
+    assert!(transition(&lib, &s, Event::Accept).is_err());
+    assert!(transition(&lib, &s, Event::Reorder { order: vec![] }).is_err());
+    let mut seen = vec![];
+    let mut budget = hpom::solve::ExpansionBudget::new(200_000);
+    let (n, mut eff) = transition(&lib, &s, Event::Proceed).unwrap();
+    seen.push((stage_name(s.stage), "proceed", stage_name(n.stage)));
+    s = n;
+    while let Some(e) = eff
+        .iter()
+        .find(|e| !matches!(e, Effect::IterationRecorded { .. }))
+        .cloned()
+    {
+        let ev = match e {
+            Effect::RunStage { .. } => hpom::run_stage(&stage_ctx, &s, &mut budget),
+            Effect::AwaitOperator {
+                stage: Stage::CoarseBehaviors,
+            } if s.behaviors.is_some() => {
+                // A reorder that breaks `perceive after enter_ttc` is refused.
+                let b = s.behaviors.as_ref().unwrap();
+                let mut order: Vec<String> = b.behaviors.iter().map(|x| x.id.clone()).collect();
+                order.swap(0, 1);
+                assert!(transition(&lib, &s, Event::Reorder { order }).is_err());
+                Event::Proceed
+            }
+            Effect::AwaitOperator { .. } => Event::Proceed,
+            _ => break,
+        };
+        let name = match &ev {
+            Event::Proceed => "proceed",
+            Event::StageCompleted { .. } => "stage_completed",
+            _ => "other",
+        };
+        let (n, e2) = transition(&lib, &s, ev).unwrap();
+        seen.push((stage_name(s.stage), name, stage_name(n.stage)));
+        s = n;
+        eff = e2;
+    }
+    assert_eq!(s.stage, Stage::Accepted);
+    assert!(transition(&lib, &s, Event::Cancel).is_err(), "terminal");
+    for (from, ev, to) in &seen {
+        assert!(
+            TRANSITIONS
+                .iter()
+                .any(|(f, e, t)| (f == from || *f == "*") && e == ev && t == to),
+            "({from}, {ev}, {to}) is not in the table"
+        );
+    }
+    // Every one of the seven stages was passed through.
+    for st in [
+        "coarse_behaviors",
+        "instruction_generation",
+        "instruction_expansion",
+        "problem_construction",
+        "solving",
+        "consistency_analysis",
+    ] {
+        assert!(seen.iter().any(|(f, _, _)| f == st), "{st}");
+    }
+    // Sessions serialise: the service persists exactly this.
+    let text = serde_json::to_string(&s).unwrap();
+    let back: hpom::Session = serde_json::from_str(&text).unwrap();
+    assert_eq!(back.stage, s.stage);
+    assert_eq!(back.history.len(), s.history.len());
+    assert_eq!(back.fine.unwrap().plan, s.fine.unwrap().plan);
+}
+
+#[test]
+fn revision_and_cancellation() {
+    let mut j = scenario_json();
+    j["forecasts"]["communication"][0]["end"] = json!("2019-12-24T02:31:50Z");
+    j["operations"][1]["option"] = json!("full_panorama");
+    let lib = compile(&library_json()).unwrap();
+    let sc = hpom::parse_scenario(&j.to_string()).unwrap();
+    let s = hpom::run_with_budget(&lib, &sc, &Registry::builtin()).unwrap();
+    assert_eq!(s.stage, Stage::AwaitingRevision);
+    assert!(
+        transition(&lib, &s, Event::Accept).is_err(),
+        "no fine plan to accept"
+    );
+    let (back, eff) = transition(
+        &lib,
+        &s,
+        Event::Revise {
+            to: Stage::OperationPlanning,
+        },
+    )
+    .unwrap();
+    assert_eq!(back.stage, Stage::OperationPlanning);
+    assert_eq!(
+        eff,
+        [Effect::AwaitOperator {
+            stage: Stage::OperationPlanning
+        }]
+    );
+    assert!(back.coarse.is_none() && back.behaviors.is_none());
+    let (c, eff) = transition(&lib, &back, Event::Cancel).unwrap();
+    assert_eq!(c.stage, Stage::Cancelled);
+    assert_eq!(
+        eff,
+        [Effect::Finished {
+            stage: Stage::Cancelled
+        }]
+    );
+}

@@ -1,0 +1,229 @@
+//! `/api/v1/jobs`: a scenario over one library version, with planner limits.
+//!
+//! Until the HPOM core defines the scenario (initial rover state, forecasts, terrain,
+//! goals), `scenario` is any JSON object, stored as sent; the library it names must exist.
+
+use super::{PageInfo, PageQuery, time};
+use crate::error::{ApiError, Problem};
+use crate::extract::{ApiJson, ApiPath, ApiQuery};
+use crate::planning::PlanLimits;
+use crate::state::AppState;
+use axum::Json;
+use axum::extract::State;
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use store::{Job, JobId, JobSummary, NewJob, StoreError};
+use utoipa::ToSchema;
+use uuid::Uuid;
+
+/// Which library version a job uses.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LibraryRef {
+    /// The library's name.
+    pub name: String,
+    /// The version.
+    pub version: String,
+}
+
+/// A job to create.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NewJobRequest {
+    /// The library version the scenario is written against (it must be stored).
+    pub library: LibraryRef,
+    /// A name for people.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// The scenario: a JSON object (its fields are the HPOM core's to define).
+    #[schema(value_type = Object)]
+    pub scenario: Value,
+    /// Planner limits for the job's solves.
+    #[serde(default)]
+    pub limits: PlanLimits,
+}
+
+/// The library version of a job.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct JobLibrary {
+    /// The version's id.
+    pub id: Uuid,
+    /// The library's name.
+    pub name: String,
+    /// The version.
+    pub version: String,
+}
+
+/// A stored job.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct JobView {
+    /// Its id.
+    pub id: Uuid,
+    /// The library version.
+    pub library: JobLibrary,
+    /// A name for people.
+    pub name: Option<String>,
+    /// The scenario as sent.
+    #[schema(value_type = Object)]
+    pub scenario: Value,
+    /// Planner limits.
+    pub limits: PlanLimits,
+    /// When it was created.
+    pub created_at: String,
+}
+
+/// A job in a list.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct JobSummaryView {
+    /// Its id.
+    pub id: Uuid,
+    /// The id of its library version.
+    pub library_id: Uuid,
+    /// A name for people.
+    pub name: Option<String>,
+    /// When it was created.
+    pub created_at: String,
+}
+
+impl From<JobSummary> for JobSummaryView {
+    fn from(j: JobSummary) -> Self {
+        JobSummaryView {
+            id: j.id.0,
+            library_id: j.library.0,
+            name: j.name,
+            created_at: time(j.created_at),
+        }
+    }
+}
+
+/// A page of jobs, newest first.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct JobList {
+    /// The jobs.
+    pub items: Vec<JobSummaryView>,
+    /// The cursor of the next page.
+    #[serde(flatten)]
+    pub page: PageInfo,
+}
+
+async fn view(state: &AppState, job: Job) -> Result<JobView, ApiError> {
+    let lib = state.store.get_library(job.library).await?;
+    let limits = serde_json::from_value(job.limits)
+        .map_err(|e| ApiError::Internal(format!("stored job limits do not read back: {e}")))?;
+    Ok(JobView {
+        id: job.id.0,
+        library: JobLibrary {
+            id: lib.id.0,
+            name: lib.name,
+            version: lib.version,
+        },
+        name: job.name,
+        scenario: job.scenario,
+        limits,
+        created_at: time(job.created_at),
+    })
+}
+
+/// Creates a job.
+#[utoipa::path(post, path = "/api/v1/jobs", operation_id = "create_job", tag = "jobs", request_body = NewJobRequest,
+    responses(
+        (status = 201, description = "Created", body = JobView,
+            headers(("location" = String, description = "The job's URL"))),
+        (status = 400, description = "Malformed JSON", body = Problem),
+        (status = 413, description = "Body over the limit", body = Problem),
+        (status = 415, description = "Not JSON", body = Problem),
+        (status = 422, description = "Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn create(
+    State(state): State<AppState>,
+    ApiJson(req): ApiJson<NewJobRequest>,
+) -> Result<(StatusCode, HeaderMap, Json<JobView>), ApiError> {
+    if !req.scenario.is_object() {
+        return Err(ApiError::invalid_field(
+            "invalid_body",
+            "/scenario",
+            "must be a JSON object",
+        ));
+    }
+    if let Some(name) = &req.name
+        && name.chars().count() > 200
+    {
+        return Err(ApiError::invalid_field(
+            "invalid_body",
+            "/name",
+            "must be at most 200 characters",
+        ));
+    }
+    req.limits.check("/limits", state.config.max_plan_seconds)?;
+    let lib = match state
+        .store
+        .find_library(&req.library.name, &req.library.version)
+        .await
+    {
+        Ok(lib) => lib,
+        Err(StoreError::NotFound { .. }) => {
+            return Err(ApiError::invalid_field(
+                "unknown_library",
+                "/library",
+                format!(
+                    "no library {} version {} is stored",
+                    req.library.name, req.library.version
+                ),
+            ));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let limits = serde_json::to_value(&req.limits)
+        .map_err(|e| ApiError::Internal(format!("limits to JSON: {e}")))?;
+    let job = state
+        .store
+        .create_job(NewJob {
+            library: lib.id,
+            name: req.name,
+            scenario: req.scenario,
+            limits,
+        })
+        .await?;
+    let mut headers = HeaderMap::new();
+    if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/jobs/{}", job.id)) {
+        headers.insert(header::LOCATION, v);
+    }
+    Ok((StatusCode::CREATED, headers, Json(view(&state, job).await?)))
+}
+
+/// Lists jobs, newest first.
+#[utoipa::path(get, path = "/api/v1/jobs", operation_id = "list_jobs", tag = "jobs", params(PageQuery),
+    responses(
+        (status = 200, description = "A page of jobs", body = JobList),
+        (status = 400, description = "Bad query (code invalid_query)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn list(
+    State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<PageQuery>,
+) -> Result<Json<JobList>, ApiError> {
+    let found = state.store.list_jobs(q.request()?).await?;
+    Ok(Json(JobList {
+        items: found.items.into_iter().map(Into::into).collect(),
+        page: PageInfo { next: found.next },
+    }))
+}
+
+/// One job.
+#[utoipa::path(get, path = "/api/v1/jobs/{id}", operation_id = "get_job", tag = "jobs",
+    params(("id" = Uuid, Path, description = "The job's id")),
+    responses(
+        (status = 200, description = "The job", body = JobView),
+        (status = 400, description = "Not a UUID (code invalid_id)", body = Problem),
+        (status = 404, description = "No such job", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn get(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<JobId>,
+) -> Result<Json<JobView>, ApiError> {
+    let job = state.store.get_job(id).await?;
+    Ok(Json(view(&state, job).await?))
+}

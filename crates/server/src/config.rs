@@ -1,0 +1,361 @@
+//! Configuration: the `hpom serve` arguments (each also an environment variable) and the
+//! runtime [`Config`] made from them, API keys and roles included.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// The default body limit: 2 MiB.
+pub const DEFAULT_BODY_LIMIT: usize = 2 * 1024 * 1024;
+
+const SERVE_NOTES: &str = "\
+API keys: give each as ROLE:KEY, with the roles viewer (read, validate), operator (also plan,
+create jobs, act on sessions) and admin (also libraries); keys need at least 16 characters.
+Prefer a file (--api-keys-file, one ROLE:KEY a line, # comments): keys on the command line show
+in the process list. Clients send `Authorization: Bearer KEY`. Without any key, authentication
+is off and the server refuses to listen on anything but a loopback address.
+
+Prints `listening on http://ADDR` on stdout once bound. Logs go to stderr (level from RUST_LOG,
+default info). Exit 0 after a clean shutdown, 2 for a bad configuration, 1 when the service
+cannot start (database, address) or fails.";
+
+/// The shortest API key accepted.
+pub const MIN_KEY_LENGTH: usize = 16;
+
+/// The arguments of `hpom serve`; every option can also be set by the environment variable
+/// shown in `--help`.
+#[derive(clap::Args, Clone, Debug)]
+#[command(after_help = SERVE_NOTES)]
+pub struct ServeArgs {
+    /// The SQLite database file (created if missing).
+    #[arg(long, env = "HPOM_DB", default_value = "./hpom.db")]
+    pub db: PathBuf,
+    /// The address to listen on, IP:PORT (port 0: any free port).
+    #[arg(long, env = "HPOM_LISTEN", default_value = "127.0.0.1:8080")]
+    pub listen: SocketAddr,
+    /// A file of API keys, one ROLE:KEY a line.
+    #[arg(long, env = "HPOM_API_KEYS_FILE")]
+    pub api_keys_file: Option<PathBuf>,
+    /// API keys as ROLE:KEY, comma-separated in the environment variable.
+    #[arg(
+        long = "api-key",
+        env = "HPOM_API_KEYS",
+        value_delimiter = ',',
+        hide_env_values = true
+    )]
+    pub api_keys: Vec<String>,
+    /// Planner threads: solves that run at once (default: one per core); more wait in a queue.
+    #[arg(long, env = "HPOM_SOLVERS")]
+    pub solvers: Option<usize>,
+    /// How many planning runs may wait for a solver before new ones are refused with 503.
+    #[arg(long, env = "HPOM_MAX_QUEUED", default_value_t = 256)]
+    pub max_queued: usize,
+    /// The largest time limit a planning run may ask for, in seconds.
+    #[arg(long, env = "HPOM_MAX_PLAN_SECONDS", default_value_t = 600.0)]
+    pub max_plan_seconds: f64,
+    /// The largest request body accepted, in bytes (larger ones get 413).
+    #[arg(long, env = "HPOM_BODY_LIMIT", default_value_t = DEFAULT_BODY_LIMIT)]
+    pub body_limit: usize,
+    /// Log format: text or json.
+    #[arg(long, env = "HPOM_LOG_FORMAT", default_value = "text", value_parser = ["text", "json"])]
+    pub log_format: String,
+    /// Seconds to wait at shutdown for requests and the planner to stop (solves still
+    /// running are put back in the queue and resume at the next start).
+    #[arg(long, env = "HPOM_SHUTDOWN_GRACE", default_value_t = 10.0)]
+    pub shutdown_grace: f64,
+}
+
+/// What a key may do. Each role includes the ones before it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Role {
+    /// Read everything; validate plans.
+    Viewer,
+    /// Also act: submit and cancel planning runs, create jobs, act on sessions.
+    Operator,
+    /// Also manage libraries (and, later, keys).
+    Admin,
+}
+
+impl Role {
+    /// The role's name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Role::Viewer => "viewer",
+            Role::Operator => "operator",
+            Role::Admin => "admin",
+        }
+    }
+
+    fn parse(s: &str) -> Option<Role> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "viewer" => Some(Role::Viewer),
+            "operator" => Some(Role::Operator),
+            "admin" => Some(Role::Admin),
+            _ => None,
+        }
+    }
+}
+
+/// The configured API keys. Compared in constant time; never logged.
+#[derive(Clone, Default)]
+pub struct ApiKeys {
+    keys: Vec<(Vec<u8>, Role)>,
+}
+
+impl std::fmt::Debug for ApiKeys {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ApiKeys({} keys)", self.keys.len())
+    }
+}
+
+impl ApiKeys {
+    /// No keys: authentication off.
+    pub fn none() -> Self {
+        ApiKeys::default()
+    }
+
+    /// Adds a key with a role.
+    pub fn with(mut self, key: &str, role: Role) -> Self {
+        self.keys.push((key.as_bytes().to_vec(), role));
+        self
+    }
+
+    /// Whether authentication is off.
+    pub fn is_empty(&self) -> bool {
+        self.keys.is_empty()
+    }
+
+    /// How many keys there are.
+    pub fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// The role of `key`, if it is one of the keys. Every key is compared, in time that
+    /// depends only on the lengths.
+    pub fn role_of(&self, key: &str) -> Option<Role> {
+        let given = key.as_bytes();
+        let mut found = None;
+        for (k, role) in &self.keys {
+            let mut diff = u8::from(k.len() != given.len());
+            for (i, b) in k.iter().enumerate() {
+                diff |= b ^ given.get(i).copied().unwrap_or(0);
+            }
+            if diff == 0 {
+                found = Some(*role);
+            }
+        }
+        found
+    }
+
+    /// Parses `ROLE:KEY` entries (`source` names where they came from, for messages).
+    fn add_entries<'a>(
+        &mut self,
+        entries: impl Iterator<Item = (String, &'a str)>,
+    ) -> Result<(), ConfigError> {
+        for (source, entry) in entries {
+            let entry = entry.trim();
+            let Some((role, key)) = entry.split_once(':') else {
+                return Err(ConfigError::BadKey(format!(
+                    "{source}: expected ROLE:KEY (roles viewer, operator, admin)"
+                )));
+            };
+            let role = Role::parse(role).ok_or_else(|| {
+                ConfigError::BadKey(format!(
+                    "{source}: unknown role {:?} (roles viewer, operator, admin)",
+                    role.trim()
+                ))
+            })?;
+            let key = key.trim();
+            if key.chars().count() < MIN_KEY_LENGTH || key.chars().any(char::is_whitespace) {
+                return Err(ConfigError::BadKey(format!(
+                    "{source}: a key needs at least {MIN_KEY_LENGTH} characters and no spaces"
+                )));
+            }
+            self.keys.push((key.as_bytes().to_vec(), role));
+        }
+        Ok(())
+    }
+}
+
+/// Faults of the configuration (exit code 2 from `hpom serve`).
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    /// An API key entry is malformed.
+    #[error("bad API key: {0}")]
+    BadKey(String),
+    /// The keys file cannot be read.
+    #[error("cannot read the API keys file {path}: {error}")]
+    KeysFile {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// No keys, and an address that is not loopback.
+    #[error(
+        "no API keys are configured, so authentication is off; refusing to listen on {0}, \
+         which is not a loopback address (configure keys or listen on 127.0.0.1)"
+    )]
+    OpenWithoutKeys(SocketAddr),
+    /// A number out of range.
+    #[error("{0}")]
+    OutOfRange(String),
+}
+
+/// The service's configuration.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// The database file.
+    pub db: PathBuf,
+    /// The address to listen on.
+    pub listen: SocketAddr,
+    /// The API keys (none: authentication off, loopback only).
+    pub keys: ApiKeys,
+    /// Solves that run at once.
+    pub solvers: usize,
+    /// Planning runs that may wait for a solver.
+    pub max_queued: usize,
+    /// The largest time limit of a planning run.
+    pub max_plan_seconds: f64,
+    /// The largest request body, in bytes.
+    pub body_limit: usize,
+    /// How often a running solve reports progress.
+    pub progress_interval: Duration,
+    /// How long to wait at shutdown.
+    pub shutdown_grace: Duration,
+    /// How long a request (up to its response headers) may take.
+    pub request_timeout: Duration,
+    /// Log as JSON lines instead of text.
+    pub json_logs: bool,
+}
+
+/// One solver per core.
+pub fn default_solvers() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+impl Config {
+    /// The defaults for a database file, on 127.0.0.1:8080, without keys.
+    pub fn new(db: impl Into<PathBuf>) -> Self {
+        Config {
+            db: db.into(),
+            listen: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            keys: ApiKeys::none(),
+            solvers: default_solvers(),
+            max_queued: 256,
+            max_plan_seconds: 600.0,
+            body_limit: DEFAULT_BODY_LIMIT,
+            progress_interval: Duration::from_secs(1),
+            shutdown_grace: Duration::from_secs(10),
+            request_timeout: Duration::from_secs(30),
+            json_logs: false,
+        }
+    }
+
+    /// The configuration `hpom serve` runs with.
+    pub fn from_args(args: &ServeArgs) -> Result<Config, ConfigError> {
+        let mut keys = ApiKeys::none();
+        if let Some(path) = &args.api_keys_file {
+            let text = std::fs::read_to_string(path).map_err(|error| ConfigError::KeysFile {
+                path: path.clone(),
+                error,
+            })?;
+            let entries = text.lines().enumerate().filter_map(|(i, l)| {
+                let l = l.trim();
+                (!l.is_empty() && !l.starts_with('#'))
+                    .then(|| (format!("{}:{}", path.display(), i + 1), l))
+            });
+            keys.add_entries(entries)?;
+        }
+        keys.add_entries(
+            args.api_keys
+                .iter()
+                .filter(|k| !k.trim().is_empty())
+                .enumerate()
+                .map(|(i, k)| (format!("--api-key #{}", i + 1), k.as_str())),
+        )?;
+        let mut config = Config::new(&args.db);
+        config.listen = args.listen;
+        config.keys = keys;
+        config.solvers = match args.solvers {
+            Some(0) => {
+                return Err(ConfigError::OutOfRange(
+                    "--solvers must be at least 1".into(),
+                ));
+            }
+            Some(n) => n,
+            None => default_solvers(),
+        };
+        config.max_queued = args.max_queued;
+        if !(args.max_plan_seconds.is_finite() && args.max_plan_seconds > 0.0) {
+            return Err(ConfigError::OutOfRange(
+                "--max-plan-seconds must be a positive number".into(),
+            ));
+        }
+        config.max_plan_seconds = args.max_plan_seconds;
+        if args.body_limit < 1024 {
+            return Err(ConfigError::OutOfRange(
+                "--body-limit must be at least 1024 bytes".into(),
+            ));
+        }
+        config.body_limit = args.body_limit;
+        if !(args.shutdown_grace.is_finite() && args.shutdown_grace >= 0.0) {
+            return Err(ConfigError::OutOfRange(
+                "--shutdown-grace must be a number of seconds".into(),
+            ));
+        }
+        config.shutdown_grace = Duration::from_secs_f64(args.shutdown_grace.min(3600.0));
+        config.json_logs = args.log_format == "json";
+        config.check()?;
+        Ok(config)
+    }
+
+    /// Refuses a configuration that would expose an unauthenticated service.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        if self.keys.is_empty() && !self.listen.ip().is_loopback() {
+            return Err(ConfigError::OpenWithoutKeys(self.listen));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keys_parse_and_match() {
+        let mut keys = ApiKeys::none();
+        keys.add_entries(
+            [
+                ("a".to_string(), "admin:0123456789abcdef"),
+                ("b".to_string(), " viewer : fedcba9876543210 "),
+            ]
+            .into_iter(),
+        )
+        .unwrap();
+        assert_eq!(keys.role_of("0123456789abcdef"), Some(Role::Admin));
+        assert_eq!(keys.role_of("fedcba9876543210"), Some(Role::Viewer));
+        assert_eq!(keys.role_of("0123456789abcde"), None);
+        assert_eq!(keys.role_of(""), None);
+        assert!(
+            keys.clone()
+                .add_entries([("c".to_string(), "root:0123456789abcdef")].into_iter())
+                .is_err()
+        );
+        assert!(
+            keys.add_entries([("d".to_string(), "viewer:short")].into_iter())
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn no_keys_means_loopback_only() {
+        let mut c = Config::new("x.db");
+        assert!(c.check().is_ok());
+        c.listen = "0.0.0.0:8080".parse().unwrap();
+        assert!(matches!(c.check(), Err(ConfigError::OpenWithoutKeys(_))));
+        c.keys = ApiKeys::none().with("0123456789abcdef", Role::Admin);
+        assert!(c.check().is_ok());
+    }
+}

@@ -1,0 +1,165 @@
+//! Extractors whose rejections are [`ApiError`]s: JSON bodies, path ids and query strings
+//! never answer with axum's bare-text rejections.
+
+use crate::error::ApiError;
+use axum::body::Bytes;
+use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
+use axum::extract::{FromRequest, FromRequestParts, Path, Query, Request};
+use axum::http::header;
+use axum::http::request::Parts;
+use serde::de::DeserializeOwned;
+use serde_json::{Value, json};
+
+/// A JSON body. Syntax errors are `400 malformed_json` (with line and column); content that
+/// does not fit the type (wrong types, missing or unknown fields) is `422 invalid_body` with
+/// the JSON pointer of the offending value; a body over the limit is `413`; another content
+/// type is `415`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ApiJson<T>(pub T);
+
+fn is_json(req: &Request) -> bool {
+    let Some(ct) = req.headers().get(header::CONTENT_TYPE) else {
+        return false;
+    };
+    let Ok(ct) = ct.to_str() else { return false };
+    let essence = ct
+        .split(';')
+        .next()
+        .unwrap_or("")
+        .trim()
+        .to_ascii_lowercase();
+    essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+/// Turns a JSON path (`a.b[2]`) from serde_path_to_error into a JSON pointer (`/a/b/2`).
+fn pointer(path: &serde_path_to_error::Path) -> String {
+    use serde_path_to_error::Segment;
+    let mut out = String::new();
+    for seg in path.iter() {
+        out.push('/');
+        match seg {
+            Segment::Seq { index } => out.push_str(&index.to_string()),
+            Segment::Map { key } | Segment::Enum { variant: key } => {
+                out.push_str(&key.replace('~', "~0").replace('/', "~1"))
+            }
+            Segment::Unknown => out.push('?'),
+        }
+    }
+    out
+}
+
+/// Parses `bytes` as JSON into `T`, with the errors of [`ApiJson`]: first the syntax (400),
+/// then the fit to `T` (422), so that a malformed body is never reported as a wrong field.
+pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let value: Value = serde_json::from_slice(bytes).map_err(|e| ApiError::BadRequest {
+        code: "malformed_json",
+        message: format!("the body is not valid JSON: {e}"),
+        details: json!({"line": e.line(), "column": e.column()}),
+    })?;
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = pointer(e.path());
+        let what = e.into_inner().to_string();
+        let shown = if path.is_empty() { "/" } else { path.as_str() };
+        ApiError::Unprocessable {
+            code: "invalid_body",
+            message: format!("{shown}: {what}"),
+            details: json!({"errors": [{"path": path, "message": what}]}),
+        }
+    })
+}
+
+impl<S, T> FromRequest<S> for ApiJson<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned,
+{
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        if !is_json(&req) {
+            return Err(ApiError::UnsupportedMediaType(
+                "expected a body with content type application/json".into(),
+            ));
+        }
+        let limit = req
+            .extensions()
+            .get::<BodyLimit>()
+            .map_or(crate::config::DEFAULT_BODY_LIMIT, |l| l.0);
+        let bytes = Bytes::from_request(req, state)
+            .await
+            .map_err(|e| bytes_error(e, limit))?;
+        parse_json(&bytes).map(ApiJson)
+    }
+}
+
+/// The body limit in force, put in the request extensions by the router so that rejections
+/// can name it.
+#[derive(Clone, Copy, Debug)]
+pub struct BodyLimit(pub usize);
+
+fn bytes_error(e: BytesRejection, limit: usize) -> ApiError {
+    if e.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
+        ApiError::PayloadTooLarge { limit }
+    } else {
+        ApiError::bad_request("unreadable_body", format!("cannot read the body: {e}"))
+    }
+}
+
+/// A path parameter (an id). A value that does not parse is `400 invalid_id`.
+#[derive(Debug, Clone, Copy)]
+pub struct ApiPath<T>(pub T);
+
+impl<S, T> FromRequestParts<S> for ApiPath<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned + Send,
+{
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
+        match Path::<T>::from_request_parts(parts, state).await {
+            Ok(Path(v)) => Ok(ApiPath(v)),
+            Err(PathRejection::FailedToDeserializePathParams(e)) => {
+                use axum::extract::path::ErrorKind;
+                let (key, value) = match e.kind() {
+                    ErrorKind::DeserializeError { key, value, .. }
+                    | ErrorKind::ParseErrorAtKey { key, value, .. } => (key.clone(), value.clone()),
+                    ErrorKind::ParseError { value, .. }
+                    | ErrorKind::ParseErrorAtIndex { value, .. } => ("id".into(), value.clone()),
+                    _ => ("id".into(), String::new()),
+                };
+                Err(ApiError::BadRequest {
+                    code: "invalid_id",
+                    message: format!("{value:?} is not a valid {key}: expected a UUID"),
+                    details: json!({"parameter": key, "value": value}),
+                })
+            }
+            Err(e) => Err(ApiError::Internal(format!("path extraction: {e}"))),
+        }
+    }
+}
+
+/// A query string. A value that does not parse is `400 invalid_query`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct ApiQuery<T>(pub T);
+
+impl<S, T> FromRequestParts<S> for ApiQuery<T>
+where
+    S: Send + Sync,
+    T: DeserializeOwned + Send,
+{
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
+        match Query::<T>::from_request_parts(parts, state).await {
+            Ok(Query(v)) => Ok(ApiQuery(v)),
+            Err(QueryRejection::FailedToDeserializeQueryString(e)) => Err(ApiError::BadRequest {
+                code: "invalid_query",
+                message: e.body_text(),
+                details: Value::Null,
+            }),
+            Err(e) => Err(ApiError::bad_request("invalid_query", e.body_text())),
+        }
+    }
+}

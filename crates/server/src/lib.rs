@@ -1,0 +1,264 @@
+//! The hpom HTTP service (`hpom serve`): the REST API under `/api/v1`, server-sent event
+//! streams, and the worker pool that runs planning off the request path.
+//!
+//! ```text
+//! cli (hpom serve) ─► server::serve ─► server::app(state) ─► handlers (api::*)
+//!                                            │                    │
+//!                                            │                    ├─► store (SQLite)
+//!                                            │                    └─► planning (workers) ─► planner, validate, pddl
+//!                                            └─► layers: request id, trace, panic → 500 JSON,
+//!                                                error normalizer, timeout, body limit, auth
+//! ```
+//!
+//! # What is here
+//!
+//! - [`app`]: the one router, shared by [`serve`] and the tests.
+//! - `GET /healthz`, `GET /readyz` (the database answers), `GET /` (a page that links the API
+//!   docs; the operator console arrives with the sessions API).
+//! - `/api/v1/libraries` (create, list, get), `/api/v1/jobs` (create, list, get),
+//!   `/api/v1/plan` (queue, list, get, cancel, events), `POST /api/v1/validate`.
+//! - `/api/v1/openapi.json` and `/api/v1/docs/` (Swagger UI, vendored: works offline).
+//!
+//! # Choices
+//!
+//! - **One error shape.** Every error response is `{code, message, details}`
+//!   ([`error::Problem`]) from one enum ([`error::ApiError`]). The extractors of [`extract`]
+//!   map malformed JSON to 400, content that does not fit to 422 with the JSON pointer, bad
+//!   ids to 400, oversize bodies to 413; a last layer rewrites any other non-JSON error
+//!   response (the router's 405, a timeout's 408) to the same shape; a panic becomes a JSON
+//!   500. Bad input never gets a 5xx.
+//! - **Auth.** Bearer API keys with roles viewer < operator < admin, from configuration; one
+//!   policy function ([`auth::required_role`]) decides what each route needs. Without keys
+//!   authentication is off and [`config::Config::check`] refuses a non-loopback address.
+//! - **Planning runs are durable jobs.** `POST /api/v1/plan` checks the PDDL (faults keep
+//!   `file:line:column`), stores a run and queues it; [`planning::Planner`] solves it under a
+//!   semaphore of `--solvers` permits (one per core by default; more runs wait, up to
+//!   `--max-queued`, then 503) on `spawn_blocking` threads, stores progress about once a
+//!   second, honours cancellation within a few hundred expansions, and at start-up queues
+//!   again what a crashed process left `running`.
+//! - **Events are stored, then streamed.** Every change of a run appends a numbered event;
+//!   the SSE endpoint ([`events::sse`]) reads from the database after `Last-Event-ID` and
+//!   waits on an in-process wake-up ([`events::EventHub`]), so a reconnecting client misses
+//!   nothing, even across a restart of the server.
+//! - **Graceful shutdown.** On SIGTERM or SIGINT the server stops accepting, ends event
+//!   streams, lets open requests finish, interrupts solves (they return to the queue and
+//!   resume at the next start) and closes the database, all within `--shutdown-grace`.
+//!
+//! # How sessions and the HPOM state machine will plug in
+//!
+//! The HPOM core (crate `hpom`, not a dependency yet) will provide the session state machine
+//! as a pure function `(state, event) -> (state, effects)`. The server's part:
+//!
+//! 1. **Routes** in a new `api::sessions` module: `POST /api/v1/jobs/{id}/sessions`,
+//!    `GET /api/v1/sessions/{id}`, `POST /api/v1/sessions/{id}/actions` (each action carries
+//!    the `revision` it was based on), `GET /api/v1/sessions/{id}/iterations[/{n}[/artifact]]`
+//!    and `GET /api/v1/sessions/{id}/events`. The policy in [`auth::required_role`] already
+//!    gives session actions to operators.
+//! 2. **A transition** is: load the session ([`store::Store::get_session`]), turn the request
+//!    into a machine event, call the pure function, and write what it returns with
+//!    [`store::Store::commit_transition`]: new stage, status, state, iteration artifacts and
+//!    events in one transaction, compare-and-swap on `revision`. A stale revision comes back
+//!    as `StoreError::StaleRevision`, which [`error::ApiError`] already maps to
+//!    `409 stale_revision` with the current revision; an action the machine refuses in the
+//!    current stage becomes a 409 with the machine's stable code.
+//! 3. **Effects** that need work (expand, build PDDL, solve, analyse) are queued like planning
+//!    runs: the solving stage stores a planning run linked to the session and iteration
+//!    (`NewRun::session`), the same [`planning::Planner`] solves it, and on completion the
+//!    worker feeds the result back into the machine as an event and commits that transition.
+//!    The other automatic stages are quick and pure and run on `spawn_blocking` in the same
+//!    way.
+//! 4. **Events**: the session stream uses the same tables and [`events::sse`] with
+//!    `EventStream::Session`; committing a transition notifies the [`events::EventHub`].
+//! 5. **Resume**: at start-up, next to [`planning::Planner::recover`], sessions whose status
+//!    is an automatic stage's ([`store::Store::sessions_with_status`]) get that stage's work
+//!    queued again from their last committed state; the runs table already survives
+//!    `kill -9`.
+
+pub mod api;
+pub mod auth;
+pub mod config;
+pub mod error;
+pub mod events;
+pub mod extract;
+pub mod openapi;
+pub mod pddl_input;
+pub mod planning;
+pub mod serve;
+pub mod state;
+
+pub use config::{Config, ServeArgs};
+pub use serve::{Server, run_blocking};
+pub use state::AppState;
+
+use axum::extract::{DefaultBodyLimit, Request};
+use axum::http::{HeaderName, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::{Extension, Json, Router, middleware};
+use error::{ApiError, problem_for_status};
+use std::any::Any;
+use tower::ServiceBuilder;
+use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::sensitive_headers::SetSensitiveRequestHeadersLayer;
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
+use utoipa::OpenApi;
+use utoipa_swagger_ui::SwaggerUi;
+
+/// The header that carries the request id (set if the client did not send one, and echoed
+/// in the response).
+pub const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
+
+/// The whole service as a router: routes, auth, and the layers listed in the crate docs.
+pub fn app(state: AppState) -> Router {
+    let body_limit = state.config.body_limit;
+    let timeout = state.config.request_timeout;
+    let v1 = Router::new()
+        .route(
+            "/libraries",
+            get(api::libraries::list).post(api::libraries::create),
+        )
+        .route("/libraries/{id}", get(api::libraries::get))
+        .route("/jobs", get(api::jobs::list).post(api::jobs::create))
+        .route("/jobs/{id}", get(api::jobs::get))
+        .route("/plan", get(api::plan::list).post(api::plan::create))
+        .route("/plan/{id}", get(api::plan::get).delete(api::plan::cancel))
+        .route("/plan/{id}/events", get(api::plan::events))
+        .route("/validate", axum::routing::post(api::validate::validate));
+    Router::new()
+        .route("/", get(api::health::index))
+        .route("/healthz", get(api::health::healthz))
+        .route("/readyz", get(api::health::readyz))
+        .nest("/api/v1", v1)
+        .merge(
+            SwaggerUi::new("/api/v1/docs").url("/api/v1/openapi.json", openapi::ApiDoc::openapi()),
+        )
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            auth::authenticate,
+        ))
+        .layer(
+            ServiceBuilder::new()
+                .layer(SetSensitiveRequestHeadersLayer::new([
+                    header::AUTHORIZATION,
+                ]))
+                .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
+                .layer(
+                    TraceLayer::new_for_http()
+                        .make_span_with(|req: &Request| {
+                            let id = req
+                                .headers()
+                                .get(REQUEST_ID)
+                                .and_then(|v| v.to_str().ok())
+                                .unwrap_or("-");
+                            tracing::info_span!(
+                                "request",
+                                request_id = %id,
+                                method = %req.method(),
+                                path = %req.uri().path(),
+                            )
+                        })
+                        .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
+                )
+                .layer(PropagateRequestIdLayer::new(REQUEST_ID))
+                .layer(CatchPanicLayer::custom(panic_response))
+                .layer(middleware::map_response(json_errors))
+                .layer(TimeoutLayer::with_status_code(
+                    StatusCode::REQUEST_TIMEOUT,
+                    timeout,
+                ))
+                .layer(DefaultBodyLimit::max(body_limit))
+                .layer(Extension(extract::BodyLimit(body_limit))),
+        )
+        .with_state(state)
+}
+
+async fn not_found(req: Request) -> ApiError {
+    ApiError::NotFound(format!(
+        "no route for {} {}",
+        req.method(),
+        req.uri().path()
+    ))
+}
+
+async fn method_not_allowed(req: Request) -> Response {
+    let p = error::Problem {
+        code: "method_not_allowed".into(),
+        message: format!("{} is not allowed on {}", req.method(), req.uri().path()),
+        details: serde_json::Value::Null,
+    };
+    (StatusCode::METHOD_NOT_ALLOWED, Json(p)).into_response()
+}
+
+fn panic_response(_: Box<dyn Any + Send + 'static>) -> Response {
+    ApiError::Internal("a handler panicked".into()).into_response()
+}
+
+/// Rewrites an error response that is not JSON (from a layer or the router) into the one
+/// error shape, keeping its status and headers.
+async fn json_errors(response: Response) -> Response {
+    let status = response.status();
+    if !(status.is_client_error() || status.is_server_error()) {
+        return response;
+    }
+    let is_json = response
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|ct| ct.starts_with("application/json"));
+    if is_json {
+        return response;
+    }
+    let (mut parts, _) = response.into_parts();
+    let body = serde_json::to_vec(&problem_for_status(status)).unwrap_or_default();
+    parts.headers.remove(header::CONTENT_LENGTH);
+    parts.headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("application/json"),
+    );
+    Response::from_parts(parts, axum::body::Body::from(body))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axum::body::Body;
+
+    #[tokio::test]
+    async fn bare_error_responses_become_problems() {
+        // What the timeout layer answers: a bare 408.
+        let bare = Response::builder()
+            .status(StatusCode::REQUEST_TIMEOUT)
+            .header("x-request-id", "r1")
+            .body(Body::empty())
+            .unwrap();
+        let fixed = json_errors(bare).await;
+        assert_eq!(fixed.status(), StatusCode::REQUEST_TIMEOUT);
+        assert_eq!(fixed.headers()["content-type"], "application/json");
+        assert_eq!(fixed.headers()["x-request-id"], "r1");
+        let bytes = axum::body::to_bytes(fixed.into_body(), 1 << 16)
+            .await
+            .unwrap();
+        let p: error::Problem = serde_json::from_slice(&bytes).unwrap();
+        assert_eq!(p.code, "request_timeout");
+        // JSON errors and successes pass through.
+        let ok = json_errors(Json(serde_json::json!({"a": 1})).into_response()).await;
+        assert_eq!(ok.status(), StatusCode::OK);
+        let mine = json_errors(ApiError::NotFound("x".into()).into_response()).await;
+        let bytes = axum::body::to_bytes(mine.into_body(), 1 << 16)
+            .await
+            .unwrap();
+        let p: error::Problem = serde_json::from_slice(&bytes).unwrap();
+        assert_eq!((p.code.as_str(), p.message.as_str()), ("not_found", "x"));
+    }
+
+    #[test]
+    fn internal_errors_do_not_leak() {
+        let p = ApiError::Internal("database: disk I/O error at /secret/path".into()).problem();
+        assert_eq!(p.code, "internal");
+        assert!(!p.message.contains("secret"));
+    }
+}

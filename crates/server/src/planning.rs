@@ -1,0 +1,471 @@
+//! Planning runs: the bounded worker pool that solves them off the request path.
+//!
+//! A run is a row of the store (the durable queue) plus, while this process holds it, a task
+//! here. Each task waits for one of `solvers` permits (a fair semaphore, so runs start in
+//! submission order), marks the run `running`, solves on a blocking thread
+//! (`spawn_blocking`) and writes the outcome. Progress goes from the solver thread through a
+//! channel to the task, which stores it about once a second as a `progress` event; improved
+//! plans become `plan_found` events.
+//!
+//! Cancellation: a client's request sets the run's flag (and is recorded in the store, so it
+//! survives a crash); the planner's observer sees it within a few hundred expansions. At
+//! shutdown the observer stops every solve and the run is put back in the queue; at start-up
+//! [`Planner::recover`] queues again what an earlier process left queued or running.
+
+use crate::config::Config;
+use crate::events::EventHub;
+use planner::search::{Progress, Stop};
+use planner::{Observer, SolveError, SolveOptions, Solved};
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use store::{EventStream, NewEvent, PlanningRun, RunFinish, RunId, RunStatus, Store};
+use tokio::sync::{Semaphore, mpsc};
+use tokio_util::sync::CancellationToken;
+use tokio_util::task::TaskTracker;
+use utoipa::ToSchema;
+
+/// Limits of one solve.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlanLimits {
+    /// Wall-clock limit in seconds (default 10; at most the server's `--max-plan-seconds`).
+    /// The best plan found by then is the result.
+    #[serde(default = "default_timeout")]
+    #[schema(default = 10.0, minimum = 0.0, exclusive_minimum = 0.0)]
+    pub timeout_seconds: f64,
+    /// Stop at the first plan instead of improving it until the limit.
+    #[serde(default)]
+    pub first_only: bool,
+    /// Memory for stored search states, in MiB (default 1024, from 16 to 16384).
+    #[serde(default = "default_memory")]
+    #[schema(default = 1024, minimum = 16, maximum = 16384)]
+    pub memory_mib: u64,
+}
+
+fn default_timeout() -> f64 {
+    10.0
+}
+
+fn default_memory() -> u64 {
+    1024
+}
+
+impl Default for PlanLimits {
+    fn default() -> Self {
+        PlanLimits {
+            timeout_seconds: default_timeout(),
+            first_only: false,
+            memory_mib: default_memory(),
+        }
+    }
+}
+
+impl PlanLimits {
+    /// Checks the ranges; the error names the field by its JSON pointer under `base`.
+    pub fn check(&self, base: &str, max_seconds: f64) -> Result<(), crate::error::ApiError> {
+        let t = self.timeout_seconds;
+        if !(t.is_finite() && t > 0.0 && t <= max_seconds) {
+            return Err(crate::error::ApiError::invalid_field(
+                "invalid_limits",
+                &format!("{base}/timeout_seconds"),
+                format!("must be more than 0 and at most {max_seconds} seconds, found {t}"),
+            ));
+        }
+        if !(16..=16384).contains(&self.memory_mib) {
+            return Err(crate::error::ApiError::invalid_field(
+                "invalid_limits",
+                &format!("{base}/memory_mib"),
+                format!("must be from 16 to 16384 MiB, found {}", self.memory_mib),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// What the solver thread tells its task.
+enum Update {
+    Progress(Value),
+    PlanFound(Value),
+}
+
+/// How a solve ended, seen from the pool.
+enum Outcome {
+    /// Write this and tell the clients.
+    Finished(RunFinish),
+    /// The server is stopping: put the run back in the queue.
+    Interrupted,
+}
+
+/// The worker pool.
+pub struct Planner {
+    store: Store,
+    hub: EventHub,
+    config: Arc<Config>,
+    shutdown: CancellationToken,
+    permits: Arc<Semaphore>,
+    waiting: Arc<AtomicUsize>,
+    running: Mutex<HashMap<RunId, Arc<AtomicBool>>>,
+    tracker: TaskTracker,
+}
+
+/// The pool cannot take another run now.
+#[derive(Debug, thiserror::Error)]
+#[error("the planning queue is full ({0} runs waiting); try again later")]
+pub struct QueueFull(pub usize);
+
+impl Planner {
+    /// A pool of `config.solvers` solvers.
+    pub fn new(
+        store: Store,
+        hub: EventHub,
+        config: Arc<Config>,
+        shutdown: CancellationToken,
+    ) -> Self {
+        Planner {
+            permits: Arc::new(Semaphore::new(config.solvers.max(1))),
+            store,
+            hub,
+            config,
+            shutdown,
+            waiting: Arc::new(AtomicUsize::new(0)),
+            running: Mutex::new(HashMap::new()),
+            tracker: TaskTracker::new(),
+        }
+    }
+
+    /// Whether another run may be queued.
+    pub fn has_room(&self) -> Result<(), QueueFull> {
+        let waiting = self.waiting.load(Ordering::SeqCst);
+        if waiting >= self.config.max_queued {
+            Err(QueueFull(waiting))
+        } else {
+            Ok(())
+        }
+    }
+
+    /// How many runs wait for a solver, and how many are being solved.
+    pub fn load(&self) -> (usize, usize) {
+        let running = self.running.lock().map_or(0, |m| m.len());
+        (self.waiting.load(Ordering::SeqCst), running)
+    }
+
+    /// Takes up every run an earlier process left queued or running; returns how many.
+    pub async fn recover(self: &Arc<Self>) -> Result<usize, store::StoreError> {
+        let ids = self.store.recover_runs().await?;
+        for id in &ids {
+            self.hub.notify(EventStream::Run(*id));
+            self.enqueue(*id);
+        }
+        Ok(ids.len())
+    }
+
+    /// Queues a stored run for solving.
+    pub fn enqueue(self: &Arc<Self>, id: RunId) {
+        self.waiting.fetch_add(1, Ordering::SeqCst);
+        let this = self.clone();
+        self.tracker.spawn(async move {
+            let permit = tokio::select! {
+                p = this.permits.clone().acquire_owned() => p,
+                _ = this.shutdown.cancelled() => {
+                    this.waiting.fetch_sub(1, Ordering::SeqCst);
+                    return;
+                }
+            };
+            this.waiting.fetch_sub(1, Ordering::SeqCst);
+            let Ok(_permit) = permit else { return };
+            if this.shutdown.is_cancelled() {
+                return;
+            }
+            if let Err(e) = this.solve(id).await {
+                tracing::error!(run = %id, error = %e, "planning run failed in the store");
+            }
+        });
+    }
+
+    /// Asks the solver of a running run to stop (the store already records the request).
+    pub fn cancel(&self, id: RunId) {
+        if let Ok(map) = self.running.lock()
+            && let Some(flag) = map.get(&id)
+        {
+            flag.store(true, Ordering::SeqCst);
+        }
+    }
+
+    /// Stops taking runs and waits up to `grace` for the solves to stop (they are put back in
+    /// the queue). The shutdown token must be cancelled first.
+    pub async fn stop(&self, grace: Duration) {
+        self.tracker.close();
+        if tokio::time::timeout(grace, self.tracker.wait())
+            .await
+            .is_err()
+        {
+            tracing::warn!("planning runs still stopping after the grace period");
+        }
+    }
+
+    #[tracing::instrument(skip(self), fields(run = %id))]
+    async fn solve(&self, id: RunId) -> Result<(), store::StoreError> {
+        // The flag is in place before the run is marked running, so a cancellation that
+        // sees it running always reaches the solver.
+        let flag = Arc::new(AtomicBool::new(false));
+        if let Ok(mut map) = self.running.lock() {
+            map.insert(id, flag.clone());
+        }
+        let forget = || {
+            if let Ok(mut map) = self.running.lock() {
+                map.remove(&id);
+            }
+        };
+        let run = match self.store.start_run(id).await {
+            Ok(Some(run)) => run,
+            Ok(None) => {
+                forget(); // cancelled while queued
+                return Ok(());
+            }
+            Err(e) => {
+                forget();
+                return Err(e);
+            }
+        };
+        self.hub.notify(EventStream::Run(id));
+        tracing::info!(attempt = run.attempts, "solving");
+        let outcome = self.solve_running(run, flag).await;
+        forget();
+        match outcome {
+            Outcome::Finished(finish) => {
+                tracing::info!(status = %finish.status, "finished");
+                self.store.finish_run(id, finish).await?;
+            }
+            Outcome::Interrupted => {
+                tracing::info!("interrupted by shutdown; back in the queue");
+                self.store
+                    .requeue_run(
+                        id,
+                        "the server is shutting down; the run resumes at its next start",
+                    )
+                    .await?;
+            }
+        }
+        self.hub.notify(EventStream::Run(id));
+        Ok(())
+    }
+
+    async fn solve_running(&self, run: PlanningRun, cancel: Arc<AtomicBool>) -> Outcome {
+        let id = run.id;
+        let limits: PlanLimits = match serde_json::from_value(run.limits.clone()) {
+            Ok(l) => l,
+            Err(e) => {
+                return Outcome::Finished(error_finish(
+                    "internal",
+                    &format!("stored limits do not read back: {e}"),
+                ));
+            }
+        };
+        let (tx, mut rx) = mpsc::unbounded_channel();
+        let shutdown = self.shutdown.clone();
+        let interval = self.config.progress_interval;
+        let blocking = tokio::task::spawn_blocking(move || {
+            solve_blocking(&run, &limits, cancel, shutdown, interval, tx)
+        });
+        while let Some(update) = rx.recv().await {
+            let stored = match update {
+                Update::Progress(p) => self.store.record_progress(id, p).await.map(|_| ()),
+                Update::PlanFound(p) => self
+                    .store
+                    .append_event(EventStream::Run(id), NewEvent::new("plan_found", p))
+                    .await
+                    .map(|_| ()),
+            };
+            match stored {
+                Ok(()) => self.hub.notify(EventStream::Run(id)),
+                Err(e) => tracing::warn!(error = %e, "cannot store planner progress"),
+            }
+        }
+        match blocking.await {
+            Ok(outcome) => outcome,
+            Err(e) => {
+                tracing::error!(error = %e, "the planner thread failed");
+                Outcome::Finished(error_finish("internal", "the planner failed unexpectedly"))
+            }
+        }
+    }
+}
+
+fn error_finish(code: &str, message: &str) -> RunFinish {
+    RunFinish {
+        status: RunStatus::Error,
+        result: None,
+        error: Some(json!({"code": code, "message": message, "details": null})),
+    }
+}
+
+/// The API name of a limit.
+pub fn stop_name(s: Stop) -> &'static str {
+    match s {
+        Stop::Timeout => "time_limit",
+        Stop::Memory => "memory_limit",
+        Stop::Cancelled => "cancelled",
+        Stop::Budget => "budget",
+    }
+}
+
+struct RunObserver {
+    start: Instant,
+    limit: Duration,
+    cancel: Arc<AtomicBool>,
+    shutdown: CancellationToken,
+    interval: Duration,
+    last_report: Instant,
+    plans: u32,
+    last: Progress,
+    tx: mpsc::UnboundedSender<Update>,
+}
+
+fn progress_json(p: &Progress, elapsed: f64, budget: f64, plans: u32) -> Value {
+    json!({
+        "elapsed_seconds": elapsed,
+        "budget_used": budget.clamp(0.0, 1.0),
+        "expanded": p.expanded,
+        "generated": p.generated,
+        "evaluated": p.evaluated,
+        "stored": p.stored,
+        "memory_bytes": p.memory,
+        "best": p.best,
+        "plans_found": plans,
+    })
+}
+
+impl RunObserver {
+    fn elapsed(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    fn budget(&self) -> f64 {
+        self.elapsed() / self.limit.as_secs_f64().max(1e-9)
+    }
+}
+
+impl Observer for RunObserver {
+    fn check(&mut self, p: &Progress) -> Option<Stop> {
+        self.last = p.clone();
+        if self.last_report.elapsed() >= self.interval {
+            self.last_report = Instant::now();
+            let _ = self.tx.send(Update::Progress(progress_json(
+                p,
+                self.elapsed(),
+                self.budget(),
+                self.plans,
+            )));
+        }
+        if self.cancel.load(Ordering::SeqCst) || self.shutdown.is_cancelled() {
+            return Some(Stop::Cancelled);
+        }
+        (self.start.elapsed() >= self.limit).then_some(Stop::Timeout)
+    }
+
+    fn budget_used(&self) -> Option<f64> {
+        Some(self.budget())
+    }
+
+    fn plan_found(&mut self, plan: &pddl::Plan, value: f64, p: &Progress) {
+        self.plans += 1;
+        self.last = p.clone();
+        let _ = self.tx.send(Update::PlanFound(json!({
+            "value": value,
+            "steps": plan.steps.len(),
+            "elapsed_seconds": self.elapsed(),
+            "expanded": p.expanded,
+            "plan": plan.to_string(),
+        })));
+    }
+}
+
+/// Solves one run on the current (blocking) thread.
+fn solve_blocking(
+    run: &PlanningRun,
+    limits: &PlanLimits,
+    cancel: Arc<AtomicBool>,
+    shutdown: CancellationToken,
+    interval: Duration,
+    tx: mpsc::UnboundedSender<Update>,
+) -> Outcome {
+    // The texts were checked when the run was submitted; read them again here.
+    let domain = match crate::pddl_input::domain(&run.domain) {
+        Ok(d) => d,
+        Err(e) => return input_error(e),
+    };
+    let problem = match crate::pddl_input::problem(&domain, &run.problem) {
+        Ok(p) => p,
+        Err(e) => return input_error(e),
+    };
+    let mut options = SolveOptions::default();
+    options.search.first_only = limits.first_only;
+    options.search.memory_limit =
+        usize::try_from(limits.memory_mib.saturating_mul(1 << 20)).unwrap_or(usize::MAX);
+    let now = Instant::now();
+    let mut observer = RunObserver {
+        start: now,
+        limit: Duration::from_secs_f64(limits.timeout_seconds.max(0.001)),
+        cancel: cancel.clone(),
+        shutdown: shutdown.clone(),
+        interval,
+        last_report: now,
+        plans: 0,
+        last: Progress::default(),
+        tx,
+    };
+    let solved = planner::solve(&domain, &problem, &options, &mut observer);
+    let elapsed = observer.elapsed();
+    let statistics = progress_json(&observer.last, elapsed, observer.budget(), observer.plans);
+    let interrupted = shutdown.is_cancelled() && !cancel.load(Ordering::SeqCst);
+    let finish = |status, result| {
+        Outcome::Finished(RunFinish {
+            status,
+            result: Some(result),
+            error: None,
+        })
+    };
+    match solved {
+        Ok(_) if interrupted => Outcome::Interrupted,
+        Ok(Solved::Plan { best, stopped }) => finish(
+            RunStatus::Solved,
+            json!({
+                "plan": best.plan.to_string(),
+                "value": best.value,
+                "steps": best.plan.steps.len(),
+                "stopped": stopped.map(stop_name),
+                "elapsed_seconds": elapsed,
+                "statistics": statistics,
+            }),
+        ),
+        Ok(Solved::Unsolvable(why)) => finish(
+            RunStatus::Unsolvable,
+            json!({"reason": why, "elapsed_seconds": elapsed, "statistics": statistics}),
+        ),
+        Ok(Solved::Stopped(Stop::Cancelled)) => finish(
+            RunStatus::Cancelled,
+            json!({"stopped": "cancelled", "elapsed_seconds": elapsed, "statistics": statistics}),
+        ),
+        Ok(Solved::Stopped(s)) => finish(
+            RunStatus::NoPlan,
+            json!({"stopped": stop_name(s), "elapsed_seconds": elapsed, "statistics": statistics}),
+        ),
+        Err(SolveError::Ground(e)) => {
+            Outcome::Finished(error_finish("ground_error", &e.to_string()))
+        }
+        Err(e) => Outcome::Finished(error_finish("internal", &e.to_string())),
+    }
+}
+
+fn input_error(e: crate::error::ApiError) -> Outcome {
+    let p = e.problem();
+    Outcome::Finished(RunFinish {
+        status: RunStatus::Error,
+        result: None,
+        error: Some(json!({"code": p.code, "message": p.message, "details": p.details})),
+    })
+}

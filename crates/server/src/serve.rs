@@ -1,0 +1,192 @@
+//! Running the service: open the store, take up the planning queue, listen, and shut down
+//! gracefully on SIGTERM or SIGINT.
+
+use crate::config::{Config, ConfigError, ServeArgs};
+use crate::state::AppState;
+use std::future::Future;
+use std::net::SocketAddr;
+use store::{Store, StoreError};
+use tokio::net::TcpListener;
+
+/// Why the service could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ServeError {
+    /// The configuration is not acceptable.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// The database cannot be opened or migrated.
+    #[error("database {path}: {error}")]
+    Store {
+        /// The file.
+        path: String,
+        /// Why.
+        error: StoreError,
+    },
+    /// The address cannot be listened on.
+    #[error("cannot listen on {addr}: {error}")]
+    Bind {
+        /// The address.
+        addr: SocketAddr,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// Serving failed.
+    #[error("server: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// A server that is listening but not yet serving.
+pub struct Server {
+    listener: TcpListener,
+    state: AppState,
+    addr: SocketAddr,
+}
+
+impl Server {
+    /// Opens the database, takes up the runs an earlier process left, and binds the address.
+    pub async fn start(config: Config) -> Result<Server, ServeError> {
+        config.check()?;
+        let store = Store::open(&config.db)
+            .await
+            .map_err(|error| ServeError::Store {
+                path: config.db.display().to_string(),
+                error,
+            })?;
+        let listen = config.listen;
+        if config.keys.is_empty() {
+            tracing::warn!(
+                "no API keys configured: authentication is off, so the server listens on \
+                 loopback only ({listen})"
+            );
+        } else {
+            tracing::info!(keys = config.keys.len(), "API keys configured");
+        }
+        let solvers = config.solvers;
+        let state = AppState::new(store, config);
+        let recovered = state
+            .planner
+            .recover()
+            .await
+            .map_err(|error| ServeError::Store {
+                path: state.config.db.display().to_string(),
+                error,
+            })?;
+        if recovered > 0 {
+            tracing::info!(runs = recovered, "planning runs taken up from the queue");
+        }
+        let listener = TcpListener::bind(listen)
+            .await
+            .map_err(|error| ServeError::Bind {
+                addr: listen,
+                error,
+            })?;
+        let addr = listener.local_addr()?;
+        tracing::info!(%addr, solvers, db = %state.config.db.display(), "listening");
+        Ok(Server {
+            listener,
+            state,
+            addr,
+        })
+    }
+
+    /// The address actually bound (useful with port 0).
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// The application state.
+    pub fn state(&self) -> &AppState {
+        &self.state
+    }
+
+    /// Serves until `signal` completes, then shuts down: stops accepting, lets open requests
+    /// finish and solves stop (they go back in the queue), within the grace period.
+    pub async fn run_until(
+        self,
+        signal: impl Future<Output = ()> + Send + 'static,
+    ) -> Result<(), ServeError> {
+        let state = self.state;
+        let shutdown = state.shutdown.clone();
+        let grace = state.config.shutdown_grace;
+        let trigger = shutdown.clone();
+        tokio::spawn(async move {
+            tokio::select! {
+                _ = signal => {
+                    tracing::info!("shutting down");
+                    trigger.cancel();
+                }
+                _ = trigger.cancelled() => {}
+            }
+        });
+        let app = crate::app(state.clone());
+        let serve = axum::serve(self.listener, app)
+            .with_graceful_shutdown(shutdown.clone().cancelled_owned())
+            .into_future();
+        let deadline = async {
+            shutdown.cancelled().await;
+            tokio::time::sleep(grace).await;
+        };
+        tokio::select! {
+            r = serve => r?,
+            _ = deadline => tracing::warn!("requests still open after the grace period; closing"),
+        }
+        state.planner.stop(grace).await;
+        state.store.close().await;
+        tracing::info!("stopped");
+        Ok(())
+    }
+}
+
+/// Completes on SIGINT (Ctrl-C) or SIGTERM.
+pub async fn shutdown_signal() {
+    let interrupt = async {
+        if tokio::signal::ctrl_c().await.is_err() {
+            std::future::pending::<()>().await;
+        }
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        _ = interrupt => {}
+        _ = terminate => {}
+    }
+}
+
+fn init_logs(json: bool) {
+    use tracing_subscriber::EnvFilter;
+    let filter =
+        EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("info,sqlx=warn"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    // A second initialisation (tests) keeps the first subscriber.
+    let _ = if json {
+        builder.json().try_init()
+    } else {
+        builder.try_init()
+    };
+}
+
+/// `hpom serve`: runs the service until SIGTERM or SIGINT. Prints
+/// `listening on http://ADDR` on stdout once the address is bound.
+pub fn run_blocking(args: &ServeArgs) -> Result<(), ServeError> {
+    let config = Config::from_args(args)?;
+    init_logs(config.json_logs);
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()?;
+    runtime.block_on(async move {
+        let server = Server::start(config).await?;
+        println!("listening on http://{}", server.local_addr());
+        server.run_until(shutdown_signal()).await
+    })
+}

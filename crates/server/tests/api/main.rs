@@ -1,0 +1,17 @@
+//! Integration tests of the HTTP service over real HTTP: each test starts a server on
+//! `127.0.0.1:0` over its own SQLite file and talks to it with reqwest. One test binary, so
+//! the crate is linked once (the zero-to-production layout).
+
+// Test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+mod auth;
+mod errors;
+mod health;
+mod helpers;
+mod libraries_jobs;
+mod openapi;
+mod plan;
+mod resume;
+mod sse;
+mod validate;

@@ -1,0 +1,217 @@
+//! Resumability: planning runs survive a graceful restart and a `kill -9`.
+
+use crate::helpers::*;
+use clap::Parser;
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+#[tokio::test]
+async fn graceful_shutdown_puts_solves_back_and_a_restart_takes_them_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("hpom.db");
+    let app = spawn_on(&db, |_| {}).await;
+    let (domain, problem) = holes();
+    let id = app
+        .submit(&domain, &problem, json!({"timeout_seconds": 120}))
+        .await;
+    app.wait_run(&id, Duration::from_secs(30), |r| r["status"] == "running")
+        .await;
+    app.stop().await;
+    // Stopped gracefully: the run is back in the queue, not lost and not failed.
+    let store = store::Store::open(&db).await.unwrap();
+    let run = store.get_run(id.parse().unwrap()).await.unwrap();
+    assert_eq!(run.status, store::RunStatus::Queued);
+    store.close().await;
+    let app = spawn_on(&db, |_| {}).await;
+    let run = app
+        .wait_run(&id, Duration::from_secs(30), |r| {
+            r["status"] == "running" && r["attempts"] == 2
+        })
+        .await;
+    assert_eq!(run["attempts"], 2);
+    assert_eq!(
+        app.delete(&format!("/api/v1/plan/{id}")).await.status,
+        StatusCode::ACCEPTED
+    );
+    let run = app.wait_finished(&id, Duration::from_secs(20)).await;
+    assert_eq!(run["status"], "cancelled");
+    app.stop().await;
+}
+
+/// What the child process parses: the arguments of `hpom serve`.
+#[derive(Parser)]
+struct ChildArgs {
+    #[command(flatten)]
+    serve: server::ServeArgs,
+}
+
+/// Not a test by itself: the server process that the kill test starts (this test binary,
+/// run again with `--ignored --exact`), unless `HPOM_BIN` names a built `hpom` to use.
+#[test]
+#[ignore = "the child process of kill_9_while_solving_then_a_restart_finishes_the_run"]
+fn serve_child() {
+    let Ok(args) = std::env::var("HPOM_TEST_SERVE_ARGS") else {
+        return;
+    };
+    let args: Vec<String> = serde_json::from_str(&args).unwrap();
+    let parsed = ChildArgs::parse_from(std::iter::once("serve".to_string()).chain(args));
+    server::run_blocking(&parsed.serve).unwrap();
+}
+
+/// Starts `hpom serve` as a process on `db`; returns it and its base URL.
+fn start_server(db: &Path, log: &Path) -> (Child, String) {
+    let args = vec![
+        "--db".to_string(),
+        db.display().to_string(),
+        "--listen".to_string(),
+        "127.0.0.1:0".to_string(),
+        "--solvers".to_string(),
+        "1".to_string(),
+    ];
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(log)
+        .unwrap();
+    let mut cmd = match std::env::var_os("HPOM_BIN") {
+        Some(bin) => {
+            let mut c = Command::new(bin);
+            c.arg("serve").args(&args);
+            c
+        }
+        None => {
+            let mut c = Command::new(std::env::current_exe().unwrap());
+            c.args(["--ignored", "--exact", "resume::serve_child", "--nocapture"])
+                .env(
+                    "HPOM_TEST_SERVE_ARGS",
+                    serde_json::to_string(&args).unwrap(),
+                );
+            c
+        }
+    };
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(log)
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in BufReader::new(stdout).lines() {
+            let Ok(line) = line else { break };
+            if let Some(addr) = line.strip_prefix("listening on ") {
+                let _ = tx.send(addr.trim().to_string());
+            }
+        }
+    });
+    let base = rx
+        .recv_timeout(Duration::from_secs(30))
+        .expect("the server did not say where it listens");
+    (child, base)
+}
+
+/// The long problem: satellite p25 with time windows from the IPC 2004 benchmarks when they
+/// are beside the repository, else the pigeon-hole problem (which never finishes by itself).
+fn long_problem() -> (String, String, &'static str) {
+    let dir = std::env::var_os("HPOM_BENCHMARKS")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| root().join("../shared/benchmarks"))
+        .join("ipc-2004/satellite-time-time-windows-strips");
+    match (
+        std::fs::read_to_string(dir.join("domain.pddl")),
+        std::fs::read_to_string(dir.join("p25.pddl")),
+    ) {
+        (Ok(d), Ok(p)) => (d, p, "satellite-time-time-windows p25"),
+        _ => {
+            let (d, p) = holes();
+            (d, p, "pigeon holes (benchmarks absent)")
+        }
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn kill_9_while_solving_then_a_restart_finishes_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("hpom.db");
+    let log = dir.path().join("server.log");
+    let (domain, problem, which) = long_problem();
+    eprintln!("kill -9 test on {which}");
+
+    let (mut first, base) = start_server(&db, &log);
+    let app = TestApp::remote(&base);
+    let id = app
+        .submit(&domain, &problem, json!({"timeout_seconds": 3}))
+        .await;
+    app.wait_run(&id, Duration::from_secs(60), |r| r["status"] == "running")
+        .await;
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    // kill -9 while it solves.
+    first.kill().unwrap();
+    first.wait().unwrap();
+    {
+        let store = store::Store::open(&db).await.unwrap();
+        let run = store.get_run(id.parse().unwrap()).await.unwrap();
+        assert_eq!(run.status, store::RunStatus::Running, "killed mid-solve");
+        store.close().await;
+    }
+
+    // A restart on the same file takes the run up again and finishes it.
+    let (mut second, base) = start_server(&db, &log);
+    let app = TestApp::remote(&base);
+    let start = Instant::now();
+    let run = app.wait_finished(&id, Duration::from_secs(90)).await;
+    let logs = std::fs::read_to_string(&log).unwrap_or_default();
+    assert!(
+        matches!(run["status"].as_str(), Some("solved" | "no_plan")),
+        "{run}\n{logs}"
+    );
+    assert_eq!(run["attempts"], 2, "{run}");
+    eprintln!(
+        "resumed run finished as {} in {:.1} s",
+        run["status"],
+        start.elapsed().as_secs_f64()
+    );
+    // Its events tell the story, numbered without gaps across both processes.
+    let r = app
+        .client
+        .get(format!("{base}/api/v1/plan/{id}/events"))
+        .send()
+        .await
+        .unwrap();
+    let events = read_events(r, Duration::from_secs(10), |_| false).await;
+    let ids: Vec<i64> = events.iter().map(|e| e.0).collect();
+    assert_eq!(ids, (1..=events.len() as i64).collect::<Vec<_>>());
+    let statuses: Vec<&Value> = events
+        .iter()
+        .filter(|e| e.1 == "status")
+        .map(|e| &e.2["status"])
+        .collect();
+    assert_eq!(
+        statuses[..4],
+        [
+            &json!("queued"),
+            &json!("running"),
+            &json!("queued"),
+            &json!("running")
+        ]
+    );
+    assert!(
+        events
+            .iter()
+            .any(|e| e.2["reason"] == "the server stopped while solving")
+    );
+
+    // SIGTERM stops it cleanly.
+    let status = Command::new("sh")
+        .args(["-c", &format!("kill -TERM {}", second.id())])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let exit = second.wait().unwrap();
+    assert!(exit.success(), "{exit:?}\n{logs}");
+}

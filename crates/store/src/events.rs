@@ -1,0 +1,158 @@
+//! Events: per stream (a session or a planning run), numbered 1, 2, 3... for SSE resume.
+
+use crate::{Result, RunId, SessionId, Store, Timestamp, parse_json};
+use serde_json::Value;
+use sqlx::SqliteConnection;
+use std::fmt;
+
+/// Whose events: a session's or a planning run's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EventStream {
+    /// A HITL session's stream.
+    Session(SessionId),
+    /// A planning run's stream.
+    Run(RunId),
+}
+
+impl fmt::Display for EventStream {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            EventStream::Session(id) => write!(f, "session {id}"),
+            EventStream::Run(id) => write!(f, "planning run {id}"),
+        }
+    }
+}
+
+impl EventStream {
+    fn id_text(&self) -> String {
+        match self {
+            EventStream::Session(id) => id.to_string(),
+            EventStream::Run(id) => id.to_string(),
+        }
+    }
+}
+
+/// An event to append.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NewEvent {
+    /// What happened (`stage`, `progress`, `finished`, ...): the SSE event name.
+    pub kind: String,
+    /// Its data.
+    pub data: Value,
+}
+
+impl NewEvent {
+    /// An event of `kind` with `data`.
+    pub fn new(kind: impl Into<String>, data: Value) -> Self {
+        NewEvent {
+            kind: kind.into(),
+            data,
+        }
+    }
+}
+
+/// A stored event.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// Its stream.
+    pub stream: EventStream,
+    /// Its number in the stream, from 1: the SSE id.
+    pub seq: i64,
+    /// What happened.
+    pub kind: String,
+    /// Its data.
+    pub data: Value,
+    /// When it was stored.
+    pub created_at: Timestamp,
+}
+
+#[derive(sqlx::FromRow)]
+struct Row {
+    seq: i64,
+    kind: String,
+    data: String,
+    created_at: i64,
+}
+
+/// Appends an event on `conn` (inside the caller's transaction, if any); one statement, so the
+/// number is assigned atomically.
+pub(crate) async fn append(
+    conn: &mut SqliteConnection,
+    stream: EventStream,
+    event: &NewEvent,
+    now: Timestamp,
+) -> Result<Event> {
+    let sql = match stream {
+        EventStream::Session(_) => {
+            "INSERT INTO events (session_id, seq, kind, data, created_at)
+             SELECT ?1, COALESCE(MAX(seq), 0) + 1, ?2, ?3, ?4 FROM events WHERE session_id = ?1
+             RETURNING seq"
+        }
+        EventStream::Run(_) => {
+            "INSERT INTO events (run_id, seq, kind, data, created_at)
+             SELECT ?1, COALESCE(MAX(seq), 0) + 1, ?2, ?3, ?4 FROM events WHERE run_id = ?1
+             RETURNING seq"
+        }
+    };
+    let seq: i64 = sqlx::query_scalar(sql)
+        .bind(stream.id_text())
+        .bind(&event.kind)
+        .bind(event.data.to_string())
+        .bind(now.0)
+        .fetch_one(conn)
+        .await?;
+    Ok(Event {
+        stream,
+        seq,
+        kind: event.kind.clone(),
+        data: event.data.clone(),
+        created_at: now,
+    })
+}
+
+impl Store {
+    /// Appends an event to a stream whose owner exists
+    /// ([`StoreError::Constraint`](crate::StoreError::Constraint) otherwise).
+    #[tracing::instrument(skip_all, fields(%stream, kind = %event.kind))]
+    pub async fn append_event(&self, stream: EventStream, event: NewEvent) -> Result<Event> {
+        let mut conn = self.pool.acquire().await?;
+        append(&mut conn, stream, &event, Timestamp::now()).await
+    }
+
+    /// At most `limit` events of a stream numbered above `after`, in order.
+    #[tracing::instrument(skip_all, fields(%stream, after))]
+    pub async fn events_after(
+        &self,
+        stream: EventStream,
+        after: i64,
+        limit: u32,
+    ) -> Result<Vec<Event>> {
+        let sql = match stream {
+            EventStream::Session(_) => {
+                "SELECT seq, kind, data, created_at FROM events
+                 WHERE session_id = ? AND seq > ? ORDER BY seq LIMIT ?"
+            }
+            EventStream::Run(_) => {
+                "SELECT seq, kind, data, created_at FROM events
+                 WHERE run_id = ? AND seq > ? ORDER BY seq LIMIT ?"
+            }
+        };
+        let rows: Vec<Row> = sqlx::query_as(sql)
+            .bind(stream.id_text())
+            .bind(after)
+            .bind(i64::from(limit))
+            .fetch_all(&self.pool)
+            .await?;
+        rows.into_iter()
+            .map(|r| {
+                Ok(Event {
+                    stream,
+                    seq: r.seq,
+                    data: parse_json("event data", &r.data)?,
+                    kind: r.kind,
+                    created_at: Timestamp(r.created_at),
+                })
+            })
+            .collect()
+    }
+}

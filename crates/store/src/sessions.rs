@@ -1,0 +1,379 @@
+//! Sessions and their iterations: the persisted side of the HITL state machine.
+//!
+//! The state machine itself lives in the HPOM core; the store only keeps what a transition
+//! returns. [`Store::commit_transition`] writes the new session row, the iteration artifacts
+//! and the events of one transition in one transaction, and only if the session is still at
+//! the revision the transition was computed from.
+
+use crate::events::{self, Event, EventStream, NewEvent};
+use crate::{JobId, Result, SessionId, Store, StoreError, Timestamp};
+use crate::{parse_id, parse_json, parse_json_opt};
+use serde_json::Value;
+use sqlx::SqliteConnection;
+
+/// A session to create.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NewSession {
+    /// The job it runs.
+    pub job: JobId,
+    /// The initial stage.
+    pub stage: String,
+    /// The initial status.
+    pub status: String,
+    /// The state machine's initial state.
+    pub state: Value,
+    /// The events of its creation.
+    pub events: Vec<NewEvent>,
+}
+
+/// A stored session.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Session {
+    /// Its id.
+    pub id: SessionId,
+    /// The job it runs.
+    pub job: JobId,
+    /// The state machine's stage.
+    pub stage: String,
+    /// Its status within the stage (waiting for the operator, working, ...).
+    pub status: String,
+    /// How many transitions were committed (0 at creation).
+    pub revision: i64,
+    /// The current iteration's number (0 before the first).
+    pub iteration: i64,
+    /// The state machine's state.
+    pub state: Value,
+    /// The last error, if the last transition recorded one.
+    pub last_error: Option<Value>,
+    /// When it was created.
+    pub created_at: Timestamp,
+    /// When its last transition was committed.
+    pub updated_at: Timestamp,
+}
+
+/// The artifacts of one iteration to write; `None` leaves a stored artifact as it is.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IterationWrite {
+    /// The iteration's number, from 1.
+    pub number: i64,
+    /// The coarse plan (stage 4).
+    pub coarse_plan: Option<Value>,
+    /// The domain in the extended form, procedures by name (stage 5).
+    pub domain_extended: Option<String>,
+    /// The problem in the extended form (stage 5).
+    pub problem_extended: Option<String>,
+    /// The domain in standard PDDL 2.1 (stage 5).
+    pub domain_standard: Option<String>,
+    /// The problem in standard PDDL 2.1 (stage 5).
+    pub problem_standard: Option<String>,
+    /// The planner's output: plan, metric, search statistics (stage 6).
+    pub planner_output: Option<Value>,
+    /// The fine plan (stage 6).
+    pub fine_plan: Option<Value>,
+    /// The consistency report (stage 7).
+    pub report: Option<Value>,
+}
+
+/// A stored iteration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Iteration {
+    /// The session.
+    pub session: SessionId,
+    /// Its number, from 1.
+    pub number: i64,
+    /// The artifacts made so far (`number` is the same as above).
+    pub artifacts: IterationWrite,
+    /// When it was created.
+    pub created_at: Timestamp,
+    /// When an artifact was last written.
+    pub updated_at: Timestamp,
+}
+
+/// One transition of a session, as the state machine returned it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transition {
+    /// The session.
+    pub session: SessionId,
+    /// The revision the transition was computed from.
+    pub expected_revision: i64,
+    /// The new stage.
+    pub stage: String,
+    /// The new status.
+    pub status: String,
+    /// The new iteration number.
+    pub iteration: i64,
+    /// The new state.
+    pub state: Value,
+    /// The error to record (`None` clears it).
+    pub last_error: Option<Value>,
+    /// Iteration artifacts to write.
+    pub iterations: Vec<IterationWrite>,
+    /// Events to append to the session's stream.
+    pub events: Vec<NewEvent>,
+}
+
+#[derive(sqlx::FromRow)]
+struct Row {
+    id: String,
+    job_id: String,
+    stage: String,
+    status: String,
+    revision: i64,
+    iteration: i64,
+    state: String,
+    last_error: Option<String>,
+    created_at: i64,
+    updated_at: i64,
+}
+
+impl Row {
+    fn into_session(self) -> Result<Session> {
+        Ok(Session {
+            id: parse_id("session", &self.id)?,
+            job: parse_id("job", &self.job_id)?,
+            state: parse_json("session state", &self.state)?,
+            last_error: parse_json_opt("session error", self.last_error.as_deref())?,
+            stage: self.stage,
+            status: self.status,
+            revision: self.revision,
+            iteration: self.iteration,
+            created_at: Timestamp(self.created_at),
+            updated_at: Timestamp(self.updated_at),
+        })
+    }
+}
+
+#[derive(sqlx::FromRow)]
+struct IterationRow {
+    session_id: String,
+    number: i64,
+    coarse_plan: Option<String>,
+    domain_extended: Option<String>,
+    problem_extended: Option<String>,
+    domain_standard: Option<String>,
+    problem_standard: Option<String>,
+    planner_output: Option<String>,
+    fine_plan: Option<String>,
+    report: Option<String>,
+    created_at: i64,
+    updated_at: i64,
+}
+
+impl IterationRow {
+    fn into_iteration(self) -> Result<Iteration> {
+        Ok(Iteration {
+            session: parse_id("session", &self.session_id)?,
+            number: self.number,
+            artifacts: IterationWrite {
+                number: self.number,
+                coarse_plan: parse_json_opt("coarse plan", self.coarse_plan.as_deref())?,
+                domain_extended: self.domain_extended,
+                problem_extended: self.problem_extended,
+                domain_standard: self.domain_standard,
+                problem_standard: self.problem_standard,
+                planner_output: parse_json_opt("planner output", self.planner_output.as_deref())?,
+                fine_plan: parse_json_opt("fine plan", self.fine_plan.as_deref())?,
+                report: parse_json_opt("report", self.report.as_deref())?,
+            },
+            created_at: Timestamp(self.created_at),
+            updated_at: Timestamp(self.updated_at),
+        })
+    }
+}
+
+async fn fetch(conn: &mut SqliteConnection, id: SessionId) -> Result<Session> {
+    let row: Option<Row> = sqlx::query_as(
+        "SELECT id, job_id, stage, status, revision, iteration, state, last_error, created_at,
+                updated_at
+         FROM sessions WHERE id = ?",
+    )
+    .bind(id.to_string())
+    .fetch_optional(conn)
+    .await?;
+    row.ok_or_else(|| StoreError::NotFound {
+        what: "session",
+        id: id.to_string(),
+    })?
+    .into_session()
+}
+
+async fn write_iteration(
+    conn: &mut SqliteConnection,
+    session: SessionId,
+    it: &IterationWrite,
+    now: Timestamp,
+) -> Result<()> {
+    if it.number < 1 {
+        return Err(StoreError::Constraint(format!(
+            "iteration numbers start at 1, found {}",
+            it.number
+        )));
+    }
+    let json = |v: &Option<Value>| v.as_ref().map(Value::to_string);
+    sqlx::query(
+        "INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
+                                 problem_extended, domain_standard, problem_standard,
+                                 planner_output, fine_plan, report, created_at, updated_at)
+         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?11)
+         ON CONFLICT (session_id, number) DO UPDATE SET
+             coarse_plan = COALESCE(excluded.coarse_plan, coarse_plan),
+             domain_extended = COALESCE(excluded.domain_extended, domain_extended),
+             problem_extended = COALESCE(excluded.problem_extended, problem_extended),
+             domain_standard = COALESCE(excluded.domain_standard, domain_standard),
+             problem_standard = COALESCE(excluded.problem_standard, problem_standard),
+             planner_output = COALESCE(excluded.planner_output, planner_output),
+             fine_plan = COALESCE(excluded.fine_plan, fine_plan),
+             report = COALESCE(excluded.report, report),
+             updated_at = excluded.updated_at",
+    )
+    .bind(session.to_string())
+    .bind(it.number)
+    .bind(json(&it.coarse_plan))
+    .bind(&it.domain_extended)
+    .bind(&it.problem_extended)
+    .bind(&it.domain_standard)
+    .bind(&it.problem_standard)
+    .bind(json(&it.planner_output))
+    .bind(json(&it.fine_plan))
+    .bind(json(&it.report))
+    .bind(now.0)
+    .execute(conn)
+    .await?;
+    Ok(())
+}
+
+impl Store {
+    /// Creates a session for a job (which must exist), with the events of its creation.
+    #[tracing::instrument(skip_all, fields(job = %new.job))]
+    pub async fn create_session(&self, new: NewSession) -> Result<(Session, Vec<Event>)> {
+        let id = SessionId::new();
+        let now = Timestamp::now();
+        let mut tx = self.write_tx().await?;
+        let done = sqlx::query(
+            "INSERT INTO sessions (id, job_id, stage, status, revision, iteration, state,
+                                   created_at, updated_at)
+             SELECT ?, id, ?, ?, 0, 0, ?, ?, ? FROM jobs WHERE id = ?",
+        )
+        .bind(id.to_string())
+        .bind(&new.stage)
+        .bind(&new.status)
+        .bind(new.state.to_string())
+        .bind(now.0)
+        .bind(now.0)
+        .bind(new.job.to_string())
+        .execute(&mut *tx)
+        .await?;
+        if done.rows_affected() == 0 {
+            return Err(StoreError::NotFound {
+                what: "job",
+                id: new.job.to_string(),
+            });
+        }
+        let mut written = Vec::with_capacity(new.events.len());
+        for e in &new.events {
+            written.push(events::append(&mut tx, EventStream::Session(id), e, now).await?);
+        }
+        let session = fetch(&mut tx, id).await?;
+        tx.commit().await?;
+        Ok((session, written))
+    }
+
+    /// The session with this id.
+    #[tracing::instrument(skip_all, fields(%id))]
+    pub async fn get_session(&self, id: SessionId) -> Result<Session> {
+        let mut conn = self.pool.acquire().await?;
+        fetch(&mut conn, id).await
+    }
+
+    /// The ids of sessions whose status is one of `statuses` (at start-up: those in an
+    /// automatic stage, to resume them), oldest first.
+    #[tracing::instrument(skip_all)]
+    pub async fn sessions_with_status(&self, statuses: &[&str]) -> Result<Vec<SessionId>> {
+        let list = serde_json::to_string(statuses)
+            .map_err(|e| StoreError::Constraint(format!("status list: {e}")))?;
+        let ids: Vec<String> = sqlx::query_scalar(
+            "SELECT id FROM sessions WHERE status IN (SELECT value FROM json_each(?))
+             ORDER BY id",
+        )
+        .bind(list)
+        .fetch_all(&self.pool)
+        .await?;
+        ids.iter().map(|id| parse_id("session", id)).collect()
+    }
+
+    /// Commits one transition: the session's new row (revision + 1), its iteration artifacts
+    /// and its events, in one transaction. If the session moved on since
+    /// `expected_revision`, nothing is written: [`StoreError::StaleRevision`].
+    #[tracing::instrument(skip_all, fields(session = %t.session, revision = t.expected_revision))]
+    pub async fn commit_transition(&self, t: Transition) -> Result<(Session, Vec<Event>)> {
+        let now = Timestamp::now();
+        let mut tx = self.write_tx().await?;
+        let done = sqlx::query(
+            "UPDATE sessions SET stage = ?, status = ?, iteration = ?, state = ?, last_error = ?,
+                    revision = revision + 1, updated_at = ?
+             WHERE id = ? AND revision = ?",
+        )
+        .bind(&t.stage)
+        .bind(&t.status)
+        .bind(t.iteration)
+        .bind(t.state.to_string())
+        .bind(t.last_error.as_ref().map(Value::to_string))
+        .bind(now.0)
+        .bind(t.session.to_string())
+        .bind(t.expected_revision)
+        .execute(&mut *tx)
+        .await?;
+        if done.rows_affected() == 0 {
+            let current = fetch(&mut tx, t.session).await?;
+            return Err(StoreError::StaleRevision {
+                expected: t.expected_revision,
+                current: current.revision,
+            });
+        }
+        for it in &t.iterations {
+            write_iteration(&mut tx, t.session, it, now).await?;
+        }
+        let mut written = Vec::with_capacity(t.events.len());
+        for e in &t.events {
+            written.push(events::append(&mut tx, EventStream::Session(t.session), e, now).await?);
+        }
+        let session = fetch(&mut tx, t.session).await?;
+        tx.commit().await?;
+        Ok((session, written))
+    }
+
+    /// The iterations of a session, in order.
+    #[tracing::instrument(skip_all, fields(%session))]
+    pub async fn list_iterations(&self, session: SessionId) -> Result<Vec<Iteration>> {
+        let rows: Vec<IterationRow> = sqlx::query_as(
+            "SELECT session_id, number, coarse_plan, domain_extended, problem_extended,
+                    domain_standard, problem_standard, planner_output, fine_plan, report,
+                    created_at, updated_at
+             FROM iterations WHERE session_id = ? ORDER BY number",
+        )
+        .bind(session.to_string())
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter().map(IterationRow::into_iteration).collect()
+    }
+
+    /// One iteration of a session.
+    #[tracing::instrument(skip_all, fields(%session, number))]
+    pub async fn get_iteration(&self, session: SessionId, number: i64) -> Result<Iteration> {
+        let row: Option<IterationRow> = sqlx::query_as(
+            "SELECT session_id, number, coarse_plan, domain_extended, problem_extended,
+                    domain_standard, problem_standard, planner_output, fine_plan, report,
+                    created_at, updated_at
+             FROM iterations WHERE session_id = ? AND number = ?",
+        )
+        .bind(session.to_string())
+        .bind(number)
+        .fetch_optional(&self.pool)
+        .await?;
+        row.ok_or_else(|| StoreError::NotFound {
+            what: "iteration",
+            id: format!("{session}/{number}"),
+        })?
+        .into_iteration()
+    }
+}

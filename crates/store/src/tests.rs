@@ -1,0 +1,445 @@
+//! Store tests, each on a fresh database file opened with [`Store::open`] (the server's
+//! settings and migrations).
+
+use crate::*;
+use serde_json::json;
+use tempfile::TempDir;
+
+async fn fresh() -> (TempDir, Store) {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("t.db")).await.unwrap();
+    (dir, store)
+}
+
+fn page(limit: u32, before: Option<uuid::Uuid>) -> PageRequest {
+    PageRequest { limit, before }
+}
+
+async fn library(store: &Store, name: &str, version: &str) -> Library {
+    store
+        .create_library(NewLibrary {
+            name: name.into(),
+            version: version.into(),
+            body: json!({"name": name, "version": version}),
+        })
+        .await
+        .unwrap()
+        .into_inner()
+}
+
+async fn job(store: &Store) -> Job {
+    let lib = library(store, "ce4", "1").await;
+    store
+        .create_job(NewJob {
+            library: lib.id,
+            name: Some("j".into()),
+            scenario: json!({"goals": []}),
+            limits: json!({}),
+        })
+        .await
+        .unwrap()
+}
+
+fn new_run() -> NewRun {
+    NewRun {
+        domain: "(define (domain d))".into(),
+        problem: "(define (problem p))".into(),
+        limits: json!({"timeout_seconds": 1.0}),
+        session: None,
+    }
+}
+
+#[tokio::test]
+async fn opens_with_wal_and_foreign_keys_and_reopens() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.db");
+    let store = Store::open(&path).await.unwrap();
+    let mode: String = sqlx::query_scalar("PRAGMA journal_mode")
+        .fetch_one(&store.pool)
+        .await
+        .unwrap();
+    assert_eq!(mode, "wal");
+    let fk: i64 = sqlx::query_scalar("PRAGMA foreign_keys")
+        .fetch_one(&store.pool)
+        .await
+        .unwrap();
+    assert_eq!(fk, 1);
+    let lib = library(&store, "a", "1").await;
+    store.close().await;
+    // Migrations are idempotent and data survives.
+    let again = Store::open(&path).await.unwrap();
+    assert_eq!(again.get_library(lib.id).await.unwrap(), lib);
+    again.ping().await.unwrap();
+}
+
+#[tokio::test]
+async fn library_versions_are_immutable() {
+    let (_d, store) = fresh().await;
+    let new = NewLibrary {
+        name: "ce4".into(),
+        version: "1".into(),
+        body: json!({"name": "ce4", "version": "1", "behaviors": [1, 2]}),
+    };
+    let first = store.create_library(new.clone()).await.unwrap();
+    let Created::New(lib) = first else {
+        panic!("expected a new row")
+    };
+    // The same content again is a no-op.
+    assert_eq!(
+        store.create_library(new.clone()).await.unwrap(),
+        Created::Existing(lib.clone())
+    );
+    // Other content under the same version is refused.
+    let mut other = new.clone();
+    other.body = json!({"name": "ce4", "version": "1", "behaviors": []});
+    match store.create_library(other).await {
+        Err(StoreError::LibraryVersionExists { id, .. }) => assert_eq!(id, lib.id),
+        r => panic!("expected a conflict, got {r:?}"),
+    }
+    // Even raw SQL cannot change a stored version.
+    let r = sqlx::query("UPDATE libraries SET body = '{}' WHERE id = ?")
+        .bind(lib.id.to_string())
+        .execute(&store.pool)
+        .await;
+    assert!(r.is_err());
+    assert_eq!(store.find_library("ce4", "1").await.unwrap(), lib);
+    assert!(matches!(
+        store.find_library("ce4", "2").await,
+        Err(StoreError::NotFound { .. })
+    ));
+    assert!(matches!(
+        store.get_library(LibraryId::new()).await,
+        Err(StoreError::NotFound { .. })
+    ));
+}
+
+#[tokio::test]
+async fn lists_paginate_newest_first() {
+    let (_d, store) = fresh().await;
+    for v in 1..=5 {
+        library(&store, "a", &v.to_string()).await;
+    }
+    library(&store, "b", "1").await;
+    let p1 = store
+        .list_libraries(Some("a"), page(2, None))
+        .await
+        .unwrap();
+    let names: Vec<_> = p1.items.iter().map(|l| l.version.as_str()).collect();
+    assert_eq!(names, ["5", "4"]);
+    let p2 = store
+        .list_libraries(Some("a"), page(2, p1.next))
+        .await
+        .unwrap();
+    let p3 = store
+        .list_libraries(Some("a"), page(2, p2.next))
+        .await
+        .unwrap();
+    assert_eq!(p3.items.len(), 1);
+    assert_eq!(p3.items[0].version, "1");
+    assert_eq!(p3.next, None);
+    let all = store.list_libraries(None, page(200, None)).await.unwrap();
+    assert_eq!(all.items.len(), 6);
+    assert_eq!(all.next, None);
+}
+
+#[tokio::test]
+async fn jobs_need_their_library() {
+    let (_d, store) = fresh().await;
+    let r = store
+        .create_job(NewJob {
+            library: LibraryId::new(),
+            name: None,
+            scenario: json!({}),
+            limits: json!({}),
+        })
+        .await;
+    assert!(matches!(
+        r,
+        Err(StoreError::NotFound {
+            what: "library",
+            ..
+        })
+    ));
+    let j = job(&store).await;
+    assert_eq!(store.get_job(j.id).await.unwrap(), j);
+    let list = store.list_jobs(page(10, None)).await.unwrap();
+    assert_eq!(list.items.len(), 1);
+    assert_eq!(list.items[0].id, j.id);
+    assert!(matches!(
+        store.get_job(JobId::new()).await,
+        Err(StoreError::NotFound { what: "job", .. })
+    ));
+}
+
+#[tokio::test]
+async fn transitions_check_the_revision_and_write_everything_at_once() {
+    let (_d, store) = fresh().await;
+    let j = job(&store).await;
+    let (s, evs) = store
+        .create_session(NewSession {
+            job: j.id,
+            stage: "operation_planning".into(),
+            status: "waiting_for_operator".into(),
+            state: json!({"ops": []}),
+            events: vec![NewEvent::new(
+                "stage",
+                json!({"stage": "operation_planning"}),
+            )],
+        })
+        .await
+        .unwrap();
+    assert_eq!((s.revision, s.iteration), (0, 0));
+    assert_eq!(evs[0].seq, 1);
+    let t = Transition {
+        session: s.id,
+        expected_revision: 0,
+        stage: "coarse_sequence".into(),
+        status: "working".into(),
+        iteration: 1,
+        state: json!({"ops": [1]}),
+        last_error: None,
+        iterations: vec![IterationWrite {
+            number: 1,
+            coarse_plan: Some(json!({"behaviors": 3})),
+            ..Default::default()
+        }],
+        events: vec![
+            NewEvent::new("stage", json!({"stage": "coarse_sequence"})),
+            NewEvent::new("report", json!({})),
+        ],
+    };
+    let (s1, evs) = store.commit_transition(t.clone()).await.unwrap();
+    assert_eq!(s1.revision, 1);
+    assert_eq!(s1.stage, "coarse_sequence");
+    assert_eq!(evs.iter().map(|e| e.seq).collect::<Vec<_>>(), [2, 3]);
+    // The same transition again is stale: nothing is written.
+    match store.commit_transition(t.clone()).await {
+        Err(StoreError::StaleRevision { expected, current }) => {
+            assert_eq!((expected, current), (0, 1))
+        }
+        r => panic!("expected a stale revision, got {r:?}"),
+    }
+    assert_eq!(
+        store
+            .events_after(EventStream::Session(s.id), 0, 100)
+            .await
+            .unwrap()
+            .len(),
+        3
+    );
+    // Artifacts accumulate: a later write keeps what it does not set.
+    let t2 = Transition {
+        expected_revision: 1,
+        iterations: vec![IterationWrite {
+            number: 1,
+            domain_standard: Some("(define (domain x))".into()),
+            ..Default::default()
+        }],
+        events: vec![],
+        ..t
+    };
+    store.commit_transition(t2).await.unwrap();
+    let it = store.get_iteration(s.id, 1).await.unwrap();
+    assert_eq!(it.artifacts.coarse_plan, Some(json!({"behaviors": 3})));
+    assert_eq!(
+        it.artifacts.domain_standard.as_deref(),
+        Some("(define (domain x))")
+    );
+    assert_eq!(store.list_iterations(s.id).await.unwrap().len(), 1);
+    assert_eq!(
+        store.sessions_with_status(&["working"]).await.unwrap(),
+        vec![s.id]
+    );
+    assert!(store.sessions_with_status(&["x"]).await.unwrap().is_empty());
+    assert!(matches!(
+        store.get_iteration(s.id, 2).await,
+        Err(StoreError::NotFound { .. })
+    ));
+    // A missing session is not found, not stale.
+    let mut t3 = t2_for(SessionId::new());
+    t3.expected_revision = 0;
+    assert!(matches!(
+        store.commit_transition(t3).await,
+        Err(StoreError::NotFound { .. })
+    ));
+}
+
+fn t2_for(id: SessionId) -> Transition {
+    Transition {
+        session: id,
+        expected_revision: 0,
+        stage: "s".into(),
+        status: "s".into(),
+        iteration: 0,
+        state: json!({}),
+        last_error: None,
+        iterations: vec![],
+        events: vec![],
+    }
+}
+
+#[tokio::test]
+async fn run_lifecycle() {
+    let (_d, store) = fresh().await;
+    let run = store.create_run(new_run()).await.unwrap();
+    assert_eq!(run.status, RunStatus::Queued);
+    let started = store.start_run(run.id).await.unwrap().unwrap();
+    assert_eq!((started.status, started.attempts), (RunStatus::Running, 1));
+    // Only a queued run can be started.
+    assert!(store.start_run(run.id).await.unwrap().is_none());
+    let e = store
+        .record_progress(run.id, json!({"expanded": 10}))
+        .await
+        .unwrap();
+    assert_eq!((e.seq, e.kind.as_str()), (3, "progress"));
+    let done = store
+        .finish_run(
+            run.id,
+            RunFinish {
+                status: RunStatus::Solved,
+                result: Some(json!({"plan": "0.000: (a) [1.000]\n"})),
+                error: None,
+            },
+        )
+        .await
+        .unwrap();
+    assert_eq!(done.status, RunStatus::Solved);
+    assert!(done.finished_at.is_some());
+    assert_eq!(done.progress, Some(json!({"expanded": 10})));
+    let kinds: Vec<_> = store
+        .events_after(EventStream::Run(run.id), 0, 100)
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|e| (e.seq, e.kind, e.data["status"].as_str().map(String::from)))
+        .collect();
+    assert_eq!(
+        kinds,
+        vec![
+            (1, "status".into(), Some("queued".into())),
+            (2, "status".into(), Some("running".into())),
+            (3, "progress".into(), None),
+            (4, "status".into(), Some("solved".into())),
+        ]
+    );
+    // Finished runs stay finished.
+    assert!(matches!(
+        store.request_cancel(run.id).await.unwrap(),
+        CancelOutcome::AlreadyFinished(_)
+    ));
+    assert!(
+        store
+            .finish_run(
+                run.id,
+                RunFinish {
+                    status: RunStatus::Running,
+                    result: None,
+                    error: None
+                }
+            )
+            .await
+            .is_err()
+    );
+    assert!(matches!(
+        store.get_run(RunId::new()).await,
+        Err(StoreError::NotFound { .. })
+    ));
+}
+
+#[tokio::test]
+async fn cancelling_queued_and_running_runs() {
+    let (_d, store) = fresh().await;
+    let queued = store.create_run(new_run()).await.unwrap();
+    let CancelOutcome::Cancelled(c) = store.request_cancel(queued.id).await.unwrap() else {
+        panic!("a queued run is cancelled at once")
+    };
+    assert_eq!(c.status, RunStatus::Cancelled);
+    assert!(store.start_run(queued.id).await.unwrap().is_none());
+    let running = store.create_run(new_run()).await.unwrap();
+    store.start_run(running.id).await.unwrap().unwrap();
+    let CancelOutcome::Requested(r) = store.request_cancel(running.id).await.unwrap() else {
+        panic!("a running run gets a request")
+    };
+    assert!(r.cancel_requested);
+    assert_eq!(r.status, RunStatus::Running);
+    // A second request adds no event.
+    store.request_cancel(running.id).await.unwrap();
+    let n = store
+        .events_after(EventStream::Run(running.id), 0, 100)
+        .await
+        .unwrap()
+        .len();
+    assert_eq!(n, 3);
+}
+
+#[tokio::test]
+async fn recovery_requeues_interrupted_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.db");
+    let store = Store::open(&path).await.unwrap();
+    let a = store.create_run(new_run()).await.unwrap();
+    let b = store.create_run(new_run()).await.unwrap();
+    let c = store.create_run(new_run()).await.unwrap();
+    store.start_run(a.id).await.unwrap().unwrap();
+    store.start_run(b.id).await.unwrap().unwrap();
+    store.request_cancel(b.id).await.unwrap();
+    // The process "dies" here: a and b are left running.
+    drop(store);
+    let store = Store::open(&path).await.unwrap();
+    let queued = store.recover_runs().await.unwrap();
+    assert_eq!(queued, vec![a.id, c.id]);
+    assert_eq!(store.get_run(a.id).await.unwrap().status, RunStatus::Queued);
+    assert_eq!(
+        store.get_run(b.id).await.unwrap().status,
+        RunStatus::Cancelled
+    );
+    let again = store.start_run(a.id).await.unwrap().unwrap();
+    assert_eq!(again.attempts, 2);
+    store.requeue_run(a.id, "stopping").await.unwrap();
+    assert_eq!(store.get_run(a.id).await.unwrap().status, RunStatus::Queued);
+    let page = store.list_runs(page(2, None)).await.unwrap();
+    assert_eq!(
+        page.items.iter().map(|r| r.id).collect::<Vec<_>>(),
+        [c.id, b.id]
+    );
+}
+
+#[tokio::test]
+async fn event_numbers_are_gap_free_under_concurrency() {
+    let (_d, store) = fresh().await;
+    let run = store.create_run(new_run()).await.unwrap();
+    let mut tasks = Vec::new();
+    for i in 0..40 {
+        let s = store.clone();
+        tasks.push(tokio::spawn(async move {
+            s.append_event(
+                EventStream::Run(run.id),
+                NewEvent::new("x", json!({"i": i})),
+            )
+            .await
+            .unwrap()
+            .seq
+        }));
+    }
+    let mut seqs = Vec::new();
+    for t in tasks {
+        seqs.push(t.await.unwrap());
+    }
+    seqs.sort();
+    assert_eq!(seqs, (2..=41).collect::<Vec<i64>>());
+    let after = store
+        .events_after(EventStream::Run(run.id), 39, 100)
+        .await
+        .unwrap();
+    assert_eq!(after.iter().map(|e| e.seq).collect::<Vec<_>>(), [40, 41]);
+    // An event for a stream without an owner is refused.
+    assert!(matches!(
+        store
+            .append_event(
+                EventStream::Run(RunId::new()),
+                NewEvent::new("x", json!({}))
+            )
+            .await,
+        Err(StoreError::Constraint(_))
+    ));
+}
