@@ -98,6 +98,16 @@ fn looks_numeric(s: &str) -> bool {
     i == b.len()
 }
 
+/// Whether `s` may name a function: not a variable, keyword, number or operator (a bare
+/// name in a numeric position must print back as `(name)` and read back the same).
+fn is_function_name(s: &str) -> bool {
+    !(s.starts_with('?')
+        || s.starts_with(':')
+        || s == "#t"
+        || looks_numeric(s)
+        || matches!(s, "+" | "-" | "*" | "/"))
+}
+
 fn name(text: &str, span: Span) -> Name {
     Name {
         text: text.to_owned(),
@@ -972,13 +982,10 @@ impl Parser {
                         );
                         None
                     }
-                    "+" | "-" | "*" | "/" => {
+                    _ if !is_function_name(a) => {
                         self.error(
                             *sp,
-                            format!(
-                                "expected a number or a function term, found operator '{a}' \
-                                 outside parentheses"
-                            ),
+                            format!("expected a number or a function term, found '{a}'"),
                         );
                         None
                     }
@@ -1043,9 +1050,7 @@ impl Parser {
 
     fn fluent(&mut self, items: &[Sexp], span: Span) -> Option<FluentRef> {
         match items.first() {
-            Some(Sexp::Atom(f, fs))
-                if !f.starts_with('?') && !looks_numeric(f) && !f.starts_with(':') =>
-            {
+            Some(Sexp::Atom(f, fs)) if is_function_name(f) => {
                 let args = self.terms(&items[1..])?;
                 Some(FluentRef {
                     function: name(f, *fs),
@@ -1117,17 +1122,11 @@ impl Parser {
                 };
                 let target = match target {
                     Sexp::List(t, ts) => self.fluent(t, *ts),
-                    Sexp::Atom(f, fs)
-                        if !f.starts_with('?')
-                            && !looks_numeric(f)
-                            && !matches!(f.as_str(), "+" | "-" | "*" | "/") =>
-                    {
-                        Some(FluentRef {
-                            function: name(f, *fs),
-                            args: Vec::new(),
-                            span: *fs,
-                        })
-                    }
+                    Sexp::Atom(f, fs) if is_function_name(f) => Some(FluentRef {
+                        function: name(f, *fs),
+                        args: Vec::new(),
+                        span: *fs,
+                    }),
                     other => {
                         self.error(
                             other.span(),
