@@ -174,3 +174,62 @@ fn validate_rejects_a_malformed_plan_with_its_location_and_exits_2() {
     ]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn run_plans_the_chang_e_4_day_with_the_shape_of_table_1() {
+    let out = hpom(&[
+        "run",
+        "tests/scenarios/ce4-yutu2/scenario.json",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    assert_eq!(v["consistent"], serde_json::Value::Bool(true), "{v}");
+    let behaviors = v["behaviors"].as_array().expect("behaviors");
+    let kinds: Vec<&str> = behaviors
+        .iter()
+        .filter_map(|b| b["behavior"].as_str())
+        .filter(|k| *k != "charge")
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "enter_ttc",
+            "perceive",
+            "blind_move",
+            "perceive",
+            "blind_move",
+            "perceive",
+            "blind_move",
+            "perceive",
+            "exit_ttc",
+            "enter_ttc",
+            "explore"
+        ],
+        "{v}"
+    );
+    let iso = |s: &str| s.len() == 24 && s.ends_with('Z') && s.as_bytes()[19] == b'.';
+    let mut last_end = String::new();
+    for b in behaviors {
+        let (start, end) = (
+            b["start"].as_str().unwrap_or(""),
+            b["end"].as_str().unwrap_or(""),
+        );
+        assert!(iso(start) && iso(end), "{b}");
+        assert!(start >= last_end.as_str(), "behaviors overlap: {b}");
+        assert!(
+            b["energy_start"].as_f64().unwrap_or(0.0) >= 80.0 || b["behavior"] != "blind_move",
+            "{b}"
+        );
+        last_end = end.to_string();
+    }
+    let table = hpom(&["run", "tests/scenarios/ce4-yutu2/scenario.json"]);
+    assert_eq!(table.status.code(), Some(0));
+    let t = text(&table.stdout);
+    assert!(
+        t.starts_with("| # | action | start | end | energy | note |"),
+        "{t}"
+    );
+    assert!(t.contains("consistent: yes"), "{t}");
+}

@@ -1,8 +1,40 @@
-//! The temporal planner of hpom. Its first stage, described here, is the ground task
-//! ([`task`]) and the grounder ([`ground()`]) that builds it from a parsed PDDL 2.1 domain and
-//! problem (with PDDL 2.2 timed initial literals). Pure: no I/O, no clock.
+//! The temporal planner of hpom: PDDL 2.1 durative actions with numeric fluents, duration
+//! inequalities and PDDL 2.2 timed initial literals. Pure: no I/O, no clock — time limits,
+//! cancellation and progress reports go through [`Observer`].
 //!
-//! # The ground task
+//! The pipeline is [`solve()`]: ground ([`ground()`]), search ([`search`]), remove slack
+//! ([`schedule`]), then validate the printed plan with the independent validator (crate
+//! `validate`) before it may leave. A plan that fails validation is a bug reported as
+//! [`SolveError::InvalidPlan`], never an output.
+//!
+//! # The search, and why
+//!
+//! - **Decision epochs with explicit time** ([`search`]), after Sapa and Temporal Fast
+//!   Downward, rather than POPF's partial-order search with an STN. A state carries its clock,
+//!   so timed literals, deadlines and numeric effects at either end of an action are plain
+//!   state updates and every plan is valid by construction when happenings are kept ε (1 ms)
+//!   apart; POPF's advantage — starting actions at instants other than epochs — matters for
+//!   required concurrency, which this engine handles only where an action can start ε after
+//!   some happening (see [`search`]'s docs for what it misses).
+//! - **Two phases.** First one action at a time (each durative action *compressed*, as
+//!   Kairos' M2 and YAHSP do), which has no timing variants and finds first plans fast in the
+//!   IPC 2002 domains; it gets half of the time budget (15 % with timed literals, where it
+//!   rarely fits the windows). Then the concurrent engine, anytime, pruned by the best
+//!   makespan so far.
+//! - **Heuristics.** FF's relaxed plan over compressed actions with helpful actions
+//!   ([`relaxed`]); with timed literals, a temporal relaxed planning graph that keeps
+//!   window facts exact, so closed windows and passed deadlines are detected as dead ends
+//!   ([`temporal`]). Lazy greedy best-first search with a helpful-actions queue and LAMA's
+//!   boost on progress. Numeric conditions are checked, not yet estimated: energy and fuel
+//!   are the weak spot.
+//! - **Slack removal** ([`schedule`]): the found plan is lifted to the partial order of its
+//!   happenings (last writer and readers of every fact and value, over-all conditions at both
+//!   ends of their action) and rescheduled earliest-first on the 1 ms grid; the result is
+//!   kept only if it validates.
+//! - **Deterministic**: no randomness, ties broken by insertion order; the same input and
+//!   options give the same plans (the time limit decides only how far it gets).
+//!
+//! //! # The ground task
 //!
 //! The task is shaped for a forward search over snap actions in the style of POPF (Coles et
 //! al. 2010): each durative action is a start snap action, an end snap action and an
