@@ -85,7 +85,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library)
+          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a scenario the HPOM core refuses (invalid_scenario, every fault's JSON pointer in details.errors)
           content:
             application/json:
               schema:
@@ -121,6 +121,52 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '404':
           description: No such job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/jobs/{id}/sessions:
+    post:
+      tags:
+      - sessions
+      summary: Starts a session for a job, at stage 1 (operation planning, waiting for the operator).
+      operationId: create_job_session
+      parameters:
+      - name: id
+        in: path
+        description: The job's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '201':
+          description: Created
+          headers:
+            location:
+              schema:
+                type: string
+              description: The session's URL
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionView'
+        '400':
+          description: Not a UUID (code invalid_id)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Stage 1 refuses the scenario (code invalid_scenario)
           content:
             application/json:
               schema:
@@ -177,11 +223,21 @@ paths:
         Stores a library version. The same name, version and document again is a no-op (200);
         the same name and version with another document is refused (409): versions are immutable.
       operationId: create_library
+      parameters:
+      - name: version
+        in: query
+        description: |-
+          The version to store the document under (1 to 100 characters; default `1`). The
+          document's own `version` is its format version, so the stored version is named here.
+        required: false
+        schema:
+          type: string
       requestBody:
+        description: An HPOM domain library (format hpom-library)
         content:
           application/json:
             schema:
-              $ref: '#/components/schemas/LibraryDocument'
+              type: object
         required: true
       responses:
         '200':
@@ -226,7 +282,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Not a library document (code invalid_library)
+          description: Not a valid library (code invalid_library, every fault's JSON pointer in details.errors)
           content:
             application/json:
               schema:
@@ -500,6 +556,387 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/sessions:
+    post:
+      tags:
+      - sessions
+      summary: Starts a session for the job named in the body.
+      operationId: create_session
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/NewSessionRequest'
+        required: true
+      responses:
+        '201':
+          description: Created
+          headers:
+            location:
+              schema:
+                type: string
+              description: The session's URL
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionView'
+        '400':
+          description: Malformed JSON
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Wrong fields (invalid_body) or a scenario stage 1 refuses (invalid_scenario)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}:
+    get:
+      tags:
+      - sessions
+      summary: 'One session: stage, status, revision, iteration, what it waits for, last error.'
+      operationId: get_session
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: The session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionView'
+        '400':
+          description: Not a UUID (code invalid_id)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/actions:
+    post:
+      tags:
+      - sessions
+      summary: |-
+        An operator action. The transition and its outputs are committed in one transaction,
+        only if the session is still at `revision`.
+      operationId: session_action
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ActionRequest'
+        required: true
+      responses:
+        '200':
+          description: Applied; the session after it
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionView'
+        '400':
+          description: Malformed JSON or not a UUID
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: A stale revision (code stale_revision, details.current), or an action the stage does not allow (code not_allowed_in_<stage>, details.stage and reason)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Wrong fields or types (invalid_body)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/commands:
+    get:
+      tags:
+      - sessions
+      summary: The accepted command sequence as JSON.
+      operationId: get_commands
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: The time-tagged commands
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CommandSequence'
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Not accepted (code not_accepted)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/commands.csv:
+    get:
+      tags:
+      - sessions
+      summary: |-
+        The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
+        as JSON).
+      operationId: get_commands_csv
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: CSV with a header row
+          content:
+            text/csv:
+              schema:
+                type: string
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Not accepted (code not_accepted)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/events:
+    get:
+      tags:
+      - sessions
+      summary: |-
+        The session's events as server-sent events: `stage` (every transition), `planner_progress`,
+        `report_ready`. Resumable with `Last-Event-ID`.
+      operationId: session_events
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      - name: after
+        in: query
+        description: Resume after this event number (the `Last-Event-ID` header wins).
+        required: false
+        schema:
+          type: integer
+          format: int64
+      - name: last-event-id
+        in: header
+        description: Resume after this event
+        required: false
+        schema:
+          type:
+          - integer
+          - 'null'
+          format: int64
+      responses:
+        '200':
+          description: text/event-stream
+          content:
+            text/event-stream:
+              schema:
+                type: string
+        '400':
+          description: Bad Last-Event-ID
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/iterations:
+    get:
+      tags:
+      - sessions
+      summary: The iterations of a session.
+      operationId: list_iterations
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: The iterations, in order
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/IterationList'
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/iterations/{n}:
+    get:
+      tags:
+      - sessions
+      summary: One iteration and its artifacts.
+      operationId: get_iteration
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      - name: n
+        in: path
+        description: The iteration, from 1
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The iteration
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/IterationView'
+        '404':
+          description: No such session or iteration
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/iterations/{n}/{artifact}:
+    get:
+      tags:
+      - sessions
+      summary: |-
+        One artifact of an iteration: `coarse_plan`, `planner_output`, `fine_plan`, `report`
+        (JSON), `domain.pddl`, `problem.pddl` (text; `?form=extended` for the extended form, also
+        `domain.extended.pddl`, `problem.extended.pddl`).
+      operationId: get_artifact
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      - name: n
+        in: path
+        description: The iteration, from 1
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: artifact
+        in: path
+        description: The artifact's name
+        required: true
+        schema:
+          type: string
+      - name: form
+        in: query
+        description: 'For `domain.pddl` and `problem.pddl`: `standard` (default) or `extended`.'
+        required: false
+        schema:
+          type: string
+      responses:
+        '200':
+          description: The artifact (JSON, or text/plain for PDDL)
+          content:
+            application/json:
+              schema:
+                type: object
+        '400':
+          description: Bad form (code invalid_query)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session, iteration, artifact, or not made yet
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/validate:
     post:
       tags:
@@ -582,6 +1019,165 @@ paths:
                 $ref: '#/components/schemas/Problem'
 components:
   schemas:
+    Action:
+      oneOf:
+      - type: object
+        description: Take the stage's state and go on (stage 1 or 2); also `advance`.
+        required:
+        - type
+        properties:
+          type:
+            type: string
+            enum:
+            - proceed
+      - type: object
+        description: 'Stage 1: choose the option of the operation at index `operation`.'
+        required:
+        - operation
+        - option
+        - type
+        properties:
+          operation:
+            type: integer
+            description: 0-based index in the operation plan.
+            minimum: 0
+          option:
+            type: string
+            description: The option's name.
+          type:
+            type: string
+            enum:
+            - choose_option
+      - type: object
+        description: 'Stage 1: set a parameter of an operation.'
+        required:
+        - operation
+        - name
+        - value
+        - type
+        properties:
+          name:
+            type: string
+            description: The parameter.
+          operation:
+            type: integer
+            description: 0-based index in the operation plan.
+            minimum: 0
+          type:
+            type: string
+            enum:
+            - set_parameter
+          value:
+            type: object
+            description: Its value.
+      - type: object
+        description: 'Stage 2: a new order of the behaviors (every id once).'
+        required:
+        - order
+        - type
+        properties:
+          order:
+            type: array
+            items:
+              type: string
+            description: Behavior instance ids.
+          type:
+            type: string
+            enum:
+            - reorder
+      - type: object
+        description: 'From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.'
+        required:
+        - to
+        - type
+        properties:
+          to:
+            type: string
+            description: The stage to go back to.
+          type:
+            type: string
+            enum:
+            - revise
+      - type: object
+        description: 'From awaiting_revision: take the fine plan as it is.'
+        required:
+        - type
+        properties:
+          type:
+            type: string
+            enum:
+            - accept
+      - type: object
+        description: Stop the session.
+        required:
+        - type
+        properties:
+          type:
+            type: string
+            enum:
+            - cancel
+      description: An operator action, mapped to the HPOM machine's event.
+    ActionRequest:
+      type: object
+      description: An operator action with the revision it was based on.
+      required:
+      - revision
+      - event
+      properties:
+        event:
+          $ref: '#/components/schemas/Action'
+          description: What to do.
+        revision:
+          type: integer
+          format: int64
+          description: The session's revision the operator saw.
+      additionalProperties: false
+    Command:
+      type: object
+      description: One time-tagged command of the accepted sequence.
+      required:
+      - seq
+      - start
+      - end
+      - behavior_id
+      - name
+      - params
+      properties:
+        behavior_id:
+          type: string
+          description: The behavior instance it belongs to.
+        end:
+          type: string
+          description: End.
+        name:
+          type: string
+          description: The instruction.
+        params:
+          type: object
+          description: Its parameters.
+        seq:
+          type: integer
+          description: 1-based position.
+          minimum: 0
+        start:
+          type: string
+          description: Start, ISO 8601 UTC.
+    CommandSequence:
+      type: object
+      description: The accepted command sequence.
+      required:
+      - session
+      - commands
+      properties:
+        commands:
+          type: array
+          items:
+            $ref: '#/components/schemas/Command'
+          description: In time order.
+        session:
+          type: string
+          format: uuid
+          description: The session.
     FailureView:
       type: object
       description: Why a plan is not valid.
@@ -644,6 +1240,103 @@ components:
         version:
           type: string
           description: The server's version.
+    IterationList:
+      type: object
+      description: The iterations of a session.
+      required:
+      - items
+      properties:
+        items:
+          type: array
+          items:
+            $ref: '#/components/schemas/IterationSummary'
+          description: In order.
+    IterationSummary:
+      type: object
+      description: An iteration in a list.
+      required:
+      - number
+      - artifacts
+      - created_at
+      - updated_at
+      properties:
+        artifacts:
+          type: array
+          items:
+            type: string
+          description: The artifacts stored so far (names as in the artifact URL).
+        created_at:
+          type: string
+          description: When it was created.
+        number:
+          type: integer
+          format: int64
+          description: Its number, from 1 (global to the session).
+        updated_at:
+          type: string
+          description: When an artifact was last written.
+    IterationView:
+      type: object
+      description: One iteration with every artifact stored so far.
+      required:
+      - number
+      - coarse_plan
+      - planner_output
+      - fine_plan
+      - report
+      - created_at
+      - updated_at
+      properties:
+        coarse_plan:
+          type:
+          - object
+          - 'null'
+          description: The coarse plan (stage 4, or fed back).
+        created_at:
+          type: string
+          description: When it was created.
+        domain_extended:
+          type:
+          - string
+          - 'null'
+          description: Extended domain (`:processes`, procedures by name).
+        domain_standard:
+          type:
+          - string
+          - 'null'
+          description: Standard PDDL 2.1 domain.
+        fine_plan:
+          type:
+          - object
+          - 'null'
+          description: The fine plan.
+        number:
+          type: integer
+          format: int64
+          description: Its number, from 1.
+        planner_output:
+          type:
+          - object
+          - 'null'
+          description: 'The planner''s output: plan, makespan, validated.'
+        problem_extended:
+          type:
+          - string
+          - 'null'
+          description: Extended problem.
+        problem_standard:
+          type:
+          - string
+          - 'null'
+          description: Standard PDDL 2.1 problem.
+        report:
+          type:
+          - object
+          - 'null'
+          description: The consistency report.
+        updated_at:
+          type: string
+          description: When an artifact was last written.
     JobLibrary:
       type: object
       description: The library version of a job.
@@ -731,21 +1424,6 @@ components:
         scenario:
           type: object
           description: The scenario as sent.
-    LibraryDocument:
-      type: object
-      description: |-
-        A library document: any JSON object with a `name` and a `version` (for now; the HPOM core
-        will define and check the rest). Other fields are allowed and stored as sent.
-      required:
-      - name
-      - version
-      properties:
-        name:
-          type: string
-          description: The library's name (1 to 200 characters).
-        version:
-          type: string
-          description: The version (1 to 100 characters).
     LibraryList:
       allOf:
       - $ref: '#/components/schemas/PageInfo'
@@ -842,7 +1520,18 @@ components:
           description: A name for people.
         scenario:
           type: object
-          description: 'The scenario: a JSON object (its fields are the HPOM core''s to define).'
+          description: 'The scenario: an HPOM scenario document (format `hpom-scenario`).'
+      additionalProperties: false
+    NewSessionRequest:
+      type: object
+      description: A session to create with `POST /api/v1/sessions`.
+      required:
+      - job_id
+      properties:
+        job_id:
+          type: string
+          format: uuid
+          description: The job.
       additionalProperties: false
     PageInfo:
       type: object
@@ -1044,6 +1733,64 @@ components:
         status:
           $ref: '#/components/schemas/RunState'
           description: Where it is.
+    SessionView:
+      type: object
+      description: A session.
+      required:
+      - id
+      - job_id
+      - stage
+      - status
+      - revision
+      - iteration
+      - last_error
+      - state
+      - created_at
+      - updated_at
+      properties:
+        created_at:
+          type: string
+          description: When it was created.
+        id:
+          type: string
+          format: uuid
+          description: Its id.
+        iteration:
+          type: integer
+          format: int64
+          description: The iteration of stages 5–7 in progress or last finished (0 before the first).
+        job_id:
+          type: string
+          format: uuid
+          description: The job it runs.
+        last_error:
+          type:
+          - object
+          - 'null'
+          description: The last error (a failed stage), or null.
+        revision:
+          type: integer
+          format: int64
+          description: Committed transitions so far; every action carries the revision it was based on.
+        stage:
+          type: string
+          description: |-
+            The stage: the seven of SPEC §4 (`operation_planning` … `consistency_analysis`),
+            `awaiting_revision`, `accepted`, `cancelled` or `failed`.
+        state:
+          type: object
+          description: The HPOM machine state (operations, behaviors, coarse and fine plans, history).
+        status:
+          type: string
+          description: '`waiting_operator`, `running` or `finished`.'
+        updated_at:
+          type: string
+          description: When its last transition was committed.
+        waiting_for:
+          oneOf:
+          - $ref: '#/components/schemas/WaitingFor'
+            description: What the session waits for (null when finished).
+          - type: 'null'
     ValidateRequest:
       type: object
       description: A validation request.
@@ -1101,6 +1848,21 @@ components:
           - 'null'
           format: double
           description: The plan's value (the metric, or VAL's step count without one), when valid.
+    WaitingFor:
+      type: object
+      description: What a session waits for.
+      required:
+      - kind
+      - actions
+      properties:
+        actions:
+          type: array
+          items:
+            type: string
+          description: The actions that apply now (`type` values of [`Action`]).
+        kind:
+          type: string
+          description: '`operator` (an action) or `worker` (a stage function is running or queued).'
   securitySchemes:
     bearer:
       type: http
@@ -1112,5 +1874,7 @@ tags:
   description: HPOM domain libraries (immutable versions)
 - name: jobs
   description: Scenarios to plan
+- name: sessions
+  description: 'HITL sessions: the HPOM state machine, iterations, artifacts, command sequences'
 - name: planning
   description: Direct planning and validation of PDDL

@@ -5,7 +5,8 @@
 //! (an in-process broadcast of "stream X has new events") before reading again. A client that
 //! reconnects with `Last-Event-ID: N` therefore gets exactly the events after `N`, whether
 //! they were appended before, during or after its absence, and a restart of the server loses
-//! none of them. The same function serves planning runs now and sessions later.
+//! none of them. The same function serves planning runs and sessions; a stream ends when
+//! its run or session is finished and every event has been sent.
 
 use crate::error::ApiError;
 use crate::state::AppState;
@@ -81,8 +82,11 @@ async fn is_closed(state: &AppState, stream: EventStream) -> bool {
             Ok(run) => run.status.is_terminal(),
             Err(_) => true,
         },
-        // Session streams stay open: a session can always be revised.
-        EventStream::Session(_) => false,
+        // A session in a terminal stage (accepted, cancelled, failed) takes no more events.
+        EventStream::Session(id) => match state.store.get_session(id).await {
+            Ok(s) => s.status == crate::sessions::FINISHED,
+            Err(_) => true,
+        },
     }
 }
 

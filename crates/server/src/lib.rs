@@ -17,6 +17,8 @@
 //!   docs; the operator console arrives with the sessions API).
 //! - `/api/v1/libraries` (create, list, get), `/api/v1/jobs` (create, list, get),
 //!   `/api/v1/plan` (queue, list, get, cancel, events), `POST /api/v1/validate`.
+//! - `/api/v1/jobs/{id}/sessions`, `/api/v1/sessions[/{id}[/actions|/iterations[/{n}[/{artifact}]]
+//!   |/commands[.csv]|/events]]`: HITL sessions over the HPOM state machine ([`sessions`]).
 //! - `/api/v1/openapi.json` and `/api/v1/docs/` (Swagger UI, vendored: works offline).
 //!
 //! # Choices
@@ -44,35 +46,33 @@
 //!   streams, lets open requests finish, interrupts solves (they return to the queue and
 //!   resume at the next start) and closes the database, all within `--shutdown-grace`.
 //!
-//! # How sessions and the HPOM state machine will plug in
+//! # How sessions and the HPOM state machine plug in
 //!
-//! The HPOM core (crate `hpom`, not a dependency yet) will provide the session state machine
-//! as a pure function `(state, event) -> (state, effects)`. The server's part:
+//! The HPOM core (crate `hpom`) provides the session state machine as a pure function
+//! `(state, event) -> (state, effects)`; [`sessions`] persists it:
 //!
-//! 1. **Routes** in a new `api::sessions` module: `POST /api/v1/jobs/{id}/sessions`,
-//!    `GET /api/v1/sessions/{id}`, `POST /api/v1/sessions/{id}/actions` (each action carries
-//!    the `revision` it was based on), `GET /api/v1/sessions/{id}/iterations[/{n}[/artifact]]`
-//!    and `GET /api/v1/sessions/{id}/events`. The policy in [`auth::required_role`] already
-//!    gives session actions to operators.
+//! 1. **Routes** in [`api::sessions`]: `POST /api/v1/jobs/{id}/sessions` (or
+//!    `POST /api/v1/sessions` with `job_id`), `GET /api/v1/sessions/{id}`,
+//!    `POST /api/v1/sessions/{id}/actions` (`{revision, event}`),
+//!    `GET /api/v1/sessions/{id}/iterations[/{n}[/{artifact}]]`,
+//!    `GET /api/v1/sessions/{id}/commands[.csv]` and `GET /api/v1/sessions/{id}/events`.
+//!    The policy in [`auth::required_role`] gives session actions to operators.
 //! 2. **A transition** is: load the session ([`store::Store::get_session`]), turn the request
-//!    into a machine event, call the pure function, and write what it returns with
+//!    into a machine event, call [`hpom::transition`], and write what it returns with
 //!    [`store::Store::commit_transition`]: new stage, status, state, iteration artifacts and
-//!    events in one transaction, compare-and-swap on `revision`. A stale revision comes back
-//!    as `StoreError::StaleRevision`, which [`error::ApiError`] already maps to
-//!    `409 stale_revision` with the current revision; an action the machine refuses in the
-//!    current stage becomes a 409 with the machine's stable code.
-//! 3. **Effects** that need work (expand, build PDDL, solve, analyse) are queued like planning
-//!    runs: the solving stage stores a planning run linked to the session and iteration
-//!    (`NewRun::session`), the same [`planning::Planner`] solves it, and on completion the
-//!    worker feeds the result back into the machine as an event and commits that transition.
-//!    The other automatic stages are quick and pure and run on `spawn_blocking` in the same
-//!    way.
-//! 4. **Events**: the session stream uses the same tables and [`events::sse`] with
-//!    `EventStream::Session`; committing a transition notifies the [`events::EventHub`].
+//!    events in one transaction, compare-and-swap on `revision` (`409 stale_revision` with
+//!    the current revision); an event the machine refuses is a 409 whose code names the
+//!    stage (`not_allowed_in_<stage>`).
+//! 3. **Effects**: `RunStage` queues the stage on [`sessions::SessionRunner`], which shares
+//!    the planner's permits and task tracker, runs [`hpom::run_stage`] on a blocking thread
+//!    under an observer (the job's time limit, the scenario's expansion budget, cancel,
+//!    shutdown), feeds the event back through the machine and commits.
+//! 4. **Events**: `stage` on every transition, `planner_progress` about once a second while
+//!    a stage function runs, `report_ready` per finished iteration; served by [`events::sse`]
+//!    with `EventStream::Session`.
 //! 5. **Resume**: at start-up, next to [`planning::Planner::recover`], sessions whose status
-//!    is an automatic stage's ([`store::Store::sessions_with_status`]) get that stage's work
-//!    queued again from their last committed state; the runs table already survives
-//!    `kill -9`.
+//!    is `running` ([`store::Store::sessions_with_status`]) get their stage queued again from
+//!    their last committed state; a stage interrupted by shutdown commits nothing.
 
 pub mod api;
 pub mod auth;
@@ -84,6 +84,7 @@ pub mod openapi;
 pub mod pddl_input;
 pub mod planning;
 pub mod serve;
+pub mod sessions;
 pub mod state;
 
 pub use config::{Config, ServeArgs};
@@ -125,7 +126,32 @@ pub fn app(state: AppState) -> Router {
         .route("/plan", get(api::plan::list).post(api::plan::create))
         .route("/plan/{id}", get(api::plan::get).delete(api::plan::cancel))
         .route("/plan/{id}/events", get(api::plan::events))
-        .route("/validate", axum::routing::post(api::validate::validate));
+        .route("/validate", axum::routing::post(api::validate::validate))
+        .route(
+            "/jobs/{id}/sessions",
+            axum::routing::post(api::sessions::create_for_job),
+        )
+        .route("/sessions", axum::routing::post(api::sessions::create))
+        .route("/sessions/{id}", get(api::sessions::get))
+        .route(
+            "/sessions/{id}/actions",
+            axum::routing::post(api::sessions::act),
+        )
+        .route("/sessions/{id}/iterations", get(api::sessions::iterations))
+        .route(
+            "/sessions/{id}/iterations/{n}",
+            get(api::sessions::iteration),
+        )
+        .route(
+            "/sessions/{id}/iterations/{n}/{artifact}",
+            get(api::sessions::artifact),
+        )
+        .route("/sessions/{id}/commands", get(api::sessions::commands))
+        .route(
+            "/sessions/{id}/commands.csv",
+            get(api::sessions::commands_csv),
+        )
+        .route("/sessions/{id}/events", get(api::sessions::events));
     Router::new()
         .route("/", get(api::health::index))
         .route("/healthz", get(api::health::healthz))

@@ -137,6 +137,12 @@ impl Planner {
         }
     }
 
+    /// The pool's solver permits and task tracker, shared with session stages
+    /// ([`crate::sessions::SessionRunner`]): one bound for every automatic piece of work.
+    pub(crate) fn pool(&self) -> (Arc<Semaphore>, TaskTracker) {
+        (self.permits.clone(), self.tracker.clone())
+    }
+
     /// Whether another run may be queued.
     pub fn has_room(&self) -> Result<(), QueueFull> {
         let waiting = self.waiting.load(Ordering::SeqCst);

@@ -74,6 +74,17 @@ impl Server {
         if recovered > 0 {
             tracing::info!(runs = recovered, "planning runs taken up from the queue");
         }
+        let resumed = state
+            .sessions
+            .resume()
+            .await
+            .map_err(|error| ServeError::Store {
+                path: state.config.db.display().to_string(),
+                error,
+            })?;
+        if resumed > 0 {
+            tracing::info!(sessions = resumed, "sessions in an automatic stage resumed");
+        }
         let listener = TcpListener::bind(listen)
             .await
             .map_err(|error| ServeError::Bind {

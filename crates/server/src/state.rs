@@ -3,6 +3,7 @@
 use crate::config::Config;
 use crate::events::EventHub;
 use crate::planning::Planner;
+use crate::sessions::SessionRunner;
 use std::sync::Arc;
 use store::Store;
 use tokio_util::sync::CancellationToken;
@@ -18,6 +19,8 @@ pub struct AppState {
     pub hub: EventHub,
     /// The planning worker pool.
     pub planner: Arc<Planner>,
+    /// Runs the automatic stages of sessions (on the planner's pool).
+    pub sessions: Arc<SessionRunner>,
     /// Cancelled when the server is shutting down (ends event streams, interrupts solves).
     pub shutdown: CancellationToken,
 }
@@ -35,7 +38,16 @@ impl AppState {
             config.clone(),
             shutdown.clone(),
         ));
+        let (permits, tracker) = planner.pool();
+        let sessions = Arc::new(SessionRunner::new(
+            store.clone(),
+            hub.clone(),
+            shutdown.clone(),
+            permits,
+            tracker,
+        ));
         AppState {
+            sessions,
             store,
             config,
             hub,

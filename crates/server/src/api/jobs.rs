@@ -1,8 +1,10 @@
 //! `/api/v1/jobs`: a scenario over one library version, with planner limits.
 //!
-//! Until the HPOM core defines the scenario (initial rover state, forecasts, terrain,
-//! goals), `scenario` is any JSON object, stored as sent; the library it names must exist.
+//! `scenario` is an HPOM scenario document (format `hpom-scenario`: start, site, rover state,
+//! forecasts, map, operations, settings), checked by the HPOM core against the library
+//! version the job names; faults come back as a 422 with JSON pointers under `/scenario`.
 
+use super::libraries::issues_error;
 use super::{PageInfo, PageQuery, time};
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
@@ -36,7 +38,7 @@ pub struct NewJobRequest {
     /// A name for people.
     #[serde(default)]
     pub name: Option<String>,
-    /// The scenario: a JSON object (its fields are the HPOM core's to define).
+    /// The scenario: an HPOM scenario document (format `hpom-scenario`).
     #[schema(value_type = Object)]
     pub scenario: Value,
     /// Planner limits for the job's solves.
@@ -133,7 +135,7 @@ async fn view(state: &AppState, job: Job) -> Result<JobView, ApiError> {
         (status = 400, description = "Malformed JSON", body = Problem),
         (status = 413, description = "Body over the limit", body = Problem),
         (status = 415, description = "Not JSON", body = Problem),
-        (status = 422, description = "Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library)", body = Problem),
+        (status = 422, description = "Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a scenario the HPOM core refuses (invalid_scenario, every fault's JSON pointer in details.errors)", body = Problem),
     ),
     security(("bearer" = [])))]
 pub async fn create(
@@ -175,6 +177,7 @@ pub async fn create(
         }
         Err(e) => return Err(e.into()),
     };
+    check_scenario(&lib.body, &req.scenario)?;
     let limits = serde_json::to_value(&req.limits)
         .map_err(|e| ApiError::Internal(format!("limits to JSON: {e}")))?;
     let job = state
@@ -191,6 +194,16 @@ pub async fn create(
         headers.insert(header::LOCATION, v);
     }
     Ok((StatusCode::CREATED, headers, Json(view(&state, job).await?)))
+}
+
+/// Checks a scenario against a stored library with the HPOM core.
+pub fn check_scenario(library: &Value, scenario: &Value) -> Result<(), ApiError> {
+    let compiled = crate::api::libraries::compile_library(library)
+        .map_err(|e| ApiError::Internal(format!("a stored library does not check: {e}")))?;
+    let sc = hpom::parse_scenario(&scenario.to_string())
+        .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))?;
+    hpom::check_scenario(&sc, &compiled.library)
+        .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))
 }
 
 /// Lists jobs, newest first.

@@ -1,8 +1,8 @@
 //! `/api/v1/libraries`: HPOM domain libraries as immutable JSON documents.
 //!
-//! Until the HPOM core exists, a library is any JSON object with a string `name` and a string
-//! `version`; the rest is stored as sent. The core's validation (422 with JSON-pointer paths)
-//! will plug into [`check_document`].
+//! A library is an HPOM domain library document (format `hpom-library`), checked by the HPOM
+//! core ([`hpom::check_library`]): every fault comes back at once as a 422 with its JSON
+//! pointer. It is stored under its `name` and the version given by `?version=` (default `1`).
 
 use super::{PageInfo, PageQuery, time};
 use crate::error::{ApiError, Problem};
@@ -80,16 +80,6 @@ pub struct LibraryList {
     pub page: PageInfo,
 }
 
-/// A library document: any JSON object with a `name` and a `version` (for now; the HPOM core
-/// will define and check the rest). Other fields are allowed and stored as sent.
-#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
-pub struct LibraryDocument {
-    /// The library's name (1 to 200 characters).
-    pub name: String,
-    /// The version (1 to 100 characters).
-    pub version: String,
-}
-
 /// The query of the list.
 #[derive(Clone, Debug, Default, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
@@ -102,47 +92,78 @@ pub struct LibraryQuery {
     pub before: Option<Uuid>,
 }
 
-/// Checks a library document and returns its name and version.
-///
-/// This is where the HPOM core's validation will go (its errors become 422 with the JSON
-/// pointers of the faults); today it checks only the `name` and `version`.
-pub fn check_document(body: &Value) -> Result<(String, String), ApiError> {
-    let Some(obj) = body.as_object() else {
+/// The query of library creation.
+#[derive(Clone, Debug, Default, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct CreateLibraryQuery {
+    /// The version to store the document under (1 to 100 characters; default `1`). The
+    /// document's own `version` is its format version, so the stored version is named here.
+    pub version: Option<String>,
+}
+
+/// Turns the HPOM core's faults into a 422 with every JSON pointer, under `prefix`.
+pub fn issues_error(code: &'static str, prefix: &str, issues: &hpom::Issues) -> ApiError {
+    let errors: Vec<Value> = issues
+        .0
+        .iter()
+        .map(
+            |i| serde_json::json!({"path": format!("{prefix}{}", i.pointer), "message": i.message}),
+        )
+        .collect();
+    let first = issues
+        .0
+        .first()
+        .map(|i| format!("{prefix}{}: {}", i.pointer, i.message))
+        .unwrap_or_default();
+    ApiError::Unprocessable {
+        code,
+        message: format!("{} fault(s); first: {first}", issues.0.len()),
+        details: serde_json::json!({ "errors": errors }),
+    }
+}
+
+/// Checks a library document with the HPOM core (every fault, with its JSON pointer) and
+/// returns the compiled library.
+pub fn compile_library(body: &Value) -> Result<hpom::Compiled, ApiError> {
+    let text = body.to_string();
+    let lib = hpom::parse_library(&text).map_err(|i| issues_error("invalid_library", "", &i))?;
+    hpom::check_library(&lib, &hpom::Registry::builtin())
+        .map_err(|i| issues_error("invalid_library", "", &i))
+}
+
+/// Checks a library document and returns its name and the version to store it under.
+pub fn check_document(body: &Value, version: Option<&str>) -> Result<(String, String), ApiError> {
+    if !body.is_object() {
         return Err(ApiError::invalid_field(
             "invalid_library",
             "",
             "a library is a JSON object",
         ));
-    };
-    let field = |key: &str, max: usize| -> Result<String, ApiError> {
-        match obj.get(key) {
-            Some(Value::String(s)) if !s.trim().is_empty() && s.chars().count() <= max => {
-                Ok(s.clone())
-            }
-            Some(Value::String(_)) => Err(ApiError::invalid_field(
-                "invalid_library",
-                &format!("/{key}"),
-                format!("must be a non-empty string of at most {max} characters"),
-            )),
-            Some(_) => Err(ApiError::invalid_field(
-                "invalid_library",
-                &format!("/{key}"),
-                "must be a string",
-            )),
-            None => Err(ApiError::invalid_field(
-                "invalid_library",
-                &format!("/{key}"),
-                "is required",
-            )),
-        }
-    };
-    Ok((field("name", 200)?, field("version", 100)?))
+    }
+    let compiled = compile_library(body)?;
+    let name = compiled.library.name.clone();
+    if name.trim().is_empty() || name.chars().count() > 200 {
+        return Err(ApiError::invalid_field(
+            "invalid_library",
+            "/name",
+            "must be a non-empty string of at most 200 characters",
+        ));
+    }
+    let version = version.unwrap_or("1").to_string();
+    if version.trim().is_empty() || version.chars().count() > 100 {
+        return Err(ApiError::invalid_field(
+            "invalid_query",
+            "?version",
+            "must be a non-empty string of at most 100 characters",
+        ));
+    }
+    Ok((name, version))
 }
 
 /// Stores a library version. The same name, version and document again is a no-op (200);
 /// the same name and version with another document is refused (409): versions are immutable.
 #[utoipa::path(post, path = "/api/v1/libraries", operation_id = "create_library", tag = "libraries",
-    request_body = LibraryDocument,
+    params(CreateLibraryQuery), request_body(content = Object, description = "An HPOM domain library (format hpom-library)"),
     responses(
         (status = 201, description = "Stored", body = LibraryView,
             headers(("location" = String, description = "The new version's URL"))),
@@ -151,14 +172,15 @@ pub fn check_document(body: &Value) -> Result<(String, String), ApiError> {
         (status = 409, description = "The version exists with another document (code library_version_exists)", body = Problem),
         (status = 413, description = "Body over the limit", body = Problem),
         (status = 415, description = "Not JSON", body = Problem),
-        (status = 422, description = "Not a library document (code invalid_library)", body = Problem),
+        (status = 422, description = "Not a valid library (code invalid_library, every fault's JSON pointer in details.errors)", body = Problem),
     ),
     security(("bearer" = [])))]
 pub async fn create(
     State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<CreateLibraryQuery>,
     ApiJson(body): ApiJson<Value>,
 ) -> Result<Response, ApiError> {
-    let (name, version) = check_document(&body)?;
+    let (name, version) = check_document(&body, q.version.as_deref())?;
     let created = state
         .store
         .create_library(NewLibrary {

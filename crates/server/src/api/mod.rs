@@ -4,6 +4,7 @@ pub mod health;
 pub mod jobs;
 pub mod libraries;
 pub mod plan;
+pub mod sessions;
 pub mod validate;
 
 use serde::{Deserialize, Serialize};

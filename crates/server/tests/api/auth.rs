@@ -69,7 +69,7 @@ async fn roles_decide_what_a_key_may_do() {
     assert_problem(&r, StatusCode::FORBIDDEN, "forbidden");
 
     // Libraries are for admins.
-    let lib = json!({"name": "ce4", "version": "1"});
+    let lib = ce4_library("ce4");
     let r = viewer.post("/api/v1/libraries", &lib).await;
     assert_problem(&r, StatusCode::FORBIDDEN, "forbidden");
     let r = operator.post("/api/v1/libraries", &lib).await;
@@ -81,7 +81,7 @@ async fn roles_decide_what_a_key_may_do() {
     );
 
     // Operators create jobs and planning runs; admins may too.
-    let job = json!({"library": {"name": "ce4", "version": "1"}, "scenario": {}});
+    let job = json!({"library": {"name": "ce4", "version": "1"}, "scenario": ce4_scenario()});
     assert_eq!(
         operator.post("/api/v1/jobs", &job).await.status,
         StatusCode::CREATED
@@ -116,7 +116,7 @@ async fn without_keys_only_loopback() {
     // No keys: every request is allowed...
     let app = spawn_app().await;
     assert_eq!(
-        app.post("/api/v1/libraries", &json!({"name": "a", "version": "1"}))
+        app.post("/api/v1/libraries", &ce4_library("a"))
             .await
             .status,
         StatusCode::CREATED

@@ -295,12 +295,25 @@ pub fn assert_problem(r: &Reply, status: StatusCode, code: &str) {
     assert!(obj.contains_key("details"));
 }
 
-/// Creates a library version and returns its id.
+/// The CE-4 library document under another name.
+pub fn ce4_library(name: &str) -> Value {
+    let mut lib: Value =
+        serde_json::from_str(&read("tests/scenarios/ce4-yutu2/library.json")).unwrap();
+    lib["name"] = json!(name);
+    lib
+}
+
+/// The CE-4 scenario document.
+pub fn ce4_scenario() -> Value {
+    serde_json::from_str(&read("tests/scenarios/ce4-yutu2/scenario.json")).unwrap()
+}
+
+/// Creates a library version (the CE-4 library under `name`) and returns its id.
 pub async fn create_library(app: &TestApp, name: &str, version: &str) -> String {
     let r = app
         .post(
-            "/api/v1/libraries",
-            &json!({"name": name, "version": version, "behaviors": []}),
+            &format!("/api/v1/libraries?version={version}"),
+            &ce4_library(name),
         )
         .await;
     assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);

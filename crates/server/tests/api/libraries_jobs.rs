@@ -7,8 +7,8 @@ use serde_json::json;
 #[tokio::test]
 async fn libraries_create_list_get() {
     let app = spawn_app().await;
-    let doc = json!({"name": "ce4-yutu2", "version": "1.0.0", "behaviors": [{"name": "perceive"}]});
-    let r = app.post("/api/v1/libraries", &doc).await;
+    let doc = ce4_library("ce4-yutu2");
+    let r = app.post("/api/v1/libraries?version=1.0.0", &doc).await;
     assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);
     let id = r.body["id"].as_str().unwrap().to_string();
     assert_eq!(
@@ -17,13 +17,13 @@ async fn libraries_create_list_get() {
     );
     assert_eq!(r.body["body"], doc);
     // The same again: 200, the same id.
-    let r = app.post("/api/v1/libraries", &doc).await;
+    let r = app.post("/api/v1/libraries?version=1.0.0", &doc).await;
     assert_eq!(r.status, StatusCode::OK);
     assert_eq!(r.body["id"], id.as_str());
     // Other content under the same version: refused.
     let mut other = doc.clone();
-    other["behaviors"] = json!([]);
-    let r = app.post("/api/v1/libraries", &other).await;
+    other["description"] = json!("another text");
+    let r = app.post("/api/v1/libraries?version=1.0.0", &other).await;
     assert_problem(&r, StatusCode::CONFLICT, "library_version_exists");
     assert_eq!(r.body["details"]["id"], id.as_str());
     let r = app.get(&format!("/api/v1/libraries/{id}")).await;
@@ -65,18 +65,30 @@ async fn libraries_create_list_get() {
 #[tokio::test]
 async fn library_documents_need_a_name_and_a_version() {
     let app = spawn_app().await;
-    for (doc, path) in [
-        (json!([]), ""),
-        (json!("x"), ""),
-        (json!({"version": "1"}), "/name"),
-        (json!({"name": "a"}), "/version"),
-        (json!({"name": 1, "version": "1"}), "/name"),
-        (json!({"name": "a", "version": ""}), "/version"),
-        (json!({"name": "a", "version": "v".repeat(101)}), "/version"),
+    let mut no_name = ce4_library("x");
+    no_name.as_object_mut().unwrap().remove("name");
+    let mut bad_name = ce4_library("x");
+    bad_name["name"] = json!(1);
+    for doc in [
+        json!([]),
+        json!("x"),
+        json!({"version": "1"}),
+        no_name,
+        bad_name,
     ] {
         let r = app.post("/api/v1/libraries", &doc).await;
         assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_library");
-        assert_eq!(r.body["details"]["errors"][0]["path"], path, "{}", r.text);
+        assert!(
+            r.body["details"]["errors"][0]["path"].is_string(),
+            "{}",
+            r.text
+        );
+    }
+    for q in ["version=", &format!("version={}", "v".repeat(101))] {
+        let r = app
+            .post(&format!("/api/v1/libraries?{q}"), &ce4_library("x"))
+            .await;
+        assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_query");
     }
     app.stop().await;
 }
@@ -85,7 +97,7 @@ async fn library_documents_need_a_name_and_a_version() {
 async fn jobs_create_list_get() {
     let app = spawn_app().await;
     let lib = create_library(&app, "ce4", "1").await;
-    let scenario = json!({"initial_state": {"energy": 100}, "goals": ["perceive at A"]});
+    let scenario = ce4_scenario();
     let mut ids = Vec::new();
     for i in 0..5 {
         let r = app
@@ -176,5 +188,21 @@ async fn job_content_is_checked() {
         )
         .await;
     assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_body");
+    // A scenario the HPOM core refuses: 422 with paths under /scenario.
+    let r = app
+        .post(
+            "/api/v1/jobs",
+            &json!({"library": {"name": "ce4", "version": "1"}, "scenario": {}}),
+        )
+        .await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_scenario");
+    assert!(
+        r.body["details"]["errors"][0]["path"]
+            .as_str()
+            .unwrap()
+            .starts_with("/scenario"),
+        "{}",
+        r.text
+    );
     app.stop().await;
 }

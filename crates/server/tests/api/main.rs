@@ -13,5 +13,6 @@ mod libraries_jobs;
 mod openapi;
 mod plan;
 mod resume;
+mod sessions;
 mod sse;
 mod validate;

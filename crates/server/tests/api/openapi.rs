@@ -37,6 +37,16 @@ async fn served_description_is_the_generated_one() {
         "/api/v1/plan/{id}",
         "/api/v1/plan/{id}/events",
         "/api/v1/validate",
+        "/api/v1/jobs/{id}/sessions",
+        "/api/v1/sessions",
+        "/api/v1/sessions/{id}",
+        "/api/v1/sessions/{id}/actions",
+        "/api/v1/sessions/{id}/iterations",
+        "/api/v1/sessions/{id}/iterations/{n}",
+        "/api/v1/sessions/{id}/iterations/{n}/{artifact}",
+        "/api/v1/sessions/{id}/commands",
+        "/api/v1/sessions/{id}/commands.csv",
+        "/api/v1/sessions/{id}/events",
     ] {
         assert!(served["paths"][path].is_object(), "{path} is not described");
     }
@@ -53,6 +63,6 @@ async fn served_description_is_the_generated_one() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), n, "duplicate operation ids");
-    assert_eq!(n, 14);
+    assert_eq!(n, 24);
     app.stop().await;
 }

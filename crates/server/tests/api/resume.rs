@@ -215,3 +215,67 @@ async fn kill_9_while_solving_then_a_restart_finishes_the_run() {
     let exit = second.wait().unwrap();
     assert!(exit.success(), "{exit:?}\n{logs}");
 }
+
+/// A session committed in an automatic stage survives `kill -9`: with the one solver busy on
+/// a direct-planning run, the CE-4 session's `proceed` is committed (stage 2, `running`) and
+/// its stage waits for the solver; the process is killed; a restart on the same file takes
+/// the run and the session up again, and the session runs to `accepted`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn kill_9_with_a_session_in_an_automatic_stage_then_a_restart_finishes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("hpom.db");
+    let log = dir.path().join("server.log");
+    let (mut first, base) = start_server(&db, &log);
+    let app = TestApp::remote(&base);
+    let (domain, problem) = holes();
+    let run = app
+        .submit(&domain, &problem, json!({"timeout_seconds": 3}))
+        .await;
+    app.wait_run(&run, Duration::from_secs(60), |r| r["status"] == "running")
+        .await;
+    let id = crate::sessions::ce4_session(&app).await;
+    let r = app
+        .post(
+            &format!("/api/v1/sessions/{id}/actions"),
+            &json!({"revision": 0, "event": {"type": "proceed"}}),
+        )
+        .await;
+    assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+    assert_eq!(r.body["status"], "running");
+    first.kill().unwrap();
+    first.wait().unwrap();
+    {
+        let store = store::Store::open(&db).await.unwrap();
+        let s = store.get_session(id.parse().unwrap()).await.unwrap();
+        assert_eq!(
+            (s.stage.as_str(), s.status.as_str(), s.revision),
+            ("coarse_behaviors", "running", 1),
+            "killed with the stage pending"
+        );
+        store.close().await;
+    }
+    let (mut second, base) = start_server(&db, &log);
+    let app = TestApp::remote(&base);
+    let s = crate::sessions::drive(&app, &id, Duration::from_secs(120)).await;
+    let logs = std::fs::read_to_string(&log).unwrap_or_default();
+    assert_eq!(s["stage"], "accepted", "{s}\n{logs}");
+    // Its events are numbered without gaps across both processes.
+    let r = app
+        .client
+        .get(format!("{base}/api/v1/sessions/{id}/events"))
+        .send()
+        .await
+        .unwrap();
+    let events = read_events(r, Duration::from_secs(10), |e| {
+        e.1 == "stage" && e.2["stage"] == "accepted"
+    })
+    .await;
+    let ids: Vec<i64> = events.iter().map(|e| e.0).collect();
+    assert_eq!(ids, (1..=events.len() as i64).collect::<Vec<_>>());
+    let status = Command::new("sh")
+        .args(["-c", &format!("kill -TERM {}", second.id())])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert!(second.wait().unwrap().success());
+}

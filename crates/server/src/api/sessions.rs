@@ -1,0 +1,661 @@
+//! `/api/v1/sessions`: HITL sessions of a job, their operator actions, iterations, artifacts,
+//! the accepted command sequence and the event stream. See [`crate::sessions`].
+
+use super::time;
+use crate::error::{ApiError, Problem};
+use crate::events::{resume_point, sse};
+use crate::extract::{ApiJson, ApiPath, ApiQuery};
+use crate::sessions::{
+    RUNNING, WAITING, load, read_state, refused, stage_name, status_of, transition_write,
+};
+use crate::state::AppState;
+use axum::Json;
+use axum::extract::State;
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use hpom::{Event, Stage};
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+use store::{EventStream, JobId, NewEvent, NewSession, SessionId};
+use utoipa::{IntoParams, ToSchema};
+use uuid::Uuid;
+
+/// What a session waits for.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct WaitingFor {
+    /// `operator` (an action) or `worker` (a stage function is running or queued).
+    pub kind: String,
+    /// The actions that apply now (`type` values of [`Action`]).
+    pub actions: Vec<String>,
+}
+
+/// A session.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct SessionView {
+    /// Its id.
+    pub id: Uuid,
+    /// The job it runs.
+    pub job_id: Uuid,
+    /// The stage: the seven of SPEC §4 (`operation_planning` … `consistency_analysis`),
+    /// `awaiting_revision`, `accepted`, `cancelled` or `failed`.
+    pub stage: String,
+    /// `waiting_operator`, `running` or `finished`.
+    pub status: String,
+    /// Committed transitions so far; every action carries the revision it was based on.
+    pub revision: i64,
+    /// The iteration of stages 5–7 in progress or last finished (0 before the first).
+    pub iteration: i64,
+    /// What the session waits for (null when finished).
+    pub waiting_for: Option<WaitingFor>,
+    /// The last error (a failed stage), or null.
+    #[schema(value_type = Object, nullable = true)]
+    pub last_error: Option<Value>,
+    /// The HPOM machine state (operations, behaviors, coarse and fine plans, history).
+    #[schema(value_type = Object)]
+    pub state: Value,
+    /// When it was created.
+    pub created_at: String,
+    /// When its last transition was committed.
+    pub updated_at: String,
+}
+
+fn waiting_for(stage: Stage, status: &str) -> Option<WaitingFor> {
+    let actions: &[&str] = match (stage, status) {
+        (_, RUNNING) => &["cancel"],
+        (Stage::OperationPlanning, WAITING) => {
+            &["choose_option", "set_parameter", "proceed", "cancel"]
+        }
+        (Stage::CoarseBehaviors, WAITING) => &["reorder", "proceed", "cancel"],
+        (Stage::AwaitingRevision, WAITING) => &["revise", "accept", "cancel"],
+        _ => return None,
+    };
+    Some(WaitingFor {
+        kind: if status == RUNNING {
+            "worker"
+        } else {
+            "operator"
+        }
+        .into(),
+        actions: actions.iter().map(|s| s.to_string()).collect(),
+    })
+}
+
+fn view(s: store::Session) -> SessionView {
+    let stage: Option<Stage> = serde_json::from_value(Value::String(s.stage.clone())).ok();
+    SessionView {
+        id: s.id.0,
+        job_id: s.job.0,
+        waiting_for: stage.and_then(|st| waiting_for(st, &s.status)),
+        stage: s.stage,
+        status: s.status,
+        revision: s.revision,
+        iteration: s.iteration,
+        last_error: s.last_error,
+        state: s.state,
+        created_at: time(s.created_at),
+        updated_at: time(s.updated_at),
+    }
+}
+
+/// A session to create with `POST /api/v1/sessions`.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NewSessionRequest {
+    /// The job.
+    pub job_id: Uuid,
+}
+
+/// An operator action, mapped to the HPOM machine's event.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Action {
+    /// Take the stage's state and go on (stage 1 or 2); also `advance`.
+    #[serde(alias = "advance")]
+    Proceed,
+    /// Stage 1: choose the option of the operation at index `operation`.
+    ChooseOption {
+        /// 0-based index in the operation plan.
+        operation: usize,
+        /// The option's name.
+        option: String,
+    },
+    /// Stage 1: set a parameter of an operation.
+    SetParameter {
+        /// 0-based index in the operation plan.
+        operation: usize,
+        /// The parameter.
+        name: String,
+        /// Its value.
+        #[schema(value_type = Object)]
+        value: Value,
+    },
+    /// Stage 2: a new order of the behaviors (every id once).
+    Reorder {
+        /// Behavior instance ids.
+        order: Vec<String>,
+    },
+    /// From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.
+    Revise {
+        /// The stage to go back to.
+        to: String,
+    },
+    /// From awaiting_revision: take the fine plan as it is.
+    Accept,
+    /// Stop the session.
+    Cancel,
+}
+
+/// An operator action with the revision it was based on.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ActionRequest {
+    /// The session's revision the operator saw.
+    pub revision: i64,
+    /// What to do.
+    pub event: Action,
+}
+
+fn to_event(a: Action) -> Result<Event, ApiError> {
+    Ok(match a {
+        Action::Proceed => Event::Proceed,
+        Action::ChooseOption { operation, option } => Event::ChooseOption { operation, option },
+        Action::SetParameter {
+            operation,
+            name,
+            value,
+        } => Event::SetOperationParam {
+            operation,
+            name,
+            value: serde_json::from_value(value).map_err(|e| {
+                ApiError::invalid_field("invalid_body", "/event/value", e.to_string())
+            })?,
+        },
+        Action::Reorder { order } => Event::Reorder { order },
+        Action::Revise { to } => Event::Revise {
+            to: serde_json::from_value(Value::String(to.clone())).map_err(|_| {
+                ApiError::invalid_field(
+                    "invalid_body",
+                    "/event/to",
+                    format!("{to:?} is not a stage"),
+                )
+            })?,
+        },
+        Action::Accept => Event::Accept,
+        Action::Cancel => Event::Cancel,
+    })
+}
+
+async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiError> {
+    let job = match state.store.get_job(job_id).await {
+        Ok(j) => j,
+        Err(store::StoreError::NotFound { .. }) => {
+            return Err(ApiError::NotFound(format!("no job {job_id}")));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let lib = state.store.get_library(job.library).await?;
+    let (machine, effects) = {
+        let loaded = load(&lib.body, &job.scenario)?;
+        hpom::Session::new(&loaded.compiled, &loaded.scenario).map_err(|e| {
+            ApiError::Unprocessable {
+                code: "invalid_scenario",
+                message: format!("stage 1 refuses the job's scenario: {e}"),
+                details: Value::Null,
+            }
+        })?
+    };
+    let st = serde_json::to_value(&machine)
+        .map_err(|e| ApiError::Internal(format!("session state to JSON: {e}")))?;
+    let (s, _) = state
+        .store
+        .create_session(NewSession {
+            job: job_id,
+            stage: stage_name(machine.stage),
+            status: status_of(&machine).into(),
+            state: st,
+            events: vec![NewEvent {
+                kind: "stage".into(),
+                data: json!({
+                    "stage": stage_name(machine.stage),
+                    "status": status_of(&machine),
+                    "revision": 0,
+                    "iteration": 0,
+                    "effects": serde_json::to_value(&effects).unwrap_or(Value::Null),
+                }),
+            }],
+        })
+        .await?;
+    state.hub.notify(EventStream::Session(s.id));
+    let mut headers = HeaderMap::new();
+    if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/sessions/{}", s.id)) {
+        headers.insert(header::LOCATION, v);
+    }
+    Ok((StatusCode::CREATED, headers, Json(view(s))).into_response())
+}
+
+/// Starts a session for a job, at stage 1 (operation planning, waiting for the operator).
+#[utoipa::path(post, path = "/api/v1/jobs/{id}/sessions", operation_id = "create_job_session", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The job's id")),
+    responses(
+        (status = 201, description = "Created", body = SessionView,
+            headers(("location" = String, description = "The session's URL"))),
+        (status = 400, description = "Not a UUID (code invalid_id)", body = Problem),
+        (status = 404, description = "No such job", body = Problem),
+        (status = 422, description = "Stage 1 refuses the scenario (code invalid_scenario)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn create_for_job(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<JobId>,
+) -> Result<Response, ApiError> {
+    create_for(&state, id).await
+}
+
+/// Starts a session for the job named in the body.
+#[utoipa::path(post, path = "/api/v1/sessions", operation_id = "create_session", tag = "sessions",
+    request_body = NewSessionRequest,
+    responses(
+        (status = 201, description = "Created", body = SessionView,
+            headers(("location" = String, description = "The session's URL"))),
+        (status = 400, description = "Malformed JSON", body = Problem),
+        (status = 404, description = "No such job", body = Problem),
+        (status = 422, description = "Wrong fields (invalid_body) or a scenario stage 1 refuses (invalid_scenario)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn create(
+    State(state): State<AppState>,
+    ApiJson(req): ApiJson<NewSessionRequest>,
+) -> Result<Response, ApiError> {
+    create_for(&state, JobId(req.job_id)).await
+}
+
+/// One session: stage, status, revision, iteration, what it waits for, last error.
+#[utoipa::path(get, path = "/api/v1/sessions/{id}", operation_id = "get_session", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id")),
+    responses(
+        (status = 200, description = "The session", body = SessionView),
+        (status = 400, description = "Not a UUID (code invalid_id)", body = Problem),
+        (status = 404, description = "No such session", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn get(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<SessionId>,
+) -> Result<Json<SessionView>, ApiError> {
+    Ok(Json(view(state.store.get_session(id).await?)))
+}
+
+/// An operator action. The transition and its outputs are committed in one transaction,
+/// only if the session is still at `revision`.
+#[utoipa::path(post, path = "/api/v1/sessions/{id}/actions", operation_id = "session_action", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id")),
+    request_body = ActionRequest,
+    responses(
+        (status = 200, description = "Applied; the session after it", body = SessionView),
+        (status = 400, description = "Malformed JSON or not a UUID", body = Problem),
+        (status = 404, description = "No such session", body = Problem),
+        (status = 409, description = "A stale revision (code stale_revision, details.current), or an action the stage does not allow (code not_allowed_in_<stage>, details.stage and reason)", body = Problem),
+        (status = 422, description = "Wrong fields or types (invalid_body)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn act(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<SessionId>,
+    ApiJson(req): ApiJson<ActionRequest>,
+) -> Result<Json<SessionView>, ApiError> {
+    let event = to_event(req.event)?;
+    let is_cancel = matches!(event, Event::Cancel);
+    let stored = state.store.get_session(id).await?;
+    if stored.revision != req.revision {
+        return Err(store::StoreError::StaleRevision {
+            expected: req.revision,
+            current: stored.revision,
+        }
+        .into());
+    }
+    let job = state.store.get_job(stored.job).await?;
+    let lib = state.store.get_library(job.library).await?;
+    let (t, effects) = {
+        let loaded = load(&lib.body, &job.scenario)?;
+        let machine = read_state(&stored.state)?;
+        let (next, effects) =
+            hpom::transition(&loaded.compiled, &machine, event).map_err(|e| refused(&e))?;
+        let t = transition_write(id, stored.revision, Some(&machine), &next, &effects)?;
+        (t, effects)
+    };
+    let (s, _) = state.store.commit_transition(t).await?;
+    if is_cancel {
+        state.sessions.cancel(id);
+    }
+    state.sessions.after_commit(id, s.revision, &effects);
+    Ok(Json(view(s)))
+}
+
+/// An iteration in a list.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct IterationSummary {
+    /// Its number, from 1 (global to the session).
+    pub number: i64,
+    /// The artifacts stored so far (names as in the artifact URL).
+    pub artifacts: Vec<String>,
+    /// When it was created.
+    pub created_at: String,
+    /// When an artifact was last written.
+    pub updated_at: String,
+}
+
+/// The iterations of a session.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct IterationList {
+    /// In order.
+    pub items: Vec<IterationSummary>,
+}
+
+/// One iteration with every artifact stored so far.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct IterationView {
+    /// Its number, from 1.
+    pub number: i64,
+    /// The coarse plan (stage 4, or fed back).
+    #[schema(value_type = Object, nullable = true)]
+    pub coarse_plan: Option<Value>,
+    /// Standard PDDL 2.1 domain.
+    pub domain_standard: Option<String>,
+    /// Standard PDDL 2.1 problem.
+    pub problem_standard: Option<String>,
+    /// Extended domain (`:processes`, procedures by name).
+    pub domain_extended: Option<String>,
+    /// Extended problem.
+    pub problem_extended: Option<String>,
+    /// The planner's output: plan, makespan, validated.
+    #[schema(value_type = Object, nullable = true)]
+    pub planner_output: Option<Value>,
+    /// The fine plan.
+    #[schema(value_type = Object, nullable = true)]
+    pub fine_plan: Option<Value>,
+    /// The consistency report.
+    #[schema(value_type = Object, nullable = true)]
+    pub report: Option<Value>,
+    /// When it was created.
+    pub created_at: String,
+    /// When an artifact was last written.
+    pub updated_at: String,
+}
+
+fn artifact_names(a: &store::IterationWrite) -> Vec<String> {
+    let mut v = Vec::new();
+    let mut add = |present: bool, name: &str| {
+        if present {
+            v.push(name.to_string());
+        }
+    };
+    add(a.coarse_plan.is_some(), "coarse_plan");
+    add(a.domain_standard.is_some(), "domain.pddl");
+    add(a.problem_standard.is_some(), "problem.pddl");
+    add(a.domain_extended.is_some(), "domain.extended.pddl");
+    add(a.problem_extended.is_some(), "problem.extended.pddl");
+    add(a.planner_output.is_some(), "planner_output");
+    add(a.fine_plan.is_some(), "fine_plan");
+    add(a.report.is_some(), "report");
+    v
+}
+
+/// The iterations of a session.
+#[utoipa::path(get, path = "/api/v1/sessions/{id}/iterations", operation_id = "list_iterations", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id")),
+    responses(
+        (status = 200, description = "The iterations, in order", body = IterationList),
+        (status = 404, description = "No such session", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn iterations(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<SessionId>,
+) -> Result<Json<IterationList>, ApiError> {
+    state.store.get_session(id).await?;
+    let list = state.store.list_iterations(id).await?;
+    Ok(Json(IterationList {
+        items: list
+            .into_iter()
+            .map(|i| IterationSummary {
+                number: i.number,
+                artifacts: artifact_names(&i.artifacts),
+                created_at: time(i.created_at),
+                updated_at: time(i.updated_at),
+            })
+            .collect(),
+    }))
+}
+
+/// One iteration and its artifacts.
+#[utoipa::path(get, path = "/api/v1/sessions/{id}/iterations/{n}", operation_id = "get_iteration", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, description = "The iteration, from 1")),
+    responses(
+        (status = 200, description = "The iteration", body = IterationView),
+        (status = 404, description = "No such session or iteration", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn iteration(
+    State(state): State<AppState>,
+    ApiPath((id, n)): ApiPath<(SessionId, i64)>,
+) -> Result<Json<IterationView>, ApiError> {
+    let i = state.store.get_iteration(id, n).await?;
+    let a = i.artifacts;
+    Ok(Json(IterationView {
+        number: i.number,
+        coarse_plan: a.coarse_plan,
+        domain_standard: a.domain_standard,
+        problem_standard: a.problem_standard,
+        domain_extended: a.domain_extended,
+        problem_extended: a.problem_extended,
+        planner_output: a.planner_output,
+        fine_plan: a.fine_plan,
+        report: a.report,
+        created_at: time(i.created_at),
+        updated_at: time(i.updated_at),
+    }))
+}
+
+/// The query of a PDDL artifact.
+#[derive(Clone, Debug, Default, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct ArtifactQuery {
+    /// For `domain.pddl` and `problem.pddl`: `standard` (default) or `extended`.
+    pub form: Option<String>,
+}
+
+/// One artifact of an iteration: `coarse_plan`, `planner_output`, `fine_plan`, `report`
+/// (JSON), `domain.pddl`, `problem.pddl` (text; `?form=extended` for the extended form, also
+/// `domain.extended.pddl`, `problem.extended.pddl`).
+#[utoipa::path(get, path = "/api/v1/sessions/{id}/iterations/{n}/{artifact}", operation_id = "get_artifact", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, description = "The iteration, from 1"),
+        ("artifact" = String, Path, description = "The artifact's name"), ArtifactQuery),
+    responses(
+        (status = 200, description = "The artifact (JSON, or text/plain for PDDL)", body = Object),
+        (status = 400, description = "Bad form (code invalid_query)", body = Problem),
+        (status = 404, description = "No such session, iteration, artifact, or not made yet", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn artifact(
+    State(state): State<AppState>,
+    ApiPath((id, n, name)): ApiPath<(SessionId, i64, String)>,
+    ApiQuery(q): ApiQuery<ArtifactQuery>,
+) -> Result<Response, ApiError> {
+    let extended = match q.form.as_deref() {
+        None | Some("standard") => false,
+        Some("extended") => true,
+        Some(other) => {
+            return Err(ApiError::bad_request(
+                "invalid_query",
+                format!("form is standard or extended, found {other:?}"),
+            ));
+        }
+    };
+    let a = state.store.get_iteration(id, n).await?.artifacts;
+    let missing = || ApiError::NotFound(format!("iteration {n} has no {name} (yet)"));
+    let text = |t: Option<String>| -> Result<Response, ApiError> {
+        let t = t.ok_or_else(missing)?;
+        Ok(([(header::CONTENT_TYPE, "text/plain; charset=utf-8")], t).into_response())
+    };
+    let json = |v: Option<Value>| -> Result<Response, ApiError> {
+        Ok(Json(v.ok_or_else(missing)?).into_response())
+    };
+    match name.as_str() {
+        "coarse_plan" => json(a.coarse_plan),
+        "planner_output" => json(a.planner_output),
+        "fine_plan" => json(a.fine_plan),
+        "report" => json(a.report),
+        "domain.pddl" if extended => text(a.domain_extended),
+        "domain.pddl" => text(a.domain_standard),
+        "problem.pddl" if extended => text(a.problem_extended),
+        "problem.pddl" => text(a.problem_standard),
+        "domain.extended.pddl" => text(a.domain_extended),
+        "problem.extended.pddl" => text(a.problem_extended),
+        _ => Err(ApiError::NotFound(format!("no artifact {name:?}"))),
+    }
+}
+
+/// One time-tagged command of the accepted sequence.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct Command {
+    /// 1-based position.
+    pub seq: usize,
+    /// Start, ISO 8601 UTC.
+    pub start: String,
+    /// End.
+    pub end: String,
+    /// The behavior instance it belongs to.
+    pub behavior_id: String,
+    /// The instruction.
+    pub name: String,
+    /// Its parameters.
+    #[schema(value_type = Object)]
+    pub params: Value,
+}
+
+/// The accepted command sequence.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct CommandSequence {
+    /// The session.
+    pub session: Uuid,
+    /// In time order.
+    pub commands: Vec<Command>,
+}
+
+async fn commands_of(state: &AppState, id: SessionId) -> Result<CommandSequence, ApiError> {
+    let stored = state.store.get_session(id).await?;
+    if stored.stage != "accepted" {
+        return Err(ApiError::Conflict {
+            code: "not_accepted",
+            message: format!("the session is in stage {}, not accepted", stored.stage),
+            details: json!({"stage": stored.stage}),
+        });
+    }
+    let job = state.store.get_job(stored.job).await?;
+    let lib = state.store.get_library(job.library).await?;
+    let loaded = load(&lib.body, &job.scenario)?;
+    let machine = read_state(&stored.state)?;
+    let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
+    let out = hpom::output(&hjob, &machine);
+    let mut instructions = out.instructions;
+    instructions.sort_by(|a, b| a.start.cmp(&b.start));
+    Ok(CommandSequence {
+        session: id.0,
+        commands: instructions
+            .into_iter()
+            .enumerate()
+            .map(|(i, c)| Command {
+                seq: i + 1,
+                start: c.start,
+                end: c.end,
+                behavior_id: c.behavior_id,
+                name: c.name,
+                params: serde_json::to_value(&c.params).unwrap_or(Value::Null),
+            })
+            .collect(),
+    })
+}
+
+/// The accepted command sequence as JSON.
+#[utoipa::path(get, path = "/api/v1/sessions/{id}/commands", operation_id = "get_commands", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id")),
+    responses(
+        (status = 200, description = "The time-tagged commands", body = CommandSequence),
+        (status = 404, description = "No such session", body = Problem),
+        (status = 409, description = "Not accepted (code not_accepted)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn commands(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<SessionId>,
+) -> Result<Json<CommandSequence>, ApiError> {
+    Ok(Json(commands_of(&state, id).await?))
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
+/// as JSON).
+#[utoipa::path(get, path = "/api/v1/sessions/{id}/commands.csv", operation_id = "get_commands_csv", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id")),
+    responses(
+        (status = 200, description = "CSV with a header row", content_type = "text/csv", body = String),
+        (status = 404, description = "No such session", body = Problem),
+        (status = 409, description = "Not accepted (code not_accepted)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn commands_csv(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<SessionId>,
+) -> Result<Response, ApiError> {
+    let seq = commands_of(&state, id).await?;
+    let mut out = String::from("seq,start,end,behavior_id,name,params\n");
+    for c in &seq.commands {
+        out.push_str(&format!(
+            "{},{},{},{},{},{}\n",
+            c.seq,
+            csv_field(&c.start),
+            csv_field(&c.end),
+            csv_field(&c.behavior_id),
+            csv_field(&c.name),
+            csv_field(&c.params.to_string()),
+        ));
+    }
+    Ok(([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], out).into_response())
+}
+
+/// The query of an event stream.
+#[derive(Clone, Debug, Default, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct EventsQuery {
+    /// Resume after this event number (the `Last-Event-ID` header wins).
+    pub after: Option<i64>,
+}
+
+/// The session's events as server-sent events: `stage` (every transition), `planner_progress`,
+/// `report_ready`. Resumable with `Last-Event-ID`.
+#[utoipa::path(get, path = "/api/v1/sessions/{id}/events", operation_id = "session_events", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id"), EventsQuery,
+        ("last-event-id" = Option<i64>, Header, description = "Resume after this event")),
+    responses(
+        (status = 200, description = "text/event-stream", content_type = "text/event-stream", body = String),
+        (status = 400, description = "Bad Last-Event-ID", body = Problem),
+        (status = 404, description = "No such session", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn events(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<SessionId>,
+    ApiQuery(q): ApiQuery<EventsQuery>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    state.store.get_session(id).await?;
+    let after = resume_point(&headers, q.after)?;
+    Ok(sse(state, EventStream::Session(id), after).into_response())
+}

@@ -1,0 +1,454 @@
+//! HITL sessions: the HPOM state machine ([`hpom::transition`]) persisted one transition at
+//! a time, and the workers that run its automatic stages.
+//!
+//! A transition is computed from the stored session (its `state` is the [`hpom::Session`] as
+//! JSON) and written with [`store::Store::commit_transition`]: the new row, the iteration
+//! artifacts and the session's events in one transaction, compare-and-swap on `revision`.
+//!
+//! Automatic stages ([`hpom::Effect::RunStage`]) are queued on [`SessionRunner`], which
+//! shares the planning pool's permits: a task waits for a permit, re-reads the session (it
+//! must still be at the revision that queued it), runs [`hpom::run_stage`] on a blocking
+//! thread under an observer that stops at the job's time limit, the scenario's expansion
+//! budget, a cancellation or the server's shutdown, feeds the resulting event through
+//! [`hpom::transition`] and commits. A stop at shutdown commits nothing: the session stays
+//! `running` in its stage and [`SessionRunner::resume`] queues it again at the next start.
+//!
+//! Iteration numbers are global to the session: the n-th record of the machine's history is
+//! iteration n, the one in progress is `history.len() + 1`, so a revision never overwrites
+//! the artifacts of an earlier iteration.
+
+use crate::error::ApiError;
+use crate::events::EventHub;
+use crate::planning::PlanLimits;
+use hpom::session::TransitionError;
+use hpom::{Effect, Stage};
+use planner::Observer;
+use planner::search::{Progress, Stop};
+use serde_json::{Value, json};
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+use store::{EventStream, IterationWrite, NewEvent, SessionId, Store, Transition};
+use tokio::sync::{Semaphore, mpsc};
+use tokio_util::sync::CancellationToken;
+use tokio_util::task::TaskTracker;
+
+/// The status of a session that a worker is running a stage for.
+pub const RUNNING: &str = "running";
+/// The status of a session waiting for the operator.
+pub const WAITING: &str = "waiting_operator";
+/// The status of a session in a terminal stage.
+pub const FINISHED: &str = "finished";
+
+/// The snake_case name of a stage.
+pub fn stage_name(stage: Stage) -> String {
+    serde_json::to_value(stage)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default()
+}
+
+/// The store status of a machine state.
+pub fn status_of(s: &hpom::Session) -> &'static str {
+    if s.stage.is_terminal() {
+        FINISHED
+    } else if s.running {
+        RUNNING
+    } else {
+        WAITING
+    }
+}
+
+/// The session-global number of the iteration in progress or last finished.
+pub fn iteration_of(s: &hpom::Session) -> i64 {
+    let done = s.history.len() as i64;
+    let in_progress = s.running
+        && matches!(
+            s.stage,
+            Stage::ProblemConstruction | Stage::Solving | Stage::ConsistencyAnalysis
+        );
+    if in_progress { done + 1 } else { done }
+}
+
+/// A library and scenario the core has checked, ready for transitions and stages.
+pub struct Loaded {
+    /// The compiled library.
+    pub compiled: hpom::Compiled,
+    /// The scenario.
+    pub scenario: hpom::Scenario,
+}
+
+/// Checks a stored library and scenario again (they were checked when stored).
+pub fn load(library: &Value, scenario: &Value) -> Result<Loaded, ApiError> {
+    let (compiled, scenario) = hpom::load(
+        &library.to_string(),
+        &scenario.to_string(),
+        &hpom::Registry::builtin(),
+    )
+    .map_err(|e| ApiError::Internal(format!("a stored job does not load: {e}")))?;
+    Ok(Loaded { compiled, scenario })
+}
+
+/// Reads a stored machine state.
+pub fn read_state(state: &Value) -> Result<hpom::Session, ApiError> {
+    serde_json::from_value(state.clone())
+        .map_err(|e| ApiError::Internal(format!("a stored session state does not read: {e}")))
+}
+
+/// The stable code of "this action is not allowed in this stage".
+pub fn not_allowed_code(stage: Stage) -> &'static str {
+    match stage {
+        Stage::OperationPlanning => "not_allowed_in_operation_planning",
+        Stage::CoarseBehaviors => "not_allowed_in_coarse_behaviors",
+        Stage::InstructionGeneration => "not_allowed_in_instruction_generation",
+        Stage::InstructionExpansion => "not_allowed_in_instruction_expansion",
+        Stage::ProblemConstruction => "not_allowed_in_problem_construction",
+        Stage::Solving => "not_allowed_in_solving",
+        Stage::ConsistencyAnalysis => "not_allowed_in_consistency_analysis",
+        Stage::AwaitingRevision => "not_allowed_in_awaiting_revision",
+        Stage::Accepted => "not_allowed_in_accepted",
+        Stage::Cancelled => "not_allowed_in_cancelled",
+        Stage::Failed => "not_allowed_in_failed",
+    }
+}
+
+/// A refused event as a 409.
+pub fn refused(e: &TransitionError) -> ApiError {
+    ApiError::Conflict {
+        code: not_allowed_code(e.stage),
+        message: e.to_string(),
+        details: json!({"stage": stage_name(e.stage), "event": e.event, "reason": e.reason}),
+    }
+}
+
+/// The store write of one transition from `prev` (at `revision`) to `next`.
+pub fn transition_write(
+    id: SessionId,
+    revision: i64,
+    prev: Option<&hpom::Session>,
+    next: &hpom::Session,
+    effects: &[Effect],
+) -> Result<Transition, ApiError> {
+    let state = serde_json::to_value(next)
+        .map_err(|e| ApiError::Internal(format!("session state to JSON: {e}")))?;
+    let mut iterations = Vec::new();
+    let known = prev.map_or(0, |p| p.history.len());
+    for (i, rec) in next.history.iter().enumerate().skip(known) {
+        iterations.push(IterationWrite {
+            number: i as i64 + 1,
+            coarse_plan: serde_json::to_value(&rec.coarse).ok(),
+            domain_extended: rec.problem.as_ref().map(|p| p.extended_domain.clone()),
+            problem_extended: rec.problem.as_ref().map(|p| p.extended_problem.clone()),
+            domain_standard: rec.problem.as_ref().map(|p| p.standard_domain.clone()),
+            problem_standard: rec.problem.as_ref().map(|p| p.standard_problem.clone()),
+            planner_output: rec.fine.as_ref().map(planner_output),
+            fine_plan: rec.fine.as_ref().and_then(|f| serde_json::to_value(f).ok()),
+            report: rec
+                .report
+                .as_ref()
+                .and_then(|r| serde_json::to_value(r).ok()),
+        });
+    }
+    let in_progress = next.running
+        && matches!(
+            next.stage,
+            Stage::ProblemConstruction | Stage::Solving | Stage::ConsistencyAnalysis
+        );
+    if in_progress {
+        let problem = if next.stage == Stage::ProblemConstruction {
+            None
+        } else {
+            next.problem.as_ref()
+        };
+        let fine = if next.stage == Stage::ConsistencyAnalysis {
+            next.fine.as_ref()
+        } else {
+            None
+        };
+        iterations.push(IterationWrite {
+            number: next.history.len() as i64 + 1,
+            coarse_plan: next
+                .coarse
+                .as_ref()
+                .and_then(|c| serde_json::to_value(c).ok()),
+            domain_extended: problem.map(|p| p.extended_domain.clone()),
+            problem_extended: problem.map(|p| p.extended_problem.clone()),
+            domain_standard: problem.map(|p| p.standard_domain.clone()),
+            problem_standard: problem.map(|p| p.standard_problem.clone()),
+            planner_output: fine.map(planner_output),
+            fine_plan: fine.and_then(|f| serde_json::to_value(f).ok()),
+            report: None,
+        });
+    }
+    let mut events = vec![NewEvent {
+        kind: "stage".into(),
+        data: json!({
+            "stage": stage_name(next.stage),
+            "status": status_of(next),
+            "revision": revision + 1,
+            "iteration": iteration_of(next),
+            "effects": serde_json::to_value(effects).unwrap_or(Value::Null),
+        }),
+    }];
+    for (i, rec) in next.history.iter().enumerate().skip(known) {
+        if rec.report.is_some() {
+            events.push(NewEvent {
+                kind: "report_ready".into(),
+                data: json!({"iteration": i + 1, "consistent": rec.report.as_ref().map(|r| r.consistent)}),
+            });
+        }
+    }
+    Ok(Transition {
+        session: id,
+        expected_revision: revision,
+        stage: stage_name(next.stage),
+        status: status_of(next).into(),
+        iteration: iteration_of(next),
+        state,
+        last_error: next
+            .failure
+            .as_ref()
+            .map(|f| json!({"code": "stage_failed", "message": f.to_string()})),
+        iterations,
+        events,
+    })
+}
+
+fn planner_output(f: &hpom::solve::FinePlan) -> Value {
+    json!({"plan": f.plan, "makespan": f.makespan, "validated": f.validated})
+}
+
+/// Stops a stage function: the job's time limit, the scenario's expansion budget, the
+/// operator's cancellation, the server's shutdown. Reports progress about once a second.
+struct StageObserver {
+    deadline: Instant,
+    limit: Duration,
+    budget: hpom::solve::ExpansionBudget,
+    cancel: Arc<AtomicBool>,
+    shutdown: CancellationToken,
+    progress: mpsc::UnboundedSender<Value>,
+    last_report: Instant,
+}
+
+impl Observer for StageObserver {
+    fn check(&mut self, progress: &Progress) -> Option<Stop> {
+        if self.last_report.elapsed() >= Duration::from_secs(1) {
+            self.last_report = Instant::now();
+            let _ = self.progress.send(json!({
+                "expanded": progress.expanded,
+                "generated": progress.generated,
+                "best": progress.best,
+            }));
+        }
+        if self.cancel.load(Ordering::SeqCst) || self.shutdown.is_cancelled() {
+            return Some(Stop::Cancelled);
+        }
+        if Instant::now() >= self.deadline {
+            return Some(Stop::Timeout);
+        }
+        self.budget.check(progress)
+    }
+
+    fn budget_used(&self) -> Option<f64> {
+        let left = self.deadline.saturating_duration_since(Instant::now());
+        let by_time = 1.0 - left.as_secs_f64() / self.limit.as_secs_f64().max(1e-9);
+        let by_budget = self.budget.budget_used().unwrap_or(0.0);
+        Some(by_time.max(by_budget).clamp(0.0, 1.0))
+    }
+}
+
+/// Runs the automatic stages of sessions on the planning pool.
+pub struct SessionRunner {
+    store: Store,
+    hub: EventHub,
+    shutdown: CancellationToken,
+    permits: Arc<Semaphore>,
+    tracker: TaskTracker,
+    cancels: Mutex<HashMap<SessionId, Arc<AtomicBool>>>,
+}
+
+impl SessionRunner {
+    /// A runner over the planning pool's permits and tracker.
+    pub fn new(
+        store: Store,
+        hub: EventHub,
+        shutdown: CancellationToken,
+        permits: Arc<Semaphore>,
+        tracker: TaskTracker,
+    ) -> Self {
+        SessionRunner {
+            store,
+            hub,
+            shutdown,
+            permits,
+            tracker,
+            cancels: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// Queues every session an earlier process left in an automatic stage; returns how many.
+    pub async fn resume(self: &Arc<Self>) -> Result<usize, store::StoreError> {
+        let ids = self.store.sessions_with_status(&[RUNNING]).await?;
+        for id in &ids {
+            let s = self.store.get_session(*id).await?;
+            self.enqueue(*id, s.revision);
+        }
+        Ok(ids.len())
+    }
+
+    /// Acts on the effects of a committed transition (now at `revision`).
+    pub fn after_commit(self: &Arc<Self>, id: SessionId, revision: i64, effects: &[Effect]) {
+        self.hub.notify(EventStream::Session(id));
+        if effects.iter().any(|e| matches!(e, Effect::RunStage { .. })) {
+            self.enqueue(id, revision);
+        }
+    }
+
+    /// Asks the running stage of a session to stop (its result will then be stale).
+    pub fn cancel(&self, id: SessionId) {
+        if let Ok(map) = self.cancels.lock()
+            && let Some(flag) = map.get(&id)
+        {
+            flag.store(true, Ordering::SeqCst);
+        }
+    }
+
+    /// Queues the stage of a session at `revision`.
+    pub fn enqueue(self: &Arc<Self>, id: SessionId, revision: i64) {
+        let this = self.clone();
+        self.tracker.spawn(async move {
+            let permit = tokio::select! {
+                p = this.permits.clone().acquire_owned() => p,
+                _ = this.shutdown.cancelled() => return,
+            };
+            let Ok(_permit) = permit else { return };
+            if this.shutdown.is_cancelled() {
+                return;
+            }
+            if let Err(e) = this.step(id, revision).await {
+                tracing::error!(session = %id, error = %e, "session stage failed");
+                // Not left `running` for ever: the session fails with the error recorded.
+                if !this.shutdown.is_cancelled()
+                    && let Err(e) = this.fail(id, revision, &e.problem().message).await
+                {
+                    tracing::error!(session = %id, error = %e, "could not record the failure");
+                }
+            }
+        });
+    }
+
+    /// Commits `stage_failed` for a stage whose worker went wrong (a panic, a machine
+    /// refusal, a store fault), if the session is still at `revision`.
+    async fn fail(&self, id: SessionId, revision: i64, why: &str) -> Result<(), ApiError> {
+        let stored = self.store.get_session(id).await?;
+        if stored.revision != revision || stored.status != RUNNING {
+            return Ok(());
+        }
+        let job = self.store.get_job(stored.job).await?;
+        let lib = self.store.get_library(job.library).await?;
+        let t = {
+            let loaded = load(&lib.body, &job.scenario)?;
+            let machine = read_state(&stored.state)?;
+            let event = hpom::Event::StageFailed {
+                stage: machine.stage,
+                error: hpom::expand::StageError::Edit(format!("the service failed: {why}")),
+            };
+            let (next, effects) =
+                hpom::transition(&loaded.compiled, &machine, event).map_err(|e| refused(&e))?;
+            transition_write(id, revision, Some(&machine), &next, &effects)?
+        };
+        match self.store.commit_transition(t).await {
+            Ok(_) | Err(store::StoreError::StaleRevision { .. }) => {
+                self.hub.notify(EventStream::Session(id));
+                Ok(())
+            }
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    #[tracing::instrument(skip(self), fields(session = %id))]
+    async fn step(self: &Arc<Self>, id: SessionId, revision: i64) -> Result<(), ApiError> {
+        let stored = self.store.get_session(id).await?;
+        if stored.revision != revision || stored.status != RUNNING {
+            return Ok(()); // moved on: someone else acts on it
+        }
+        let job = self.store.get_job(stored.job).await?;
+        let lib = self.store.get_library(job.library).await?;
+        let limits: PlanLimits = serde_json::from_value(job.limits).unwrap_or_default();
+        let flag = Arc::new(AtomicBool::new(false));
+        if let Ok(mut map) = self.cancels.lock() {
+            map.insert(id, flag.clone());
+        }
+        let (tx, mut rx) = mpsc::unbounded_channel::<Value>();
+        let shutdown = self.shutdown.clone();
+        let state = stored.state.clone();
+        let lib_body = lib.body.clone();
+        let scenario = job.scenario.clone();
+        let work = tokio::task::spawn_blocking(move || {
+            let loaded = load(&lib_body, &scenario)?;
+            let session = read_state(&state)?;
+            let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
+            let mut options = planner::SolveOptions::default();
+            options.search.first_only = limits.first_only;
+            let registry = hpom::Registry::builtin();
+            let sc = hpom::StageContext {
+                ctx: hpom::expand::Ctx {
+                    lib: &loaded.compiled,
+                    job: &job,
+                    registry: &registry,
+                },
+                initial: hpom::expand::initial_state(&job, &loaded.scenario),
+                name: loaded.scenario.name.clone(),
+                solve_options: options,
+            };
+            let limit = Duration::from_secs_f64(limits.timeout_seconds.max(0.001));
+            let mut observer = StageObserver {
+                deadline: Instant::now() + limit,
+                limit,
+                budget: hpom::solve::ExpansionBudget::new(
+                    loaded.scenario.settings.planner_expansions,
+                ),
+                cancel: flag,
+                shutdown,
+                progress: tx,
+                last_report: Instant::now(),
+            };
+            let event = hpom::run_stage(&sc, &session, &mut observer);
+            let result = hpom::transition(&loaded.compiled, &session, event);
+            Ok::<_, ApiError>((session, result))
+        });
+        let mut work = std::pin::pin!(work);
+        let joined = loop {
+            tokio::select! {
+                r = &mut work => break r,
+                Some(p) = rx.recv() => {
+                    let _ = self.store.append_event(
+                        EventStream::Session(id),
+                        NewEvent { kind: "planner_progress".into(), data: p },
+                    ).await;
+                    self.hub.notify(EventStream::Session(id));
+                }
+            }
+        };
+        if let Ok(mut map) = self.cancels.lock() {
+            map.remove(&id);
+        }
+        if self.shutdown.is_cancelled() {
+            tracing::info!("stage interrupted by shutdown; it resumes at the next start");
+            return Ok(());
+        }
+        let (prev, result) =
+            joined.map_err(|e| ApiError::Internal(format!("stage thread: {e}")))??;
+        let (next, effects) = result.map_err(|e| ApiError::Internal(format!("machine: {e}")))?;
+        let t = transition_write(id, revision, Some(&prev), &next, &effects)?;
+        match self.store.commit_transition(t).await {
+            Ok((s, _)) => {
+                self.after_commit(id, s.revision, &effects);
+                Ok(())
+            }
+            Err(store::StoreError::StaleRevision { .. }) => Ok(()), // cancelled meanwhile
+            Err(e) => Err(e.into()),
+        }
+    }
+}
