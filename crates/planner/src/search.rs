@@ -215,6 +215,11 @@ struct Engine<'a> {
     seq: u64,
     progress: Progress,
     til_times: Vec<f64>,
+    /// For each fact, the actions whose first start condition it is; a state only tries
+    /// the actions triggered by its true facts, plus `always`.
+    triggers: Vec<Vec<u32>>,
+    /// Actions with no positive start condition.
+    always: Vec<u32>,
 }
 
 fn apply_effects(
@@ -305,7 +310,25 @@ impl<'a> Engine<'a> {
             seq: 0,
             progress: Progress::default(),
             til_times: task.tils.iter().map(|t| t.time).collect(),
+            triggers: Self::triggers(task).0,
+            always: Self::triggers(task).1,
         }
+    }
+
+    fn triggers(task: &Task) -> (Vec<Vec<u32>>, Vec<u32>) {
+        let mut triggers = vec![Vec::new(); task.facts.len()];
+        let mut always = Vec::new();
+        for (i, a) in task.actions.iter().enumerate() {
+            let pos = match &a.kind {
+                ActionKind::Instant(inst) => &inst.precondition.pos,
+                ActionKind::Durative(d) => &d.at_start.pos,
+            };
+            match pos.first().and_then(|f| triggers.get_mut(f.index())) {
+                Some(list) => list.push(i as u32),
+                None => always.push(i as u32),
+            }
+        }
+        (triggers, always)
     }
 
     fn initial(&self) -> State {
@@ -395,8 +418,17 @@ impl<'a> Engine<'a> {
         let next = self.next_event(s);
         let first = Self::first_free_tick(s);
         let latest = next - TICK;
-        for (i, action) in self.task.actions.iter().enumerate() {
-            let id = ActionId(i as u32);
+        let mut candidates: Vec<u32> = self.always.clone();
+        for f in s.facts.iter() {
+            if let Some(list) = self.triggers.get(f.index()) {
+                candidates.extend_from_slice(list);
+            }
+        }
+        // Action order decides tie-breaking; keep it the task's, for determinism.
+        candidates.sort_unstable();
+        for i in candidates {
+            let id = ActionId(i);
+            let action = &self.task.actions[i as usize];
             match &action.kind {
                 ActionKind::Instant(inst) => {
                     let t = time_of(first);
