@@ -25,8 +25,10 @@
 //!   ([`relaxed`]); with timed literals, a temporal relaxed planning graph that keeps
 //!   window facts exact, so closed windows and passed deadlines are detected as dead ends
 //!   ([`temporal`]). Lazy greedy best-first search with a helpful-actions queue and LAMA's
-//!   boost on progress. Numeric conditions are checked, not yet estimated: energy and fuel
-//!   are the weak spot.
+//!   boost on progress. Numeric start conditions enter the layered relaxation coarsely (after
+//!   Metric-FF's monotonicity): one false in the state becomes reachable once a reachable
+//!   action moves one of its variables the helpful way, and that action joins the relaxed
+//!   plan; amounts are not counted, so repeated refuelling is under-estimated.
 //! - **Slack removal** ([`schedule`]): the found plan is lifted to the partial order of its
 //!   happenings (last writer and readers of every fact and value, over-all conditions at both
 //!   ends of their action) and rescheduled earliest-first on the 1 ms grid; the result is

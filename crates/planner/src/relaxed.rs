@@ -3,8 +3,9 @@
 //!
 //! Each durative action is relaxed into one step that needs its at-start condition, its
 //! over-all and at-end conditions (minus what its own start adds), and adds everything its
-//! start and end add. Deletes, negative conditions and numeric conditions are ignored (the
-//! numeric relaxation is future work: energy and fuel are not guided, only checked). Facts a
+//! start and end add. Deletes and negative conditions are ignored; a numeric start condition
+//! false in the state waits until some reachable action moves one of its variables in the
+//! helpful direction (amounts are ignored). Facts a
 //! running action will add at its end, and facts a future timed initial literal adds, count
 //! as reachable one layer after the state.
 //!
@@ -12,16 +13,85 @@
 //! exploration; its steps whose conditions already hold are the *helpful actions* the search
 //! tries first.
 
-use crate::task::{ActionId, ActionKind, FactId, FactSet, Formula, Task};
+use crate::task::{
+    ActionId, ActionKind, AssignOp, CompOp, Comparison, Effects, FactId, FactSet, Formula,
+    NumEffect, NumId, Task,
+};
 
 /// Precomputed relaxed actions of one task.
 #[derive(Clone, Debug)]
 pub struct Relaxation {
+    /// Numeric start conditions of each action (at start and over all), with the
+    /// directions of change of each variable that would help them.
+    num_pre: Vec<Vec<NumPre>>,
+    /// For each numeric variable and direction (`2 * var + up`), the conditions it helps,
+    /// as (action, index into its `num_pre`).
+    helps: Vec<Vec<(u32, u32)>>,
+    /// The variable directions each action's effects move (`2 * var + up`).
+    moves: Vec<Vec<u32>>,
     pre: Vec<Vec<FactId>>,
     add: Vec<Vec<FactId>>,
     consumers: Vec<Vec<u32>>,
     goal: Vec<FactId>,
     facts: usize,
+}
+
+/// A numeric condition of a relaxed action and the variable moves that may satisfy it
+/// (Metric-FF's monotonicity, coarsened: a condition false now becomes reachable once some
+/// reachable action moves one of its variables the helpful way).
+#[derive(Clone, Debug)]
+struct NumPre {
+    comparison: Comparison,
+}
+
+fn helping_moves(c: &Comparison) -> Vec<u32> {
+    let (mut lhs, mut rhs) = (Vec::new(), Vec::new());
+    c.lhs.vars(&mut lhs);
+    c.rhs.vars(&mut rhs);
+    let mut out = Vec::new();
+    let mut add = |vars: &[NumId], up: bool| {
+        out.extend(vars.iter().map(|v| 2 * v.0 + u32::from(up)));
+    };
+    match c.op {
+        CompOp::Ge | CompOp::Gt => {
+            add(&lhs, true);
+            add(&rhs, false);
+        }
+        CompOp::Le | CompOp::Lt => {
+            add(&lhs, false);
+            add(&rhs, true);
+        }
+        CompOp::Eq => {
+            for up in [false, true] {
+                add(&lhs, up);
+                add(&rhs, up);
+            }
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+fn effect_moves(e: &Effects, out: &mut Vec<u32>) {
+    let mut one = |n: &NumEffect| {
+        let v = 2 * n.var.0;
+        let sign = n.value.constant().map(f64::signum);
+        match (n.op, sign) {
+            (AssignOp::Increase, Some(s)) if s < 0.0 => out.push(v),
+            (AssignOp::Increase, _) => out.push(v + 1),
+            (AssignOp::Decrease, Some(s)) if s < 0.0 => out.push(v + 1),
+            (AssignOp::Decrease, _) => out.push(v),
+            _ => {
+                out.push(v);
+                out.push(v + 1);
+            }
+        }
+    };
+    e.num.iter().for_each(&mut one);
+    for c in &e.conditional {
+        c.num.iter().for_each(&mut one);
+    }
 }
 
 /// What one evaluation found.
@@ -39,6 +109,11 @@ pub struct Estimate {
 /// Reusable buffers of an evaluation.
 #[derive(Clone, Debug, Default)]
 pub struct Scratch {
+    /// For each action, the relaxed action that first made each of its false numeric
+    /// conditions reachable (`u32::MAX` while none has).
+    num_achiever: Vec<Vec<u32>>,
+    /// For each action, which of its numeric conditions were false in the state.
+    num_false: Vec<Vec<bool>>,
     level: Vec<u32>,
     achiever: Vec<u32>,
     unsat: Vec<u32>,
@@ -62,6 +137,40 @@ impl Relaxation {
         let n = task.facts.len();
         let mut pre = Vec::with_capacity(task.actions.len());
         let mut add = Vec::with_capacity(task.actions.len());
+        let mut num_pre: Vec<Vec<NumPre>> = Vec::with_capacity(task.actions.len());
+        let mut moves: Vec<Vec<u32>> = Vec::with_capacity(task.actions.len());
+        let mut helps: Vec<Vec<(u32, u32)>> = vec![Vec::new(); 2 * task.nums.len()];
+        for (i, a) in task.actions.iter().enumerate() {
+            let (conds, effects): (Vec<&Comparison>, Vec<&Effects>) = match &a.kind {
+                ActionKind::Instant(x) => (x.precondition.num.iter().collect(), vec![&x.effects]),
+                ActionKind::Durative(d) => (
+                    d.at_start.num.iter().chain(&d.over_all.num).collect(),
+                    vec![&d.start, &d.end],
+                ),
+            };
+            let mut list = Vec::new();
+            for c in conds {
+                if c.lhs.reads_duration() || c.rhs.reads_duration() {
+                    continue;
+                }
+                for m in helping_moves(c) {
+                    if let Some(h) = helps.get_mut(m as usize) {
+                        h.push((i as u32, list.len() as u32));
+                    }
+                }
+                list.push(NumPre {
+                    comparison: c.clone(),
+                });
+            }
+            num_pre.push(list);
+            let mut mv = Vec::new();
+            for e in effects {
+                effect_moves(e, &mut mv);
+            }
+            mv.sort_unstable();
+            mv.dedup();
+            moves.push(mv);
+        }
         for a in &task.actions {
             let (mut p, mut ad) = (Vec::new(), Vec::new());
             match &a.kind {
@@ -106,6 +215,9 @@ impl Relaxation {
         goal.sort_unstable();
         goal.dedup();
         Relaxation {
+            num_pre,
+            helps,
+            moves,
             pre,
             add,
             consumers,
@@ -121,20 +233,31 @@ impl Relaxation {
 
     /// Facts reachable from `facts` plus `soon` in the relaxation (for explaining why a
     /// problem is unsolvable).
-    pub fn reachable(&self, facts: &FactSet, soon: &[FactId]) -> Vec<bool> {
+    pub fn reachable(&self, facts: &FactSet, nums: &[f64], soon: &[FactId]) -> Vec<bool> {
         let mut scratch = Scratch::default();
-        self.explore(facts, soon, &mut scratch);
+        self.explore(facts, nums, soon, &mut scratch);
         scratch.level.iter().map(|l| *l != UNREACHED).collect()
     }
 
-    fn explore(&self, facts: &FactSet, soon: &[FactId], s: &mut Scratch) {
+    fn explore(&self, facts: &FactSet, nums: &[f64], soon: &[FactId], s: &mut Scratch) {
         let n_actions = self.pre.len();
+        s.num_false.resize(n_actions, Vec::new());
+        s.num_achiever.resize(n_actions, Vec::new());
         s.level.clear();
         s.level.resize(self.facts, UNREACHED);
         s.achiever.clear();
         s.achiever.resize(self.facts, u32::MAX);
         s.unsat.clear();
         s.unsat.extend(self.pre.iter().map(|p| p.len() as u32));
+        for (a, conds) in self.num_pre.iter().enumerate() {
+            let nf = &mut s.num_false[a];
+            nf.clear();
+            nf.extend(conds.iter().map(|c| !c.comparison.holds(nums, None)));
+            let ach = &mut s.num_achiever[a];
+            ach.clear();
+            ach.resize(conds.len(), u32::MAX);
+            s.unsat[a] += nf.iter().filter(|x| **x).count() as u32;
+        }
         let mut frontier: Vec<FactId> = Vec::new();
         for f in facts.iter() {
             if let Some(l) = s.level.get_mut(f.index()) {
@@ -143,7 +266,7 @@ impl Relaxation {
             }
         }
         let mut ready: Vec<u32> = (0..n_actions as u32)
-            .filter(|a| self.pre[*a as usize].is_empty())
+            .filter(|a| s.unsat[*a as usize] == 0)
             .collect();
         let mut next_soon: Vec<FactId> = soon
             .iter()
@@ -169,6 +292,7 @@ impl Relaxation {
                     new_facts.push(f);
                 }
             }
+            let applied: Vec<u32> = ready.clone();
             for a in ready.drain(..) {
                 for &f in &self.add[a as usize] {
                     if s.level[f.index()] == UNREACHED {
@@ -178,17 +302,40 @@ impl Relaxation {
                     }
                 }
             }
-            if new_facts.is_empty() {
+            // Numeric conditions that the applied actions' moves may now satisfy.
+            let mut newly_ready = Vec::new();
+            for &a in &applied {
+                for &m in &self.moves[a as usize] {
+                    for &(b, k) in &self.helps[m as usize] {
+                        let (bi, ki) = (b as usize, k as usize);
+                        if s.num_false[bi][ki] && s.num_achiever[bi][ki] == u32::MAX {
+                            s.num_achiever[bi][ki] = a;
+                            s.unsat[bi] -= 1;
+                            if s.unsat[bi] == 0 {
+                                newly_ready.push(b);
+                            }
+                        }
+                    }
+                }
+            }
+            if new_facts.is_empty() && newly_ready.is_empty() {
                 break;
             }
+            ready.extend(newly_ready);
             frontier = new_facts;
         }
     }
 
     /// Evaluates a state whose true facts are `facts`; `soon` are facts that running actions
     /// or future timed literals will add.
-    pub fn evaluate(&self, facts: &FactSet, soon: &[FactId], s: &mut Scratch) -> Estimate {
-        self.explore(facts, soon, s);
+    pub fn evaluate(
+        &self,
+        facts: &FactSet,
+        nums: &[f64],
+        soon: &[FactId],
+        s: &mut Scratch,
+    ) -> Estimate {
+        self.explore(facts, nums, soon, s);
         if self
             .goal
             .iter()
@@ -223,10 +370,24 @@ impl Relaxation {
                 s.in_plan[a as usize] = true;
                 h += 1;
                 let pre = &self.pre[a as usize];
-                if pre.iter().all(|p| s.level[p.index()] == 0) {
+                let num_ok = !s.num_false[a as usize].iter().any(|x| *x);
+                if num_ok && pre.iter().all(|p| s.level[p.index()] == 0) {
                     helpful.push(ActionId(a));
                 }
                 todo.extend_from_slice(pre);
+                // The actions that made its numeric conditions reachable join the plan.
+                for k in 0..s.num_false[a as usize].len() {
+                    let b = s.num_achiever[a as usize][k];
+                    if s.num_false[a as usize][k] && b != u32::MAX && !s.in_plan[b as usize] {
+                        s.in_plan[b as usize] = true;
+                        h += 1;
+                        let bpre = &self.pre[b as usize];
+                        if bpre.iter().all(|p| s.level[p.index()] == 0) {
+                            helpful.push(ActionId(b));
+                        }
+                        todo.extend_from_slice(bpre);
+                    }
+                }
             }
         }
         Estimate {

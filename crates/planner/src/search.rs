@@ -632,7 +632,8 @@ impl<'a> Engine<'a> {
             );
         }
         let soon = self.soon(s);
-        self.relax.evaluate(&s.facts, &soon, &mut self.scratch)
+        self.relax
+            .evaluate(&s.facts, &s.nums, &soon, &mut self.scratch)
     }
 
     fn soon(&self, s: &State) -> Vec<FactId> {
@@ -697,7 +698,7 @@ impl<'a> Engine<'a> {
     fn run(&mut self, options: &Options, control: &mut dyn Control) -> Outcome {
         let init = self.initial();
         let soon = self.soon(&init);
-        let reach = self.relax.reachable(&init.facts, &soon);
+        let reach = self.relax.reachable(&init.facts, &init.nums, &soon);
         let unreachable: Vec<FactId> = self
             .relax
             .goal()
