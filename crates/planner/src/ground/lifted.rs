@@ -407,14 +407,7 @@ impl World {
                 name: name.to_owned(),
             })?;
         let expected = self.preds.get(id as usize).map_or(0, |p| p.arity);
-        if expected != arity {
-            return Err(GroundError::Arity {
-                place: place.to_owned(),
-                name: name.to_owned(),
-                expected,
-                found: arity,
-            });
-        }
+        check_arity(place, name, expected, arity)?;
         Ok(id)
     }
 
@@ -427,14 +420,7 @@ impl World {
                 name: name.to_owned(),
             })?;
         let expected = self.funcs.get(id as usize).map_or(0, |p| p.arity);
-        if expected != arity {
-            return Err(GroundError::Arity {
-                place: place.to_owned(),
-                name: name.to_owned(),
-                expected,
-                found: arity,
-            });
-        }
+        check_arity(place, name, expected, arity)?;
         Ok(id)
     }
 
@@ -1239,4 +1225,17 @@ pub(super) fn compile_metric(world: &mut World, e: &NumExpr) -> Result<LExpr, Gr
     let mut c = Compiler::new(world, "metric".to_owned());
     c.metric = true;
     c.expr(e)
+}
+
+/// An arity error naming the predicate or function and where it was used.
+fn check_arity(place: &str, name: &str, expected: usize, found: usize) -> Result<(), GroundError> {
+    if expected == found {
+        return Ok(());
+    }
+    Err(GroundError::Arity {
+        place: place.to_owned(),
+        name: name.to_owned(),
+        expected,
+        found,
+    })
 }
