@@ -367,39 +367,19 @@ impl Checker<'_> {
                         self.expr_in(&format!("{at}/args/{}", escape(name)), text, visible, whose);
                         vis.insert(name.clone());
                     }
-                    if stack.contains(&si.sequence) {
-                        let mut cycle = stack.clone();
-                        cycle.push(si.sequence.clone());
-                        self.issue(
-                            format!("{at}/sequence"),
-                            format!("sequences nest in a cycle: {}", cycle.join(" → ")),
+                    if let Some(idx) = self.nested_sequence(&at, &si.sequence, stack) {
+                        stack.push(si.sequence.clone());
+                        let items = &self.lib.sequences[idx].items;
+                        self.walk(
+                            items,
+                            &format!("/sequences/{idx}/items"),
+                            &vis,
+                            stack,
+                            branches,
+                            whose,
+                            instruction_names,
                         );
-                        continue;
-                    }
-                    match self
-                        .lib
-                        .sequences
-                        .iter()
-                        .position(|s| s.name == si.sequence)
-                    {
-                        None => self.issue(
-                            format!("{at}/sequence"),
-                            format!("no sequence '{}'", si.sequence),
-                        ),
-                        Some(idx) => {
-                            stack.push(si.sequence.clone());
-                            let items = &self.lib.sequences[idx].items;
-                            self.walk(
-                                items,
-                                &format!("/sequences/{idx}/items"),
-                                &vis,
-                                stack,
-                                branches,
-                                whose,
-                                instruction_names,
-                            );
-                            stack.pop();
-                        }
+                        stack.pop();
                     }
                 }
                 SequenceItem::Branch(b) => {
@@ -672,6 +652,25 @@ impl Checker<'_> {
         }
     }
 
+    /// The index of sequence `name` used at `at` inside the sequences on `stack`, or `None`
+    /// after reporting why it cannot be entered (a cycle, or no such sequence).
+    fn nested_sequence(&mut self, at: &str, name: &str, stack: &[String]) -> Option<usize> {
+        if stack.iter().any(|s| s == name) {
+            let mut cycle = stack.to_vec();
+            cycle.push(name.to_owned());
+            self.issue(
+                format!("{at}/sequence"),
+                format!("sequences nest in a cycle: {}", cycle.join(" → ")),
+            );
+            return None;
+        }
+        let idx = self.lib.sequences.iter().position(|s| s.name == name);
+        if idx.is_none() {
+            self.issue(format!("{at}/sequence"), format!("no sequence '{name}'"));
+        }
+        idx
+    }
+
     /// References and cycles only (no name checks), for sequences on their own.
     fn walk_structure(&mut self, items: &[SequenceItem], base: &str, stack: &mut Vec<String>) {
         for (k, item) in items.iter().enumerate() {
@@ -692,31 +691,11 @@ impl Checker<'_> {
                     for (name, text) in &si.args {
                         self.parse(&format!("{at}/args/{}", escape(name)), text);
                     }
-                    if stack.contains(&si.sequence) {
-                        let mut cycle = stack.clone();
-                        cycle.push(si.sequence.clone());
-                        self.issue(
-                            format!("{at}/sequence"),
-                            format!("sequences nest in a cycle: {}", cycle.join(" → ")),
-                        );
-                        continue;
-                    }
-                    match self
-                        .lib
-                        .sequences
-                        .iter()
-                        .position(|s| s.name == si.sequence)
-                    {
-                        None => self.issue(
-                            format!("{at}/sequence"),
-                            format!("no sequence '{}'", si.sequence),
-                        ),
-                        Some(idx) => {
-                            stack.push(si.sequence.clone());
-                            let items = &self.lib.sequences[idx].items;
-                            self.walk_structure(items, &format!("/sequences/{idx}/items"), stack);
-                            stack.pop();
-                        }
+                    if let Some(idx) = self.nested_sequence(&at, &si.sequence, stack) {
+                        stack.push(si.sequence.clone());
+                        let items = &self.lib.sequences[idx].items;
+                        self.walk_structure(items, &format!("/sequences/{idx}/items"), stack);
+                        stack.pop();
                     }
                 }
                 SequenceItem::Branch(b) => {
