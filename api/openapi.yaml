@@ -1071,6 +1071,23 @@ components:
             type: object
             description: Its value.
       - type: object
+        description: |-
+          Stage 1: replace the list of operations (add, remove, reorder), each
+          `{operation, option?, params?}` as in a scenario.
+        required:
+        - operations
+        - type
+        properties:
+          operations:
+            type: array
+            items:
+              type: object
+            description: The new list, in logical order.
+          type:
+            type: string
+            enum:
+            - set_operations
+      - type: object
         description: 'Stage 2: a new order of the behaviors (every id once).'
         required:
         - order
@@ -1085,6 +1102,50 @@ components:
             type: string
             enum:
             - reorder
+      - type: object
+        description: 'Stage 2: set a parameter of one behavior instance.'
+        required:
+        - behavior
+        - name
+        - value
+        - type
+        properties:
+          behavior:
+            type: string
+            description: The behavior instance's id (`b01`, ...).
+          name:
+            type: string
+            description: The parameter.
+          type:
+            type: string
+            enum:
+            - set_behavior_parameter
+          value:
+            type: object
+            description: Its value.
+      - type: object
+        description: |-
+          Stage 2: set a branch point of one behavior's instruction sequence (a repeat count,
+          an optional part on or off, a choice's variant).
+        required:
+        - behavior
+        - name
+        - value
+        - type
+        properties:
+          behavior:
+            type: string
+            description: The behavior instance's id.
+          name:
+            type: string
+            description: The branch point.
+          type:
+            type: string
+            enum:
+            - set_branch
+          value:
+            type: object
+            description: Its setting.
       - type: object
         description: 'From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.'
         required:

@@ -12,7 +12,7 @@ use crate::check::{Compiled, branch_value, choice_key};
 use crate::expr::{Expr, Scope};
 use crate::model::*;
 use crate::procedure::{Job, Outputs, ProcedureRequest, Registry, RoverSnapshot};
-use crate::scenario::Scenario;
+use crate::scenario::{PlannedOperation, Scenario};
 use crate::value::{ParamType, Point, Value};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
@@ -372,12 +372,49 @@ fn eval_f64(lib: &Compiled, text: &str, scope: &dyn Scope) -> Result<f64, String
 /// settled (defaults filled in).
 pub fn operation_planning(lib: &Compiled, sc: &Scenario) -> Result<OperationPlan, StageError> {
     crate::check::check_scenario(sc, &lib.library).map_err(StageError::Invalid)?;
-    let mut operations = Vec::with_capacity(sc.operations.len());
-    for po in &sc.operations {
-        let op = lib
-            .library
-            .operation(&po.operation)
-            .ok_or_else(|| StageError::Edit(format!("no operation '{}'", po.operation)))?;
+    plan_operations(lib, &sc.operations)
+}
+
+/// An operation plan from the operator's list (stage 1's edit `set_operations`, and the
+/// scenario's list): every operation known, its option known (absent: the default), every
+/// parameter set (absent: the default) and of its type.
+pub fn plan_operations(
+    lib: &Compiled,
+    planned: &[PlannedOperation],
+) -> Result<OperationPlan, StageError> {
+    if planned.is_empty() {
+        return Err(StageError::Edit(
+            "nothing to plan: the list of operations is empty".into(),
+        ));
+    }
+    let mut operations = Vec::with_capacity(planned.len());
+    for (i, po) in planned.iter().enumerate() {
+        let op = lib.library.operation(&po.operation).ok_or_else(|| {
+            StageError::Edit(format!(
+                "operation {}: the library has no operation '{}'",
+                i + 1,
+                po.operation
+            ))
+        })?;
+        let option = po.option.as_ref().unwrap_or(&op.default_option);
+        if !op.options.iter().any(|o| &o.name == option) {
+            return Err(StageError::Edit(format!(
+                "operation {} ('{}') has no option '{option}'",
+                i + 1,
+                op.name
+            )));
+        }
+        if let Some(k) = po
+            .params
+            .keys()
+            .find(|k| !op.params.iter().any(|p| &p.name == *k))
+        {
+            return Err(StageError::Edit(format!(
+                "operation {} ('{}') has no parameter '{k}'",
+                i + 1,
+                op.name
+            )));
+        }
         let mut params = BTreeMap::new();
         for p in &op.params {
             let v = match (po.params.get(&p.name), &p.default) {
@@ -397,10 +434,7 @@ pub fn operation_planning(lib: &Compiled, sc: &Scenario) -> Result<OperationPlan
         }
         operations.push(PlannedOp {
             operation: op.name.clone(),
-            option: po
-                .option
-                .clone()
-                .unwrap_or_else(|| op.default_option.clone()),
+            option: option.clone(),
             params,
         });
     }
@@ -572,6 +606,75 @@ pub fn reorder(
     }
     let seq = BehaviorSequence { behaviors: out };
     check_order(lib, &seq)?;
+    Ok(seq)
+}
+
+/// What the operator changes in one behavior at stage 2.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum BehaviorEdit {
+    /// A parameter of the behavior (as the library's parameter types admit).
+    Param {
+        /// The parameter.
+        name: String,
+        /// Its new value.
+        value: Value,
+    },
+    /// A branch point of its instruction sequence: a repeat count, an optional part on or
+    /// off, or a choice's variant.
+    Branch {
+        /// The branch point.
+        name: String,
+        /// Its new setting.
+        value: Value,
+    },
+}
+
+/// The operator's adjustment of one behavior at stage 2 (`id` names the instance).
+pub fn adjust_behavior(
+    lib: &Compiled,
+    seq: &BehaviorSequence,
+    id: &str,
+    edit: &BehaviorEdit,
+) -> Result<BehaviorSequence, StageError> {
+    let mut seq = seq.clone();
+    let b = seq
+        .behaviors
+        .iter_mut()
+        .find(|b| b.id == id)
+        .ok_or_else(|| StageError::Edit(format!("no behavior '{id}' in the sequence")))?;
+    let fail = |message: String| StageError::Behavior {
+        behavior_id: id.to_string(),
+        behavior: b.behavior.clone(),
+        message,
+    };
+    match edit {
+        BehaviorEdit::Param { name, value } => {
+            let kind = lib
+                .library
+                .behavior(&b.behavior)
+                .ok_or_else(|| fail("the library has no such behavior".into()))?;
+            let p = kind
+                .params
+                .iter()
+                .find(|p| &p.name == name)
+                .ok_or_else(|| fail(format!("no parameter '{name}'")))?;
+            let v =
+                p.ty.admit(value, &p.values)
+                    .map_err(|m| fail(format!("parameter '{name}': {m}")))?;
+            b.params.insert(name.clone(), v);
+        }
+        BehaviorEdit::Branch { name, value } => {
+            let bp = lib
+                .branch_points
+                .get(&b.behavior)
+                .and_then(|points| points.get(name))
+                .ok_or_else(|| fail(format!("no branch point '{name}'")))?;
+            let v = branch_value(bp, &value.to_json())
+                .map_err(|m| fail(format!("branch point '{name}': {m}")))?;
+            b.branches.insert(name.clone(), v);
+        }
+    }
     Ok(seq)
 }
 

@@ -12,10 +12,10 @@
 //!
 //! | from | event | to |
 //! |---|---|---|
-//! | operation_planning | choose_option, set_operation_param | operation_planning |
+//! | operation_planning | choose_option, set_operation_param, set_operations | operation_planning |
 //! | operation_planning | proceed | coarse_behaviors (runs) |
 //! | coarse_behaviors | stage_completed(behaviors) | coarse_behaviors (waits) |
-//! | coarse_behaviors | reorder | coarse_behaviors (waits) |
+//! | coarse_behaviors | reorder, adjust_behavior | coarse_behaviors (waits) |
 //! | coarse_behaviors | proceed | instruction_generation (runs) |
 //! | instruction_generation | stage_completed(sequences) | instruction_expansion (runs) |
 //! | instruction_expansion | stage_completed(coarse) | problem_construction (runs) |
@@ -37,11 +37,12 @@ use crate::check::Compiled;
 use crate::consistency::{ConsistencyReport, consistency_analysis, feed_back};
 use crate::construct::{ProblemFiles, problem_construction};
 use crate::expand::{
-    BehaviorSequence, CoarsePlan, Ctx, InstanceSequence, OperationPlan, SimState, StageError,
-    coarse_behaviors, instruction_expansion, instruction_generation, operation_planning, reorder,
+    BehaviorEdit, BehaviorSequence, CoarsePlan, Ctx, InstanceSequence, OperationPlan, SimState,
+    StageError, adjust_behavior, coarse_behaviors, instruction_expansion, instruction_generation,
+    operation_planning, plan_operations, reorder,
 };
 use crate::explain::{Infeasibility, precheck};
-use crate::scenario::Scenario;
+use crate::scenario::{PlannedOperation, Scenario};
 use crate::solve::{FinePlan, Iterand, SolveOutcome, solving};
 use crate::value::Value;
 use serde::{Deserialize, Serialize};
@@ -195,10 +196,23 @@ pub enum Event {
         /// Its value.
         value: Value,
     },
+    /// Stage 1: the whole list of operations, replaced (add, remove, reorder; options and
+    /// parameters as in a scenario, defaults filled in).
+    SetOperations {
+        /// The new list.
+        operations: Vec<PlannedOperation>,
+    },
     /// Stage 2: a new order of the behaviors (every id once).
     Reorder {
         /// Behavior ids.
         order: Vec<String>,
+    },
+    /// Stage 2: adjust one behavior's parameter or branch setting.
+    AdjustBehavior {
+        /// The behavior instance's id.
+        behavior: String,
+        /// What changes.
+        edit: BehaviorEdit,
     },
     /// A stage function finished.
     StageCompleted {
@@ -273,9 +287,11 @@ pub const TRANSITIONS: &[(&str, &str, &str)] = &[
         "set_operation_param",
         "operation_planning",
     ),
+    ("operation_planning", "set_operations", "operation_planning"),
     ("operation_planning", "proceed", "coarse_behaviors"),
     ("coarse_behaviors", "stage_completed", "coarse_behaviors"),
     ("coarse_behaviors", "reorder", "coarse_behaviors"),
+    ("coarse_behaviors", "adjust_behavior", "coarse_behaviors"),
     ("coarse_behaviors", "proceed", "instruction_generation"),
     (
         "instruction_generation",
@@ -318,7 +334,9 @@ fn event_name(e: &Event) -> &'static str {
         Event::Proceed => "proceed",
         Event::ChooseOption { .. } => "choose_option",
         Event::SetOperationParam { .. } => "set_operation_param",
+        Event::SetOperations { .. } => "set_operations",
         Event::Reorder { .. } => "reorder",
+        Event::AdjustBehavior { .. } => "adjust_behavior",
         Event::StageCompleted { .. } => "stage_completed",
         Event::StageFailed { .. } => "stage_failed",
         Event::Revise { .. } => "revise",
@@ -490,6 +508,13 @@ pub fn transition(
             s.clear_from_stage2();
             Ok(s.wait(Stage::OperationPlanning))
         }
+        Event::SetOperations { ref operations }
+            if session.stage == Stage::OperationPlanning && !session.running =>
+        {
+            s.operations = plan_operations(lib, operations).map_err(|e| reject(&e.to_string()))?;
+            s.clear_from_stage2();
+            Ok(s.wait(Stage::OperationPlanning))
+        }
         Event::Proceed if session.stage == Stage::OperationPlanning && !session.running => {
             s.clear_from_stage2();
             Ok(s.run(Stage::CoarseBehaviors))
@@ -502,6 +527,20 @@ pub fn transition(
                 .as_ref()
                 .ok_or_else(|| reject("no behaviors yet"))?;
             let new = reorder(lib, seq, order).map_err(|e| reject(&e.to_string()))?;
+            s.behaviors = Some(new);
+            s.clear_from_stage3();
+            Ok(s.wait(Stage::CoarseBehaviors))
+        }
+        Event::AdjustBehavior {
+            ref behavior,
+            ref edit,
+        } if session.stage == Stage::CoarseBehaviors && !session.running => {
+            let seq = s
+                .behaviors
+                .as_ref()
+                .ok_or_else(|| reject("no behaviors yet"))?;
+            let new =
+                adjust_behavior(lib, seq, behavior, edit).map_err(|e| reject(&e.to_string()))?;
             s.behaviors = Some(new);
             s.clear_from_stage3();
             Ok(s.wait(Stage::CoarseBehaviors))

@@ -372,3 +372,143 @@ fn revision_and_cancellation() {
         }]
     );
 }
+
+#[test]
+fn operators_replace_operations_and_adjust_behaviors() {
+    use hpom::expand::BehaviorEdit;
+    use hpom::scenario::PlannedOperation;
+    use hpom::value::Value;
+    let lib = compile(&library_json()).unwrap();
+    let sc = hpom::parse_scenario(&scenario_json().to_string()).unwrap();
+    let (s, _) = hpom::Session::new(&lib, &sc).unwrap();
+    let op = |name: &str, option: Option<&str>, site: Option<&str>| PlannedOperation {
+        operation: name.into(),
+        option: option.map(str::to_string),
+        params: site
+            .map(|s| [("site".to_string(), Value::Str(s.into()))].into())
+            .unwrap_or_default(),
+    };
+    // Stage 1: a shorter day — enter, perceive at S1, exit.
+    let ops = vec![
+        op("ttc_entry", None, None),
+        op("perception_at", Some("standard"), Some("S1")),
+        op("ttc_exit", None, None),
+    ];
+    let (s1, eff) = transition(
+        &lib,
+        &s,
+        Event::SetOperations {
+            operations: ops.clone(),
+        },
+    )
+    .unwrap();
+    assert_eq!(
+        eff,
+        [Effect::AwaitOperator {
+            stage: Stage::OperationPlanning
+        }]
+    );
+    let got: Vec<(&str, &str)> = s1
+        .operations
+        .operations
+        .iter()
+        .map(|o| (o.operation.as_str(), o.option.as_str()))
+        .collect();
+    assert_eq!(
+        got,
+        [
+            ("ttc_entry", "standard"),
+            ("perception_at", "standard"),
+            ("ttc_exit", "standard")
+        ]
+    );
+    // Defaults are filled in, faults are named with the operation's position.
+    assert!(s1.operations.operations[0].params.contains_key("window"));
+    for (bad, needle) in [
+        (vec![], "empty"),
+        (
+            vec![op("dance", None, None)],
+            "operation 1: the library has no operation 'dance'",
+        ),
+        (
+            vec![
+                op("ttc_entry", None, None),
+                op("perception_at", Some("slow"), Some("S1")),
+            ],
+            "operation 2 ('perception_at') has no option 'slow'",
+        ),
+        (
+            vec![op("perception_at", None, None)],
+            "needs parameter 'site'",
+        ),
+    ] {
+        let e = transition(&lib, &s, Event::SetOperations { operations: bad }).unwrap_err();
+        assert!(e.to_string().contains(needle), "{e}");
+    }
+    // Stage 2: adjust one behavior's branch point and parameter, then check it sticks.
+    let mut budget = hpom::solve::ExpansionBudget::new(200_000);
+    let registry = Registry::builtin();
+    let job = expand::job_of(&lib.library, &sc);
+    let stage_ctx = hpom::StageContext {
+        ctx: expand::Ctx {
+            lib: &lib,
+            job: &job,
+            registry: &registry,
+        },
+        initial: expand::initial_state(&job, &sc),
+        name: sc.name.clone(),
+        solve_options: planner::SolveOptions::default(),
+    };
+    let (running, _) = transition(&lib, &s1, Event::Proceed).unwrap();
+    let done = hpom::run_stage(&stage_ctx, &running, &mut budget);
+    let (s2, _) = transition(&lib, &running, done).unwrap();
+    assert_eq!(s2.stage, Stage::CoarseBehaviors);
+    let perceive = s2
+        .behaviors
+        .as_ref()
+        .unwrap()
+        .behaviors
+        .iter()
+        .find(|b| b.behavior == "perceive")
+        .unwrap()
+        .clone();
+    let set_branch = |name: &str, value: Value| Event::AdjustBehavior {
+        behavior: perceive.id.clone(),
+        edit: BehaviorEdit::Branch {
+            name: name.into(),
+            value,
+        },
+    };
+    let (s3, _) = transition(&lib, &s2, set_branch("trial_shots", Value::Int(3))).unwrap();
+    let b3 = &s3.behaviors.as_ref().unwrap().behaviors;
+    let p3 = b3.iter().find(|b| b.id == perceive.id).unwrap();
+    assert_eq!(p3.branches["trial_shots"], Value::Int(3));
+    assert_eq!(
+        names(&lib, p3)
+            .iter()
+            .filter(|n| n.ends_with(":trial"))
+            .count(),
+        3
+    );
+    let e = transition(&lib, &s2, set_branch("trial_shots", Value::Int(-1))).unwrap_err();
+    assert!(e.to_string().contains("trial_shots"), "{e}");
+    let e = transition(&lib, &s2, set_branch("no_such_point", Value::Bool(true))).unwrap_err();
+    assert!(
+        e.to_string().contains("no branch point 'no_such_point'"),
+        "{e}"
+    );
+    let param = perceive.params.keys().next().unwrap().clone();
+    let e = transition(
+        &lib,
+        &s2,
+        Event::AdjustBehavior {
+            behavior: "b99".into(),
+            edit: BehaviorEdit::Param {
+                name: param,
+                value: Value::Int(1),
+            },
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("no behavior 'b99'"), "{e}");
+}

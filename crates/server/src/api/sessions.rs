@@ -13,6 +13,7 @@ use axum::Json;
 use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use hpom::expand::BehaviorEdit;
 use hpom::{Event, Stage};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
@@ -62,10 +63,20 @@ pub struct SessionView {
 fn waiting_for(stage: Stage, status: &str) -> Option<WaitingFor> {
     let actions: &[&str] = match (stage, status) {
         (_, RUNNING) => &["cancel"],
-        (Stage::OperationPlanning, WAITING) => {
-            &["choose_option", "set_parameter", "proceed", "cancel"]
-        }
-        (Stage::CoarseBehaviors, WAITING) => &["reorder", "proceed", "cancel"],
+        (Stage::OperationPlanning, WAITING) => &[
+            "choose_option",
+            "set_parameter",
+            "set_operations",
+            "proceed",
+            "cancel",
+        ],
+        (Stage::CoarseBehaviors, WAITING) => &[
+            "reorder",
+            "set_behavior_parameter",
+            "set_branch",
+            "proceed",
+            "cancel",
+        ],
         (Stage::AwaitingRevision, WAITING) => &["revise", "accept", "cancel"],
         _ => return None,
     };
@@ -129,10 +140,38 @@ pub enum Action {
         #[schema(value_type = Object)]
         value: Value,
     },
+    /// Stage 1: replace the list of operations (add, remove, reorder), each
+    /// `{operation, option?, params?}` as in a scenario.
+    SetOperations {
+        /// The new list, in logical order.
+        #[schema(value_type = Vec<Object>)]
+        operations: Vec<hpom::scenario::PlannedOperation>,
+    },
     /// Stage 2: a new order of the behaviors (every id once).
     Reorder {
         /// Behavior instance ids.
         order: Vec<String>,
+    },
+    /// Stage 2: set a parameter of one behavior instance.
+    SetBehaviorParameter {
+        /// The behavior instance's id (`b01`, ...).
+        behavior: String,
+        /// The parameter.
+        name: String,
+        /// Its value.
+        #[schema(value_type = Object)]
+        value: Value,
+    },
+    /// Stage 2: set a branch point of one behavior's instruction sequence (a repeat count,
+    /// an optional part on or off, a choice's variant).
+    SetBranch {
+        /// The behavior instance's id.
+        behavior: String,
+        /// The branch point.
+        name: String,
+        /// Its setting.
+        #[schema(value_type = Object)]
+        value: Value,
     },
     /// From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.
     Revise {
@@ -155,6 +194,40 @@ pub struct ActionRequest {
     pub event: Action,
 }
 
+fn hpom_value(value: Value) -> Result<hpom::value::Value, ApiError> {
+    serde_json::from_value(value)
+        .map_err(|e| ApiError::invalid_field("invalid_body", "/event/value", e.to_string()))
+}
+
+/// Stage-1 edits are checked against the job's scenario as a whole (waypoints named by
+/// position parameters exist), with the pointers of the scenario check under `/event`.
+fn check_operations(
+    loaded: &crate::sessions::Loaded,
+    next: &hpom::Session,
+) -> Result<(), ApiError> {
+    let mut sc = loaded.scenario.clone();
+    sc.operations = next
+        .operations
+        .operations
+        .iter()
+        .map(|op| hpom::scenario::PlannedOperation {
+            operation: op.operation.clone(),
+            option: Some(op.option.clone()),
+            params: op.params.clone(),
+        })
+        .collect();
+    hpom::check::check_scenario(&sc, &loaded.compiled.library).map_err(|issues| {
+        ApiError::Unprocessable {
+            code: "invalid_operations",
+            message: format!("the operations do not fit the job's scenario: {issues}"),
+            details: json!({ "issues": issues.0.iter().map(|i| json!({
+                "pointer": format!("/event{}", i.pointer),
+                "message": i.message,
+            })).collect::<Vec<_>>() }),
+        }
+    })
+}
+
 fn to_event(a: Action) -> Result<Event, ApiError> {
     Ok(match a {
         Action::Proceed => Event::Proceed,
@@ -166,11 +239,32 @@ fn to_event(a: Action) -> Result<Event, ApiError> {
         } => Event::SetOperationParam {
             operation,
             name,
-            value: serde_json::from_value(value).map_err(|e| {
-                ApiError::invalid_field("invalid_body", "/event/value", e.to_string())
-            })?,
+            value: hpom_value(value)?,
         },
+        Action::SetOperations { operations } => Event::SetOperations { operations },
         Action::Reorder { order } => Event::Reorder { order },
+        Action::SetBehaviorParameter {
+            behavior,
+            name,
+            value,
+        } => Event::AdjustBehavior {
+            behavior,
+            edit: BehaviorEdit::Param {
+                name,
+                value: hpom_value(value)?,
+            },
+        },
+        Action::SetBranch {
+            behavior,
+            name,
+            value,
+        } => Event::AdjustBehavior {
+            behavior,
+            edit: BehaviorEdit::Branch {
+                name,
+                value: hpom_value(value)?,
+            },
+        },
         Action::Revise { to } => Event::Revise {
             to: serde_json::from_value(Value::String(to.clone())).map_err(|_| {
                 ApiError::invalid_field(
@@ -318,8 +412,17 @@ pub async fn act(
     let (t, effects) = {
         let loaded = load(&lib.body, &job.scenario)?;
         let machine = read_state(&stored.state)?;
+        let stage1_edit = matches!(
+            event,
+            Event::SetOperations { .. }
+                | Event::SetOperationParam { .. }
+                | Event::ChooseOption { .. }
+        );
         let (next, effects) =
             hpom::transition(&loaded.compiled, &machine, event).map_err(|e| refused(&e))?;
+        if stage1_edit {
+            check_operations(&loaded, &next)?;
+        }
         let t = transition_write(id, stored.revision, Some(&machine), &next, &effects)?;
         (t, effects)
     };

@@ -311,46 +311,39 @@ async fn the_curl_script_drives_ce4_to_accepted() {
             .output()
             .is_ok_and(|o| o.status.success())
     };
-    if !have("curl") || !(have("jq") || have("python3")) {
-        eprintln!("skipped: tests/api/ce4.sh needs curl and jq or python3 on PATH");
+    if !have("curl") || !have("jq") {
+        eprintln!("skipped: tests/curl/ce4-session.sh needs curl and jq on PATH");
         return;
     }
-    let script = root().join("tests/api/ce4.sh");
-    // With jq if present, and with python3 for JSON if present.
-    let mut modes = Vec::new();
-    if have("jq") {
-        modes.push("jq");
-    }
-    if have("python3") {
-        modes.push("python3");
-    }
-    for mode in modes {
-        let app = spawn_app().await;
-        let (script, base) = (script.clone(), app.base.clone());
-        let out = tokio::task::spawn_blocking(move || {
-            std::process::Command::new("bash")
-                .arg(script)
-                .arg(base)
-                .env("CE4_JSON", mode)
-                .output()
-                .unwrap()
-        })
-        .await
-        .unwrap();
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        eprintln!("{}{stdout}", String::from_utf8_lossy(&out.stderr));
-        assert!(
-            out.status.success(),
-            "script failed ({mode}): {stdout}\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        assert!(
-            stdout.starts_with("seq,start,end,behavior_id,name,params\n"),
-            "{stdout}"
-        );
-        assert!(stdout.lines().count() > 1);
-        app.stop().await;
-    }
+    let script = root().join("tests/curl/ce4-session.sh");
+    let app = spawn_app().await;
+    let base = app.base.clone();
+    let out = tokio::task::spawn_blocking(move || {
+        std::process::Command::new("bash")
+            .arg(script)
+            .arg(base)
+            .output()
+            .unwrap()
+    })
+    .await
+    .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "script failed: {stdout}\n{stderr}");
+    assert!(
+        stdout.starts_with("seq,start,end,behavior_id,name,params\n"),
+        "{stdout}"
+    );
+    // The session id is the last line, and that session was accepted.
+    let id = stdout.lines().last().unwrap();
+    let s = app.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(s.status, StatusCode::OK, "{}", s.text);
+    assert_eq!(s.body["stage"], "accepted");
+    assert!(stdout.lines().count() > 2);
+    // The operator's stage-2 edit is in the accepted behaviors.
+    assert!(stderr.contains("trial_shots = 1"), "{stderr}");
+    assert!(stderr.contains("consistent=true"), "{stderr}");
+    app.stop().await;
 }
 
 /// The short-window scenario: the chosen option does not fit the window, the session waits
@@ -427,4 +420,103 @@ async fn revise_after_an_infeasible_option_then_accepted() {
         its.text
     );
     app.stop().await;
+}
+
+#[tokio::test]
+async fn operators_edit_operations_and_behaviors_with_checked_values() {
+    let app = spawn_app().await;
+    let id = ce4_session(&app).await;
+    // Stage 1: a waypoint the scenario's map lacks is a 422 naming the field.
+    let r = act(
+        &app,
+        &id,
+        &json!(0),
+        json!({"type": "set_operations", "operations": [
+            {"operation": "ttc_entry"},
+            {"operation": "perception_at", "params": {"site": "Atlantis"}},
+        ]}),
+    )
+    .await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_operations");
+    assert_eq!(
+        r.body["details"]["issues"][0]["pointer"], "/event/operations/1/params/site",
+        "{}",
+        r.text
+    );
+    // Nothing was committed: still revision 0.
+    let s = app.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(s.body["revision"], 0);
+    let r = act(
+        &app,
+        &id,
+        &json!(0),
+        json!({"type": "set_operations", "operations": [
+            {"operation": "ttc_entry"},
+            {"operation": "perception_at", "option": "standard", "params": {"site": "S1"}},
+            {"operation": "ttc_exit"},
+        ]}),
+    )
+    .await;
+    assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+    assert_eq!(r.body["revision"], 1);
+    let ops = r.body["state"]["operations"]["operations"]
+        .as_array()
+        .unwrap();
+    assert_eq!(ops.len(), 3);
+    let r = act(&app, &id, &json!(1), json!({"type": "advance"})).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+    // Stage 2 once the behaviors are made.
+    let start = Instant::now();
+    let s = loop {
+        let s = app.get(&format!("/api/v1/sessions/{id}")).await.body;
+        if s["status"] == "waiting_operator" {
+            break s;
+        }
+        assert!(start.elapsed() < Duration::from_secs(30), "{s}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert_eq!(s["stage"], "coarse_behaviors");
+    let actions = s["waiting_for"]["actions"].as_array().unwrap();
+    assert!(actions.contains(&json!("set_branch")), "{actions:?}");
+    let perceive = s["state"]["behaviors"]["behaviors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["behavior"] == "perceive")
+        .unwrap()["id"]
+        .clone();
+    let r = act(
+        &app,
+        &id,
+        &s["revision"],
+        json!({"type": "set_branch", "behavior": perceive, "name": "trial_shots", "value": 2}),
+    )
+    .await;
+    assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+    let b = r.body["state"]["behaviors"]["behaviors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["id"] == perceive)
+        .unwrap()
+        .clone();
+    assert_eq!(b["branches"]["trial_shots"], 2, "{b}");
+    let r2 = act(
+        &app,
+        &id,
+        &r.body["revision"],
+        json!({"type": "set_behavior_parameter", "behavior": perceive, "name": "no_such", "value": 1}),
+    )
+    .await;
+    assert_problem(&r2, StatusCode::CONFLICT, "not_allowed_in_coarse_behaviors");
+    assert!(
+        r2.body["message"]
+            .as_str()
+            .unwrap()
+            .contains("no parameter 'no_such'"),
+        "{}",
+        r2.text
+    );
+    let s = drive(&app, &id, Duration::from_secs(120)).await;
+    assert_eq!(s["stage"], "accepted", "{s}");
 }
