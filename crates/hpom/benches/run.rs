@@ -17,46 +17,7 @@ fn root() -> std::path::PathBuf {
 }
 
 fn generated(n_behaviors: usize) -> String {
-    let pairs = n_behaviors.div_ceil(2).max(1);
-    let mut waypoints = Vec::new();
-    let mut edges = Vec::new();
-    let mut ops = vec![serde_json::json!({"operation": "ttc_entry", "params": {"window": 0}})];
-    for k in 0..=pairs {
-        waypoints
-            .push(serde_json::json!({"name": format!("W{k}"), "x": -6.0 * k as f64, "y": 0.0}));
-        if k > 0 {
-            edges.push(serde_json::json!({"from": format!("W{}", k - 1), "to": format!("W{k}")}));
-        }
-    }
-    for k in 0..pairs {
-        ops.push(serde_json::json!({"operation": "perception_at", "option": "quick", "params": {"site": format!("W{k}")}}));
-        ops.push(
-            serde_json::json!({"operation": "move_to", "params": {"to": format!("W{}", k + 1)}}),
-        );
-    }
-    ops.truncate(n_behaviors.max(2));
-    let days = (n_behaviors as f64 * 1.2 / 24.0).ceil() as i64 + 30;
-    let start = hpom::time::Utc::parse("2019-12-23T22:31:50Z").unwrap();
-    let end = start.plus(days as f64 * 86_400.0);
-    serde_json::json!({
-        "format": "hpom-scenario", "version": 1,
-        "name": format!("generated-{n_behaviors}"),
-        "library": "library.json",
-        "start": start.to_iso(),
-        "site": {"longitude_deg": 177.59, "latitude_deg": -45.46},
-        "rover": {"position": "W0", "heading_deg": 270, "energy": 100, "work_mode": "idle"},
-        "forecasts": {
-            "communication": [{"start": start.to_iso(), "end": end.to_iso()}],
-            "sun": [
-                {"time": start.to_iso(), "azimuth_deg": 45.0, "elevation_deg": 30.0},
-                {"time": end.plus(86_400.0).to_iso(), "azimuth_deg": 45.0, "elevation_deg": 30.0}
-            ]
-        },
-        "map": {"waypoints": waypoints, "edges": edges},
-        "operations": ops,
-        "settings": {"max_iterations": 5, "planner_expansions": 2_000_000}
-    })
-    .to_string()
+    hpom::scenario::traverse(n_behaviors).to_string()
 }
 
 /// One session driven by hand, timing each automatic stage.

@@ -234,3 +234,49 @@ impl Default for Settings {
         }
     }
 }
+
+/// A generated day for the CE-4 library (`library.json`) with about `n_behaviors` behaviors,
+/// for benchmarks and load tests: perception (option `quick`) and a blind move in turn along
+/// a line of waypoints 6 m apart, inside one long communication window, under a fixed sun
+/// (so no lunar night interrupts them); the planner inserts charges where energy requires.
+pub fn traverse(n_behaviors: usize) -> serde_json::Value {
+    use serde_json::json;
+    let pairs = n_behaviors.div_ceil(2).max(1);
+    let mut waypoints = Vec::new();
+    let mut edges = Vec::new();
+    let mut ops = vec![json!({"operation": "ttc_entry", "params": {"window": 0}})];
+    for k in 0..=pairs {
+        waypoints.push(json!({"name": format!("W{k}"), "x": -6.0 * k as f64, "y": 0.0}));
+        if k > 0 {
+            edges.push(json!({"from": format!("W{}", k - 1), "to": format!("W{k}")}));
+        }
+    }
+    for k in 0..pairs {
+        ops.push(json!({"operation": "perception_at", "option": "quick",
+            "params": {"site": format!("W{k}")}}));
+        ops.push(json!({"operation": "move_to", "params": {"to": format!("W{}", k + 1)}}));
+    }
+    ops.truncate(n_behaviors.max(2));
+    let days = (n_behaviors as f64 * 1.2 / 24.0).ceil() + 30.0;
+    // 2019-12-23T22:31:50Z, the CE-4 day's first window.
+    let start = Utc(1_577_140_310.0);
+    let end = start.plus(days * 86_400.0);
+    json!({
+        "format": SCENARIO_FORMAT, "version": SCENARIO_VERSION,
+        "name": format!("generated-{n_behaviors}"),
+        "library": "library.json",
+        "start": start.to_iso(),
+        "site": {"longitude_deg": 177.59, "latitude_deg": -45.46},
+        "rover": {"position": "W0", "heading_deg": 270, "energy": 100, "work_mode": "idle"},
+        "forecasts": {
+            "communication": [{"start": start.to_iso(), "end": end.to_iso()}],
+            "sun": [
+                {"time": start.to_iso(), "azimuth_deg": 45.0, "elevation_deg": 30.0},
+                {"time": end.plus(86_400.0).to_iso(), "azimuth_deg": 45.0, "elevation_deg": 30.0}
+            ]
+        },
+        "map": {"waypoints": waypoints, "edges": edges},
+        "operations": ops,
+        "settings": {"max_iterations": 5, "planner_expansions": 2_000_000}
+    })
+}

@@ -279,3 +279,89 @@ async fn kill_9_with_a_session_in_an_automatic_stage_then_a_restart_finishes_it(
     assert!(status.success());
     assert!(second.wait().unwrap().success());
 }
+
+/// `kill -9` while a session's stage 6 is solving: a generated 300-behavior traverse keeps the
+/// planner busy for a while; the process is killed once the stored session says `solving`,
+/// `running`; a restart on the same file solves the stage again from its last committed
+/// state and the session runs to `accepted`, with its revision counting on from the stored one.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("hpom.db");
+    let log = dir.path().join("server.log");
+    let (mut first, base) = start_server(&db, &log);
+    let app = TestApp::remote(&base);
+    create_library(&app, "yutu2", "1").await;
+    let r = app
+        .post(
+            "/api/v1/jobs",
+            &json!({
+                "library": {"name": "yutu2", "version": "1"},
+                "name": "traverse-300",
+                "scenario": hpom::scenario::traverse(300),
+                "limits": {"timeout_seconds": 120, "first_only": false},
+            }),
+        )
+        .await;
+    assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);
+    let job = r.body["id"].as_str().unwrap().to_string();
+    let r = app
+        .post(&format!("/api/v1/jobs/{job}/sessions"), &json!({}))
+        .await;
+    let id = r.body["id"].as_str().unwrap().to_string();
+    let start = Instant::now();
+    let killed_at = loop {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "never saw the session solving"
+        );
+        let s = app.get(&format!("/api/v1/sessions/{id}")).await.body;
+        match (s["stage"].as_str().unwrap(), s["status"].as_str().unwrap()) {
+            ("solving", "running") => {
+                first.kill().unwrap();
+                first.wait().unwrap();
+                break s;
+            }
+            (_, "waiting_operator") => {
+                let r = app
+                    .post(
+                        &format!("/api/v1/sessions/{id}/actions"),
+                        &json!({"revision": s["revision"], "event": {"type": "advance"}}),
+                    )
+                    .await;
+                assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+            }
+            (_, "running") => tokio::time::sleep(Duration::from_millis(10)).await,
+            other => panic!("the session ended before solving: {other:?} {s}"),
+        }
+    };
+    {
+        let store = store::Store::open(&db).await.unwrap();
+        let s = store.get_session(id.parse().unwrap()).await.unwrap();
+        assert_eq!(
+            (s.stage.as_str(), s.status.as_str()),
+            ("solving", "running"),
+            "killed mid-solve"
+        );
+        assert!(s.revision >= killed_at["revision"].as_i64().unwrap());
+        store.close().await;
+    }
+    let (mut second, base) = start_server(&db, &log);
+    let app = TestApp::remote(&base);
+    let s = crate::sessions::drive(&app, &id, Duration::from_secs(300)).await;
+    let logs = std::fs::read_to_string(&log).unwrap_or_default();
+    assert_eq!(s["stage"], "accepted", "{s}\n{logs}");
+    assert!(s["revision"].as_i64().unwrap() > killed_at["revision"].as_i64().unwrap());
+    let its = app.get(&format!("/api/v1/sessions/{id}/iterations")).await;
+    assert!(
+        !its.body["items"].as_array().unwrap().is_empty(),
+        "{}",
+        its.text
+    );
+    let status = Command::new("sh")
+        .args(["-c", &format!("kill -TERM {}", second.id())])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert!(second.wait().unwrap().success());
+}
