@@ -614,6 +614,14 @@ paths:
         schema:
           type: string
           format: uuid
+      - name: view
+        in: query
+        description: |-
+          `summary` (default: the operator's view of the state) or `full` (the whole machine
+          state, with the plans and the iteration history).
+        required: false
+        schema:
+          type: string
       responses:
         '200':
           description: The session
@@ -622,7 +630,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/SessionView'
         '400':
-          description: Not a UUID (code invalid_id)
+          description: Not a UUID (code invalid_id), or an unknown view (invalid_query)
           content:
             application/json:
               schema:
@@ -1201,9 +1209,13 @@ components:
       - start
       - end
       - behavior_id
+      - behavior
       - name
       - params
       properties:
+        behavior:
+          type: string
+          description: That behavior's kind (`enter_ttc`, `perceive`, ...).
         behavior_id:
           type: string
           description: The behavior instance it belongs to.
@@ -1840,7 +1852,11 @@ components:
             `awaiting_revision`, `accepted`, `cancelled` or `failed`.
         state:
           type: object
-          description: The HPOM machine state (operations, behaviors, coarse and fine plans, history).
+          description: |-
+            The HPOM machine state as the operator needs it: stage, operations (stage 1),
+            behaviors (stage 2), the last report, infeasibility or failure, `has_fine_plan`. The
+            plans and the history are the iterations' artifacts; `?view=full` gives the whole
+            machine state instead.
         status:
           type: string
           description: '`waiting_operator`, `running` or `finished`.'

@@ -83,7 +83,7 @@ async fn is_closed(state: &AppState, stream: EventStream) -> bool {
             Err(_) => true,
         },
         // A session in a terminal stage (accepted, cancelled, failed) takes no more events.
-        EventStream::Session(id) => match state.store.get_session(id).await {
+        EventStream::Session(id) => match state.store.get_session_summary(id).await {
             Ok(s) => s.status == crate::sessions::FINISHED,
             Err(_) => true,
         },

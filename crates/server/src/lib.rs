@@ -13,8 +13,9 @@
 //! # What is here
 //!
 //! - [`app`]: the one router, shared by [`serve`] and the tests.
-//! - `GET /healthz`, `GET /readyz` (the database answers), `GET /` (a page that links the API
-//!   docs; the operator console arrives with the sessions API).
+//! - `GET /healthz`, `GET /readyz` (the database answers), `GET /` and `/console/{file}`: the
+//!   browser operator console ([`api::console`]; plain HTML, CSS and ES modules embedded in
+//!   the binary, no build step, nothing fetched from outside).
 //! - `/api/v1/libraries` (create, list, get), `/api/v1/jobs` (create, list, get),
 //!   `/api/v1/plan` (queue, list, get, cancel, events), `POST /api/v1/validate`.
 //! - `/api/v1/jobs/{id}/sessions`, `/api/v1/sessions[/{id}[/actions|/iterations[/{n}[/{artifact}]]
@@ -153,7 +154,8 @@ pub fn app(state: AppState) -> Router {
         )
         .route("/sessions/{id}/events", get(api::sessions::events));
     Router::new()
-        .route("/", get(api::health::index))
+        .route("/", get(api::console::index))
+        .route("/console/{file}", get(api::console::asset))
         .route("/healthz", get(api::health::healthz))
         .route("/readyz", get(api::health::readyz))
         .nest("/api/v1", v1)

@@ -122,6 +122,25 @@ pub fn refused(e: &TransitionError) -> ApiError {
     }
 }
 
+/// The parts of the machine state that reading a session leaves out: the iteration history
+/// and the plans, which the iterations and their artifacts serve. (Migration 0002 fills the
+/// summary of older rows with the same rule, in SQL.)
+const HEAVY: [&str; 5] = ["history", "coarse", "fine", "problem", "iterand"];
+
+/// The operator's view of a machine state, stored beside it ([`store::Session::summary`]):
+/// the state without [`HEAVY`] parts, plus `has_fine_plan`.
+pub fn summary(state: &Value) -> Value {
+    let mut v = state.clone();
+    if let Some(m) = v.as_object_mut() {
+        let has_fine = m.get("fine").is_some_and(Value::is_object);
+        for k in HEAVY {
+            m.remove(k);
+        }
+        m.insert("has_fine_plan".into(), Value::Bool(has_fine));
+    }
+    v
+}
+
 /// The store write of one transition from `prev` (at `revision`) to `next`.
 pub fn transition_write(
     id: SessionId,
@@ -205,6 +224,7 @@ pub fn transition_write(
         stage: stage_name(next.stage),
         status: status_of(next).into(),
         iteration: iteration_of(next),
+        summary: summary(&state),
         state,
         last_error: next
             .failure

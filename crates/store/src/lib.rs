@@ -53,7 +53,7 @@ pub use ids::{JobId, LibraryId, RunId, SessionId, Timestamp};
 pub use jobs::{Job, JobSummary, NewJob};
 pub use libraries::{Created, Library, LibrarySummary, NewLibrary};
 pub use runs::{CancelOutcome, NewRun, PlanningRun, RunFinish, RunStatus, RunSummary};
-pub use sessions::{Iteration, IterationWrite, NewSession, Session, Transition};
+pub use sessions::{Iteration, IterationWrite, NewSession, Session, SessionSummary, Transition};
 
 use sqlx::sqlite::{
     SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,

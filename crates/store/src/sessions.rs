@@ -22,6 +22,8 @@ pub struct NewSession {
     pub status: String,
     /// The state machine's initial state.
     pub state: Value,
+    /// The operator's view of that state (what reading the session returns).
+    pub summary: Value,
     /// The events of its creation.
     pub events: Vec<NewEvent>,
 }
@@ -43,12 +45,57 @@ pub struct Session {
     pub iteration: i64,
     /// The state machine's state.
     pub state: Value,
+    /// The operator's view of the state.
+    pub summary: Value,
     /// The last error, if the last transition recorded one.
     pub last_error: Option<Value>,
     /// When it was created.
     pub created_at: Timestamp,
     /// When its last transition was committed.
     pub updated_at: Timestamp,
+}
+
+/// A stored session without its machine state: what reading a session needs, cheap to
+/// fetch however long its history.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SessionSummary {
+    /// Its id.
+    pub id: SessionId,
+    /// The job it runs.
+    pub job: JobId,
+    /// The state machine's stage.
+    pub stage: String,
+    /// Its status within the stage.
+    pub status: String,
+    /// How many transitions were committed.
+    pub revision: i64,
+    /// The current iteration's number.
+    pub iteration: i64,
+    /// The operator's view of the state.
+    pub summary: Value,
+    /// The last error, if the last transition recorded one.
+    pub last_error: Option<Value>,
+    /// When it was created.
+    pub created_at: Timestamp,
+    /// When its last transition was committed.
+    pub updated_at: Timestamp,
+}
+
+impl From<Session> for SessionSummary {
+    fn from(s: Session) -> Self {
+        SessionSummary {
+            id: s.id,
+            job: s.job,
+            stage: s.stage,
+            status: s.status,
+            revision: s.revision,
+            iteration: s.iteration,
+            summary: s.summary,
+            last_error: s.last_error,
+            created_at: s.created_at,
+            updated_at: s.updated_at,
+        }
+    }
 }
 
 /// The artifacts of one iteration to write; `None` leaves a stored artifact as it is.
@@ -104,6 +151,8 @@ pub struct Transition {
     pub iteration: i64,
     /// The new state.
     pub state: Value,
+    /// The operator's view of the new state.
+    pub summary: Value,
     /// The error to record (`None` clears it).
     pub last_error: Option<Value>,
     /// Iteration artifacts to write.
@@ -121,6 +170,7 @@ struct Row {
     revision: i64,
     iteration: i64,
     state: String,
+    summary: String,
     last_error: Option<String>,
     created_at: i64,
     updated_at: i64,
@@ -132,6 +182,7 @@ impl Row {
             id: parse_id("session", &self.id)?,
             job: parse_id("job", &self.job_id)?,
             state: parse_json("session state", &self.state)?,
+            summary: parse_json("session summary", &self.summary)?,
             last_error: parse_json_opt("session error", self.last_error.as_deref())?,
             stage: self.stage,
             status: self.status,
@@ -141,6 +192,20 @@ impl Row {
             updated_at: Timestamp(self.updated_at),
         })
     }
+}
+
+#[derive(sqlx::FromRow)]
+struct SummaryRow {
+    id: String,
+    job_id: String,
+    stage: String,
+    status: String,
+    revision: i64,
+    iteration: i64,
+    summary: String,
+    last_error: Option<String>,
+    created_at: i64,
+    updated_at: i64,
 }
 
 #[derive(sqlx::FromRow)]
@@ -183,8 +248,8 @@ impl IterationRow {
 
 async fn fetch(conn: &mut SqliteConnection, id: SessionId) -> Result<Session> {
     let row: Option<Row> = sqlx::query_as(
-        "SELECT id, job_id, stage, status, revision, iteration, state, last_error, created_at,
-                updated_at
+        "SELECT id, job_id, stage, status, revision, iteration, state, summary, last_error,
+                created_at, updated_at
          FROM sessions WHERE id = ?",
     )
     .bind(id.to_string())
@@ -251,13 +316,14 @@ impl Store {
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
             "INSERT INTO sessions (id, job_id, stage, status, revision, iteration, state,
-                                   created_at, updated_at)
-             SELECT ?, id, ?, ?, 0, 0, ?, ?, ? FROM jobs WHERE id = ?",
+                                   summary, created_at, updated_at)
+             SELECT ?, id, ?, ?, 0, 0, ?, ?, ?, ? FROM jobs WHERE id = ?",
         )
         .bind(id.to_string())
         .bind(&new.stage)
         .bind(&new.status)
         .bind(new.state.to_string())
+        .bind(new.summary.to_string())
         .bind(now.0)
         .bind(now.0)
         .bind(new.job.to_string())
@@ -285,6 +351,35 @@ impl Store {
         fetch(&mut conn, id).await
     }
 
+    /// The session with this id without its machine state (see [`SessionSummary`]).
+    #[tracing::instrument(skip_all, fields(%id))]
+    pub async fn get_session_summary(&self, id: SessionId) -> Result<SessionSummary> {
+        let row: Option<SummaryRow> = sqlx::query_as(
+            "SELECT id, job_id, stage, status, revision, iteration, summary, last_error,
+                    created_at, updated_at
+             FROM sessions WHERE id = ?",
+        )
+        .bind(id.to_string())
+        .fetch_optional(&self.pool)
+        .await?;
+        let r = row.ok_or_else(|| StoreError::NotFound {
+            what: "session",
+            id: id.to_string(),
+        })?;
+        Ok(SessionSummary {
+            id: parse_id("session", &r.id)?,
+            job: parse_id("job", &r.job_id)?,
+            summary: parse_json("session summary", &r.summary)?,
+            last_error: parse_json_opt("session error", r.last_error.as_deref())?,
+            stage: r.stage,
+            status: r.status,
+            revision: r.revision,
+            iteration: r.iteration,
+            created_at: Timestamp(r.created_at),
+            updated_at: Timestamp(r.updated_at),
+        })
+    }
+
     /// The ids of sessions whose status is one of `statuses` (at start-up: those in an
     /// automatic stage, to resume them), oldest first.
     #[tracing::instrument(skip_all)]
@@ -309,14 +404,15 @@ impl Store {
         let now = Timestamp::now();
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
-            "UPDATE sessions SET stage = ?, status = ?, iteration = ?, state = ?, last_error = ?,
-                    revision = revision + 1, updated_at = ?
+            "UPDATE sessions SET stage = ?, status = ?, iteration = ?, state = ?, summary = ?,
+                    last_error = ?, revision = revision + 1, updated_at = ?
              WHERE id = ? AND revision = ?",
         )
         .bind(&t.stage)
         .bind(&t.status)
         .bind(t.iteration)
         .bind(t.state.to_string())
+        .bind(t.summary.to_string())
         .bind(t.last_error.as_ref().map(Value::to_string))
         .bind(now.0)
         .bind(t.session.to_string())

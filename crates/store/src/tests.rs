@@ -181,6 +181,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
             stage: "operation_planning".into(),
             status: "waiting_for_operator".into(),
             state: json!({"ops": []}),
+            summary: json!({"ops": 0}),
             events: vec![NewEvent::new(
                 "stage",
                 json!({"stage": "operation_planning"}),
@@ -197,6 +198,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
         status: "working".into(),
         iteration: 1,
         state: json!({"ops": [1]}),
+        summary: json!({"ops": 1}),
         last_error: None,
         iterations: vec![IterationWrite {
             number: 1,
@@ -211,6 +213,9 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
     let (s1, evs) = store.commit_transition(t.clone()).await.unwrap();
     assert_eq!(s1.revision, 1);
     assert_eq!(s1.stage, "coarse_sequence");
+    let sum = store.get_session_summary(s.id).await.unwrap();
+    assert_eq!(sum, SessionSummary::from(s1.clone()));
+    assert_eq!(sum.summary, json!({"ops": 1}));
     assert_eq!(evs.iter().map(|e| e.seq).collect::<Vec<_>>(), [2, 3]);
     // The same transition again is stale: nothing is written.
     match store.commit_transition(t.clone()).await {
@@ -272,6 +277,7 @@ fn t2_for(id: SessionId) -> Transition {
         status: "s".into(),
         iteration: 0,
         state: json!({}),
+        summary: json!({}),
         last_error: None,
         iterations: vec![],
         events: vec![],
@@ -442,4 +448,62 @@ async fn event_numbers_are_gap_free_under_concurrency() {
             .await,
         Err(StoreError::Constraint(_))
     ));
+}
+
+/// A session stored before migration 0002 gets its summary from its state when the store
+/// opens the file: the state without the history and plans, with `has_fine_plan`.
+#[tokio::test]
+async fn migration_0002_fills_the_summary_of_older_sessions() {
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("old.db");
+    let only_first = d.path().join("migrations");
+    std::fs::create_dir(&only_first).unwrap();
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../migrations");
+    std::fs::copy(
+        root.join("0001_initial.sql"),
+        only_first.join("0001_initial.sql"),
+    )
+    .unwrap();
+    {
+        let opts = sqlx::sqlite::SqliteConnectOptions::new()
+            .filename(&path)
+            .create_if_missing(true);
+        let pool = sqlx::SqlitePool::connect_with(opts).await.unwrap();
+        sqlx::migrate::Migrator::new(only_first.as_path())
+            .await
+            .unwrap()
+            .run(&pool)
+            .await
+            .unwrap();
+        let state = json!({"stage": "accepted", "operations": {"operations": [1, 2]},
+            "history": [{"big": "x"}], "coarse": {}, "fine": {"plan": []}, "problem": {},
+            "iterand": {}, "report": {"consistent": true}});
+        sqlx::query("INSERT INTO libraries (id, name, version, body, created_at) VALUES ('l', 'n', '1', '{}', 0)")
+            .execute(&pool)
+            .await
+            .unwrap();
+        sqlx::query("INSERT INTO jobs (id, library_id, name, scenario, limits, created_at) VALUES ('00000000-0000-7000-8000-000000000001', 'l', 'j', '{}', '{}', 0)")
+            .execute(&pool)
+            .await
+            .unwrap();
+        sqlx::query("INSERT INTO sessions (id, job_id, stage, status, revision, iteration, state, created_at, updated_at) VALUES ('00000000-0000-7000-8000-000000000002', '00000000-0000-7000-8000-000000000001', 'accepted', 'finished', 7, 2, ?, 0, 0)")
+            .bind(state.to_string())
+            .execute(&pool)
+            .await
+            .unwrap();
+        pool.close().await;
+    }
+    let store = Store::open(&path).await.unwrap();
+    let id: SessionId = "00000000-0000-7000-8000-000000000002".parse().unwrap();
+    let s = store.get_session_summary(id).await.unwrap();
+    assert_eq!(s.revision, 7);
+    assert_eq!(
+        s.summary,
+        json!({"stage": "accepted", "operations": {"operations": [1, 2]},
+               "report": {"consistent": true}, "has_fine_plan": true})
+    );
+    // The state itself is untouched.
+    let full = store.get_session(id).await.unwrap();
+    assert_eq!(full.state["history"], json!([{"big": "x"}]));
+    store.close().await;
 }

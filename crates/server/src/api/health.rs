@@ -1,10 +1,9 @@
-//! Liveness, readiness, and the page at `/`.
+//! Liveness and readiness. (The page at `/` is the operator console: [`super::console`].)
 
 use crate::error::ApiError;
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
-use axum::response::Html;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -56,28 +55,4 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
         queued: Some(queued),
         running: Some(running),
     }))
-}
-
-const INDEX: &str = r#"<!doctype html>
-<html lang="en">
-<head><meta charset="utf-8"><title>hpom</title>
-<style>body{font:16px/1.5 system-ui,sans-serif;max-width:40em;margin:3em auto;padding:0 1em}</style>
-</head>
-<body>
-<h1>hpom</h1>
-<p>The planning service for teleoperated planetary rovers is running.</p>
-<p>The operator console is not here yet: it arrives together with the sessions API (the
-human-in-the-loop state machine). Until then, use the HTTP API:</p>
-<ul>
-<li><a href="/api/v1/docs/">API documentation</a> (works offline)</li>
-<li><a href="/api/v1/openapi.json">OpenAPI description</a></li>
-<li><a href="/healthz">/healthz</a> and <a href="/readyz">/readyz</a></li>
-</ul>
-</body>
-</html>
-"#;
-
-/// The page at `/`: says where the console will be and links the API docs.
-pub async fn index() -> Html<&'static str> {
-    Html(INDEX)
 }

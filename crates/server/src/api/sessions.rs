@@ -51,7 +51,10 @@ pub struct SessionView {
     /// The last error (a failed stage), or null.
     #[schema(value_type = Object, nullable = true)]
     pub last_error: Option<Value>,
-    /// The HPOM machine state (operations, behaviors, coarse and fine plans, history).
+    /// The HPOM machine state as the operator needs it: stage, operations (stage 1),
+    /// behaviors (stage 2), the last report, infeasibility or failure, `has_fine_plan`. The
+    /// plans and the history are the iterations' artifacts; `?view=full` gives the whole
+    /// machine state instead.
     #[schema(value_type = Object)]
     pub state: Value,
     /// When it was created.
@@ -60,7 +63,7 @@ pub struct SessionView {
     pub updated_at: String,
 }
 
-fn waiting_for(stage: Stage, status: &str) -> Option<WaitingFor> {
+fn waiting_for(stage: Stage, status: &str, has_fine_plan: bool) -> Option<WaitingFor> {
     let actions: &[&str] = match (stage, status) {
         (_, RUNNING) => &["cancel"],
         (Stage::OperationPlanning, WAITING) => &[
@@ -77,7 +80,9 @@ fn waiting_for(stage: Stage, status: &str) -> Option<WaitingFor> {
             "proceed",
             "cancel",
         ],
-        (Stage::AwaitingRevision, WAITING) => &["revise", "accept", "cancel"],
+        // Accepting needs a fine plan (a problem found infeasible has none).
+        (Stage::AwaitingRevision, WAITING) if has_fine_plan => &["revise", "accept", "cancel"],
+        (Stage::AwaitingRevision, WAITING) => &["revise", "cancel"],
         _ => return None,
     };
     Some(WaitingFor {
@@ -91,18 +96,21 @@ fn waiting_for(stage: Stage, status: &str) -> Option<WaitingFor> {
     })
 }
 
-fn view(s: store::Session) -> SessionView {
+fn view(s: store::SessionSummary, full: Option<Value>) -> SessionView {
     let stage: Option<Stage> = serde_json::from_value(Value::String(s.stage.clone())).ok();
     SessionView {
         id: s.id.0,
         job_id: s.job.0,
-        waiting_for: stage.and_then(|st| waiting_for(st, &s.status)),
+        waiting_for: stage.and_then(|st| {
+            let has_fine = s.summary["has_fine_plan"].as_bool().unwrap_or(false);
+            waiting_for(st, &s.status, has_fine)
+        }),
         stage: s.stage,
         status: s.status,
         revision: s.revision,
         iteration: s.iteration,
         last_error: s.last_error,
-        state: s.state,
+        state: full.unwrap_or(s.summary),
         created_at: time(s.created_at),
         updated_at: time(s.updated_at),
     }
@@ -220,8 +228,8 @@ fn check_operations(
         ApiError::Unprocessable {
             code: "invalid_operations",
             message: format!("the operations do not fit the job's scenario: {issues}"),
-            details: json!({ "issues": issues.0.iter().map(|i| json!({
-                "pointer": format!("/event{}", i.pointer),
+            details: json!({ "errors": issues.0.iter().map(|i| json!({
+                "path": format!("/event{}", i.pointer),
                 "message": i.message,
             })).collect::<Vec<_>>() }),
         }
@@ -306,6 +314,7 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
             job: job_id,
             stage: stage_name(machine.stage),
             status: status_of(&machine).into(),
+            summary: crate::sessions::summary(&st),
             state: st,
             events: vec![NewEvent {
                 kind: "stage".into(),
@@ -324,7 +333,7 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
     if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/sessions/{}", s.id)) {
         headers.insert(header::LOCATION, v);
     }
-    Ok((StatusCode::CREATED, headers, Json(view(s))).into_response())
+    Ok((StatusCode::CREATED, headers, Json(view(s.into(), None))).into_response())
 }
 
 /// Starts a session for a job, at stage 1 (operation planning, waiting for the operator).
@@ -363,20 +372,42 @@ pub async fn create(
     create_for(&state, JobId(req.job_id)).await
 }
 
+/// The query of `GET /api/v1/sessions/{id}`.
+#[derive(Clone, Debug, Default, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct SessionQuery {
+    /// `summary` (default: the operator's view of the state) or `full` (the whole machine
+    /// state, with the plans and the iteration history).
+    pub view: Option<String>,
+}
+
 /// One session: stage, status, revision, iteration, what it waits for, last error.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}", operation_id = "get_session", tag = "sessions",
-    params(("id" = Uuid, Path, description = "The session's id")),
+    params(("id" = Uuid, Path, description = "The session's id"), SessionQuery),
     responses(
         (status = 200, description = "The session", body = SessionView),
-        (status = 400, description = "Not a UUID (code invalid_id)", body = Problem),
+        (status = 400, description = "Not a UUID (code invalid_id), or an unknown view (invalid_query)", body = Problem),
         (status = 404, description = "No such session", body = Problem),
     ),
     security(("bearer" = [])))]
 pub async fn get(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<SessionId>,
+    ApiQuery(q): ApiQuery<SessionQuery>,
 ) -> Result<Json<SessionView>, ApiError> {
-    Ok(Json(view(state.store.get_session(id).await?)))
+    match q.view.as_deref() {
+        None | Some("summary") => Ok(Json(view(state.store.get_session_summary(id).await?, None))),
+        Some("full") => {
+            let s = state.store.get_session(id).await?;
+            let full = s.state.clone();
+            Ok(Json(view(s.into(), Some(full))))
+        }
+        Some(other) => Err(ApiError::BadRequest {
+            code: "invalid_query",
+            message: format!("view is 'summary' or 'full', not {other:?}"),
+            details: json!({"parameter": "view"}),
+        }),
+    }
 }
 
 /// An operator action. The transition and its outputs are committed in one transaction,
@@ -431,7 +462,7 @@ pub async fn act(
         state.sessions.cancel(id);
     }
     state.sessions.after_commit(id, s.revision, &effects);
-    Ok(Json(view(s)))
+    Ok(Json(view(s.into(), None)))
 }
 
 /// An iteration in a list.
@@ -515,7 +546,7 @@ pub async fn iterations(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<SessionId>,
 ) -> Result<Json<IterationList>, ApiError> {
-    state.store.get_session(id).await?;
+    state.store.get_session_summary(id).await?;
     let list = state.store.list_iterations(id).await?;
     Ok(Json(IterationList {
         items: list
@@ -629,6 +660,8 @@ pub struct Command {
     pub end: String,
     /// The behavior instance it belongs to.
     pub behavior_id: String,
+    /// That behavior's kind (`enter_ttc`, `perceive`, ...).
+    pub behavior: String,
     /// The instruction.
     pub name: String,
     /// Its parameters.
@@ -660,7 +693,13 @@ async fn commands_of(state: &AppState, id: SessionId) -> Result<CommandSequence,
     let machine = read_state(&stored.state)?;
     let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
     let out = hpom::output(&hjob, &machine);
-    let mut instructions = out.instructions;
+    let kinds: std::collections::HashMap<&str, &str> = out
+        .behaviors
+        .iter()
+        .map(|b| (b.id.as_str(), b.behavior.as_str()))
+        .collect();
+    let kind_of = |id: &str| kinds.get(id).map_or_else(String::new, |k| k.to_string());
+    let mut instructions = out.instructions.clone();
     instructions.sort_by(|a, b| a.start.cmp(&b.start));
     Ok(CommandSequence {
         session: id.0,
@@ -671,6 +710,7 @@ async fn commands_of(state: &AppState, id: SessionId) -> Result<CommandSequence,
                 seq: i + 1,
                 start: c.start,
                 end: c.end,
+                behavior: kind_of(&c.behavior_id),
                 behavior_id: c.behavior_id,
                 name: c.name,
                 params: serde_json::to_value(&c.params).unwrap_or(Value::Null),
@@ -758,7 +798,7 @@ pub async fn events(
     ApiQuery(q): ApiQuery<EventsQuery>,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
-    state.store.get_session(id).await?;
+    state.store.get_session_summary(id).await?;
     let after = resume_point(&headers, q.after)?;
     Ok(sse(state, EventStream::Session(id), after).into_response())
 }

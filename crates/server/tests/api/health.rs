@@ -31,8 +31,7 @@ async fn index_page_and_offline_docs() {
     let app = spawn_app().await;
     let r = app.get("/").await;
     assert_eq!(r.status, StatusCode::OK);
-    assert!(r.text.contains("sessions API"), "{}", r.text);
-    assert!(r.text.contains("/api/v1/docs/"));
+    assert!(r.text.contains("/api/v1/docs/"), "{}", r.text);
     // The Swagger UI is served from the binary (vendored), so it works offline.
     let r = app.get("/api/v1/docs/").await;
     assert_eq!(r.status, StatusCode::OK);

@@ -382,10 +382,9 @@ async fn revise_after_an_infeasible_option_then_accepted() {
         }
     };
     assert_eq!(s["stage"], "awaiting_revision", "{s}");
-    assert_eq!(
-        s["waiting_for"]["actions"],
-        json!(["revise", "accept", "cancel"])
-    );
+    // No fine plan: accept is not offered (and refused if sent anyway).
+    assert_eq!(s["waiting_for"]["actions"], json!(["revise", "cancel"]));
+    assert_eq!(s["state"]["has_fine_plan"], false);
     let suggestion = s["state"]["infeasibility"]["reasons"][0]["suggestion"]
         .as_str()
         .unwrap()
@@ -439,7 +438,7 @@ async fn operators_edit_operations_and_behaviors_with_checked_values() {
     .await;
     assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_operations");
     assert_eq!(
-        r.body["details"]["issues"][0]["pointer"], "/event/operations/1/params/site",
+        r.body["details"]["errors"][0]["path"], "/event/operations/1/params/site",
         "{}",
         r.text
     );

@@ -1,0 +1,274 @@
+//! Load benchmark of `hpom serve` on loopback: `cargo bench -p cli --bench load`.
+//!
+//! Starts the real binary (`hpom serve`, release build, a fresh SQLite file, default solvers:
+//! one per core) as its own process, then from this process:
+//!
+//! 1. creates the CE-4 library and job, and **N sessions (default 100) run to acceptance
+//!    concurrently**, each as an operator would (advance at stage 1, advance at stage 2,
+//!    accept when waiting for revision), polling its session every 100 ms; prints the total
+//!    wall time and per-session times;
+//! 2. **GET /api/v1/sessions/{id} at a fixed rate (default 500 requests/s) for 10 s**, open
+//!    loop (each request is sent at its scheduled time whatever the others do, so a slow
+//!    server shows as latency, not as a lower rate), twice: while another N sessions run, and
+//!    on the idle server; prints p50, p90, p99, p99.9 and max;
+//! 3. the database size per session after a checkpoint.
+//!
+//! Environment: `LOAD_SESSIONS` (N), `LOAD_RATE` (requests/s), `LOAD_SECONDS`.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use futures_util::future::join_all;
+use serde_json::{Value, json};
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+fn data(rel: &str) -> Value {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../tests/scenarios/ce4-yutu2")
+        .join(rel);
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).unwrap()
+}
+
+struct Served {
+    child: Child,
+    base: String,
+}
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", &self.child.id().to_string()])
+            .status();
+        let _ = self.child.wait();
+    }
+}
+
+fn serve(db: &Path) -> Served {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hpom"))
+        .args(["serve", "--listen", "127.0.0.1:0", "--db"])
+        .arg(db)
+        .env("RUST_LOG", "info")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("hpom serve starts");
+    let out = child.stdout.take().unwrap();
+    let mut line = String::new();
+    BufReader::new(out).read_line(&mut line).unwrap();
+    let base = line
+        .trim()
+        .strip_prefix("listening on ")
+        .expect("hpom serve prints its address")
+        .to_string();
+    Served { child, base }
+}
+
+#[derive(Clone)]
+struct Api {
+    client: reqwest::Client,
+    base: String,
+}
+
+impl Api {
+    async fn get(&self, path: &str) -> Value {
+        let r = self
+            .client
+            .get(format!("{}{path}", self.base))
+            .send()
+            .await
+            .unwrap();
+        assert!(r.status().is_success(), "GET {path}: {}", r.status());
+        r.json().await.unwrap()
+    }
+
+    async fn post(&self, path: &str, body: &Value) -> Value {
+        let r = self
+            .client
+            .post(format!("{}{path}", self.base))
+            .json(body)
+            .send()
+            .await
+            .unwrap();
+        let status = r.status();
+        let v: Value = r.json().await.unwrap();
+        assert!(status.is_success(), "POST {path}: {status} {v}");
+        v
+    }
+}
+
+/// One session from creation to `accepted`, as an operator; returns its id and how long.
+async fn one_session(api: Api, job: String) -> (String, Duration) {
+    let t = Instant::now();
+    let s = api
+        .post(&format!("/api/v1/jobs/{job}/sessions"), &json!({}))
+        .await;
+    let id = s["id"].as_str().unwrap().to_string();
+    loop {
+        let s = api.get(&format!("/api/v1/sessions/{id}")).await;
+        let event = match (s["stage"].as_str().unwrap(), s["status"].as_str().unwrap()) {
+            ("accepted", _) => return (id, t.elapsed()),
+            (stage, "finished") => panic!("session {id} ended in {stage}: {s}"),
+            (_, "running") => {
+                tokio::time::sleep(Duration::from_millis(100)).await;
+                continue;
+            }
+            ("awaiting_revision", _) => "accept",
+            _ => "advance",
+        };
+        api.post(
+            &format!("/api/v1/sessions/{id}/actions"),
+            &json!({"revision": s["revision"], "event": {"type": event}}),
+        )
+        .await;
+    }
+}
+
+async fn sessions(api: &Api, job: &str, n: usize) -> (Vec<String>, Duration, Vec<Duration>) {
+    let t = Instant::now();
+    let runs = (0..n).map(|_| tokio::spawn(one_session(api.clone(), job.to_string())));
+    let done: Vec<(String, Duration)> = join_all(runs)
+        .await
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
+    let total = t.elapsed();
+    let (ids, mut times): (Vec<String>, Vec<Duration>) = done.into_iter().unzip();
+    times.sort();
+    (ids, total, times)
+}
+
+/// GETs of sessions at `rate` per second for `seconds`, open loop; sorted latencies.
+async fn fixed_rate(api: &Api, ids: &[String], rate: f64, seconds: f64) -> Vec<Duration> {
+    let n = (rate * seconds) as usize;
+    let period = Duration::from_secs_f64(1.0 / rate);
+    let start = tokio::time::Instant::now();
+    let mut tasks = Vec::with_capacity(n);
+    for k in 0..n {
+        tokio::time::sleep_until(start + period * k as u32).await;
+        let api = api.clone();
+        let path = format!("/api/v1/sessions/{}", ids[k % ids.len()]);
+        tasks.push(tokio::spawn(async move {
+            let t = Instant::now();
+            let r = api
+                .client
+                .get(format!("{}{path}", api.base))
+                .send()
+                .await
+                .unwrap();
+            assert!(r.status().is_success());
+            r.bytes().await.unwrap();
+            t.elapsed()
+        }));
+    }
+    let mut lat: Vec<Duration> = join_all(tasks)
+        .await
+        .into_iter()
+        .map(Result::unwrap)
+        .collect();
+    lat.sort();
+    lat
+}
+
+fn pct(sorted: &[Duration], p: f64) -> String {
+    let i = ((sorted.len() as f64 * p).ceil() as usize).clamp(1, sorted.len()) - 1;
+    format!("{:.2} ms", sorted[i].as_secs_f64() * 1e3)
+}
+
+fn report(name: &str, lat: &[Duration], elapsed: Duration) {
+    println!(
+        "{name}: {} requests in {:.1} s ({:.0}/s): p50 {}, p90 {}, p99 {}, p99.9 {}, max {}",
+        lat.len(),
+        elapsed.as_secs_f64(),
+        lat.len() as f64 / elapsed.as_secs_f64(),
+        pct(lat, 0.50),
+        pct(lat, 0.90),
+        pct(lat, 0.99),
+        pct(lat, 0.999),
+        pct(lat, 1.0),
+    );
+}
+
+fn file_size(p: &PathBuf) -> u64 {
+    std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)
+}
+
+#[tokio::main(flavor = "multi_thread", worker_threads = 2)]
+async fn main() {
+    // `cargo bench` passes `--bench`; `cargo test --benches` runs this too, so keep that short.
+    let quick = !std::env::args().any(|a| a == "--bench");
+    let n: usize = env_or("LOAD_SESSIONS", if quick { 3 } else { 100 });
+    let rate: f64 = env_or("LOAD_RATE", 500.0);
+    let seconds: f64 = env_or("LOAD_SECONDS", if quick { 0.5 } else { 10.0 });
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("load.db");
+    let server = serve(&db);
+    let api = Api {
+        client: reqwest::Client::new(),
+        base: server.base.clone(),
+    };
+    api.post("/api/v1/libraries?version=1", &data("library.json"))
+        .await;
+    let job = api
+        .post(
+            "/api/v1/jobs",
+            &json!({"library": {"name": "yutu2", "version": "1"}, "name": "ce4",
+                    "scenario": data("scenario.json"),
+                    "limits": {"timeout_seconds": 60, "first_only": true}}),
+        )
+        .await;
+    let job = job["id"].as_str().unwrap().to_string();
+    println!("hpom serve at {} on {}", server.base, db.display());
+
+    let (ids, total, times) = sessions(&api, &job, n).await;
+    println!(
+        "{n} CE-4 sessions created and run to accepted concurrently: {:.2} s total; \
+         per session median {:.2} s, max {:.2} s",
+        total.as_secs_f64(),
+        times[times.len() / 2].as_secs_f64(),
+        times[times.len() - 1].as_secs_f64(),
+    );
+
+    let busy = {
+        let (api2, job2) = (api.clone(), job.clone());
+        tokio::spawn(async move { sessions(&api2, &job2, n).await })
+    };
+    let t = Instant::now();
+    let lat = fixed_rate(&api, &ids, rate, seconds).await;
+    report(
+        &format!("GET session at {rate}/s while {n} more sessions run"),
+        &lat,
+        t.elapsed(),
+    );
+    let (_, total2, _) = busy.await.unwrap();
+    println!(
+        "  (those {n} sessions took {:.2} s in all)",
+        total2.as_secs_f64()
+    );
+    let t = Instant::now();
+    let lat = fixed_rate(&api, &ids, rate, seconds).await;
+    report(
+        &format!("GET session at {rate}/s, idle server"),
+        &lat,
+        t.elapsed(),
+    );
+
+    drop(server);
+    let wal = db.with_extension("db-wal");
+    let bytes = file_size(&db) + file_size(&wal);
+    println!(
+        "database: {:.1} MiB for {} sessions ({:.0} KiB per session, with its iterations, \
+         artifacts and events)",
+        bytes as f64 / 1048576.0,
+        2 * n,
+        bytes as f64 / 1024.0 / (2 * n) as f64,
+    );
+}

@@ -1,0 +1,348 @@
+// Browser test of the hpom operator console: drives Debian's Chromium through playwright-core
+// and, by clicking in the console only, walks the CE-4 (Yutu-2) session of SPEC §5.
+//
+// Usage: node tests/console/e2e.mjs BASE_URL      (a running `hpom serve` without API keys)
+// Env:   CHROMIUM (default /usr/bin/chromium); HPOM_CONSOLE_SCREENSHOT=PATH to save a picture
+//        of the accepted CE-4 session.
+// Exit 0 when every check holds; 1 otherwise, with a screenshot in the temp dir (its path is
+// printed). Run by `cargo test -p server --test api console`.
+//
+// 1. Libraries: a broken library shows the server's 422 with its JSON pointer; the CE-4
+//    library is stored from its file.
+// 2. Jobs: the CE-4 job from its scenario file, time limit 60 s, first plan only.
+// 3. Session: stage 1 choose an option; a concurrent change makes the next action stale (409
+//    shown, view refreshed); proceed; stage 2 review the behaviors; proceed; stages 3-7 run; the
+//    consistency report; accepted; fine plan, artifacts, command table, commands.csv.
+// 4. With an API key in the tab, an iteration limit of 1: the report is inconsistent and the
+//    session waits for revision; reorder at stage 2, revise, accept; events over fetch.
+// 5. Without the event stream the view polls; cancel a session.
+
+import { chromium } from 'playwright-core';
+import { readFile } from 'node:fs/promises';
+import { tmpdir } from 'node:os';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const base = (process.argv[2] ?? '').replace(/\/$/, '');
+if (!base) {
+  console.error('usage: node tests/console/e2e.mjs BASE_URL');
+  process.exit(2);
+}
+const here = path.dirname(fileURLToPath(import.meta.url));
+const data = path.join(here, '..', 'scenarios', 'ce4-yutu2');
+const LIBRARY = path.join(data, 'library.json');
+const SCENARIO = path.join(data, 'scenario.json');
+const KEY = 'console-e2e-key-0123456789';
+const ISO_MS = /^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z$/;
+const STAGE_WAIT = 180_000;
+
+const t0 = Date.now();
+const log = (...a) => console.log(`[${((Date.now() - t0) / 1000).toFixed(1)} s]`, ...a);
+
+function check(ok, what) {
+  if (!ok) throw new Error(`check failed: ${what}`);
+  log(`ok: ${what}`);
+}
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: [
+    '--headless',
+    '--no-sandbox',
+    '--disable-gpu',
+    '--disable-quic',
+    '--no-first-run',
+    '--disable-background-networking',
+    '--disable-component-update',
+    '--disable-sync',
+  ],
+});
+const context = await browser.newContext({ viewport: { width: 1400, height: 1000 }, acceptDownloads: true });
+context.setDefaultTimeout(30_000);
+const page = await context.newPage();
+const pageErrors = [];
+page.on('pageerror', (e) => pageErrors.push(e));
+page.on('dialog', (d) => d.accept());
+
+/** Waits until the text of `selector` contains `text`. */
+async function waitText(selector, text, timeout = 30_000) {
+  try {
+    await page.waitForFunction(
+      ([s, t]) => document.querySelector(s)?.textContent.includes(t),
+      [selector, text],
+      { timeout },
+    );
+  } catch (e) {
+    const now = await page.locator(selector).first().textContent().catch(() => '(absent)');
+    throw new Error(`waited for ${selector} to contain ${JSON.stringify(text)}; it shows ${JSON.stringify(now)}`);
+  }
+}
+
+const revision = async () => Number(await page.locator('#session-revision').textContent());
+const sessionId = async () => (await page.locator('.session-id code').textContent()).trim();
+
+/** Reads a file into the form by its file input, and waits until the textarea has it. */
+async function upload(fileInput, textarea, file) {
+  await page.locator(fileInput).setInputFiles(file);
+  await page.waitForFunction((t) => document.querySelector(t).value.length > 100, textarea);
+}
+
+async function createJob(name, iterationLimit) {
+  await page.locator('#job-library').selectOption({ label: 'yutu2 1' });
+  await page.locator('#job-name').fill(name);
+  await upload('#job-file', '#job-scenario', SCENARIO);
+  await page.locator('#job-timeout').fill('60');
+  await page.locator('#job-first').check();
+  await page.locator('#job-iterations').fill(iterationLimit ? String(iterationLimit) : '');
+  await page.getByRole('button', { name: 'Create job' }).click();
+  await waitText('#job-result', 'Created job');
+  await page.locator('#job-table tbody tr', { hasText: name }).first().waitFor();
+}
+
+async function startSession(jobName) {
+  const row = page.locator('#job-table tbody tr', { hasText: jobName }).first();
+  await row.getByRole('button', { name: 'Start session' }).click();
+  await waitText('#session-stage', '1. Operation planning');
+  await page.getByRole('button', { name: 'Proceed to stage 2: coarse behavior sequence' }).waitFor();
+}
+
+async function proceedToBehaviors() {
+  await page.getByRole('button', { name: 'Proceed to stage 2: coarse behavior sequence' }).click();
+  await waitText('#session-stage', '2. Coarse behavior sequence');
+  await page.getByRole('button', { name: /^Proceed to stages 3–7/ }).waitFor({ timeout: STAGE_WAIT });
+}
+
+async function runStages(until) {
+  await page.getByRole('button', { name: /^Proceed to stages 3–7/ }).click();
+  await waitText('#session-stage', until, STAGE_WAIT);
+}
+
+async function walkCe4() {
+  await page.goto(base + '/');
+  check((await page.title()).includes('hpom'), 'the console loads at /');
+
+  // 1. Libraries: the server's 422 with the JSON pointer next to the input.
+  const broken = JSON.parse(await readFile(LIBRARY, 'utf8'));
+  broken.name = 'broken';
+  broken.rover.energy_floor = 'low';
+  await page.locator('#library-json').fill(JSON.stringify(broken));
+  await page.getByRole('button', { name: 'Store library' }).click();
+  await waitText('#library-errors', 'invalid_library');
+  await waitText('#library-errors', '/rover/energy_floor');
+  check(true, 'a broken library shows invalid_library and the pointer /rover/energy_floor');
+  await upload('#library-file', '#library-json', LIBRARY);
+  await page.getByRole('button', { name: 'Store library' }).click();
+  await waitText('#library-result', 'Stored yutu2 1');
+  check((await page.locator('#library-errors').textContent()) === '', 'the error box is cleared');
+  await page.locator('#library-table tbody tr', { hasText: 'yutu2' }).waitFor();
+  check(true, 'the CE-4 library is stored from its file and listed');
+
+  // 2. Jobs.
+  await createJob('ce4');
+  check(true, 'the CE-4 job is created from its scenario file and listed');
+
+  // 3. Session, stage 1.
+  await startSession('ce4');
+  const id = await sessionId();
+  log(`session ${id}`);
+  check((await page.locator('table.operations tbody tr').count()) === 11, 'stage 1 shows the 11 operations');
+  check((await revision()) === 0, 'a new session is at revision 0');
+  await page.getByLabel('Option of operation 2').selectOption('high_rate_trial');
+  await page.getByRole('button', { name: 'Choose option for operation 2' }).click();
+  await waitText('#session-revision', '1');
+  check(
+    (await page.getByLabel('Option of operation 2').inputValue()) === 'high_rate_trial',
+    'operation 2 (perception at S1) takes the option high_rate_trial',
+  );
+
+  // A concurrent change: another operator acts while our request is on its way.
+  const seen = await revision();
+  await page.route('**/api/v1/sessions/*/actions', async (route) => {
+    const other = await fetch(`${base}/api/v1/sessions/${id}/actions`, {
+      method: 'POST',
+      headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify({ revision: seen, event: { type: 'choose_option', operation: 7, option: 'quick' } }),
+    });
+    if (other.status !== 200) throw new Error(`the other operator's action failed: ${other.status}`);
+    await route.continue();
+  });
+  await page.getByLabel('Option of operation 4').selectOption('full_panorama');
+  await page.getByRole('button', { name: 'Choose option for operation 4' }).click();
+  await waitText('.action-error', 'stale_revision');
+  await waitText('.action-error', 'Nothing was applied');
+  await waitText('#session-revision', String(seen + 1));
+  await page.unroute('**/api/v1/sessions/*/actions');
+  check(
+    (await page.getByLabel('Option of operation 4').inputValue()) === 'standard',
+    'a stale revision shows 409 stale_revision, applies nothing, and refreshes the view',
+  );
+
+  // Stage 2: the coarse behavior sequence.
+  await proceedToBehaviors();
+  check((await page.locator('.action-error').textContent()) === '', 'the next action clears the error');
+  const behaviors = page.locator('table.behaviors tbody tr');
+  const n = await behaviors.count();
+  check(n >= 12, `stage 2 shows the expanded behaviors (${n}, with the downlink of high_rate_trial)`);
+  check((await behaviors.first().textContent()).includes('enter_ttc'), 'the sequence starts by entering the TT&C zone');
+  check((await behaviors.last().textContent()).includes('explore'), 'the sequence ends with the exploration');
+
+  // Stages 3-7 run by themselves; the report is consistent and the session accepted.
+  await runStages('Accepted');
+  check((await page.locator('#session-status').textContent()) === 'finished', 'the session is accepted and finished');
+  await waitText('#report-verdict', 'Consistent');
+  const iterations = await page.locator('.iter-list button').count();
+  check(iterations >= 2, `the iterations are listed (${iterations}): the first was fed back`);
+  for (let i = 1; i <= iterations; i++) {
+    await page.getByRole('button', { name: `Iteration ${i}`, exact: true }).click();
+    await waitText('#iteration-h', `Iteration ${i}`);
+    await page.locator('#report-verdict').waitFor();
+    const verdict = await page.locator('#report-verdict').textContent();
+    if (verdict.startsWith('Inconsistent')) {
+      check((await page.locator('table.report-items tr.inconsistent').count()) > 0, `iteration ${i}: the inconsistencies are highlighted`);
+      check((await page.locator('table.fine-plan tr.inconsistent').count()) > 0, `iteration ${i}: so are their behaviors in the fine plan`);
+    }
+  }
+  await page.getByRole('button', { name: `Iteration ${iterations}`, exact: true }).click();
+  await waitText('#iteration-h', `Iteration ${iterations}`);
+
+  // The fine plan, like Table 1.
+  const fine = page.locator('table.fine-plan tbody tr');
+  check((await fine.count()) >= 12, 'the fine plan has a row per behavior');
+  const first = await fine.first().locator('td').allTextContents();
+  check(first[1].includes('enter_ttc') && first[2] === '2019-12-23T22:31:50.000Z', `fine plan row 1 enters TT&C at the window start (${first.slice(1, 4)})`);
+  check(ISO_MS.test(first[3]), 'fine plan times are ISO 8601 UTC with milliseconds');
+
+  // Artifacts: PDDL in both forms.
+  await page.getByRole('link', { name: 'domain.pddl', exact: true }).click();
+  await waitText('.viewer pre', '(define (domain');
+  await page.getByRole('link', { name: 'domain.extended.pddl', exact: true }).click();
+  await waitText('.viewer pre', ':processes');
+  await page.getByRole('link', { name: 'problem.pddl', exact: true }).click();
+  await waitText('.viewer pre', '(define (problem');
+  check(true, 'the domain and problem PDDL open in both forms');
+
+  // The accepted command sequence.
+  const api = await (await fetch(`${base}/api/v1/sessions/${id}/commands`)).json();
+  const rows = page.locator('table.command-table tbody tr');
+  await rows.first().waitFor();
+  const count = await rows.count();
+  check(count === api.commands.length && count > 20, `the command table has every command (${count})`);
+  const cells = await Promise.all([...Array(count).keys()].map((i) => rows.nth(i).locator('td').allTextContents()));
+  check(cells[0][3].includes('enter_ttc') && cells[0][1] === '2019-12-23T22:31:50.000Z', 'the first command enters TT&C at 2019-12-23T22:31:50.000Z');
+  check(cells.slice(-10).some((c) => c[3].includes('explore')), 'an explore command is near the end');
+  check(cells.every((c) => ISO_MS.test(c[1]) && ISO_MS.test(c[2])), 'every command time is ISO 8601 UTC with milliseconds');
+  check(cells.every((c, i) => i === 0 || c[1] >= cells[i - 1][1]), 'the commands are in time order');
+  const [download] = await Promise.all([page.waitForEvent('download'), page.getByRole('link', { name: 'Download commands.csv' }).click()]);
+  const csv = await readFile(await download.path(), 'utf8');
+  check(
+    csv.startsWith('seq,start,end,behavior_id,name,params\n') && csv.trim().split('\n').length === count + 1,
+    `commands.csv downloads with a header and ${count} rows`,
+  );
+  check(pageErrors.length === 0, 'no script errors');
+  if (process.env.HPOM_CONSOLE_SCREENSHOT) {
+    await page.locator('#session').scrollIntoViewIfNeeded();
+    await page.screenshot({ path: process.env.HPOM_CONSOLE_SCREENSHOT, fullPage: true });
+    log(`screenshot of the accepted session: ${process.env.HPOM_CONSOLE_SCREENSHOT}`);
+  }
+}
+
+async function walkRevision() {
+  // An API key for this tab: every API request carries it (a server without keys ignores it).
+  const unkeyed = [];
+  page.on('request', (r) => {
+    if (r.url().includes('/api/v1/') && r.headers().authorization !== `Bearer ${KEY}`) unkeyed.push(r.url());
+  });
+  await page.locator('#api-key').fill(KEY);
+  await page.getByRole('button', { name: 'Use key' }).click();
+  await waitText('#key-state', 'a key is set');
+
+  await createJob('ce4-one-iteration', 1);
+  await startSession('ce4-one-iteration');
+  await proceedToBehaviors();
+  await waitText('.live', 'live (server-sent events)');
+  check(true, 'with a key, events come over fetch and the view is live');
+  const shots = page.getByRole('textbox', { name: 'Branch point trial_shots of b02' });
+  if (await shots.count()) {
+    const rev = await revision();
+    await shots.fill('2');
+    await page.getByRole('button', { name: 'Set branch point trial_shots of b02' }).click();
+    await waitText('#session-revision', String(rev + 1));
+    check((await shots.inputValue()) === '2', 'stage 2: the branch point trial_shots of b02 is set to 2');
+  } else {
+    log('skipped: the server offers no set_branch at stage 2');
+  }
+  const before = await revision();
+  await page.getByRole('button', { name: 'Move b03 down' }).click();
+  await waitText('#session-revision', String(before + 1));
+  check((await page.locator('table.behaviors tbody tr').nth(3).getAttribute('data-behavior')) === 'b03', 'reorder moves b03 down');
+  await page.getByRole('button', { name: 'Move b03 up' }).click();
+  await waitText('#session-revision', String(before + 2));
+  check((await page.locator('table.behaviors tbody tr').nth(2).getAttribute('data-behavior')) === 'b03', 'and back up');
+
+  // One iteration only: the inconsistent report sends the session to the operator.
+  await runStages('Awaiting revision');
+  await waitText('fieldset.panel', 'not consistent');
+  await waitText('#report-verdict', 'Inconsistent');
+  check((await page.locator('table.report-items tr.inconsistent').count()) > 0, 'the inconsistent report is highlighted');
+  check((await page.locator('table.fine-plan tr.inconsistent').count()) > 0, 'and the behaviors it names in the fine plan');
+
+  await page.getByRole('button', { name: 'Revise from stage 2 (behaviors)' }).click();
+  await waitText('#session-stage', '2. Coarse behavior sequence');
+  check(true, 'revise goes back to stage 2');
+  await runStages('Awaiting revision');
+  await waitText('#session-iteration', '2');
+  await page.getByRole('button', { name: 'Accept the fine plan' }).click();
+  await waitText('#session-stage', 'Accepted');
+  await page.locator('table.command-table tbody tr').first().waitFor();
+  check(true, 'the operator accepts the fine plan; the command table is shown');
+  check((await page.locator('.iter-list button').count()) === 2, 'both iterations are listed');
+  check(unkeyed.length === 0, `every API request carried the key (${unkeyed.slice(0, 3)})`);
+  await page.getByRole('button', { name: 'Forget key' }).click();
+  await waitText('#key-state', 'no key');
+}
+
+async function walkPollingAndCancel() {
+  // The event stream refused (as by a proxy): the view polls, and sees another operator's change.
+  await page.route('**/api/v1/sessions/*/events', (route) =>
+    route.fulfill({ status: 503, contentType: 'application/json', body: '{"code":"unavailable","message":"test","details":null}' }),
+  );
+  await startSession('ce4-one-iteration');
+  await waitText('.live', 'polling every 2 s');
+  const id = await sessionId();
+  const other = await fetch(`${base}/api/v1/sessions/${id}/actions`, {
+    method: 'POST',
+    headers: { 'Content-Type': 'application/json' },
+    body: JSON.stringify({ revision: 0, event: { type: 'proceed' } }),
+  });
+  check(other.status === 200, 'another operator proceeds');
+  await waitText('#session-stage', '2. Coarse behavior sequence', 15_000);
+  check(true, 'without the event stream, polling shows the change');
+  await page.unroute('**/api/v1/sessions/*/events');
+  await page.getByRole('button', { name: 'Cancel session' }).click();
+  await waitText('#session-stage', 'Cancelled');
+  check((await page.locator('#session-status').textContent()) === 'finished', 'a cancelled session is finished');
+}
+
+let failed = false;
+try {
+  await walkCe4();
+  await walkRevision();
+  await walkPollingAndCancel();
+  check(pageErrors.length === 0, `no script errors (${pageErrors.map((e) => e.message)})`);
+  log('console e2e: all checks passed');
+} catch (e) {
+  failed = true;
+  console.error(e.stack ?? String(e));
+  for (const err of pageErrors) console.error(`script error in the page: ${err.stack ?? err}`);
+  const shot = path.join(tmpdir(), `hpom-console-e2e-${Date.now()}.png`);
+  try {
+    await page.screenshot({ path: shot, fullPage: true });
+    console.error(`screenshot: ${shot}`);
+  } catch (s) {
+    console.error(`no screenshot: ${s.message}`);
+  }
+} finally {
+  await browser.close();
+}
+process.exit(failed ? 1 : 0);
