@@ -29,7 +29,7 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use store::{EventStream, IterationWrite, NewEvent, SessionId, Store, Transition};
+use store::{EventStream, IterationWrite, JobId, NewEvent, SessionId, Store, Transition};
 use tokio::sync::{Semaphore, mpsc};
 use tokio_util::sync::CancellationToken;
 use tokio_util::task::TaskTracker;
@@ -77,6 +77,49 @@ pub struct Loaded {
     pub compiled: hpom::Compiled,
     /// The scenario.
     pub scenario: hpom::Scenario,
+}
+
+/// How many jobs' compiled libraries and scenarios [`JobCache`] keeps.
+const JOB_CACHE_SIZE: usize = 256;
+
+/// Compiled libraries and scenarios by job. Both are immutable once stored, so a job's
+/// compilation is good for every transition of its sessions; without the cache each
+/// transition parsed and checked the library again (about a seventh of a session's work).
+#[derive(Default)]
+pub struct JobCache {
+    map: Mutex<Cached>,
+}
+
+/// The entries, and their keys oldest first.
+#[derive(Default)]
+struct Cached {
+    map: HashMap<JobId, Arc<Loaded>>,
+    order: std::collections::VecDeque<JobId>,
+}
+
+impl JobCache {
+    /// The compiled job, from the cache or compiled now (and kept; the oldest entry goes
+    /// when the cache is full).
+    pub fn get(&self, job: &store::Job, library: &Value) -> Result<Arc<Loaded>, ApiError> {
+        if let Ok(m) = self.map.lock()
+            && let Some(l) = m.map.get(&job.id)
+        {
+            return Ok(l.clone());
+        }
+        let loaded = Arc::new(load(library, &job.scenario)?);
+        if let Ok(mut m) = self.map.lock() {
+            let c = &mut *m;
+            if c.map.insert(job.id, loaded.clone()).is_none() {
+                c.order.push_back(job.id);
+            }
+            while c.order.len() > JOB_CACHE_SIZE {
+                if let Some(old) = c.order.pop_front() {
+                    c.map.remove(&old);
+                }
+            }
+        }
+        Ok(loaded)
+    }
 }
 
 /// Checks a stored library and scenario again (they were checked when stored).
@@ -286,6 +329,8 @@ pub struct SessionRunner {
     permits: Arc<Semaphore>,
     tracker: TaskTracker,
     cancels: Mutex<HashMap<SessionId, Arc<AtomicBool>>>,
+    /// Compiled jobs, shared with the handlers.
+    pub jobs: JobCache,
 }
 
 impl SessionRunner {
@@ -304,6 +349,7 @@ impl SessionRunner {
             permits,
             tracker,
             cancels: Mutex::new(HashMap::new()),
+            jobs: JobCache::default(),
         }
     }
 
@@ -367,8 +413,8 @@ impl SessionRunner {
         }
         let job = self.store.get_job(stored.job).await?;
         let lib = self.store.get_library(job.library).await?;
+        let loaded = self.jobs.get(&job, &lib.body)?;
         let t = {
-            let loaded = load(&lib.body, &job.scenario)?;
             let machine = read_state(&stored.state)?;
             let event = hpom::Event::StageFailed {
                 stage: machine.stage,
@@ -395,18 +441,16 @@ impl SessionRunner {
         }
         let job = self.store.get_job(stored.job).await?;
         let lib = self.store.get_library(job.library).await?;
-        let limits: PlanLimits = serde_json::from_value(job.limits).unwrap_or_default();
+        let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
         let flag = Arc::new(AtomicBool::new(false));
         if let Ok(mut map) = self.cancels.lock() {
             map.insert(id, flag.clone());
         }
         let (tx, mut rx) = mpsc::unbounded_channel::<Value>();
         let shutdown = self.shutdown.clone();
-        let state = stored.state.clone();
-        let lib_body = lib.body.clone();
-        let scenario = job.scenario.clone();
+        let loaded = self.jobs.get(&job, &lib.body)?;
+        let state = stored.state;
         let work = tokio::task::spawn_blocking(move || {
-            let loaded = load(&lib_body, &scenario)?;
             let session = read_state(&state)?;
             let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
             let mut options = planner::SolveOptions::default();

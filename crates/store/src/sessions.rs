@@ -262,6 +262,33 @@ async fn fetch(conn: &mut SqliteConnection, id: SessionId) -> Result<Session> {
     .into_session()
 }
 
+async fn fetch_summary(conn: &mut SqliteConnection, id: SessionId) -> Result<SessionSummary> {
+    let row: Option<SummaryRow> = sqlx::query_as(
+        "SELECT id, job_id, stage, status, revision, iteration, summary, last_error,
+                created_at, updated_at
+         FROM sessions WHERE id = ?",
+    )
+    .bind(id.to_string())
+    .fetch_optional(conn)
+    .await?;
+    let r = row.ok_or_else(|| StoreError::NotFound {
+        what: "session",
+        id: id.to_string(),
+    })?;
+    Ok(SessionSummary {
+        id: parse_id("session", &r.id)?,
+        job: parse_id("job", &r.job_id)?,
+        summary: parse_json("session summary", &r.summary)?,
+        last_error: parse_json_opt("session error", r.last_error.as_deref())?,
+        stage: r.stage,
+        status: r.status,
+        revision: r.revision,
+        iteration: r.iteration,
+        created_at: Timestamp(r.created_at),
+        updated_at: Timestamp(r.updated_at),
+    })
+}
+
 async fn write_iteration(
     conn: &mut SqliteConnection,
     session: SessionId,
@@ -308,9 +335,10 @@ async fn write_iteration(
 }
 
 impl Store {
-    /// Creates a session for a job (which must exist), with the events of its creation.
+    /// Creates a session for a job (which must exist), with the events of its creation;
+    /// returns it without its state (the caller has that).
     #[tracing::instrument(skip_all, fields(job = %new.job))]
-    pub async fn create_session(&self, new: NewSession) -> Result<(Session, Vec<Event>)> {
+    pub async fn create_session(&self, new: NewSession) -> Result<(SessionSummary, Vec<Event>)> {
         let id = SessionId::new();
         let now = Timestamp::now();
         let mut tx = self.write_tx().await?;
@@ -339,7 +367,7 @@ impl Store {
         for e in &new.events {
             written.push(events::append(&mut tx, EventStream::Session(id), e, now).await?);
         }
-        let session = fetch(&mut tx, id).await?;
+        let session = fetch_summary(&mut tx, id).await?;
         tx.commit().await?;
         Ok((session, written))
     }
@@ -354,30 +382,8 @@ impl Store {
     /// The session with this id without its machine state (see [`SessionSummary`]).
     #[tracing::instrument(skip_all, fields(%id))]
     pub async fn get_session_summary(&self, id: SessionId) -> Result<SessionSummary> {
-        let row: Option<SummaryRow> = sqlx::query_as(
-            "SELECT id, job_id, stage, status, revision, iteration, summary, last_error,
-                    created_at, updated_at
-             FROM sessions WHERE id = ?",
-        )
-        .bind(id.to_string())
-        .fetch_optional(&self.pool)
-        .await?;
-        let r = row.ok_or_else(|| StoreError::NotFound {
-            what: "session",
-            id: id.to_string(),
-        })?;
-        Ok(SessionSummary {
-            id: parse_id("session", &r.id)?,
-            job: parse_id("job", &r.job_id)?,
-            summary: parse_json("session summary", &r.summary)?,
-            last_error: parse_json_opt("session error", r.last_error.as_deref())?,
-            stage: r.stage,
-            status: r.status,
-            revision: r.revision,
-            iteration: r.iteration,
-            created_at: Timestamp(r.created_at),
-            updated_at: Timestamp(r.updated_at),
-        })
+        let mut conn = self.pool.acquire().await?;
+        fetch_summary(&mut conn, id).await
     }
 
     /// The ids of sessions whose status is one of `statuses` (at start-up: those in an
@@ -398,9 +404,10 @@ impl Store {
 
     /// Commits one transition: the session's new row (revision + 1), its iteration artifacts
     /// and its events, in one transaction. If the session moved on since
-    /// `expected_revision`, nothing is written: [`StoreError::StaleRevision`].
+    /// `expected_revision`, nothing is written: [`StoreError::StaleRevision`]. Returns the
+    /// session without its state (the caller has that).
     #[tracing::instrument(skip_all, fields(session = %t.session, revision = t.expected_revision))]
-    pub async fn commit_transition(&self, t: Transition) -> Result<(Session, Vec<Event>)> {
+    pub async fn commit_transition(&self, t: Transition) -> Result<(SessionSummary, Vec<Event>)> {
         let now = Timestamp::now();
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
@@ -420,7 +427,7 @@ impl Store {
         .execute(&mut *tx)
         .await?;
         if done.rows_affected() == 0 {
-            let current = fetch(&mut tx, t.session).await?;
+            let current = fetch_summary(&mut tx, t.session).await?;
             return Err(StoreError::StaleRevision {
                 expected: t.expected_revision,
                 current: current.revision,
@@ -433,7 +440,7 @@ impl Store {
         for e in &t.events {
             written.push(events::append(&mut tx, EventStream::Session(t.session), e, now).await?);
         }
-        let session = fetch(&mut tx, t.session).await?;
+        let session = fetch_summary(&mut tx, t.session).await?;
         tx.commit().await?;
         Ok((session, written))
     }

@@ -214,7 +214,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
     assert_eq!(s1.revision, 1);
     assert_eq!(s1.stage, "coarse_sequence");
     let sum = store.get_session_summary(s.id).await.unwrap();
-    assert_eq!(sum, SessionSummary::from(s1.clone()));
+    assert_eq!(sum, s1);
     assert_eq!(sum.summary, json!({"ops": 1}));
     assert_eq!(evs.iter().map(|e| e.seq).collect::<Vec<_>>(), [2, 3]);
     // The same transition again is stale: nothing is written.

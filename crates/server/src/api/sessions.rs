@@ -6,7 +6,7 @@ use crate::error::{ApiError, Problem};
 use crate::events::{resume_point, sse};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::sessions::{
-    RUNNING, WAITING, load, read_state, refused, stage_name, status_of, transition_write,
+    RUNNING, WAITING, read_state, refused, stage_name, status_of, transition_write,
 };
 use crate::state::AppState;
 use axum::Json;
@@ -297,7 +297,7 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
     };
     let lib = state.store.get_library(job.library).await?;
     let (machine, effects) = {
-        let loaded = load(&lib.body, &job.scenario)?;
+        let loaded = state.sessions.jobs.get(&job, &lib.body)?;
         hpom::Session::new(&loaded.compiled, &loaded.scenario).map_err(|e| {
             ApiError::Unprocessable {
                 code: "invalid_scenario",
@@ -333,7 +333,7 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
     if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/sessions/{}", s.id)) {
         headers.insert(header::LOCATION, v);
     }
-    Ok((StatusCode::CREATED, headers, Json(view(s.into(), None))).into_response())
+    Ok((StatusCode::CREATED, headers, Json(view(s, None))).into_response())
 }
 
 /// Starts a session for a job, at stage 1 (operation planning, waiting for the operator).
@@ -441,7 +441,7 @@ pub async fn act(
     let job = state.store.get_job(stored.job).await?;
     let lib = state.store.get_library(job.library).await?;
     let (t, effects) = {
-        let loaded = load(&lib.body, &job.scenario)?;
+        let loaded = state.sessions.jobs.get(&job, &lib.body)?;
         let machine = read_state(&stored.state)?;
         let stage1_edit = matches!(
             event,
@@ -462,7 +462,7 @@ pub async fn act(
         state.sessions.cancel(id);
     }
     state.sessions.after_commit(id, s.revision, &effects);
-    Ok(Json(view(s.into(), None)))
+    Ok(Json(view(s, None)))
 }
 
 /// An iteration in a list.
@@ -689,7 +689,7 @@ async fn commands_of(state: &AppState, id: SessionId) -> Result<CommandSequence,
     }
     let job = state.store.get_job(stored.job).await?;
     let lib = state.store.get_library(job.library).await?;
-    let loaded = load(&lib.body, &job.scenario)?;
+    let loaded = state.sessions.jobs.get(&job, &lib.body)?;
     let machine = read_state(&stored.state)?;
     let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
     let out = hpom::output(&hjob, &machine);
