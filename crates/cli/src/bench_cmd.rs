@@ -27,6 +27,9 @@ pub struct BenchArgs {
     first: bool,
 }
 
+/// The heap a benchmark problem may use (as `hpom plan`'s default `--memory`).
+const BENCH_MEMORY: usize = 4096 << 20;
+
 struct Timer {
     start: Instant,
     limit: Duration,
@@ -36,6 +39,9 @@ struct Timer {
 
 impl Observer for Timer {
     fn check(&mut self, _: &Progress) -> Option<Stop> {
+        if crate::heap::in_use() > BENCH_MEMORY {
+            return Some(Stop::Memory);
+        }
         (self.start.elapsed() >= self.limit).then_some(Stop::Timeout)
     }
 

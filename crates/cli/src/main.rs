@@ -5,6 +5,7 @@
 //! verdict (plan invalid), 2 bad input, each fault printed as `file:line:column: message`.
 
 mod bench_cmd;
+mod heap;
 mod input;
 mod pddl_cmd;
 mod plan_cmd;

@@ -20,7 +20,8 @@ pub struct PlanArgs {
     /// Stop at the first plan instead of improving it until the limit.
     #[arg(long)]
     first: bool,
-    /// Memory limit for stored search states, in MiB.
+    /// Memory limit in MiB: the heap in use by the whole process (task, heuristic tables,
+    /// search states); reaching it stops the search cleanly (exit 3 without a plan).
     #[arg(long, default_value_t = 4096)]
     memory: usize,
     /// Report search progress on stderr about once a second.
@@ -31,23 +32,31 @@ pub struct PlanArgs {
 struct Clock {
     start: Instant,
     limit: Duration,
+    memory: usize,
+    /// The most heap seen at a check.
+    peak: usize,
     verbose: bool,
     last_report: Instant,
 }
 
 impl Observer for Clock {
     fn check(&mut self, p: &Progress) -> Option<Stop> {
+        let heap = crate::heap::in_use();
+        self.peak = self.peak.max(heap);
         if self.verbose && self.last_report.elapsed() >= Duration::from_secs(1) {
             self.last_report = Instant::now();
             eprintln!(
-                "; {:.1} s: {} expanded, {} evaluated, {} stored (~{} MiB), best {}",
+                "; {:.1} s: {} expanded, {} evaluated, {} stored, heap {} MiB, best {}",
                 self.start.elapsed().as_secs_f64(),
                 p.expanded,
                 p.evaluated,
                 p.stored,
-                p.memory >> 20,
+                heap >> 20,
                 p.best.map_or("-".to_string(), |b| format!("{b:.3}"))
             );
+        }
+        if heap > self.memory {
+            return Some(Stop::Memory);
         }
         (self.start.elapsed() >= self.limit).then_some(Stop::Timeout)
     }
@@ -97,6 +106,8 @@ pub fn run(args: PlanArgs) -> ExitCode {
     let mut clock = Clock {
         start,
         limit: Duration::from_secs_f64(args.timeout),
+        memory: options.search.memory_limit,
+        peak: 0,
         verbose: args.verbose,
         last_report: start,
     };
@@ -120,9 +131,11 @@ pub fn run(args: PlanArgs) -> ExitCode {
         }
         Ok(Solved::Stopped(s)) => {
             eprintln!(
-                "no plan found within the {} ({:.3} s)",
+                "no plan found within the {} ({:.3} s; heap at most {} MiB, limit {} MiB)",
                 limit_name(s),
-                start.elapsed().as_secs_f64()
+                start.elapsed().as_secs_f64(),
+                clock.peak >> 20,
+                args.memory
             );
             ExitCode::from(3)
         }

@@ -233,3 +233,73 @@ fn run_plans_the_chang_e_4_day_with_the_shape_of_table_1() {
     );
     assert!(t.contains("consistent: yes"), "{t}");
 }
+
+#[test]
+fn plan_prints_a_plan_that_validates_and_its_value_on_stderr() {
+    for extra in [&["--first"][..], &["--timeout", "2"][..]] {
+        let mut args = vec!["plan", DOMAIN, "tests/pddl/rover-comm/p02-next-window.pddl"];
+        args.extend_from_slice(extra);
+        let out = hpom(&args);
+        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+        let plan = scratch("p02.plan", &text(&out.stdout));
+        let plan = plan.to_str().expect("utf-8 path");
+        let v = hpom(&[
+            "validate",
+            DOMAIN,
+            "tests/pddl/rover-comm/p02-next-window.pddl",
+            plan,
+        ]);
+        assert_eq!(v.status.code(), Some(0), "{}", text(&v.stdout));
+        let value = text(&v.stdout)
+            .lines()
+            .find_map(|l| l.strip_prefix("Value: ").map(str::to_string))
+            .expect("a value");
+        // Each improvement and the best value go to stderr, the plan alone to stdout.
+        let err = text(&out.stderr);
+        assert!(err.contains("; plan with value"), "{err}");
+        let best = err
+            .lines()
+            .find_map(|l| l.strip_prefix("; best value "))
+            .and_then(|l| l.split(',').next())
+            .expect("the best value on stderr");
+        let (a, b): (f64, f64) = (
+            best.parse().expect("number"),
+            value.parse().expect("number"),
+        );
+        assert!((a - b).abs() < 1e-3, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn plan_exits_1_naming_the_goal_that_cannot_be_reached() {
+    let out = hpom(&["plan", DOMAIN, "tests/pddl/rover-comm/p03-unreachable.pddl"]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    assert!(out.stdout.is_empty());
+    let err = text(&out.stderr);
+    assert!(err.contains("unsolvable: goal (at yutu2 s3)"), "{err}");
+}
+
+#[test]
+fn plan_stops_cleanly_at_the_time_and_memory_limits_with_exit_3() {
+    let (d, p) = ("tests/pddl/holes/domain.pddl", "tests/pddl/holes/p10.pddl");
+    let out = hpom(&["plan", d, p, "--timeout", "0.5"]);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
+    assert!(out.stdout.is_empty());
+    assert!(
+        text(&out.stderr).contains("no plan found within the time limit"),
+        "{}",
+        text(&out.stderr)
+    );
+    // The heap of the whole process is what counts: 24 MiB are reached within seconds on
+    // this problem (the states of the search), long before the 60 s time limit.
+    let out = hpom(&["plan", d, p, "--timeout", "60", "--memory", "24"]);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("no plan found within the memory limit"),
+        "{err}"
+    );
+    assert!(err.contains("limit 24 MiB"), "{err}");
+    let out = hpom(&["plan", d, p, "--timeout", "-1"]);
+    assert_eq!(out.status.code(), Some(2));
+}

@@ -455,6 +455,8 @@ impl SessionRunner {
             let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
             let mut options = planner::SolveOptions::default();
             options.search.first_only = limits.first_only;
+            options.search.memory_limit =
+                usize::try_from(limits.memory_mib.saturating_mul(1 << 20)).unwrap_or(usize::MAX);
             let registry = hpom::Registry::builtin();
             let sc = hpom::StageContext {
                 ctx: hpom::expand::Ctx {

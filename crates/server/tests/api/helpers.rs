@@ -33,35 +33,10 @@ pub fn rover_problem(name: &str) -> String {
 /// reachability sees every goal as reachable, so only exhausting the search proves it
 /// unsolvable, and that takes far longer than any test waits.
 pub fn holes() -> (String, String) {
-    let domain = "(define (domain holes)
-  (:requirements :typing :durative-actions)
-  (:types pigeon hole)
-  (:predicates (free ?h - hole) (out ?p - pigeon) (placed ?p - pigeon))
-  (:durative-action place
-    :parameters (?p - pigeon ?h - hole)
-    :duration (= ?duration 1)
-    :condition (and (at start (out ?p)) (at start (free ?h)))
-    :effect (and (at start (not (out ?p))) (at start (not (free ?h))) (at end (placed ?p)))))";
-    let n = 10;
-    let pigeons: Vec<String> = (0..n).map(|i| format!("p{i}")).collect();
-    let holes: Vec<String> = (0..n - 1).map(|i| format!("h{i}")).collect();
-    let init: Vec<String> = pigeons
-        .iter()
-        .map(|p| format!("(out {p})"))
-        .chain(holes.iter().map(|h| format!("(free {h})")))
-        .collect();
-    let goal: Vec<String> = pigeons.iter().map(|p| format!("(placed {p})")).collect();
-    let problem = format!(
-        "(define (problem holes-{n}) (:domain holes)
-  (:objects {} - pigeon {} - hole)
-  (:init {})
-  (:goal (and {})))",
-        pigeons.join(" "),
-        holes.join(" "),
-        init.join(" "),
-        goal.join(" ")
-    );
-    (domain.to_string(), problem)
+    (
+        read("tests/pddl/holes/domain.pddl"),
+        read("tests/pddl/holes/p10.pddl"),
+    )
 }
 
 /// A running test server.
