@@ -174,3 +174,52 @@ fn anytime_search_reports_improving_plans_and_is_deterministic() {
     assert!(a.windows(2).all(|w| w[1] < w[0]), "{a:?}");
     assert_eq!(run().0, a);
 }
+
+/// A cancellation token: another thread sets the flag, the search stops at its next check
+/// (every few hundred expansions) and says so; progress reports arrive meanwhile.
+struct Cancellable {
+    flag: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    reports: u64,
+    last_expanded: u64,
+}
+
+impl Observer for Cancellable {
+    fn check(&mut self, p: &Progress) -> Option<Stop> {
+        assert!(p.expanded >= self.last_expanded, "progress only grows");
+        self.last_expanded = p.expanded;
+        self.reports += 1;
+        self.flag
+            .load(std::sync::atomic::Ordering::SeqCst)
+            .then_some(Stop::Cancelled)
+    }
+}
+
+#[test]
+fn a_cancelled_search_stops_promptly_and_says_why() {
+    let (d, p) = load("tests/pddl/holes/domain.pddl", "tests/pddl/holes/p10.pddl");
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let setter = {
+        let flag = flag.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(300));
+            flag.store(true, std::sync::atomic::Ordering::SeqCst);
+            Instant::now()
+        })
+    };
+    let mut obs = Cancellable {
+        flag,
+        reports: 0,
+        last_expanded: 0,
+    };
+    let r = planner::solve(&d, &p, &SolveOptions::default(), &mut obs).unwrap();
+    let stopped_at = Instant::now();
+    let set_at = setter.join().unwrap();
+    assert!(matches!(r, Solved::Stopped(Stop::Cancelled)), "{r:?}");
+    assert!(obs.reports > 1, "progress was reported while searching");
+    // Debug build, a loaded machine: still well under a second from the flag to the stop.
+    assert!(
+        stopped_at.duration_since(set_at) < Duration::from_secs(1),
+        "stopped {:?} after the cancel",
+        stopped_at.duration_since(set_at)
+    );
+}
