@@ -1,17 +1,18 @@
 //! `hpom bench DIR... [--timeout S]`: the planner over benchmark folders.
 //!
 //! Each folder holds `domain.pddl` and problems `pNN.pddl` (a `domain-pNN.pddl` beside a
-//! problem is its own domain, as in the IPC sets). Problems run one at a time in this
-//! process; each printed plan is validated again from its text. The table gives, per
-//! problem, whether it was solved, the time to the first plan, the best value and the time it
-//! was found, and the validator's verdict; totals per folder and overall close it.
+//! problem is its own domain, as in the IPC sets). Each problem runs as `hpom plan` in a
+//! process of its own, one at a time, as a user would run it: the wall time is the
+//! command's, nothing one problem leaves behind (memory, threads) weighs on the next, and
+//! a crash is that problem's result. Each printed plan is validated again from its text. The
+//! table gives, per problem, the result, the time to the first plan, the best value and when
+//! it was found, the wall time and the validator's verdict; totals per folder and overall
+//! close it.
 
 use crate::pddl_cmd::{load_domain, load_problem};
-use planner::search::{Progress, Stop};
-use planner::{Observer, SolveOptions, Solved};
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::process::{Command, ExitCode};
+use std::time::Instant;
 
 /// Arguments of `hpom bench`.
 #[derive(clap::Args)]
@@ -27,32 +28,69 @@ pub struct BenchArgs {
     first: bool,
 }
 
-/// The heap a benchmark problem may use (as `hpom plan`'s default `--memory`).
-const BENCH_MEMORY: usize = 4096 << 20;
-
-struct Timer {
-    start: Instant,
-    limit: Duration,
+/// What one `hpom plan` run printed.
+struct Outcome {
+    /// `solved`, `unsolvable`, `timeout`, `memory`, `bad-input`, or `error`.
+    result: &'static str,
+    /// The plan printed on stdout, if any.
+    plan: String,
+    /// Seconds to the first and to the best plan, from its stderr.
     first: Option<f64>,
     best_at: Option<f64>,
+    /// Wall seconds of the whole command.
+    wall: f64,
 }
 
-impl Observer for Timer {
-    fn check(&mut self, _: &Progress) -> Option<Stop> {
-        if crate::heap::in_use() > BENCH_MEMORY {
-            return Some(Stop::Memory);
+/// Runs `hpom plan` on one problem, as a child process.
+fn plan_one(domain: &Path, problem: &Path, args: &BenchArgs) -> Outcome {
+    let start = Instant::now();
+    let mut cmd = match std::env::current_exe() {
+        Ok(exe) => Command::new(exe),
+        Err(_) => Command::new("hpom"),
+    };
+    cmd.arg("plan")
+        .arg(domain)
+        .arg(problem)
+        .args(["--timeout", &args.timeout.to_string()]);
+    if args.first {
+        cmd.arg("--first");
+    }
+    let out = match cmd.output() {
+        Ok(o) => o,
+        Err(_) => {
+            return Outcome {
+                result: "error",
+                plan: String::new(),
+                first: None,
+                best_at: None,
+                wall: start.elapsed().as_secs_f64(),
+            };
         }
-        (self.start.elapsed() >= self.limit).then_some(Stop::Timeout)
-    }
-
-    fn budget_used(&self) -> Option<f64> {
-        Some(self.start.elapsed().as_secs_f64() / self.limit.as_secs_f64().max(1e-9))
-    }
-
-    fn plan_found(&mut self, _: &pddl::Plan, _: f64, _: &Progress) {
-        let t = self.start.elapsed().as_secs_f64();
-        self.first.get_or_insert(t);
-        self.best_at = Some(t);
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let err = String::from_utf8_lossy(&out.stderr);
+    // "; plan with value V (N steps) after T s, ..."
+    let times: Vec<f64> = err
+        .lines()
+        .filter_map(|l| l.strip_prefix("; plan with value "))
+        .filter_map(|l| l.split(" after ").nth(1))
+        .filter_map(|l| l.split(' ').next())
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    let result = match out.status.code() {
+        Some(0) => "solved",
+        Some(1) => "unsolvable",
+        Some(2) => "bad-input",
+        Some(3) if err.contains("memory limit") => "memory",
+        Some(3) => "timeout",
+        _ => "error",
+    };
+    Outcome {
+        result,
+        plan: String::from_utf8_lossy(&out.stdout).into_owned(),
+        first: times.first().copied(),
+        best_at: times.last().copied(),
+        wall,
     }
 }
 
@@ -92,8 +130,8 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 /// Runs `hpom bench`; exit 0 when every plan produced validated, 2 on unreadable folders.
 pub fn run(args: BenchArgs) -> ExitCode {
     println!(
-        "{:<48} {:<8} {:>9} {:>12} {:>9} {:>9}",
-        "problem", "result", "first s", "value", "best s", "valid"
+        "{:<48} {:<8} {:>9} {:>12} {:>9} {:>9} {:>6}",
+        "problem", "result", "first s", "value", "best s", "wall s", "valid"
     );
     let (mut all_total, mut all_solved, mut all_valid) = (0, 0, 0);
     let mut bad_input = false;
@@ -120,39 +158,32 @@ pub fn run(args: BenchArgs) -> ExitCode {
                 println!("{label:<48} {:<8}", "bad-input");
                 continue;
             };
-            let mut options = SolveOptions::default();
-            options.search.first_only = args.first;
-            let mut timer = Timer {
-                start: Instant::now(),
-                limit: Duration::from_secs_f64(args.timeout.max(0.001)),
-                first: None,
-                best_at: None,
-            };
-            match planner::solve(&domain, &problem, &options, &mut timer) {
-                Ok(Solved::Plan { best, .. }) => {
-                    solved += 1;
-                    let text = best.plan.to_string();
-                    let ok = pddl::parse_plan(&text).is_ok_and(|p| {
-                        validate::validate(&domain, &problem, &p, &validate::Options::default())
-                            .valid
-                    });
-                    if ok {
-                        valid += 1;
-                    }
-                    let first = timer.first.unwrap_or(0.0);
-                    firsts.push(first);
-                    println!(
-                        "{label:<48} {:<8} {first:>9.3} {:>12.3} {:>9.3} {:>9}",
-                        "solved",
-                        best.value,
-                        timer.best_at.unwrap_or(first),
-                        if ok { "yes" } else { "NO" }
-                    );
-                }
-                Ok(Solved::Unsolvable(_)) => println!("{label:<48} {:<8}", "unsolvable"),
-                Ok(Solved::Stopped(_)) => println!("{label:<48} {:<8}", "timeout"),
-                Err(e) => println!("{label:<48} {:<8} {e}", "error"),
+            let o = plan_one(dpath, ppath, &args);
+            if o.result != "solved" {
+                println!(
+                    "{label:<48} {:<8} {:>9} {:>12} {:>9} {:>9.3}",
+                    o.result, "-", "-", "-", o.wall
+                );
+                continue;
             }
+            solved += 1;
+            let report = pddl::parse_plan(&o.plan)
+                .ok()
+                .map(|p| validate::validate(&domain, &problem, &p, &validate::Options::default()));
+            let ok = report.as_ref().is_some_and(|r| r.valid);
+            if ok {
+                valid += 1;
+            }
+            let value = report.and_then(|r| r.value).unwrap_or(f64::NAN);
+            let first = o.first.unwrap_or(o.wall);
+            firsts.push(first);
+            println!(
+                "{label:<48} {:<8} {first:>9.3} {value:>12.3} {:>9.3} {:>9.3} {:>6}",
+                "solved",
+                o.best_at.unwrap_or(first),
+                o.wall,
+                if ok { "yes" } else { "NO" }
+            );
         }
         println!(
             "{:<48} solved {solved}/{} valid {valid}/{solved} median first plan {}",

@@ -3,8 +3,11 @@
 use crate::pddl_cmd::{load_domain, load_problem};
 use planner::search::{Progress, Stop};
 use planner::{Observer, SolveOptions, Solved};
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex, mpsc};
 use std::time::{Duration, Instant};
 
 /// Arguments of `hpom plan`.
@@ -34,15 +37,17 @@ struct Clock {
     limit: Duration,
     memory: usize,
     /// The most heap seen at a check.
-    peak: usize,
+    peak: Arc<AtomicUsize>,
     verbose: bool,
     last_report: Instant,
+    /// The best plan so far, for the watchdog.
+    best: Arc<Mutex<Option<(pddl::Plan, f64)>>>,
 }
 
 impl Observer for Clock {
     fn check(&mut self, p: &Progress) -> Option<Stop> {
         let heap = crate::heap::in_use();
-        self.peak = self.peak.max(heap);
+        self.peak.fetch_max(heap, Ordering::Relaxed);
         if self.verbose && self.last_report.elapsed() >= Duration::from_secs(1) {
             self.last_report = Instant::now();
             eprintln!(
@@ -72,6 +77,9 @@ impl Observer for Clock {
             self.start.elapsed().as_secs_f64(),
             progress.expanded
         );
+        if let Ok(mut b) = self.best.lock() {
+            *b = Some((plan.clone(), value));
+        }
     }
 }
 
@@ -83,6 +91,10 @@ fn limit_name(s: Stop) -> &'static str {
         Stop::Budget => "phase budget",
     }
 }
+
+/// How much of the time limit the search leaves for the planner's own ending (slack
+/// removal, validation, freeing its states): 5 %, at most this.
+const ENDING: Duration = Duration::from_millis(200);
 
 /// Runs `hpom plan`: exit 0 solved, 1 unsolvable, 2 bad input, 3 limit reached without a plan.
 pub fn run(args: PlanArgs) -> ExitCode {
@@ -103,15 +115,68 @@ pub fn run(args: PlanArgs) -> ExitCode {
     let mut options = SolveOptions::default();
     options.search.first_only = args.first;
     options.search.memory_limit = args.memory.saturating_mul(1 << 20);
+    // The user's limit is wall clock for the whole command. The search stops a little
+    // before it; a watchdog prints the best plan at the limit itself if the planner has not
+    // returned by then (one expansion can stall, e.g. a hash table doubling at millions of
+    // states, and freeing gigabytes of states takes seconds).
+    let limit = Duration::from_secs_f64(args.timeout);
+    let search_limit = limit.saturating_sub(ENDING.min(limit.mul_f64(0.05)));
+    let best = Arc::new(Mutex::new(None));
+    let peak = Arc::new(AtomicUsize::new(0));
     let mut clock = Clock {
         start,
-        limit: Duration::from_secs_f64(args.timeout),
+        limit: search_limit,
         memory: options.search.memory_limit,
-        peak: 0,
+        peak: peak.clone(),
         verbose: args.verbose,
         last_report: start,
+        best: best.clone(),
     };
-    match planner::solve(&domain, &problem, &options, &mut clock) {
+    let (tx, rx) = mpsc::channel();
+    let solver = std::thread::Builder::new()
+        .name("planner".into())
+        .stack_size(64 << 20)
+        .spawn(move || {
+            let r = planner::solve(&domain, &problem, &options, &mut clock);
+            let _ = tx.send(r);
+        });
+    if let Err(e) = solver {
+        eprintln!("cannot start the planner thread: {e}");
+        return ExitCode::from(4);
+    }
+    let waited = limit.saturating_sub(start.elapsed());
+    let result = match rx.recv_timeout(waited) {
+        Ok(r) => r,
+        Err(mpsc::RecvTimeoutError::Timeout) => {
+            // The planner is still busy after the limit: print what it found and leave
+            // without waiting for it.
+            let code = match best.lock().ok().and_then(|b| b.clone()) {
+                Some((plan, value)) => {
+                    print!("{plan}");
+                    eprintln!(
+                        "; best value {value:.3}, {} steps, {:.3} s (time limit)",
+                        plan.steps.len(),
+                        start.elapsed().as_secs_f64()
+                    );
+                    0
+                }
+                None => {
+                    eprintln!(
+                        "no plan found within the time limit ({:.3} s)",
+                        start.elapsed().as_secs_f64()
+                    );
+                    3
+                }
+            };
+            let _ = std::io::stdout().flush();
+            std::process::exit(code);
+        }
+        Err(mpsc::RecvTimeoutError::Disconnected) => {
+            eprintln!("the planner thread failed");
+            return ExitCode::from(4);
+        }
+    };
+    match result {
         Ok(Solved::Plan { best, stopped }) => {
             print!("{}", best.plan);
             let why = stopped.map_or("search space exhausted".to_string(), |s| {
@@ -134,7 +199,7 @@ pub fn run(args: PlanArgs) -> ExitCode {
                 "no plan found within the {} ({:.3} s; heap at most {} MiB, limit {} MiB)",
                 limit_name(s),
                 start.elapsed().as_secs_f64(),
-                clock.peak >> 20,
+                peak.load(Ordering::Relaxed) >> 20,
                 args.memory
             );
             ExitCode::from(3)

@@ -303,3 +303,27 @@ fn plan_stops_cleanly_at_the_time_and_memory_limits_with_exit_3() {
     let out = hpom(&["plan", d, p, "--timeout", "-1"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn bench_runs_each_problem_as_a_command_and_validates_its_plan() {
+    let out = hpom(&["bench", "tests/pddl/rover-comm", "--timeout", "2"]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let t = text(&out.stdout);
+    let row = |name: &str| {
+        t.lines()
+            .find(|l| l.starts_with(&format!("rover-comm/{name}")))
+            .unwrap_or_else(|| panic!("no row for {name}: {t}"))
+            .split_whitespace()
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    let p01 = row("p01.pddl");
+    assert_eq!(
+        (p01[1].as_str(), p01[3].as_str(), p01[6].as_str()),
+        ("solved", "86.001", "yes")
+    );
+    assert_eq!(row("p03-unreachable.pddl")[1], "unsolvable");
+    assert!(t.contains("overall solved 2/4 valid 2/2"), "{t}");
+    let out = hpom(&["bench", "no/such/folder"]);
+    assert_eq!(out.status.code(), Some(2));
+}
