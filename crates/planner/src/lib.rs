@@ -29,14 +29,23 @@
 //!   Metric-FF's monotonicity): one false in the state becomes reachable once a reachable
 //!   action moves one of its variables the helpful way, and that action joins the relaxed
 //!   plan; amounts are not counted, so repeated refuelling is under-estimated.
+//! - **Anytime order.** In the concurrent phase, states of equal heuristic value are taken
+//!   earliest clock first (then first in): a state that started its actions sooner keeps
+//!   more agents busy at once, which is what lowers the makespan (elevator p05 of IPC 2008:
+//!   141 → 86 at 10 s). The first phase keeps first-in order.
+//! - **Action elimination** (Nakhost & Müller 2010, greedy variant): every plan found is
+//!   first stripped of steps it does not need — drop a step and every later one that then
+//!   fails, keep the shorter plan if it still reaches the goal — with the validator as the
+//!   judge and as the one that names the step that fails. Relaxed-plan guidance leaves
+//!   detours (depots: a crate loaded, unloaded, loaded again) that no rescheduling removes.
 //! - **Slack removal** ([`schedule`]): the found plan is lifted to the partial order of its
 //!   happenings (last writer and readers of every fact and value, over-all conditions at both
 //!   ends of their action) and rescheduled earliest-first on the 1 ms grid; the result is
 //!   kept only if it validates.
-//! - **Deterministic**: no randomness, ties broken by insertion order; the same input and
-//!   options give the same plans (the time limit decides only how far it gets).
+//! - **Deterministic**: no randomness, ties broken by insertion order (and clock); the same
+//!   input and options give the same plans (the time limit decides only how far it gets).
 //!
-//! //! # The ground task
+//! # The ground task
 //!
 //! The task is shaped for a forward search over snap actions in the style of POPF (Coles et
 //! al. 2010): each durative action is a start snap action, an end snap action and an

@@ -137,6 +137,9 @@ pub struct Options {
     pub bound: f64,
     /// Stop after this many expansions (a share of the budget for one phase).
     pub max_expansions: u64,
+    /// Break ties between states of equal heuristic value by their clock, earliest first
+    /// (else first in, first out): favours plans that keep agents busy in parallel.
+    pub time_ties: bool,
 }
 
 impl Default for Options {
@@ -147,6 +150,7 @@ impl Default for Options {
             sequential: false,
             bound: f64::INFINITY,
             max_expansions: u64::MAX,
+            time_ties: false,
         }
     }
 }
@@ -652,11 +656,20 @@ impl<'a> Engine<'a> {
         soon
     }
 
-    fn push(&mut self, prio: u32, node: u32, preferred: bool) {
+    /// Queues a node at heuristic `prio`. Ties go first in, first out; with `by_time`,
+    /// earlier states first, then first in: among states equally close to the goal, the one
+    /// whose clock is earliest keeps agents working in parallel.
+    fn push(&mut self, prio: u32, node: u32, preferred: bool, by_time: bool) {
         self.seq += 1;
-        self.open[0].push(Reverse((prio, self.seq, node)));
+        let tie = if by_time {
+            let t = self.nodes[node as usize].state.last.unwrap_or(0.0);
+            ((t / TICK).round().max(0.0) as u64) << 24 | (self.seq & 0xff_ffff)
+        } else {
+            self.seq
+        };
+        self.open[0].push(Reverse((prio, tie, node)));
         if preferred {
-            self.open[1].push(Reverse((prio, self.seq, node)));
+            self.open[1].push(Reverse((prio, tie, node)));
         }
     }
 
@@ -719,7 +732,7 @@ impl<'a> Engine<'a> {
             replaced: false,
         });
         self.seen.insert(key, 0);
-        self.push(0, 0, true);
+        self.push(0, 0, true, false);
         let mut plans: Vec<Schedule> = Vec::new();
         let mut bound = options.bound;
         let mut turn = 0usize;
@@ -841,7 +854,7 @@ impl<'a> Engine<'a> {
                     h: None,
                     replaced: false,
                 });
-                self.push(h, new_idx, preferred);
+                self.push(h, new_idx, preferred, options.time_ties);
             }
         }
         if plans.is_empty() {

@@ -92,6 +92,8 @@ pub fn to_plan(task: &Task, schedule: &Schedule) -> Plan {
 struct Checker<'a> {
     /// Stop the current phase once this share of the budget is used.
     phase_share: f64,
+    /// ... but only once there is a plan (a phase that searches for the first one goes on).
+    share_needs_plan: bool,
     best_makespan: f64,
     domain: &'a Domain,
     problem: &'a Problem,
@@ -136,16 +138,82 @@ impl Checker<'_> {
     }
 }
 
+impl Checker<'_> {
+    /// Greedy action elimination (Nakhost & Müller, ICAPS 2010): for each step in turn,
+    /// drop it and every later step that then fails, and keep the shorter plan if it still
+    /// reaches the goal. Searches guided by a relaxed plan leave detours (a crate loaded and
+    /// unloaded again, a truck driven back and forth) that no rescheduling removes. The
+    /// validator judges each candidate at the steps' own times and names the step that
+    /// fails, which is the next one to drop. Bounded: at most `4 n` validations, and it
+    /// stops when the observer asks.
+    fn eliminate(&mut self, schedule: &Schedule, progress: &Progress) -> Schedule {
+        let mut steps = schedule.steps.clone();
+        let n = steps.len();
+        if n < 2 || n > 2000 {
+            return schedule.clone();
+        }
+        let mut validations = 0;
+        let mut i = 0;
+        while i < steps.len() && validations < 4 * n {
+            if validations % 32 == 0 && self.observer.check(progress).is_some() {
+                break;
+            }
+            let mut candidate = steps.clone();
+            candidate.remove(i);
+            let accepted = loop {
+                validations += 1;
+                let plan = to_plan(
+                    self.task,
+                    &Schedule {
+                        steps: candidate.clone(),
+                    },
+                );
+                let report = validate::validate(
+                    self.domain,
+                    self.problem,
+                    &plan,
+                    &validate::Options::default(),
+                );
+                if report.valid {
+                    let better = match (report.value, self.best.as_ref()) {
+                        (Some(v), Some(b)) if self.maximize => v >= b.value,
+                        _ => true,
+                    };
+                    break better;
+                }
+                // Only a step at or after the one removed may be dropped in its wake.
+                match report.failure.and_then(|f| f.step) {
+                    Some(j) if j >= i && j < candidate.len() && validations < 4 * n => {
+                        candidate.remove(j);
+                    }
+                    _ => break false,
+                }
+            };
+            if accepted {
+                steps = candidate;
+            } else {
+                i += 1;
+            }
+        }
+        Schedule { steps }
+    }
+}
+
 impl Control for Checker<'_> {
     fn check(&mut self, progress: &Progress) -> Option<Stop> {
         if let Some(stop) = self.observer.check(progress) {
             return Some(stop);
+        }
+        if self.share_needs_plan && self.best.is_none() {
+            return None;
         }
         let used = self.observer.budget_used().unwrap_or(0.0);
         (used >= self.phase_share).then_some(Stop::Budget)
     }
 
     fn improved(&mut self, schedule: &Schedule, progress: &Progress) {
+        let reduced = self.eliminate(schedule, progress);
+        let schedule = &reduced;
         let compressed = compress(self.task, schedule)
             .and_then(|c| self.check_plan(&c).ok().map(|f| (f, c.makespan())));
         let (found, makespan) = match compressed {
@@ -220,6 +288,7 @@ pub fn solve(
         .is_some_and(|m| m.optimization == pddl::Optimization::Maximize);
     let mut checker = Checker {
         phase_share: if task.tils.is_empty() { 0.5 } else { 0.15 },
+        share_needs_plan: false,
         best_makespan: f64::INFINITY,
         domain,
         problem,
@@ -249,14 +318,35 @@ pub fn solve(
     };
     let mut stopped = external(&outcome1);
     let mut outcome = outcome1;
-    // Phase 2: concurrent, anytime, below the best makespan so far.
+    // Phase 2: concurrent, anytime, below the best makespan so far, ties first in first
+    // out, up to three quarters of the budget (or on, while there is no plan yet).
     if stopped.is_none() && !(options.search.first_only && checker.best.is_some()) {
-        checker.phase_share = f64::INFINITY;
+        checker.phase_share = 0.75;
+        checker.share_needs_plan = true;
         let mut second = options.search.clone();
         second.sequential = false;
         second.bound = second.bound.min(checker.best_makespan);
         outcome = search::search(&task, &second, &mut checker);
         stopped = external(&outcome);
+        // Phase 3: the same search again from the start below the new best, ties to the
+        // earliest clock. The orders find different plans (FIFO: satellite, depots; by
+        // clock: elevator, driverlog), so the budget is split between them.
+        let budget_ended = matches!(
+            outcome,
+            Outcome::Stopped(Stop::Budget)
+                | Outcome::Solved {
+                    stopped: Some(Stop::Budget),
+                    ..
+                }
+        );
+        if stopped.is_none() && budget_ended && !options.search.first_only {
+            checker.phase_share = f64::INFINITY;
+            let mut third = second.clone();
+            third.time_ties = true;
+            third.bound = options.search.bound.min(checker.best_makespan);
+            outcome = search::search(&task, &third, &mut checker);
+            stopped = external(&outcome);
+        }
     }
     if let Some(best) = checker.best {
         return Ok(Solved::Plan { best, stopped });

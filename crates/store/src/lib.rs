@@ -200,6 +200,12 @@ impl Store {
         Ok(Store { pool })
     }
 
+    /// A store over a pool someone else opened and migrated (`#[sqlx::test]` pools, tools
+    /// that embed the store). [`Store::open`] is the way for a file.
+    pub fn from_pool(pool: SqlitePool) -> Store {
+        Store { pool }
+    }
+
     /// Checks that the database answers.
     pub async fn ping(&self) -> Result<()> {
         sqlx::query("SELECT 1").execute(&self.pool).await?;

@@ -507,3 +507,66 @@ async fn migration_0002_fills_the_summary_of_older_sessions() {
     assert_eq!(full.state["history"], json!([{"big": "x"}]));
     store.close().await;
 }
+
+/// On sqlx's own test database (fresh per test, migrated by the macro from `migrations/`):
+/// the schema's own rules hold whoever opens the file.
+#[sqlx::test(migrations = "../../migrations")]
+async fn the_schema_keeps_versions_immutable_and_references_whole(pool: sqlx::SqlitePool) {
+    let store = Store::from_pool(pool.clone());
+    let lib = library(&store, "ce4", "1").await;
+    // Library versions are immutable (a trigger), even to a direct UPDATE.
+    let r = sqlx::query("UPDATE libraries SET body = '{}' WHERE id = ?")
+        .bind(lib.id.to_string())
+        .execute(&pool)
+        .await;
+    assert!(r.is_err(), "{r:?}");
+    // A job must name a stored library.
+    let r = sqlx::query(
+        "INSERT INTO jobs (id, library_id, name, scenario, limits, created_at)
+         VALUES ('j', 'no-such-library', 'x', '{}', '{}', 0)",
+    )
+    .execute(&pool)
+    .await;
+    assert!(r.is_err(), "foreign keys are on: {r:?}");
+    // Session states must be JSON.
+    let j = job(&store).await;
+    let r = sqlx::query(
+        "INSERT INTO sessions (id, job_id, stage, status, state, created_at, updated_at)
+         VALUES ('s', ?, 'a', 'b', 'not json', 0, 0)",
+    )
+    .bind(j.id.to_string())
+    .execute(&pool)
+    .await;
+    assert!(r.is_err(), "{r:?}");
+}
+
+#[sqlx::test(migrations = "../../migrations")]
+async fn a_stale_revision_writes_nothing_on_a_test_pool(pool: sqlx::SqlitePool) {
+    let store = Store::from_pool(pool);
+    let j = job(&store).await;
+    let (s, _) = store
+        .create_session(NewSession {
+            job: j.id,
+            stage: "operation_planning".into(),
+            status: "waiting_operator".into(),
+            state: json!({"n": 0}),
+            summary: json!({}),
+            events: vec![],
+        })
+        .await
+        .unwrap();
+    let mut t = t2_for(s.id);
+    t.state = json!({"n": 1});
+    store.commit_transition(t.clone()).await.unwrap();
+    assert!(matches!(
+        store.commit_transition(t).await,
+        Err(StoreError::StaleRevision {
+            expected: 0,
+            current: 1
+        })
+    ));
+    assert_eq!(
+        store.get_session(s.id).await.unwrap().state,
+        json!({"n": 1})
+    );
+}
