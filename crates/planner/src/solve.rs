@@ -149,7 +149,7 @@ impl Checker<'_> {
     fn eliminate(&mut self, schedule: &Schedule, progress: &Progress) -> Schedule {
         let mut steps = schedule.steps.clone();
         let n = steps.len();
-        if n < 2 || n > 2000 {
+        if !(2..=2000).contains(&n) {
             return schedule.clone();
         }
         let mut validations = 0;
