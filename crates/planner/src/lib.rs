@@ -16,7 +16,7 @@
 //!   apart; POPF's advantage — starting actions at instants other than epochs — matters for
 //!   required concurrency, which this engine handles only where an action can start ε after
 //!   some happening (see [`search`]'s docs for what it misses).
-//! - **Two phases.** First one action at a time (each durative action *compressed*, as
+//! - **Phases.** First one action at a time (each durative action *compressed*, as
 //!   Kairos' M2 and YAHSP do), which has no timing variants and finds first plans fast in the
 //!   IPC 2002 domains; it gets half of the time budget (15 % with timed literals, where it
 //!   rarely fits the windows). Then the concurrent engine, anytime, pruned by the best
@@ -29,10 +29,13 @@
 //!   Metric-FF's monotonicity): one false in the state becomes reachable once a reachable
 //!   action moves one of its variables the helpful way, and that action joins the relaxed
 //!   plan; amounts are not counted, so repeated refuelling is under-estimated.
-//! - **Anytime order.** In the concurrent phase, states of equal heuristic value are taken
-//!   earliest clock first (then first in): a state that started its actions sooner keeps
-//!   more agents busy at once, which is what lowers the makespan (elevator p05 of IPC 2008:
-//!   141 → 86 at 10 s). The first phase keeps first-in order.
+//! - **Anytime in two orders.** The concurrent phase runs to three quarters of the budget
+//!   (longer while it has no plan) with ties between equal heuristic values broken first in,
+//!   first out; then it starts again below the best makespan with ties broken earliest clock
+//!   first. The second order keeps more agents busy at once (elevator p05 of IPC 2008: 141 →
+//!   86 at 3 s) but loses plans the first finds (satellite p05: 200 → 553 when used alone),
+//!   so each gets its share. On p01–p05 of the 20 shared sets at 3 s the pair never did
+//!   worse than FIFO alone and raised the IPC quality score from 85.3 to 86.2.
 //! - **Action elimination** (Nakhost & Müller 2010, greedy variant): every plan found is
 //!   first stripped of steps it does not need — drop a step and every later one that then
 //!   fails, keep the shorter plan if it still reaches the goal — with the validator as the
