@@ -115,6 +115,17 @@ fn start_server(db: &Path, log: &Path) -> (Child, String) {
     (child, base)
 }
 
+/// Sends SIGTERM to a server process and expects a clean exit (0).
+fn stop_with_sigterm(mut child: Child, logs: &str) {
+    let status = Command::new("sh")
+        .args(["-c", &format!("kill -TERM {}", child.id())])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let exit = child.wait().unwrap();
+    assert!(exit.success(), "{exit:?}\n{logs}");
+}
+
 /// The long problem: satellite p25 with time windows from the IPC 2004 benchmarks when they
 /// are beside the repository, else the pigeon-hole problem (which never finishes by itself).
 fn long_problem() -> (String, String, &'static str) {
@@ -161,7 +172,7 @@ async fn kill_9_while_solving_then_a_restart_finishes_the_run() {
     }
 
     // A restart on the same file takes the run up again and finishes it.
-    let (mut second, base) = start_server(&db, &log);
+    let (second, base) = start_server(&db, &log);
     let app = TestApp::remote(&base);
     let start = Instant::now();
     let run = app.wait_finished(&id, Duration::from_secs(90)).await;
@@ -207,13 +218,7 @@ async fn kill_9_while_solving_then_a_restart_finishes_the_run() {
     );
 
     // SIGTERM stops it cleanly.
-    let status = Command::new("sh")
-        .args(["-c", &format!("kill -TERM {}", second.id())])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let exit = second.wait().unwrap();
-    assert!(exit.success(), "{exit:?}\n{logs}");
+    stop_with_sigterm(second, &logs);
 }
 
 /// A session committed in an automatic stage survives `kill -9`: with the one solver busy on
@@ -254,7 +259,7 @@ async fn kill_9_with_a_session_in_an_automatic_stage_then_a_restart_finishes_it(
         );
         store.close().await;
     }
-    let (mut second, base) = start_server(&db, &log);
+    let (second, base) = start_server(&db, &log);
     let app = TestApp::remote(&base);
     let s = crate::sessions::drive(&app, &id, Duration::from_secs(120)).await;
     let logs = std::fs::read_to_string(&log).unwrap_or_default();
@@ -272,15 +277,10 @@ async fn kill_9_with_a_session_in_an_automatic_stage_then_a_restart_finishes_it(
     .await;
     let ids: Vec<i64> = events.iter().map(|e| e.0).collect();
     assert_eq!(ids, (1..=events.len() as i64).collect::<Vec<_>>());
-    let status = Command::new("sh")
-        .args(["-c", &format!("kill -TERM {}", second.id())])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    assert!(second.wait().unwrap().success());
+    stop_with_sigterm(second, "");
 }
 
-/// `kill -9` while a session's stage 6 is solving: a generated 300-behavior traverse keeps the
+/// `kill -9` while a session's stage 6 is solving: a generated 200-behavior traverse keeps the
 /// planner busy for a while; the process is killed once the stored session says `solving`,
 /// `running`; a restart on the same file solves the stage again from its last committed
 /// state and the session runs to `accepted`, with its revision counting on from the stored one.
@@ -291,24 +291,12 @@ async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
     let log = dir.path().join("server.log");
     let (mut first, base) = start_server(&db, &log);
     let app = TestApp::remote(&base);
-    create_library(&app, "yutu2", "1").await;
-    let r = app
-        .post(
-            "/api/v1/jobs",
-            &json!({
-                "library": {"name": "yutu2", "version": "1"},
-                "name": "traverse-300",
-                "scenario": hpom::scenario::traverse(300),
-                "limits": {"timeout_seconds": 120, "first_only": false},
-            }),
-        )
-        .await;
-    assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);
-    let job = r.body["id"].as_str().unwrap().to_string();
-    let r = app
-        .post(&format!("/api/v1/jobs/{job}/sessions"), &json!({}))
-        .await;
-    let id = r.body["id"].as_str().unwrap().to_string();
+    let id = crate::sessions::session_for(
+        &app,
+        hpom::scenario::traverse(200),
+        json!({"timeout_seconds": 120, "first_only": false}),
+    )
+    .await;
     let start = Instant::now();
     let killed_at = loop {
         assert!(
@@ -346,7 +334,7 @@ async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
         assert!(s.revision >= killed_at["revision"].as_i64().unwrap());
         store.close().await;
     }
-    let (mut second, base) = start_server(&db, &log);
+    let (second, base) = start_server(&db, &log);
     let app = TestApp::remote(&base);
     let s = crate::sessions::drive(&app, &id, Duration::from_secs(300)).await;
     let logs = std::fs::read_to_string(&log).unwrap_or_default();
@@ -358,10 +346,5 @@ async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
         "{}",
         its.text
     );
-    let status = Command::new("sh")
-        .args(["-c", &format!("kill -TERM {}", second.id())])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    assert!(second.wait().unwrap().success());
+    stop_with_sigterm(second, "");
 }

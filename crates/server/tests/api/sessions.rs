@@ -8,15 +8,26 @@ use std::time::{Duration, Instant};
 
 /// Creates the CE-4 library, a job and a session; returns the session's id.
 pub async fn ce4_session(app: &TestApp) -> String {
+    session_for(
+        app,
+        ce4_scenario(),
+        json!({"timeout_seconds": 60, "first_only": true}),
+    )
+    .await
+}
+
+/// Stores the CE-4 library, a job of `scenario` with `limits` and a session for it; returns
+/// the session's id.
+pub async fn session_for(app: &TestApp, scenario: Value, limits: Value) -> String {
     create_library(app, "yutu2", "1").await;
     let r = app
         .post(
             "/api/v1/jobs",
             &json!({
                 "library": {"name": "yutu2", "version": "1"},
-                "name": "ce4",
-                "scenario": ce4_scenario(),
-                "limits": {"timeout_seconds": 60, "first_only": true},
+                "name": scenario["name"],
+                "scenario": scenario,
+                "limits": limits,
             }),
         )
         .await;
