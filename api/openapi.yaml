@@ -128,6 +128,55 @@ paths:
       security:
       - bearer: []
   /api/v1/jobs/{id}/sessions:
+    get:
+      tags:
+      - sessions
+      summary: Lists the sessions of a job, newest first.
+      operationId: list_job_sessions
+      parameters:
+      - name: id
+        in: path
+        description: The job's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      - name: limit
+        in: query
+        description: At most this many items (1 to 200, default 50).
+        required: false
+        schema:
+          type: integer
+          format: int32
+          minimum: 0
+      - name: before
+        in: query
+        description: 'The `next` cursor of the previous page: only items older than it.'
+        required: false
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: A page of the job's sessions
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionList'
+        '400':
+          description: Not a UUID (code invalid_id), or a bad query (invalid_query)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such job
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
     post:
       tags:
       - sessions
@@ -1806,6 +1855,20 @@ components:
         status:
           $ref: '#/components/schemas/RunState'
           description: Where it is.
+    SessionList:
+      allOf:
+      - $ref: '#/components/schemas/PageInfo'
+        description: The cursor of the next page.
+      - type: object
+        required:
+        - items
+        properties:
+          items:
+            type: array
+            items:
+              $ref: '#/components/schemas/SessionView'
+            description: The sessions.
+      description: A page of a job's sessions, newest first (each as `GET /api/v1/sessions/{id}` gives it).
     SessionView:
       type: object
       description: A session.

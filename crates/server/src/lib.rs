@@ -53,7 +53,8 @@
 //! `(state, event) -> (state, effects)`; [`sessions`] persists it:
 //!
 //! 1. **Routes** in [`api::sessions`]: `POST /api/v1/jobs/{id}/sessions` (or
-//!    `POST /api/v1/sessions` with `job_id`), `GET /api/v1/sessions/{id}`,
+//!    `POST /api/v1/sessions` with `job_id`), `GET /api/v1/jobs/{id}/sessions` (newest first),
+//!    `GET /api/v1/sessions/{id}`,
 //!    `POST /api/v1/sessions/{id}/actions` (`{revision, event}`),
 //!    `GET /api/v1/sessions/{id}/iterations[/{n}[/{artifact}]]`,
 //!    `GET /api/v1/sessions/{id}/commands[.csv]` and `GET /api/v1/sessions/{id}/events`.
@@ -130,7 +131,7 @@ pub fn app(state: AppState) -> Router {
         .route("/validate", axum::routing::post(api::validate::validate))
         .route(
             "/jobs/{id}/sessions",
-            axum::routing::post(api::sessions::create_for_job),
+            get(api::sessions::list_for_job).post(api::sessions::create_for_job),
         )
         .route("/sessions", axum::routing::post(api::sessions::create))
         .route("/sessions/{id}", get(api::sessions::get))

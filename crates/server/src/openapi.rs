@@ -35,6 +35,7 @@ use utoipa::{Modify, OpenApi};
         api::plan::events,
         api::validate::validate,
         api::sessions::create_for_job,
+        api::sessions::list_for_job,
         api::sessions::create,
         api::sessions::get,
         api::sessions::act,

@@ -6,7 +6,7 @@
 //! the revision the transition was computed from.
 
 use crate::events::{self, Event, EventStream, NewEvent};
-use crate::{JobId, Result, SessionId, Store, StoreError, Timestamp};
+use crate::{JobId, Page, PageRequest, Result, SessionId, Store, StoreError, Timestamp};
 use crate::{parse_id, parse_json, parse_json_opt};
 use serde_json::Value;
 use sqlx::SqliteConnection;
@@ -271,22 +271,28 @@ async fn fetch_summary(conn: &mut SqliteConnection, id: SessionId) -> Result<Ses
     .bind(id.to_string())
     .fetch_optional(conn)
     .await?;
-    let r = row.ok_or_else(|| StoreError::NotFound {
+    row.ok_or_else(|| StoreError::NotFound {
         what: "session",
         id: id.to_string(),
-    })?;
-    Ok(SessionSummary {
-        id: parse_id("session", &r.id)?,
-        job: parse_id("job", &r.job_id)?,
-        summary: parse_json("session summary", &r.summary)?,
-        last_error: parse_json_opt("session error", r.last_error.as_deref())?,
-        stage: r.stage,
-        status: r.status,
-        revision: r.revision,
-        iteration: r.iteration,
-        created_at: Timestamp(r.created_at),
-        updated_at: Timestamp(r.updated_at),
-    })
+    })?
+    .into_summary()
+}
+
+impl SummaryRow {
+    fn into_summary(self) -> Result<SessionSummary> {
+        Ok(SessionSummary {
+            id: parse_id("session", &self.id)?,
+            job: parse_id("job", &self.job_id)?,
+            summary: parse_json("session summary", &self.summary)?,
+            last_error: parse_json_opt("session error", self.last_error.as_deref())?,
+            stage: self.stage,
+            status: self.status,
+            revision: self.revision,
+            iteration: self.iteration,
+            created_at: Timestamp(self.created_at),
+            updated_at: Timestamp(self.updated_at),
+        })
+    }
 }
 
 async fn write_iteration(
@@ -384,6 +390,42 @@ impl Store {
     pub async fn get_session_summary(&self, id: SessionId) -> Result<SessionSummary> {
         let mut conn = self.pool.acquire().await?;
         fetch_summary(&mut conn, id).await
+    }
+
+    /// The sessions of a job, newest first, without their states. An unknown job is
+    /// [`StoreError::NotFound`].
+    #[tracing::instrument(skip_all, fields(%job))]
+    pub async fn list_sessions(
+        &self,
+        job: JobId,
+        page: PageRequest,
+    ) -> Result<Page<SessionSummary>> {
+        let known: Option<String> = sqlx::query_scalar("SELECT id FROM jobs WHERE id = ?")
+            .bind(job.to_string())
+            .fetch_optional(&self.pool)
+            .await?;
+        if known.is_none() {
+            return Err(StoreError::NotFound {
+                what: "job",
+                id: job.to_string(),
+            });
+        }
+        let rows: Vec<SummaryRow> = sqlx::query_as(
+            "SELECT id, job_id, stage, status, revision, iteration, summary, last_error,
+                    created_at, updated_at
+             FROM sessions WHERE job_id = ?1 AND (?2 IS NULL OR id < ?2)
+             ORDER BY id DESC LIMIT ?3",
+        )
+        .bind(job.to_string())
+        .bind(page.sql_before())
+        .bind(page.sql_limit() + 1)
+        .fetch_all(&self.pool)
+        .await?;
+        let items = rows
+            .into_iter()
+            .map(SummaryRow::into_summary)
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Page::from_rows(items, &page, |s| s.id.0))
     }
 
     /// The ids of sessions whose status is one of `statuses` (at start-up: those in an

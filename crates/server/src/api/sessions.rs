@@ -354,6 +354,37 @@ pub async fn create_for_job(
     create_for(&state, id).await
 }
 
+/// A page of a job's sessions, newest first (each as `GET /api/v1/sessions/{id}` gives it).
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct SessionList {
+    /// The sessions.
+    pub items: Vec<SessionView>,
+    /// The cursor of the next page.
+    #[serde(flatten)]
+    pub page: super::PageInfo,
+}
+
+/// Lists the sessions of a job, newest first.
+#[utoipa::path(get, path = "/api/v1/jobs/{id}/sessions", operation_id = "list_job_sessions", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The job's id"), super::PageQuery),
+    responses(
+        (status = 200, description = "A page of the job's sessions", body = SessionList),
+        (status = 400, description = "Not a UUID (code invalid_id), or a bad query (invalid_query)", body = Problem),
+        (status = 404, description = "No such job", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn list_for_job(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<JobId>,
+    ApiQuery(q): ApiQuery<super::PageQuery>,
+) -> Result<Json<SessionList>, ApiError> {
+    let found = state.store.list_sessions(id, q.request()?).await?;
+    Ok(Json(SessionList {
+        items: found.items.into_iter().map(|s| view(s, None)).collect(),
+        page: super::PageInfo { next: found.next },
+    }))
+}
+
 /// Starts a session for the job named in the body.
 #[utoipa::path(post, path = "/api/v1/sessions", operation_id = "create_session", tag = "sessions",
     request_body = NewSessionRequest,

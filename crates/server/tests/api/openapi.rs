@@ -63,6 +63,6 @@ async fn served_description_is_the_generated_one() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), n, "duplicate operation ids");
-    assert_eq!(n, 24);
+    assert_eq!(n, 25);
     app.stop().await;
 }

@@ -530,3 +530,38 @@ async fn operators_edit_operations_and_behaviors_with_checked_values() {
     let s = drive(&app, &id, Duration::from_secs(120)).await;
     assert_eq!(s["stage"], "accepted", "{s}");
 }
+
+#[tokio::test]
+async fn a_jobs_sessions_are_listed_newest_first_in_pages() {
+    let app = spawn_app().await;
+    let first = ce4_session(&app).await;
+    let job = app.get(&format!("/api/v1/sessions/{first}")).await.body["job_id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let second = app
+        .post(&format!("/api/v1/jobs/{job}/sessions"), &json!({}))
+        .await
+        .body["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let r = app
+        .get(&format!("/api/v1/jobs/{job}/sessions?limit=1"))
+        .await;
+    assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+    assert_eq!(r.body["items"][0]["id"], second.as_str());
+    assert_eq!(r.body["items"][0]["stage"], "operation_planning");
+    let next = r.body["next"].as_str().unwrap().to_string();
+    let r = app
+        .get(&format!(
+            "/api/v1/jobs/{job}/sessions?limit=1&before={next}"
+        ))
+        .await;
+    assert_eq!(r.body["items"][0]["id"], first.as_str());
+    assert!(r.body["next"].is_null(), "{}", r.text);
+    let r = app
+        .get("/api/v1/jobs/01a26c92-3e72-7607-8b14-d6631dffe05d/sessions")
+        .await;
+    assert_problem(&r, StatusCode::NOT_FOUND, "not_found");
+}
