@@ -130,17 +130,17 @@ async function walkCe4() {
   await page.getByRole('button', { name: 'Store library' }).click();
   await waitText('#library-errors', 'invalid_library');
   await waitText('#library-errors', '/rover/energy_floor');
-  check(true, 'a broken library shows invalid_library and the pointer /rover/energy_floor');
+  log('ok: a broken library shows invalid_library and the pointer /rover/energy_floor');
   await upload('#library-file', '#library-json', LIBRARY);
   await page.getByRole('button', { name: 'Store library' }).click();
   await waitText('#library-result', 'Stored yutu2 1');
   check((await page.locator('#library-errors').textContent()) === '', 'the error box is cleared');
   await page.locator('#library-table tbody tr', { hasText: 'yutu2' }).waitFor();
-  check(true, 'the CE-4 library is stored from its file and listed');
+  log('ok: the CE-4 library is stored from its file and listed');
 
   // 2. Jobs.
   await createJob('ce4');
-  check(true, 'the CE-4 job is created from its scenario file and listed');
+  log('ok: the CE-4 job is created from its scenario file and listed');
 
   // 3. Session, stage 1.
   await startSession('ce4');
@@ -220,7 +220,7 @@ async function walkCe4() {
   await waitText('.viewer pre', ':processes');
   await page.getByRole('link', { name: 'problem.pddl', exact: true }).click();
   await waitText('.viewer pre', '(define (problem');
-  check(true, 'the domain and problem PDDL open in both forms');
+  log('ok: the domain and problem PDDL open in both forms');
 
   // The accepted command sequence.
   const api = await (await fetch(`${base}/api/v1/sessions/${id}/commands`)).json();
@@ -239,6 +239,10 @@ async function walkCe4() {
     csv.startsWith('seq,start,end,behavior_id,name,params\n') && csv.trim().split('\n').length === count + 1,
     `commands.csv downloads with a header and ${count} rows`,
   );
+  // The server's list of the job's sessions shows this one, accepted.
+  await page.locator('#job-table tbody tr', { hasText: 'ce4' }).first().getByRole('button', { name: 'Sessions' }).click();
+  await waitText('#job-sessions', 'accepted (finished)');
+  log("ok: the job's sessions are listed by the server, this one accepted");
   check(pageErrors.length === 0, 'no script errors');
   if (process.env.HPOM_CONSOLE_SCREENSHOT) {
     await page.locator('#session').scrollIntoViewIfNeeded();
@@ -261,7 +265,7 @@ async function walkRevision() {
   await startSession('ce4-one-iteration');
   await proceedToBehaviors();
   await waitText('.live', 'live (server-sent events)');
-  check(true, 'with a key, events come over fetch and the view is live');
+  log('ok: with a key, events come over fetch and the view is live');
   const shots = page.getByRole('textbox', { name: 'Branch point trial_shots of b02' });
   if (await shots.count()) {
     const rev = await revision();
@@ -289,13 +293,13 @@ async function walkRevision() {
 
   await page.getByRole('button', { name: 'Revise from stage 2 (behaviors)' }).click();
   await waitText('#session-stage', '2. Coarse behavior sequence');
-  check(true, 'revise goes back to stage 2');
+  log('ok: revise goes back to stage 2');
   await runStages('Awaiting revision');
   await waitText('#session-iteration', '2');
   await page.getByRole('button', { name: 'Accept the fine plan' }).click();
   await waitText('#session-stage', 'Accepted');
   await page.locator('table.command-table tbody tr').first().waitFor();
-  check(true, 'the operator accepts the fine plan; the command table is shown');
+  log('ok: the operator accepts the fine plan; the command table is shown');
   check((await page.locator('.iter-list button').count()) === 2, 'both iterations are listed');
   check(unkeyed.length === 0, `every API request carried the key (${unkeyed.slice(0, 3)})`);
   await page.getByRole('button', { name: 'Forget key' }).click();
@@ -317,7 +321,7 @@ async function walkPollingAndCancel() {
   });
   check(other.status === 200, 'another operator proceeds');
   await waitText('#session-stage', '2. Coarse behavior sequence', 15_000);
-  check(true, 'without the event stream, polling shows the change');
+  log('ok: without the event stream, polling shows the change');
   await page.unroute('**/api/v1/sessions/*/events');
   await page.getByRole('button', { name: 'Cancel session' }).click();
   await waitText('#session-stage', 'Cancelled');

@@ -154,6 +154,8 @@ const jobList = pagedList('/api/v1/jobs', $('job-pager'), $('job-list-error'), a
           'td',
           null,
           h('button', { type: 'button', onclick: (e) => startSession(j, e.currentTarget) }, 'Start session'),
+          ' ',
+          h('button', { type: 'button', onclick: () => showJobSessions(j) }, 'Sessions'),
         ),
       ),
     );
@@ -225,6 +227,24 @@ function showRecent() {
       h('li', null, h('a', { href: `#session=${r.id}` }, `Session ${r.id}`), ` — job ${r.job}, started `, time(r.created_at)),
     ),
   );
+}
+
+/** The job's sessions as the server lists them (newest first, the first page). */
+async function showJobSessions(job) {
+  $('job-sessions-h').hidden = false;
+  $('job-sessions-h').textContent = `Sessions of job ${job.name ?? job.id}`;
+  try {
+    const page = await api('GET', `/api/v1/jobs/${job.id}/sessions?limit=50`);
+    fill(
+      $('job-sessions'),
+      page.items.length === 0 && h('li', null, 'None yet.'),
+      page.items.map((s) =>
+        h('li', null, h('a', { href: `#session=${s.id}` }, `Session ${s.id}`), ` — ${s.stage} (${s.status}), started `, time(s.created_at)),
+      ),
+    );
+  } catch (err) {
+    showProblem($('job-list-error'), err);
+  }
 }
 
 async function startSession(job, button) {

@@ -172,6 +172,10 @@ class SessionView {
   setSession(s) {
     if (this.closed) return;
     const prev = this.session;
+    // Revisions only grow; a reply that left the server before the one shown (a GET from an
+    // event, overtaken by an action's answer) would take the view, and the next action's
+    // revision, back in time.
+    if (prev && prev.id === s.id && s.revision < prev.revision) return;
     this.session = s;
     if (s.status !== 'running') this.progress = null;
     this.render();
