@@ -427,10 +427,15 @@ pub fn plan_operations(
                     )));
                 }
             };
-            params.insert(
-                p.name.clone(),
-                p.ty.admit(&v, &p.values).map_err(StageError::Edit)?,
-            );
+            let v = p.ty.admit(&v, &p.values).map_err(|m| {
+                StageError::Edit(format!(
+                    "operation {} ('{}') parameter '{}': {m}",
+                    i + 1,
+                    op.name,
+                    p.name
+                ))
+            })?;
+            params.insert(p.name.clone(), v);
         }
         operations.push(PlannedOp {
             operation: op.name.clone(),

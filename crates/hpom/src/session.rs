@@ -401,6 +401,17 @@ impl Session {
         (self, vec![Effect::AwaitOperator { stage }])
     }
 
+    /// A stage-2 edit: the behaviors `f` makes of the current ones, and the wait again.
+    fn edit_behaviors(
+        mut self,
+        f: impl FnOnce(&BehaviorSequence) -> Result<BehaviorSequence, StageError>,
+    ) -> Result<(Session, Vec<Effect>), String> {
+        let seq = self.behaviors.as_ref().ok_or("no behaviors yet")?;
+        self.behaviors = Some(f(seq).map_err(|e| e.to_string())?);
+        self.clear_from_stage3();
+        Ok(self.wait(Stage::CoarseBehaviors))
+    }
+
     fn record(&mut self) -> Effect {
         if let Some(coarse) = &self.coarse {
             self.history.push(IterationRecord {
@@ -460,58 +471,15 @@ pub fn transition(
                 }],
             ))
         }
-        Event::ChooseOption {
-            operation,
-            ref option,
-        } if session.stage == Stage::OperationPlanning && !session.running => {
-            let op = s
-                .operations
-                .operations
-                .get_mut(operation)
-                .ok_or_else(|| reject("no such operation"))?;
-            let def = lib
-                .library
-                .operation(&op.operation)
-                .ok_or_else(|| reject("no such operation in the library"))?;
-            if !def.options.iter().any(|o| &o.name == option) {
-                return Err(reject(&format!(
-                    "operation '{}' has no option '{option}'",
-                    op.operation
-                )));
-            }
-            op.option = option.clone();
-            s.clear_from_stage2();
-            Ok(s.wait(Stage::OperationPlanning))
-        }
-        Event::SetOperationParam {
-            operation,
-            ref name,
-            ref value,
-        } if session.stage == Stage::OperationPlanning && !session.running => {
-            let op = s
-                .operations
-                .operations
-                .get_mut(operation)
-                .ok_or_else(|| reject("no such operation"))?;
-            let def = lib
-                .library
-                .operation(&op.operation)
-                .ok_or_else(|| reject("no such operation in the library"))?;
-            let p = def.params.iter().find(|p| &p.name == name).ok_or_else(|| {
-                reject(&format!(
-                    "operation '{}' has no parameter '{name}'",
-                    op.operation
-                ))
-            })?;
-            let v = p.ty.admit(value, &p.values).map_err(|m| reject(&m))?;
-            op.params.insert(name.clone(), v);
-            s.clear_from_stage2();
-            Ok(s.wait(Stage::OperationPlanning))
-        }
-        Event::SetOperations { ref operations }
+        // Every stage-1 edit is a new list of operations, checked as a whole by the one
+        // function that also checks the scenario's list.
+        Event::ChooseOption { .. }
+        | Event::SetOperationParam { .. }
+        | Event::SetOperations { .. }
             if session.stage == Stage::OperationPlanning && !session.running =>
         {
-            s.operations = plan_operations(lib, operations).map_err(|e| reject(&e.to_string()))?;
+            let planned = edited_operations(&s.operations, event).map_err(&reject)?;
+            s.operations = plan_operations(lib, &planned).map_err(|e| reject(&e.to_string()))?;
             s.clear_from_stage2();
             Ok(s.wait(Stage::OperationPlanning))
         }
@@ -522,29 +490,15 @@ pub fn transition(
         Event::Reorder { ref order }
             if session.stage == Stage::CoarseBehaviors && !session.running =>
         {
-            let seq = s
-                .behaviors
-                .as_ref()
-                .ok_or_else(|| reject("no behaviors yet"))?;
-            let new = reorder(lib, seq, order).map_err(|e| reject(&e.to_string()))?;
-            s.behaviors = Some(new);
-            s.clear_from_stage3();
-            Ok(s.wait(Stage::CoarseBehaviors))
+            s.edit_behaviors(|seq| reorder(lib, seq, order))
+                .map_err(|m| reject(&m))
         }
         Event::AdjustBehavior {
             ref behavior,
             ref edit,
-        } if session.stage == Stage::CoarseBehaviors && !session.running => {
-            let seq = s
-                .behaviors
-                .as_ref()
-                .ok_or_else(|| reject("no behaviors yet"))?;
-            let new =
-                adjust_behavior(lib, seq, behavior, edit).map_err(|e| reject(&e.to_string()))?;
-            s.behaviors = Some(new);
-            s.clear_from_stage3();
-            Ok(s.wait(Stage::CoarseBehaviors))
-        }
+        } if session.stage == Stage::CoarseBehaviors && !session.running => s
+            .edit_behaviors(|seq| adjust_behavior(lib, seq, behavior, edit))
+            .map_err(|m| reject(&m)),
         Event::Proceed
             if session.stage == Stage::CoarseBehaviors
                 && !session.running
@@ -586,6 +540,41 @@ pub fn transition(
         }
         _ => Err(reject("")),
     }
+}
+
+/// The list of operations a stage-1 edit asks for: the current plan with one option or
+/// parameter changed, or the operator's whole new list.
+fn edited_operations(
+    current: &OperationPlan,
+    event: Event,
+) -> Result<Vec<PlannedOperation>, &'static str> {
+    let mut list: Vec<PlannedOperation> = current
+        .operations
+        .iter()
+        .map(|op| PlannedOperation {
+            operation: op.operation.clone(),
+            option: Some(op.option.clone()),
+            params: op.params.clone(),
+        })
+        .collect();
+    match event {
+        Event::SetOperations { operations } => return Ok(operations),
+        Event::ChooseOption { operation, option } => {
+            list.get_mut(operation).ok_or("no such operation")?.option = Some(option);
+        }
+        Event::SetOperationParam {
+            operation,
+            name,
+            value,
+        } => {
+            list.get_mut(operation)
+                .ok_or("no such operation")?
+                .params
+                .insert(name, value);
+        }
+        _ => return Err("not a stage-1 edit"),
+    }
+    Ok(list)
 }
 
 fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect>), String> {

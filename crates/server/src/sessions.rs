@@ -98,15 +98,16 @@ struct Cached {
 }
 
 impl JobCache {
-    /// The compiled job, from the cache or compiled now (and kept; the oldest entry goes
-    /// when the cache is full).
-    pub fn get(&self, job: &store::Job, library: &Value) -> Result<Arc<Loaded>, ApiError> {
+    /// The compiled job, from the cache, or read (its library) and compiled now and kept
+    /// (the oldest entry goes when the cache is full).
+    pub async fn get(&self, store: &Store, job: &store::Job) -> Result<Arc<Loaded>, ApiError> {
         if let Ok(m) = self.map.lock()
             && let Some(l) = m.map.get(&job.id)
         {
             return Ok(l.clone());
         }
-        let loaded = Arc::new(load(library, &job.scenario)?);
+        let library = store.get_library(job.library).await?;
+        let loaded = Arc::new(load(&library.body, &job.scenario)?);
         if let Ok(mut m) = self.map.lock() {
             let c = &mut *m;
             if c.map.insert(job.id, loaded.clone()).is_none() {
@@ -412,8 +413,7 @@ impl SessionRunner {
             return Ok(());
         }
         let job = self.store.get_job(stored.job).await?;
-        let lib = self.store.get_library(job.library).await?;
-        let loaded = self.jobs.get(&job, &lib.body)?;
+        let loaded = self.jobs.get(&self.store, &job).await?;
         let t = {
             let machine = read_state(&stored.state)?;
             let event = hpom::Event::StageFailed {
@@ -440,7 +440,6 @@ impl SessionRunner {
             return Ok(()); // moved on: someone else acts on it
         }
         let job = self.store.get_job(stored.job).await?;
-        let lib = self.store.get_library(job.library).await?;
         let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
         let flag = Arc::new(AtomicBool::new(false));
         if let Ok(mut map) = self.cancels.lock() {
@@ -448,7 +447,7 @@ impl SessionRunner {
         }
         let (tx, mut rx) = mpsc::unbounded_channel::<Value>();
         let shutdown = self.shutdown.clone();
-        let loaded = self.jobs.get(&job, &lib.body)?;
+        let loaded = self.jobs.get(&self.store, &job).await?;
         let state = stored.state;
         let work = tokio::task::spawn_blocking(move || {
             let session = read_state(&state)?;

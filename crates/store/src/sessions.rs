@@ -163,33 +163,27 @@ pub struct Transition {
 
 #[derive(sqlx::FromRow)]
 struct Row {
-    id: String,
-    job_id: String,
-    stage: String,
-    status: String,
-    revision: i64,
-    iteration: i64,
+    #[sqlx(flatten)]
+    head: SummaryRow,
     state: String,
-    summary: String,
-    last_error: Option<String>,
-    created_at: i64,
-    updated_at: i64,
 }
 
 impl Row {
     fn into_session(self) -> Result<Session> {
+        let state = parse_json("session state", &self.state)?;
+        let h = self.head.into_summary()?;
         Ok(Session {
-            id: parse_id("session", &self.id)?,
-            job: parse_id("job", &self.job_id)?,
-            state: parse_json("session state", &self.state)?,
-            summary: parse_json("session summary", &self.summary)?,
-            last_error: parse_json_opt("session error", self.last_error.as_deref())?,
-            stage: self.stage,
-            status: self.status,
-            revision: self.revision,
-            iteration: self.iteration,
-            created_at: Timestamp(self.created_at),
-            updated_at: Timestamp(self.updated_at),
+            id: h.id,
+            job: h.job,
+            stage: h.stage,
+            status: h.status,
+            revision: h.revision,
+            iteration: h.iteration,
+            state,
+            summary: h.summary,
+            last_error: h.last_error,
+            created_at: h.created_at,
+            updated_at: h.updated_at,
         })
     }
 }

@@ -295,9 +295,8 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
         }
         Err(e) => return Err(e.into()),
     };
-    let lib = state.store.get_library(job.library).await?;
     let (machine, effects) = {
-        let loaded = state.sessions.jobs.get(&job, &lib.body)?;
+        let loaded = state.sessions.jobs.get(&state.store, &job).await?;
         hpom::Session::new(&loaded.compiled, &loaded.scenario).map_err(|e| {
             ApiError::Unprocessable {
                 code: "invalid_scenario",
@@ -470,9 +469,8 @@ pub async fn act(
         .into());
     }
     let job = state.store.get_job(stored.job).await?;
-    let lib = state.store.get_library(job.library).await?;
     let (t, effects) = {
-        let loaded = state.sessions.jobs.get(&job, &lib.body)?;
+        let loaded = state.sessions.jobs.get(&state.store, &job).await?;
         let machine = read_state(&stored.state)?;
         let stage1_edit = matches!(
             event,
@@ -719,8 +717,7 @@ async fn commands_of(state: &AppState, id: SessionId) -> Result<CommandSequence,
         });
     }
     let job = state.store.get_job(stored.job).await?;
-    let lib = state.store.get_library(job.library).await?;
-    let loaded = state.sessions.jobs.get(&job, &lib.body)?;
+    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
     let machine = read_state(&stored.state)?;
     let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
     let out = hpom::output(&hjob, &machine);
