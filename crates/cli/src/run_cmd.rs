@@ -1,4 +1,4 @@
-//! `hpom run SCENARIO [--format table|json] [--timeout SECONDS]`: a whole HITL session
+//! `hpom run SCENARIO [--format table|json] [--timeout SECONDS] [--pddl-dir DIR]`: a whole HITL session
 //! without a person (SPEC §6).
 //!
 //! Reads the scenario and the library it names (relative to the scenario's folder), runs the
@@ -35,6 +35,28 @@ pub struct RunArgs {
     /// applies too).
     #[arg(long, default_value_t = 60.0)]
     timeout: f64,
+    /// Write each iteration's PDDL into this folder: `iteration-N/domain.pddl`,
+    /// `problem.pddl` (the standard form, for `hpom validate` or VAL), `plan.txt` (the
+    /// planner's plan), `extended-domain.pddl`, `extended-problem.pddl`.
+    #[arg(long, value_name = "DIR")]
+    pddl_dir: Option<PathBuf>,
+}
+
+/// Writes each iteration's problem files and plan under `dir`.
+fn write_pddl(dir: &std::path::Path, session: &hpom::Session) -> std::io::Result<()> {
+    for rec in &session.history {
+        let Some(p) = &rec.problem else { continue };
+        let d = dir.join(format!("iteration-{}", rec.iteration));
+        std::fs::create_dir_all(&d)?;
+        std::fs::write(d.join("domain.pddl"), &p.standard_domain)?;
+        std::fs::write(d.join("problem.pddl"), &p.standard_problem)?;
+        std::fs::write(d.join("extended-domain.pddl"), &p.extended_domain)?;
+        std::fs::write(d.join("extended-problem.pddl"), &p.extended_problem)?;
+        if let Some(f) = &rec.fine {
+            std::fs::write(d.join("plan.txt"), &f.plan)?;
+        }
+    }
+    Ok(())
 }
 
 /// Stops the planner at the scenario's expansion budget or at the deadline, whichever
@@ -133,6 +155,12 @@ pub fn run(args: RunArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Some(dir) = &args.pddl_dir
+        && let Err(e) = write_pddl(dir, &session)
+    {
+        eprintln!("{}: {e}", dir.display());
+        return ExitCode::from(2);
+    }
     let job = hpom::expand::job_of(&compiled.library, &scenario);
     let out = hpom::output(&job, &session);
     match args.format {

@@ -1,5 +1,6 @@
 //! Times a whole session (`hpom run`) on the CE-4 case and on generated traverses of about
-//! 10, 100 and 1 000 behaviors: `cargo bench -p hpom`.
+//! 10, 100 and 1 000 behaviors, inside one window and over daily windows with TT&C
+//! brackets (about 100 and 1 000 behaviors with the charges): `cargo bench -p hpom`.
 //!
 //! The generated scenarios use the CE-4 library: perception (option `quick`) and a blind
 //! move in turn along a line of waypoints 6 m apart, inside one long window, under a fixed
@@ -81,6 +82,14 @@ fn main() {
         ("generated-10".into(), generated(10)),
         ("generated-100".into(), generated(100)),
         ("generated-1000".into(), generated(1000)),
+        (
+            "windows-40x10".into(),
+            hpom::scenario::traverse_windows(40, 10).to_string(),
+        ),
+        (
+            "windows-400x100".into(),
+            hpom::scenario::traverse_windows(400, 100).to_string(),
+        ),
     ];
     let mut breakdown = Vec::new();
     println!(
@@ -89,7 +98,11 @@ fn main() {
     println!("|---|---|---|---|---|---|---|");
     for (name, sc_text) in cases {
         let (lib, sc) = hpom::load(&lib_text, &sc_text, &registry).unwrap();
-        let reps = if name.ends_with("1000") { 1 } else { 5 };
+        let reps = if name.ends_with("1000") || name.ends_with("x100") {
+            1
+        } else {
+            5
+        };
         let mut best = f64::INFINITY;
         let mut last = None;
         for _ in 0..reps {

@@ -618,10 +618,23 @@ impl Checker<'_> {
                 ("min_duration", &c.min_duration),
                 ("max_duration", &c.max_duration),
                 ("min_energy_at_start", &c.min_energy_at_start),
+                ("window", &c.window),
             ] {
                 if let Some(t) = v {
                     self.expr_in(&format!("{base}/constraints/{field}"), t, &cvis, &whose);
                 }
+            }
+            if c.bracket.is_some() && c.window.is_none() {
+                self.issue(
+                    format!("{base}/constraints/bracket"),
+                    "a TT&C bracket needs the window it opens or closes (constraints/window)",
+                );
+            }
+            if c.bracket.is_some() && b.insertable {
+                self.issue(
+                    format!("{base}/constraints/bracket"),
+                    "a behavior the planner may insert cannot open or close a TT&C bracket",
+                );
             }
             for (field, list) in [("after", &c.after), ("before", &c.before)] {
                 for (k, other) in list.iter().enumerate() {

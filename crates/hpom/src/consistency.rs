@@ -6,17 +6,18 @@
 //! parameter), with the library's tolerances: durations `max(duration_s, duration_rel ·
 //! coarse)`, energies `energy` points, angles `angle_deg`, other numbers `numeric_rel`
 //! relative, and a parameter's own `tolerance` when it has one. Re-checked on the fine plan:
-//! no behavior overlaps the next, link-needing work stays inside windows, releases and
-//! deadlines hold, the charge never goes below the floor nor below a behavior's threshold,
-//! durations stay within their bounds.
+//! no behavior overlaps the next, releases and deadlines hold, durations stay within their
+//! bounds; and, by code that shares nothing with the planner's encoding ([`crate::audit`]),
+//! the operator's order, the windows and TT&C brackets, the energy floor and thresholds.
 //!
 //! Severity: `info` (a difference within tolerance worth showing: none are reported by
 //! default), `warning` (beyond tolerance; the next iteration re-plans with the fine value),
 //! `error` (a constraint the fine plan breaks). Each item says whether re-planning can fix it
 //! (`fixable`); what it cannot fix goes to the operator.
 
-use crate::construct::energy_needed;
-use crate::expand::{BehaviorSequence, CoarsePlan, Ctx, PlannedBehavior, window_close};
+use crate::expand::{
+    BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, EPSILON, PlannedBehavior,
+};
 use crate::solve::{FinePlan, Iterand};
 use crate::time::human_duration;
 use crate::value::{ParamType, Value};
@@ -168,8 +169,15 @@ fn duration_tol(ctx: &Ctx, coarse: f64) -> f64 {
     t.duration_s.max(t.duration_rel * coarse.abs())
 }
 
-/// Stage 7 — consistency analysis of a fine plan against the coarse plan it came from.
-pub fn consistency_analysis(ctx: &Ctx, coarse: &CoarsePlan, fine: &FinePlan) -> ConsistencyReport {
+/// Stage 7 — consistency analysis of a fine plan against the coarse plan it came from,
+/// with the independent re-check of [`crate::audit`] (`planned`: the operator's behaviors
+/// in order).
+pub fn consistency_analysis(
+    ctx: &Ctx,
+    planned: &[BehaviorInstance],
+    coarse: &CoarsePlan,
+    fine: &FinePlan,
+) -> ConsistencyReport {
     let lib = &ctx.lib.library;
     let tol = &lib.tolerances;
     let mut cmp = Cmp { items: Vec::new() };
@@ -289,29 +297,6 @@ pub fn consistency_analysis(ctx: &Ctx, coarse: &CoarsePlan, fine: &FinePlan) -> 
                 );
             }
         }
-        if f.comm_window {
-            let inside = ctx.job.windows.iter().any(|&(a, b)| {
-                f.start >= a - 1e-6 && f.end() <= window_close(ctx.job, b) - 0.001 + 1e-6
-            });
-            if !inside {
-                cmp.error(
-                    f,
-                    "window",
-                    None,
-                    Some(Value::Float(f.end())),
-                    format!(
-                        "{} '{}' needs the link from {} to {}, which is not inside one window",
-                        f.id,
-                        f.behavior,
-                        ctx.job.origin.plus(f.start).to_iso(),
-                        ctx.job.origin.plus(f.end()).to_iso()
-                    ),
-                    "re-plan with the fine duration; if it persists, choose a shorter option"
-                        .into(),
-                    true,
-                );
-            }
-        }
         if let Some(r) = f.release
             && f.start < r - 1e-6
         {
@@ -336,30 +321,6 @@ pub fn consistency_analysis(ctx: &Ctx, coarse: &CoarsePlan, fine: &FinePlan) -> 
                     format!("{} ends at {}, after its deadline {}", f.id,
                         ctx.job.origin.plus(f.end()).to_iso(), ctx.job.origin.plus(d).to_iso()),
                     "re-plan with the fine duration; if it persists, move the deadline or shorten the behavior".into(), true);
-        }
-        let floor = lib.rover.energy_floor;
-        if f.energy_start - f.max_drop < floor - 1e-6 {
-            cmp.error(f, "energy_floor", Some(Value::Float(floor)), Some(Value::Float(f.energy_start - f.max_drop)),
-                format!("the charge falls to {:.2} % during {} '{}', below the floor of {floor:.1} %",
-                    f.energy_start - f.max_drop, f.id, f.behavior),
-                format!("re-plan with the fine energy (a charge before {}); if it persists, choose options that consume less", f.id),
-                true);
-        } else {
-            let need = energy_needed(ctx, f);
-            if f.energy_start < need - 0.001 {
-                cmp.error(
-                    f,
-                    "energy_threshold",
-                    Some(Value::Float(need)),
-                    Some(Value::Float(f.energy_start)),
-                    format!(
-                        "{} '{}' starts with {:.2} % but needs {need:.2} %",
-                        f.id, f.behavior, f.energy_start
-                    ),
-                    format!("re-plan with the fine energy (a charge before {})", f.id),
-                    true,
-                );
-            }
         }
         if let Some(m) = f.max_duration.filter(|m| f.duration > m + 1e-6) {
             cmp.error(
@@ -394,7 +355,8 @@ pub fn consistency_analysis(ctx: &Ctx, coarse: &CoarsePlan, fine: &FinePlan) -> 
             );
         }
     }
-    let items = cmp.items;
+    let mut items = cmp.items;
+    items.extend(crate::audit::audit(ctx, planned, fine));
     let consistent = !items.iter().any(|i| i.severity >= Severity::Warning);
     let fixable = items
         .iter()
@@ -408,19 +370,53 @@ pub fn consistency_analysis(ctx: &Ctx, coarse: &CoarsePlan, fine: &FinePlan) -> 
 }
 
 /// The next iteration's input: the fine plan's behaviors (inserted ones pinned where the
-/// planner put them) with their fine values as the coarse suggestion.
+/// planner put them) with their fine values as the coarse suggestion, and the settled
+/// prefix pinned.
+///
+/// **Why the loop terminates.** Walking the fine plan in time order, a behavior is
+/// *settled* when every behavior before it is settled and it has no error finding (its
+/// window, brackets, energy and bounds hold at its planned start). A settled behavior is
+/// pinned at its planned start with the values computed there; as everything before it is
+/// pinned too, the next iteration computes it from the same state at the same time and gets
+/// the same values, so it is consistent. The walk stops after the first settled behavior
+/// whose fine end passes the next planned start (the behaviors after it must move). So each
+/// iteration pins at least one behavior more than the one before — unless the first
+/// unsettled behavior has an error finding, which the report shows — and a plan of n
+/// behaviors needs at most n + 1 iterations; in practice the settled prefix reaches the
+/// first behavior that grew past its successor, so two or three suffice.
 pub fn feed_back(
     ctx: &Ctx,
     fine: &FinePlan,
     coarse: &CoarsePlan,
+    report: &ConsistencyReport,
 ) -> Result<(Iterand, CoarsePlan), crate::expand::StageError> {
     let mut behaviors = Vec::with_capacity(fine.behaviors.len());
     let mut sequences = Vec::with_capacity(fine.behaviors.len());
     let mut planned = Vec::with_capacity(fine.behaviors.len());
-    for fb in &fine.behaviors {
+    let mut settling = true;
+    for (k, fb) in fine.behaviors.iter().enumerate() {
         sequences.push(crate::expand::resolve_behavior(ctx.lib, &fb.instance)?);
         behaviors.push(fb.instance.clone());
-        planned.push(fb.planned.clone());
+        let mut p = fb.planned.clone();
+        p.pinned = None;
+        if settling {
+            // An overlap with the next behavior is no fault of this one's: it is pinned, and
+            // the walk stops after it.
+            let error = report.items.iter().any(|i| {
+                i.behavior_id == p.id && i.severity == Severity::Error && i.field != "overlap"
+            });
+            if error {
+                settling = false;
+            } else {
+                p.pinned = Some(p.start);
+                if let Some(next) = fine.behaviors.get(k + 1)
+                    && p.end() + EPSILON > next.planned.start + 1e-6
+                {
+                    settling = false;
+                }
+            }
+        }
+        planned.push(p);
     }
     Ok((
         Iterand {
@@ -430,6 +426,7 @@ pub fn feed_back(
         CoarsePlan {
             behaviors: planned,
             insertable: coarse.insertable.clone(),
+            bracket_faults: coarse.bracket_faults.clone(),
         },
     ))
 }

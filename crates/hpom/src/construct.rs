@@ -4,19 +4,31 @@
 //! Each behavior instance is one durative action (`b03_blind_move`), so every instance keeps
 //! its own computed numbers and the plan maps back by name. The rules:
 //!
-//! - **Windows → timed initial literals.** Window `[a, b]` becomes
-//!   `(at a (communication_accessible))` and `(at c (not (communication_accessible)))` with
-//!   `c = b + 1` when `b` is a whole UTC second (the paper's rule, [66, 188] → 189) and
-//!   `c = b + 0.001` otherwise ([`crate::expand::window_close`]). Times are seconds from the
-//!   scenario's start, to the millisecond; a window open at the start is an initial fact.
-//!   Behaviors that need the link hold `(communication_accessible)` at start, over all and
-//!   at end.
+//! - **Windows → timed initial literals.** Window `[a, b]` (`b` the instant the link is
+//!   lost) becomes `(at a (communication_accessible))` and
+//!   `(at b (not (communication_accessible)))` — the paper's `[66, 188] → 189` is the same
+//!   rule for a forecast given in inclusive whole seconds, whose loss of signal is 189 —
+//!   and, for each window k that a behavior is bound to, the same pair for its own fact
+//!   `(in_window_k)`. Times are seconds from the scenario's start, to the millisecond; a
+//!   window open at the start is an initial fact. A behavior bound to window k (its
+//!   `window` constraint or its TT&C bracket, [`crate::expand::bind_windows`]) holds
+//!   `(in_window_k)` at start, over all and at end, so no plan can move it into another
+//!   window; other behaviors that need the link hold `(communication_accessible)` (any
+//!   window; overlapping forecasts are merged). As the closing literal is its own
+//!   happening, work ends at least one ε before it, never after.
 //! - **Ordering → `done_*` propositions.** Each behavior needs `(done_X)` of its predecessor
 //!   in the operator's order and of the behaviors its `after`/`before` constraints name;
 //!   it adds its own at its end. `(todo_X)`, true initially and deleted at the start, lets
 //!   each instance run once. One `(idle)` token makes the rover do one behavior at a time.
-//! - **Release and deadline → timed literals.** `(at r (released_X))` gates the start;
-//!   `(open_X)`, deleted at `d + 0.001`, must hold at the end.
+//! - **Release and deadline → timed literals.** `(at r−ε (released_X))` gates the start
+//!   (so it may start at `r`, not before); `(open_X)`, deleted at `d + 0.001`, must hold at
+//!   the end.
+//! - **Pins.** A behavior the loop settled in an earlier iteration
+//!   ([`crate::consistency::feed_back`]) starts exactly where it did: `(released_X)` at
+//!   `s − ε` and `(unstarted_X)`, deleted at `s + ε`, needed at its start. It is history
+//!   for the problem: stage 7 re-checked its energy on the fine plan, so it has no energy
+//!   condition, and it leaves the charge the fine plan computed (`assign`), idle time
+//!   before it included, which the problem's energy would otherwise not count.
 //! - **Position.** `(rover_at w)` must hold over all of a behavior that stands at `w`; a
 //!   behavior that moves deletes the old one at its start and adds the new one at its end.
 //! - **Energy** is the numeric fluent `(energy)` in percent. A behavior needs at its start
@@ -31,9 +43,7 @@
 //! and is what the planner and the validator read. Both pass `pddl::check_domain` and
 //! `pddl::check_problem`.
 
-use crate::expand::{
-    CoarsePlan, Ctx, PlannedBehavior, SimState, StageError, round_ms, window_close,
-};
+use crate::expand::{CoarsePlan, Ctx, EPSILON, PlannedBehavior, SimState, StageError, round_ms};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -147,6 +157,8 @@ pub fn problem_construction(
     let mut processes: BTreeSet<String> = BTreeSet::new();
     let mut actions = BTreeMap::new();
     let action_name = |b: &PlannedBehavior| pddl_name(&format!("{}_{}", b.id, b.behavior));
+    // The windows some behavior is bound to: each gets its own fact.
+    let mut bound: BTreeSet<usize> = BTreeSet::new();
 
     // Ordering beyond the chain: the library's after/before constraints.
     let n = coarse.behaviors.len();
@@ -195,15 +207,33 @@ pub fn problem_construction(
         for n in &needs {
             cond.push(format!("(at start (done_{n}))"));
         }
-        if b.comm_window {
+        let link = match b.window {
+            Some(k) => {
+                bound.insert(k);
+                Some(format!("(in_window_{k})"))
+            }
+            None => b
+                .comm_window
+                .then(|| "(communication_accessible)".to_string()),
+        };
+        if let Some(fact) = link {
             for t in ["at start", "over all", "at end"] {
-                cond.push(format!("({t} (communication_accessible))"));
+                cond.push(format!("({t} {fact})"));
             }
         }
-        if let Some(r) = b.release.filter(|r| *r > 0.0) {
+        // The literal comes one ε before the earliest start, as the start that reads it is
+        // a happening of its own.
+        let release = b.pinned.or(b.release).map(|r| round_ms(r) - EPSILON);
+        if let Some(r) = release.filter(|r| *r > 0.0) {
             preds.push(format!("(released_{id})"));
-            tils.push((round_ms(r), format!("(released_{id})")));
+            tils.push((r, format!("(released_{id})")));
             cond.push(format!("(at start (released_{id}))"));
+        }
+        if let Some(p) = b.pinned {
+            preds.push(format!("(unstarted_{id})"));
+            init.push(format!("(unstarted_{id})"));
+            tils.push((round_ms(p) + EPSILON, format!("(not (unstarted_{id}))")));
+            cond.push(format!("(at start (unstarted_{id}))"));
         }
         if let Some(d) = b.deadline {
             preds.push(format!("(open_{id})"));
@@ -228,12 +258,27 @@ pub fn problem_construction(
             }
         }
         let need = energy_needed(ctx, b);
-        if need > 0.0 {
+        if need > 0.0 && b.pinned.is_none() {
             cond.push(format!("(at start (>= (energy) {}))", num(ceil_ms(need))));
         }
         let delta = round_ms(b.energy_delta());
         let kind = pddl_name(&b.behavior);
-        let (std_eff, ext_eff) = if delta < 0.0 {
+        // A charge to a target, pinned as an instance in a later iteration, still charges to
+        // its target: the rover's charge before it includes idle time the PDDL does not
+        // count, so a fixed increase would leave the problem short of what the plan had.
+        let target = coarse
+            .insertable
+            .iter()
+            .find(|i| i.behavior == b.behavior)
+            .and_then(|i| i.target)
+            .filter(|_| delta > 0.0);
+        let (std_eff, ext_eff) = if b.pinned.is_some() {
+            let a = format!("(at end (assign (energy) {}))", num(b.energy_end));
+            (Some(a.clone()), Some(a))
+        } else if let Some(t) = target {
+            let a = format!("(at end (assign (energy) {}))", num(t));
+            (Some(a.clone()), Some(a))
+        } else if delta < 0.0 {
             (
                 Some(format!("(at end (decrease (energy) {}))", num(-delta))),
                 Some(format!("(at end (increase (energy) {kind}_energy))")),
@@ -319,19 +364,34 @@ pub fn problem_construction(
             &with(&ext_e),
         ));
     }
-    // Windows.
+    // Windows: the link (merged where forecasts overlap), and each bound window's own fact.
+    let mut link: Vec<(f64, f64)> = Vec::new();
     for &(a, b) in &ctx.job.windows {
-        let open = round_ms(a);
-        let close = window_close(ctx.job, b);
+        let (a, b) = (round_ms(a), round_ms(b));
+        match link.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => link.push((a, b)),
+        }
+    }
+    let spans = link
+        .into_iter()
+        .map(|w| ("(communication_accessible)".to_string(), w))
+        .chain(bound.iter().filter_map(|&k| {
+            let &(a, b) = ctx.job.windows.get(k)?;
+            preds.push(format!("(in_window_{k})"));
+            Some((format!("(in_window_{k})"), (round_ms(a), round_ms(b))))
+        }))
+        .collect::<Vec<_>>();
+    for (fact, (open, close)) in spans {
         if close <= 0.0 {
             continue;
         }
         if open <= 0.0 {
-            init.push("(communication_accessible)".into());
+            init.push(fact.clone());
         } else {
-            tils.push((open, "(communication_accessible)".into()));
+            tils.push((open, fact.clone()));
         }
-        tils.push((close, "(not (communication_accessible))".into()));
+        tils.push((close, format!("(not {fact})")));
     }
     if let Some(w) = initial
         .waypoint

@@ -216,6 +216,19 @@ pub struct PlannedBehavior {
     pub max_duration: Option<f64>,
     /// Charge needed at the start, percent.
     pub min_energy_at_start: Option<f64>,
+    /// The communication window it is bound to (its own `window` constraint, or the TT&C
+    /// bracket the operator placed it in; see [`bind_windows`]): it starts at or after the
+    /// window's start and ends at or before its end.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<usize>,
+    /// The side of a TT&C bracket it is, if it is one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bracket: Option<Bracket>,
+    /// The start the loop has fixed for this iteration (seconds from the origin): the
+    /// behavior was settled at that time in the iteration before (see
+    /// [`crate::consistency::feed_back`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pinned: Option<f64>,
     /// The instructions, in order.
     pub instructions: Vec<PlannedInstruction>,
     /// The plan table's note.
@@ -1090,6 +1103,18 @@ pub fn expand_behavior(
     let min_duration = opt(&c.min_duration)?;
     let max_duration = opt(&c.max_duration)?;
     let min_energy_at_start = opt(&c.min_energy_at_start)?;
+    let window = match opt(&c.window)? {
+        None => None,
+        Some(k) if k.fract() == 0.0 && k >= 0.0 && (k as usize) < ctx.job.windows.len() => {
+            Some(k as usize)
+        }
+        Some(k) => {
+            return Err(bfail(format!(
+                "constraints/window: window {k} does not exist (the job has {} communication window(s), numbered from 0)",
+                ctx.job.windows.len()
+            )));
+        }
+    };
     drop(scope);
     let note = match &kind.note {
         None => String::new(),
@@ -1126,6 +1151,9 @@ pub fn expand_behavior(
         min_duration,
         max_duration,
         min_energy_at_start,
+        window,
+        bracket: c.bracket,
+        pinned: None,
         instructions,
         note,
         state_before,
@@ -1227,31 +1255,119 @@ fn source_value(
     }
 }
 
-/// The closing instant of a communication window `[a, b]` as a timed literal (SPEC §3):
-/// the link is lost at `b + 1 s` when `b` falls on a whole UTC second — the paper's rule
-/// (window [66, 188] → `(at 189 (not (communication_accessible)))`): forecasts are given to
-/// the second and the last second is usable to its end — and at `b + 1 ms` (one ε) when `b`
-/// has a fractional part: such a forecast is taken as exact, so work may end at `b` but not
-/// later.
-pub fn window_close(job: &Job, b: f64) -> f64 {
-    let ms = ((job.origin.0 + b) * 1000.0).round() as i64;
-    let whole = ms.rem_euclid(1000) == 0;
-    round_ms(b + if whole { 1.0 } else { 0.001 })
-}
+/// One ε: the least separation of interfering happenings in PDDL 2.1 plans (VAL `-t 0.001`).
+pub const EPSILON: f64 = 0.001;
 
 /// Rounds seconds to the millisecond.
 pub fn round_ms(t: f64) -> f64 {
     (t * 1000.0).round() / 1000.0
 }
 
-/// The earliest start `s ≥ from` at which `[s, s + d]` fits inside a window (with the
-/// closing rule of [`window_close`], keeping one ε before the link is lost), if any.
-pub fn earliest_in_window(job: &Job, from: f64, d: f64) -> Option<f64> {
-    job.windows.iter().find_map(|&(a, b)| {
-        let s = from.max(a);
-        let close = window_close(job, b) - 0.001;
-        (s + d <= close + 1e-9).then_some(s)
-    })
+/// Where work that needs window `k`'s link can lie in a plan: from its start (one ε later
+/// when the window opens after the origin, as its timed literal must come first) to one ε
+/// before its end, the instant the link is lost (a behavior's end and the literal that
+/// closes the window are separate happenings). `None` when there is no such window.
+pub fn usable_span(job: &Job, k: usize) -> Option<(f64, f64)> {
+    let &(a, b) = job.windows.get(k)?;
+    let lo = if a <= 0.0 { 0.0 } else { round_ms(a) + EPSILON };
+    Some((lo, round_ms(b) - EPSILON))
+}
+
+/// The earliest start `s ≥ from` at which `[s, s + d]` fits inside a window's usable span
+/// ([`usable_span`]): window `only` if given, any window otherwise.
+pub fn earliest_in_window(job: &Job, from: f64, d: f64, only: Option<usize>) -> Option<f64> {
+    (0..job.windows.len())
+        .filter(|k| only.is_none_or(|o| o == *k))
+        .find_map(|k| {
+            let (lo, hi) = usable_span(job, k)?;
+            let s = from.max(lo);
+            (s + d <= hi + 1e-9).then_some(s)
+        })
+}
+
+/// A TT&C bracket that does not close as the operator wrote it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BracketFault {
+    /// The behavior instance where the fault shows.
+    pub behavior_id: String,
+    /// The window concerned.
+    pub window: usize,
+    /// What is wrong, in operator terms.
+    pub message: String,
+}
+
+/// The TT&C bracket rule: walking the behaviors in the operator's order, an `open` bracket
+/// of window k binds every behavior after it to window k, up to and including the `close`
+/// of window k (or up to the next `open`); a behavior's own `window` constraint binds it
+/// regardless. Behaviors the planner inserted are bound to nothing (they lie wherever the
+/// planner put them; between two bound behaviors that is inside the window anyway).
+///
+/// `inserted[i]` says whether `planned[i]` was inserted. Sets each behavior's
+/// [`PlannedBehavior::window`] and returns the faults: a `close` of a window no bracket
+/// opened, a bracket for an earlier window than one already opened, a behavior bound to
+/// another window than the bracket it lies in.
+pub fn bind_windows(planned: &mut [PlannedBehavior], inserted: &[bool]) -> Vec<BracketFault> {
+    let mut brackets = Brackets::default();
+    planned
+        .iter_mut()
+        .enumerate()
+        .filter_map(|(i, b)| brackets.bind(b, inserted.get(i).copied().unwrap_or(false)))
+        .collect()
+}
+
+/// The state of the bracket rule along the operator's order ([`bind_windows`], one
+/// behavior at a time).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Brackets {
+    open: Option<usize>,
+    last_opened: Option<usize>,
+}
+
+impl Brackets {
+    /// Binds the next behavior in the operator's order; a fault if it breaks the rule.
+    pub fn bind(&mut self, b: &mut PlannedBehavior, inserted: bool) -> Option<BracketFault> {
+        if inserted {
+            return None;
+        }
+        let fault = |k: usize, message: String| BracketFault {
+            behavior_id: b.id.clone(),
+            window: k,
+            message,
+        };
+        match (b.bracket, b.window) {
+            (Some(Bracket::Open), Some(k)) => {
+                let prev = self.last_opened.filter(|p| *p >= k);
+                self.open = Some(k);
+                self.last_opened = Some(k);
+                prev.map(|p| fault(k, format!(
+                    "{} '{}' enters the TT&C zone of window {k} after window {p} was entered: windows come in time order",
+                    b.id, b.behavior
+                )))
+            }
+            (Some(Bracket::Close), Some(k)) => {
+                let open = self.open.take();
+                match open {
+                    Some(o) if o == k => None,
+                    Some(o) => Some(fault(k, format!(
+                        "{} '{}' exits the TT&C zone of window {k}, but the zone entered last is window {o}",
+                        b.id, b.behavior
+                    ))),
+                    None => Some(fault(k, format!(
+                        "{} '{}' exits the TT&C zone of window {k}, which no earlier behavior entered",
+                        b.id, b.behavior
+                    ))),
+                }
+            }
+            (_, Some(k)) => self.open.filter(|o| *o != k).map(|o| fault(k, format!(
+                "{} '{}' is bound to window {k}, but the operator placed it in the TT&C zone of window {o}",
+                b.id, b.behavior
+            ))),
+            (_, None) => {
+                b.window = self.open;
+                None
+            }
+        }
+    }
 }
 
 /// Stage 4 — virtual instruction expansion: each behavior's instructions computed in order
@@ -1266,6 +1382,8 @@ pub fn instruction_expansion(
 ) -> Result<CoarsePlan, StageError> {
     let mut state = initial.clone();
     let mut behaviors = Vec::with_capacity(seq.behaviors.len());
+    let mut brackets = Brackets::default();
+    let mut faults = Vec::new();
     // Where a charge would first be needed (the planner inserts it there): the state before
     // the first behavior whose energy need is not met; else the lowest charge.
     let mut short: Option<SimState> = None;
@@ -1274,12 +1392,14 @@ pub fn instruction_expansion(
         let mut before = state.clone();
         let mut trial = state.clone();
         let mut planned = expand_behavior(ctx, inst, s, &mut trial, None)?;
+        faults.extend(brackets.bind(&mut planned, inst.inserted));
+        let window = planned.window;
         let mut at = before.time;
         if let Some(r) = planned.release {
             at = at.max(r);
         }
-        if planned.comm_window
-            && let Some(s2) = earliest_in_window(ctx.job, at, planned.duration)
+        if (planned.comm_window || window.is_some())
+            && let Some(s2) = earliest_in_window(ctx.job, at, planned.duration, window)
         {
             at = s2;
         }
@@ -1291,6 +1411,7 @@ pub fn instruction_expansion(
             })?;
             trial = before.clone();
             planned = expand_behavior(ctx, inst, s, &mut trial, None)?;
+            planned.window = window;
         }
         if short.is_none() && before.energy < crate::construct::energy_needed(ctx, &planned) - 1e-9
         {
@@ -1306,6 +1427,7 @@ pub fn instruction_expansion(
     Ok(CoarsePlan {
         behaviors,
         insertable,
+        bracket_faults: faults,
     })
 }
 
@@ -1316,6 +1438,9 @@ pub struct CoarsePlan {
     pub behaviors: Vec<PlannedBehavior>,
     /// For each insertable behavior kind: its estimate, or why it cannot be inserted.
     pub insertable: Vec<Insertable>,
+    /// Where the operator's TT&C brackets do not close ([`bind_windows`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub bracket_faults: Vec<BracketFault>,
 }
 
 /// A behavior kind the planner may insert, with its coarse estimate.
@@ -1414,21 +1539,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn window_closing_rule_for_whole_and_fractional_seconds() {
+    fn work_ends_one_epsilon_before_the_window_closes() {
         let mut job = crate::procedure::tests::job();
-        // The paper's example: [66, 188] closes at 189.
-        assert_eq!(window_close(&job, 188.0), 189.0);
-        // A forecast end with milliseconds is exact: one ε after it.
-        assert_eq!(window_close(&job, 188.25), 188.251);
-        // Whole UTC seconds, not whole plan seconds: an origin at .500 makes 10.5 whole.
-        job.origin = job.origin.plus(0.5);
-        assert_eq!(window_close(&job, 10.5), 11.5);
-        assert_eq!(window_close(&job, 10.0), 10.001);
-        // Fitting work into windows keeps one ε before the link is lost.
-        job.origin = job.origin.plus(-0.5);
         job.windows = vec![(0.0, 100.0), (200.0, 500.0)];
-        assert_eq!(earliest_in_window(&job, 0.0, 100.999), Some(0.0));
-        assert_eq!(earliest_in_window(&job, 0.0, 101.5), Some(200.0));
-        assert_eq!(earliest_in_window(&job, 250.0, 400.0), None);
+        // Open at the origin: from 0; opening later: one ε after its literal.
+        assert_eq!(usable_span(&job, 0), Some((0.0, 99.999)));
+        assert_eq!(usable_span(&job, 1), Some((200.001, 499.999)));
+        assert_eq!(usable_span(&job, 2), None);
+        assert_eq!(earliest_in_window(&job, 0.0, 99.999, None), Some(0.0));
+        assert_eq!(earliest_in_window(&job, 0.0, 100.0, None), Some(200.001));
+        assert_eq!(earliest_in_window(&job, 250.0, 400.0, None), None);
+        // Bound to one window: never another.
+        assert_eq!(earliest_in_window(&job, 0.0, 10.0, Some(1)), Some(200.001));
+        assert_eq!(earliest_in_window(&job, 0.0, 150.0, Some(0)), None);
     }
 }

@@ -5,8 +5,8 @@
 
 use crate::construct::energy_needed;
 use crate::expand::{
-    BehaviorSequence, CoarsePlan, Ctx, OperationPlan, PlannedOp, expand_behavior, option_behaviors,
-    resolve_behavior, window_close,
+    BehaviorSequence, CoarsePlan, Ctx, EPSILON, OperationPlan, PlannedOp, earliest_in_window,
+    expand_behavior, option_behaviors, resolve_behavior, usable_span,
 };
 use crate::time::human_duration;
 use serde::{Deserialize, Serialize};
@@ -81,23 +81,85 @@ pub struct Infeasibility {
 
 fn window_ref(ctx: &Ctx, index: usize) -> Option<WindowRef> {
     let &(a, b) = ctx.job.windows.get(index)?;
+    let (lo, hi) = usable_span(ctx.job, index)?;
     Some(WindowRef {
         index,
         start: ctx.job.origin.plus(a).to_iso(),
         end: ctx.job.origin.plus(b).to_iso(),
-        length_s: window_close(ctx.job, b) - 0.001 - a,
+        length_s: (hi - lo).max(0.0),
     })
 }
 
-/// The longest usable stretch of link from `from` on: (window index, seconds).
-fn longest_window(ctx: &Ctx, from: f64) -> Option<(usize, f64)> {
-    ctx.job
-        .windows
-        .iter()
-        .enumerate()
-        .map(|(i, &(a, b))| (i, window_close(ctx.job, b) - 0.001 - a.max(from)))
+/// The longest usable stretch of link from `from` on, in window `only` if given:
+/// (window index, seconds).
+fn longest_window(ctx: &Ctx, from: f64, only: Option<usize>) -> Option<(usize, f64)> {
+    (0..ctx.job.windows.len())
+        .filter(|k| only.is_none_or(|o| o == *k))
+        .filter_map(|k| {
+            let (lo, hi) = usable_span(ctx.job, k)?;
+            Some((k, hi - lo.max(from)))
+        })
         .filter(|(_, len)| *len > 0.0)
         .max_by(|x, y| x.1.total_cmp(&y.1))
+}
+
+/// Another option of an operation, computed from the rover's state where the operation
+/// starts.
+struct Alternative {
+    option: String,
+    /// Its longest link-needing behavior, seconds.
+    longest_link: f64,
+    /// All its behaviors, seconds.
+    total: f64,
+}
+
+/// The other options of operation `op_index`, expanded from `state` (those that cannot be
+/// computed there are left out).
+fn alternatives(
+    ctx: &Ctx,
+    plan: &OperationPlan,
+    op_index: usize,
+    state: &crate::expand::SimState,
+) -> Vec<Alternative> {
+    let Some(planned) = plan.operations.get(op_index) else {
+        return vec![];
+    };
+    let Some(op) = ctx.lib.library.operation(&planned.operation) else {
+        return vec![];
+    };
+    let mut out = Vec::new();
+    'options: for opt in op.options.iter().filter(|o| o.name != planned.option) {
+        let alt = PlannedOp {
+            option: opt.name.clone(),
+            ..planned.clone()
+        };
+        let Ok(behaviors) = option_behaviors(ctx.lib, op_index, &alt) else {
+            continue;
+        };
+        let (mut longest_link, mut total) = (0.0f64, 0.0);
+        let mut s = state.clone();
+        for mut b in behaviors {
+            b.id = format!("op{}~{}", op_index + 1, opt.name);
+            let Ok(r) = resolve_behavior(ctx.lib, &b) else {
+                continue 'options;
+            };
+            match expand_behavior(ctx, &b, &r, &mut s, None) {
+                Ok(pb) => {
+                    if pb.comm_window || pb.window.is_some() {
+                        longest_link = longest_link.max(pb.duration);
+                    }
+                    total += pb.duration;
+                }
+                Err(_) => continue 'options,
+            }
+        }
+        out.push(Alternative {
+            option: opt.name.clone(),
+            longest_link,
+            total,
+        });
+    }
+    out
 }
 
 /// Options of the same operation whose link-needing behaviors would fit `room` seconds,
@@ -110,49 +172,263 @@ fn fitting_options(
     seq: &BehaviorSequence,
     room: f64,
 ) -> Vec<(String, f64)> {
-    let Some(inst) = seq.behaviors.get(b_index) else {
+    let Some(op_index) = seq.behaviors.get(b_index).and_then(|i| i.operation_index) else {
         return vec![];
     };
-    let Some(op_index) = inst.operation_index else {
-        return vec![];
-    };
-    let Some(planned) = plan.operations.get(op_index) else {
-        return vec![];
-    };
-    let Some(op) = ctx.lib.library.operation(&planned.operation) else {
-        return vec![];
-    };
-    let state = coarse.behaviors[b_index].state_before.clone();
-    let mut out = Vec::new();
-    for opt in op.options.iter().filter(|o| o.name != planned.option) {
-        let alt = PlannedOp {
-            option: opt.name.clone(),
-            ..planned.clone()
-        };
-        let Ok(behaviors) = option_behaviors(ctx.lib, op_index, &alt) else {
-            continue;
-        };
-        let mut longest: f64 = 0.0;
-        let mut ok = true;
-        let mut s = state.clone();
-        for mut b in behaviors {
-            b.id = format!("{}~{}", inst.id, opt.name);
-            let Ok(r) = resolve_behavior(ctx.lib, &b) else {
-                ok = false;
-                break;
-            };
-            match expand_behavior(ctx, &b, &r, &mut s, None) {
-                Ok(pb) if pb.comm_window => longest = longest.max(pb.duration),
-                Ok(_) => {}
-                Err(_) => ok = false,
-            }
-        }
-        if ok && longest <= room {
-            out.push((opt.name.clone(), longest));
-        }
-    }
+    let state = &coarse.behaviors[b_index].state_before;
+    let mut out: Vec<(String, f64)> = alternatives(ctx, plan, op_index, state)
+        .into_iter()
+        .filter(|a| a.longest_link <= room)
+        .map(|a| (a.option, a.longest_link))
+        .collect();
     out.sort_by(|a, b| a.1.total_cmp(&b.1));
     out
+}
+
+/// One operation of the plan, for reports: `3 'perception_at'`.
+fn op_label(plan: &OperationPlan, k: usize) -> String {
+    plan.operations.get(k).map_or(format!("{}", k + 1), |o| {
+        format!("{} '{}'", k + 1, o.operation)
+    })
+}
+
+/// A list of operation numbers as ranges: `3–5, 8`.
+fn op_ranges(ops: &[usize]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < ops.len() {
+        let mut j = i;
+        while j + 1 < ops.len() && ops[j + 1] == ops[j] + 1 {
+            j += 1;
+        }
+        parts.push(if i == j {
+            format!("{}", ops[i] + 1)
+        } else {
+            format!("{}–{}", ops[i] + 1, ops[j] + 1)
+        });
+        i = j + 1;
+    }
+    parts.join(", ")
+}
+
+/// The work bound to each window in the best case: the behaviors back to back in the
+/// operator's order from the origin, each as early as its release, pin and window allow,
+/// no charge inserted. A window whose bound work ends past its usable end cannot hold it in
+/// any plan; the reason names the operations that overflow, by how much, and what the
+/// operator could change.
+///
+/// With `charges` (the energy at the origin), a charge of the coarse estimate's length is
+/// counted wherever the chain's energy would not meet a behavior's need: no longer a
+/// necessary condition (a real charge may be shorter), so only for explaining a plan the
+/// planner proved impossible.
+pub fn window_overflow(
+    ctx: &Ctx,
+    plan: &OperationPlan,
+    seq: &BehaviorSequence,
+    coarse: &CoarsePlan,
+    charges: Option<f64>,
+) -> Vec<Reason> {
+    struct Over {
+        behaviors: Vec<usize>,
+        by: f64,
+        end: f64,
+    }
+    let job = ctx.job;
+    let rover = &job.rover;
+    let charge = coarse
+        .insertable
+        .iter()
+        .find_map(|i| Some((i.estimate.as_ref()?.duration, i.target?)));
+    let mut energy = charges;
+    let mut inserted = 0usize;
+    let mut over: Vec<(usize, Over)> = Vec::new();
+    let mut t = 0.0f64;
+    let mut last_window: Option<usize> = None;
+    for (i, b) in coarse.behaviors.iter().enumerate() {
+        if let (Some(e), Some((d, target))) = (energy.as_mut(), charge) {
+            let need = energy_needed(ctx, b);
+            if *e < need - 1e-9 && target + 1e-9 >= need && b.pinned.is_none() {
+                t += d + EPSILON;
+                *e = target;
+                inserted += 1;
+            }
+            *e = (*e + b.energy_delta()).clamp(0.0, rover.energy_max);
+        }
+        // Each window on its own: an overflow of the window before does not push this one.
+        if let (Some(k), Some(prev)) = (b.window, last_window)
+            && k != prev
+            && let Some((_, hi)) = usable_span(job, prev)
+        {
+            t = t.min(hi + EPSILON);
+        }
+        let mut s = t.max(b.release.unwrap_or(0.0)).max(b.pinned.unwrap_or(0.0));
+        match b.window {
+            Some(k) => {
+                if let Some((lo, _)) = usable_span(job, k) {
+                    s = s.max(lo);
+                }
+                last_window = Some(k);
+            }
+            None if b.comm_window => {
+                if let Some(x) = earliest_in_window(job, s, b.duration, None) {
+                    s = x;
+                }
+            }
+            None => {}
+        }
+        let e = s + b.duration;
+        if let Some(k) = b.window
+            && let Some((_, hi)) = usable_span(job, k)
+            && e > hi + 1e-6
+        {
+            match over.iter_mut().find(|(w, _)| *w == k) {
+                Some((_, o)) => {
+                    o.behaviors.push(i);
+                    o.by = o.by.max(e - hi);
+                    o.end = o.end.max(e);
+                }
+                None => over.push((
+                    k,
+                    Over {
+                        behaviors: vec![i],
+                        by: e - hi,
+                        end: e,
+                    },
+                )),
+            }
+        }
+        t = e + EPSILON;
+    }
+    let op_of = |i: usize| op_of_id(seq, &coarse.behaviors.get(i)?.id);
+    let mut reasons = Vec::new();
+    for (k, o) in over {
+        let Some(w) = window_ref(ctx, k) else {
+            continue;
+        };
+        // The operations in the bracket (not its entry or exit), in order, with their time.
+        let mut in_zone: Vec<(usize, f64)> = Vec::new();
+        for (i, b) in coarse.behaviors.iter().enumerate() {
+            if b.window != Some(k) || b.bracket.is_some() {
+                continue;
+            }
+            if let Some(op) = op_of(i) {
+                match in_zone.last_mut() {
+                    Some(last) if last.0 == op => last.1 += b.duration,
+                    _ => in_zone.push((op, b.duration)),
+                }
+            }
+        }
+        let mut overflowing: Vec<usize> = o.behaviors.iter().filter_map(|&i| op_of(i)).collect();
+        overflowing.dedup();
+        let listed: Vec<String> = overflowing.iter().map(|&k| op_label(plan, k)).collect();
+        let mut suggestions = Vec::new();
+        // Move the last operations of the zone to the next window.
+        let mut moved = Vec::new();
+        let mut freed = 0.0;
+        for &(op, d) in in_zone.iter().rev() {
+            moved.insert(0, op);
+            freed += d;
+            if freed + 1e-6 >= o.by {
+                break;
+            }
+        }
+        if freed + 1e-6 >= o.by && !moved.is_empty() {
+            let next = coarse
+                .behaviors
+                .iter()
+                .enumerate()
+                .find(|(_, b)| {
+                    b.bracket == Some(crate::model::Bracket::Open) && b.window == Some(k + 1)
+                })
+                .and_then(|(i, _)| op_of(i));
+            let target = match next {
+                Some(n) => format!(
+                    "after the TT&C entry of window {} (operation {})",
+                    k + 1,
+                    op_label(plan, n)
+                ),
+                None if k + 1 < job.windows.len() => format!(
+                    "into window {} (after a TT&C entry of window {})",
+                    k + 1,
+                    k + 1
+                ),
+                None => "to a later plan (the forecast has no later window)".into(),
+            };
+            suggestions.push(format!(
+                "move operation{} {} {target}",
+                if moved.len() > 1 { "s" } else { "" },
+                op_ranges(&moved)
+            ));
+        }
+        // A quicker option, or dropping one operation.
+        for &(op, d) in in_zone.iter().rev() {
+            let Some(first) = coarse
+                .behaviors
+                .iter()
+                .position(|b| b.window == Some(k) && op_of_id(seq, &b.id) == Some(op))
+            else {
+                continue;
+            };
+            let state = &coarse.behaviors[first].state_before;
+            let mut alts = alternatives(ctx, plan, op, state);
+            alts.sort_by(|a, b| a.total.total_cmp(&b.total));
+            if let Some(a) = alts.first().filter(|a| d - a.total + 1e-6 >= o.by) {
+                suggestions.push(format!(
+                    "choose option '{}' for operation {} (saves {})",
+                    a.option,
+                    op_label(plan, op),
+                    human_duration(d - a.total)
+                ));
+                break;
+            }
+        }
+        if let Some(&(op, d)) = in_zone.iter().rev().find(|(_, d)| d + 1e-6 >= o.by) {
+            suggestions.push(format!(
+                "drop operation {} ({})",
+                op_label(plan, op),
+                human_duration(d)
+            ));
+        }
+        if suggestions.is_empty() {
+            suggestions.push(format!(
+                "drop operations from the TT&C zone of window {k} or choose quicker options"
+            ));
+        }
+        let ids: Vec<String> = o
+            .behaviors
+            .iter()
+            .filter_map(|&i| coarse.behaviors.get(i).map(|b| b.id.clone()))
+            .collect();
+        let assumed = match (charges, inserted) {
+            (None, _) => "even with no waiting and no charge".to_string(),
+            (Some(_), 0) => "even with no waiting".to_string(),
+            (Some(_), n) => format!(
+                "with the {n} charge{} the energy needs (about {} each) and no other waiting",
+                if n == 1 { "" } else { "s" },
+                human_duration(charge.map_or(0.0, |c| c.0))
+            ),
+        };
+        reasons.push(Reason {
+            constraint: ConstraintKind::Window,
+            behaviors: ids,
+            message: format!(
+                "the work placed in window {k} ({} to {}) does not fit: {assumed} it ends at {}, {} after the window closes; operations past the end: {}",
+                w.start,
+                w.end,
+                job.origin.plus(o.end).to_iso(),
+                human_duration(o.by),
+                listed.join(", ")
+            ),
+            window: Some(w),
+            energy: None,
+            suggestion: suggestions.join("; or "),
+        });
+    }
+    reasons
+}
+
+fn op_of_id(seq: &BehaviorSequence, id: &str) -> Option<usize> {
+    seq.behaviors.iter().find(|x| x.id == id)?.operation_index
 }
 
 /// Necessary conditions checked before solving: every link-needing behavior fits some
@@ -169,9 +445,9 @@ pub fn precheck(
     let rover = &ctx.job.rover;
     for (i, b) in coarse.behaviors.iter().enumerate() {
         let label = format!("{} '{}'", b.id, b.behavior);
-        if b.comm_window {
+        if b.comm_window || b.window.is_some() {
             let from = b.release.unwrap_or(0.0).max(0.0);
-            let best = longest_window(ctx, from);
+            let best = longest_window(ctx, from, b.window);
             let room = best.map_or(0.0, |(_, l)| l);
             if b.duration > room + 1e-6 {
                 let inst = &seq.behaviors[i];
@@ -191,13 +467,18 @@ pub fn precheck(
                         inst.operation,
                         human_duration(*d)
                     ),
+                    None if b.window.is_some() => "shorten the behavior (fewer shots, a higher downlink rate) or plan it in a longer window".into(),
                     None => "shorten the behavior (fewer shots, a higher downlink rate) or split it across windows".into(),
+                };
+                let which = match b.window {
+                    Some(k) => format!("window {k}"),
+                    None => "the longest window".into(),
                 };
                 reasons.push(Reason {
                     constraint: ConstraintKind::Window,
                     behaviors: vec![b.id.clone()],
                     message: format!(
-                        "behavior {label}{op_label} needs the link for {}, but the longest window{} offers {}",
+                        "behavior {label}{op_label} needs the link for {}, but {which}{} offers {}",
                         human_duration(b.duration),
                         if from > 0.0 { " after its release" } else { "" },
                         human_duration(room.max(0.0))
@@ -259,6 +540,23 @@ pub fn precheck(
                 suggestion: "choose an option with fewer instructions".into(),
             });
         }
+    }
+    // The operator's TT&C brackets, then whether each window holds the work bound to it.
+    for f in &coarse.bracket_faults {
+        reasons.push(Reason {
+            constraint: ConstraintKind::Window,
+            behaviors: vec![f.behavior_id.clone()],
+            message: f.message.clone(),
+            window: window_ref(ctx, f.window),
+            energy: None,
+            suggestion: "enter and exit each window's TT&C zone once, in time order, with the window's work between them".into(),
+        });
+    }
+    if !reasons
+        .iter()
+        .any(|r| r.constraint == ConstraintKind::Window)
+    {
+        reasons.extend(window_overflow(ctx, plan, seq, coarse, None));
     }
     // Deadlines in the best case: the chain back to back from the origin.
     let mut t = 0.0f64;
@@ -334,52 +632,113 @@ pub fn precheck(
     if reasons.is_empty() {
         return None;
     }
+    let mut heads: Vec<&str> = Vec::new();
+    for r in &reasons {
+        let h = match r.constraint {
+            ConstraintKind::Window => "the work does not fit the communication windows",
+            ConstraintKind::Energy => "the energy budget does not close",
+            ConstraintKind::Deadline => "a deadline cannot be met",
+            ConstraintKind::Duration => "a duration is out of bounds",
+            ConstraintKind::Planner => "the planner found none",
+        };
+        if !heads.contains(&h) {
+            heads.push(h);
+        }
+    }
     let summary = format!(
-        "no plan can exist: {}",
-        reasons
-            .iter()
-            .map(|r| match r.constraint {
-                ConstraintKind::Window => "a window is too short",
-                ConstraintKind::Energy => "the energy budget does not close",
-                ConstraintKind::Deadline => "a deadline cannot be met",
-                ConstraintKind::Duration => "a duration is out of bounds",
-                ConstraintKind::Planner => "the planner found none",
-            })
-            .collect::<Vec<_>>()
-            .join("; ")
+        "no plan can exist: {} ({} finding{})",
+        heads.join("; "),
+        reasons.len(),
+        if reasons.len() == 1 { "" } else { "s" }
     );
     Some(Infeasibility { summary, reasons })
 }
 
 /// Explains a planner's "no plan" when the prechecks pass: the constraints in play.
-pub fn planner_failure(ctx: &Ctx, coarse: &CoarsePlan, why: &str) -> Infeasibility {
+/// `proved` says whether the planner proved that no plan exists (its search space was
+/// exhausted) rather than stopping at its budget.
+pub fn planner_failure(
+    ctx: &Ctx,
+    plan: &OperationPlan,
+    seq: &BehaviorSequence,
+    coarse: &CoarsePlan,
+    initial_energy: f64,
+    why: &str,
+    proved: bool,
+) -> Infeasibility {
+    let windows = window_overflow(ctx, plan, seq, coarse, Some(initial_energy));
+    if proved && !windows.is_empty() {
+        return Infeasibility {
+            summary: format!(
+                "proved: no plan exists — the work does not fit the communication windows ({why})"
+            ),
+            reasons: windows,
+        };
+    }
     let comm: Vec<String> = coarse
         .behaviors
         .iter()
-        .filter(|b| b.comm_window)
+        .filter(|b| b.comm_window || b.window.is_some())
         .map(|b| b.id.clone())
         .collect();
     let windows: Vec<String> = (0..ctx.job.windows.len())
         .filter_map(|i| window_ref(ctx, i))
-        .map(|w| format!("[{}, {}]", w.start, w.end))
+        .map(|w| {
+            let bound: Vec<&str> = coarse
+                .behaviors
+                .iter()
+                .filter(|b| b.window == Some(w.index))
+                .map(|b| b.id.as_str())
+                .collect();
+            let work: f64 = coarse
+                .behaviors
+                .iter()
+                .filter(|b| b.window == Some(w.index))
+                .map(|b| b.duration)
+                .sum();
+            if bound.is_empty() {
+                format!("window {} [{}, {}]", w.index, w.start, w.end)
+            } else {
+                format!(
+                    "window {} [{}, {}] holds {} of bound work ({}) in {}",
+                    w.index,
+                    w.start,
+                    w.end,
+                    human_duration(work),
+                    bound.join(", "),
+                    human_duration(w.length_s)
+                )
+            }
+        })
         .collect();
     let total: f64 = coarse.behaviors.iter().map(|b| b.duration).sum();
+    let (summary, suggestion) = if proved {
+        (
+            format!("proved: no plan exists ({why})"),
+            "the planner searched every schedule and none meets the windows, the energy needs and the order together: move operations to a later window, choose quicker options, or drop operations (a larger planner budget cannot help)",
+        )
+    } else {
+        (
+            format!("the planner found no plan within its budget: {why}"),
+            "reorder behaviors so link-needing work falls in windows, drop or shorten operations, or raise the planner budget (no plan was found, but none was proved impossible)",
+        )
+    };
     Infeasibility {
-        summary: format!("the planner found no plan: {why}"),
+        summary,
         reasons: vec![Reason {
             constraint: ConstraintKind::Planner,
             behaviors: comm.clone(),
             message: format!(
-                "{} behaviors need the link ({}) within the windows {}; all {} behaviors take {} in sequence",
+                "{} behaviors need the link ({}); {}; all {} behaviors take {} in sequence",
                 comm.len(),
                 comm.join(", "),
-                windows.join(", "),
+                windows.join("; "),
                 coarse.behaviors.len(),
                 human_duration(total)
             ),
             window: None,
             energy: None,
-            suggestion: "reorder behaviors so link-needing work falls in windows, drop or shorten operations, or raise the planner budget".into(),
+            suggestion: suggestion.into(),
         }],
     }
 }

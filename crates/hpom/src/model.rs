@@ -403,7 +403,8 @@ pub struct StateEffects {
 
 /// Temporal and resource constraints of a behavior. Expressions may read the behavior's
 /// parameters, `duration` (its computed duration) and the job functions `window_start(i)`
-/// and `window_end(i)`; times are seconds from the plan's origin.
+/// and `window_end(i)`; times are seconds from the plan's origin. A window's end is the
+/// instant the link is lost: work that needs it ends at or before that instant.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Constraints {
@@ -431,6 +432,27 @@ pub struct Constraints {
     /// Battery charge (percent) needed at the start.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_energy_at_start: Option<String>,
+    /// Binds the instance to one communication window: an expression giving the window's
+    /// index (0-based, in the job's forecast). A bound behavior starts at or after the
+    /// window's start, ends at or before its end, and holds the link over all of it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<String>,
+    /// Makes the behavior one side of a TT&C bracket of its `window`: `open` (entering the
+    /// TT&C zone) or `close` (leaving it). Every behavior the operator places between the
+    /// `open` of window k and the `close` of window k (or the next `open`) is bound to
+    /// window k.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bracket: Option<Bracket>,
+}
+
+/// Which side of a TT&C bracket a behavior is (see [`Constraints::bracket`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Bracket {
+    /// Opens the bracket: the work after it belongs to its window.
+    Open,
+    /// Closes the bracket: the work before it (back to the open) belongs to its window.
+    Close,
 }
 
 /// Layer 1: a multi-option operation.

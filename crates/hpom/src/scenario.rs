@@ -280,3 +280,69 @@ pub fn traverse(n_behaviors: usize) -> serde_json::Value {
         "settings": {"max_iterations": 5, "planner_expansions": 2_000_000}
     })
 }
+
+/// A generated CE-4-style traverse over daily communication windows, for the loop's
+/// convergence tests and benchmarks: `pairs` perceptions (option `quick`) and blind moves
+/// along a line of waypoints 6 m apart, spread evenly over `windows` windows, each window's
+/// work bracketed by its TT&C entry and exit. Windows follow the CE-4 rhythm (14 h 26 min
+/// of link every 25 h 10 min from 2019-12-23T22:31:50Z). The sun is a forecast that stays
+/// up but moves (elevation 36–44°, azimuth 25–65°, on periods of days), so charge times
+/// depend on when the planner puts the charges, as in the lunar day.
+pub fn traverse_windows(pairs: usize, windows: usize) -> serde_json::Value {
+    use serde_json::json;
+    let windows = windows.clamp(1, pairs.max(1));
+    let start = Utc(1_577_140_310.0);
+    let period = 25.0 * 3600.0 + 600.0;
+    let length = 14.0 * 3600.0 + 25.0 * 60.0 + 54.0;
+    let mut waypoints = Vec::new();
+    let mut edges = Vec::new();
+    for k in 0..=pairs {
+        waypoints.push(json!({"name": format!("W{k}"), "x": -6.0 * k as f64, "y": 0.0}));
+        if k > 0 {
+            edges.push(json!({"from": format!("W{}", k - 1), "to": format!("W{k}")}));
+        }
+    }
+    let mut ops = Vec::new();
+    let mut forecast = Vec::new();
+    let mut k = 0;
+    for w in 0..windows {
+        // The first `pairs % windows` windows take one pair more.
+        let share = pairs / windows + usize::from(w < pairs % windows);
+        ops.push(json!({"operation": "ttc_entry", "params": {"window": w}}));
+        for _ in 0..share {
+            ops.push(json!({"operation": "perception_at", "option": "quick",
+                "params": {"site": format!("W{k}")}}));
+            ops.push(json!({"operation": "move_to", "params": {"to": format!("W{}", k + 1)}}));
+            k += 1;
+        }
+        ops.push(json!({"operation": "ttc_exit", "params": {"window": w}}));
+        let a = start.plus(w as f64 * period);
+        forecast.push(json!({"start": a.to_iso(), "end": a.plus(length).to_iso()}));
+    }
+    let days = windows as f64 * period / 86_400.0 + 2.0;
+    let mut sun = Vec::new();
+    let step = 6.0 * 3600.0;
+    let mut t = 0.0;
+    while t <= days * 86_400.0 {
+        let tau = std::f64::consts::TAU;
+        let el = 40.0 + 4.0 * (tau * t / (3.0 * 86_400.0)).sin();
+        let az = 45.0 + 20.0 * (tau * t / (5.0 * 86_400.0)).sin();
+        sun.push(json!({"time": start.plus(t).to_iso(),
+            "azimuth_deg": (az * 1000.0_f64).round() / 1000.0,
+            "elevation_deg": (el * 1000.0_f64).round() / 1000.0}));
+        t += step;
+    }
+    json!({
+        "format": SCENARIO_FORMAT, "version": SCENARIO_VERSION,
+        "name": format!("traverse-{pairs}-over-{windows}-windows"),
+        "description": format!("{pairs} quick perceptions and blind moves over {windows} daily windows, each window's work in its TT&C bracket"),
+        "library": "library.json",
+        "start": start.to_iso(),
+        "site": {"longitude_deg": 177.59, "latitude_deg": -45.46},
+        "rover": {"position": "W0", "heading_deg": 270, "energy": 100, "work_mode": "idle"},
+        "forecasts": {"communication": forecast, "sun": sun},
+        "map": {"waypoints": waypoints, "edges": edges},
+        "operations": ops,
+        "settings": {"max_iterations": 5, "planner_expansions": 2_000_000}
+    })
+}

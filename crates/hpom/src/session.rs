@@ -734,6 +734,7 @@ pub fn run_stage(
                 .ok_or_else(|| StageError::Edit("no problem".into()))?;
             solving(
                 &sc.ctx,
+                &session.operations,
                 it,
                 coarse,
                 files,
@@ -755,11 +756,15 @@ pub fn run_stage(
                 .fine
                 .as_ref()
                 .ok_or_else(|| StageError::Edit("no fine plan".into()))?;
-            let report = consistency_analysis(&sc.ctx, coarse, fine);
+            let it = session
+                .iterand
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no sequences".into()))?;
+            let report = consistency_analysis(&sc.ctx, &it.behaviors.behaviors, coarse, fine);
             let next = if report.consistent {
                 None
             } else {
-                Some(Box::new(feed_back(&sc.ctx, fine, coarse)?))
+                Some(Box::new(feed_back(&sc.ctx, fine, coarse, &report)?))
             };
             Ok(StageOutput::Analysis { report, next })
         }

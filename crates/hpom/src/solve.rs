@@ -6,8 +6,8 @@
 
 use crate::construct::{ActionRole, ProblemFiles, verify};
 use crate::expand::{
-    BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, InstanceSequence, PlannedBehavior,
-    SimState, StageError, expand_behavior, idle_until, resolve_behavior,
+    BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, InstanceSequence, OperationPlan,
+    PlannedBehavior, SimState, StageError, expand_behavior, idle_until, resolve_behavior,
 };
 use crate::explain::{Infeasibility, planner_failure};
 use planner::search::{Progress, Stop};
@@ -90,8 +90,11 @@ pub struct Iterand {
 }
 
 /// Stage 6 — solving: plan, map back, recompute the instructions at the actual start times.
+/// `plan` (stage 1's operations) is for explaining a problem without a plan.
+#[allow(clippy::too_many_arguments)]
 pub fn solving(
     ctx: &Ctx,
+    plan: &OperationPlan,
     iterand: &Iterand,
     coarse: &CoarsePlan,
     files: &ProblemFiles,
@@ -105,11 +108,27 @@ pub fn solving(
     let best = match solved {
         Solved::Plan { best, .. } => best,
         Solved::Unsolvable(why) => {
-            return Ok(SolveOutcome::Infeasible(planner_failure(ctx, coarse, &why)));
+            return Ok(SolveOutcome::Infeasible(planner_failure(
+                ctx,
+                plan,
+                &iterand.behaviors,
+                coarse,
+                initial.energy,
+                &why,
+                true,
+            )));
         }
         Solved::Stopped(s) => {
             let why = format!("the search stopped ({s:?}) before any plan was found");
-            return Ok(SolveOutcome::Infeasible(planner_failure(ctx, coarse, &why)));
+            return Ok(SolveOutcome::Infeasible(planner_failure(
+                ctx,
+                plan,
+                &iterand.behaviors,
+                coarse,
+                initial.energy,
+                &why,
+                false,
+            )));
         }
     };
     let report = validate::validate(&domain, &problem, &best.plan, &validate::Options::default());
@@ -180,7 +199,11 @@ pub fn solving(
         } else {
             state.time = start;
         }
-        let planned = expand_behavior(ctx, &instance, &sequence, &mut state, previous)?;
+        let mut planned = expand_behavior(ctx, &instance, &sequence, &mut state, previous)?;
+        // The window the operator's brackets bound it to (stage 4) stays its window.
+        if let ActionRole::Behavior(_) = role {
+            planned.window = previous.map_or(planned.window, |p| p.window);
+        }
         out.push(FineBehavior {
             instance,
             planned,

@@ -242,22 +242,33 @@ pub fn human_duration(seconds: f64) -> String {
     }
     let neg = seconds < 0.0;
     let ms = (seconds.abs() * 1000.0).round() as i64;
-    let h = ms / 3_600_000;
-    let m = (ms / 60_000) % 60;
-    let s = (ms % 60_000) as f64 / 1000.0;
     let sign = if neg { "-" } else { "" };
+    if ms < 60_000 {
+        return format!("{sign}{:.3}s", ms as f64 / 1000.0);
+    }
+    // Whole seconds above a minute, rounded before splitting (59.6 s is 1m00s, not 0m60s).
+    let secs = (ms + 500) / 1000;
+    let (h, m, s) = (secs / 3600, (secs / 60) % 60, secs % 60);
     if h > 0 {
-        format!("{sign}{h}h{m:02}m{s:02.0}s")
-    } else if m > 0 {
-        format!("{sign}{m}m{s:02.0}s")
+        format!("{sign}{h}h{m:02}m{s:02}s")
     } else {
-        format!("{sign}{s:.3}s")
+        format!("{sign}{m}m{s:02}s")
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn durations_for_operators_carry_no_sixty() {
+        assert_eq!(human_duration(7199.999), "2h00m00s");
+        assert_eq!(human_duration(119.6), "2m00s");
+        assert_eq!(human_duration(3725.0), "1h02m05s");
+        assert_eq!(human_duration(59.9996), "1m00s");
+        assert_eq!(human_duration(1.5), "1.500s");
+        assert_eq!(human_duration(-90.0), "-1m30s");
+    }
 
     #[test]
     fn round_trips_with_milliseconds() {

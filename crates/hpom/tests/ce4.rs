@@ -67,13 +67,15 @@ fn ce4_has_the_shape_of_table_1() {
         .map(|b| b.params["site"].to_string())
         .collect();
     assert_eq!(sites, ["S1", "S2", "S3", "target"]);
-    // Link-needing work inside the windows; the second entry in the second window.
-    let w1 = (secs("2019-12-23T22:31:50Z"), secs("2019-12-24T12:57:45Z"));
-    let w2 = (secs("2019-12-24T23:41:50Z"), secs("2019-12-25T12:57:45Z"));
-    for b in out.behaviors.iter().filter(|b| b.behavior != "charge") {
-        let (s, e) = (secs(&b.start), secs(&b.end));
-        let inside = |w: (f64, f64)| s >= w.0 && e < w.1;
-        assert!(inside(w1) || inside(w2), "{} {} {}", b.id, b.start, b.end);
+    // Link-needing work inside the windows, ending at or before the loss of signal; the
+    // first bracket in the first window, the second entry and the exploration in the second.
+    let w1 = (secs("2019-12-23T22:31:50Z"), secs("2019-12-24T12:57:44Z"));
+    let w2 = (secs("2019-12-24T23:41:50Z"), secs("2019-12-25T12:57:44Z"));
+    let inside =
+        |b: &hpom::run::OutBehavior, w: (f64, f64)| secs(&b.start) >= w.0 && secs(&b.end) <= w.1;
+    for (k, b) in out.behaviors.iter().enumerate() {
+        let w = if k < 10 { w1 } else { w2 };
+        assert!(inside(b, w), "{} {} {}", b.id, b.start, b.end);
     }
     let entries: Vec<&hpom::run::OutBehavior> = out
         .behaviors
@@ -83,15 +85,22 @@ fn ce4_has_the_shape_of_table_1() {
     assert!(secs(&entries[1].start) >= w2.0);
     let explore = out.behaviors.last().unwrap();
     assert!(secs(&explore.start) >= w2.0);
-    // Table 1's times: entry at the window's start, exit ending at the window's end.
+    // Table 1's times: entry at the window's start, exit ending one ε before the window's
+    // end (the paper's .001 past it would use the link after loss of signal).
     assert_eq!(out.behaviors[0].start, "2019-12-23T22:31:50.000Z");
     let exit = out
         .behaviors
         .iter()
         .find(|b| b.behavior == "exit_ttc")
         .unwrap();
-    assert_eq!(exit.end, "2019-12-24T12:57:44.001Z");
+    assert_eq!(exit.end, "2019-12-24T12:57:43.999Z");
     assert_eq!(entries[1].start, "2019-12-24T23:41:50.001Z");
+    // The charge where the energy needs it, inside the first window's bracket.
+    let charges: Vec<usize> = (0..out.behaviors.len())
+        .filter(|&k| out.behaviors[k].behavior == "charge")
+        .collect();
+    assert_eq!(charges.len(), 1);
+    assert!(out.behaviors[charges[0]].inserted && charges[0] < 9);
     // Energy never below the floor; behaviors in sequence.
     for b in &out.behaviors {
         assert!(b.energy_start >= 30.0 && b.energy_end >= 30.0, "{b:?}");
@@ -151,14 +160,17 @@ fn ce4_plans_come_from_the_planner_and_validate_in_both_forms() {
                 .contains("(= ?duration perceive_duration)")
         );
         assert!(!p.standard_domain.contains(":processes"));
-        assert!(
-            p.standard_problem
-                .contains("(at 51955 (not (communication_accessible)))")
-        );
-        assert!(
-            p.standard_problem
-                .contains("(at 90600 (communication_accessible))")
-        );
+        // Windows close at their end, each bound window with its own fact.
+        for lit in [
+            "(at 51954 (not (communication_accessible)))",
+            "(at 51954 (not (in_window_0)))",
+            "(at 90600 (communication_accessible))",
+            "(at 90600 (in_window_1))",
+            "(at 138354 (not (in_window_1)))",
+        ] {
+            assert!(p.standard_problem.contains(lit), "{lit}");
+        }
+        assert!(p.standard_domain.contains("(over all (in_window_0))"));
         assert!(p.standard_domain.contains("(at start (done_b01))"));
         let (d, pr) = hpom::construct::verify(p).unwrap();
         let fine = rec.fine.as_ref().unwrap();

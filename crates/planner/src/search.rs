@@ -26,7 +26,8 @@
 
 use crate::relaxed::{Estimate, Relaxation, Scratch};
 use crate::task::{
-    ActionId, ActionKind, Condition, Effects, FactId, FactSet, NumEffect, Task, TimedCondition,
+    Action, ActionId, ActionKind, Condition, Effects, FactId, FactSet, Formula, NumEffect, Task,
+    TimedCondition,
 };
 use crate::temporal::{TemporalRelaxation, TemporalScratch};
 use std::cmp::Reverse;
@@ -224,6 +225,10 @@ struct Engine<'a> {
     triggers: Vec<Vec<u32>>,
     /// Actions with no positive start condition.
     always: Vec<u32>,
+    /// For each durative action, the facts its end reads or writes (sorted), or `None` when
+    /// that cannot be told from facts alone (general formulas, conditional effects): a timed
+    /// literal within ε of its end interferes with it only if it touches one of them.
+    end_facts: Vec<Option<Vec<FactId>>>,
 }
 
 fn apply_effects(
@@ -316,7 +321,23 @@ impl<'a> Engine<'a> {
             til_times: task.tils.iter().map(|t| t.time).collect(),
             triggers: Self::triggers(task).0,
             always: Self::triggers(task).1,
+            end_facts: task.actions.iter().map(Self::end_facts).collect(),
         }
+    }
+
+    fn end_facts(a: &Action) -> Option<Vec<FactId>> {
+        let d = a.durative()?;
+        if !matches!(d.at_end.rest, Formula::True) || !d.end.conditional.is_empty() {
+            return None;
+        }
+        let mut f: Vec<FactId> = [&d.at_end.pos, &d.at_end.neg, &d.end.add, &d.end.del]
+            .into_iter()
+            .flatten()
+            .copied()
+            .collect();
+        f.sort_unstable();
+        f.dedup();
+        Some(f)
     }
 
     fn triggers(task: &Task) -> (Vec<Vec<u32>>, Vec<u32>) {
@@ -380,14 +401,30 @@ impl<'a> Engine<'a> {
         }
     }
 
-    /// Whether `t` lies within ε of a running end or a pending timed literal.
-    fn collides(&self, s: &State, t: f64) -> Option<f64> {
-        if let Some(r) = s.running.iter().find(|r| (r.end - t).abs() < TICK) {
+    /// Whether `t` lies within ε of a running end or a pending timed literal. Exactly ε
+    /// apart is apart: the comparison leaves room for the rounding of sums such as
+    /// `51703.999 + 250`, which lands a hair below `51954 - 0.001`.
+    ///
+    /// A timed literal collides with the end of `a` only when it touches a fact that end
+    /// reads or writes (VAL's mutex rule); other literals may share its instant.
+    fn collides(&self, s: &State, t: f64, a: ActionId) -> Option<f64> {
+        const SEP: f64 = TICK * (1.0 - 1e-6);
+        if let Some(r) = s.running.iter().find(|r| (r.end - t).abs() < SEP) {
             return Some(r.end);
         }
-        let tils = &self.til_times[s.next_til.min(self.til_times.len())..];
-        let i = tils.partition_point(|x| *x <= t - TICK);
-        tils.get(i).copied().filter(|x| (x - t).abs() < TICK)
+        let from = s.next_til.min(self.til_times.len());
+        let tils = &self.til_times[from..];
+        let i = tils.partition_point(|x| *x <= t - SEP);
+        let touched = self.end_facts.get(a.index()).and_then(Option::as_ref);
+        tils[i..]
+            .iter()
+            .enumerate()
+            .take_while(|(_, x)| **x < t + SEP)
+            .find(|(j, _)| {
+                let fact = self.task.tils[from + i + j].fact;
+                touched.is_none_or(|f| f.binary_search(&fact).is_ok())
+            })
+            .map(|(_, x)| *x)
     }
 
     fn invariants_hold(&self, s: &State) -> bool {
@@ -500,7 +537,7 @@ impl<'a> Engine<'a> {
                         if t > latest + 1e-9 {
                             break;
                         }
-                        match self.collides(s, t + dur) {
+                        match self.collides(s, t + dur, id) {
                             Some(e) => tick = tick_at_or_after(e + TICK - dur).max(tick + 1),
                             None => {
                                 placed = true;

@@ -1,0 +1,309 @@
+//! Stage 7's independent re-check of a fine plan: the operator's order, the communication
+//! windows and TT&C brackets, the energy floor and each behavior's threshold.
+//!
+//! This module decides whether an operator is told "consistent", so it shares no logic with
+//! what it checks: it does not read the windows the expansion bound ([`PlannedBehavior::window`]),
+//! the PDDL encoding, or the planner's verdict. It reads the library's constraints and the
+//! operator's behaviors itself, applies the bracket rule on its own, and walks every
+//! instruction's energy from the behavior's start.
+//!
+//! The rule it holds the plan to (the library language, [`crate::model::Constraints`]):
+//! - a behavior whose `window` constraint names window k, or that the operator placed after
+//!   the TT&C entry (`bracket: open`) of window k and before its exit (`bracket: close`) or
+//!   the next entry, starts at or after window k's start and ends at or before its end;
+//! - any other behavior that needs the link (`comm_window`) lies inside some window;
+//! - the behaviors the operator planned come in the operator's order;
+//! - the charge never falls below the rover's floor, and a behavior with a threshold
+//!   (`min_energy_at_start`) starts with at least that much.
+
+use crate::consistency::{ReportItem, Severity};
+use crate::expand::{BehaviorInstance, Ctx, PlannedBehavior};
+use crate::expr::{Expr, Scope};
+use crate::model::Bracket;
+use crate::solve::FinePlan;
+use crate::value::Value;
+use std::collections::BTreeMap;
+
+/// Slack for comparing times computed by different paths, seconds (well below the plan's ε).
+const TIME_SLACK: f64 = 1e-6;
+/// Slack for comparing charges, percentage points.
+const ENERGY_SLACK: f64 = 1e-6;
+
+struct Vars<'a> {
+    layers: [&'a BTreeMap<String, Value>; 2],
+    duration: f64,
+}
+
+impl Scope for Vars<'_> {
+    fn get(&self, name: &str) -> Option<Value> {
+        if name == "duration" {
+            return Some(Value::Float(self.duration));
+        }
+        self.layers.iter().find_map(|l| l.get(name).cloned())
+    }
+}
+
+/// The window a behavior instance names by its own `window` constraint, if any.
+fn own_window(ctx: &Ctx, inst: &BehaviorInstance, duration: f64) -> Result<Option<usize>, String> {
+    let Some(kind) = ctx.lib.library.behavior(&inst.behavior) else {
+        return Err(format!("no behavior '{}' in the library", inst.behavior));
+    };
+    let Some(text) = &kind.constraints.window else {
+        return Ok(None);
+    };
+    let vars = Vars {
+        layers: [&inst.params, &inst.branches],
+        duration,
+    };
+    let k = Expr::parse(text)
+        .and_then(|e| e.eval_f64(&vars))
+        .map_err(|e| format!("constraints/window '{text}': {e}"))?;
+    if k.fract() != 0.0 || k < 0.0 || k as usize >= ctx.job.windows.len() {
+        return Err(format!(
+            "constraints/window '{text}' gives {k}, not one of the job's {} window(s)",
+            ctx.job.windows.len()
+        ));
+    }
+    Ok(Some(k as usize))
+}
+
+fn finding(
+    b: &PlannedBehavior,
+    field: &str,
+    coarse: Option<f64>,
+    fine: Option<f64>,
+    message: String,
+    suggestion: &str,
+    fixable: bool,
+) -> ReportItem {
+    ReportItem {
+        severity: Severity::Error,
+        behavior_id: b.id.clone(),
+        behavior: b.behavior.clone(),
+        instruction: None,
+        instruction_index: None,
+        field: field.into(),
+        coarse: coarse.map(Value::Float),
+        fine: fine.map(Value::Float),
+        delta: coarse.zip(fine).map(|(c, f)| f - c),
+        tolerance: None,
+        message,
+        suggestion: suggestion.into(),
+        fixable,
+    }
+}
+
+/// Re-checks `fine` against the rule above. `planned` is the operator's behaviors in the
+/// operator's order (stage 2's sequence, or the fed-back one of a later iteration; behaviors
+/// the planner inserted are skipped there and checked only for the link and energy).
+pub fn audit(ctx: &Ctx, planned: &[BehaviorInstance], fine: &FinePlan) -> Vec<ReportItem> {
+    let job = ctx.job;
+    let iso = |t: f64| job.origin.plus(t).to_iso();
+    let mut items = Vec::new();
+    let by_id: BTreeMap<&str, &PlannedBehavior> = fine
+        .behaviors
+        .iter()
+        .map(|f| (f.planned.id.as_str(), &f.planned))
+        .collect();
+
+    // The bracket rule, walked in the operator's order.
+    let mut zone: Option<usize> = None;
+    let mut bound: BTreeMap<&str, usize> = BTreeMap::new();
+    for inst in planned.iter().filter(|i| !i.inserted) {
+        let Some(b) = by_id.get(inst.id.as_str()) else {
+            continue;
+        };
+        let kind = ctx.lib.library.behavior(&inst.behavior);
+        let own = match own_window(ctx, inst, b.duration) {
+            Ok(w) => w,
+            Err(m) => {
+                items.push(finding(
+                    b,
+                    "window",
+                    None,
+                    None,
+                    m,
+                    "fix the library",
+                    false,
+                ));
+                None
+            }
+        };
+        let bracket = kind.and_then(|k| k.constraints.bracket);
+        let window = match (bracket, own) {
+            (Some(Bracket::Open), Some(k)) => {
+                zone = Some(k);
+                Some(k)
+            }
+            (Some(Bracket::Close), Some(k)) => {
+                if zone != Some(k) {
+                    items.push(finding(
+                        b,
+                        "bracket",
+                        None,
+                        None,
+                        format!(
+                            "{} '{}' exits the TT&C zone of window {k}, which is not the zone the rover is in",
+                            b.id, b.behavior
+                        ),
+                        "enter and exit each window's TT&C zone once, in time order",
+                        false,
+                    ));
+                }
+                zone = None;
+                Some(k)
+            }
+            (_, Some(k)) => Some(k),
+            (_, None) => zone,
+        };
+        if let Some(k) = window {
+            bound.insert(inst.id.as_str(), k);
+        }
+    }
+    // The operator's order.
+    let want: Vec<&str> = planned
+        .iter()
+        .filter(|i| !i.inserted)
+        .map(|i| i.id.as_str())
+        .collect();
+    let mut got: Vec<&PlannedBehavior> = fine
+        .behaviors
+        .iter()
+        .filter(|f| !f.instance.inserted)
+        .map(|f| &f.planned)
+        .collect();
+    got.sort_by(|x, y| x.start.total_cmp(&y.start));
+    let got_ids: Vec<&str> = got.iter().map(|b| b.id.as_str()).collect();
+    if got_ids != want
+        && let Some(b) = got
+            .iter()
+            .zip(&want)
+            .find(|(b, w)| b.id != **w)
+            .map(|(b, _)| *b)
+            .or_else(|| got.first().copied())
+    {
+        items.push(finding(
+            b,
+            "order",
+            None,
+            Some(b.start),
+            format!(
+                "the fine plan runs the operator's behaviors in the order {} instead of {}",
+                got_ids.join(", "),
+                want.join(", ")
+            ),
+            "report this plan: the planner must keep the operator's order",
+            false,
+        ));
+    }
+    for fb in &fine.behaviors {
+        let b = &fb.planned;
+        let kind = ctx.lib.library.behavior(&b.behavior);
+        let needs_link = kind.is_some_and(|k| k.constraints.comm_window);
+        // Windows.
+        match bound.get(b.id.as_str()) {
+            Some(&k) => {
+                let Some(&(a, e)) = job.windows.get(k) else {
+                    continue;
+                };
+                if b.start < a - TIME_SLACK {
+                    items.push(finding(
+                        b,
+                        "window",
+                        Some(a),
+                        Some(b.start),
+                        format!(
+                            "{} '{}' belongs to window {k} ({} to {}) but starts at {}, before the window opens",
+                            b.id, b.behavior, iso(a), iso(e), iso(b.start)
+                        ),
+                        "re-plan (automatic)",
+                        true,
+                    ));
+                }
+                if b.end() > e + TIME_SLACK {
+                    items.push(finding(
+                        b,
+                        "window",
+                        Some(e),
+                        Some(b.end()),
+                        format!(
+                            "{} '{}' belongs to window {k} ({} to {}) but ends at {}, {:.3} s after the link is lost",
+                            b.id, b.behavior, iso(a), iso(e), iso(b.end()), b.end() - e
+                        ),
+                        "re-plan with the fine duration (automatic); if it persists, move work to a later window or choose a quicker option",
+                        true,
+                    ));
+                }
+            }
+            None if needs_link => {
+                let inside = job
+                    .windows
+                    .iter()
+                    .any(|&(a, e)| b.start >= a - TIME_SLACK && b.end() <= e + TIME_SLACK);
+                if !inside {
+                    items.push(finding(
+                        b,
+                        "window",
+                        None,
+                        Some(b.end()),
+                        format!(
+                            "{} '{}' needs the link from {} to {}, which is not inside one window",
+                            b.id,
+                            b.behavior,
+                            iso(b.start),
+                            iso(b.end())
+                        ),
+                        "re-plan with the fine duration (automatic); if it persists, choose a shorter option",
+                        true,
+                    ));
+                }
+            }
+            None => {}
+        }
+        // Energy: every instruction's change from the behavior's start.
+        let floor = ctx.lib.library.rover.energy_floor;
+        let max = ctx.lib.library.rover.energy_max;
+        let mut e = b.energy_start;
+        let mut low = (e, b.start);
+        for ins in &b.instructions {
+            e = (e + ins.energy).min(max);
+            if e < low.0 {
+                low = (e, ins.start + ins.duration);
+            }
+        }
+        if low.0 < floor - ENERGY_SLACK {
+            items.push(finding(
+                b,
+                "energy_floor",
+                Some(floor),
+                Some(low.0),
+                format!(
+                    "the charge falls to {:.2} % at {} during {} '{}', below the floor of {floor:.1} %",
+                    low.0,
+                    iso(low.1),
+                    b.id,
+                    b.behavior
+                ),
+                "re-plan with the fine energy (a charge before it, automatic); if it persists, choose options that consume less",
+                true,
+            ));
+        }
+        if let Some(t) = b.min_energy_at_start
+            && b.energy_start < t - ENERGY_SLACK
+        {
+            items.push(finding(
+                b,
+                "energy_threshold",
+                Some(t),
+                Some(b.energy_start),
+                format!(
+                    "{} '{}' starts with {:.2} % but needs {t:.1} %",
+                    b.id, b.behavior, b.energy_start
+                ),
+                "re-plan with the fine energy (a charge before it, automatic)",
+                true,
+            ));
+        }
+    }
+    items
+}
