@@ -937,6 +937,47 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/sessions/{id}/iterations/{n}/timeline:
+    get:
+      tags:
+      - sessions
+      summary: |-
+        One iteration's plan in time: the job's communication windows (0-based `index`), the fine
+        plan's behaviors — each with exactly the fields of `hpom run --format json` plus
+        `instructions` and, when the iteration has a coarse plan, `coarse: {start, end}` — the
+        charge over time (`energy`), the `floor` and each behavior's `thresholds`. All times ISO 8601
+        UTC with milliseconds.
+      operationId: get_timeline
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      - name: n
+        in: path
+        description: The iteration, from 1
+        required: true
+        schema:
+          type: integer
+          format: int64
+      responses:
+        '200':
+          description: The iteration's plan in time
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Timeline'
+        '404':
+          description: No such session or iteration
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sessions/{id}/iterations/{n}/{artifact}:
     get:
       tags:
@@ -1250,6 +1291,19 @@ components:
           format: int64
           description: The session's revision the operator saw.
       additionalProperties: false
+    CoarseSpan:
+      type: object
+      description: Where the coarse plan had a behavior.
+      required:
+      - start
+      - end
+      properties:
+        end:
+          type: string
+          description: End in the coarse plan.
+        start:
+          type: string
+          description: Start in the coarse plan, ISO 8601 UTC with milliseconds.
     Command:
       type: object
       description: One time-tagged command of the accepted sequence.
@@ -1300,6 +1354,20 @@ components:
           type: string
           format: uuid
           description: The session.
+    EnergyPoint:
+      type: object
+      description: The battery charge at an instant.
+      required:
+      - t
+      - energy
+      properties:
+        energy:
+          type: number
+          format: double
+          description: Charge, percent.
+        t:
+          type: string
+          description: ISO 8601 UTC with milliseconds.
     FailureView:
       type: object
       description: Why a plan is not valid.
@@ -1931,6 +1999,167 @@ components:
           - $ref: '#/components/schemas/WaitingFor'
             description: What the session waits for (null when finished).
           - type: 'null'
+    Threshold:
+      type: object
+      description: The charge a behavior needs at its start.
+      required:
+      - id
+      - energy
+      properties:
+        energy:
+          type: number
+          format: double
+          description: Charge needed at its start, percent.
+        id:
+          type: string
+          description: The behavior instance.
+    Timeline:
+      type: object
+      description: One iteration's plan in time.
+      required:
+      - start
+      - windows
+      - behaviors
+      - energy
+      - floor
+      - thresholds
+      properties:
+        behaviors:
+          type: array
+          items:
+            $ref: '#/components/schemas/TimelineBehavior'
+          description: The fine plan's behaviors in plan order (empty when the iteration has no fine plan).
+        energy:
+          type: array
+          items:
+            $ref: '#/components/schemas/EnergyPoint'
+          description: |-
+            The charge at each behavior's start and end and at each instruction's end, in time
+            order.
+        floor:
+          type: number
+          format: double
+          description: 'The rover''s energy floor, percent: the charge must never fall below it.'
+        start:
+          type: string
+          description: The plan's origin (the scenario's `start`), ISO 8601 UTC with milliseconds.
+        thresholds:
+          type: array
+          items:
+            $ref: '#/components/schemas/Threshold'
+          description: The behaviors that need a least charge at their start.
+        windows:
+          type: array
+          items:
+            $ref: '#/components/schemas/TimelineWindow'
+          description: The scenario's communication windows.
+    TimelineBehavior:
+      allOf:
+      - allOf:
+        - type: object
+          description: |-
+            The fields of one behavior of `hpom run --format json`, as a timeline behavior carries
+            them (the server sends exactly what `hpom run` prints).
+          required:
+          - id
+          - behavior
+          - start
+          - end
+          - energy_start
+          - energy_end
+          - params
+          - inserted
+          - note
+          properties:
+            behavior:
+              type: string
+              description: Behavior kind (`enter_ttc`, `perceive`, `charge`, ...).
+            end:
+              type: string
+              description: End.
+            energy_end:
+              type: number
+              format: double
+              description: Charge at the end, percent.
+            energy_start:
+              type: number
+              format: double
+              description: Charge at the start, percent.
+            id:
+              type: string
+              description: Instance id (`b01`, ...; inserted ones too).
+            inserted:
+              type: boolean
+              description: Inserted by the planner (a charge, ...).
+            note:
+              type: string
+              description: The plan table's note.
+            params:
+              type: object
+              description: Parameters and branch settings.
+            start:
+              type: string
+              description: Start, ISO 8601 UTC with milliseconds.
+        - type: object
+          description: The behavior as `hpom run --format json` prints it.
+      - type: object
+        required:
+        - instructions
+        properties:
+          coarse:
+            oneOf:
+            - $ref: '#/components/schemas/CoarseSpan'
+              description: |-
+                Where the iteration's coarse plan had it; absent for a behavior the coarse plan does not
+                have (one the planner inserted) or an iteration without a coarse plan.
+            - type: 'null'
+          instructions:
+            type: array
+            items:
+              $ref: '#/components/schemas/TimelineInstruction'
+            description: Its virtual instructions, in order.
+      description: |-
+        One behavior of the fine plan: the fields of `hpom run --format json` ([`RunBehavior`]),
+        plus `instructions` and `coarse`.
+    TimelineInstruction:
+      type: object
+      description: A virtual instruction of a behavior.
+      required:
+      - name
+      - start
+      - end
+      - params
+      properties:
+        end:
+          type: string
+          description: End.
+        name:
+          type: string
+          description: The instruction.
+        params:
+          type: object
+          description: Its parameter table.
+        start:
+          type: string
+          description: Start, ISO 8601 UTC with milliseconds.
+    TimelineWindow:
+      type: object
+      description: A communication window of the job's scenario.
+      required:
+      - index
+      - start
+      - end
+      properties:
+        end:
+          type: string
+          description: Last instant with a link.
+        index:
+          type: integer
+          description: 0-based, in the scenario's order (`forecasts.communication`).
+          minimum: 0
+        start:
+          type: string
+          description: First instant with a link, ISO 8601 UTC with milliseconds.
     ValidateRequest:
       type: object
       description: A validation request.

@@ -19,7 +19,10 @@
 //! - `/api/v1/libraries` (create, list, get), `/api/v1/jobs` (create, list, get),
 //!   `/api/v1/plan` (queue, list, get, cancel, events), `POST /api/v1/validate`.
 //! - `/api/v1/jobs/{id}/sessions`, `/api/v1/sessions[/{id}[/actions|/iterations[/{n}[/{artifact}]]
-//!   |/commands[.csv]|/events]]`: HITL sessions over the HPOM state machine ([`sessions`]).
+//!   |/commands[.csv]|/events]]`: HITL sessions over the HPOM state machine ([`sessions`]);
+//!   `/api/v1/sessions/{id}/iterations/{n}/timeline`: an iteration's plan in time
+//!   ([`api::timeline`]).
+//! - `GET /sessions/{id}`: the console's page again, opening that session (a deep link).
 //! - `/api/v1/openapi.json` and `/api/v1/docs/` (Swagger UI, vendored: works offline).
 //!
 //! # Choices
@@ -145,6 +148,10 @@ pub fn app(state: AppState) -> Router {
             get(api::sessions::iteration),
         )
         .route(
+            "/sessions/{id}/iterations/{n}/timeline",
+            get(api::timeline::get),
+        )
+        .route(
             "/sessions/{id}/iterations/{n}/{artifact}",
             get(api::sessions::artifact),
         )
@@ -156,6 +163,7 @@ pub fn app(state: AppState) -> Router {
         .route("/sessions/{id}/events", get(api::sessions::events));
     Router::new()
         .route("/", get(api::console::index))
+        .route("/sessions/{id}", get(api::console::index))
         .route("/console/{file}", get(api::console::asset))
         .route("/healthz", get(api::health::healthz))
         .route("/readyz", get(api::health::readyz))

@@ -42,6 +42,7 @@ use utoipa::{Modify, OpenApi};
         api::sessions::iterations,
         api::sessions::iteration,
         api::sessions::artifact,
+        api::timeline::get,
         api::sessions::commands,
         api::sessions::commands_csv,
         api::sessions::events,

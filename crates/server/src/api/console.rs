@@ -1,5 +1,6 @@
 //! The operator console: plain HTML, CSS and JavaScript modules from `crates/server/console/`,
-//! embedded in the binary and served at `/` and `/console/{file}`. There is no build step:
+//! embedded in the binary and served at `/` and `/console/{file}`; the same page is served at
+//! `/sessions/{id}`, a deep link that opens that session. There is no build step:
 //! the files in that folder are what the browser runs, and they need nothing from outside
 //! (no CDN, no fonts), so the console works offline.
 //!
@@ -57,6 +58,7 @@ const ASSETS: &[Asset] = &[
     asset!("api.js", JS),
     asset!("dom.js", JS),
     asset!("session.js", JS),
+    asset!("timeline.js", JS),
 ];
 
 /// What the console may load: only its own files and the API (blob URLs for downloads).
@@ -95,7 +97,7 @@ fn serve(asset: &Asset, request: &HeaderMap) -> Response {
     (headers, asset.body).into_response()
 }
 
-/// `GET /`: the console's page.
+/// `GET /` and `GET /sessions/{id}`: the console's page (it reads the session from its URL).
 pub async fn index(request: HeaderMap) -> Response {
     serve(&INDEX, &request)
 }

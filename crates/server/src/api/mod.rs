@@ -6,6 +6,7 @@ pub mod jobs;
 pub mod libraries;
 pub mod plan;
 pub mod sessions;
+pub mod timeline;
 pub mod validate;
 
 use serde::{Deserialize, Serialize};

@@ -16,4 +16,5 @@ mod plan;
 mod resume;
 mod sessions;
 mod sse;
+mod timeline;
 mod validate;
