@@ -3,7 +3,8 @@
 //
 // Usage: node tests/console/e2e.mjs BASE_URL      (a running `hpom serve` without API keys)
 // Env:   CHROMIUM (default /usr/bin/chromium); HPOM_CONSOLE_SCREENSHOT=PATH to save a picture
-//        of the accepted CE-4 session.
+//        of the accepted CE-4 session; HPOM_CONSOLE_OUT=DIR for the screenshots of part 6;
+//        HPOM_CONSOLE_WALKS=ce4,revision,polling,timeline to run only some parts (in that order).
 // Exit 0 when every check holds; 1 otherwise, with a screenshot in the temp dir (its path is
 // printed). Run by `cargo test -p server --test api console`.
 //
@@ -16,9 +17,18 @@
 // 4. With an API key in the tab, an iteration limit of 1: the report is inconsistent and the
 //    session waits for revision; reorder at stage 2, revise, accept; events over fetch.
 // 5. Without the event stream the view polls; cancel a session.
+// 6. The plan in time: an accepted CE-4 session opened by its URL /sessions/{id} (and by an old
+//    /#session= link, and after a reload) shows 12 timeline bars with the inserted charge, the
+//    2 communication windows, the energy plot with its floor and the consistency report; a
+//    finding highlights its behavior; hover and keyboard focus show a behavior's facts;
+//    keyboard zoom and pan change the visible range; Enter shows the virtual instructions.
+//    The late-charge session (several iterations) shows the diff of its last two iterations.
+//    The timeline component draws 1,000 behaviors in under 200 ms (performance.now() in the
+//    page). Full-page screenshots of these views go to HPOM_CONSOLE_OUT (default: a folder in
+//    the temp dir), each path printed.
 
 import { chromium } from 'playwright-core';
-import { readFile } from 'node:fs/promises';
+import { mkdir, readFile } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -32,6 +42,8 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 const data = path.join(here, '..', 'scenarios', 'ce4-yutu2');
 const LIBRARY = path.join(data, 'library.json');
 const SCENARIO = path.join(data, 'scenario.json');
+const LATE_CHARGE = path.join(data, 'late-charge.json');
+const OUT = process.env.HPOM_CONSOLE_OUT || path.join(tmpdir(), 'hpom-console-e2e');
 const KEY = 'console-e2e-key-0123456789';
 const ISO_MS = /^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z$/;
 const STAGE_WAIT = 180_000;
@@ -328,11 +340,256 @@ async function walkPollingAndCancel() {
   check((await page.locator('#session-status').textContent()) === 'finished', 'a cancelled session is finished');
 }
 
+// --- 6. The plan in time --------------------------------------------------------------------
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+async function call(method, p, body) {
+  const res = await fetch(base + p, {
+    method,
+    headers: body === undefined ? {} : { 'Content-Type': 'application/json' },
+    body: body === undefined ? undefined : typeof body === 'string' ? body : JSON.stringify(body),
+  });
+  const text = await res.text();
+  if (res.status >= 400) throw new Error(`${method} ${p}: HTTP ${res.status}: ${text.slice(0, 300)}`);
+  return text ? JSON.parse(text) : null;
+}
+
+/** A session of `scenarioFile` made and driven through the API with the defaults (proceed, accept). */
+async function apiSession(scenarioFile, name) {
+  await call('POST', '/api/v1/libraries?version=1', await readFile(LIBRARY, 'utf8'));
+  const scenario = JSON.parse(await readFile(scenarioFile, 'utf8'));
+  const job = await call('POST', '/api/v1/jobs', {
+    library: { name: 'yutu2', version: '1' },
+    name,
+    scenario,
+    limits: { timeout_seconds: 60, first_only: true },
+  });
+  let s = await call('POST', `/api/v1/jobs/${job.id}/sessions`, {});
+  const start = Date.now();
+  while (s.status !== 'finished') {
+    if (Date.now() - start > STAGE_WAIT) throw new Error(`session ${s.id} of ${name} not finished: ${s.stage}`);
+    if (s.status === 'running') await sleep(100);
+    else {
+      const event = s.stage === 'awaiting_revision' ? { type: 'accept' } : { type: 'proceed' };
+      await call('POST', `/api/v1/sessions/${s.id}/actions`, { revision: s.revision, event });
+    }
+    s = await call('GET', `/api/v1/sessions/${s.id}`);
+  }
+  return s;
+}
+
+const count = (testid) => page.locator(`[data-testid="${testid}"]`).count();
+
+/** A full-page screenshot, and one of `part` (the plan in time, by default) at full size. */
+async function shot(name, part = '.plan-time') {
+  await mkdir(OUT, { recursive: true });
+  const file = path.join(OUT, `${name}.png`);
+  await page.screenshot({ path: file, fullPage: true });
+  const close = path.join(OUT, `${name}.part.png`);
+  await page.locator(part).first().screenshot({ path: close });
+  log(`screenshots: ${file}, ${close}`);
+  return file;
+}
+
+async function visibleRange() {
+  const r = page.locator('[data-testid="timeline-range"]');
+  return [Date.parse(await r.getAttribute('data-t0')), Date.parse(await r.getAttribute('data-t1'))];
+}
+
+async function walkTimeline() {
+  const ce4 = await apiSession(SCENARIO, 'ce4-timeline');
+  check(ce4.stage === 'accepted', `an accepted CE-4 session through the API (${ce4.id}, ${ce4.iteration} iterations)`);
+  const timeline = await call('GET', `/api/v1/sessions/${ce4.id}/iterations/${ce4.iteration}/timeline`);
+
+  // Opened by its URL, in a fresh page: everything is in the DOM without a click.
+  await page.goto(`${base}/sessions/${ce4.id}`);
+  await page.locator('[data-testid="timeline-behavior"]').first().waitFor();
+  await waitText('#iteration-h', `Iteration ${ce4.iteration}`);
+  const bars = await count('timeline-behavior');
+  check(bars === 12 && bars === timeline.behaviors.length, `/sessions/{id} shows ${bars} timeline bars, one per behavior`);
+  const inserted = page.locator('[data-testid="timeline-behavior"][data-inserted="true"]');
+  check((await inserted.count()) >= 1, 'the inserted behavior is marked');
+  const insertedKind = timeline.behaviors.find((b) => b.inserted)?.behavior;
+  check(/charge/.test(insertedKind ?? '') && (await inserted.first().getAttribute('aria-label')).includes(insertedKind), `the inserted one is the charge (${insertedKind})`);
+  check((await count('timeline-window')) === 2, 'the 2 communication windows are shaded');
+  check((await count('energy-plot')) === 1 && (await count('energy-floor')) === 1, 'the energy plot with its floor');
+  check((await page.locator('[data-testid="energy-plot"] .energy-floor-label').textContent()).includes(String(timeline.floor)), `the floor is labelled (${timeline.floor} %)`);
+  check((await count('consistency-report')) === 1, 'the consistency report');
+  check((await count('timeline-coarse')) >= 11, 'the coarse plan is a second lane');
+  check((await count('energy-breach')) === 0, 'no energy breach in an accepted plan');
+  const drawMs = Number(await page.locator('svg.timeline').getAttribute('data-draw-ms'));
+  log(`the CE-4 timeline drew in ${drawMs} ms`);
+  await shot('ce4-timeline');
+
+  // Reload keeps it; an old /#session= link opens it and becomes /sessions/{id}.
+  await page.reload();
+  await page.locator('[data-testid="timeline-behavior"]').first().waitFor();
+  check((await count('timeline-behavior')) === 12, 'a reload keeps the session view');
+  await page.goto(`${base}/#session=${ce4.id}`);
+  await page.locator('[data-testid="timeline-behavior"]').first().waitFor();
+  check(new URL(page.url()).pathname === `/sessions/${ce4.id}`, `an old #session= link opens the session at ${new URL(page.url()).pathname}`);
+
+  // Hover shows a behavior's times, duration, energy and parameters.
+  const firstBar = page.locator('[data-testid="timeline-behavior"]').first();
+  await firstBar.hover();
+  await page.locator('.tl-tip').waitFor({ state: 'visible' });
+  const tipText = await page.locator('.tl-tip').textContent();
+  check(['Start', 'End', 'Duration', 'Energy', 'Parameters'].every((w) => tipText.includes(w)), `hover shows the facts (${tipText.slice(0, 90)}…)`);
+
+  // Keyboard: zoom and pan the visible range; Tab to a bar, Enter shows its instructions.
+  await page.locator('svg.timeline').focus();
+  const [a0, a1] = await visibleRange();
+  await page.keyboard.press('+');
+  const [b0, b1] = await visibleRange();
+  check(Math.abs((b1 - b0) - (a1 - a0) / 2) < 2, `+ zooms in: the visible span goes from ${((a1 - a0) / 3.6e6).toFixed(2)} h to ${((b1 - b0) / 3.6e6).toFixed(2)} h`);
+  await page.keyboard.press('ArrowRight');
+  const [c0] = await visibleRange();
+  check(c0 > b0, 'ArrowRight pans later');
+  await page.keyboard.press('-');
+  await page.keyboard.press('Home');
+  const [d0, d1] = await visibleRange();
+  check(Math.abs(d0 - a0) < 2 && Math.abs(d1 - a1) < 2, 'Home shows the whole plan again');
+  await page.keyboard.press('Tab');
+  const focused = await page.evaluate(() => document.activeElement?.dataset?.testid);
+  check(focused === 'timeline-behavior', 'Tab reaches a bar');
+  await page.keyboard.press('ArrowRight');
+  const second = await page.evaluate(() => document.activeElement?.dataset?.id);
+  check(second === timeline.behaviors[1].id, `ArrowRight moves to the next bar (${second})`);
+  await page.locator('.tl-tip').waitFor({ state: 'visible' });
+  await page.keyboard.press('Enter');
+  await page.locator('[data-testid="timeline-instruction"]').first().waitFor();
+  const nInstr = await count('timeline-instruction');
+  check(nInstr === timeline.behaviors[1].instructions.length, `Enter shows the ${nInstr} virtual instructions of ${second}`);
+  check((await page.evaluate(() => document.activeElement?.dataset?.id)) === second, 'focus stays on the bar');
+  await page.getByRole('button', { name: 'Show the virtual instructions of every behavior' }).click();
+  const all = timeline.behaviors.reduce((n, b) => n + b.instructions.length, 0);
+  check((await count('timeline-instruction')) === all, `every behavior's instructions (${all})`);
+  await shot('ce4-timeline-instructions');
+
+  // A finding of an earlier iteration highlights its behavior.
+  if (ce4.iteration > 1) {
+    await page.getByRole('button', { name: 'Iteration 1', exact: true }).click();
+    await waitText('#iteration-h', 'Iteration 1');
+    await page.locator('[data-testid="timeline-behavior"]').first().waitFor();
+    const finding = page.locator('[data-testid="report-finding"]').first();
+    if (await finding.count()) {
+      const id = await finding.getAttribute('data-behavior');
+      await finding.getByRole('button').click();
+      await page.locator(`[data-testid="timeline-behavior"][data-id="${id}"].selected`).waitFor();
+      check(true, `choosing the finding of ${id} highlights it on the timeline`);
+      await shot('ce4-iteration-1-finding');
+    } else {
+      log('iteration 1 has no finding to choose');
+    }
+  }
+
+  // The late-charge session: the diff of its last two iterations.
+  const late = await apiSession(LATE_CHARGE, 'late-charge');
+  const its = (await call('GET', `/api/v1/sessions/${late.id}/iterations`)).items.map((i) => i.number);
+  check(its.length >= 2, `the late-charge session has ${its.length} iterations (${late.stage})`);
+  const [from, to] = its.slice(-2);
+  log(`late-charge: the diff of iterations ${from} and ${to}`);
+  await page.goto(`${base}/sessions/${late.id}`);
+  await waitText('#iteration-h', `Iteration ${to}`);
+  await page.locator('#diff-summary').waitFor();
+  check(
+    (await page.locator('#diff-summary').getAttribute('data-from')) === String(from) &&
+      (await page.locator('#diff-summary').getAttribute('data-to')) === String(to),
+    `the diff compares iteration ${from} with ${to}: ${await page.locator('#diff-summary').textContent()}`,
+  );
+  const diffRows = await count('diff-row');
+  const [ta, tb] = await Promise.all([from, to].map((k) => call('GET', `/api/v1/sessions/${late.id}/iterations/${k}/timeline`)));
+  // What differs by the API: a behavior's fine span or energy, or its coarse span (by half a
+  // second or a hundredth of a percent, as the console counts).
+  const far = (x, y) => Math.abs(Date.parse(x) - Date.parse(y)) >= 500;
+  const spanFar = (x, y) => far(x.start, y.start) || Math.abs(Date.parse(x.end) - Date.parse(x.start) - (Date.parse(y.end) - Date.parse(y.start))) >= 500;
+  const coarseFar = (x, y) => (x && y ? spanFar(x, y) : Boolean(x) !== Boolean(y));
+  const differs = (a, b) =>
+    !a || spanFar(a, b) || Math.abs(a.energy_end - b.energy_end) >= 0.01 || Math.abs(a.energy_start - b.energy_start) >= 0.01 || coarseFar(a.coarse, b.coarse);
+  const changed =
+    tb.behaviors.filter((b) => differs(ta.behaviors.find((x) => x.id === b.id), b)).length +
+    ta.behaviors.filter((a) => !tb.behaviors.some((b) => b.id === a.id)).length;
+  const kinds = await page.locator('[data-testid="diff-row"]').evaluateAll((rows) => rows.map((r) => `${r.dataset.behavior}:${r.dataset.kind}`));
+  log(`late-charge diff ${from} → ${to}: ${kinds.join(', ')}`);
+  check(diffRows === changed, `the diff lists the ${diffRows} behaviors that differ (the API says ${changed})`);
+  check(diffRows > 0, 'something changed between the last two iterations');
+  check((await page.locator('#diff-summary').textContent()).includes('Report: inconsistent'), 'the diff shows the report going from inconsistent to its next verdict');
+  const marked = await page.locator('[data-testid="timeline-behavior"][class*="diff-"]').count();
+  check(marked === diffRows - kinds.filter((k) => k.endsWith(':removed')).length, `the changed behaviors are highlighted on the timeline (${marked})`);
+  check((await page.locator('[data-testid="timeline-coarse"].marked').count()) > 0, 'and their coarse spans');
+  check((await count('timeline-compare')) === ta.behaviors.length, `iteration ${from} is drawn as a lane to compare with`);
+  await shot('late-charge-diff', '.iter-detail');
+  if (its.length >= 3) {
+    await page.locator('#diff-from').focus();
+    await page.locator('#diff-from').selectOption(String(its[0]));
+    await waitText('#diff-summary', `Iteration ${its[0]} →`);
+    check((await page.evaluate(() => document.activeElement?.id)) === 'diff-from', 'choosing another iteration to compare keeps the focus');
+  }
+
+  // 1,000 behaviors: the timeline component on synthetic data, timed in the page.
+  const timing = await page.evaluate(async () => {
+    const { createTimeline } = await import('/console/timeline.js');
+    const t0 = Date.parse('2019-12-23T22:31:50.000Z');
+    const iso = (ms) => new Date(ms).toISOString();
+    const behaviors = [];
+    const energy = [];
+    const thresholds = [];
+    let t = t0;
+    let e = 100;
+    for (let i = 0; i < 1000; i++) {
+      const dur = (8 + (i % 7) * 3) * 60_000;
+      const inserted = i % 9 === 8;
+      const instructions = [0, 1, 2].map((k) => ({ name: `step_${k}`, start: iso(t + (k * dur) / 3), end: iso(t + ((k + 1) * dur) / 3), params: { k } }));
+      const e1 = inserted ? Math.min(100, e + 30) : Math.max(25, e - 4);
+      behaviors.push({
+        id: `b${String(i + 1).padStart(4, '0')}`, behavior: inserted ? 'charge' : i % 2 ? 'move' : 'perceive',
+        start: iso(t), end: iso(t + dur), energy_start: e, energy_end: e1, params: { site: `W${i}` }, inserted,
+        note: '', instructions, coarse: inserted ? undefined : { start: iso(t - 60_000), end: iso(t + dur - 120_000) },
+      });
+      energy.push({ t: iso(t), energy: e }, { t: iso(t + dur / 3), energy: (2 * e + e1) / 3 }, { t: iso(t + (2 * dur) / 3), energy: (e + 2 * e1) / 3 }, { t: iso(t + dur), energy: e1 });
+      if (i % 5 === 0) thresholds.push({ id: behaviors[i].id, energy: 30 });
+      e = e1;
+      t += dur + 60_000;
+    }
+    const data = {
+      start: iso(t0), floor: 20, thresholds, behaviors, energy,
+      windows: [{ index: 0, start: iso(t0), end: iso(t0 + (t - t0) / 2) }, { index: 1, start: iso(t0 + (t - t0) * 0.6), end: iso(t) }],
+    };
+    const root = document.createElement('div');
+    root.className = 'tl-root';
+    document.getElementById('session-view').prepend(root);
+    const start = performance.now();
+    const ctl = createTimeline(root, data);
+    const first = performance.now() - start;
+    const bars = root.querySelectorAll('[data-testid="timeline-behavior"]').length;
+    // Redraws: zoom in and out with the keyboard, and show every instruction.
+    const svg = root.querySelector('svg.timeline');
+    const key = (k) => svg.dispatchEvent(new KeyboardEvent('keydown', { key: k, bubbles: true }));
+    const redraws = [];
+    for (const k of ['+', '+', '-', '-', 'Home']) {
+      key(k);
+      redraws.push(ctl.drawMs);
+    }
+    root.querySelector('button[aria-pressed]').click();
+    const expanded = ctl.drawMs;
+    const instr = root.querySelectorAll('[data-testid="timeline-instruction"]').length;
+    root.querySelector('button[aria-pressed]').click();
+    return { first, draw: ctl.drawMs, redraws, expanded, bars, instr };
+  });
+  log(`1,000 behaviors: first drawing ${timing.first.toFixed(1)} ms (createTimeline, performance.now()), ` +
+    `redraws ${timing.redraws.map((x) => x.toFixed(1)).join(', ')} ms, with every instruction (${timing.instr}) ${timing.expanded.toFixed(1)} ms`);
+  check(timing.bars === 1000, 'the synthetic timeline has 1,000 bars');
+  check(timing.first < 200 && Math.max(...timing.redraws) < 200, `drawing 1,000 behaviors takes under 200 ms (${timing.first.toFixed(1)} ms)`);
+  await page.locator('.tl-root').first().scrollIntoViewIfNeeded();
+  await shot('timeline-1000-behaviors', '.tl-root');
+}
+
 let failed = false;
 try {
-  await walkCe4();
-  await walkRevision();
-  await walkPollingAndCancel();
+  const walks = { ce4: walkCe4, revision: walkRevision, polling: walkPollingAndCancel, timeline: walkTimeline };
+  const only = (process.env.HPOM_CONSOLE_WALKS || Object.keys(walks).join(',')).split(',');
+  for (const name of only) await walks[name.trim()]();
   check(pageErrors.length === 0, `no script errors (${pageErrors.map((e) => e.message)})`);
   log('console e2e: all checks passed');
 } catch (e) {

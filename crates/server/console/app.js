@@ -224,7 +224,7 @@ function showRecent() {
     $('recent-sessions'),
     list.length === 0 && h('li', null, 'None yet.'),
     list.map((r) =>
-      h('li', null, h('a', { href: `#session=${r.id}` }, `Session ${r.id}`), ` — job ${r.job}, started `, time(r.created_at)),
+      h('li', null, sessionLink(r.id), ` — job ${r.job}, started `, time(r.created_at)),
     ),
   );
 }
@@ -239,7 +239,7 @@ async function showJobSessions(job) {
       $('job-sessions'),
       page.items.length === 0 && h('li', null, 'None yet.'),
       page.items.map((s) =>
-        h('li', null, h('a', { href: `#session=${s.id}` }, `Session ${s.id}`), ` — ${s.stage} (${s.status}), started `, time(s.created_at)),
+        h('li', null, sessionLink(s.id), ` — ${s.stage} (${s.status}), started `, time(s.created_at)),
       ),
     );
   } catch (err) {
@@ -252,7 +252,7 @@ async function startSession(job, button) {
   try {
     const s = await api('POST', `/api/v1/jobs/${job.id}/sessions`, {});
     remember(s, job);
-    location.hash = `session=${s.id}`;
+    navigate(s.id);
   } catch (err) {
     showProblem($('job-list-error'), err);
   } finally {
@@ -264,23 +264,67 @@ $('open-session-form').addEventListener('submit', (e) => {
   e.preventDefault();
   const id = $('open-session-id').value.trim();
   if (!id) return;
-  if (location.hash === `#session=${id}`) route();
-  else location.hash = `session=${id}`;
+  navigate(id, true);
 });
 
+// Deep links: a session's URL is /sessions/{id} (the server serves this page there too);
+// the older /#session={id} links still open it, and are rewritten to the new form.
+
+/** The id of the session shown, or null. */
+let shown = null;
+
+/** A link to a session's own URL that opens it in place (a new tab with the usual keys). */
+function sessionLink(id) {
+  return h(
+    'a',
+    {
+      href: `/sessions/${encodeURIComponent(id)}`,
+      onclick: (e) => {
+        if (e.button !== 0 || e.metaKey || e.ctrlKey || e.shiftKey || e.altKey) return;
+        e.preventDefault();
+        navigate(id);
+      },
+    },
+    `Session ${id}`,
+  );
+}
+
+/** Shows session `id` at its URL (`force`: open it again even if it is the one shown). */
+function navigate(id, force = false) {
+  const url = `/sessions/${encodeURIComponent(id)}`;
+  if (location.pathname !== url || location.hash) history.pushState(null, '', url);
+  if (force) shown = null;
+  route();
+}
+
+/** The session named by the URL: `/sessions/{id}` or `#session={id}`. */
+function sessionInUrl() {
+  const old = /^#session=([\w-]+)$/.exec(location.hash);
+  if (old) {
+    history.replaceState(null, '', `/sessions/${old[1]}`);
+    return old[1];
+  }
+  const m = /^\/sessions\/([\w-]+)\/?$/.exec(location.pathname);
+  return m ? decodeURIComponent(m[1]) : null;
+}
+
 function route() {
-  const m = /^#session=([\w-]+)$/.exec(location.hash);
-  if (m) {
-    openSession($('session-view'), m[1]);
+  const id = sessionInUrl();
+  if (id && id !== shown) {
+    shown = id;
+    document.title = `Session ${id} — hpom operator console`;
+    openSession($('session-view'), id);
     $('session').scrollIntoView();
   }
 }
 
 window.addEventListener('hashchange', route);
+window.addEventListener('popstate', route);
 
 /** Loads the lists again, and the open session (after the key changed). */
 function refreshAll() {
   libraryList.reset().then(() => jobList.reset());
+  shown = null;
   route();
 }
 

@@ -4,6 +4,7 @@
 
 import { api, download, getText, watchEvents } from './api.js';
 import { fill, h, isoAt, num, parseValue, select, showProblem, time, valueText } from './dom.js';
+import { createTimeline, duration, shift } from './timeline.js';
 
 /** The seven stages of SPEC §4, in order. */
 const STAGES = [
@@ -768,29 +769,220 @@ class SessionView {
   }
 
   async loadIteration(n) {
+    const numbers = this.iterations.map((i) => i.number);
+    // The iteration to compare with: the operator's choice, else the one before.
+    let from = numbers.includes(this.diffFrom) && this.diffFrom !== n ? this.diffFrom : null;
+    if (from === null) from = numbers.filter((k) => k < n).pop() ?? numbers.find((k) => k !== n) ?? null;
+    // Nothing new (an event replayed, a refresh): keep what is shown, with its zoom and focus.
+    const summaryOf = (k) => this.iterations.find((i) => i.number === k);
+    const key = `${n}/${summaryOf(n)?.updated_at}/${from}/${summaryOf(from)?.updated_at}`;
+    if (key === this.shownKey && this.el.iterDetail.isConnected) return;
+    this.shownKey = key;
+    const timelineOf = (k) =>
+      api('GET', `${this.base}/iterations/${k}/timeline`).catch((err) => ({ error: err }));
     let it;
+    let tl;
+    let before;
+    let beforeReport;
     try {
-      it = await api('GET', `${this.base}/iterations/${n}`);
+      [it, tl, before, beforeReport] = await Promise.all([
+        api('GET', `${this.base}/iterations/${n}`),
+        timelineOf(n),
+        from === null ? null : timelineOf(from),
+        from === null ? null : api('GET', `${this.base}/iterations/${from}/report`).catch(() => null),
+      ]);
     } catch (err) {
+      this.shownKey = null;
       showProblem(this.el.iterDetail, err);
       return;
     }
-    if (n !== this.selected) return;
+    if (n !== this.selected || this.closed || key !== this.shownKey) return;
+    const keepFocus = this.el.iterDetail.contains(document.activeElement) ? document.activeElement.id : null;
     const summary = this.iterations.find((i) => i.number === n);
     const origin = this.job?.scenario?.start;
     const flagged = new Set((it.report?.items ?? []).map((i) => i.behavior_id));
     const viewer = h('div', { class: 'viewer', hidden: true });
+    const tlRoot = h('div', { class: 'tl-root' });
+    const diff = before && !before.error && tl && !tl.error ? diffOf(before, tl, beforeReport, it.report) : null;
+    const marks = new Map();
+    for (const r of diff?.rows ?? []) if (r.kind !== 'same' && r.kind !== 'removed') marks.set(r.id, `diff-${r.kind}`);
     fill(
       this.el.iterDetail,
       h('h4', { id: 'iteration-h' }, `Iteration ${n}`),
       h('p', { class: 'hint' }, 'Created ', time(it.created_at), ', last written ', time(it.updated_at), '.'),
       this.artifactLinks(n, summary?.artifacts ?? [], viewer),
       viewer,
+      h(
+        'section',
+        { class: 'plan-time', 'aria-labelledby': 'plan-time-h' },
+        h('h5', { id: 'plan-time-h' }, `The plan in time — iteration ${n}`),
+        h(
+          'p',
+          { class: 'hint' },
+          'Wheel or + / − zoom, drag or ← / → pan, Home shows the whole plan (focus the timeline first). ',
+          'Tab reaches the bars; ← / → move between them; Enter or a click shows a behavior’s virtual instructions. ',
+          'Hover or focus shows times, duration, energy and parameters. ',
+          h('a', { href: '#fine-plan-table' }, 'The same plan as a table'),
+          '.',
+        ),
+        tlRoot,
+      ),
       this.reportView(it.report),
+      this.diffView(n, from, diff, before),
       this.finePlanView(it.fine_plan, origin, flagged),
       it.planner_output && this.plannerView(it.planner_output),
       it.coarse_plan && this.coarsePlanView(it.coarse_plan, origin),
     );
+    if (tl?.error) {
+      showProblem(tlRoot, tl.error);
+    } else if (tl) {
+      const prevView = this.timeline && this.timelineOf === n ? this.timeline.view() : null;
+      this.timeline = createTimeline(tlRoot, tl, {
+        compare: diff ? { data: before, label: `Iteration ${from}` } : null,
+        marks,
+        onSelect: (id) => this.markBehavior(id),
+      });
+      this.timelineOf = n;
+      if (prevView) this.timeline.setView(prevView[0], prevView[1]);
+    }
+    if (keepFocus && document.getElementById(keepFocus)) document.getElementById(keepFocus).focus();
+  }
+
+  /** Marks behavior `id` in the report, the diff and the fine plan table (chosen on the timeline). */
+  markBehavior(id) {
+    for (const el of this.el.iterDetail.querySelectorAll('tr.selected')) el.classList.remove('selected');
+    for (const el of this.el.iterDetail.querySelectorAll(`tr[data-behavior="${CSS.escape(id)}"]`)) el.classList.add('selected');
+  }
+
+  /** Highlights behavior `id` on the timeline (a finding or a diff row chosen). */
+  showOnTimeline(id) {
+    this.markBehavior(id);
+    this.timeline?.select(id);
+    this.timeline?.svg.scrollIntoView({ block: 'nearest' });
+  }
+
+  diffView(n, from, diff, before) {
+    const numbers = this.iterations.map((i) => i.number);
+    const section = h('section', { class: 'iteration-diff', 'data-testid': 'iteration-diff', 'aria-labelledby': 'diff-h' }, h('h5', { id: 'diff-h' }, 'What changed between iterations'));
+    if (numbers.length < 2) {
+      section.append(h('p', { class: 'hint' }, 'Only one iteration so far: nothing to compare.'));
+      return section;
+    }
+    const pick = select(
+      { id: 'diff-from', onchange: (e) => { this.diffFrom = Number(e.target.value); this.loadIteration(this.selected); } },
+      numbers.filter((k) => k !== n).map((k) => [String(k), `Iteration ${k}`]),
+      String(from),
+    );
+    const to = select(
+      {
+        id: 'diff-to',
+        onchange: (e) => {
+          this.diffFrom = from;
+          this.selected = Number(e.target.value);
+          this.renderIterList();
+          this.loadIteration(this.selected);
+        },
+      },
+      numbers.map((k) => [String(k), `Iteration ${k}`]),
+      String(n),
+    );
+    section.append(
+      h(
+        'div',
+        { class: 'inline' },
+        h('label', { for: 'diff-from' }, 'Compare'),
+        pick,
+        h('label', { for: 'diff-to' }, 'with'),
+        to,
+        h('span', { class: 'hint' }, '(the second is the iteration shown on the timeline; the first is drawn there as its own lane)'),
+      ),
+    );
+    if (before?.error) {
+      section.append(h('div', null, h('p', null, `Iteration ${from} has no timeline:`)), h('div', null));
+      showProblem(section.lastChild, before.error);
+      return section;
+    }
+    if (!diff) {
+      section.append(h('p', { class: 'hint' }, 'No fine plan to compare.'));
+      return section;
+    }
+    const counts = { added: 0, removed: 0, changed: 0, coarse: 0, same: 0 };
+    for (const r of diff.rows) counts[r.kind]++;
+    const fmtE = (x) => (typeof x === 'number' ? num(x, 2) : '—');
+    const rows = diff.rows.filter((r) => r.kind !== 'same');
+    const kindText = { added: 'added', removed: 'removed', changed: 'fine plan shifted / changed', coarse: 'coarse plan only' };
+    const verdict = (r) => (r ? `${r.consistent ? 'consistent' : 'inconsistent'} (${(r.items ?? []).length} finding${(r.items ?? []).length === 1 ? '' : 's'})` : 'no report');
+    const finding = (f) => h('li', null, h('code', null, f.behavior_id), ` ${f.field}${f.instruction ? ` (${f.instruction})` : ''}: ${f.message}`);
+    section.append(
+      h(
+        'p',
+        { id: 'diff-summary', 'data-from': String(from), 'data-to': String(n) },
+        `Iteration ${from} → iteration ${n}: ${counts.added} added, ${counts.removed} removed, ${counts.changed} shifted or changed in the fine plan, `,
+        `${counts.coarse} changed in the coarse plan only, ${counts.same} unchanged (shifts under ${DIFF_MS / 1000} s and ${DIFF_ENERGY} % ignored). Makespan ${diff.makespan}. `,
+        `Report: ${verdict(diff.reports[0])} → ${verdict(diff.reports[1])}.`,
+      ),
+      (diff.resolved.length > 0 || diff.found.length > 0) &&
+        h(
+          'div',
+          { class: 'diff-findings cols2' },
+          h('div', null, h('h6', null, `Findings of iteration ${from} gone in ${n} (${diff.resolved.length})`), h('ul', { id: 'diff-resolved' }, diff.resolved.slice(0, 30).map(finding), diff.resolved.length > 30 && h('li', null, `… ${diff.resolved.length - 30} more`))),
+          h('div', null, h('h6', null, `New findings in iteration ${n} (${diff.found.length})`), h('ul', { id: 'diff-found' }, diff.found.slice(0, 30).map(finding), diff.found.length > 30 && h('li', null, `… ${diff.found.length - 30} more`))),
+        ),
+      rows.length > 0 &&
+        h(
+          'div',
+          { class: 'scroll-x' },
+          h(
+          'table',
+          { class: 'diff-table' },
+          h('caption', null, `Behaviors that differ, iteration ${from} beside iteration ${n}`),
+          h(
+            'thead',
+            null,
+            h(
+              'tr',
+              null,
+              ['Behavior', 'Change', `Start (it. ${from})`, `Start (it. ${n})`, 'Start shift', `Duration (it. ${from})`, `Duration (it. ${n})`, 'Duration change', `Energy at end (it. ${from})`, `Energy at end (it. ${n})`, 'Energy change', 'Coarse start shift', 'Coarse duration change'].map((t) =>
+                h('th', { scope: 'col' }, t),
+              ),
+            ),
+          ),
+          h(
+            'tbody',
+            null,
+            rows.map((r) =>
+              h(
+                'tr',
+                { class: `diff-${r.kind}`, 'data-testid': 'diff-row', dataset: { behavior: r.id, kind: r.kind } },
+                h(
+                  'td',
+                  null,
+                  r.kind === 'removed'
+                    ? h('code', null, r.id)
+                    : h('button', { type: 'button', class: 'linkish', 'aria-label': `Show ${r.id} on the timeline`, onclick: () => this.showOnTimeline(r.id) }, r.id),
+                  ' ',
+                  (r.b ?? r.a).behavior,
+                  (r.b ?? r.a).inserted ? ' (inserted)' : '',
+                ),
+                h('td', null, kindText[r.kind] ?? r.kind),
+                h('td', null, r.a ? shortTime(r.a.start) : '—'),
+                h('td', null, r.b ? shortTime(r.b.start) : '—'),
+                h('td', { class: 'n' }, r.a && r.b ? shift(r.dStart) : '—'),
+                h('td', { class: 'n' }, r.a ? duration(r.durA) : '—'),
+                h('td', { class: 'n' }, r.b ? duration(r.durB) : '—'),
+                h('td', { class: 'n' }, r.a && r.b ? shift(r.durB - r.durA) : '—'),
+                h('td', { class: 'n' }, fmtE(r.a?.energy_end)),
+                h('td', { class: 'n' }, fmtE(r.b?.energy_end)),
+                h('td', { class: 'n' }, r.a && r.b ? `${r.dEnergy >= 0 ? '+' : '−'}${num(Math.abs(r.dEnergy), 2)}` : '—'),
+                h('td', { class: 'n' }, r.coarse ? shift(r.coarse.dStart) : '—'),
+                h('td', { class: 'n' }, r.coarse ? shift(r.coarse.dDuration) : '—'),
+              ),
+            ),
+          ),
+          ),
+        ),
+    );
+    return section;
   }
 
   artifactLinks(n, names, viewer) {
@@ -852,7 +1044,7 @@ class SessionView {
     const items = report.items ?? [];
     return h(
       'section',
-      { class: 'report', 'aria-labelledby': 'report-h' },
+      { class: 'report', 'data-testid': 'consistency-report', 'aria-labelledby': 'report-h' },
       h('h5', { id: 'report-h' }, 'Consistency report (fine versus coarse)'),
       h(
         'p',
@@ -868,7 +1060,7 @@ class SessionView {
         h(
           'table',
           { class: 'report-items' },
-          h('caption', null, 'Inconsistencies'),
+          h('caption', null, 'Inconsistencies (choose a behavior to highlight it on the timeline)'),
           h(
             'thead',
             null,
@@ -880,8 +1072,14 @@ class SessionView {
             items.map((i) =>
               h(
                 'tr',
-                { class: 'inconsistent' },
-                h('td', null, h('code', null, i.behavior_id ?? ''), ' ', i.behavior ?? ''),
+                { class: 'inconsistent', 'data-testid': 'report-finding', dataset: { behavior: i.behavior_id ?? '' } },
+                h(
+                  'td',
+                  null,
+                  h('button', { type: 'button', class: 'linkish', 'aria-label': `Show ${i.behavior_id} on the timeline`, onclick: () => this.showOnTimeline(i.behavior_id) }, i.behavior_id ?? ''),
+                  ' ',
+                  i.behavior ?? '',
+                ),
                 h('td', null, i.field ?? ''),
                 h('td', { class: 'n' }, typeof i.coarse === 'number' ? num(i.coarse, 3) : valueText(i.coarse)),
                 h('td', { class: 'n' }, typeof i.fine === 'number' ? num(i.fine, 3) : valueText(i.fine)),
@@ -915,8 +1113,8 @@ class SessionView {
     });
     return h(
       'table',
-      { class: 'fine-plan' },
-      h('caption', null, `Fine plan — makespan ${num(fine.makespan, 3)} s, plan ${fine.validated ? 'validated' : 'NOT validated'}`),
+      { class: 'fine-plan', id: 'fine-plan-table', tabindex: '-1' },
+      h('caption', null, `Fine plan (the timeline as a table) — makespan ${num(fine.makespan, 3)} s, plan ${fine.validated ? 'validated' : 'NOT validated'}`),
       h('thead', null, h('tr', null, ['#', 'Action', 'Start (UTC)', 'End (UTC)', 'Energy (%)', 'Note'].map((t) => h('th', { scope: 'col' }, t)))),
       h('tbody', null, rows),
     );
@@ -1016,4 +1214,64 @@ class SessionView {
       ),
     );
   }
+}
+
+/** A time as `2019-12-30 20:33:46` (UTC) in a `<time>` with the full ISO value. */
+function shortTime(iso) {
+  return h('time', { datetime: iso, title: iso }, iso.replace('T', ' ').replace(/\.\d+Z$/, ''));
+}
+
+/** Differences smaller than these are not changes: half a second, a hundredth of a percent. */
+export const DIFF_MS = 500;
+export const DIFF_ENERGY = 0.01;
+
+/**
+ * What changed from timeline `a` to timeline `b` (with their reports `ra`, `rb`), by behavior
+ * id: `added`, `removed`, `changed` (the fine plan's start, duration or energy), `coarse` (only
+ * the coarse plan's span: a fed-back iteration), `same`; in `b`'s order, then `a`'s removed
+ * ones. Also the findings gone and new.
+ */
+export function diffOf(a, b, ra, rb) {
+  const ms = Date.parse;
+  const before = new Map(a.behaviors.map((x) => [x.id, x]));
+  const after = new Set(b.behaviors.map((x) => x.id));
+  const rows = [];
+  const span = (x) => ms(x.end) - ms(x.start);
+  for (const y of b.behaviors) {
+    const x = before.get(y.id);
+    const durB = span(y);
+    if (!x) {
+      rows.push({ id: y.id, kind: 'added', a: null, b: y, durB });
+      continue;
+    }
+    const durA = span(x);
+    const dStart = ms(y.start) - ms(x.start);
+    const dEnergy = y.energy_end - x.energy_end;
+    const fine = Math.abs(dStart) >= DIFF_MS || Math.abs(durB - durA) >= DIFF_MS || Math.abs(dEnergy) >= DIFF_ENERGY || Math.abs(y.energy_start - x.energy_start) >= DIFF_ENERGY;
+    let coarse = null;
+    if (x.coarse && y.coarse) {
+      const c = { dStart: ms(y.coarse.start) - ms(x.coarse.start), dDuration: span(y.coarse) - span(x.coarse) };
+      if (Math.abs(c.dStart) >= DIFF_MS || Math.abs(c.dDuration) >= DIFF_MS) coarse = c;
+    } else if (x.coarse || y.coarse) {
+      coarse = { dStart: 0, dDuration: 0, note: x.coarse ? 'left the coarse plan' : 'entered the coarse plan' };
+    }
+    rows.push({ id: y.id, kind: fine ? 'changed' : coarse ? 'coarse' : 'same', a: x, b: y, durA, durB, dStart, dEnergy, coarse });
+  }
+  for (const x of a.behaviors) {
+    if (!after.has(x.id)) rows.push({ id: x.id, kind: 'removed', a: x, b: null, durA: span(x) });
+  }
+  const extent = (t) => (t.behaviors.length ? Math.max(...t.behaviors.map((x) => ms(x.end))) - Math.min(...t.behaviors.map((x) => ms(x.start))) : 0);
+  const makespan = `${duration(extent(a))} → ${duration(extent(b))} (${shift(extent(b) - extent(a))})`;
+  const key = (f) => `${f.behavior_id}/${f.field}/${f.instruction ?? ''}/${f.instruction_index ?? ''}`;
+  const fa = ra?.items ?? [];
+  const fb = rb?.items ?? [];
+  const ka = new Set(fa.map(key));
+  const kb = new Set(fb.map(key));
+  return {
+    rows,
+    makespan,
+    reports: [ra ?? null, rb ?? null],
+    resolved: fa.filter((f) => !kb.has(key(f))),
+    found: fb.filter((f) => !ka.has(key(f))),
+  };
 }

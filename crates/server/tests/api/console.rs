@@ -1,7 +1,9 @@
 //! The operator console: the page at `/` and its assets are served with their content types
 //! and cache headers; then, when Node, Chromium and `tests/console/node_modules/playwright-core`
 //! are present, `tests/console/e2e.mjs` walks the CE-4 session in a real browser against a
-//! real server. Without them the browser test is skipped (with a line on stderr), unless
+//! real server, then the plan in time (timeline, energy plot, report, iteration diff, 1,000
+//! behaviors drawn in under 200 ms) with full-page screenshots under `target/tmp/console-e2e/`.
+//! Without them the browser test is skipped (with a line on stderr), unless
 //! `HPOM_REQUIRE_BROWSER` is set: then it fails and says what is missing.
 
 use crate::helpers::*;
@@ -70,7 +72,14 @@ async fn console_page_and_assets_are_served() {
     seen.sort();
     assert_eq!(
         seen,
-        ["api.js", "app.js", "dom.js", "session.js", "style.css"],
+        [
+            "api.js",
+            "app.js",
+            "dom.js",
+            "session.js",
+            "style.css",
+            "timeline.js"
+        ],
         "the modules the page loads"
     );
 
@@ -132,6 +141,12 @@ fn browser_missing(chromium: &Path) -> Vec<String> {
     missing
 }
 
+/// Where the browser test saves its full-page screenshots: `console-e2e/` in the target's
+/// temp folder (`target/tmp`), kept after the test.
+fn screenshot_dir() -> PathBuf {
+    Path::new(env!("CARGO_TARGET_TMPDIR")).join("console-e2e")
+}
+
 /// Runs `node tests/console/e2e.mjs BASE`, killing it after [`BROWSER_LIMIT`]; returns
 /// whether it passed and what it printed.
 fn run_e2e(base: &str) -> (bool, String) {
@@ -141,6 +156,7 @@ fn run_e2e(base: &str) -> (bool, String) {
     let mut child = Command::new("node")
         .arg(root().join("tests/console/e2e.mjs"))
         .arg(base)
+        .env("HPOM_CONSOLE_OUT", screenshot_dir())
         .current_dir(root())
         .stdin(Stdio::null())
         .stdout(out)
