@@ -436,6 +436,9 @@ async function walkTimeline() {
   await page.locator('.tl-tip').waitFor({ state: 'visible' });
   const tipText = await page.locator('.tl-tip').textContent();
   check(['Start', 'End', 'Duration', 'Energy', 'Parameters'].every((w) => tipText.includes(w)), `hover shows the facts (${tipText.slice(0, 90)}…)`);
+  await page.locator('[data-testid="timeline-behavior"][data-inserted="true"]').first().hover();
+  await page.locator('.tl-tip').waitFor({ state: 'visible' });
+  await shot('ce4-tooltip-inserted');
 
   // Keyboard: zoom and pan the visible range; Tab to a bar, Enter shows its instructions.
   await page.locator('svg.timeline').focus();

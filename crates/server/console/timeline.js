@@ -550,7 +550,7 @@ export function createTimeline(root, data, options = {}) {
     const th = (inOther ? other : d).thresholds.get(id);
     if (th !== undefined) lines.push(['Threshold', `${th} % at the start`]);
     if (src.coarse) {
-      lines.push(['Coarse', `${iso(src.coarse.start)}, start ${shift(src.start - src.coarse.start)}, duration ${shift(src.end - src.start - (src.coarse.end - src.coarse.start))}`]);
+      lines.push(['Coarse', `${iso(src.coarse.start)}; fine − coarse: start ${shift(src.start - src.coarse.start)}, duration ${shift(src.end - src.start - (src.coarse.end - src.coarse.start))}`]);
     }
     lines.push(['Parameters', paramsText(src.b.params)]);
     if (src.b.note) lines.push(['Note', src.b.note]);
