@@ -465,7 +465,8 @@ async function walkTimeline() {
   const nInstr = await count('timeline-instruction');
   check(nInstr === timeline.behaviors[1].instructions.length, `Enter shows the ${nInstr} virtual instructions of ${second}`);
   check((await page.evaluate(() => document.activeElement?.dataset?.id)) === second, 'focus stays on the bar');
-  await page.getByRole('button', { name: 'Show the virtual instructions of every behavior' }).click();
+  await page.getByRole('button', { name: 'Show all instructions' }).click();
+  check((await page.getByRole('button', { name: 'Zoom in' }).count()) === 1, 'the zoom buttons are named for keyboard and screen-reader users');
   const all = timeline.behaviors.reduce((n, b) => n + b.instructions.length, 0);
   check((await count('timeline-instruction')) === all, `every behavior's instructions (${all})`);
   await shot('ce4-timeline-instructions');

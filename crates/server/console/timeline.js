@@ -181,7 +181,8 @@ export function createTimeline(root, data, options = {}) {
     b.type = 'button';
     b.textContent = label;
     b.title = title;
-    b.setAttribute('aria-label', title);
+    // Symbols get a name; a worded button keeps its visible text as its name.
+    if (label.length <= 3) b.setAttribute('aria-label', title);
     for (const [k, v] of Object.entries(extra)) b.setAttribute(k, v);
     b.addEventListener('click', fn);
     return b;
