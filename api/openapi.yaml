@@ -2152,7 +2152,7 @@ components:
       properties:
         end:
           type: string
-          description: Last instant with a link.
+          description: 'Loss of signal: work that needs the link ends at or before it.'
         index:
           type: integer
           description: 0-based, in the scenario's order (`forecasts.communication`).

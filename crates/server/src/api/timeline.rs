@@ -27,7 +27,7 @@ pub struct TimelineWindow {
     pub index: usize,
     /// First instant with a link, ISO 8601 UTC with milliseconds.
     pub start: String,
-    /// Last instant with a link.
+    /// Loss of signal: work that needs the link ends at or before it.
     pub end: String,
 }
 
