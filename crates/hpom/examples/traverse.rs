@@ -1,5 +1,6 @@
 //! Prints a generated traverse over daily windows ([`hpom::scenario::traverse_windows`]) as a
-//! scenario file for the CE-4 library: `cargo run -p hpom --example traverse -- PAIRS WINDOWS`.
+//! scenario file for the CE-4 library: `cargo run -p hpom --example traverse -- PAIRS WINDOWS`
+//! (`WINDOWS` 0: one long window without brackets, [`hpom::scenario::traverse`]).
 
 fn main() -> std::process::ExitCode {
     let args: Vec<usize> = std::env::args()
@@ -12,7 +13,12 @@ fn main() -> std::process::ExitCode {
         );
         return std::process::ExitCode::from(2);
     };
-    let sc = hpom::scenario::traverse_windows(pairs, windows);
+    // 0 windows: one long window without brackets (`hpom::scenario::traverse`).
+    let sc = if windows == 0 {
+        hpom::scenario::traverse(2 * pairs)
+    } else {
+        hpom::scenario::traverse_windows(pairs, windows)
+    };
     match serde_json::to_string_pretty(&sc) {
         Ok(text) => {
             println!("{text}");
