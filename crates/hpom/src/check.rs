@@ -11,8 +11,34 @@
 //!
 //! The result of a clean check is a [`Compiled`] library: the document plus every expression
 //! parsed once.
+//!
+//! # Sizes are bounded
+//!
+//! A library or scenario comes from whoever sends one, so nothing built from it may grow
+//! without a bound, and no walk over it may use stack in proportion to its size (a stack
+//! overflow aborts the process; nothing can catch it). [`Limits`] bounds, each limit named
+//! in its fault, with its value and the JSON pointer of what is over it:
+//!
+//! - JSON nesting: serde_json's own recursion limit (128 levels) applies to every document
+//!   read here ([`parse_library`], [`parse_scenario`] read from text with its default
+//!   deserializer), so branch points, values and `const`s nest at most that deep.
+//! - Counts per document, checked right after reading (before any walk): instructions,
+//!   sequences, behaviors, operations, sequence items (nested branch items included) and a
+//!   scenario's operations.
+//! - Every expression string, at parse: bytes, terms and nesting ([`crate::expr::ExprLimits`];
+//!   the parsed form is a flat arena walked iteratively, see [`crate::expr`]).
+//! - Sequence nesting (sub-sequences and branch points, as stage 3 resolves them):
+//!   `max_sequence_depth`, the same 64 that [`crate::expand`] enforces, so every recursive
+//!   walk over sequences is at most that deep.
+//! - The work of expanding behaviors' sequences during the check (a sequence that uses
+//!   another twice, 40 levels deep, is 2^40 items): `max_expanded_items` visits in all.
+//!
+//! The defaults are generous for real libraries (the CE-4 library has 15 instructions, 9
+//! sequences and expressions of at most 95 bytes); [`parse_library`] and [`check_library`]
+//! use them, the `_with` forms take others (the service's `--max-expression-bytes`,
+//! `--max-expression-terms` and `--max-sequence-items`).
 
-use crate::expr::Expr;
+use crate::expr::{Expr, ExprError, ExprLimits};
 use crate::model::*;
 use crate::procedure::Registry;
 use crate::scenario::Scenario;
@@ -65,22 +91,161 @@ pub const STATE_NAMES: [&str; 7] = [
     "position",
 ];
 
+/// The size limits of libraries and scenarios (see the module docs). Every fault over a
+/// limit names it (`max_behaviors`, `max_expression_terms`, ...) and its value.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Each expression string: bytes, terms, nesting.
+    pub expression: ExprLimits,
+    /// Instructions in a library (`max_instructions`; default 10,000).
+    pub max_instructions: usize,
+    /// Sequences in a library (`max_sequences`; default 10,000).
+    pub max_sequences: usize,
+    /// Behaviors in a library (`max_behaviors`; default 10,000).
+    pub max_behaviors: usize,
+    /// Operations in a library (`max_operations`; default 10,000).
+    pub max_operations: usize,
+    /// Items of all sequences of a library, the items inside branch points included
+    /// (`max_sequence_items`; default 100,000).
+    pub max_sequence_items: usize,
+    /// Nesting of sub-sequences and branch points, the outermost sequence being 1
+    /// (`max_sequence_depth`; default 64, as stage 3 resolves; at most 128).
+    pub max_sequence_depth: usize,
+    /// Sequence items the check may visit in all, expanding sub-sequences where they are
+    /// used (`max_expanded_items`; default 1,000,000).
+    pub max_expanded_items: usize,
+    /// Operations a scenario plans (`max_scenario_operations`; default 10,000).
+    pub max_scenario_operations: usize,
+}
+
+/// The ceiling of [`Limits::max_sequence_depth`], whatever is configured: the check's walks
+/// recurse once per level.
+pub const MAX_SEQUENCE_DEPTH: usize = 128;
+
+impl Limits {
+    /// The default limits.
+    pub const DEFAULT: Limits = Limits {
+        expression: ExprLimits::DEFAULT,
+        max_instructions: 10_000,
+        max_sequences: 10_000,
+        max_behaviors: 10_000,
+        max_operations: 10_000,
+        max_sequence_items: 100_000,
+        max_sequence_depth: 64,
+        max_expanded_items: 1_000_000,
+        max_scenario_operations: 10_000,
+    };
+
+    fn sequence_depth(&self) -> usize {
+        self.max_sequence_depth.min(MAX_SEQUENCE_DEPTH)
+    }
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits::DEFAULT
+    }
+}
+
+/// A fault over a count limit, at `pointer`.
+fn over(pointer: &str, what: &str, n: usize, limit: &str, value: usize) -> Option<Issue> {
+    (n > value).then(|| Issue {
+        pointer: pointer.into(),
+        message: format!("{n} {what}, over the limit {limit} = {value}"),
+    })
+}
+
+/// Items of all sequences, nested branch items included (iteratively: no recursion on the
+/// document's nesting).
+fn count_items(lib: &Library) -> usize {
+    let mut n = 0usize;
+    let mut todo: Vec<&[SequenceItem]> = lib.sequences.iter().map(|s| &s.items[..]).collect();
+    while let Some(items) = todo.pop() {
+        n = n.saturating_add(items.len());
+        for item in items {
+            if let SequenceItem::Branch(b) = item {
+                todo.push(&b.branch.items);
+                todo.extend(b.branch.variants.values().map(|v| &v[..]));
+            }
+        }
+    }
+    n
+}
+
+/// The count limits of a library read from a document.
+fn library_sizes(lib: &Library, limits: &Limits) -> Result<(), Issues> {
+    let issues: Vec<Issue> = [
+        over(
+            "/instructions",
+            "instructions",
+            lib.instructions.len(),
+            "max_instructions",
+            limits.max_instructions,
+        ),
+        over(
+            "/sequences",
+            "sequences",
+            lib.sequences.len(),
+            "max_sequences",
+            limits.max_sequences,
+        ),
+        over(
+            "/behaviors",
+            "behaviors",
+            lib.behaviors.len(),
+            "max_behaviors",
+            limits.max_behaviors,
+        ),
+        over(
+            "/operations",
+            "operations",
+            lib.operations.len(),
+            "max_operations",
+            limits.max_operations,
+        ),
+        over(
+            "/sequences",
+            "sequence items",
+            count_items(lib),
+            "max_sequence_items",
+            limits.max_sequence_items,
+        ),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    if issues.is_empty() {
+        Ok(())
+    } else {
+        Err(Issues(issues))
+    }
+}
+
+/// At most `max` characters of `text`, with `…` when cut (for messages that quote input).
+fn quote(text: &str, max: usize) -> String {
+    match text.char_indices().nth(max) {
+        None => text.to_string(),
+        Some((cut, _)) => format!("{}… ({} bytes)", &text[..cut], text.len()),
+    }
+}
+
 /// A library that passed [`check_library`]: the document and its parsed expressions.
 #[derive(Clone, Debug)]
 pub struct Compiled {
     /// The library.
     pub library: Library,
     exprs: HashMap<String, Expr>,
+    expr_limits: ExprLimits,
     /// Every branch point reachable from each behavior's sequence, by behavior and name.
     pub branch_points: BTreeMap<String, BTreeMap<String, BranchPoint>>,
 }
 
 impl Compiled {
     /// The parsed form of `text` (every expression of the library is parsed once).
-    pub fn expr(&self, text: &str) -> Result<Expr, crate::expr::ExprError> {
+    pub fn expr(&self, text: &str) -> Result<Expr, ExprError> {
         match self.exprs.get(text) {
             Some(e) => Ok(e.clone()),
-            None => Expr::parse(text),
+            None => Expr::parse_with(text, &self.expr_limits),
         }
     }
 
@@ -90,14 +255,38 @@ impl Compiled {
     }
 }
 
-/// Reads a library from JSON text: the first structural fault with its pointer.
+/// Reads a library from JSON text within the default [`Limits`]: the first structural
+/// fault with its pointer, or every count over its limit.
 pub fn parse_library(text: &str) -> Result<Library, Issues> {
-    parse_json(text)
+    parse_library_with(text, &Limits::DEFAULT)
 }
 
-/// Reads a scenario from JSON text: the first structural fault with its pointer.
+/// Reads a library from JSON text within `limits`.
+pub fn parse_library_with(text: &str, limits: &Limits) -> Result<Library, Issues> {
+    let lib: Library = parse_json(text)?;
+    library_sizes(&lib, limits)?;
+    Ok(lib)
+}
+
+/// Reads a scenario from JSON text within the default [`Limits`]: the first structural
+/// fault with its pointer.
 pub fn parse_scenario(text: &str) -> Result<Scenario, Issues> {
-    parse_json(text)
+    parse_scenario_with(text, &Limits::DEFAULT)
+}
+
+/// Reads a scenario from JSON text within `limits`.
+pub fn parse_scenario_with(text: &str, limits: &Limits) -> Result<Scenario, Issues> {
+    let sc: Scenario = parse_json(text)?;
+    if let Some(i) = over(
+        "/operations",
+        "operations",
+        sc.operations.len(),
+        "max_scenario_operations",
+        limits.max_scenario_operations,
+    ) {
+        return Err(Issues(vec![i]));
+    }
+    Ok(sc)
 }
 
 fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Issues> {
@@ -141,6 +330,11 @@ struct Checker<'a> {
     registry: &'a Registry,
     issues: Vec<Issue>,
     exprs: HashMap<String, Expr>,
+    limits: Limits,
+    /// Sequence items the walks may still visit (`max_expanded_items`).
+    budget: usize,
+    /// How deep the current walk is in sub-sequences and branch points (1: outermost).
+    depth: usize,
 }
 
 impl Checker<'_> {
@@ -161,17 +355,59 @@ impl Checker<'_> {
         if let Some(e) = self.exprs.get(text) {
             return Some(e.names());
         }
-        match Expr::parse(text) {
+        match Expr::parse_with(text, &self.limits.expression) {
             Ok(e) => {
                 let names = e.names();
                 self.exprs.insert(text.to_string(), e);
                 Some(names)
             }
             Err(err) => {
-                self.issue(at, format!("expression '{text}': {err}"));
+                self.issue(at, format!("expression '{}': {err}", quote(text, 80)));
                 None
             }
         }
+    }
+
+    /// Takes one item from the expansion budget; past it, reports once (at `at`) and says no.
+    fn charge(&mut self, at: &str) -> bool {
+        if self.budget == 0 {
+            return false;
+        }
+        self.budget -= 1;
+        if self.budget == 0 {
+            let n = self.limits.max_expanded_items;
+            self.issue(
+                at,
+                format!(
+                    "expanding the sequences where they are used visits more than {n} items, \
+                     over the limit max_expanded_items = {n}"
+                ),
+            );
+            return false;
+        }
+        true
+    }
+
+    /// Enters one level of sub-sequence or branch nesting at `at`, or reports that it is
+    /// too deep and says no. Pair each `true` with [`Checker::leave`].
+    fn enter(&mut self, at: &str) -> bool {
+        let max = self.limits.sequence_depth();
+        if self.depth >= max {
+            self.issue(
+                at,
+                format!(
+                    "sequences and branch points nest more than {max} deep, \
+                     over the limit max_sequence_depth = {max}"
+                ),
+            );
+            return false;
+        }
+        self.depth += 1;
+        true
+    }
+
+    fn leave(&mut self) {
+        self.depth = self.depth.saturating_sub(1);
     }
 
     /// Parses and checks that every name is in `visible`.
@@ -337,6 +573,9 @@ impl Checker<'_> {
     ) {
         for (k, item) in items.iter().enumerate() {
             let at = format!("{base}/{k}");
+            if !self.charge(&at) {
+                return;
+            }
             match item {
                 SequenceItem::Instruction(ii) => {
                     let mut vis = visible.clone();
@@ -367,7 +606,9 @@ impl Checker<'_> {
                         self.expr_in(&format!("{at}/args/{}", escape(name)), text, visible, whose);
                         vis.insert(name.clone());
                     }
-                    if let Some(idx) = self.nested_sequence(&at, &si.sequence, stack) {
+                    if let Some(idx) = self.nested_sequence(&at, &si.sequence, stack)
+                        && self.enter(&at)
+                    {
                         stack.push(si.sequence.clone());
                         let items = &self.lib.sequences[idx].items;
                         self.walk(
@@ -380,6 +621,7 @@ impl Checker<'_> {
                             instruction_names,
                         );
                         stack.pop();
+                        self.leave();
                     }
                 }
                 SequenceItem::Branch(b) => {
@@ -404,6 +646,9 @@ impl Checker<'_> {
                     if bp.kind == BranchKind::Repeat {
                         vis.insert("iteration".into());
                     }
+                    if !self.enter(&bat) {
+                        continue;
+                    }
                     self.walk(
                         &bp.items,
                         &format!("{bat}/items"),
@@ -424,6 +669,7 @@ impl Checker<'_> {
                             instruction_names,
                         );
                     }
+                    self.leave();
                 }
             }
         }
@@ -550,6 +796,7 @@ impl Checker<'_> {
         // Sequences on their own: cycles and references even when no behavior uses them.
         for (i, s) in lib.sequences.iter().enumerate() {
             let mut stack = vec![s.name.clone()];
+            self.depth = 1;
             self.walk_structure(&s.items, &format!("/sequences/{i}/items"), &mut stack);
         }
         let modes: BTreeSet<&String> = lib.rover.modes.keys().collect();
@@ -572,6 +819,7 @@ impl Checker<'_> {
                     self.collect_branches(&lib.sequences[idx].items, &mut pre, &mut Vec::new());
                     vis.extend(pre.keys().cloned());
                     let mut stack = vec![b.sequence.clone()];
+                    self.depth = 1;
                     self.walk(
                         &lib.sequences[idx].items,
                         &format!("/sequences/{idx}/items"),
@@ -688,6 +936,9 @@ impl Checker<'_> {
     fn walk_structure(&mut self, items: &[SequenceItem], base: &str, stack: &mut Vec<String>) {
         for (k, item) in items.iter().enumerate() {
             let at = format!("{base}/{k}");
+            if !self.charge(&at) {
+                return;
+            }
             match item {
                 SequenceItem::Instruction(ii) => {
                     for (name, text) in &ii.args {
@@ -704,20 +955,27 @@ impl Checker<'_> {
                     for (name, text) in &si.args {
                         self.parse(&format!("{at}/args/{}", escape(name)), text);
                     }
-                    if let Some(idx) = self.nested_sequence(&at, &si.sequence, stack) {
+                    if let Some(idx) = self.nested_sequence(&at, &si.sequence, stack)
+                        && self.enter(&at)
+                    {
                         stack.push(si.sequence.clone());
                         let items = &self.lib.sequences[idx].items;
                         self.walk_structure(items, &format!("/sequences/{idx}/items"), stack);
                         stack.pop();
+                        self.leave();
                     }
                 }
                 SequenceItem::Branch(b) => {
                     let bat = format!("{at}/branch");
                     self.branch_point(&bat, &b.branch);
+                    if !self.enter(&bat) {
+                        continue;
+                    }
                     self.walk_structure(&b.branch.items, &format!("{bat}/items"), stack);
                     for (v, items) in &b.branch.variants {
                         self.walk_structure(items, &format!("{bat}/variants/{}", escape(v)), stack);
                     }
+                    self.leave();
                 }
             }
         }
@@ -765,6 +1023,7 @@ impl Checker<'_> {
             }
         }
         let op_params: BTreeSet<String> = op.params.iter().map(|p| p.name.clone()).collect();
+        let mut points: HashMap<&str, BTreeMap<String, BranchPoint>> = HashMap::new();
         let whose = format!("operation '{}'", op.name);
         for (j, opt) in op.options.iter().enumerate() {
             let obase = format!("{base}/options/{j}");
@@ -829,10 +1088,14 @@ impl Checker<'_> {
                 }
                 let mut found = false;
                 for b in &targets {
-                    let mut pts = BTreeMap::new();
-                    if let Some(seq) = lib.sequence(&b.sequence) {
-                        collect_branch_points(lib, &seq.items, &mut pts, &mut Vec::new());
-                    }
+                    // Once per behavior, not once per binding.
+                    let pts = points.entry(b.name.as_str()).or_insert_with(|| {
+                        let mut pts = BTreeMap::new();
+                        if let Some(seq) = lib.sequence(&b.sequence) {
+                            collect_branch_points(lib, &seq.items, &mut pts, &mut Vec::new());
+                        }
+                        pts
+                    });
                     if let Some(bp) = pts.get(var) {
                         found = true;
                         if let Err(m) = branch_value(bp, value) {
@@ -955,44 +1218,77 @@ pub fn branch_value(bp: &BranchPoint, v: &serde_json::Value) -> Result<Value, St
 
 /// Every branch point reachable from `items` through sub-sequences (first declaration wins;
 /// cycles are cut).
+///
+/// Each sequence is entered once (a second visit finds nothing the first did not), so the
+/// work is linear in the library, and the recursion is at most [`MAX_SEQUENCE_DEPTH`] deep.
 pub fn collect_branch_points(
     lib: &Library,
     items: &[SequenceItem],
     out: &mut BTreeMap<String, BranchPoint>,
     stack: &mut Vec<String>,
 ) {
+    collect_points(lib, items, out, stack, &mut BTreeSet::new(), 0);
+}
+
+fn collect_points<'a>(
+    lib: &'a Library,
+    items: &'a [SequenceItem],
+    out: &mut BTreeMap<String, BranchPoint>,
+    stack: &mut Vec<String>,
+    done: &mut BTreeSet<&'a str>,
+    depth: usize,
+) {
+    if depth > MAX_SEQUENCE_DEPTH {
+        return;
+    }
     for item in items {
         match item {
             SequenceItem::Instruction(_) => {}
             SequenceItem::Sequence(s) => {
-                if stack.contains(&s.sequence) || stack.len() > 64 {
+                if stack.contains(&s.sequence) || stack.len() > 64 || done.contains(&*s.sequence)
+                {
                     continue;
                 }
                 if let Some(seq) = lib.sequence(&s.sequence) {
                     stack.push(s.sequence.clone());
-                    collect_branch_points(lib, &seq.items, out, stack);
+                    collect_points(lib, &seq.items, out, stack, done, depth + 1);
                     stack.pop();
+                    done.insert(&s.sequence);
                 }
             }
             SequenceItem::Branch(b) => {
                 out.entry(b.branch.name.clone())
                     .or_insert_with(|| b.branch.clone());
-                collect_branch_points(lib, &b.branch.items, out, stack);
+                collect_points(lib, &b.branch.items, out, stack, done, depth + 1);
                 for items in b.branch.variants.values() {
-                    collect_branch_points(lib, items, out, stack);
+                    collect_points(lib, items, out, stack, done, depth + 1);
                 }
             }
         }
     }
 }
 
-/// Checks a library; on success returns it compiled.
+/// Checks a library within the default [`Limits`]; on success returns it compiled.
 pub fn check_library(lib: &Library, registry: &Registry) -> Result<Compiled, Issues> {
+    check_library_with(lib, registry, &Limits::DEFAULT)
+}
+
+/// Checks a library within `limits` (its counts too, for a library not read by
+/// [`parse_library_with`]); on success returns it compiled.
+pub fn check_library_with(
+    lib: &Library,
+    registry: &Registry,
+    limits: &Limits,
+) -> Result<Compiled, Issues> {
+    library_sizes(lib, limits)?;
     let mut c = Checker {
         lib,
         registry,
         issues: Vec::new(),
         exprs: HashMap::new(),
+        limits: *limits,
+        budget: limits.max_expanded_items,
+        depth: 1,
     };
     c.library();
     if !c.issues.is_empty() {
@@ -1009,6 +1305,7 @@ pub fn check_library(lib: &Library, registry: &Registry) -> Result<Compiled, Iss
     Ok(Compiled {
         library: lib.clone(),
         exprs: c.exprs,
+        expr_limits: limits.expression,
         branch_points,
     })
 }

@@ -730,12 +730,17 @@ pub fn resolve_behavior(
             message: format!("no sequence '{}'", kind.sequence),
         })?;
     let mut depth = 0;
-    let items = resolve_items(lib, b, &seq.items, &BTreeMap::new(), &mut depth)?;
+    let mut budget = MAX_RESOLVED_ITEMS;
+    let items = resolve_items(lib, b, &seq.items, &BTreeMap::new(), &mut depth, &mut budget)?;
     Ok(InstanceSequence {
         behavior_id: b.id.clone(),
         items,
     })
 }
+
+/// The most items one behavior's sequence may resolve to (repeats multiply: a repeat of
+/// 10,000 inside another is 10^8 items, which would exhaust memory, not merely time).
+pub const MAX_RESOLVED_ITEMS: usize = 1_000_000;
 
 fn resolve_items(
     lib: &Compiled,
@@ -743,6 +748,7 @@ fn resolve_items(
     items: &[SequenceItem],
     args: &BTreeMap<String, Value>,
     depth: &mut usize,
+    budget: &mut usize,
 ) -> Result<Vec<ResolvedItem>, StageError> {
     let fail = |message: String| StageError::Behavior {
         behavior_id: b.id.clone(),
@@ -767,6 +773,11 @@ fn resolve_items(
         };
     let mut out = Vec::new();
     for item in items {
+        *budget = budget.checked_sub(1).ok_or_else(|| {
+            fail(format!(
+                "the sequence resolves to more than {MAX_RESOLVED_ITEMS} items"
+            ))
+        })?;
         match item {
             SequenceItem::Instruction(ii) => out.push(ResolvedItem::Instruction {
                 name: ii.instruction.clone(),
@@ -780,7 +791,7 @@ fn resolve_items(
                 let inner = eval_args(&si.args)?;
                 out.push(ResolvedItem::Sequence {
                     name: si.sequence.clone(),
-                    items: resolve_items(lib, b, &seq.items, &inner, depth)?,
+                    items: resolve_items(lib, b, &seq.items, &inner, depth, budget)?,
                 });
             }
             SequenceItem::Branch(br) => {
@@ -806,7 +817,7 @@ fn resolve_items(
                         for k in 0..n {
                             let mut a = args.clone();
                             a.insert("iteration".into(), Value::Int(i64::from(k)));
-                            iterations.push(resolve_items(lib, b, &bp.items, &a, depth)?);
+                            iterations.push(resolve_items(lib, b, &bp.items, &a, depth, budget)?);
                         }
                         out.push(ResolvedItem::Repeat {
                             name: bp.name.clone(),
@@ -822,7 +833,7 @@ fn resolve_items(
                         out.push(ResolvedItem::Choice {
                             name: bp.name.clone(),
                             value,
-                            items: resolve_items(lib, b, items, args, depth)?,
+                            items: resolve_items(lib, b, items, args, depth, budget)?,
                         });
                     }
                     BranchKind::Optional => {
@@ -831,7 +842,7 @@ fn resolve_items(
                             name: bp.name.clone(),
                             included,
                             items: if included {
-                                resolve_items(lib, b, &bp.items, args, depth)?
+                                resolve_items(lib, b, &bp.items, args, depth, budget)?
                             } else {
                                 Vec::new()
                             },

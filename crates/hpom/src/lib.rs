@@ -77,11 +77,12 @@ pub mod time;
 pub mod value;
 
 pub use check::{
-    Compiled, Issue, Issues, check_library, check_scenario, parse_library, parse_scenario,
+    Compiled, Issue, Issues, Limits, check_library, check_library_with, check_scenario,
+    parse_library, parse_library_with, parse_scenario, parse_scenario_with,
 };
 pub use model::Library;
 pub use procedure::Registry;
-pub use run::{RunOutput, load, output, render_table, run, run_with_budget};
+pub use run::{RunOutput, load, load_with, output, render_table, run, run_with_budget};
 pub use scenario::Scenario;
 pub use session::{Effect, Event, Session, Stage, StageContext, run_stage, transition};
 

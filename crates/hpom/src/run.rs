@@ -2,7 +2,9 @@
 //! so each stage takes its defaults; the automatic stages run in turn until the session is
 //! accepted or waits for revision. The result is rendered as SPEC §5's table or as JSON.
 
-use crate::check::{Compiled, Issues, check_library, parse_library, parse_scenario};
+use crate::check::{
+    Compiled, Issues, Limits, check_library_with, parse_library_with, parse_scenario_with,
+};
 use crate::consistency::ReportItem;
 use crate::expand::{Ctx, StageError, initial_state, job_of};
 use crate::explain::Infeasibility;
@@ -32,15 +34,25 @@ pub enum RunError {
     Transition(#[from] TransitionError),
 }
 
-/// Parses and checks a library and a scenario given as JSON text.
+/// Parses and checks a library and a scenario given as JSON text (default [`Limits`]).
 pub fn load(
     library: &str,
     scenario: &str,
     registry: &Registry,
 ) -> Result<(Compiled, Scenario), Issues> {
-    let lib = parse_library(library)?;
-    let compiled = check_library(&lib, registry)?;
-    let sc = parse_scenario(scenario)?;
+    load_with(library, scenario, registry, &Limits::DEFAULT)
+}
+
+/// Parses and checks a library and a scenario given as JSON text, within `limits`.
+pub fn load_with(
+    library: &str,
+    scenario: &str,
+    registry: &Registry,
+    limits: &Limits,
+) -> Result<(Compiled, Scenario), Issues> {
+    let lib = parse_library_with(library, limits)?;
+    let compiled = check_library_with(&lib, registry, limits)?;
+    let sc = parse_scenario_with(scenario, limits)?;
     crate::check::check_scenario(&sc, &compiled.library)?;
     Ok((compiled, sc))
 }
