@@ -327,3 +327,31 @@ fn bench_runs_each_problem_as_a_command_and_validates_its_plan() {
     let out = hpom(&["bench", "no/such/folder"]);
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn run_refuses_a_library_with_an_800_kb_expression_naming_the_limit_and_exits_2() {
+    let ws = workspace();
+    let read = |f: &str| {
+        std::fs::read_to_string(ws.join("tests/scenarios/ce4-yutu2").join(f)).expect("CE-4 file")
+    };
+    let mut lib: serde_json::Value = serde_json::from_str(&read("library.json")).expect("JSON");
+    let mut chain = String::from("1");
+    for _ in 1..200_000 {
+        chain.push_str(" + 1");
+    }
+    lib["instructions"][0]["duration"] = serde_json::Value::String(chain);
+    let mut sc: serde_json::Value = serde_json::from_str(&read("scenario.json")).expect("JSON");
+    sc["library"] = "hostile-library.json".into();
+    scratch("hostile-library.json", &lib.to_string());
+    let scenario = scratch("hostile-scenario.json", &sc.to_string());
+    let out = hpom(&["run", scenario.to_str().expect("UTF-8 path")]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("hostile-library.json"), "{err}");
+    assert!(err.contains("/instructions/0/duration"), "{err}");
+    assert!(
+        err.contains("over the limit max_expression_bytes = 16384"),
+        "{err}"
+    );
+    assert!(err.len() < 2000, "the message quotes only the start: {err}");
+}

@@ -35,8 +35,11 @@
 //!
 //! The defaults are generous for real libraries (the CE-4 library has 15 instructions, 9
 //! sequences and expressions of at most 95 bytes); [`parse_library`] and [`check_library`]
-//! use them, the `_with` forms take others (the service's `--max-expression-bytes`,
-//! `--max-expression-terms` and `--max-sequence-items`).
+//! use them, the `_with` forms take others. The service and `hpom run` use the defaults: the
+//! service checks a stored library again wherever it loads it (job creation, sessions), so
+//! a per-process setting would have to reach every one of those paths alike, and a stricter
+//! restart would leave stored libraries that no longer load; a deployment that needs other
+//! limits changes [`Limits::DEFAULT`].
 
 use crate::expr::{Expr, ExprError, ExprLimits};
 use crate::model::*;
@@ -333,6 +336,8 @@ struct Checker<'a> {
     limits: Limits,
     /// Sequence items the walks may still visit (`max_expanded_items`).
     budget: usize,
+    /// Whether the budget ran out (reported once).
+    exhausted: bool,
     /// How deep the current walk is in sub-sequences and branch points (1: outermost).
     depth: usize,
 }
@@ -370,11 +375,12 @@ impl Checker<'_> {
 
     /// Takes one item from the expansion budget; past it, reports once (at `at`) and says no.
     fn charge(&mut self, at: &str) -> bool {
-        if self.budget == 0 {
-            return false;
+        if let Some(left) = self.budget.checked_sub(1) {
+            self.budget = left;
+            return true;
         }
-        self.budget -= 1;
-        if self.budget == 0 {
+        if !self.exhausted {
+            self.exhausted = true;
             let n = self.limits.max_expanded_items;
             self.issue(
                 at,
@@ -383,9 +389,8 @@ impl Checker<'_> {
                      over the limit max_expanded_items = {n}"
                 ),
             );
-            return false;
         }
-        true
+        false
     }
 
     /// Enters one level of sub-sequence or branch nesting at `at`, or reports that it is
@@ -1245,8 +1250,7 @@ fn collect_points<'a>(
         match item {
             SequenceItem::Instruction(_) => {}
             SequenceItem::Sequence(s) => {
-                if stack.contains(&s.sequence) || stack.len() > 64 || done.contains(&*s.sequence)
-                {
+                if stack.contains(&s.sequence) || stack.len() > 64 || done.contains(&*s.sequence) {
                     continue;
                 }
                 if let Some(seq) = lib.sequence(&s.sequence) {
@@ -1288,6 +1292,7 @@ pub fn check_library_with(
         exprs: HashMap::new(),
         limits: *limits,
         budget: limits.max_expanded_items,
+        exhausted: false,
         depth: 1,
     };
     c.library();

@@ -731,7 +731,14 @@ pub fn resolve_behavior(
         })?;
     let mut depth = 0;
     let mut budget = MAX_RESOLVED_ITEMS;
-    let items = resolve_items(lib, b, &seq.items, &BTreeMap::new(), &mut depth, &mut budget)?;
+    let items = resolve_items(
+        lib,
+        b,
+        &seq.items,
+        &BTreeMap::new(),
+        &mut depth,
+        &mut budget,
+    )?;
     Ok(InstanceSequence {
         behavior_id: b.id.clone(),
         items,

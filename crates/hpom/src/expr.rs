@@ -957,7 +957,10 @@ mod tests {
             "{err}"
         );
         let unary = "-".repeat(100_000) + "1";
-        assert_eq!(limit_of(Expr::parse_with(&unary, &roomy)), "max_expression_depth");
+        assert_eq!(
+            limit_of(Expr::parse_with(&unary, &roomy)),
+            "max_expression_depth"
+        );
         let calls = "abs(".repeat(70) + "1" + &")".repeat(70);
         assert_eq!(limit_of(Expr::parse(&calls)), "max_expression_depth");
         let ok = "(".repeat(60) + "1" + &")".repeat(60);
@@ -1001,7 +1004,10 @@ mod tests {
             ("(1 - 2) - 3", "1 - 2 - 3"),
             ("-(1 + 2)", "-(1 + 2)"),
             ("- -x", "--x"),
-            ("!(a < b) || (a < b) == false", "!(a < b) || (a < b) == false"),
+            (
+                "!(a < b) || (a < b) == false",
+                "!(a < b) || (a < b) == false",
+            ),
             ("if(rate=='high',2048,256)", "if(rate == 'high', 2048, 256)"),
             ("\"it's\" + 'q\"'", "\"it's\" + 'q\"'"),
             ("1e999 * .5e-3", "1e999 * 0.0005"),

@@ -47,7 +47,10 @@ fn every_recorded_input_is_handled() {
     .unwrap();
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-regressions");
     let mut n = 0;
-    for entry in std::fs::read_dir(&dir).expect("regression folder").flatten() {
+    for entry in std::fs::read_dir(&dir)
+        .expect("regression folder")
+        .flatten()
+    {
         let bytes = std::fs::read(entry.path()).expect("readable");
         properties(&String::from_utf8_lossy(&bytes), &ce4);
         n += 1;

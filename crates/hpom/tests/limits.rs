@@ -60,7 +60,10 @@ fn a_200000_term_expression_is_refused_by_name_at_its_pointer() {
         message.contains("over the limit max_expression_bytes = 16384"),
         "{message}"
     );
-    assert!(message.len() < 400, "the message quotes only the start: {message}");
+    assert!(
+        message.len() < 400,
+        "the message quotes only the start: {message}"
+    );
     // With room for the bytes, the terms limit refuses it.
     let mut roomy = Limits::DEFAULT;
     roomy.expression.max_bytes = 1 << 20;
@@ -133,7 +136,10 @@ fn counts_per_document_are_bounded() {
         ..Limits::DEFAULT
     };
     let err = hpom::parse_scenario_with(sc, &one).unwrap_err();
-    assert!(err.to_string().contains("max_scenario_operations = 0"), "{err}");
+    assert!(
+        err.to_string().contains("max_scenario_operations = 0"),
+        "{err}"
+    );
 }
 
 /// The CE-4 library plus sequences `s0 … s{n-1}`, each using the next `uses` times; the
@@ -144,7 +150,9 @@ fn chained(n: usize, uses: usize) -> Value {
     let seqs = doc["sequences"].as_array_mut().unwrap();
     for i in 0..n {
         let items: Vec<Value> = if i + 1 < n {
-            (0..uses).map(|_| json!({"sequence": format!("s{}", i + 1)})).collect()
+            (0..uses)
+                .map(|_| json!({"sequence": format!("s{}", i + 1)}))
+                .collect()
         } else {
             vec![json!({"instruction": instruction})]
         };

@@ -10,6 +10,7 @@ mod console;
 mod errors;
 mod health;
 mod helpers;
+mod hostile;
 mod libraries_jobs;
 mod openapi;
 mod plan;
