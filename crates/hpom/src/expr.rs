@@ -1025,6 +1025,6 @@ mod tests {
         let mut m = BTreeMap::new();
         m.insert("n".into(), Value::Int(i64::MIN));
         let v = Expr::parse("-n").unwrap().eval(&Map(m)).unwrap();
-        assert_eq!(v, Value::Float(9.223372036854775808e18));
+        assert_eq!(v, Value::Float(-(i64::MIN as f64)));
     }
 }
