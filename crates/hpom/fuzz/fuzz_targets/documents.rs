@@ -17,7 +17,7 @@ impl Scope for Names {
         match name.len() % 4 {
             0 => Some(Value::Float(name.len() as f64)),
             1 => Some(Value::Str(name.into())),
-            2 => Some(Value::Bool(name.len() % 3 == 0)),
+            2 => Some(Value::Bool(name.len().is_multiple_of(3))),
             _ => Some(Value::Int(i64::MIN)),
         }
     }
