@@ -937,6 +937,66 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/sessions/{id}/iterations/{n}/diff:
+    get:
+      tags:
+      - sessions
+      summary: |-
+        What changed between iteration `against` (default `n - 1`) and iteration `n`: behaviors
+        added or removed, start, duration and energy shifts of the fine plan, what the later
+        iteration was planned with (fed-back values, pins), the report's verdict — each with its
+        cause.
+      operationId: get_iteration_diff
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      - name: n
+        in: path
+        description: The later iteration, from 1
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: against
+        in: query
+        description: The earlier iteration to compare with (from 1; default `n - 1`).
+        required: false
+        schema:
+          type: integer
+          format: int64
+          minimum: 1
+      responses:
+        '200':
+          description: The changes
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DiffView'
+        '400':
+          description: Bad id or query (codes invalid_id, invalid_query)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session or iteration
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: '`against` is not an earlier iteration (code invalid_against)'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sessions/{id}/iterations/{n}/timeline:
     get:
       tags:
@@ -1291,6 +1351,32 @@ components:
           format: int64
           description: The session's revision the operator saw.
       additionalProperties: false
+    ChangeView:
+      type: object
+      description: One change between two iterations.
+      required:
+      - item
+      - field
+      - from
+      - to
+      - cause
+      properties:
+        cause:
+          type: string
+          description: Why, in operator terms.
+        field:
+          type: string
+          description: |-
+            `behavior`, `start`, `duration`, `energy` (the fine plan), `coarse_behavior`,
+            `coarse_duration`, `coarse_energy`, `pinned` (what the later iteration was planned
+            with), `findings` (the report) or `fine_plan`.
+        from:
+          description: The earlier value (`null` when the item is new).
+        item:
+          type: string
+          description: The behavior instance, `plan` or `report`.
+        to:
+          description: The later value (`null` when the item is gone).
     CoarseSpan:
       type: object
       description: Where the coarse plan had a behavior.
@@ -1354,6 +1440,29 @@ components:
           type: string
           format: uuid
           description: The session.
+    DiffView:
+      type: object
+      description: The changes from iteration `from` to iteration `to`.
+      required:
+      - from
+      - to
+      - changes
+      properties:
+        changes:
+          type: array
+          items:
+            $ref: '#/components/schemas/ChangeView'
+          description: What changed.
+        from:
+          type: integer
+          format: int32
+          description: The earlier iteration.
+          minimum: 0
+        to:
+          type: integer
+          format: int32
+          description: The later iteration.
+          minimum: 0
     EnergyPoint:
       type: object
       description: The battery charge at an instant.

@@ -21,6 +21,7 @@
 //! | [`solve`] | stage 6: the planner, mapping back, the fine plan |
 //! | [`consistency`] | stage 7: fine versus coarse, constraint re-checks, feedback with pins |
 //! | [`audit`] | stage 7's independent re-check: order, windows and TT&C brackets, energy |
+//! | [`diff`] | what changed between two iterations, each change with its cause |
 //! | [`explain`] | infeasibility as data: which behaviors, window, energy budget |
 //! | [`session`] | the state machine `(session, event) -> (session, effects)` and the stage runner |
 //! | [`run`] | a whole session without a person (`hpom run`), and its table and JSON |
@@ -64,6 +65,7 @@ pub mod audit;
 pub mod check;
 pub mod consistency;
 pub mod construct;
+pub mod diff;
 pub mod expand;
 pub mod explain;
 pub mod expr;

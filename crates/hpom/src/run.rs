@@ -174,6 +174,9 @@ pub struct RunOutput {
     /// The stage error, if the session failed.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub failure: Option<String>,
+    /// What changed between consecutive iterations, each change with its cause.
+    #[serde(default)]
+    pub diffs: Vec<crate::diff::IterationDiff>,
 }
 
 fn iso(job: &Job, t: f64) -> String {
@@ -226,6 +229,7 @@ pub fn output(job: &Job, session: &Session) -> RunOutput {
             .unwrap_or_default(),
         infeasibility: session.infeasibility.clone(),
         failure: session.failure.as_ref().map(ToString::to_string),
+        diffs: crate::diff::history_diffs(job, &session.history),
     }
 }
 
@@ -263,6 +267,19 @@ pub fn render_table(out: &RunOutput) -> String {
             .and_then(|v| v.as_str().map(String::from))
             .unwrap_or_default()
     );
+    for d in &out.diffs {
+        let _ = writeln!(
+            s,
+            "iteration {} → {}: {} change{}",
+            d.from,
+            d.to,
+            d.changes.len(),
+            if d.changes.len() == 1 { "" } else { "s" }
+        );
+        for c in &d.changes {
+            let _ = writeln!(s, "  - {} {}: {}", c.item, c.field, c.cause);
+        }
+    }
     for item in &out.report {
         let sev = serde_json::to_value(item.severity)
             .ok()

@@ -368,3 +368,37 @@ fn stage_7_reports_a_fine_plan_that_breaks_the_rule() {
         "{f:?}"
     );
 }
+
+#[test]
+fn late_charge_diffs_have_a_cause_for_every_change() {
+    let sc: Json =
+        serde_json::from_str(&std::fs::read_to_string(dir().join("late-charge.json")).unwrap())
+            .unwrap();
+    let (out, _) = run_json(&sc);
+    assert_eq!(out.diffs.len() as u32, out.iterations - 1);
+    let d23 = out
+        .diffs
+        .iter()
+        .find(|d| d.from == 2 && d.to == 3)
+        .expect("a diff of iterations 2 and 3");
+    assert!(!d23.changes.is_empty());
+    for d in &out.diffs {
+        for c in &d.changes {
+            assert!(
+                c.cause.len() > 10 && c.cause.contains(&c.item) || c.item == "report",
+                "{c:?}"
+            );
+        }
+    }
+    // The charges the planner inserted are explained where they first appear.
+    let d12 = &out.diffs[0];
+    assert!(
+        d12.changes
+            .iter()
+            .any(|c| c.field == "coarse_behavior" && c.cause.contains("inserted by the planner")),
+        "{d12:?}"
+    );
+    // The table prints them after the iterations.
+    let table = hpom::render_table(&out);
+    assert!(table.contains("iteration 2 → 3:"), "{table}");
+}

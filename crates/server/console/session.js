@@ -784,12 +784,15 @@ class SessionView {
     let tl;
     let before;
     let beforeReport;
+    let causes;
     try {
-      [it, tl, before, beforeReport] = await Promise.all([
+      [it, tl, before, beforeReport, causes] = await Promise.all([
         api('GET', `${this.base}/iterations/${n}`),
         timelineOf(n),
         from === null ? null : timelineOf(from),
         from === null ? null : api('GET', `${this.base}/iterations/${from}/report`).catch(() => null),
+        // The server's diff, with a cause for every change (only against an earlier iteration).
+        from === null || from >= n ? null : api('GET', `${this.base}/iterations/${n}/diff?against=${from}`).catch(() => null),
       ]);
     } catch (err) {
       this.shownKey = null;
@@ -828,7 +831,7 @@ class SessionView {
         tlRoot,
       ),
       this.reportView(it.report),
-      this.diffView(n, from, diff, before),
+      this.diffView(n, from, diff, before, causes),
       this.finePlanView(it.fine_plan, origin, flagged),
       it.planner_output && this.plannerView(it.planner_output),
       it.coarse_plan && this.coarsePlanView(it.coarse_plan, origin),
@@ -861,7 +864,7 @@ class SessionView {
     this.timeline?.svg.scrollIntoView({ block: 'nearest' });
   }
 
-  diffView(n, from, diff, before) {
+  diffView(n, from, diff, before, causes) {
     const numbers = this.iterations.map((i) => i.number);
     const section = h('section', { class: 'iteration-diff', 'data-testid': 'iteration-diff', 'aria-labelledby': 'diff-h' }, h('h5', { id: 'diff-h' }, 'What changed between iterations'));
     if (numbers.length < 2) {
@@ -910,6 +913,9 @@ class SessionView {
     for (const r of diff.rows) counts[r.kind]++;
     const fmtE = (x) => (typeof x === 'number' ? num(x, 2) : '—');
     const rows = diff.rows.filter((r) => r.kind !== 'same');
+    const changes = causes?.changes ?? [];
+    const byItem = new Map();
+    for (const c of changes) byItem.set(c.item, [...(byItem.get(c.item) ?? []), c]);
     const kindText = { added: 'added', removed: 'removed', changed: 'fine plan shifted / changed', coarse: 'coarse plan only' };
     const verdict = (r) => (r ? `${r.consistent ? 'consistent' : 'inconsistent'} (${(r.items ?? []).length} finding${(r.items ?? []).length === 1 ? '' : 's'})` : 'no report');
     const finding = (f) => h('li', null, h('code', null, f.behavior_id), ` ${f.field}${f.instruction ? ` (${f.instruction})` : ''}: ${f.message}`);
@@ -942,7 +948,7 @@ class SessionView {
             h(
               'tr',
               null,
-              ['Behavior', 'Change', `Start (it. ${from})`, `Start (it. ${n})`, 'Start shift', `Duration (it. ${from})`, `Duration (it. ${n})`, 'Duration change', `Energy at end (it. ${from})`, `Energy at end (it. ${n})`, 'Energy change', 'Coarse start shift', 'Coarse duration change'].map((t) =>
+              ['Behavior', 'Change', `Start (it. ${from})`, `Start (it. ${n})`, 'Start shift', `Duration (it. ${from})`, `Duration (it. ${n})`, 'Duration change', `Energy at end (it. ${from})`, `Energy at end (it. ${n})`, 'Energy change', 'Coarse start shift', 'Coarse duration change', 'Why'].map((t) =>
                 h('th', { scope: 'col' }, t),
               ),
             ),
@@ -976,9 +982,24 @@ class SessionView {
                 h('td', { class: 'n' }, r.a && r.b ? `${r.dEnergy >= 0 ? '+' : '−'}${num(Math.abs(r.dEnergy), 2)}` : '—'),
                 h('td', { class: 'n' }, r.coarse ? shift(r.coarse.dStart) : '—'),
                 h('td', { class: 'n' }, r.coarse ? shift(r.coarse.dDuration) : '—'),
+                h('td', { class: 'why' }, (byItem.get(r.id) ?? []).map((c) => c.cause).join(' ') || '—'),
               ),
             ),
           ),
+          ),
+        ),
+      changes.length > 0 &&
+        h(
+          'div',
+          { class: 'diff-causes', 'data-testid': 'diff-causes' },
+          h('h6', null, `Every change from iteration ${causes.from} to ${causes.to}, and why (${changes.length})`),
+          h(
+            'ul',
+            null,
+            changes.slice(0, 200).map((c) =>
+              h('li', { dataset: { item: c.item, field: c.field } }, h('code', null, c.item), ' ', h('span', { class: 'field' }, c.field.replace(/_/g, ' ')), ': ', c.cause),
+            ),
+            changes.length > 200 && h('li', null, `… ${changes.length - 200} more`),
           ),
         ),
     );

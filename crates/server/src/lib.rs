@@ -21,7 +21,8 @@
 //! - `/api/v1/jobs/{id}/sessions`, `/api/v1/sessions[/{id}[/actions|/iterations[/{n}[/{artifact}]]
 //!   |/commands[.csv]|/events]]`: HITL sessions over the HPOM state machine ([`sessions`]);
 //!   `/api/v1/sessions/{id}/iterations/{n}/timeline`: an iteration's plan in time
-//!   ([`api::timeline`]).
+//!   ([`api::timeline`]); `/api/v1/sessions/{id}/iterations/{n}/diff?against=m`: what changed
+//!   since an earlier iteration, with causes ([`api::diff`]).
 //! - `GET /sessions/{id}`: the console's page again, opening that session (a deep link).
 //! - `/api/v1/openapi.json` and `/api/v1/docs/` (Swagger UI, vendored: works offline).
 //!
@@ -151,6 +152,7 @@ pub fn app(state: AppState) -> Router {
             "/sessions/{id}/iterations/{n}/timeline",
             get(api::timeline::get),
         )
+        .route("/sessions/{id}/iterations/{n}/diff", get(api::diff::get))
         .route(
             "/sessions/{id}/iterations/{n}/{artifact}",
             get(api::sessions::artifact),

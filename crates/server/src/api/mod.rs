@@ -1,6 +1,7 @@
 //! The handlers of `/api/v1`, one module per resource, and the types they exchange.
 
 pub mod console;
+pub mod diff;
 pub mod health;
 pub mod jobs;
 pub mod libraries;

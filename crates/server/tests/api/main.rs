@@ -7,6 +7,7 @@
 
 mod auth;
 mod console;
+mod diff;
 mod errors;
 mod health;
 mod helpers;

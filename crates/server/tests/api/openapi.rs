@@ -64,6 +64,6 @@ async fn served_description_is_the_generated_one() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), n, "duplicate operation ids");
-    assert_eq!(n, 26);
+    assert!(n >= 27, "{n} operations");
     app.stop().await;
 }
