@@ -529,6 +529,8 @@ async function walkTimeline() {
   const causes = await page.locator('[data-testid="diff-causes"] li').allTextContents();
   check(causes.length === Math.min(served.changes.length, 200) && served.changes.length > 0, `the diff lists the ${causes.length} changes the server gives, each with its cause`);
   check(causes.every((c) => c.split(':').slice(1).join(':').trim().length > 10), 'every change has a cause');
+  check(await page.locator('[data-testid="diff-causes"]').isVisible(), 'the causes are shown');
+  log(`first cause: ${causes[0]}`);
   await shot('late-charge-diff', '.iter-detail');
   if (its.length >= 3) {
     await page.locator('#diff-from').focus();
