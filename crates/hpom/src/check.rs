@@ -547,6 +547,19 @@ impl Checker<'_> {
             self.source(&format!("{base}/duration"), &ins.duration, &visible, &whose);
         }
         visible.insert("duration".into());
+        if let (Some(u), false) = (&ins.uncertainty, check_names) {
+            for (field, v) in [
+                ("duration_rel", u.duration_rel),
+                ("energy_rel", u.energy_rel),
+            ] {
+                if v.is_some_and(|x| !(0.0..=1.0).contains(&x)) {
+                    self.issue(
+                        format!("{base}/uncertainty/{field}"),
+                        "a relative spread is from 0 to 1",
+                    );
+                }
+            }
+        }
         if let (Some(e), true) = (&ins.energy, check_names) {
             self.source(&format!("{base}/energy"), e, &visible, &whose);
         }

@@ -67,6 +67,7 @@ pub mod construct;
 pub mod expand;
 pub mod explain;
 pub mod expr;
+pub mod margins;
 pub mod model;
 pub mod procedure;
 pub mod run;

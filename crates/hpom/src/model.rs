@@ -112,6 +112,27 @@ pub struct VirtualInstruction {
     /// parameters (e.g. `heading` from a drive's final heading).
     #[serde(default, skip_serializing_if = "StateSets::is_empty")]
     pub sets: StateSets,
+    /// How much the real duration and energy draw may differ from the computed ones, for
+    /// the Monte-Carlo margins ([`crate::margins`]). Absent, or a spread absent from it:
+    /// the library's default from its `tolerances`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<Uncertainty>,
+}
+
+/// The relative spread of an instruction's real duration and energy around the computed
+/// values: the real value is the computed one times a multiplier on `[1 − s, 1 + s]`
+/// (triangular, see [`crate::margins`]).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Uncertainty {
+    /// Relative spread of the duration, 0 to 1 (default: `tolerances.duration_rel`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0.0, max = 1.0))]
+    pub duration_rel: Option<f64>,
+    /// Relative spread of the energy change, 0 to 1 (default: `tolerances.numeric_rel`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 0.0, max = 1.0))]
+    pub energy_rel: Option<f64>,
 }
 
 /// State changes at the end of an instruction.

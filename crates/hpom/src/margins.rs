@@ -1,0 +1,405 @@
+//! Margins: a Monte-Carlo estimate of how likely an accepted fine plan, executed as
+//! scheduled, still keeps its windows and the energy floor when the real instructions do
+//! not take exactly what was computed (issue 13).
+//!
+//! # The model
+//!
+//! - **Uncertainty, per instruction, declared in the library.** Each virtual instruction may
+//!   carry `"uncertainty": {"duration_rel": s_d, "energy_rel": s_e}`
+//!   ([`crate::model::Uncertainty`]); a spread it does not give defaults to the library's
+//!   tolerances: `duration_rel` to `tolerances.duration_rel` (the relative duration
+//!   difference stage 7 still accepts), `energy_rel` to `tolerances.numeric_rel` (the
+//!   tolerance of other numbers, relative; `tolerances.energy` is absolute, in percentage
+//!   points, and says nothing relative). [`MarginsOptions::spread`] scales every spread
+//!   (`0` means none, `1` the library's figures).
+//! - **Distribution.** The real duration is the computed one times `1 + s·u`, the real
+//!   energy change the computed one times `1 + s·v`, with `u`, `v` independent and
+//!   triangular on `[−1, 1]` (mode 0: the sum of two uniforms minus one), `s` the scaled
+//!   spread. Bounded, symmetric, most likely at the computed value; a duration never goes
+//!   below zero (clamped for spreads above 1).
+//! - **PRNG.** [`rand_chacha::ChaCha8Rng`] seeded with `seed_from_u64(seed)` (the rand
+//!   project's portable, documented generator: the same seed gives the same stream on every
+//!   platform and release of that crate); a uniform is the top 53 bits of a `u64` times
+//!   2⁻⁵³. Samples are drawn in plan order, instruction by instruction, duration then
+//!   energy, so one seed gives one result.
+//! - **Execution as scheduled.** Behaviors run in the fine plan's start order. Each starts
+//!   at its planned start, or when its predecessor really ends if that is later (keeping
+//!   the planned separation from it, at most one ε = 1 ms: `start = max(planned start,
+//!   predecessor's end + min(ε, planned gap))`); its instructions run back to back.
+//! - **Energy.** The charge starts at the first behavior's planned `energy_start`; each
+//!   instruction adds its (varied) energy change, capped at the rover's `energy_max`;
+//!   between two behaviors it changes by what the plan has it change there (the next
+//!   behavior's planned `energy_start` minus the previous one's planned `energy_end`) — an
+//!   approximation: a delayed start does not change the idle charge, and instructions whose
+//!   duration depends on the charge (charging to a target) keep their computed duration
+//!   times their multiplier.
+//! - **Findings, per behavior and sample.** A *window miss*: a behavior bound to window k
+//!   ([`crate::expand::PlannedBehavior::window`]) ends after that window's end (the loss of
+//!   signal), or an unbound one that needs the link (`comm_window`) does not lie inside one
+//!   window. An *energy-floor hit*: the charge is below the rover's `energy_floor` at the
+//!   behavior's start or at the end of any of its instructions. Both compare with the same
+//!   slack as stage 7's audit (1 µs, 10⁻⁶ percentage points), so with spread 0 the
+//!   simulation is the fine plan and an accepted plan has `p_success` exactly 1.
+//! - **Slack**, seconds: for a behavior bound to a window, or one that needs the link, the
+//!   end of its window (the one the plan has it in) minus its real end; otherwise the next
+//!   behavior's planned start minus its real end; `null` for a last behavior that needs
+//!   neither. Reported as the 5th, 50th and 95th percentiles (nearest rank).
+//!
+//! Pure and cheap: no I/O, no clock, no threads; 10,000 samples of the CE-4 plan take a few
+//! milliseconds (`cargo bench -p hpom --bench margins`).
+
+use crate::expand::EPSILON;
+use crate::model::Library;
+use crate::procedure::Job;
+use crate::solve::FinePlan;
+use rand_chacha::ChaCha8Rng;
+use rand_chacha::rand_core::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::fmt::Write;
+
+/// Slack for times, seconds (as stage 7's audit).
+const TIME_SLACK: f64 = 1e-6;
+/// Slack for charges, percentage points (as stage 7's audit).
+const ENERGY_SLACK: f64 = 1e-6;
+
+/// Most samples one call draws.
+pub const MAX_SAMPLES: u32 = 10_000_000;
+
+/// What to draw.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MarginsOptions {
+    /// Number of samples, 1 to [`MAX_SAMPLES`].
+    pub samples: u32,
+    /// The PRNG's seed.
+    pub seed: u64,
+    /// Scales every instruction's spread: 0 none, 1 the library's.
+    pub spread: f64,
+}
+
+impl Default for MarginsOptions {
+    fn default() -> Self {
+        MarginsOptions {
+            samples: 10_000,
+            seed: 1,
+            spread: 1.0,
+        }
+    }
+}
+
+/// Options out of range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum MarginsError {
+    /// `samples` is 0 or above [`MAX_SAMPLES`].
+    #[error("samples must be from 1 to {MAX_SAMPLES}, found {0}")]
+    Samples(u32),
+    /// `spread` is negative or not a number.
+    #[error("spread must be a finite number ≥ 0, found {0}")]
+    Spread(f64),
+}
+
+/// Percentiles of a sampled quantity.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Quantiles {
+    /// 5th percentile.
+    pub p5: f64,
+    /// Median.
+    pub p50: f64,
+    /// 95th percentile.
+    pub p95: f64,
+}
+
+/// The margins of one behavior.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BehaviorMargin {
+    /// Instance id.
+    pub id: String,
+    /// Behavior kind.
+    pub behavior: String,
+    /// Probability that it ends after its window's end (or, unbound but needing the link,
+    /// does not lie inside one window).
+    pub p_window_miss: f64,
+    /// Probability that the charge falls below the floor during it.
+    pub p_energy_floor: f64,
+    /// Slack in seconds (see the module docs); `null` when there is nothing to measure it to.
+    pub slack_s: Option<Quantiles>,
+}
+
+/// The result: the options, the probability that nothing goes wrong anywhere, and each
+/// behavior's margins in plan order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Margins {
+    /// Samples drawn.
+    pub samples: u32,
+    /// The seed.
+    pub seed: u64,
+    /// The spread scale.
+    pub spread: f64,
+    /// Probability that no behavior misses its window or hits the floor.
+    pub p_success: f64,
+    /// Per behavior, in plan order.
+    pub behaviors: Vec<BehaviorMargin>,
+}
+
+/// One instruction, prepared: computed duration and energy, and their scaled spreads.
+struct Ins {
+    duration: f64,
+    energy: f64,
+    s_duration: f64,
+    s_energy: f64,
+}
+
+/// What a window check compares with.
+enum Link {
+    /// No check.
+    None,
+    /// Ends by this instant.
+    Bound(f64),
+    /// Lies inside one window.
+    Any,
+}
+
+/// One behavior, prepared.
+struct Beh {
+    start: f64,
+    /// Planned separation from the predecessor kept when it runs late (≤ ε).
+    gap: f64,
+    /// Energy change before it (planned idle), percentage points.
+    idle: f64,
+    energy_start: f64,
+    ins: std::ops::Range<usize>,
+    link: Link,
+    slack_to: Option<f64>,
+}
+
+/// A uniform on `[0, 1)`.
+fn uniform(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// A triangular on `[−1, 1]`, mode 0.
+fn triangular(rng: &mut ChaCha8Rng) -> f64 {
+    uniform(rng) + uniform(rng) - 1.0
+}
+
+/// Nearest-rank percentile of sorted values.
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    let n = sorted.len();
+    let rank = ((p * n as f64).ceil() as usize).clamp(1, n);
+    sorted[rank - 1]
+}
+
+fn round3(x: f64) -> f64 {
+    (x * 1000.0).round() / 1000.0
+}
+
+/// The margins of `fine` (a fine plan of `job` under `library`): see the module docs.
+pub fn margins(
+    library: &Library,
+    job: &Job,
+    fine: &FinePlan,
+    options: &MarginsOptions,
+) -> Result<Margins, MarginsError> {
+    if options.samples == 0 || options.samples > MAX_SAMPLES {
+        return Err(MarginsError::Samples(options.samples));
+    }
+    if !(options.spread.is_finite() && options.spread >= 0.0) {
+        return Err(MarginsError::Spread(options.spread));
+    }
+    let tol = &library.tolerances;
+    let spreads: HashMap<&str, (f64, f64)> = library
+        .instructions
+        .iter()
+        .map(|i| {
+            let u = i.uncertainty.clone().unwrap_or_default();
+            (
+                i.name.as_str(),
+                (
+                    u.duration_rel.unwrap_or(tol.duration_rel),
+                    u.energy_rel.unwrap_or(tol.numeric_rel),
+                ),
+            )
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..fine.behaviors.len()).collect();
+    order.sort_by(|&a, &b| {
+        fine.behaviors[a]
+            .planned
+            .start
+            .total_cmp(&fine.behaviors[b].planned.start)
+    });
+    let window_of = |start: f64, end: f64| {
+        job.windows
+            .iter()
+            .find(|&&(a, e)| start >= a - TIME_SLACK && end <= e + TIME_SLACK)
+            .map(|&(_, e)| e)
+    };
+    let mut ins = Vec::new();
+    let mut behs: Vec<Beh> = Vec::with_capacity(order.len());
+    for (k, &i) in order.iter().enumerate() {
+        let p = &fine.behaviors[i].planned;
+        let first = ins.len();
+        for pi in &p.instructions {
+            let (sd, se) = spreads
+                .get(pi.name.as_str())
+                .copied()
+                .unwrap_or((tol.duration_rel, tol.numeric_rel));
+            ins.push(Ins {
+                duration: pi.duration,
+                energy: pi.energy,
+                s_duration: sd * options.spread,
+                s_energy: se * options.spread,
+            });
+        }
+        let bound = p.window.and_then(|w| job.windows.get(w)).map(|&(_, e)| e);
+        let link = match bound {
+            Some(e) => Link::Bound(e),
+            None if p.comm_window => Link::Any,
+            None => Link::None,
+        };
+        let next_start = order.get(k + 1).map(|&j| fine.behaviors[j].planned.start);
+        let slack_to = match link {
+            Link::Bound(e) => Some(e),
+            Link::Any => window_of(p.start, p.end()).or(next_start),
+            Link::None => next_start,
+        };
+        let (gap, idle) = match k.checked_sub(1).map(|j| &fine.behaviors[order[j]].planned) {
+            Some(prev) => (
+                EPSILON.min(p.start - prev.end()),
+                p.energy_start - prev.energy_end,
+            ),
+            None => (0.0, 0.0),
+        };
+        behs.push(Beh {
+            start: p.start,
+            gap,
+            idle,
+            energy_start: p.energy_start,
+            ins: first..ins.len(),
+            link,
+            slack_to,
+        });
+    }
+    let n = behs.len();
+    let floor = job.rover.energy_floor - ENERGY_SLACK;
+    let max = job.rover.energy_max;
+    let mut misses = vec![0u32; n];
+    let mut lows = vec![0u32; n];
+    let mut slacks: Vec<Vec<f64>> = behs
+        .iter()
+        .map(|b| {
+            if b.slack_to.is_some() {
+                Vec::with_capacity(options.samples as usize)
+            } else {
+                Vec::new()
+            }
+        })
+        .collect();
+    let mut successes = 0u32;
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+    for _ in 0..options.samples {
+        let mut ok = true;
+        let mut end = f64::NEG_INFINITY;
+        let mut energy = 0.0;
+        for (k, b) in behs.iter().enumerate() {
+            let start = if k == 0 {
+                energy = b.energy_start;
+                b.start
+            } else {
+                energy = (energy + b.idle).min(max);
+                b.start.max(end + b.gap)
+            };
+            let mut low = energy < floor;
+            let mut t = start;
+            for i in &ins[b.ins.clone()] {
+                let md = 1.0 + i.s_duration * triangular(&mut rng);
+                let me = 1.0 + i.s_energy * triangular(&mut rng);
+                t += (i.duration * md).max(0.0);
+                energy = (energy + i.energy * me).min(max);
+                low |= energy < floor;
+            }
+            end = t;
+            let miss = match b.link {
+                Link::None => false,
+                Link::Bound(e) => t > e + TIME_SLACK,
+                Link::Any => !job
+                    .windows
+                    .iter()
+                    .any(|&(a, e)| start >= a - TIME_SLACK && t <= e + TIME_SLACK),
+            };
+            if let Some(to) = b.slack_to {
+                slacks[k].push(to - t);
+            }
+            misses[k] += u32::from(miss);
+            lows[k] += u32::from(low);
+            ok &= !(miss || low);
+        }
+        successes += u32::from(ok);
+    }
+    let samples = f64::from(options.samples);
+    let behaviors = order
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            let p = &fine.behaviors[i].planned;
+            let s = &mut slacks[k];
+            let slack_s = (!s.is_empty()).then(|| {
+                s.sort_by(f64::total_cmp);
+                Quantiles {
+                    p5: round3(percentile(s, 0.05)),
+                    p50: round3(percentile(s, 0.50)),
+                    p95: round3(percentile(s, 0.95)),
+                }
+            });
+            BehaviorMargin {
+                id: p.id.clone(),
+                behavior: p.behavior.clone(),
+                p_window_miss: f64::from(misses[k]) / samples,
+                p_energy_floor: f64::from(lows[k]) / samples,
+                slack_s,
+            }
+        })
+        .collect();
+    Ok(Margins {
+        samples: options.samples,
+        seed: options.seed,
+        spread: options.spread,
+        p_success: f64::from(successes) / samples,
+        behaviors,
+    })
+}
+
+/// A table: one row per behavior, then `p_success`.
+pub fn render_table(m: &Margins) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "| id | behavior | p_window_miss | p_energy_floor | slack p5 | slack p50 | slack p95 |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    for b in &m.behaviors {
+        let q = |f: fn(&Quantiles) -> f64| {
+            b.slack_s
+                .as_ref()
+                .map_or_else(|| "-".to_string(), |x| format!("{:.3} s", f(x)))
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.4} | {:.4} | {} | {} | {} |",
+            b.id,
+            b.behavior,
+            b.p_window_miss,
+            b.p_energy_floor,
+            q(|x| x.p5),
+            q(|x| x.p50),
+            q(|x| x.p95)
+        );
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "samples: {}, seed: {}, spread: {}, p_success: {:.4}",
+        m.samples, m.seed, m.spread, m.p_success
+    );
+    s
+}
