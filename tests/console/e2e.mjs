@@ -418,6 +418,18 @@ async function walkTimeline() {
   check((await count('consistency-report')) === 1, 'the consistency report');
   check((await count('timeline-coarse')) >= 11, 'the coarse plan is a second lane');
   check((await count('energy-breach')) === 0, 'no energy breach in an accepted plan');
+  // The margins: p_success shown, each bar coloured by its risk (the API's figures).
+  const margins = await call('GET', `/api/v1/sessions/${ce4.id}/iterations/${ce4.iteration}/margins?samples=10000&seed=1&spread=1`);
+  await page.locator('[data-testid="margins-p-success"]').waitFor();
+  const shownP = Number(await page.locator('[data-testid="margins-p-success"]').getAttribute('data-value'));
+  check(shownP === margins.p_success, `the margins' p_success is shown (${shownP})`);
+  const riskOf = (b) => { const p = Math.max(b.p_window_miss, b.p_energy_floor); return p >= 0.1 ? 'risk-high' : p >= 0.01 ? 'risk-medium' : p > 0 ? 'risk-low' : 'risk-none'; };
+  let coloured = 0;
+  for (const b of margins.behaviors) {
+    const cls = await page.locator(`[data-testid="timeline-behavior"][data-id="${b.id}"]`).getAttribute('class');
+    if (cls.split(' ').includes(riskOf(b))) coloured += 1;
+  }
+  check(coloured === margins.behaviors.length, `every bar carries its risk class (${coloured} of ${margins.behaviors.length})`);
   const drawMs = Number(await page.locator('svg.timeline').getAttribute('data-draw-ms'));
   log(`the CE-4 timeline drew in ${drawMs} ms`);
   await shot('ce4-timeline');

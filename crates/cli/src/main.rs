@@ -7,6 +7,7 @@
 mod bench_cmd;
 mod heap;
 mod input;
+mod margins_cmd;
 mod pddl_cmd;
 mod plan_cmd;
 mod run_cmd;
@@ -53,6 +54,11 @@ enum Command {
     /// Prints the final fine plan as a table (or JSON), the iterations and whether it is
     /// consistent. Exit 0 consistent, 1 awaiting revision, 2 bad input, 4 a stage failed.
     Run(run_cmd::RunArgs),
+    /// Monte-Carlo margins of a scenario's accepted fine plan under instruction uncertainty.
+    ///
+    /// Per behavior: probability of missing its window, of hitting the energy floor, and the
+    /// slack's percentiles; then p_success. Exit 0, 1 not accepted, 2 bad input, 4 a stage failed.
+    Margins(margins_cmd::MarginsArgs),
     /// Run the HTTP service: REST API under /api/v1, API docs at /api/v1/docs/.
     ///
     /// Stores libraries, jobs and planning runs in one SQLite file; options also come from
@@ -66,6 +72,7 @@ fn main() -> ExitCode {
         Command::Pddl(cmd) => pddl_cmd::run(cmd),
         Command::Validate(args) => validate_cmd::run(args),
         Command::Run(args) => run_cmd::run(args),
+        Command::Margins(args) => margins_cmd::run(args),
         Command::Plan(args) => plan_cmd::run(args),
         Command::Bench(args) => bench_cmd::run(args),
         Command::Serve(args) => serve_cmd::run(args),

@@ -5,6 +5,7 @@
 import { api, download, getText, watchEvents } from './api.js';
 import { fill, h, isoAt, num, parseValue, select, showProblem, time, valueText } from './dom.js';
 import { createTimeline, duration, shift } from './timeline.js';
+import { loadMargins } from './margins.js';
 
 /** The seven stages of SPEC §4, in order. */
 const STAGES = [
@@ -803,6 +804,8 @@ class SessionView {
     const flagged = new Set((it.report?.items ?? []).map((i) => i.behavior_id));
     const viewer = h('div', { class: 'viewer', hidden: true });
     const tlRoot = h('div', { class: 'tl-root' });
+    const marginsRoot = h('p', { class: 'margins', 'data-testid': 'margins' });
+    const risk = new Map();
     const diff = before && !before.error && tl && !tl.error ? diffOf(before, tl, beforeReport, it.report) : null;
     const marks = new Map();
     for (const r of diff?.rows ?? []) if (r.kind !== 'same' && r.kind !== 'removed') marks.set(r.id, `diff-${r.kind}`);
@@ -826,6 +829,7 @@ class SessionView {
           '.',
         ),
         tlRoot,
+        marginsRoot,
       ),
       this.reportView(it.report),
       this.diffView(n, from, diff, before),
@@ -841,9 +845,13 @@ class SessionView {
         compare: diff ? { data: before, label: `Iteration ${from}` } : null,
         marks,
         onSelect: (id) => this.markBehavior(id),
+        classOf: (id) => risk.get(id),
       });
       this.timelineOf = n;
       if (prevView) this.timeline.setView(prevView[0], prevView[1]);
+      const tlc = this.timeline;
+      if (this.session?.stage === 'accepted' && it.fine_plan) loadMargins(marginsRoot, this.base, n, risk, () => tlc.redraw());
+      else marginsRoot.hidden = true;
     }
     if (keepFocus && document.getElementById(keepFocus)) document.getElementById(keepFocus).focus();
   }

@@ -159,8 +159,9 @@ function tickLabel(t, step, prev) {
 /**
  * Draws the timeline and the energy plot of `data` into `root`. `options`: `compare` (another
  * iteration's timeline data and its `label`, drawn as a lane), `marks` (a Map of behavior id
- * to a class: `diff-added`, `diff-changed`), `onSelect(id)` when a bar is chosen. Returns a
- * controller: `select(id)`, `setView(t0, t1)`, `view()`, `drawMs` (the last drawing's time).
+ * to a class: `diff-added`, `diff-changed`), `classOf(id)` (another class for a bar, read at
+ * every drawing: the margins' risk), `onSelect(id)` when a bar is chosen. Returns a
+ * controller: `select(id)`, `setView(t0, t1)`, `view()`, `redraw()`, `drawMs` (the last drawing's time).
  */
 export function createTimeline(root, data, options = {}) {
   const d = prepare(data);
@@ -407,6 +408,8 @@ export function createTimeline(root, data, options = {}) {
       const cls = ['tl-bar'];
       if (b.b.inserted) cls.push('inserted');
       if (marks.has(b.id)) cls.push(marks.get(b.id));
+      const extra = options.classOf?.(b.id);
+      if (extra) cls.push(extra);
       if (state.selected === b.id) cls.push('selected');
       if (state.expanded.has(b.id)) cls.push('expanded');
       const focusable = b.id === tabbable;

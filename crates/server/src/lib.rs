@@ -22,6 +22,8 @@
 //!   |/commands[.csv]|/events]]`: HITL sessions over the HPOM state machine ([`sessions`]);
 //!   `/api/v1/sessions/{id}/iterations/{n}/timeline`: an iteration's plan in time
 //!   ([`api::timeline`]).
+//! - `/api/v1/sessions/{id}/iterations/{n}/margins`: the Monte-Carlo margins of its fine plan
+//!   ([`api::margins`]).
 //! - `GET /sessions/{id}`: the console's page again, opening that session (a deep link).
 //! - `/api/v1/openapi.json` and `/api/v1/docs/` (Swagger UI, vendored: works offline).
 //!
@@ -150,6 +152,10 @@ pub fn app(state: AppState) -> Router {
         .route(
             "/sessions/{id}/iterations/{n}/timeline",
             get(api::timeline::get),
+        )
+        .route(
+            "/sessions/{id}/iterations/{n}/margins",
+            get(api::margins::get),
         )
         .route(
             "/sessions/{id}/iterations/{n}/{artifact}",

@@ -43,6 +43,7 @@ use utoipa::{Modify, OpenApi};
         api::sessions::iteration,
         api::sessions::artifact,
         api::timeline::get,
+        api::margins::get,
         api::sessions::commands,
         api::sessions::commands_csv,
         api::sessions::events,

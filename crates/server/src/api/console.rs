@@ -59,6 +59,7 @@ const ASSETS: &[Asset] = &[
     asset!("dom.js", JS),
     asset!("session.js", JS),
     asset!("timeline.js", JS),
+    asset!("margins.js", JS),
 ];
 
 /// What the console may load: only its own files and the API (blob URLs for downloads).

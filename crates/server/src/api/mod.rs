@@ -4,6 +4,7 @@ pub mod console;
 pub mod health;
 pub mod jobs;
 pub mod libraries;
+pub mod margins;
 pub mod plan;
 pub mod sessions;
 pub mod timeline;

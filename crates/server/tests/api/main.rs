@@ -12,6 +12,7 @@ mod health;
 mod helpers;
 mod hostile;
 mod libraries_jobs;
+mod margins;
 mod openapi;
 mod plan;
 mod resume;
