@@ -937,6 +937,81 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/sessions/{id}/iterations/{n}/margins:
+    get:
+      tags:
+      - sessions
+      summary: |-
+        The Monte-Carlo margins of the iteration's fine plan executed as scheduled: per behavior
+        the probability of missing its window and of hitting the energy floor and its slack's
+        percentiles, and `p_success`, the probability that none of this happens anywhere. Each
+        instruction's duration and energy vary around their computed values by the library's
+        spreads (`uncertainty`, default from `tolerances`) times `spread`; deterministic for one
+        `seed`; `spread=0` gives `p_success` 1 for an accepted plan. 404 when the iteration has no
+        fine plan.
+      operationId: get_margins
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      - name: n
+        in: path
+        description: The iteration, from 1
+        required: true
+        schema:
+          type: integer
+          format: int64
+      - name: samples
+        in: query
+        description: Number of samples, 1 to 100000 (default 10000).
+        required: false
+        schema:
+          type: integer
+          format: int32
+          maximum: 100000
+          minimum: 1
+      - name: seed
+        in: query
+        description: 'Seed of the PRNG (ChaCha8), default 1: one seed gives one result.'
+        required: false
+        schema:
+          type: integer
+          format: int64
+          minimum: 0
+      - name: spread
+        in: query
+        description: 'Scales every instruction''s spread, 0 to 10 (default 1; 0: none).'
+        required: false
+        schema:
+          type: number
+          format: double
+          maximum: 10
+          minimum: 0
+      responses:
+        '200':
+          description: The fine plan's margins
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/MarginsBody'
+        '404':
+          description: No such session or iteration, or the iteration has no fine plan
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: A parameter out of range
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sessions/{id}/iterations/{n}/timeline:
     get:
       tags:
@@ -1291,6 +1366,38 @@ components:
           format: int64
           description: The session's revision the operator saw.
       additionalProperties: false
+    BehaviorMargins:
+      type: object
+      description: One behavior's margins.
+      required:
+      - id
+      - behavior
+      - p_window_miss
+      - p_energy_floor
+      properties:
+        behavior:
+          type: string
+          description: Behavior kind.
+        id:
+          type: string
+          description: Instance id (as in the timeline).
+        p_energy_floor:
+          type: number
+          format: double
+          description: Probability that the charge falls below the floor during it.
+        p_window_miss:
+          type: number
+          format: double
+          description: |-
+            Probability that it ends after its window's end (the loss of signal), or, unbound but
+            needing the link, does not lie inside one window.
+        slack_s:
+          oneOf:
+          - $ref: '#/components/schemas/SlackQuantiles'
+            description: |-
+              Seconds to its window's end (bound or link-needing behaviors) or to the next
+              behavior's planned start; null when there is neither.
+          - type: 'null'
     CoarseSpan:
       type: object
       description: Where the coarse plan had a behavior.
@@ -1690,6 +1797,39 @@ components:
         version:
           type: string
           description: The version.
+    MarginsBody:
+      type: object
+      description: The margins of a fine plan (the schema of [`Margins`]).
+      required:
+      - samples
+      - seed
+      - spread
+      - p_success
+      - behaviors
+      properties:
+        behaviors:
+          type: array
+          items:
+            $ref: '#/components/schemas/BehaviorMargins'
+          description: Per behavior, in plan order.
+        p_success:
+          type: number
+          format: double
+          description: Probability that no behavior misses its window or hits the floor.
+        samples:
+          type: integer
+          format: int32
+          description: Samples drawn.
+          minimum: 0
+        seed:
+          type: integer
+          format: int64
+          description: The seed.
+          minimum: 0
+        spread:
+          type: number
+          format: double
+          description: The spread scale.
     NewJobRequest:
       type: object
       description: A job to create.
@@ -1999,6 +2139,26 @@ components:
           - $ref: '#/components/schemas/WaitingFor'
             description: What the session waits for (null when finished).
           - type: 'null'
+    SlackQuantiles:
+      type: object
+      description: Percentiles of a behavior's slack, seconds.
+      required:
+      - p5
+      - p50
+      - p95
+      properties:
+        p5:
+          type: number
+          format: double
+          description: 5th percentile.
+        p50:
+          type: number
+          format: double
+          description: Median.
+        p95:
+          type: number
+          format: double
+          description: 95th percentile.
     Threshold:
       type: object
       description: The charge a behavior needs at its start.

@@ -76,6 +76,7 @@ async fn console_page_and_assets_are_served() {
             "api.js",
             "app.js",
             "dom.js",
+            "margins.js",
             "session.js",
             "style.css",
             "timeline.js"

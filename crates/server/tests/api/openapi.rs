@@ -45,6 +45,7 @@ async fn served_description_is_the_generated_one() {
         "/api/v1/sessions/{id}/iterations/{n}",
         "/api/v1/sessions/{id}/iterations/{n}/{artifact}",
         "/api/v1/sessions/{id}/iterations/{n}/timeline",
+        "/api/v1/sessions/{id}/iterations/{n}/margins",
         "/api/v1/sessions/{id}/commands",
         "/api/v1/sessions/{id}/commands.csv",
         "/api/v1/sessions/{id}/events",
@@ -64,6 +65,6 @@ async fn served_description_is_the_generated_one() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), n, "duplicate operation ids");
-    assert_eq!(n, 26);
+    assert_eq!(n, 27);
     app.stop().await;
 }
