@@ -45,8 +45,8 @@
 //!   behavior's planned start minus its real end; `null` for a last behavior that needs
 //!   neither. Reported as the 5th, 50th and 95th percentiles (nearest rank).
 //!
-//! Pure and cheap: no I/O, no clock, no threads; 10,000 samples of the CE-4 plan take a few
-//! milliseconds (`cargo bench -p hpom --bench margins`).
+//! Pure and cheap: no I/O, no clock, no threads; 10,000 samples of the CE-4 plan take about
+//! 25 ms in a release build (`cargo bench -p hpom --bench margins`).
 
 use crate::expand::EPSILON;
 use crate::model::Library;
