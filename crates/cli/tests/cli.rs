@@ -113,7 +113,7 @@ fn help_names_every_subcommand() {
     let out = hpom(&["--help"]);
     assert_eq!(out.status.code(), Some(0));
     let help = text(&out.stdout);
-    for cmd in ["pddl", "validate"] {
+    for cmd in ["pddl", "validate", "margins"] {
         assert!(help.contains(cmd), "{help}");
     }
     let out = hpom(&["pddl", "check", "--help"]);
@@ -354,4 +354,48 @@ fn run_refuses_a_library_with_an_800_kb_expression_naming_the_limit_and_exits_2(
         "{err}"
     );
     assert!(err.len() < 2000, "the message quotes only the start: {err}");
+}
+
+#[test]
+fn margins_of_the_chang_e_4_day_are_deterministic_and_1_at_spread_0() {
+    let sc = "tests/scenarios/ce4-yutu2/scenario.json";
+    let args = [
+        "margins",
+        sc,
+        "--samples",
+        "2000",
+        "--seed",
+        "3",
+        "--format",
+        "json",
+    ];
+    let a = hpom(&args);
+    assert_eq!(a.status.code(), Some(0), "{}", text(&a.stderr));
+    let b = hpom(&args);
+    assert_eq!(a.stdout, b.stdout);
+    let v: serde_json::Value = serde_json::from_slice(&a.stdout).expect("JSON on stdout");
+    assert_eq!(v["samples"], 2000);
+    assert_eq!(v["seed"], 3);
+    assert!(
+        v["p_success"]
+            .as_f64()
+            .is_some_and(|p| (0.0..=1.0).contains(&p))
+    );
+    for b in v["behaviors"].as_array().expect("behaviors") {
+        for k in ["id", "p_window_miss", "p_energy_floor", "slack_s"] {
+            assert!(b.get(k).is_some(), "{b}");
+        }
+    }
+    let z = hpom(&["margins", sc, "--spread", "0", "--samples", "100"]);
+    assert_eq!(z.status.code(), Some(0));
+    assert!(
+        text(&z.stdout).contains("p_success: 1.0000"),
+        "{}",
+        text(&z.stdout)
+    );
+    let bad = hpom(&["margins", sc, "--spread", "-1"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let not_accepted = hpom(&["margins", "tests/scenarios/ce4-yutu2/extra-waypoint.json"]);
+    assert_eq!(not_accepted.status.code(), Some(1));
+    assert!(text(&not_accepted.stderr).contains("not accepted"));
 }
