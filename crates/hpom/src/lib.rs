@@ -69,6 +69,7 @@ pub mod diff;
 pub mod expand;
 pub mod explain;
 pub mod expr;
+pub mod margins;
 pub mod model;
 pub mod procedure;
 pub mod run;

@@ -23,6 +23,8 @@
 //!   `/api/v1/sessions/{id}/iterations/{n}/timeline`: an iteration's plan in time
 //!   ([`api::timeline`]); `/api/v1/sessions/{id}/iterations/{n}/diff?against=m`: what changed
 //!   since an earlier iteration, with causes ([`api::diff`]).
+//! - `/api/v1/sessions/{id}/iterations/{n}/margins`: the Monte-Carlo margins of its fine plan
+//!   ([`api::margins`]).
 //! - `GET /sessions/{id}`: the console's page again, opening that session (a deep link).
 //! - `/api/v1/openapi.json` and `/api/v1/docs/` (Swagger UI, vendored: works offline).
 //!
@@ -153,6 +155,10 @@ pub fn app(state: AppState) -> Router {
             get(api::timeline::get),
         )
         .route("/sessions/{id}/iterations/{n}/diff", get(api::diff::get))
+        .route(
+            "/sessions/{id}/iterations/{n}/margins",
+            get(api::margins::get),
+        )
         .route(
             "/sessions/{id}/iterations/{n}/{artifact}",
             get(api::sessions::artifact),

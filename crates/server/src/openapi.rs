@@ -44,6 +44,7 @@ use utoipa::{Modify, OpenApi};
         api::sessions::artifact,
         api::timeline::get,
         api::diff::get,
+        api::margins::get,
         api::sessions::commands,
         api::sessions::commands_csv,
         api::sessions::events,

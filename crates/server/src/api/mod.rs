@@ -5,6 +5,7 @@ pub mod diff;
 pub mod health;
 pub mod jobs;
 pub mod libraries;
+pub mod margins;
 pub mod plan;
 pub mod sessions;
 pub mod timeline;
