@@ -62,6 +62,7 @@
 
 pub mod audit;
 pub mod check;
+pub mod compare;
 pub mod consistency;
 pub mod construct;
 pub mod expand;
