@@ -5,6 +5,7 @@
 //! verdict (plan invalid), 2 bad input, each fault printed as `file:line:column: message`.
 
 mod bench_cmd;
+mod compare_cmd;
 mod heap;
 mod input;
 mod pddl_cmd;
@@ -53,6 +54,12 @@ enum Command {
     /// Prints the final fine plan as a table (or JSON), the iterations and whether it is
     /// consistent. Exit 0 consistent, 1 awaiting revision, 2 bad input, 4 a stage failed.
     Run(run_cmd::RunArgs),
+    /// Compare every option: each operation with more than one option, run once per option.
+    ///
+    /// One row per (operation, option): outcome, makespan, energy, link time, iterations,
+    /// and why when not accepted; `*` marks the scenario's choice, `best` the accepted one
+    /// with the least makespan. Exit 0 rows printed, 2 bad input.
+    Compare(compare_cmd::CompareArgs),
     /// Run the HTTP service: REST API under /api/v1, API docs at /api/v1/docs/.
     ///
     /// Stores libraries, jobs and planning runs in one SQLite file; options also come from
@@ -66,6 +73,7 @@ fn main() -> ExitCode {
         Command::Pddl(cmd) => pddl_cmd::run(cmd),
         Command::Validate(args) => validate_cmd::run(args),
         Command::Run(args) => run_cmd::run(args),
+        Command::Compare(args) => compare_cmd::run(args),
         Command::Plan(args) => plan_cmd::run(args),
         Command::Bench(args) => bench_cmd::run(args),
         Command::Serve(args) => serve_cmd::run(args),

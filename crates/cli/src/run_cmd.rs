@@ -61,10 +61,13 @@ fn write_pddl(dir: &std::path::Path, session: &hpom::Session) -> std::io::Result
 
 /// Stops the planner at the scenario's expansion budget or at the deadline, whichever
 /// comes first.
-struct Limits {
-    budget: hpom::solve::ExpansionBudget,
-    start: Instant,
-    limit: Duration,
+pub(crate) struct Limits {
+    /// The scenario's budget per solve.
+    pub(crate) budget: hpom::solve::ExpansionBudget,
+    /// When the current solve started.
+    pub(crate) start: Instant,
+    /// The wall-clock limit per solve.
+    pub(crate) limit: Duration,
 }
 
 impl planner::Observer for Limits {
@@ -84,20 +87,16 @@ impl planner::Observer for Limits {
     }
 }
 
-/// Runs `hpom run`.
-pub fn run(args: RunArgs) -> ExitCode {
-    if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        eprintln!(
-            "--timeout must be a positive number of seconds, found {}",
-            args.timeout
-        );
-        return ExitCode::from(2);
-    }
-    let scenario_src = match input::read(&args.scenario) {
+/// Reads a scenario and the library it names (relative to the scenario's folder) and checks
+/// both; `None` after printing every fault, each with its file, on stderr.
+pub(crate) fn load_scenario(
+    path: &std::path::Path,
+) -> Option<(String, hpom::Compiled, hpom::Scenario, hpom::Registry)> {
+    let scenario_src = match input::read(path) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("{e}");
-            return ExitCode::from(2);
+            return None;
         }
     };
     let scenario = match hpom::parse_scenario(&scenario_src.text) {
@@ -106,20 +105,16 @@ pub fn run(args: RunArgs) -> ExitCode {
             for i in &issues.0 {
                 eprintln!("{}: {i}", scenario_src.name);
             }
-            return ExitCode::from(2);
+            return None;
         }
     };
-    let dir = args
-        .scenario
-        .parent()
-        .map(PathBuf::from)
-        .unwrap_or_default();
+    let dir = path.parent().map(PathBuf::from).unwrap_or_default();
     let library_path = dir.join(&scenario.library);
     let library_src = match input::read(&library_path) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("{e}");
-            return ExitCode::from(2);
+            return None;
         }
     };
     let registry = hpom::Registry::builtin();
@@ -140,8 +135,23 @@ pub fn run(args: RunArgs) -> ExitCode {
             for i in &issues.0 {
                 eprintln!("{file}: {i}");
             }
-            return ExitCode::from(2);
+            return None;
         }
+    };
+    Some((scenario_src.name, compiled, scenario, registry))
+}
+
+/// Runs `hpom run`.
+pub fn run(args: RunArgs) -> ExitCode {
+    if !(args.timeout.is_finite() && args.timeout > 0.0) {
+        eprintln!(
+            "--timeout must be a positive number of seconds, found {}",
+            args.timeout
+        );
+        return ExitCode::from(2);
+    }
+    let Some((name, compiled, scenario, registry)) = load_scenario(&args.scenario) else {
+        return ExitCode::from(2);
     };
     let mut limits = Limits {
         budget: hpom::solve::ExpansionBudget::new(scenario.settings.planner_expansions),
@@ -151,7 +161,7 @@ pub fn run(args: RunArgs) -> ExitCode {
     let session = match hpom::run(&compiled, &scenario, &registry, &mut limits) {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("{}: {e}", scenario_src.name);
+            eprintln!("{name}: {e}");
             return ExitCode::from(2);
         }
     };

@@ -134,7 +134,10 @@ pub fn failed_row(case: &Case, error: &RunError) -> Row {
 /// The row of a case from its finished session.
 pub fn row(case: &Case, session: &Session) -> Row {
     let fine = session.fine.as_ref().filter(|f| !f.behaviors.is_empty());
-    let planned = || fine.into_iter().flat_map(|f| f.behaviors.iter().map(|b| &b.planned));
+    let planned = || {
+        fine.into_iter()
+            .flat_map(|f| f.behaviors.iter().map(|b| &b.planned))
+    };
     let last = fine.and_then(|f| f.behaviors.last()).map(|b| &b.planned);
     let min_energy = planned()
         .map(|p| p.energy_start - p.max_drop)
@@ -316,7 +319,10 @@ fn round3(x: f64) -> f64 {
 mod tests {
     use super::*;
 
-    const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../tests/scenarios/ce4-yutu2");
+    const DIR: &str = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/scenarios/ce4-yutu2"
+    );
 
     fn load(name: &str) -> (Compiled, Scenario, Registry) {
         let lib = std::fs::read_to_string(format!("{DIR}/library.json")).unwrap();
@@ -330,7 +336,11 @@ mod tests {
     fn short_window_refuses_full_panorama_and_accepts_quick() {
         let (lib, sc, reg) = load("short-window.json");
         let rows = rows_with_budget(&lib, &sc, &reg).unwrap();
-        let get = |o: &str| rows.iter().find(|r| r.operation == 2 && r.option == o).unwrap();
+        let get = |o: &str| {
+            rows.iter()
+                .find(|r| r.operation == 2 && r.option == o)
+                .unwrap()
+        };
         let full = get("full_panorama");
         assert!(full.current);
         assert_ne!(full.outcome, Stage::Accepted);
@@ -339,7 +349,10 @@ mod tests {
         assert_eq!(quick.outcome, Stage::Accepted);
         assert!(quick.explanation.is_none());
         assert!(quick.makespan_s.is_some_and(|m| m > 0.0));
-        assert_eq!(rows.iter().filter(|r| r.operation == 2 && r.best).count(), 1);
+        assert_eq!(
+            rows.iter().filter(|r| r.operation == 2 && r.best).count(),
+            1
+        );
     }
 
     #[test]
@@ -362,7 +375,12 @@ mod tests {
         }
         // Each compared operation has its current choice marked once.
         for op in [2, 4, 6, 8, 11] {
-            assert_eq!(rows.iter().filter(|r| r.operation == op && r.current).count(), 1);
+            assert_eq!(
+                rows.iter()
+                    .filter(|r| r.operation == op && r.current)
+                    .count(),
+                1
+            );
         }
     }
 }

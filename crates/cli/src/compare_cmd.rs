@@ -1,0 +1,138 @@
+//! `hpom compare SCENARIO [--format table|json] [--timeout SECONDS]`: every option of every
+//! operation that has more than one, each run through the whole loop as `hpom run` does.
+//!
+//! The cases run in parallel, one thread per core, each solve with its own planner limits
+//! (the scenario's expansion budget and the wall-clock `--timeout`, as `hpom run` applies
+//! them). Every operation's current choice runs the scenario itself, once. Exit 0 when the
+//! rows are printed, 2 on bad input.
+
+use crate::run_cmd::{Format, Limits, load_scenario};
+use hpom::compare::{Case, Row};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+/// Arguments of `hpom compare`.
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// The scenario file (JSON); its `library` is read relative to it.
+    scenario: PathBuf,
+    /// Output format: the table, or `{"rows": [...]}`.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    /// Wall-clock limit for each planner call, in seconds (the scenario's expansion budget
+    /// applies too).
+    #[arg(long, default_value_t = 60.0)]
+    timeout: f64,
+}
+
+/// Runs the cases on `threads` threads; the rows come back in the cases' order.
+fn run_all(
+    lib: &hpom::Compiled,
+    registry: &hpom::Registry,
+    cases: &[Case],
+    timeout: Duration,
+    threads: usize,
+) -> Vec<Row> {
+    // Every current choice is the same scenario: run it once (the first).
+    let first_current = cases.iter().position(|c| c.current);
+    let todo: Vec<usize> = (0..cases.len())
+        .filter(|&i| !cases[i].current || Some(i) == first_current)
+        .collect();
+    let results: Mutex<Vec<Option<Row>>> = Mutex::new(vec![None; cases.len()]);
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..threads.max(1).min(todo.len().max(1)) {
+            s.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&i) = todo.get(k) else { break };
+                    let case = &cases[i];
+                    let mut limits = Limits {
+                        budget: hpom::solve::ExpansionBudget::new(
+                            case.scenario.settings.planner_expansions,
+                        ),
+                        start: Instant::now(),
+                        limit: timeout,
+                    };
+                    let row = hpom::compare::run_case(lib, case, registry, &mut limits);
+                    if let Ok(mut r) = results.lock() {
+                        r[i] = Some(row);
+                    }
+                }
+            });
+        }
+    });
+    let results = results.into_inner().unwrap_or_default();
+    let current = first_current.and_then(|i| results.get(i).cloned().flatten());
+    let mut rows: Vec<Row> = cases
+        .iter()
+        .zip(results)
+        .filter_map(|(case, r)| match (r, &current) {
+            (Some(r), _) => Some(r),
+            (None, Some(c)) if case.current => Some(hpom::compare::reuse(c, case)),
+            _ => None,
+        })
+        .collect();
+    hpom::compare::mark_best(&mut rows);
+    rows
+}
+
+/// Runs `hpom compare`.
+pub fn run(args: CompareArgs) -> ExitCode {
+    if !(args.timeout.is_finite() && args.timeout > 0.0) {
+        eprintln!(
+            "--timeout must be a positive number of seconds, found {}",
+            args.timeout
+        );
+        return ExitCode::from(2);
+    }
+    let Some((name, compiled, scenario, registry)) = load_scenario(&args.scenario) else {
+        return ExitCode::from(2);
+    };
+    let cases = match hpom::compare::cases(&compiled, &scenario) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("{name}: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let started = Instant::now();
+    let rows = run_all(
+        &compiled,
+        &registry,
+        &cases,
+        Duration::from_secs_f64(args.timeout),
+        threads,
+    );
+    let elapsed = started.elapsed();
+    match args.format {
+        Format::Table => {
+            print!("{}", hpom::compare::render_table(&rows));
+            if rows.is_empty() {
+                println!("no operation of {name} has more than one option");
+            }
+        }
+        Format::Json => match serde_json::to_string_pretty(&serde_json::json!({ "rows": rows })) {
+            Ok(text) => println!("{text}"),
+            Err(e) => {
+                eprintln!("cannot print the result: {e}");
+                return ExitCode::from(4);
+            }
+        },
+    }
+    eprintln!(
+        "{} rows, {} runs on {threads} threads in {:.2} s",
+        rows.len(),
+        cases
+            .iter()
+            .filter(|c| !c.current)
+            .count()
+            .saturating_add(usize::from(cases.iter().any(|c| c.current))),
+        elapsed.as_secs_f64()
+    );
+    ExitCode::SUCCESS
+}
