@@ -109,6 +109,7 @@ pub fn run(args: CompareArgs) -> ExitCode {
         threads,
     );
     let elapsed = started.elapsed();
+    let n = rows.len();
     match args.format {
         Format::Table => {
             print!("{}", hpom::compare::render_table(&rows));
@@ -116,7 +117,7 @@ pub fn run(args: CompareArgs) -> ExitCode {
                 println!("no operation of {name} has more than one option");
             }
         }
-        Format::Json => match serde_json::to_string_pretty(&serde_json::json!({ "rows": rows })) {
+        Format::Json => match serde_json::to_string_pretty(&hpom::compare::Comparison { rows }) {
             Ok(text) => println!("{text}"),
             Err(e) => {
                 eprintln!("cannot print the result: {e}");
@@ -125,8 +126,7 @@ pub fn run(args: CompareArgs) -> ExitCode {
         },
     }
     eprintln!(
-        "{} rows, {} runs on {threads} threads in {:.2} s",
-        rows.len(),
+        "{n} rows, {} runs on {threads} threads in {:.2} s",
         cases
             .iter()
             .filter(|c| !c.current)

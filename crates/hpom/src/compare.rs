@@ -63,6 +63,13 @@ pub struct Row {
     pub explanation: Option<String>,
 }
 
+/// A comparison as `hpom compare --format json` prints it and the service stores it.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Comparison {
+    /// One per (operation, option), in scenario order.
+    pub rows: Vec<Row>,
+}
+
 /// The runs of a comparison, in scenario order, options in the library's order. Only
 /// operations whose type has more than one option are compared. Fails when stage 1 refuses
 /// the scenario itself.
