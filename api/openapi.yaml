@@ -819,6 +819,96 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/sessions/{id}/compare:
+    get:
+      tags:
+      - sessions
+      summary: The newest comparison stored with the session.
+      operationId: get_comparison
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: The newest comparison
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CompareResponse'
+        '400':
+          description: Not a UUID (code invalid_id)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session, or none compared yet
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+    post:
+      tags:
+      - sessions
+      summary: |-
+        Compares every option of the session's operations (stage 1, or awaiting revision): one
+        row per (operation, option), each the whole loop run as `hpom run` runs it. The rows are
+        stored with the session.
+      operationId: compare_options
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CompareRequest'
+        required: true
+      responses:
+        '200':
+          description: The rows, stored with the session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CompareResponse'
+        '400':
+          description: Malformed JSON or not a UUID
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: A stale revision (code stale_revision, details.current), or a stage that is not operation_planning or awaiting_revision, or a stage running (code compare_not_allowed, details.stage)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Wrong fields or types (invalid_body), or operations stage 1 refuses (invalid_operations)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/sessions/{id}/events:
     get:
       tags:
@@ -1354,6 +1444,100 @@ components:
           type: string
           format: uuid
           description: The session.
+    CompareRequest:
+      type: object
+      description: A comparison to run, based on the session's revision the operator saw.
+      required:
+      - revision
+      properties:
+        revision:
+          type: integer
+          format: int64
+          description: The session's revision.
+      additionalProperties: false
+    CompareResponse:
+      type: object
+      description: 'A comparison: its rows and the session''s revision they were computed at.'
+      required:
+      - rows
+      - revision
+      properties:
+        revision:
+          type: integer
+          format: int64
+          description: The session's revision (send it with `choose_option`).
+        rows:
+          type: array
+          items:
+            $ref: '#/components/schemas/CompareRow'
+          description: One per (operation, option), in operation order.
+    CompareRow:
+      type: object
+      description: One (operation, option) of a comparison.
+      required:
+      - operation
+      - name
+      - option
+      - current
+      - best
+      - outcome
+      - iterations
+      properties:
+        best:
+          type: boolean
+          description: Whether it is the operation's best accepted row by makespan.
+        current:
+          type: boolean
+          description: Whether it is the operation's current choice.
+        explanation:
+          type:
+          - string
+          - 'null'
+          description: Why it is not accepted, in operator terms.
+        final_energy:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The charge at the end, percent.
+        iterations:
+          type: integer
+          format: int32
+          description: Iterations of stages 5–7 run.
+          minimum: 0
+        link_s:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Time the plan uses the link, seconds.
+        makespan_s:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The last behavior's end minus the scenario's start, seconds.
+        min_energy:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: The lowest charge of the plan, percent.
+        name:
+          type: string
+          description: The operation type.
+        operation:
+          type: integer
+          description: |-
+            The operation's index in the operation plan, 1-based (`choose_option` takes it
+            0-based).
+          minimum: 0
+        option:
+          type: string
+          description: The option.
+        outcome:
+          type: string
+          description: '`accepted`, `awaiting_revision` or `failed`.'
     EnergyPoint:
       type: object
       description: The battery charge at an instant.

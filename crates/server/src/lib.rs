@@ -142,6 +142,10 @@ pub fn app(state: AppState) -> Router {
             "/sessions/{id}/actions",
             axum::routing::post(api::sessions::act),
         )
+        .route(
+            "/sessions/{id}/compare",
+            get(api::compare::latest).post(api::compare::compare),
+        )
         .route("/sessions/{id}/iterations", get(api::sessions::iterations))
         .route(
             "/sessions/{id}/iterations/{n}",

@@ -39,6 +39,8 @@ use utoipa::{Modify, OpenApi};
         api::sessions::create,
         api::sessions::get,
         api::sessions::act,
+        api::compare::compare,
+        api::compare::latest,
         api::sessions::iterations,
         api::sessions::iteration,
         api::sessions::artifact,

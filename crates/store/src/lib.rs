@@ -39,6 +39,7 @@
 //!   server, and `#[sqlx::test]` would leave its databases in a `target/` folder inside the
 //!   crate.
 
+mod comparisons;
 mod events;
 mod ids;
 mod jobs;
@@ -48,6 +49,7 @@ mod sessions;
 #[cfg(test)]
 mod tests;
 
+pub use comparisons::Comparison;
 pub use events::{Event, EventStream, NewEvent};
 pub use ids::{JobId, LibraryId, RunId, SessionId, Timestamp};
 pub use jobs::{Job, JobSummary, NewJob};

@@ -1,0 +1,271 @@
+//! `/api/v1/sessions/{id}/compare`: every option of every operation that has more than one,
+//! each run through the whole loop as `hpom run` (and `hpom compare`) does, for the session's
+//! current operations. The rows are stored with the session at the revision they were
+//! computed at; `GET` gives the newest.
+
+use crate::error::{ApiError, Problem};
+use crate::extract::{ApiJson, ApiPath};
+use crate::planning::PlanLimits;
+use crate::sessions::{RUNNING, read_state, stage_name};
+use crate::state::AppState;
+use axum::Json;
+use axum::extract::State;
+use hpom::Stage;
+use hpom::compare::{Case, Row};
+use planner::search::{Progress, Stop};
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+use store::SessionId;
+use utoipa::ToSchema;
+
+/// A comparison to run, based on the session's revision the operator saw.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CompareRequest {
+    /// The session's revision.
+    pub revision: i64,
+}
+
+/// One (operation, option) of a comparison.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct CompareRow {
+    /// The operation's index in the operation plan, 1-based (`choose_option` takes it
+    /// 0-based).
+    pub operation: usize,
+    /// The operation type.
+    pub name: String,
+    /// The option.
+    pub option: String,
+    /// Whether it is the operation's current choice.
+    pub current: bool,
+    /// Whether it is the operation's best accepted row by makespan.
+    pub best: bool,
+    /// `accepted`, `awaiting_revision` or `failed`.
+    #[schema(value_type = String)]
+    pub outcome: Stage,
+    /// The last behavior's end minus the scenario's start, seconds.
+    pub makespan_s: Option<f64>,
+    /// The lowest charge of the plan, percent.
+    pub min_energy: Option<f64>,
+    /// The charge at the end, percent.
+    pub final_energy: Option<f64>,
+    /// Time the plan uses the link, seconds.
+    pub link_s: Option<f64>,
+    /// Iterations of stages 5–7 run.
+    pub iterations: u32,
+    /// Why it is not accepted, in operator terms.
+    pub explanation: Option<String>,
+}
+
+impl From<Row> for CompareRow {
+    fn from(r: Row) -> Self {
+        CompareRow {
+            operation: r.operation,
+            name: r.name,
+            option: r.option,
+            current: r.current,
+            best: r.best,
+            outcome: r.outcome,
+            makespan_s: r.makespan_s,
+            min_energy: r.min_energy,
+            final_energy: r.final_energy,
+            link_s: r.link_s,
+            iterations: r.iterations,
+            explanation: r.explanation,
+        }
+    }
+}
+
+/// A comparison: its rows and the session's revision they were computed at.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct CompareResponse {
+    /// One per (operation, option), in operation order.
+    pub rows: Vec<CompareRow>,
+    /// The session's revision (send it with `choose_option`).
+    pub revision: i64,
+}
+
+/// Stops each solve at the scenario's expansion budget or the job's time limit.
+struct Limits {
+    budget: hpom::solve::ExpansionBudget,
+    start: Instant,
+    limit: Duration,
+}
+
+impl planner::Observer for Limits {
+    fn check(&mut self, p: &Progress) -> Option<Stop> {
+        if p.expanded < self.budget.expanded {
+            self.start = Instant::now();
+        }
+        self.budget
+            .check(p)
+            .or_else(|| (self.start.elapsed() >= self.limit).then_some(Stop::Timeout))
+    }
+}
+
+/// Runs the cases on the machine's cores; the current choice once for every operation.
+fn run_all(
+    lib: &hpom::Compiled,
+    registry: &hpom::Registry,
+    cases: &[Case],
+    limit: Duration,
+) -> Vec<Row> {
+    let first_current = cases.iter().position(|c| c.current);
+    let todo: Vec<usize> = (0..cases.len())
+        .filter(|&i| !cases[i].current || Some(i) == first_current)
+        .collect();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let results: Mutex<Vec<Option<Row>>> = Mutex::new(vec![None; cases.len()]);
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..threads.min(todo.len()).max(1) {
+            s.spawn(|| {
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&i) = todo.get(k) else { break };
+                    let case = &cases[i];
+                    let mut limits = Limits {
+                        budget: hpom::solve::ExpansionBudget::new(
+                            case.scenario.settings.planner_expansions,
+                        ),
+                        start: Instant::now(),
+                        limit,
+                    };
+                    let row = hpom::compare::run_case(lib, case, registry, &mut limits);
+                    if let Ok(mut r) = results.lock() {
+                        r[i] = Some(row);
+                    }
+                }
+            });
+        }
+    });
+    let results = results.into_inner().unwrap_or_default();
+    let current = first_current.and_then(|i| results.get(i).cloned().flatten());
+    let mut rows: Vec<Row> = cases
+        .iter()
+        .zip(results)
+        .filter_map(|(case, r)| match (r, &current) {
+            (Some(r), _) => Some(r),
+            (None, Some(c)) if case.current => Some(hpom::compare::reuse(c, case)),
+            _ => None,
+        })
+        .collect();
+    hpom::compare::mark_best(&mut rows);
+    rows
+}
+
+/// Compares every option of the session's operations (stage 1, or awaiting revision): one
+/// row per (operation, option), each the whole loop run as `hpom run` runs it. The rows are
+/// stored with the session.
+#[utoipa::path(post, path = "/api/v1/sessions/{id}/compare", operation_id = "compare_options", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id")),
+    request_body = CompareRequest,
+    responses(
+        (status = 200, description = "The rows, stored with the session", body = CompareResponse),
+        (status = 400, description = "Malformed JSON or not a UUID", body = Problem),
+        (status = 404, description = "No such session", body = Problem),
+        (status = 409, description = "A stale revision (code stale_revision, details.current), or a stage that is not operation_planning or awaiting_revision, or a stage running (code compare_not_allowed, details.stage)", body = Problem),
+        (status = 422, description = "Wrong fields or types (invalid_body), or operations stage 1 refuses (invalid_operations)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn compare(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<SessionId>,
+    ApiJson(req): ApiJson<CompareRequest>,
+) -> Result<Json<CompareResponse>, ApiError> {
+    let stored = state.store.get_session(id).await?;
+    if stored.revision != req.revision {
+        return Err(store::StoreError::StaleRevision {
+            expected: req.revision,
+            current: stored.revision,
+        }
+        .into());
+    }
+    let machine = read_state(&stored.state)?;
+    if !matches!(
+        machine.stage,
+        Stage::OperationPlanning | Stage::AwaitingRevision
+    ) || stored.status == RUNNING
+        || machine.running
+    {
+        return Err(ApiError::Conflict {
+            code: "compare_not_allowed",
+            message: format!(
+                "options are compared at operation_planning or awaiting_revision, not at {} ({})",
+                stage_name(machine.stage),
+                stored.status
+            ),
+            details: json!({"stage": stage_name(machine.stage), "status": stored.status}),
+        });
+    }
+    let job = state.store.get_job(stored.job).await?;
+    let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
+    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
+    // The session's operations as they are now, in the job's scenario.
+    let mut scenario = loaded.scenario.clone();
+    scenario.operations = machine
+        .operations
+        .operations
+        .iter()
+        .map(|op| hpom::scenario::PlannedOperation {
+            operation: op.operation.clone(),
+            option: Some(op.option.clone()),
+            params: op.params.clone(),
+        })
+        .collect();
+    let limit = Duration::from_secs_f64(limits.timeout_seconds.clamp(0.001, 3600.0));
+    let rows = tokio::task::spawn_blocking(move || {
+        let registry = hpom::Registry::builtin();
+        let cases = hpom::compare::cases(&loaded.compiled, &scenario).map_err(|e| {
+            ApiError::Unprocessable {
+                code: "invalid_operations",
+                message: format!("stage 1 refuses the session's operations: {e}"),
+                details: serde_json::Value::Null,
+            }
+        })?;
+        Ok::<_, ApiError>(run_all(&loaded.compiled, &registry, &cases, limit))
+    })
+    .await
+    .map_err(|e| ApiError::Internal(format!("the comparison did not finish: {e}")))??;
+    let rows: Vec<CompareRow> = rows.into_iter().map(CompareRow::from).collect();
+    let value = serde_json::to_value(&rows)
+        .map_err(|e| ApiError::Internal(format!("comparison rows to JSON: {e}")))?;
+    state
+        .store
+        .add_comparison(id, stored.revision, &value)
+        .await?;
+    Ok(Json(CompareResponse {
+        rows,
+        revision: stored.revision,
+    }))
+}
+
+/// The newest comparison stored with the session.
+#[utoipa::path(get, path = "/api/v1/sessions/{id}/compare", operation_id = "get_comparison", tag = "sessions",
+    params(("id" = Uuid, Path, description = "The session's id")),
+    responses(
+        (status = 200, description = "The newest comparison", body = CompareResponse),
+        (status = 400, description = "Not a UUID (code invalid_id)", body = Problem),
+        (status = 404, description = "No such session, or none compared yet", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn latest(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<SessionId>,
+) -> Result<Json<CompareResponse>, ApiError> {
+    state.store.get_session_summary(id).await?;
+    let Some(c) = state.store.latest_comparison(id).await? else {
+        return Err(ApiError::NotFound(format!(
+            "session {id} has no comparison yet"
+        )));
+    };
+    let rows: Vec<CompareRow> = serde_json::from_value(c.rows)
+        .map_err(|e| ApiError::Internal(format!("stored comparison rows do not read: {e}")))?;
+    Ok(Json(CompareResponse {
+        rows,
+        revision: c.revision,
+    }))
+}
