@@ -41,6 +41,7 @@ async fn served_description_is_the_generated_one() {
         "/api/v1/sessions",
         "/api/v1/sessions/{id}",
         "/api/v1/sessions/{id}/actions",
+        "/api/v1/sessions/{id}/compare",
         "/api/v1/sessions/{id}/iterations",
         "/api/v1/sessions/{id}/iterations/{n}",
         "/api/v1/sessions/{id}/iterations/{n}/{artifact}",
@@ -64,6 +65,6 @@ async fn served_description_is_the_generated_one() {
     ids.sort();
     ids.dedup();
     assert_eq!(ids.len(), n, "duplicate operation ids");
-    assert_eq!(n, 26);
+    assert_eq!(n, 28);
     app.stop().await;
 }
