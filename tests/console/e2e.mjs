@@ -190,6 +190,24 @@ async function walkCe4() {
     'a stale revision shows 409 stale_revision, applies nothing, and refreshes the view',
   );
 
+  // Compare every option beside stage 1, then pick a row: choose_option at the shown revision.
+  const before = await revision();
+  await page.getByRole('button', { name: 'Compare options' }).click();
+  const compare = page.getByTestId('compare-table');
+  await compare.waitFor({ timeout: STAGE_WAIT });
+  const crow = compare.locator('tbody tr');
+  check((await crow.count()) === 18, 'the comparison has a row per (operation, option): 4 perceptions × 4 + 2');
+  const full8 = await compare.locator('tbody tr[data-operation="8"][data-option="full_panorama"]').textContent();
+  check(full8.includes('awaiting_revision') && full8.includes('window 0'), 'full_panorama at the target does not fit window 0, and says why');
+  check((await compare.locator('tbody tr.best').count()) === 5, 'each compared operation has its best accepted row');
+  await page.getByRole('button', { name: 'Choose option spectra_only for operation 11' }).click();
+  await waitText('#session-revision', String(before + 1));
+  check((await page.getByLabel('Option of operation 11').inputValue()) === 'spectra_only', 'choosing a row of the comparison sets that option');
+  await page.getByLabel('Option of operation 11').selectOption('standard');
+  await page.getByRole('button', { name: 'Choose option for operation 11' }).click();
+  await waitText('#session-revision', String(before + 2));
+  log('ok: compare options shows 18 rows, the best per operation, and a row is chosen with choose_option');
+
   // Stage 2: the coarse behavior sequence.
   await proceedToBehaviors();
   check((await page.locator('.action-error').textContent()) === '', 'the next action clears the error');

@@ -5,6 +5,7 @@
 import { api, download, getText, watchEvents } from './api.js';
 import { fill, h, isoAt, num, parseValue, select, showProblem, time, valueText } from './dom.js';
 import { createTimeline, duration, shift } from './timeline.js';
+import { compareSection } from './compare.js';
 
 /** The seven stages of SPEC §4, in order. */
 const STAGES = [
@@ -352,6 +353,7 @@ class SessionView {
       this.el.panel,
       h('legend', null, `Operator actions — ${stageName(s.stage)}`),
       body,
+      compareSection(this, s),
       can('cancel') &&
         h(
           'p',

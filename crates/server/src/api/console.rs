@@ -56,6 +56,7 @@ const ASSETS: &[Asset] = &[
     asset!("style.css", "text/css; charset=utf-8"),
     asset!("app.js", JS),
     asset!("api.js", JS),
+    asset!("compare.js", JS),
     asset!("dom.js", JS),
     asset!("session.js", JS),
     asset!("timeline.js", JS),

@@ -75,6 +75,7 @@ async fn console_page_and_assets_are_served() {
         [
             "api.js",
             "app.js",
+            "compare.js",
             "dom.js",
             "session.js",
             "style.css",
