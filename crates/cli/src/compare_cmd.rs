@@ -126,7 +126,7 @@ pub fn run(args: CompareArgs) -> ExitCode {
         },
     }
     eprintln!(
-        "{n} rows, {} runs on {threads} threads in {:.2} s",
+        "{n} rows, {} runs on {threads} thread(s) in {:.2} s",
         cases
             .iter()
             .filter(|c| !c.current)
