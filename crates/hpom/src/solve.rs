@@ -105,9 +105,19 @@ pub fn solving(
     let (domain, problem) = verify(files)?;
     let solved = planner::solve(&domain, &problem, options, observer)
         .map_err(|e| StageError::Planner(e.to_string()))?;
-    let best = match solved {
-        Solved::Plan { best, .. } => best,
-        Solved::Unsolvable(why) => {
+    let (found, proved) = match solved {
+        Solved::Plan { best, .. } => (Ok(best), false),
+        Solved::Unsolvable(why) => (Err(why), true),
+        Solved::Stopped(s) => (
+            Err(format!(
+                "the search stopped ({s:?}) before any plan was found"
+            )),
+            false,
+        ),
+    };
+    let best = match found {
+        Ok(best) => best,
+        Err(why) => {
             return Ok(SolveOutcome::Infeasible(planner_failure(
                 ctx,
                 plan,
@@ -115,19 +125,7 @@ pub fn solving(
                 coarse,
                 initial.energy,
                 &why,
-                true,
-            )));
-        }
-        Solved::Stopped(s) => {
-            let why = format!("the search stopped ({s:?}) before any plan was found");
-            return Ok(SolveOutcome::Infeasible(planner_failure(
-                ctx,
-                plan,
-                &iterand.behaviors,
-                coarse,
-                initial.energy,
-                &why,
-                false,
+                proved,
             )));
         }
     };
