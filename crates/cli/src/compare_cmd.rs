@@ -6,12 +6,9 @@
 //! them). Every operation's current choice runs the scenario itself, once. Exit 0 when the
 //! rows are printed, 2 on bad input.
 
-use crate::run_cmd::{Format, Limits, load_scenario};
-use hpom::compare::{Case, Row};
+use crate::run_cmd::{Format, load_scenario};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 /// Arguments of `hpom compare`.
@@ -26,58 +23,6 @@ pub struct CompareArgs {
     /// applies too).
     #[arg(long, default_value_t = 60.0)]
     timeout: f64,
-}
-
-/// Runs the cases on `threads` threads; the rows come back in the cases' order.
-fn run_all(
-    lib: &hpom::Compiled,
-    registry: &hpom::Registry,
-    cases: &[Case],
-    timeout: Duration,
-    threads: usize,
-) -> Vec<Row> {
-    // Every current choice is the same scenario: run it once (the first).
-    let first_current = cases.iter().position(|c| c.current);
-    let todo: Vec<usize> = (0..cases.len())
-        .filter(|&i| !cases[i].current || Some(i) == first_current)
-        .collect();
-    let results: Mutex<Vec<Option<Row>>> = Mutex::new(vec![None; cases.len()]);
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1).min(todo.len().max(1)) {
-            s.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&i) = todo.get(k) else { break };
-                    let case = &cases[i];
-                    let mut limits = Limits {
-                        budget: hpom::solve::ExpansionBudget::new(
-                            case.scenario.settings.planner_expansions,
-                        ),
-                        start: Instant::now(),
-                        limit: timeout,
-                    };
-                    let row = hpom::compare::run_case(lib, case, registry, &mut limits);
-                    if let Ok(mut r) = results.lock() {
-                        r[i] = Some(row);
-                    }
-                }
-            });
-        }
-    });
-    let results = results.into_inner().unwrap_or_default();
-    let current = first_current.and_then(|i| results.get(i).cloned().flatten());
-    let mut rows: Vec<Row> = cases
-        .iter()
-        .zip(results)
-        .filter_map(|(case, r)| match (r, &current) {
-            (Some(r), _) => Some(r),
-            (None, Some(c)) if case.current => Some(hpom::compare::reuse(c, case)),
-            _ => None,
-        })
-        .collect();
-    hpom::compare::mark_best(&mut rows);
-    rows
 }
 
 /// Runs `hpom compare`.
@@ -101,7 +46,7 @@ pub fn run(args: CompareArgs) -> ExitCode {
     };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let started = Instant::now();
-    let rows = run_all(
+    let rows = server::compare_runs::run_cases(
         &compiled,
         &registry,
         &cases,

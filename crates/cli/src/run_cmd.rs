@@ -9,10 +9,9 @@
 
 use crate::input;
 use hpom::session::Stage;
-use planner::search::{Progress, Stop};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// Output formats of `hpom run`.
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -57,34 +56,6 @@ fn write_pddl(dir: &std::path::Path, session: &hpom::Session) -> std::io::Result
         }
     }
     Ok(())
-}
-
-/// Stops the planner at the scenario's expansion budget or at the deadline, whichever
-/// comes first.
-pub(crate) struct Limits {
-    /// The scenario's budget per solve.
-    pub(crate) budget: hpom::solve::ExpansionBudget,
-    /// When the current solve started.
-    pub(crate) start: Instant,
-    /// The wall-clock limit per solve.
-    pub(crate) limit: Duration,
-}
-
-impl planner::Observer for Limits {
-    fn check(&mut self, p: &Progress) -> Option<Stop> {
-        if p.expanded < self.budget.expanded {
-            // A new solve: the budget and the clock start again.
-            self.start = Instant::now();
-        }
-        self.budget
-            .check(p)
-            .or_else(|| (self.start.elapsed() >= self.limit).then_some(Stop::Timeout))
-    }
-
-    fn budget_used(&self) -> Option<f64> {
-        let t = self.start.elapsed().as_secs_f64() / self.limit.as_secs_f64().max(1e-9);
-        Some(t.max(self.budget.budget_used().unwrap_or(0.0)))
-    }
 }
 
 /// Reads a scenario and the library it names (relative to the scenario's folder) and checks
@@ -153,11 +124,10 @@ pub fn run(args: RunArgs) -> ExitCode {
     let Some((name, compiled, scenario, registry)) = load_scenario(&args.scenario) else {
         return ExitCode::from(2);
     };
-    let mut limits = Limits {
-        budget: hpom::solve::ExpansionBudget::new(scenario.settings.planner_expansions),
-        start: Instant::now(),
-        limit: Duration::from_secs_f64(args.timeout),
-    };
+    let mut limits = server::compare_runs::SolveLimits::new(
+        scenario.settings.planner_expansions,
+        Duration::from_secs_f64(args.timeout),
+    );
     let session = match hpom::run(&compiled, &scenario, &registry, &mut limits) {
         Ok(s) => s,
         Err(e) => {

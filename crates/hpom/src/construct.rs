@@ -102,16 +102,10 @@ fn ceil_ms(x: f64) -> f64 {
     (x * 1000.0 - 1e-6).ceil() / 1000.0
 }
 
-/// The charge (percent) a behavior needs at its start.
+/// The charge (percent) a behavior needs at its start ([`PlannedBehavior::energy_needed`]
+/// with the rover's floor).
 pub fn energy_needed(ctx: &Ctx, b: &PlannedBehavior) -> f64 {
-    let floor = ctx.job.rover.energy_floor;
-    b.min_energy_at_start
-        .unwrap_or(0.0)
-        .max(if b.max_drop > 0.0 {
-            floor + b.max_drop
-        } else {
-            0.0
-        })
+    b.energy_needed(ctx.job.rover.energy_floor)
 }
 
 struct Names {

@@ -61,19 +61,6 @@ fn num(x: f64) -> Json {
     serde_json::json!(round3(x))
 }
 
-/// The charge a behavior needs at its start: its threshold, and enough to stay above the
-/// floor through its largest drop.
-fn need(job: &Job, b: &PlannedBehavior) -> f64 {
-    let floor = job.rover.energy_floor;
-    b.min_energy_at_start
-        .unwrap_or(0.0)
-        .max(if b.max_drop > 0.0 {
-            floor + b.max_drop
-        } else {
-            0.0
-        })
-}
-
 /// The instruction whose `field` (duration or energy) changed most between two computations
 /// of one behavior: (name, before, after).
 fn main_instruction(
@@ -288,7 +275,7 @@ fn added(job: &Job, fb: &FinePlan, k: usize) -> Change {
             "inserted by the planner before {} '{}', which needs {:.1} % at its start; the charge would be {:.1} % without it",
             n.id,
             n.behavior,
-            need(job, n),
+            n.energy_needed(job.rover.energy_floor),
             p.energy_start
         ),
         (true, None) => format!(

@@ -247,6 +247,18 @@ impl PlannedBehavior {
     pub fn energy_delta(&self) -> f64 {
         self.energy_end - self.energy_start
     }
+
+    /// The charge (percent) it needs at its start: its own threshold, and enough to stay
+    /// above `floor` through its largest drop.
+    pub fn energy_needed(&self, floor: f64) -> f64 {
+        self.min_energy_at_start
+            .unwrap_or(0.0)
+            .max(if self.max_drop > 0.0 {
+                floor + self.max_drop
+            } else {
+                0.0
+            })
+    }
 }
 
 /// The rover's simulated state.

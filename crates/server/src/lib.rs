@@ -84,6 +84,7 @@
 
 pub mod api;
 pub mod auth;
+pub mod compare_runs;
 pub mod config;
 pub mod error;
 pub mod events;

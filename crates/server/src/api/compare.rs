@@ -11,13 +11,10 @@ use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
 use hpom::Stage;
-use hpom::compare::{Case, Row};
-use planner::search::{Progress, Stop};
+use hpom::compare::Row;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use store::SessionId;
 use utoipa::ToSchema;
 
@@ -86,75 +83,6 @@ pub struct CompareResponse {
     pub rows: Vec<CompareRow>,
     /// The session's revision (send it with `choose_option`).
     pub revision: i64,
-}
-
-/// Stops each solve at the scenario's expansion budget or the job's time limit.
-struct Limits {
-    budget: hpom::solve::ExpansionBudget,
-    start: Instant,
-    limit: Duration,
-}
-
-impl planner::Observer for Limits {
-    fn check(&mut self, p: &Progress) -> Option<Stop> {
-        if p.expanded < self.budget.expanded {
-            self.start = Instant::now();
-        }
-        self.budget
-            .check(p)
-            .or_else(|| (self.start.elapsed() >= self.limit).then_some(Stop::Timeout))
-    }
-}
-
-/// Runs the cases on the machine's cores; the current choice once for every operation.
-fn run_all(
-    lib: &hpom::Compiled,
-    registry: &hpom::Registry,
-    cases: &[Case],
-    limit: Duration,
-) -> Vec<Row> {
-    let first_current = cases.iter().position(|c| c.current);
-    let todo: Vec<usize> = (0..cases.len())
-        .filter(|&i| !cases[i].current || Some(i) == first_current)
-        .collect();
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let results: Mutex<Vec<Option<Row>>> = Mutex::new(vec![None; cases.len()]);
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..threads.min(todo.len()).max(1) {
-            s.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&i) = todo.get(k) else { break };
-                    let case = &cases[i];
-                    let mut limits = Limits {
-                        budget: hpom::solve::ExpansionBudget::new(
-                            case.scenario.settings.planner_expansions,
-                        ),
-                        start: Instant::now(),
-                        limit,
-                    };
-                    let row = hpom::compare::run_case(lib, case, registry, &mut limits);
-                    if let Ok(mut r) = results.lock() {
-                        r[i] = Some(row);
-                    }
-                }
-            });
-        }
-    });
-    let results = results.into_inner().unwrap_or_default();
-    let current = first_current.and_then(|i| results.get(i).cloned().flatten());
-    let mut rows: Vec<Row> = cases
-        .iter()
-        .zip(results)
-        .filter_map(|(case, r)| match (r, &current) {
-            (Some(r), _) => Some(r),
-            (None, Some(c)) if case.current => Some(hpom::compare::reuse(c, case)),
-            _ => None,
-        })
-        .collect();
-    hpom::compare::mark_best(&mut rows);
-    rows
 }
 
 /// Compares every option of the session's operations (stage 1, or awaiting revision): one
@@ -226,7 +154,14 @@ pub async fn compare(
                 details: serde_json::Value::Null,
             }
         })?;
-        Ok::<_, ApiError>(run_all(&loaded.compiled, &registry, &cases, limit))
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Ok::<_, ApiError>(crate::compare_runs::run_cases(
+            &loaded.compiled,
+            &registry,
+            &cases,
+            limit,
+            threads,
+        ))
     })
     .await
     .map_err(|e| ApiError::Internal(format!("the comparison did not finish: {e}")))??;
