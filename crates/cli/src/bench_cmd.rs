@@ -26,6 +26,9 @@ pub struct BenchArgs {
     /// Stop each problem at its first plan.
     #[arg(long)]
     first: bool,
+    /// Search threads per problem (default: as `hpom plan`, the cores up to 4).
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 /// What one `hpom plan` run printed.
@@ -54,6 +57,9 @@ fn plan_one(domain: &Path, problem: &Path, args: &BenchArgs) -> Outcome {
         .args(["--timeout", &args.timeout.to_string()]);
     if args.first {
         cmd.arg("--first");
+    }
+    if let Some(n) = args.threads {
+        cmd.args(["--threads", &n.to_string()]);
     }
     let out = match cmd.output() {
         Ok(o) => o,

@@ -1,4 +1,4 @@
-//! `hpom plan DOMAIN PROBLEM [--timeout S] [--first] [--memory MB]`.
+//! `hpom plan DOMAIN PROBLEM [--timeout S] [--first] [--memory MB] [--threads N]`.
 
 use crate::pddl_cmd::{load_domain, load_problem};
 use planner::search::{Progress, Stop};
@@ -30,6 +30,16 @@ pub struct PlanArgs {
     /// Report search progress on stderr about once a second.
     #[arg(long, short)]
     verbose: bool,
+    /// Search threads: different search configurations at once, sharing the best plan.
+    /// Default: the machine's cores, at most 4. `--threads 1` is deterministic.
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// The default number of search threads: the cores, at most 4 (the improvement phase has at
+/// most four configurations to share out).
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
 }
 
 struct Clock {
@@ -112,7 +122,14 @@ pub fn run(args: PlanArgs) -> ExitCode {
     let Some(problem) = load_problem(&args.problem, &domain) else {
         return ExitCode::from(2);
     };
-    let mut options = SolveOptions::default();
+    if args.threads == Some(0) {
+        eprintln!("--threads must be at least 1");
+        return ExitCode::from(2);
+    }
+    let mut options = SolveOptions {
+        threads: args.threads.unwrap_or_else(default_threads),
+        ..SolveOptions::default()
+    };
     options.search.first_only = args.first;
     options.search.memory_limit = args.memory.saturating_mul(1 << 20);
     // The user's limit is wall clock for the whole command. The search stops a little

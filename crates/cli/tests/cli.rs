@@ -236,7 +236,12 @@ fn run_plans_the_chang_e_4_day_with_the_shape_of_table_1() {
 
 #[test]
 fn plan_prints_a_plan_that_validates_and_its_value_on_stderr() {
-    for extra in [&["--first"][..], &["--timeout", "2"][..]] {
+    for extra in [
+        &["--first"][..],
+        &["--timeout", "2"][..],
+        &["--timeout", "2", "--threads", "2"][..],
+        &["--timeout", "2", "--threads", "1"][..],
+    ] {
         let mut args = vec!["plan", DOMAIN, "tests/pddl/rover-comm/p02-next-window.pddl"];
         args.extend_from_slice(extra);
         let out = hpom(&args);
@@ -302,6 +307,16 @@ fn plan_stops_cleanly_at_the_time_and_memory_limits_with_exit_3() {
     assert!(err.contains("limit 24 MiB"), "{err}");
     let out = hpom(&["plan", d, p, "--timeout", "-1"]);
     assert_eq!(out.status.code(), Some(2));
+    let out = hpom(&["plan", d, p, "--threads", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("--threads"),
+        "{}",
+        text(&out.stderr)
+    );
+    // Two threads stop at the limit as one does.
+    let out = hpom(&["plan", d, p, "--timeout", "0.5", "--threads", "2"]);
+    assert_eq!(out.status.code(), Some(3), "{}", text(&out.stderr));
 }
 
 #[test]

@@ -29,13 +29,27 @@
 //!   Metric-FF's monotonicity): one false in the state becomes reachable once a reachable
 //!   action moves one of its variables the helpful way, and that action joins the relaxed
 //!   plan; amounts are not counted, so repeated refuelling is under-estimated.
-//! - **Anytime in two orders.** The concurrent phase runs to three quarters of the budget
-//!   (longer while it has no plan) with ties between equal heuristic values broken first in,
-//!   first out; then it starts again below the best makespan with ties broken earliest clock
-//!   first. The second order keeps more agents busy at once (elevator p05 of IPC 2008: 141 →
-//!   86 at 3 s) but loses plans the first finds (satellite p05: 200 → 553 when used alone),
-//!   so each gets its share. On p01–p05 of the 20 shared sets at 3 s the pair never did
-//!   worse than FIFO alone and raised the IPC quality score from 85.3 to 86.2.
+//! - **Makespan in the improvement phase: a portfolio of configurations.** The layered
+//!   relaxed plan counts actions and ignores time, so in domains of independent agents
+//!   (satellites, rovers) it lets one agent do everything: satellite-time p06 of IPC 2002
+//!   stayed at makespan 239 for the whole budget. The concurrent phase therefore runs up to
+//!   four configurations — ties between equal heuristic values first in first out, or
+//!   earliest clock first; and, without timed literals, the layered relaxation or the
+//!   temporal one ([`temporal`], built without windows), whose relaxed plan takes every fact
+//!   from its *earliest* achiever and so spreads the work over agents that can act at once
+//!   (TFD and POPF guide by time in the same spirit; Sapa's makespan heuristics too).
+//!   Satellite p06: 239 → 56.1 (Kairos 1.0.6: 64.5). No configuration wins everywhere (by
+//!   clock: elevator; FIFO layered: driverlog, satellite p05), so they take turns of a fixed
+//!   number of expansions, each *resuming* its own search ([`search::Search`]) rather than
+//!   restarting it — a restart loses the deep searches driverlog's better plans come from —
+//!   and each prunes by the best makespan any of them has found. Until the first plan only
+//!   the first runs, so a deep first plan is not slowed down. A configuration that
+//!   exhausts the space below the bound ends the phase: no other can do better.
+//! - **Threads** ([`SolveOptions::threads`]): the configurations are shared out among
+//!   threads (thread 0 also runs the sequential first phase); the others send their plans to
+//!   thread 0, which alone validates and reports them, and every thread prunes by one shared
+//!   incumbent (an atomic). One thread is deterministic (turns are counted in expansions,
+//!   not seconds); with several, which thread finds a plan first depends on timing.
 //! - **Action elimination** (Nakhost & Müller 2010, greedy variant): every plan found is
 //!   first stripped of steps it does not need — drop a step and every later one that then
 //!   fails, keep the shorter plan if it still reaches the goal — with the validator as the

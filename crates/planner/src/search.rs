@@ -75,6 +75,15 @@ pub trait Control {
     fn check(&mut self, progress: &Progress) -> Option<Stop>;
     /// A plan better than all before was found.
     fn improved(&mut self, _plan: &Schedule, _progress: &Progress) {}
+    /// The best makespan known elsewhere (another thread's plan): states not earlier are
+    /// pruned. Asked with [`Control::check`].
+    fn bound(&self) -> f64 {
+        f64::INFINITY
+    }
+    /// Whether another search has ended the whole search (asked between searches).
+    fn finished(&self) -> bool {
+        false
+    }
 }
 
 /// One step of a found plan.
@@ -141,6 +150,10 @@ pub struct Options {
     /// Break ties between states of equal heuristic value by their clock, earliest first
     /// (else first in, first out): favours plans that keep agents busy in parallel.
     pub time_ties: bool,
+    /// Guide by the temporal relaxed planning graph even without timed literals: its
+    /// relaxed plan takes each fact from its *earliest* achiever, which spreads work over
+    /// agents that can act in parallel.
+    pub temporal_guidance: bool,
 }
 
 impl Default for Options {
@@ -152,6 +165,7 @@ impl Default for Options {
             bound: f64::INFINITY,
             max_expansions: u64::MAX,
             time_ties: false,
+            temporal_guidance: false,
         }
     }
 }
@@ -208,7 +222,21 @@ fn tick_at_or_after(t: f64) -> i64 {
     ((t / TICK) - 1e-6).ceil() as i64
 }
 
+/// The loop state of a search between slices.
+#[derive(Default)]
+struct RunState {
+    started: bool,
+    plans: Vec<Schedule>,
+    /// States not earlier than this are pruned: the best makespan known.
+    bound: f64,
+    turn: usize,
+    best_h: u32,
+    boost: u32,
+    succ: Vec<(Op, State)>,
+}
+
 struct Engine<'a> {
+    run: RunState,
     task: &'a Task,
     relax: Relaxation,
     temporal: Option<TemporalRelaxation>,
@@ -308,6 +336,7 @@ fn at_end(c: &TimedCondition) -> &Condition {
 impl<'a> Engine<'a> {
     fn new(task: &'a Task) -> Self {
         Engine {
+            run: RunState::default(),
             task,
             relax: Relaxation::new(task),
             temporal: TemporalRelaxation::new(task),
@@ -745,7 +774,9 @@ impl<'a> Engine<'a> {
         Schedule { steps }
     }
 
-    fn run(&mut self, options: &Options, control: &mut dyn Control) -> Outcome {
+    /// Puts the initial state on the open list; `Some` when the goal is unreachable even
+    /// relaxed, so there is nothing to search.
+    fn begin(&mut self) -> Option<Outcome> {
         let init = self.initial();
         let soon = self.soon(&init);
         let reach = self.relax.reachable(&init.facts, &init.nums, &soon);
@@ -757,7 +788,7 @@ impl<'a> Engine<'a> {
             .filter(|g| !reach.get(g.index()).copied().unwrap_or(false))
             .collect();
         if !unreachable.is_empty() {
-            return Outcome::Unreachable(unreachable);
+            return Some(Outcome::Unreachable(unreachable));
         }
         let key = self.key(&init);
         self.progress.memory += Self::node_bytes(&init);
@@ -770,51 +801,71 @@ impl<'a> Engine<'a> {
         });
         self.seen.insert(key, 0);
         self.push(0, 0, true, false);
-        let mut plans: Vec<Schedule> = Vec::new();
-        let mut bound = options.bound;
-        let mut turn = 0usize;
-        let mut best_h = u32::MAX;
-        let mut boost = 0u32;
-        let mut succ = Vec::new();
+        None
+    }
+
+    /// The outcome of a search that stopped for `stop`, with the plans found so far.
+    fn stopped(&mut self, stop: Stop) -> Outcome {
+        let plans = std::mem::take(&mut self.run.plans);
+        if plans.is_empty() {
+            Outcome::Stopped(stop)
+        } else {
+            Outcome::Solved {
+                plans,
+                stopped: Some(stop),
+            }
+        }
+    }
+
+    /// Searches on for about `expansions` more expansions (checked every 256), or to the end.
+    fn resume(&mut self, options: &Options, expansions: u64, control: &mut dyn Control) -> Slice {
+        if !self.run.started {
+            self.run.started = true;
+            self.run.bound = options.bound;
+            self.run.best_h = u32::MAX;
+            if let Some(outcome) = self.begin() {
+                return Slice::Done(outcome);
+            }
+        }
+        let pause_at = self.progress.expanded.saturating_add(expansions);
+        let mut succ = std::mem::take(&mut self.run.succ);
+        let result = self.search_on(options, pause_at, control, &mut succ);
+        self.run.succ = succ;
+        result
+    }
+
+    fn search_on(
+        &mut self,
+        options: &Options,
+        pause_at: u64,
+        control: &mut dyn Control,
+        succ: &mut Vec<(Op, State)>,
+    ) -> Slice {
         loop {
             if self.progress.expanded.is_multiple_of(256) {
                 self.progress.stored = self.nodes.len();
+                self.run.bound = self.run.bound.min(control.bound());
                 if let Some(stop) = control.check(&self.progress) {
-                    return if plans.is_empty() {
-                        Outcome::Stopped(stop)
-                    } else {
-                        Outcome::Solved {
-                            plans,
-                            stopped: Some(stop),
-                        }
-                    };
+                    return Slice::Done(self.stopped(stop));
                 }
                 if self.progress.expanded >= options.max_expansions {
-                    return if plans.is_empty() {
-                        Outcome::Stopped(Stop::Budget)
-                    } else {
-                        Outcome::Solved {
-                            plans,
-                            stopped: Some(Stop::Budget),
-                        }
-                    };
+                    return Slice::Done(self.stopped(Stop::Budget));
                 }
                 if self.progress.memory > options.memory_limit {
-                    return if plans.is_empty() {
-                        Outcome::Stopped(Stop::Memory)
-                    } else {
-                        Outcome::Solved {
-                            plans,
-                            stopped: Some(Stop::Memory),
-                        }
-                    };
+                    return Slice::Done(self.stopped(Stop::Memory));
+                }
+                if self.progress.expanded >= pause_at {
+                    return Slice::Paused;
                 }
             }
-            turn += 1;
+            self.run.turn += 1;
+            let bound = self.run.bound;
             // Alternate the queues; after progress, favour helpful actions for a while
             // (LAMA's preferred-operator boost).
-            let q = if (boost > 0 || turn.is_multiple_of(2)) && !self.open[1].is_empty() {
-                boost = boost.saturating_sub(1);
+            let q = if (self.run.boost > 0 || self.run.turn.is_multiple_of(2))
+                && !self.open[1].is_empty()
+            {
+                self.run.boost = self.run.boost.saturating_sub(1);
                 1
             } else {
                 0
@@ -832,16 +883,16 @@ impl<'a> Engine<'a> {
             }
             if self.is_goal(&node.state) {
                 let plan = self.extract(idx);
-                bound = node.state.last.unwrap_or(0.0);
+                self.run.bound = node.state.last.unwrap_or(0.0);
                 self.progress.best = Some(plan.makespan());
                 control.improved(&plan, &self.progress);
-                plans.push(plan);
+                self.run.plans.push(plan);
                 self.nodes[idx as usize].h = Some(Some(0));
                 if options.first_only {
-                    return Outcome::Solved {
-                        plans,
+                    return Slice::Done(Outcome::Solved {
+                        plans: std::mem::take(&mut self.run.plans),
                         stopped: None,
-                    };
+                    });
                 }
                 continue;
             }
@@ -849,14 +900,14 @@ impl<'a> Engine<'a> {
             self.progress.evaluated += 1;
             self.nodes[idx as usize].h = Some(est.h);
             let Some(h) = est.h else { continue };
-            if h < best_h {
-                best_h = h;
-                boost += BOOST;
+            if h < self.run.best_h {
+                self.run.best_h = h;
+                self.run.boost += BOOST;
             }
             self.progress.expanded += 1;
             succ.clear();
             let state = self.nodes[idx as usize].state.clone();
-            self.successors(&state, options.sequential, &mut succ);
+            self.successors(&state, options.sequential, succ);
             self.progress.generated += succ.len() as u64;
             for (op, child) in succ.drain(..) {
                 if child.last.unwrap_or(0.0) >= bound - TICK / 2.0 {
@@ -894,18 +945,60 @@ impl<'a> Engine<'a> {
                 self.push(h, new_idx, preferred, options.time_ties);
             }
         }
-        if plans.is_empty() {
+        let plans = std::mem::take(&mut self.run.plans);
+        Slice::Done(if plans.is_empty() {
             Outcome::Exhausted
         } else {
             Outcome::Solved {
                 plans,
                 stopped: None,
             }
+        })
+    }
+}
+
+/// How a slice of a [`Search`] ended.
+#[derive(Clone, Debug)]
+pub enum Slice {
+    /// The slice's expansions are used up; [`Search::resume`] goes on from here.
+    Paused,
+    /// The search is over.
+    Done(Outcome),
+}
+
+/// A search that can be paused and resumed, so that one thread can interleave several
+/// configurations without losing any one's work (the improvement phase of [`crate::solve`]).
+pub struct Search<'a> {
+    engine: Engine<'a>,
+    options: Options,
+}
+
+impl<'a> Search<'a> {
+    /// A search of `task` with `options`; nothing runs before [`Search::resume`].
+    pub fn new(task: &'a Task, options: &Options) -> Self {
+        let mut engine = Engine::new(task);
+        if options.temporal_guidance && engine.temporal.is_none() {
+            engine.temporal = Some(TemporalRelaxation::build(task));
         }
+        Search {
+            engine,
+            options: options.clone(),
+        }
+    }
+
+    /// Runs about `expansions` more expansions (counted in steps of 256), or until the search
+    /// ends. A search that is [`Slice::Done`] is not to be resumed.
+    pub fn resume(&mut self, expansions: u64, control: &mut dyn Control) -> Slice {
+        let options = self.options.clone();
+        self.engine.resume(&options, expansions, control)
     }
 }
 
 /// Searches `task` for timed plans.
 pub fn search(task: &Task, options: &Options, control: &mut dyn Control) -> Outcome {
-    Engine::new(task).run(options, control)
+    match Search::new(task, options).resume(u64::MAX, control) {
+        Slice::Done(outcome) => outcome,
+        // Unbounded slices end only with the search.
+        Slice::Paused => Outcome::Stopped(Stop::Budget),
+    }
 }

@@ -8,9 +8,11 @@
 
 use crate::ground::{GroundError, GroundLimits, ground};
 use crate::schedule::compress;
-use crate::search::{self, Control, Outcome, Progress, Schedule, Stop};
+use crate::search::{self, Control, Outcome, Progress, Schedule, Slice, Stop};
 use crate::task::Task;
 use pddl::{Domain, Name, Plan, PlanStep, Problem};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc;
 
 /// Everything the planner can be told.
 #[derive(Clone, Debug, Default)]
@@ -19,6 +21,10 @@ pub struct SolveOptions {
     pub ground: GroundLimits,
     /// Search options (first plan only, memory cap).
     pub search: search::Options,
+    /// Search threads (0 and 1 both mean one). With more, the configurations of the
+    /// improvement phase run in parallel and share the best makespan; one thread is
+    /// deterministic, several are not (which thread finds a plan first depends on timing).
+    pub threads: usize,
 }
 
 /// What the caller of [`solve`] provides: stopping and reporting.
@@ -102,6 +108,12 @@ struct Checker<'a> {
     best: Option<Found>,
     error: Option<String>,
     maximize: bool,
+    /// With several threads: the incumbent they share ...
+    shared: Option<&'a Shared>,
+    /// ... and the plans they found, to validate here.
+    inbox: Option<mpsc::Receiver<Schedule>>,
+    /// The main search's latest progress, passed on with the other threads' plans.
+    last: Progress,
 }
 
 impl Checker<'_> {
@@ -199,10 +211,38 @@ impl Checker<'_> {
     }
 }
 
+impl Checker<'_> {
+    /// Validates the plans other threads sent.
+    fn drain(&mut self) {
+        let Some(inbox) = self.inbox.take() else {
+            return;
+        };
+        while let Ok(plan) = inbox.try_recv() {
+            let progress = self.last.clone();
+            Control::improved(self, &plan, &progress);
+        }
+        self.inbox = Some(inbox);
+    }
+}
+
 impl Control for Checker<'_> {
+    fn bound(&self) -> f64 {
+        let shared = self.shared.map_or(f64::INFINITY, Shared::bound);
+        self.best_makespan.min(shared)
+    }
+
+    fn finished(&self) -> bool {
+        self.shared.is_some_and(|s| s.done.load(Ordering::SeqCst))
+    }
+
     fn check(&mut self, progress: &Progress) -> Option<Stop> {
         if let Some(stop) = self.observer.check(progress) {
             return Some(stop);
+        }
+        self.last.clone_from(progress);
+        self.drain();
+        if self.finished() {
+            return Some(Stop::Budget);
         }
         if self.share_needs_plan && self.best.is_none() {
             return None;
@@ -227,6 +267,9 @@ impl Control for Checker<'_> {
             },
         };
         self.best_makespan = self.best_makespan.min(makespan);
+        if let Some(shared) = self.shared {
+            shared.tighten(self.best_makespan);
+        }
         if self.better(found.value) {
             self.observer.plan_found(&found.plan, found.value, progress);
             self.best = Some(found);
@@ -286,6 +329,13 @@ pub fn solve(
         .metric
         .as_ref()
         .is_some_and(|m| m.optimization == pddl::Optimization::Maximize);
+    let threads = options.threads.max(1);
+    let mut search_options = options.search.clone();
+    // Each thread's search keeps its own states: the memory cap is shared out.
+    search_options.memory_limit /= threads;
+    let configs = improvement_configs(&task, &search_options);
+    let shared = Shared::new(search_options.bound);
+    let (found_tx, found_rx) = mpsc::channel();
     let mut checker = Checker {
         phase_share: if task.tils.is_empty() { 0.5 } else { 0.15 },
         share_needs_plan: false,
@@ -297,64 +347,244 @@ pub fn solve(
         best: None,
         error: None,
         maximize,
+        shared: (threads > 1).then_some(&shared),
+        inbox: (threads > 1).then_some(found_rx),
+        last: Progress::default(),
     };
-    // Phase 1: one action at a time (compressed), for the first plan, on half the budget.
-    let mut first = options.search.clone();
-    first.sequential = true;
-    first.first_only = true;
-    if checker.observer.budget_used().is_none() {
-        first.max_expansions = first.max_expansions.min(200_000);
-    }
-    let outcome1 = search::search(&task, &first, &mut checker);
-    if let Outcome::Unreachable(_) = outcome1 {
-        return Ok(unsolvable(&task, outcome1));
-    }
-    let external = |o: &Outcome| match o {
-        Outcome::Stopped(s)
-        | Outcome::Solved {
-            stopped: Some(s), ..
-        } => (*s != Stop::Budget).then_some(*s),
-        _ => None,
-    };
-    let mut stopped = external(&outcome1);
-    let mut outcome = outcome1;
-    // Phase 2: concurrent, anytime, below the best makespan so far, ties first in first
-    // out, up to three quarters of the budget (or on, while there is no plan yet).
-    if stopped.is_none() && !(options.search.first_only && checker.best.is_some()) {
-        checker.phase_share = 0.75;
-        checker.share_needs_plan = true;
-        let mut second = options.search.clone();
-        second.sequential = false;
-        second.bound = second.bound.min(checker.best_makespan);
-        outcome = search::search(&task, &second, &mut checker);
-        stopped = external(&outcome);
-        // Phase 3: the same search again from the start below the new best, ties to the
-        // earliest clock. The orders find different plans (FIFO: satellite, depots; by
-        // clock: elevator, driverlog), so the budget is split between them.
-        let budget_ended = matches!(
-            outcome,
-            Outcome::Stopped(Stop::Budget)
-                | Outcome::Solved {
-                    stopped: Some(Stop::Budget),
-                    ..
+    let task = &task;
+    let (outcome, stopped, exhausted) = std::thread::scope(|scope| {
+        // Threads 1.. take every `threads`-th configuration from the start, while this one
+        // looks for the first plan one action at a time and then takes the rest.
+        for k in 1..threads.min(configs.len()) {
+            let mine: Vec<search::Options> =
+                configs.iter().skip(k).step_by(threads).cloned().collect();
+            let tx = found_tx.clone();
+            let shared = &shared;
+            scope.spawn(move || {
+                let mut worker = Worker { shared, found: tx };
+                let result = take_turns(task, &mine, &mut worker);
+                if result.exhausted {
+                    shared.done.store(true, Ordering::SeqCst);
                 }
-        );
-        if stopped.is_none() && budget_ended && !options.search.first_only {
-            checker.phase_share = f64::INFINITY;
-            let mut third = second.clone();
-            third.time_ties = true;
-            third.bound = options.search.bound.min(checker.best_makespan);
-            outcome = search::search(&task, &third, &mut checker);
-            stopped = external(&outcome);
+            });
         }
-    }
+        drop(found_tx);
+        let mine: Vec<search::Options> = configs.iter().step_by(threads).cloned().collect();
+        let result = main_thread(task, &search_options, &mine, &mut checker);
+        shared.stop.store(true, Ordering::SeqCst);
+        result
+    });
+    // Plans the other threads sent after this one stopped listening.
+    checker.drain();
+    let exhausted = exhausted || shared.done.load(Ordering::SeqCst);
     if let Some(best) = checker.best {
         return Ok(Solved::Plan { best, stopped });
     }
     if let Some(why) = checker.error {
         return Err(SolveError::InvalidPlan(why));
     }
-    Ok(unsolvable(&task, outcome))
+    if exhausted {
+        return Ok(unsolvable(task, Outcome::Exhausted));
+    }
+    Ok(unsolvable(task, outcome))
+}
+
+/// Why a search ended, for the caller: the limit that stopped it, if it was not internal.
+fn external(o: &Outcome) -> Option<Stop> {
+    match o {
+        Outcome::Stopped(s)
+        | Outcome::Solved {
+            stopped: Some(s), ..
+        } => (*s != Stop::Budget).then_some(*s),
+        _ => None,
+    }
+}
+
+/// What one thread's searches ended with.
+struct Turns {
+    /// The last search's outcome.
+    outcome: Outcome,
+    /// The limit that stopped it from outside, if any.
+    stopped: Option<Stop>,
+    /// A search ended by itself: the whole space below the bound was searched (or, with
+    /// `first_only`, a plan was found).
+    exhausted: bool,
+}
+
+/// The search on the main thread: phase 1 (one action at a time, for the first plan), then
+/// its share of the improvement configurations. Returns the last outcome, the external stop
+/// and whether a search ended by itself.
+fn main_thread(
+    task: &Task,
+    options: &search::Options,
+    configs: &[search::Options],
+    checker: &mut Checker<'_>,
+) -> (Outcome, Option<Stop>, bool) {
+    let mut first = options.clone();
+    first.sequential = true;
+    first.first_only = true;
+    if checker.observer.budget_used().is_none() {
+        first.max_expansions = first.max_expansions.min(200_000);
+    }
+    let outcome1 = search::search(task, &first, checker);
+    if let Outcome::Unreachable(_) = outcome1 {
+        return (outcome1, None, true);
+    }
+    let stopped = external(&outcome1);
+    if stopped.is_some() || (options.first_only && checker.best.is_some()) {
+        return (outcome1, stopped, false);
+    }
+    checker.phase_share = f64::INFINITY;
+    let turns = take_turns(task, configs, checker);
+    (turns.outcome, turns.stopped, turns.exhausted)
+}
+
+/// Phase 2, concurrent and anytime, below the best makespan so far: `configs` take turns of
+/// [`SLICE`] expansions, each resuming its own search where it paused (a one-thread
+/// portfolio: no configuration's work is lost), every one pruning by the best makespan any
+/// has found. Until some plan is known only the first configuration runs, so that a deep
+/// first plan (depots p09 of IPC 2002) is not slowed by the others. Expansions, not
+/// seconds, decide the turns, so a single thread is repeatable; the time limit only decides
+/// how far it gets.
+fn take_turns(task: &Task, configs: &[search::Options], control: &mut dyn Control) -> Turns {
+    let mut turns = Turns {
+        outcome: Outcome::Stopped(Stop::Budget),
+        stopped: None,
+        exhausted: false,
+    };
+    let mut searches: Vec<Option<search::Search<'_>>> = Vec::new();
+    let mut live = configs.len();
+    while live > 0 {
+        for (i, config) in configs.iter().enumerate() {
+            let first_alive = searches.first().is_none_or(|s| s.is_some());
+            if i > 0 && first_alive && control.bound().is_infinite() {
+                break;
+            }
+            if searches.len() <= i {
+                let mut run = config.clone();
+                run.bound = run.bound.min(control.bound());
+                if i > 0 {
+                    // Later configurations share the memory of the first.
+                    run.memory_limit /= configs.len();
+                }
+                searches.push(Some(search::Search::new(task, &run)));
+            }
+            let Some(search) = searches[i].as_mut() else {
+                continue;
+            };
+            match search.resume(SLICE, control) {
+                Slice::Paused => {}
+                Slice::Done(outcome) => {
+                    turns.stopped = external(&outcome);
+                    turns.exhausted = matches!(
+                        outcome,
+                        Outcome::Exhausted | Outcome::Solved { stopped: None, .. }
+                    );
+                    turns.outcome = outcome;
+                    // Stopped from outside, or the whole space below the bound searched (or,
+                    // with `first_only`, a plan): no configuration can do better. A search
+                    // out of its memory or expansions leaves the others to go on.
+                    let own_limit = matches!(turns.stopped, None | Some(Stop::Memory));
+                    if turns.exhausted || !own_limit || live == 1 {
+                        return turns;
+                    }
+                    turns.stopped = None;
+                    searches[i] = None;
+                    live -= 1;
+                }
+            }
+            if control.finished() {
+                return turns;
+            }
+        }
+    }
+    turns
+}
+
+/// The incumbent and the stop signals shared by the search threads.
+struct Shared {
+    /// The main thread is done: the others stop.
+    stop: AtomicBool,
+    /// Some thread's search ended by itself: no other can do better.
+    done: AtomicBool,
+    /// The best makespan known, as `f64` bits (non-negative, so the bits order as the
+    /// numbers do).
+    bound: AtomicU64,
+}
+
+impl Shared {
+    fn new(bound: f64) -> Self {
+        Shared {
+            stop: AtomicBool::new(false),
+            done: AtomicBool::new(false),
+            bound: AtomicU64::new(bound.max(0.0).to_bits()),
+        }
+    }
+
+    fn bound(&self) -> f64 {
+        f64::from_bits(self.bound.load(Ordering::SeqCst))
+    }
+
+    fn tighten(&self, makespan: f64) {
+        self.bound
+            .fetch_min(makespan.max(0.0).to_bits(), Ordering::SeqCst);
+    }
+}
+
+/// The control of a search on another thread: it stops when the main thread does, prunes
+/// by the shared incumbent, and sends its plans to the main thread, which validates them.
+struct Worker<'s> {
+    shared: &'s Shared,
+    found: mpsc::Sender<Schedule>,
+}
+
+impl Control for Worker<'_> {
+    fn check(&mut self, _progress: &Progress) -> Option<Stop> {
+        self.finished().then_some(Stop::Cancelled)
+    }
+
+    fn improved(&mut self, plan: &Schedule, _progress: &Progress) {
+        self.shared.tighten(plan.makespan());
+        // The main thread hangs up only once it has stopped; the plan is then drained.
+        let _ = self.found.send(plan.clone());
+    }
+
+    fn bound(&self) -> f64 {
+        self.shared.bound()
+    }
+
+    fn finished(&self) -> bool {
+        self.shared.stop.load(Ordering::SeqCst) || self.shared.done.load(Ordering::SeqCst)
+    }
+}
+
+/// Expansions of each configuration's turn in the improvement phase.
+const SLICE: u64 = 2048;
+
+/// The search configurations the improvement phase takes turns with: ties first in first
+/// out, or earliest clock first (which keeps more agents busy at once: elevator p05 of IPC
+/// 2008 141 → 86 at 3 s, but satellite p05 200 → 553 when used alone); and, on tasks without
+/// timed literals, the layered relaxation or the temporal one, whose relaxed plan takes every
+/// fact from its earliest achiever and so spreads work over agents that act in parallel
+/// (satellite-time p06 of IPC 2002: 239 → 56 at 5 s). With timed literals every
+/// configuration is guided by the temporal relaxation already.
+fn improvement_configs(task: &Task, base: &search::Options) -> Vec<search::Options> {
+    let mut out = Vec::new();
+    let guidance: &[bool] = if task.tils.is_empty() {
+        &[false, true]
+    } else {
+        &[false]
+    };
+    for &time_ties in &[false, true] {
+        for &temporal_guidance in guidance {
+            let mut o = base.clone();
+            o.sequential = false;
+            o.time_ties = time_ties;
+            o.temporal_guidance = temporal_guidance;
+            out.push(o);
+        }
+    }
+    out
 }
 
 fn unsolvable(task: &Task, outcome: Outcome) -> Solved {

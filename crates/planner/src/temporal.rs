@@ -88,6 +88,13 @@ impl TemporalRelaxation {
         if task.tils.is_empty() {
             return None;
         }
+        Some(Self::build(task))
+    }
+
+    /// Builds the relaxation whether or not the task has timed literals: without them it
+    /// has no window facts and estimates by time alone (used to direct the anytime phase at
+    /// makespan).
+    pub fn build(task: &Task) -> Self {
         let n = task.facts.len();
         let mut window_of = vec![None; n];
         let mut windows = Vec::new();
@@ -180,7 +187,7 @@ impl TemporalRelaxation {
         positive(&task.goal.rest, &mut goal_all);
         let (mut goal, mut goal_windows) = (Vec::new(), Vec::new());
         split(&goal_all, &mut goal, &mut goal_windows);
-        Some(TemporalRelaxation {
+        TemporalRelaxation {
             actions,
             consumers,
             window_of,
@@ -188,7 +195,7 @@ impl TemporalRelaxation {
             toggles,
             goal,
             goal_windows,
-        })
+        }
     }
 
     /// The open intervals of every window fact from `now` on, given which facts hold now and

@@ -163,3 +163,56 @@ fn every_benchmark_grounds() {
         failures.join("\n")
     );
 }
+
+/// The improvement phase's temporal guidance spreads imaging over the satellites: on
+/// satellite-time p06 of IPC 2002 the first plan (one satellite does most of the work) has
+/// makespan 239; the layered guidance alone never got below it in 10 s, the temporal one
+/// reaches 56.1 (Kairos 1.0.6: 64.5). One thread, so the order of searches is fixed; the
+/// search stops once below 100, and the limit is generous for slow machines.
+#[test]
+fn the_improvement_phase_spreads_work_over_parallel_agents() {
+    use planner::search::{Progress, Stop};
+    use planner::{Observer, SolveOptions, Solved};
+    struct UntilBelow(f64, Instant);
+    impl Observer for UntilBelow {
+        fn check(&mut self, _: &Progress) -> Option<Stop> {
+            if self.0 < 100.0 {
+                return Some(Stop::Cancelled);
+            }
+            (self.1.elapsed().as_secs() > 60).then_some(Stop::Timeout)
+        }
+        fn plan_found(&mut self, _: &pddl::Plan, value: f64, _: &Progress) {
+            self.0 = value;
+        }
+    }
+    let Some(root) = root() else { return };
+    let dir = root.join("ipc-2002/satellite-time-automatic");
+    let (Ok(d), Ok(p)) = (
+        std::fs::read_to_string(dir.join("domain.pddl")),
+        std::fs::read_to_string(dir.join("p06.pddl")),
+    ) else {
+        eprintln!(
+            "skipping: no satellite-time-automatic p06 under {}",
+            root.display()
+        );
+        return;
+    };
+    let (Ok(d), Ok(p)) = (pddl::parse_domain(&d), pddl::parse_problem(&p)) else {
+        panic!("satellite-time p06 parses")
+    };
+    let options = SolveOptions {
+        threads: 1,
+        ..SolveOptions::default()
+    };
+    let mut observer = UntilBelow(f64::INFINITY, Instant::now());
+    let solved = planner::solve(&d, &p, &options, &mut observer);
+    let Ok(Solved::Plan { best, .. }) = solved else {
+        panic!("p06 is solvable: {solved:?}")
+    };
+    assert!(
+        best.value < 100.0,
+        "makespan {}:\n{}",
+        best.value,
+        best.plan
+    );
+}

@@ -223,3 +223,69 @@ fn a_cancelled_search_stops_promptly_and_says_why() {
         stopped_at.duration_since(set_at)
     );
 }
+
+fn solve_threads(domain: &str, problem: &str, threads: usize, limit: Duration) -> Solved {
+    let (d, p) = load(domain, problem);
+    let options = SolveOptions {
+        threads,
+        ..SolveOptions::default()
+    };
+    planner::solve(&d, &p, &options, &mut Budget(Instant::now(), limit)).unwrap()
+}
+
+#[test]
+fn two_threads_prove_unsolvability_and_find_valid_plans() {
+    // The other thread's exhaustion ends the search for both, well before the limit.
+    let start = Instant::now();
+    assert!(matches!(
+        solve_threads(
+            "tests/pddl/rover-comm/domain.pddl",
+            "tests/pddl/rover-comm/p04-low-energy.pddl",
+            2,
+            Duration::from_secs(20)
+        ),
+        Solved::Unsolvable(_)
+    ));
+    assert!(start.elapsed() < Duration::from_secs(15));
+    // Plans found on either thread are validated by the main one before they count.
+    let two = solve_threads(
+        "tests/pddl/rover-comm/domain.pddl",
+        "tests/pddl/rover-comm/p01.pddl",
+        2,
+        Duration::from_secs(2),
+    );
+    let Solved::Plan { best: b, .. } = two else {
+        panic!("p01 is solvable")
+    };
+    let (d, p) = load(
+        "tests/pddl/rover-comm/domain.pddl",
+        "tests/pddl/rover-comm/p01.pddl",
+    );
+    let report = validate::validate(&d, &p, &b.plan, &validate::Options::default());
+    assert!(report.valid, "{}", b.plan);
+    assert!((report.value.unwrap_or(report.makespan) - b.value).abs() < 1e-6);
+}
+
+#[test]
+fn a_cancelled_search_on_two_threads_stops_promptly() {
+    let (d, p) = load("tests/pddl/holes/domain.pddl", "tests/pddl/holes/p10.pddl");
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let setter = flag.clone();
+    std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(300));
+        setter.store(true, std::sync::atomic::Ordering::SeqCst);
+    });
+    let mut c = Cancellable {
+        flag,
+        reports: 0,
+        last_expanded: 0,
+    };
+    let options = SolveOptions {
+        threads: 2,
+        ..SolveOptions::default()
+    };
+    let start = Instant::now();
+    let r = planner::solve(&d, &p, &options, &mut c).unwrap();
+    assert!(matches!(r, Solved::Stopped(Stop::Cancelled)), "{r:?}");
+    assert!(start.elapsed() < Duration::from_secs(5));
+}
