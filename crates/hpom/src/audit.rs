@@ -307,3 +307,87 @@ pub fn audit(ctx: &Ctx, planned: &[BehaviorInstance], fine: &FinePlan) -> Vec<Re
     }
     items
 }
+
+/// Re-checks a fine plan of a planning round that started from telemetry, from the
+/// execution it started from and nothing the round computed: every behavior done is in the
+/// plan exactly as the history keeps it (start, duration, charge), before everything else;
+/// and nothing else starts before the report's time (that is the past).
+pub fn audit_execution(
+    ctx: &Ctx,
+    execution: &crate::execution::Execution,
+    fine: &FinePlan,
+) -> Vec<ReportItem> {
+    let iso = |t: f64| ctx.job.origin.plus(t).to_iso();
+    let mut items = Vec::new();
+    let by_id: BTreeMap<&str, &PlannedBehavior> = fine
+        .behaviors
+        .iter()
+        .map(|f| (f.planned.id.as_str(), &f.planned))
+        .collect();
+    for h in &execution.executed {
+        match by_id.get(h.id.as_str()) {
+            None => items.push(finding(
+                h,
+                "history",
+                None,
+                None,
+                format!(
+                    "{} '{}' was done but is missing from the plan",
+                    h.id, h.behavior
+                ),
+                "report this plan: the history must stay",
+                false,
+            )),
+            Some(b) => {
+                let same = (b.start - h.start).abs() <= TIME_SLACK
+                    && (b.duration - h.duration).abs() <= TIME_SLACK
+                    && (b.energy_end - h.energy_end).abs() <= ENERGY_SLACK;
+                if !same {
+                    items.push(finding(
+                        b,
+                        "history",
+                        Some(h.start),
+                        Some(b.start),
+                        format!(
+                            "{} '{}' was done from {} to {}, but the plan has it from {} to {}",
+                            h.id,
+                            h.behavior,
+                            iso(h.start),
+                            iso(h.end()),
+                            iso(b.start),
+                            iso(b.end())
+                        ),
+                        "report this plan: the history must stay",
+                        false,
+                    ));
+                }
+            }
+        }
+    }
+    let done: Vec<&str> = execution.completed.iter().map(String::as_str).collect();
+    for fb in fine
+        .behaviors
+        .iter()
+        .filter(|f| !done.contains(&f.planned.id.as_str()))
+    {
+        let b = &fb.planned;
+        if b.start < execution.at - TIME_SLACK {
+            items.push(finding(
+                b,
+                "past",
+                Some(execution.at),
+                Some(b.start),
+                format!(
+                    "{} '{}' starts at {}, before the telemetry time {}",
+                    b.id,
+                    b.behavior,
+                    iso(b.start),
+                    iso(execution.at)
+                ),
+                "report this plan: nothing can be planned in the past",
+                false,
+            ));
+        }
+    }
+    items
+}

@@ -1193,6 +1193,10 @@ impl Checker<'_> {
             ("energy", t.energy),
             ("angle_deg", t.angle_deg),
             ("numeric_rel", t.numeric_rel),
+            ("telemetry/energy", t.telemetry.energy),
+            ("telemetry/position_m", t.telemetry.position_m),
+            ("telemetry/time_s", t.telemetry.time_s),
+            ("telemetry/heading_deg", t.telemetry.heading_deg),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 self.issue(format!("/tolerances/{f}"), "must not be negative");

@@ -178,6 +178,18 @@ pub fn consistency_analysis(
     coarse: &CoarsePlan,
     fine: &FinePlan,
 ) -> ConsistencyReport {
+    consistency_analysis_with(ctx, planned, coarse, fine, None)
+}
+
+/// [`consistency_analysis`] of a planning round that started from telemetry: the audit
+/// also re-checks the history and the report's time ([`crate::audit::audit_execution`]).
+pub fn consistency_analysis_with(
+    ctx: &Ctx,
+    planned: &[BehaviorInstance],
+    coarse: &CoarsePlan,
+    fine: &FinePlan,
+    execution: Option<&crate::execution::Execution>,
+) -> ConsistencyReport {
     let lib = &ctx.lib.library;
     let tol = &lib.tolerances;
     let mut cmp = Cmp { items: Vec::new() };
@@ -357,6 +369,9 @@ pub fn consistency_analysis(
     }
     let mut items = cmp.items;
     items.extend(crate::audit::audit(ctx, planned, fine));
+    if let Some(e) = execution {
+        items.extend(crate::audit::audit_execution(ctx, e, fine));
+    }
     let consistent = !items.iter().any(|i| i.severity >= Severity::Warning);
     let fixable = items
         .iter()

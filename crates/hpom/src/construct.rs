@@ -29,6 +29,11 @@
 //!   for the problem: stage 7 re-checked its energy on the fine plan, so it has no energy
 //!   condition, and it leaves the charge the fine plan computed (`assign`), idle time
 //!   before it included, which the problem's energy would otherwise not count.
+//! - **Executed behaviors** (a planning round from telemetry,
+//!   [`crate::execution`]) are history: no action, their `(done_X)` true initially. The
+//!   problem starts from the reported state (energy, waypoint), and `(resumed)`, set by a
+//!   timed literal one ε before the report's time, is needed at the start of every action,
+//!   so nothing is planned in the past.
 //! - **Position.** `(rover_at w)` must hold over all of a behavior that stands at `w`; a
 //!   behavior that moves deletes the old one at its start and adds the new one at its end.
 //! - **Energy** is the numeric fluent `(energy)` in percent. A behavior needs at its start
@@ -175,8 +180,25 @@ pub fn problem_construction(
             }
         }
     }
+    // A planning round from telemetry starts at the reported time: nothing the planner
+    // places (a behavior or an inserted charge) may start before it, as that is the past.
+    let resume = (initial.time > 0.0).then(|| round_ms(initial.time));
+    if let Some(r) = resume {
+        preds.push("(resumed)".into());
+        if r - EPSILON > 0.0 {
+            tils.push((r - EPSILON, "(resumed)".into()));
+        } else {
+            init.push("(resumed)".into());
+        }
+    }
     for (i, b) in coarse.behaviors.iter().enumerate() {
         let id = pddl_name(&b.id);
+        if b.executed {
+            // History: done, so what comes after it may start; no action to plan.
+            preds.push(format!("(done_{id})"));
+            init.push(format!("(done_{id})"));
+            continue;
+        }
         let an = action_name(b);
         actions.insert(an.clone(), ActionRole::Behavior(b.id.clone()));
         preds.push(format!("(todo_{id})"));
@@ -193,6 +215,9 @@ pub fn problem_construction(
             "(at end (idle))".into(),
             format!("(at end (done_{id}))"),
         ];
+        if resume.is_some() {
+            cond.push("(at start (resumed))".into());
+        }
         // Ordering: the predecessor in the operator's order, and the constraints.
         let mut needs = std::mem::take(&mut extra[i]);
         if i > 0 {
@@ -305,6 +330,9 @@ pub fn problem_construction(
         let an = pddl_name(&ins.behavior);
         actions.insert(an.clone(), ActionRole::Insert(ins.behavior.clone()));
         let mut cond = vec!["(at start (idle))".to_string()];
+        if resume.is_some() {
+            cond.push("(at start (resumed))".into());
+        }
         let eff = vec![
             "(at start (not (idle)))".to_string(),
             "(at end (idle))".to_string(),

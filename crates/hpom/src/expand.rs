@@ -229,6 +229,11 @@ pub struct PlannedBehavior {
     /// [`crate::consistency::feed_back`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pinned: Option<f64>,
+    /// The rover has done it (a telemetry report said so): it is history, which a later
+    /// planning round keeps as it was and does not plan again
+    /// ([`crate::execution::replan_input`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub executed: bool,
     /// The instructions, in order.
     pub instructions: Vec<PlannedInstruction>,
     /// The plan table's note.
@@ -1184,6 +1189,7 @@ pub fn expand_behavior(
         window,
         bracket: c.bracket,
         pinned: None,
+        executed: false,
         instructions,
         note,
         state_before,
@@ -1410,9 +1416,21 @@ pub fn instruction_expansion(
     seq: &BehaviorSequence,
     sequences: &[InstanceSequence],
 ) -> Result<CoarsePlan, StageError> {
+    instruction_expansion_from(ctx, initial, seq, sequences, Brackets::default())
+}
+
+/// [`instruction_expansion`] from any state, with the bracket rule already walked over the
+/// behaviors before `seq` (a planning round that starts from telemetry: the executed
+/// behaviors opened a TT&C zone the rest still lies in).
+pub fn instruction_expansion_from(
+    ctx: &Ctx,
+    initial: &SimState,
+    seq: &BehaviorSequence,
+    sequences: &[InstanceSequence],
+    mut brackets: Brackets,
+) -> Result<CoarsePlan, StageError> {
     let mut state = initial.clone();
     let mut behaviors = Vec::with_capacity(seq.behaviors.len());
-    let mut brackets = Brackets::default();
     let mut faults = Vec::new();
     // Where a charge would first be needed (the planner inserts it there): the state before
     // the first behavior whose energy need is not met; else the lowest charge.

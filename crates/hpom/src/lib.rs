@@ -22,6 +22,7 @@
 //! | [`consistency`] | stage 7: fine versus coarse, constraint re-checks, feedback with pins |
 //! | [`audit`] | stage 7's independent re-check: order, windows and TT&C brackets, energy |
 //! | [`diff`] | what changed between two iterations, each change with its cause |
+//! | [`execution`] | after acceptance: sign-off, telemetry reconciliation, the round planned from the reported state |
 //! | [`explain`] | infeasibility as data: which behaviors, window, energy budget |
 //! | [`session`] | the state machine `(session, event) -> (session, effects)` and the stage runner |
 //! | [`run`] | a whole session without a person (`hpom run`), and its table and JSON |
@@ -67,6 +68,7 @@ pub mod compare;
 pub mod consistency;
 pub mod construct;
 pub mod diff;
+pub mod execution;
 pub mod expand;
 pub mod explain;
 pub mod expr;

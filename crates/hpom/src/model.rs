@@ -616,6 +616,52 @@ pub struct Tolerances {
     /// Other numbers, relative.
     #[serde(default = "rel")]
     pub numeric_rel: f64,
+    /// How far the rover's reported state may be from the fine plan's prediction before
+    /// the rest of the day is planned again (telemetry reconciliation).
+    #[serde(default)]
+    pub telemetry: TelemetryTolerances,
+}
+
+/// Largest differences between a telemetry report and the fine plan's prediction that
+/// leave the plan standing ([`crate::execution::reconcile`]). Beyond any of them the
+/// remaining behaviors are planned again from the reported state.
+///
+/// They are wider than the fine-versus-coarse tolerances on purpose: those compare two
+/// computations of the same model, these compare the model with the Moon.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TelemetryTolerances {
+    /// Battery charge, percentage points (default 5).
+    #[serde(default = "five")]
+    pub energy: f64,
+    /// Position, metres (default 0.5: a tenth of a CE-4 traverse leg).
+    #[serde(default = "half")]
+    pub position_m: f64,
+    /// Time, seconds: how far a completed behavior's end (or the schedule) may be from the
+    /// plan (default 300).
+    #[serde(default = "five_minutes")]
+    pub time_s: f64,
+    /// Heading, degrees, when the report gives one (default 5).
+    #[serde(default = "five")]
+    pub heading_deg: f64,
+}
+
+fn five() -> f64 {
+    5.0
+}
+fn five_minutes() -> f64 {
+    300.0
+}
+
+impl Default for TelemetryTolerances {
+    fn default() -> Self {
+        TelemetryTolerances {
+            energy: five(),
+            position_m: half(),
+            time_s: five_minutes(),
+            heading_deg: five(),
+        }
+    }
 }
 
 fn one() -> f64 {
@@ -636,6 +682,7 @@ impl Default for Tolerances {
             energy: half(),
             angle_deg: half(),
             numeric_rel: rel(),
+            telemetry: TelemetryTolerances::default(),
         }
     }
 }

@@ -29,9 +29,13 @@ pub enum RunError {
     /// Stage 1 rejected the scenario.
     #[error("{0}")]
     Stage(#[from] StageError),
-    /// The state machine refused an event (an hpom bug).
+    /// The state machine refused an event (an hpom bug, or telemetry for a session that is
+    /// not accepted).
     #[error("internal error: {0}")]
     Transition(#[from] TransitionError),
+    /// The telemetry report does not fit the session.
+    #[error("telemetry {0}")]
+    Telemetry(#[from] crate::execution::TelemetryError),
 }
 
 /// Parses and checks a library and a scenario given as JSON text (default [`Limits`]).
@@ -66,20 +70,35 @@ pub fn run(
     observer: &mut dyn planner::Observer,
 ) -> Result<Session, RunError> {
     let job = job_of(&lib.library, scenario);
-    let ctx = Ctx {
-        lib,
-        job: &job,
-        registry,
-    };
+    let sc = stage_context(lib, scenario, &job, registry);
+    let (session, effects) = Session::new(lib, scenario)?;
+    drive(lib, &sc, session, effects, observer)
+}
+
+fn stage_context<'a>(
+    lib: &'a Compiled,
+    scenario: &Scenario,
+    job: &'a Job,
+    registry: &'a Registry,
+) -> StageContext<'a> {
     let mut options = planner::SolveOptions::default();
     options.search.first_only = true;
-    let sc = StageContext {
-        ctx,
-        initial: initial_state(&job, scenario),
+    StageContext {
+        ctx: Ctx { lib, job, registry },
+        initial: initial_state(job, scenario),
         name: scenario.name.clone(),
         solve_options: options,
-    };
-    let (mut session, mut effects) = Session::new(lib, scenario)?;
+    }
+}
+
+/// Answers the effects of a transition until the session waits for revision or finishes.
+fn drive(
+    lib: &Compiled,
+    sc: &StageContext,
+    mut session: Session,
+    mut effects: Vec<Effect>,
+    observer: &mut dyn planner::Observer,
+) -> Result<Session, RunError> {
     // Bounded: each transition either advances a stage or starts another iteration.
     for _ in 0..(20 + 8 * session.max_iterations as usize) {
         let Some(effect) = effects
@@ -90,7 +109,7 @@ pub fn run(
             break;
         };
         let event = match effect {
-            Effect::RunStage { .. } => run_stage(&sc, &session, observer),
+            Effect::RunStage { .. } => run_stage(sc, &session, observer),
             Effect::AwaitOperator {
                 stage: Stage::AwaitingRevision,
             }
@@ -103,6 +122,64 @@ pub fn run(
         effects = eff;
     }
     Ok(session)
+}
+
+/// Applies a telemetry report to an accepted session ([`crate::execution::reconcile`]) and,
+/// when it starts a new planning round, runs that round to its end as [`run`] does.
+pub fn apply_telemetry(
+    lib: &Compiled,
+    scenario: &Scenario,
+    registry: &Registry,
+    session: &Session,
+    report: &crate::execution::Telemetry,
+    observer: &mut dyn planner::Observer,
+) -> Result<Session, RunError> {
+    let job = job_of(&lib.library, scenario);
+    let sc = stage_context(lib, scenario, &job, registry);
+    let event = telemetry_event(&sc.ctx, session, report)?;
+    let (next, effects) = transition(lib, session, event)?;
+    drive(lib, &sc, next, effects, observer)
+}
+
+/// Applies an operator's event to a session and runs it on as [`run`] does (every later
+/// wait answered with `proceed`) until it is accepted or waits for revision.
+pub fn continue_with(
+    lib: &Compiled,
+    scenario: &Scenario,
+    registry: &Registry,
+    session: &Session,
+    event: Event,
+    observer: &mut dyn planner::Observer,
+) -> Result<Session, RunError> {
+    let job = job_of(&lib.library, scenario);
+    let sc = stage_context(lib, scenario, &job, registry);
+    let (next, effects) = transition(lib, session, event)?;
+    drive(lib, &sc, next, effects, observer)
+}
+
+/// The state machine's event for a telemetry report: the report reconciled with the
+/// session's current fine plan (refused when it does not fit, or there is no plan).
+pub fn telemetry_event(
+    ctx: &Ctx,
+    session: &Session,
+    report: &crate::execution::Telemetry,
+) -> Result<Event, RunError> {
+    let fine = session.fine.as_ref().ok_or_else(|| TransitionError {
+        stage: session.stage,
+        event: "telemetry".into(),
+        reason: "there is no fine plan to reconcile with".into(),
+    })?;
+    let (reconciliation, execution) = crate::execution::reconcile(
+        ctx,
+        fine,
+        session.history.len() as u32,
+        session.execution.as_ref(),
+        report,
+    )?;
+    Ok(Event::Telemetry {
+        reconciliation: Box::new(reconciliation),
+        execution: execution.map(Box::new),
+    })
 }
 
 /// [`run`] with the scenario's planner budget (expanded states per solve).
@@ -134,6 +211,9 @@ pub struct OutBehavior {
     pub params: BTreeMap<String, Value>,
     /// Inserted by the planner.
     pub inserted: bool,
+    /// The rover has done it (reported by telemetry): history, not commanded again.
+    #[serde(default)]
+    pub done: bool,
     /// The note.
     pub note: String,
 }
@@ -177,6 +257,13 @@ pub struct RunOutput {
     /// What changed between consecutive iterations, each change with its cause.
     #[serde(default)]
     pub diffs: Vec<crate::diff::IterationDiff>,
+    /// SHA-256 (lower-case hex) of the command sequence as `commands.csv` ([`commands_csv`])
+    /// when the session is accepted: what a flight director signs off.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub commands_sha256: Option<String>,
+    /// The last telemetry reconciliation, if a report came.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reconciliation: Option<crate::execution::Reconciliation>,
 }
 
 fn iso(job: &Job, t: f64) -> String {
@@ -203,6 +290,7 @@ pub fn output(job: &Job, session: &Session) -> RunOutput {
                 energy_end: round3(p.energy_end),
                 params,
                 inserted: fb.instance.inserted,
+                done: p.executed,
                 note: p.note.clone(),
             });
             for i in &p.instructions {
@@ -216,7 +304,7 @@ pub fn output(job: &Job, session: &Session) -> RunOutput {
             }
         }
     }
-    RunOutput {
+    let mut out = RunOutput {
         iterations: session.iteration,
         consistent: session.report.as_ref().is_some_and(|r| r.consistent),
         outcome: session.stage,
@@ -230,7 +318,102 @@ pub fn output(job: &Job, session: &Session) -> RunOutput {
         infeasibility: session.infeasibility.clone(),
         failure: session.failure.as_ref().map(ToString::to_string),
         diffs: crate::diff::history_diffs(job, &session.history),
+        commands_sha256: None,
+        reconciliation: session.reconciliations.last().cloned(),
+    };
+    if session.stage == Stage::Accepted && session.fine.is_some() {
+        out.commands_sha256 = Some(sha256_hex(commands_csv(&commands(&out)).as_bytes()));
     }
+    out
+}
+
+/// One time-tagged command to uplink.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CommandRow {
+    /// 1-based position.
+    pub seq: usize,
+    /// Start, ISO 8601 UTC with milliseconds.
+    pub start: String,
+    /// End.
+    pub end: String,
+    /// The behavior instance it belongs to.
+    pub behavior_id: String,
+    /// That behavior's kind.
+    pub behavior: String,
+    /// The instruction.
+    pub name: String,
+    /// Its parameters.
+    pub params: BTreeMap<String, Value>,
+}
+
+/// The command sequence to uplink: the fine plan's instructions in time order, without
+/// those of behaviors the rover has done (history is not commanded again).
+pub fn commands(out: &RunOutput) -> Vec<CommandRow> {
+    let kinds: BTreeMap<&str, (&str, bool)> = out
+        .behaviors
+        .iter()
+        .map(|b| (b.id.as_str(), (b.behavior.as_str(), b.done)))
+        .collect();
+    let mut list: Vec<&OutInstruction> = out
+        .instructions
+        .iter()
+        .filter(|i| !kinds.get(i.behavior_id.as_str()).is_some_and(|k| k.1))
+        .collect();
+    // Stable: instructions that start together keep the plan's order.
+    list.sort_by(|a, b| a.start.cmp(&b.start));
+    list.into_iter()
+        .enumerate()
+        .map(|(k, i)| CommandRow {
+            seq: k + 1,
+            start: i.start.clone(),
+            end: i.end.clone(),
+            behavior_id: i.behavior_id.clone(),
+            behavior: kinds
+                .get(i.behavior_id.as_str())
+                .map_or_else(String::new, |k| k.0.to_string()),
+            name: i.name.clone(),
+            params: i.params.clone(),
+        })
+        .collect()
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The command sequence as CSV, `seq,start,end,behavior_id,name,params` (params as JSON):
+/// exactly the bytes `GET /api/v1/sessions/{id}/commands.csv` serves and a sign-off hashes.
+pub fn commands_csv(rows: &[CommandRow]) -> String {
+    let mut out = String::from("seq,start,end,behavior_id,name,params\n");
+    for c in rows {
+        let params = serde_json::to_string(&c.params).unwrap_or_default();
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{}",
+            c.seq,
+            csv_field(&c.start),
+            csv_field(&c.end),
+            csv_field(&c.behavior_id),
+            csv_field(&c.name),
+            csv_field(&params),
+        );
+    }
+    out
+}
+
+/// SHA-256 of `bytes`, lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest as _;
+    let digest = sha2::Sha256::digest(bytes);
+    let mut s = String::with_capacity(64);
+    for b in digest.iter() {
+        let _ = write!(s, "{b:02x}");
+    }
+    s
 }
 
 fn round3(x: f64) -> f64 {

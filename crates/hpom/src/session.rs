@@ -28,14 +28,26 @@
 //! | consistency_analysis | stage_completed(otherwise) | awaiting_revision |
 //! | awaiting_revision | revise(operation_planning \| coarse_behaviors) | that stage (waits) |
 //! | awaiting_revision | accept (a fine plan exists) | accepted |
+//! | accepted | sign_off | accepted (signed) |
+//! | accepted | telemetry(within tolerance) | accepted |
+//! | accepted | telemetry(beyond tolerance) | instruction_expansion (runs, from the reported state) |
 //! | any but terminal | cancel | cancelled |
 //! | any running stage | stage_failed | failed |
+//!
+//! After acceptance the day goes on ([`crate::execution`]): a sign-off records the hash of
+//! the command sequence of the current iteration; a telemetry report is reconciled with the
+//! fine plan, and beyond tolerance starts a new planning round from the reported state
+//! (stage 4 from there, then 5–7 as usual, ending accepted or awaiting revision, with a new
+//! iteration whose commands are unsigned). A revision after that keeps the behaviors done
+//! first and unchanged (checked when stage 2 proceeds), and stage 4 again plans only the
+//! rest, from the reported state.
 //!
 //! The same table is [`TRANSITIONS`], and a test walks it.
 
 use crate::check::Compiled;
-use crate::consistency::{ConsistencyReport, consistency_analysis, feed_back};
+use crate::consistency::{ConsistencyReport, consistency_analysis_with, feed_back};
 use crate::construct::{ProblemFiles, problem_construction};
+use crate::execution::{Execution, Reconciliation, Signoff, replan_input};
 use crate::expand::{
     BehaviorEdit, BehaviorSequence, CoarsePlan, Ctx, InstanceSequence, OperationPlan, SimState,
     StageError, adjust_behavior, coarse_behaviors, instruction_expansion, instruction_generation,
@@ -144,6 +156,16 @@ pub struct Session {
     pub history: Vec<IterationRecord>,
     /// The stage error that failed the session.
     pub failure: Option<StageError>,
+    /// The state the current planning round started from, when it started from telemetry:
+    /// the behaviors done are history ([`crate::execution`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub execution: Option<Execution>,
+    /// Every sign-off, oldest first (a later plan never inherits one: see [`Session::signoff`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub signoffs: Vec<Signoff>,
+    /// Every telemetry reconciliation, oldest first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub reconciliations: Vec<Reconciliation>,
 }
 
 /// What a stage function produced.
@@ -159,6 +181,9 @@ pub enum StageOutput {
     },
     /// Stage 4.
     Coarse(CoarsePlan),
+    /// Stage 4 of a planning round from telemetry: the behaviors (history first) and their
+    /// coarse plan.
+    Replan(Box<(Iterand, CoarsePlan)>),
     /// Stage 5: the problem files.
     Problem(ProblemFiles),
     /// Stage 5 or 6: no plan can exist.
@@ -237,6 +262,19 @@ pub enum Event {
     Accept,
     /// Stop the session.
     Cancel,
+    /// Accepted: a flight director signs the current iteration's command sequence off.
+    SignOff {
+        /// The sign-off (its `iteration` must be the current one).
+        signoff: Signoff,
+    },
+    /// Accepted: a telemetry report, reconciled by [`crate::execution::reconcile`] with the
+    /// current fine plan; with an execution, a new planning round starts from it.
+    Telemetry {
+        /// The reconciliation.
+        reconciliation: Box<Reconciliation>,
+        /// Where the new round starts from (beyond tolerance).
+        execution: Option<Box<Execution>>,
+    },
 }
 
 /// What the caller must do after a transition.
@@ -325,6 +363,9 @@ pub const TRANSITIONS: &[(&str, &str, &str)] = &[
     ("awaiting_revision", "revise", "operation_planning"),
     ("awaiting_revision", "revise", "coarse_behaviors"),
     ("awaiting_revision", "accept", "accepted"),
+    ("accepted", "sign_off", "accepted"),
+    ("accepted", "telemetry", "accepted"),
+    ("accepted", "telemetry", "instruction_expansion"),
     ("*", "cancel", "cancelled"),
     ("*", "stage_failed", "failed"),
 ];
@@ -342,6 +383,8 @@ fn event_name(e: &Event) -> &'static str {
         Event::Revise { .. } => "revise",
         Event::Accept => "accept",
         Event::Cancel => "cancel",
+        Event::SignOff { .. } => "sign_off",
+        Event::Telemetry { .. } => "telemetry",
     }
 }
 
@@ -366,11 +409,26 @@ impl Session {
                 infeasibility: None,
                 history: Vec::new(),
                 failure: None,
+                execution: None,
+                signoffs: Vec::new(),
+                reconciliations: Vec::new(),
             },
             vec![Effect::AwaitOperator {
                 stage: Stage::OperationPlanning,
             }],
         ))
+    }
+
+    /// The sign-off of the current iteration's commands, if the session is accepted and
+    /// the last sign-off is of this iteration with this hash (`sha256`: of the commands as
+    /// served now). Any later iteration, or other bytes, are unsigned.
+    pub fn signoff(&self, sha256: &str) -> Option<&Signoff> {
+        let last = self.signoffs.last()?;
+        (self.stage == Stage::Accepted
+            && !self.running
+            && last.iteration as usize == self.history.len()
+            && last.sha256 == sha256)
+            .then_some(last)
     }
 
     fn clear_from_stage2(&mut self) {
@@ -442,10 +500,50 @@ pub fn transition(
         event: name.to_string(),
         reason: reason.to_string(),
     };
+    let mut s = session.clone();
+    // Accepted is where the execution loop runs: sign-offs and telemetry.
+    if session.stage == Stage::Accepted && !session.running {
+        match event {
+            Event::SignOff { signoff } => {
+                if s.fine.is_none() {
+                    return Err(reject("there is no fine plan to sign"));
+                }
+                if signoff.iteration as usize != s.history.len() {
+                    return Err(reject("the sign-off is not for the current iteration"));
+                }
+                s.signoffs.push(signoff);
+                return Ok((s, vec![]));
+            }
+            Event::Telemetry {
+                reconciliation,
+                execution,
+            } => {
+                if s.fine.is_none() {
+                    return Err(reject("there is no fine plan to reconcile with"));
+                }
+                let mut rec = *reconciliation;
+                let Some(e) = execution else {
+                    rec.new_iteration = None;
+                    s.reconciliations.push(rec);
+                    return Ok((s, vec![]));
+                };
+                rec.new_iteration = Some(s.history.len() as u32 + 1);
+                s.reconciliations.push(rec);
+                s.execution = Some(*e);
+                // The round plans the operator's behaviors again (`iterand`, the accepted
+                // round's); the old fine plan is history now, kept in `history`.
+                s.fine = None;
+                s.problem = None;
+                s.report = None;
+                s.infeasibility = None;
+                return Ok(s.run(Stage::InstructionExpansion));
+            }
+            _ => {}
+        }
+    }
     if session.stage.is_terminal() {
         return Err(reject("the session has ended"));
     }
-    let mut s = session.clone();
     match event {
         Event::Cancel => {
             s.stage = Stage::Cancelled;
@@ -504,6 +602,11 @@ pub fn transition(
                 && !session.running
                 && session.behaviors.is_some() =>
         {
+            // What the rover has done is history: a revision keeps it first, unchanged.
+            if let (Some(e), Some(b)) = (&session.execution, &session.behaviors) {
+                crate::execution::check_history(&b.behaviors, e)
+                    .map_err(|m| reject(&m.to_string()))?;
+            }
             s.clear_from_stage3();
             Ok(s.run(Stage::InstructionGeneration))
         }
@@ -596,6 +699,13 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
             s.iteration = 1;
             Ok(s.run(Stage::ProblemConstruction))
         }
+        (Stage::InstructionExpansion, StageOutput::Replan(r)) if s.execution.is_some() => {
+            let (iterand, coarse) = *r;
+            s.iterand = Some(iterand);
+            s.coarse = Some(coarse);
+            s.iteration = 1;
+            Ok(s.run(Stage::ProblemConstruction))
+        }
         (Stage::ProblemConstruction, StageOutput::Problem(p)) => {
             s.problem = Some(p);
             Ok(s.run(Stage::Solving))
@@ -678,7 +788,21 @@ pub fn run_stage(
     observer: &mut dyn planner::Observer,
 ) -> Event {
     let stage = session.stage;
+    // A round from telemetry plans from the reported state, not the scenario's start.
+    let initial = session.execution.as_ref().map_or(&sc.initial, |e| &e.state);
     let result: Result<StageOutput, StageError> = (|| match stage {
+        Stage::InstructionExpansion if session.execution.is_some() => {
+            let it = session
+                .iterand
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no behaviors to re-plan".into()))?;
+            let e = session
+                .execution
+                .as_ref()
+                .ok_or_else(|| StageError::Edit("no execution".into()))?;
+            replan_input(&sc.ctx, &it.behaviors.behaviors, e)
+                .map(|r| StageOutput::Replan(Box::new(r)))
+        }
         Stage::CoarseBehaviors => {
             coarse_behaviors(sc.ctx.lib, &session.operations).map(StageOutput::Behaviors)
         }
@@ -695,7 +819,7 @@ pub fn run_stage(
                 .iterand
                 .as_ref()
                 .ok_or_else(|| StageError::Edit("no sequences".into()))?;
-            instruction_expansion(&sc.ctx, &sc.initial, &it.behaviors, &it.sequences)
+            instruction_expansion(&sc.ctx, initial, &it.behaviors, &it.sequences)
                 .map(StageOutput::Coarse)
         }
         Stage::ProblemConstruction => {
@@ -707,17 +831,21 @@ pub fn run_stage(
                 .coarse
                 .as_ref()
                 .ok_or_else(|| StageError::Edit("no coarse plan".into()))?;
-            if let Some(inf) = precheck(
-                &sc.ctx,
-                &session.operations,
-                &it.behaviors,
-                coarse,
-                sc.initial.energy,
-            ) {
+            // The precheck's budgets count from the scenario's start; a round from telemetry
+            // leaves the question to the planner (whose failure is explained all the same).
+            if session.execution.is_none()
+                && let Some(inf) = precheck(
+                    &sc.ctx,
+                    &session.operations,
+                    &it.behaviors,
+                    coarse,
+                    initial.energy,
+                )
+            {
                 return Ok(StageOutput::Infeasible(inf));
             }
             let name = format!("{}-iteration-{}", sc.name, session.iteration);
-            problem_construction(&sc.ctx, coarse, &sc.initial, &name).map(StageOutput::Problem)
+            problem_construction(&sc.ctx, coarse, initial, &name).map(StageOutput::Problem)
         }
         Stage::Solving => {
             let it = session
@@ -738,7 +866,7 @@ pub fn run_stage(
                 it,
                 coarse,
                 files,
-                &sc.initial,
+                initial,
                 &sc.solve_options,
                 observer,
             )
@@ -760,7 +888,13 @@ pub fn run_stage(
                 .iterand
                 .as_ref()
                 .ok_or_else(|| StageError::Edit("no sequences".into()))?;
-            let report = consistency_analysis(&sc.ctx, &it.behaviors.behaviors, coarse, fine);
+            let report = consistency_analysis_with(
+                &sc.ctx,
+                &it.behaviors.behaviors,
+                coarse,
+                fine,
+                session.execution.as_ref(),
+            );
             let next = if report.consistent {
                 None
             } else {

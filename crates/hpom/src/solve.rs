@@ -162,7 +162,21 @@ pub fn solving(
         .count();
     let width = 2usize.max(iterand.behaviors.behaviors.len().to_string().len());
     let mut state = initial.clone();
-    let mut out = Vec::with_capacity(steps.len());
+    // Executed behaviors (a round from telemetry) are history: the PDDL has no action for
+    // them, and the fine plan keeps them as they were; the planner's plan follows them,
+    // from the reported state `initial`.
+    let mut out: Vec<FineBehavior> = coarse
+        .behaviors
+        .iter()
+        .zip(&iterand.behaviors.behaviors)
+        .filter(|(p, _)| p.executed)
+        .map(|(p, inst)| FineBehavior {
+            instance: inst.clone(),
+            planned: p.clone(),
+            scheduled_duration: p.duration,
+        })
+        .collect();
+    out.reserve(steps.len());
     for (start, dur, role) in steps {
         let (instance, sequence, previous) = match role {
             ActionRole::Behavior(id) => {
