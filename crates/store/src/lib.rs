@@ -41,6 +41,7 @@
 
 mod comparisons;
 mod events;
+mod execution;
 mod ids;
 mod jobs;
 mod libraries;
@@ -51,6 +52,7 @@ mod tests;
 
 pub use comparisons::Comparison;
 pub use events::{Event, EventStream, NewEvent};
+pub use execution::{ExecutionKind, ExecutionRecord, ExecutionWrite};
 pub use ids::{JobId, LibraryId, RunId, SessionId, Timestamp};
 pub use jobs::{Job, JobSummary, NewJob};
 pub use libraries::{Created, Library, LibrarySummary, NewLibrary};

@@ -159,6 +159,8 @@ pub struct Transition {
     pub iterations: Vec<IterationWrite>,
     /// Events to append to the session's stream.
     pub events: Vec<NewEvent>,
+    /// Execution records (sign-offs, telemetry) to log with it.
+    pub execution: Vec<crate::ExecutionWrite>,
 }
 
 #[derive(sqlx::FromRow)]
@@ -471,6 +473,9 @@ impl Store {
         }
         for it in &t.iterations {
             write_iteration(&mut tx, t.session, it, now).await?;
+        }
+        for x in &t.execution {
+            crate::execution::write(&mut tx, t.session, t.expected_revision + 1, x, now).await?;
         }
         let mut written = Vec::with_capacity(t.events.len());
         for e in &t.events {

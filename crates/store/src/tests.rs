@@ -209,6 +209,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
             NewEvent::new("stage", json!({"stage": "coarse_sequence"})),
             NewEvent::new("report", json!({})),
         ],
+        execution: vec![],
     };
     let (s1, evs) = store.commit_transition(t.clone()).await.unwrap();
     assert_eq!(s1.revision, 1);
@@ -241,9 +242,30 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
             ..Default::default()
         }],
         events: vec![],
+        execution: vec![ExecutionWrite {
+            kind: ExecutionKind::Signoff,
+            iteration: 1,
+            sha256: Some("ab".repeat(32)),
+            body: json!({"by": "fd"}),
+        }],
         ..t
     };
     store.commit_transition(t2).await.unwrap();
+    // The log keeps the record with the revision it made.
+    let signed = store
+        .list_execution(s.id, ExecutionKind::Signoff)
+        .await
+        .unwrap();
+    assert_eq!(signed.len(), 1);
+    assert_eq!((signed[0].revision, signed[0].record.iteration), (2, 1));
+    assert_eq!(signed[0].record.body, json!({"by": "fd"}));
+    assert!(
+        store
+            .list_execution(s.id, ExecutionKind::Telemetry)
+            .await
+            .unwrap()
+            .is_empty()
+    );
     let it = store.get_iteration(s.id, 1).await.unwrap();
     assert_eq!(it.artifacts.coarse_plan, Some(json!({"behaviors": 3})));
     assert_eq!(
@@ -281,6 +303,7 @@ fn t2_for(id: SessionId) -> Transition {
         last_error: None,
         iterations: vec![],
         events: vec![],
+        execution: vec![],
     }
 }
 
