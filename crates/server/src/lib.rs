@@ -168,6 +168,18 @@ pub fn app(state: AppState) -> Router {
             "/sessions/{id}/iterations/{n}/{artifact}",
             get(api::sessions::artifact),
         )
+        .route(
+            "/sessions/{id}/signoff",
+            axum::routing::post(api::execution::signoff),
+        )
+        .route(
+            "/sessions/{id}/telemetry",
+            axum::routing::post(api::execution::telemetry),
+        )
+        .route(
+            "/sessions/{id}/reconciliation",
+            get(api::execution::reconciliation),
+        )
         .route("/sessions/{id}/commands", get(api::sessions::commands))
         .route(
             "/sessions/{id}/commands.csv",

@@ -262,6 +262,34 @@ pub fn transition_write(
             });
         }
     }
+    // The execution loop's records this transition added, logged with it.
+    let mut execution = Vec::new();
+    let known_signoffs = prev.map_or(0, |p| p.signoffs.len());
+    for so in next.signoffs.iter().skip(known_signoffs) {
+        execution.push(store::ExecutionWrite {
+            kind: store::ExecutionKind::Signoff,
+            iteration: i64::from(so.iteration),
+            sha256: Some(so.sha256.clone()),
+            body: serde_json::to_value(so).unwrap_or(Value::Null),
+        });
+        events.push(NewEvent {
+            kind: "signed_off".into(),
+            data: json!({"iteration": so.iteration, "sha256": so.sha256, "by": so.by, "signed_at": so.signed_at}),
+        });
+    }
+    let known_recs = prev.map_or(0, |p| p.reconciliations.len());
+    for rec in next.reconciliations.iter().skip(known_recs) {
+        execution.push(store::ExecutionWrite {
+            kind: store::ExecutionKind::Telemetry,
+            iteration: i64::from(rec.iteration),
+            sha256: None,
+            body: serde_json::to_value(rec).unwrap_or(Value::Null),
+        });
+        events.push(NewEvent {
+            kind: "reconciled".into(),
+            data: json!({"at": rec.at, "replanned": rec.replanned, "iteration": rec.iteration, "new_iteration": rec.new_iteration}),
+        });
+    }
     Ok(Transition {
         session: id,
         expected_revision: revision,
@@ -276,6 +304,7 @@ pub fn transition_write(
             .map(|f| json!({"code": "stage_failed", "message": f.to_string()})),
         iterations,
         events,
+        execution,
     })
 }
 

@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod console;
 pub mod diff;
+pub mod execution;
 pub mod health;
 pub mod jobs;
 pub mod libraries;

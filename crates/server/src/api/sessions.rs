@@ -698,18 +698,77 @@ pub struct Command {
     pub params: Value,
 }
 
-/// The accepted command sequence.
+/// The accepted command sequence (what is still to uplink: behaviors the rover has done
+/// are left out), with its hash and sign-off.
 #[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 pub struct CommandSequence {
     /// The session.
     pub session: Uuid,
+    /// The (session-global) iteration whose fine plan it is.
+    pub iteration: i64,
+    /// SHA-256 (lower-case hex) of the exact bytes `commands.csv` serves for it (also the
+    /// `X-Plan-Sha256` header of both).
+    pub sha256: String,
+    /// Whether a flight director signed exactly this sequence off (this iteration, this
+    /// hash); a later plan is unsigned until signed again.
+    pub signed: bool,
+    /// Who signed it, when signed.
+    pub signed_by: Option<String>,
+    /// When it was signed (ISO 8601 UTC with milliseconds), when signed.
+    pub signed_at: Option<String>,
     /// In time order.
     pub commands: Vec<Command>,
 }
 
-async fn commands_of(state: &AppState, id: SessionId) -> Result<CommandSequence, ApiError> {
+/// The header that carries the SHA-256 of the command sequence's CSV bytes.
+pub const PLAN_SHA256: &str = "x-plan-sha256";
+
+/// The accepted command sequence of a session, its CSV bytes and their SHA-256, from its
+/// machine state (`revision`, `stage` as stored).
+pub struct Served {
+    /// As JSON.
+    pub sequence: CommandSequence,
+    /// The CSV bytes.
+    pub csv: String,
+}
+
+/// The command sequence of an accepted machine state, as served.
+pub fn served(loaded: &crate::sessions::Loaded, id: SessionId, machine: &hpom::Session) -> Served {
+    let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
+    let out = hpom::output(&hjob, machine);
+    let rows = hpom::run::commands(&out);
+    let csv = hpom::run::commands_csv(&rows);
+    let sha256 = hpom::run::sha256_hex(csv.as_bytes());
+    let signoff = machine.signoff(&sha256).cloned();
+    Served {
+        sequence: CommandSequence {
+            session: id.0,
+            iteration: machine.history.len() as i64,
+            signed: signoff.is_some(),
+            signed_by: signoff.as_ref().map(|s| s.by.clone()),
+            signed_at: signoff.as_ref().map(|s| s.signed_at.clone()),
+            sha256,
+            commands: rows
+                .into_iter()
+                .map(|c| Command {
+                    seq: c.seq,
+                    start: c.start,
+                    end: c.end,
+                    behavior_id: c.behavior_id,
+                    behavior: c.behavior,
+                    name: c.name,
+                    params: serde_json::to_value(&c.params).unwrap_or(Value::Null),
+                })
+                .collect(),
+        },
+        csv,
+    }
+}
+
+async fn commands_of(state: &AppState, id: SessionId) -> Result<Served, ApiError> {
     let stored = state.store.get_session(id).await?;
-    if stored.stage != "accepted" {
+    let machine = read_state(&stored.state)?;
+    if machine.stage != Stage::Accepted || machine.running || machine.fine.is_none() {
         return Err(ApiError::Conflict {
             code: "not_accepted",
             message: format!("the session is in stage {}, not accepted", stored.stage),
@@ -718,40 +777,23 @@ async fn commands_of(state: &AppState, id: SessionId) -> Result<CommandSequence,
     }
     let job = state.store.get_job(stored.job).await?;
     let loaded = state.sessions.jobs.get(&state.store, &job).await?;
-    let machine = read_state(&stored.state)?;
-    let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
-    let out = hpom::output(&hjob, &machine);
-    let kinds: std::collections::HashMap<&str, &str> = out
-        .behaviors
-        .iter()
-        .map(|b| (b.id.as_str(), b.behavior.as_str()))
-        .collect();
-    let kind_of = |id: &str| kinds.get(id).map_or_else(String::new, |k| k.to_string());
-    let mut instructions = out.instructions.clone();
-    instructions.sort_by(|a, b| a.start.cmp(&b.start));
-    Ok(CommandSequence {
-        session: id.0,
-        commands: instructions
-            .into_iter()
-            .enumerate()
-            .map(|(i, c)| Command {
-                seq: i + 1,
-                start: c.start,
-                end: c.end,
-                behavior: kind_of(&c.behavior_id),
-                behavior_id: c.behavior_id,
-                name: c.name,
-                params: serde_json::to_value(&c.params).unwrap_or(Value::Null),
-            })
-            .collect(),
-    })
+    Ok(served(&loaded, id, &machine))
+}
+
+fn hash_header(sha256: &str) -> HeaderMap {
+    let mut h = HeaderMap::new();
+    if let Ok(v) = HeaderValue::from_str(sha256) {
+        h.insert(PLAN_SHA256, v);
+    }
+    h
 }
 
 /// The accepted command sequence as JSON.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/commands", operation_id = "get_commands", tag = "sessions",
     params(("id" = Uuid, Path, description = "The session's id")),
     responses(
-        (status = 200, description = "The time-tagged commands", body = CommandSequence),
+        (status = 200, description = "The time-tagged commands still to uplink, with their hash and sign-off", body = CommandSequence,
+            headers(("x-plan-sha256" = String, description = "SHA-256 of the commands.csv bytes of this sequence"))),
         (status = 404, description = "No such session", body = Problem),
         (status = 409, description = "Not accepted (code not_accepted)", body = Problem),
     ),
@@ -759,24 +801,18 @@ async fn commands_of(state: &AppState, id: SessionId) -> Result<CommandSequence,
 pub async fn commands(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<SessionId>,
-) -> Result<Json<CommandSequence>, ApiError> {
-    Ok(Json(commands_of(&state, id).await?))
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
+) -> Result<Response, ApiError> {
+    let s = commands_of(&state, id).await?;
+    Ok((hash_header(&s.sequence.sha256), Json(s.sequence)).into_response())
 }
 
 /// The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
-/// as JSON).
+/// as JSON); the bytes a sign-off hashes.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/commands.csv", operation_id = "get_commands_csv", tag = "sessions",
     params(("id" = Uuid, Path, description = "The session's id")),
     responses(
-        (status = 200, description = "CSV with a header row", content_type = "text/csv", body = String),
+        (status = 200, description = "CSV with a header row", content_type = "text/csv", body = String,
+            headers(("x-plan-sha256" = String, description = "SHA-256 of these bytes"))),
         (status = 404, description = "No such session", body = Problem),
         (status = 409, description = "Not accepted (code not_accepted)", body = Problem),
     ),
@@ -785,20 +821,13 @@ pub async fn commands_csv(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<SessionId>,
 ) -> Result<Response, ApiError> {
-    let seq = commands_of(&state, id).await?;
-    let mut out = String::from("seq,start,end,behavior_id,name,params\n");
-    for c in &seq.commands {
-        out.push_str(&format!(
-            "{},{},{},{},{},{}\n",
-            c.seq,
-            csv_field(&c.start),
-            csv_field(&c.end),
-            csv_field(&c.behavior_id),
-            csv_field(&c.name),
-            csv_field(&c.params.to_string()),
-        ));
-    }
-    Ok(([(header::CONTENT_TYPE, "text/csv; charset=utf-8")], out).into_response())
+    let s = commands_of(&state, id).await?;
+    let mut headers = hash_header(&s.sequence.sha256);
+    headers.insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/csv; charset=utf-8"),
+    );
+    Ok((headers, s.csv).into_response())
 }
 
 /// The query of an event stream.

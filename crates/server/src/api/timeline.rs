@@ -75,6 +75,8 @@ pub struct RunBehavior {
     pub params: Value,
     /// Inserted by the planner (a charge, ...).
     pub inserted: bool,
+    /// The rover has done it (telemetry): history, not commanded again.
+    pub done: bool,
     /// The plan table's note.
     pub note: String,
 }

@@ -10,6 +10,7 @@ mod compare;
 mod console;
 mod diff;
 mod errors;
+mod execution;
 mod health;
 mod helpers;
 mod hostile;
