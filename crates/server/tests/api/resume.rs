@@ -348,3 +348,102 @@ async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
     );
     stop_with_sigterm(second, "");
 }
+
+/// `kill -9` between a telemetry report and the end of the planning round it started: with
+/// the one solver busy on a direct-planning run, the report of an accepted CE-4 session is
+/// committed (stage 4 of the new round, `running`) and the round waits for the solver; the
+/// process is killed; a restart on the same file runs the round to its end.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn kill_9_after_telemetry_then_a_restart_finishes_the_replanning() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("hpom.db");
+    let log = dir.path().join("server.log");
+    let (mut first, base) = start_server(&db, &log);
+    let app = TestApp::remote(&base);
+    let id = crate::sessions::ce4_session(&app).await;
+    let s = crate::sessions::drive(&app, &id, Duration::from_secs(240)).await;
+    assert_eq!(s["stage"], "accepted", "{s}");
+    let iterations = s["iteration"].as_i64().unwrap();
+    let t = app
+        .get(&format!(
+            "/api/v1/sessions/{id}/iterations/{iterations}/timeline"
+        ))
+        .await
+        .body;
+    let b04 = t["behaviors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["id"] == "b04")
+        .cloned()
+        .unwrap();
+    // Keep the one solver busy, so the round cannot run before the kill.
+    let (domain, problem) = holes();
+    let run = app
+        .submit(&domain, &problem, json!({"timeout_seconds": 3}))
+        .await;
+    app.wait_run(&run, Duration::from_secs(60), |r| r["status"] == "running")
+        .await;
+    let r = app
+        .post(
+            &format!("/api/v1/sessions/{id}/telemetry"),
+            &json!({"revision": s["revision"], "at": b04["end"],
+                    "completed": ["b01", "b02", "b03", "b04"], "energy": 50, "position": "S2"}),
+        )
+        .await;
+    assert_eq!(r.status, StatusCode::ACCEPTED, "{}", r.text);
+    assert_eq!(r.body["reconciliation"]["replanned"], true);
+    first.kill().unwrap();
+    first.wait().unwrap();
+    {
+        let store = store::Store::open(&db).await.unwrap();
+        let s = store.get_session(id.parse().unwrap()).await.unwrap();
+        assert_eq!(
+            (s.stage.as_str(), s.status.as_str()),
+            ("instruction_expansion", "running"),
+            "killed with the round pending"
+        );
+        store.close().await;
+    }
+    let (second, base) = start_server(&db, &log);
+    let app = TestApp::remote(&base);
+    let start = Instant::now();
+    let s = loop {
+        assert!(
+            start.elapsed() < Duration::from_secs(240),
+            "the round never ended"
+        );
+        let s = app.get(&format!("/api/v1/sessions/{id}")).await.body;
+        if s["status"] != "running" {
+            break s;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let logs = std::fs::read_to_string(&log).unwrap_or_default();
+    // The round ran from the report: a new iteration exists, and (as without the kill)
+    // window 0 cannot hold the charge from 50 %, which the operator is told.
+    assert!(
+        matches!(s["stage"].as_str(), Some("awaiting_revision" | "accepted")),
+        "{s}\n{logs}"
+    );
+    assert!(s["iteration"].as_i64().unwrap() > iterations, "{s}");
+    let n = s["iteration"].as_i64().unwrap();
+    let coarse = app
+        .get(&format!("/api/v1/sessions/{id}/iterations/{n}/coarse_plan"))
+        .await
+        .body;
+    let first_rest = coarse["behaviors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["executed"] != true)
+        .cloned()
+        .unwrap();
+    assert_eq!(first_rest["id"], "b05");
+    assert_eq!(first_rest["energy_start"], 50.0);
+    let rec = app
+        .get(&format!("/api/v1/sessions/{id}/reconciliation"))
+        .await;
+    assert_eq!(rec.body["replanned"], true);
+    stop_with_sigterm(second, "");
+}
