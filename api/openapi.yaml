@@ -763,7 +763,12 @@ paths:
           format: uuid
       responses:
         '200':
-          description: The time-tagged commands
+          description: The time-tagged commands still to uplink, with their hash and sign-off
+          headers:
+            x-plan-sha256:
+              schema:
+                type: string
+              description: SHA-256 of the commands.csv bytes of this sequence
           content:
             application/json:
               schema:
@@ -788,7 +793,7 @@ paths:
       - sessions
       summary: |-
         The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
-        as JSON).
+        as JSON); the bytes a sign-off hashes.
       operationId: get_commands_csv
       parameters:
       - name: id
@@ -801,6 +806,11 @@ paths:
       responses:
         '200':
           description: CSV with a header row
+          headers:
+            x-plan-sha256:
+              schema:
+                type: string
+              description: SHA-256 of these bytes
           content:
             text/csv:
               schema:
@@ -1260,6 +1270,164 @@ paths:
                 $ref: '#/components/schemas/Problem'
       security:
       - bearer: []
+  /api/v1/sessions/{id}/reconciliation:
+    get:
+      tags:
+      - sessions
+      summary: |-
+        The latest telemetry reconciliation of a session (earlier ones stay in the session's
+        history, `GET /api/v1/sessions/{id}?view=full`, `reconciliations`).
+      operationId: get_reconciliation
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      responses:
+        '200':
+          description: The latest reconciliation
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ReconciliationView'
+        '404':
+          description: No such session, or no telemetry yet
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/signoff:
+    post:
+      tags:
+      - sessions
+      summary: |-
+        Signs the accepted command sequence off: records the SHA-256 of the exact bytes
+        `commands.csv` serves for the current iteration, who signed and when. Any later plan
+        (a revision, a round from telemetry) is unsigned until signed again.
+      operationId: sign_off
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SignoffRequest'
+        required: true
+      responses:
+        '201':
+          description: Signed
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SignoffView'
+        '400':
+          description: Malformed JSON or not a UUID
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The key's role is below operator
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: A stale revision (stale_revision), or not accepted (not_allowed_in_<stage>)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Wrong fields (invalid_body), an empty or too long name (invalid_signoff, /by)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+  /api/v1/sessions/{id}/telemetry:
+    post:
+      tags:
+      - sessions
+      summary: |-
+        Takes a telemetry report of an accepted (or signed) session: reconciles it with the fine
+        plan and, when anything is beyond the library's tolerances, starts a new planning round
+        from the reported state (the completed behaviors are history; stages 4–7 run in the
+        session's workers, ending accepted or awaiting revision). A report that does not fit
+        (an unknown behavior, a time before the session's start, a list out of plan order, ...)
+        changes nothing: 422 naming the field.
+      operationId: post_telemetry
+      parameters:
+      - name: id
+        in: path
+        description: The session's id
+        required: true
+        schema:
+          type: string
+          format: uuid
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/TelemetryRequest'
+        required: true
+      responses:
+        '202':
+          description: Reconciled; a new round runs when `reconciliation.replanned`
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TelemetryAccepted'
+        '400':
+          description: Malformed JSON or not a UUID
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '403':
+          description: The key's role is below operator
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: No such session
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: A stale revision (stale_revision), or not accepted (not_allowed_in_<stage>)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Wrong fields (invalid_body), or a report that does not fit the plan (invalid_telemetry; details.errors[0].path names the field)
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
   /api/v1/validate:
     post:
       tags:
@@ -1623,9 +1791,14 @@ components:
           description: Start, ISO 8601 UTC.
     CommandSequence:
       type: object
-      description: The accepted command sequence.
+      description: |-
+        The accepted command sequence (what is still to uplink: behaviors the rover has done
+        are left out), with its hash and sign-off.
       required:
       - session
+      - iteration
+      - sha256
+      - signed
       - commands
       properties:
         commands:
@@ -1633,10 +1806,34 @@ components:
           items:
             $ref: '#/components/schemas/Command'
           description: In time order.
+        iteration:
+          type: integer
+          format: int64
+          description: The (session-global) iteration whose fine plan it is.
         session:
           type: string
           format: uuid
           description: The session.
+        sha256:
+          type: string
+          description: |-
+            SHA-256 (lower-case hex) of the exact bytes `commands.csv` serves for it (also the
+            `X-Plan-Sha256` header of both).
+        signed:
+          type: boolean
+          description: |-
+            Whether a flight director signed exactly this sequence off (this iteration, this
+            hash); a later plan is unsigned until signed again.
+        signed_at:
+          type:
+          - string
+          - 'null'
+          description: When it was signed (ISO 8601 UTC with milliseconds), when signed.
+        signed_by:
+          type:
+          - string
+          - 'null'
+          description: Who signed it, when signed.
     CompareRequest:
       type: object
       description: A comparison to run, based on the session's revision the operator saw.
@@ -1805,6 +2002,47 @@ components:
           type: number
           format: double
           description: The time of the failing happening.
+    FindingView:
+      type: object
+      description: One comparison of a telemetry report with the fine plan.
+      required:
+      - item
+      - field
+      - predicted
+      - actual
+      - delta
+      - tolerance
+      - beyond_tolerance
+      - message
+      properties:
+        actual:
+          type:
+          - object
+          - 'null'
+          description: 'What the report says (null: not reported done).'
+        beyond_tolerance:
+          type: boolean
+          description: Beyond the tolerance.
+        delta:
+          type: number
+          format: double
+          description: 'Actual minus predicted (a position: the distance).'
+        field:
+          type: string
+          description: '`energy` (percent), `position` (metres), `heading` (degrees) or `end` (seconds).'
+        item:
+          type: string
+          description: '`state` (the rover''s state at `at`) or a behavior''s id.'
+        message:
+          type: string
+          description: In operator terms.
+        predicted:
+          type: object
+          description: What the plan predicted (a number, a point, an ISO time).
+        tolerance:
+          type: number
+          format: double
+          description: The library's tolerance (`tolerances.telemetry`).
     Health:
       type: object
       description: The answer of `/healthz` and `/readyz`.
@@ -2228,6 +2466,46 @@ components:
         message:
           type: string
           description: What went wrong, for people.
+    ReconciliationView:
+      type: object
+      description: A telemetry report's reconciliation (the schema of [`hpom::execution::Reconciliation`]).
+      required:
+      - at
+      - completed
+      - findings
+      - replanned
+      - iteration
+      - telemetry
+      properties:
+        at:
+          type: string
+          description: The report's time, ISO 8601 UTC with milliseconds.
+        completed:
+          type: array
+          items:
+            type: string
+          description: The behaviors reported done.
+        findings:
+          type: array
+          items:
+            $ref: '#/components/schemas/FindingView'
+          description: The comparisons.
+        iteration:
+          type: integer
+          format: int64
+          description: The iteration whose fine plan the report was compared with.
+        new_iteration:
+          type:
+          - integer
+          - 'null'
+          format: int64
+          description: The first iteration of the new planning round, when replanned.
+        replanned:
+          type: boolean
+          description: 'A finding was beyond tolerance: the rest was planned again from the report.'
+        telemetry:
+          type: object
+          description: The report as received.
     RunLinks:
       type: object
       description: Links of a run.
@@ -2432,6 +2710,48 @@ components:
           - $ref: '#/components/schemas/WaitingFor'
             description: What the session waits for (null when finished).
           - type: 'null'
+    SignoffRequest:
+      type: object
+      description: A sign-off request.
+      required:
+      - revision
+      - by
+      properties:
+        by:
+          type: string
+          description: Who signs (1 to 200 characters).
+        revision:
+          type: integer
+          format: int64
+          description: The session's revision the flight director saw.
+      additionalProperties: false
+    SignoffView:
+      type: object
+      description: A sign-off as recorded.
+      required:
+      - sha256
+      - iteration
+      - by
+      - signed_at
+      - revision
+      properties:
+        by:
+          type: string
+          description: Who signed.
+        iteration:
+          type: integer
+          format: int64
+          description: The (session-global) iteration whose commands were signed.
+        revision:
+          type: integer
+          format: int64
+          description: The session's revision after the sign-off.
+        sha256:
+          type: string
+          description: SHA-256 (lower-case hex) of the exact `commands.csv` bytes signed.
+        signed_at:
+          type: string
+          description: When, ISO 8601 UTC with milliseconds.
     SlackQuantiles:
       type: object
       description: Percentiles of a behavior's slack, seconds.
@@ -2452,6 +2772,66 @@ components:
           type: number
           format: double
           description: 95th percentile.
+    TelemetryAccepted:
+      type: object
+      description: |-
+        The answer to a telemetry report: its reconciliation, and whether a new planning round
+        started (follow it with the session's events or `GET /api/v1/sessions/{id}`).
+      required:
+      - revision
+      - stage
+      - reconciliation
+      properties:
+        reconciliation:
+          $ref: '#/components/schemas/ReconciliationView'
+          description: The reconciliation (as `GET .../reconciliation` serves it).
+        revision:
+          type: integer
+          format: int64
+          description: The session's revision after the report.
+        stage:
+          type: string
+          description: |-
+            The session's stage after the report (`accepted`, or `instruction_expansion` when a
+            round from the reported state runs).
+    TelemetryRequest:
+      type: object
+      description: A telemetry report with the revision it was based on.
+      required:
+      - revision
+      - at
+      - completed
+      - energy
+      - position
+      properties:
+        at:
+          type: string
+          description: When the state was measured, ISO 8601 UTC (`2019-12-24T05:36:32.397Z`).
+        completed:
+          type: array
+          items:
+            type: string
+          description: Every behavior completed so far, in plan order (`b01`, ..., inserted `c01` too).
+        energy:
+          type: number
+          format: double
+          description: Battery charge, percent.
+        heading_deg:
+          type:
+          - number
+          - 'null'
+          format: double
+          description: Heading, degrees from north through east, if measured.
+        position:
+          type: object
+          description: |-
+            A waypoint's name (`"S2"`) or a point of the map's frame (`{"x": -32.5, "y": -0.9}`,
+            metres).
+        revision:
+          type: integer
+          format: int64
+          description: The session's revision the report was based on.
+      additionalProperties: false
     Threshold:
       type: object
       description: The charge a behavior needs at its start.
@@ -2522,11 +2902,15 @@ components:
           - energy_end
           - params
           - inserted
+          - done
           - note
           properties:
             behavior:
               type: string
               description: Behavior kind (`enter_ttc`, `perceive`, `charge`, ...).
+            done:
+              type: boolean
+              description: 'The rover has done it (telemetry): history, not commanded again.'
             end:
               type: string
               description: End.

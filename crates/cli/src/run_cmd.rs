@@ -2,7 +2,9 @@
 //! without a person (SPEC §6).
 //!
 //! Reads the scenario and the library it names (relative to the scenario's folder), runs the
-//! seven stages taking each stage's defaults, and prints the final fine plan. Exit 0 when the
+//! seven stages taking each stage's defaults, and prints the final fine plan; with
+//! `--telemetry FILE`, then applies the report to the accepted session (reconciliation, and
+//! the round planned from it when beyond tolerance) and prints that. Exit 0 when the
 //! session ends consistent (accepted), 1 when it waits for revision (infeasible or not
 //! consistent within the iteration limit; the report says why), 2 on bad input, 4 when a
 //! stage fails.
@@ -39,6 +41,39 @@ pub struct RunArgs {
     /// planner's plan), `extended-domain.pddl`, `extended-problem.pddl`.
     #[arg(long, value_name = "DIR")]
     pddl_dir: Option<PathBuf>,
+    /// After acceptance, apply this telemetry report (JSON: `at`, `completed`, `energy`,
+    /// `position`, `heading_deg`; a `revision` key is ignored, so the API's body serves)
+    /// and print its reconciliation and the plan from it.
+    #[arg(long, value_name = "FILE")]
+    telemetry: Option<PathBuf>,
+}
+
+/// Reads a telemetry report; `None` after saying why on stderr.
+fn read_telemetry(path: &std::path::Path) -> Option<hpom::execution::Telemetry> {
+    let src = match input::read(path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{e}");
+            return None;
+        }
+    };
+    let mut v: serde_json::Value = match serde_json::from_str(&src.text) {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("{}:{}:{}: {e}", src.name, e.line(), e.column());
+            return None;
+        }
+    };
+    if let Some(m) = v.as_object_mut() {
+        m.remove("revision");
+    }
+    match serde_json::from_value(v) {
+        Ok(t) => Some(t),
+        Err(e) => {
+            eprintln!("{}: not a telemetry report: {e}", src.name);
+            None
+        }
+    }
 }
 
 /// Writes each iteration's problem files and plan under `dir`.
@@ -124,17 +159,47 @@ pub fn run(args: RunArgs) -> ExitCode {
     let Some((name, compiled, scenario, registry)) = load_scenario(&args.scenario) else {
         return ExitCode::from(2);
     };
+    let report = match &args.telemetry {
+        Some(p) => match read_telemetry(p) {
+            Some(t) => Some(t),
+            None => return ExitCode::from(2),
+        },
+        None => None,
+    };
     let mut limits = server::compare_runs::SolveLimits::new(
         scenario.settings.planner_expansions,
         Duration::from_secs_f64(args.timeout),
     );
-    let session = match hpom::run(&compiled, &scenario, &registry, &mut limits) {
+    let mut session = match hpom::run(&compiled, &scenario, &registry, &mut limits) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("{name}: {e}");
             return ExitCode::from(2);
         }
     };
+    if let (Some(report), Stage::Accepted) = (&report, session.stage) {
+        let mut limits = server::compare_runs::SolveLimits::new(
+            scenario.settings.planner_expansions,
+            Duration::from_secs_f64(args.timeout),
+        );
+        session = match hpom::run::apply_telemetry(
+            &compiled,
+            &scenario,
+            &registry,
+            &session,
+            report,
+            &mut limits,
+        ) {
+            Ok(s) => s,
+            Err(e) => {
+                let file = args.telemetry.as_deref().unwrap_or(&args.scenario);
+                eprintln!("{}: {e}", file.display());
+                return ExitCode::from(2);
+            }
+        };
+    } else if report.is_some() {
+        eprintln!("{name}: the session was not accepted, so the telemetry was not applied");
+    }
     if let Some(dir) = &args.pddl_dir
         && let Err(e) = write_pddl(dir, &session)
     {

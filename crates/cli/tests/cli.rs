@@ -399,3 +399,69 @@ fn margins_of_the_chang_e_4_day_are_deterministic_and_1_at_spread_0() {
     assert_eq!(not_accepted.status.code(), Some(1));
     assert!(text(&not_accepted.stderr).contains("not accepted"));
 }
+
+#[test]
+fn run_with_telemetry_prints_the_reconciliation_and_the_plan_from_it() {
+    let plain = hpom(&[
+        "run",
+        "tests/scenarios/ce4-yutu2/scenario.json",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(plain.status.code(), Some(0), "{}", text(&plain.stderr));
+    let plain: serde_json::Value = serde_json::from_slice(&plain.stdout).expect("JSON");
+    let hash = plain["commands_sha256"].as_str().expect("commands_sha256");
+    assert_eq!(hash.len(), 64);
+
+    // Within tolerance: the plan and its hash stand.
+    let out = hpom(&[
+        "run",
+        "tests/scenarios/ce4-yutu2/scenario.json",
+        "--telemetry",
+        "tests/telemetry/ce4-b04-nominal.json",
+        "--format",
+        "json",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    assert_eq!(v["reconciliation"]["replanned"], false, "{v}");
+    assert_eq!(v["commands_sha256"], hash);
+
+    // 50 % at the end of b04: beyond tolerance, planned again from the report; window 0
+    // cannot hold the longer charge, so the new round waits for revision (exit 1).
+    let out = hpom(&[
+        "run",
+        "tests/scenarios/ce4-yutu2/scenario.json",
+        "--telemetry",
+        "tests/telemetry/ce4-b04-low.json",
+    ]);
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let t = text(&out.stdout);
+    assert!(
+        t.contains("1 beyond tolerance; planned again from the report"),
+        "{t}"
+    );
+    assert!(
+        t.contains("state energy: the charge at 2019-12-24T05:36:32.397Z is 50.0 %"),
+        "{t}"
+    );
+    assert!(t.contains("with the 1 charge the energy needs"), "{t}");
+
+    // A report for an unknown behavior is bad input, naming the field.
+    let bad = scratch(
+        "telemetry-unknown.json",
+        r#"{"at": "2019-12-24T05:36:32.397Z", "completed": ["b01", "b99"], "energy": 50, "position": "S2"}"#,
+    );
+    let out = hpom(&[
+        "run",
+        "tests/scenarios/ce4-yutu2/scenario.json",
+        "--telemetry",
+        bad.to_str().expect("UTF-8 path"),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("/completed/1"),
+        "{}",
+        text(&out.stderr)
+    );
+}

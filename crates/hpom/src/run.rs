@@ -479,5 +479,35 @@ pub fn render_table(out: &RunOutput) -> String {
     if let Some(f) = &out.failure {
         let _ = writeln!(s, "failed: {f}");
     }
+    if let Some(r) = &out.reconciliation {
+        let beyond = r.findings.iter().filter(|f| f.beyond_tolerance).count();
+        let _ = writeln!(
+            s,
+            "telemetry at {} (done: {}) against iteration {}: {} finding{}, {beyond} beyond tolerance; {}",
+            r.at,
+            if r.completed.is_empty() {
+                "nothing".to_string()
+            } else {
+                r.completed.join(", ")
+            },
+            r.iteration,
+            r.findings.len(),
+            if r.findings.len() == 1 { "" } else { "s" },
+            match r.new_iteration {
+                Some(n) => format!("planned again from the report (iteration {n} on)"),
+                None => "the plan stands".to_string(),
+            }
+        );
+        for f in &r.findings {
+            let _ = writeln!(
+                s,
+                "  - {} {}: {} (delta {:.3}, tolerance {})",
+                f.item, f.field, f.message, f.delta, f.tolerance
+            );
+        }
+    }
+    if let Some(h) = &out.commands_sha256 {
+        let _ = writeln!(s, "commands sha256: {h}");
+    }
     s
 }
