@@ -4,13 +4,17 @@
 # at stage 1 reviews every operation and chooses its option, at stage 2 reviews the coarse
 # behavior sequence and sets the trial shots of the first perception, advances, follows the
 # automatic stages, reads the consistency report of the last iteration, accepts when the
-# session waits for revision, and prints the accepted command sequence (CSV) on stdout.
+# session waits for revision, signs the command sequence off (checking X-Plan-Sha256 against
+# the bytes), reports telemetry at the end of b04 with 50 % charge, follows the round planned
+# from it (revising to the quicker option at S3 when window 0 cannot hold the charge), checks
+# that the new commands have another hash and are unsigned, and prints them (CSV) on stdout.
 # The session id is the last line of stdout. Progress goes to stderr. Exits non-zero on any
 # failure (an HTTP status >= 400, a session that fails, or no end within CE4_TIMEOUT seconds).
 #
 # Usage: tests/curl/ce4-session.sh BASE_URL      (e.g. http://127.0.0.1:8080)
 # Needs curl and jq. HPOM_API_KEY sends a bearer key (operator or admin role: the script
-# stores a library, so admin); CE4_TIMEOUT is the seconds to wait (default 300).
+# stores a library, so admin); CE4_TIMEOUT is the seconds to wait (default 300); CE4_SIGNER
+# the name signing off (default "flight director"). Needs sha256sum or shasum.
 set -euo pipefail
 
 BASE="${1:?usage: $0 BASE_URL}"
@@ -120,6 +124,66 @@ N="$(call GET "/api/v1/sessions/$SESSION/iterations" | jq -r '.items[-1].number'
 call GET "/api/v1/sessions/$SESSION/iterations/$N/report" \
   | jq -r '"consistency report of iteration '"$N"': consistent=\(.consistent), \(.items | length) findings"' >&2
 echo "accepted at revision $(jq -r .revision <<<"$s")" >&2
-csv="$(call GET "/api/v1/sessions/$SESSION/commands.csv")"
-printf '%s\n' "$csv"
+
+# sha256 FILE: the SHA-256 of a file's bytes, lower-case hex.
+sha256() { if command -v sha256sum >/dev/null; then sha256sum "$1" | cut -d' ' -f1; else shasum -a 256 "$1" | cut -d' ' -f1; fi; }
+
+# fetch_csv FILE: saves the served commands.csv; prints the X-Plan-Sha256 header, checked
+# against the bytes.
+fetch_csv() {
+  local headers header
+  headers="$(mktemp)"
+  curl -sS -f "${AUTH[@]}" -D "$headers" -o "$1" "$BASE/api/v1/sessions/$SESSION/commands.csv"
+  header="$(tr -d '\r' <"$headers" | awk -F': ' 'tolower($1) == "x-plan-sha256" {print $2}')"
+  rm -f "$headers"
+  [[ "$header" == "$(sha256 "$1")" ]] || { echo "X-Plan-Sha256 $header is not the hash of the bytes" >&2; return 1; }
+  echo "$header"
+}
+
+# Sign-off: the flight director signs the command sequence as served, by its hash.
+CSV="$(mktemp)"
+trap 'rm -f "$CSV"' EXIT
+HASH="$(fetch_csv "$CSV")"
+rev="$(call GET "/api/v1/sessions/$SESSION" | jq -r .revision)"
+signed="$(call POST "/api/v1/sessions/$SESSION/signoff" \
+  "$(jq -cn --argjson r "$rev" --arg by "${CE4_SIGNER:-flight director}" '{revision: $r, by: $by}')")"
+[[ "$(jq -r .sha256 <<<"$signed")" == "$HASH" ]] || { echo "signed another hash: $signed" >&2; exit 1; }
+echo "signed off by $(jq -r .by <<<"$signed") at $(jq -r .signed_at <<<"$signed"): iteration $(jq -r .iteration <<<"$signed"), sha256 $HASH" >&2
+[[ "$(call GET "/api/v1/sessions/$SESSION/commands" | jq -r .signed)" == true ]] || { echo "not signed" >&2; exit 1; }
+
+# Telemetry: the rover reports at the end of b04 with 50 % charge at S2 (the plan predicts
+# about 75 %): beyond the library's tolerance, so the rest is planned again from there.
+N="$(call GET "/api/v1/sessions/$SESSION" | jq -r .iteration)"
+AT="$(call GET "/api/v1/sessions/$SESSION/iterations/$N/timeline" | jq -r '.behaviors[] | select(.id == "b04") | .end')"
+rev="$(call GET "/api/v1/sessions/$SESSION" | jq -r .revision)"
+rec="$(call POST "/api/v1/sessions/$SESSION/telemetry" \
+  "$(jq -cn --argjson r "$rev" --arg at "$AT" \
+      '{revision: $r, at: $at, completed: ["b01", "b02", "b03", "b04"], energy: 50, position: "S2"}')")"
+jq -r '.reconciliation | "telemetry at \(.at): replanned=\(.replanned)", (.findings[] | "  \(.item) \(.field): \(.message)")' <<<"$rec" >&2
+[[ "$(jq -r .reconciliation.replanned <<<"$rec")" == true ]] || { echo "expected a new round" >&2; exit 1; }
+
+# The round from the report: when window 0 cannot hold the longer charge, the session waits
+# for revision; take the quicker option for the perception at S3 (operation 6, not done).
+while :; do
+  s="$(wait_operator)"
+  stage="$(jq -r .stage <<<"$s")"
+  echo "stage $stage (revision $(jq -r .revision <<<"$s"), iteration $(jq -r .iteration <<<"$s"))" >&2
+  case "$stage" in
+    accepted) break ;;
+    awaiting_revision)
+      jq -r '.state.infeasibility.reasons[]? | "  \(.message) (suggestion: \(.suggestion))"' <<<"$s" >&2
+      act '{"type": "revise", "to": "operation_planning"}' >/dev/null
+      act '{"type": "choose_option", "operation": 5, "option": "quick"}' >/dev/null
+      echo "  operation 6: option quick" >&2
+      act '{"type": "advance"}' >/dev/null ;;
+    operation_planning | coarse_behaviors) act '{"type": "advance"}' >/dev/null ;;
+    *) echo "session ended in stage $stage: $(jq -c .last_error <<<"$s")" >&2; exit 1 ;;
+  esac
+done
+NEW_HASH="$(fetch_csv "$CSV")"
+[[ "$NEW_HASH" != "$HASH" ]] || { echo "the new plan has the old hash" >&2; exit 1; }
+[[ "$(call GET "/api/v1/sessions/$SESSION/commands" | jq -r .signed)" == false ]] || { echo "the new plan inherited the sign-off" >&2; exit 1; }
+echo "new plan from the report: sha256 $NEW_HASH, unsigned (the old sign-off of $HASH stays in the history)" >&2
+call GET "/api/v1/sessions/$SESSION/reconciliation" | jq -r '"latest reconciliation: at \(.at), replanned=\(.replanned), iteration \(.iteration) -> \(.new_iteration)"' >&2
+cat "$CSV"
 echo "$SESSION"

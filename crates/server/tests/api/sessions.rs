@@ -354,6 +354,20 @@ async fn the_curl_script_drives_ce4_to_accepted() {
     // The operator's stage-2 edit is in the accepted behaviors.
     assert!(stderr.contains("trial_shots = 1"), "{stderr}");
     assert!(stderr.contains("consistent=true"), "{stderr}");
+    // Signed, reported, planned again from the report: the last sequence is unsigned.
+    assert!(stderr.contains("signed off by flight director"), "{stderr}");
+    assert!(stderr.contains("telemetry at "), "{stderr}");
+    assert!(stderr.contains("state energy: the charge"), "{stderr}");
+    assert!(stderr.contains("unsigned"), "{stderr}");
+    let cmds = app.get(&format!("/api/v1/sessions/{id}/commands")).await;
+    assert_eq!(cmds.body["signed"], false);
+    let csv = stdout
+        .lines()
+        .take(stdout.lines().count() - 1)
+        .collect::<Vec<_>>()
+        .join("\n")
+        + "\n";
+    assert_eq!(cmds.body["sha256"], hpom::run::sha256_hex(csv.as_bytes()));
     app.stop().await;
 }
 
