@@ -13,7 +13,8 @@
 // 2. Jobs: the CE-4 job from its scenario file, time limit 60 s, first plan only.
 // 3. Session: stage 1 choose an option; a concurrent change makes the next action stale (409
 //    shown, view refreshed); proceed; stage 2 review the behaviors; proceed; stages 3-7 run; the
-//    consistency report; accepted; fine plan, artifacts, command table, commands.csv.
+//    consistency report; accepted; fine plan, artifacts, command table, commands.csv; the
+//    sequence shown unsigned with the SHA-256 of the downloaded bytes, signed off for uplink.
 // 4. With an API key in the tab, an iteration limit of 1: the report is inconsistent and the
 //    session waits for revision; reorder at stage 2, revise, accept; events over fetch.
 // 5. Without the event stream the view polls; cancel a session.
@@ -28,6 +29,7 @@
 //    the temp dir), each path printed.
 
 import { chromium } from 'playwright-core';
+import { createHash } from 'node:crypto';
 import { mkdir, readFile } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
@@ -269,6 +271,20 @@ async function walkCe4() {
     csv.startsWith('seq,start,end,behavior_id,name,params\n') && csv.trim().split('\n').length === count + 1,
     `commands.csv downloads with a header and ${count} rows`,
   );
+  // Sign-off for uplink: shown unsigned with the hash of the bytes served, then signed.
+  const box = page.locator('#signoff');
+  check((await box.getAttribute('class')).includes('unsigned'), 'the accepted sequence is shown not signed off');
+  check((await box.textContent()).includes('Not signed off for uplink'), 'the sign-off state says so');
+  const shown = (await page.locator('#plan-sha256').textContent()).trim();
+  const digest = createHash('sha256').update(csv, 'utf8').digest('hex');
+  check(shown === digest && shown === api.sha256, `the shown SHA-256 is the hash of the downloaded commands.csv (${shown.slice(0, 12)}…)`);
+  await page.getByLabel('Flight director').fill('FD e2e');
+  await page.getByRole('button', { name: 'Sign off for uplink' }).click();
+  await page.locator('#signoff.signed').waitFor();
+  await waitText('#signoff', 'Signed off for uplink by FD e2e');
+  const signed = await (await fetch(`${base}/api/v1/sessions/${id}/commands`)).json();
+  check(signed.signed === true && signed.signed_by === 'FD e2e' && signed.sha256 === digest, 'the server has the sign-off of exactly these bytes');
+  check((await page.getByRole('button', { name: 'Sign off for uplink' }).count()) === 0, 'a signed sequence offers no second sign-off');
   // The server's list of the job's sessions shows this one, accepted.
   await page.locator('#job-table tbody tr', { hasText: 'ce4' }).first().getByRole('button', { name: 'Sessions' }).click();
   await waitText('#job-sessions', 'accepted (finished)');

@@ -183,7 +183,14 @@ class SessionView {
     if (s.status !== 'running') this.progress = null;
     this.render();
     if (prev && (prev.iteration !== s.iteration || prev.stage !== s.stage)) this.loadIterations();
-    if (s.stage === 'accepted' && !this.commandsShown) this.loadCommands();
+    // Accepted is not the end: a sign-off or a telemetry report moves the revision, and a
+    // round planned from telemetry leaves `accepted` and may come back with other commands.
+    if (s.stage === 'accepted') {
+      if (this.commandsRevision !== s.revision) this.loadCommands();
+    } else if (this.commandsRevision !== undefined) {
+      this.commandsRevision = undefined;
+      fill(this.el.commands, h('p', { class: 'hint' }, 'Shown once the session is accepted again.'));
+    }
     if (s.status === 'finished' && this.mode === 'down') this.watcher?.close();
   }
 
@@ -719,7 +726,11 @@ class SessionView {
 
   finishedPanel(s) {
     if (s.stage === 'accepted') {
-      return h('p', null, `Accepted: the fine plan of iteration ${s.iteration} is the result. Its command sequence is below.`);
+      return h(
+        'p',
+        null,
+        `Accepted: the fine plan of iteration ${s.iteration} is the result. Its command sequence and its sign-off for uplink are below.`,
+      );
     }
     if (s.stage === 'failed') {
       return h('p', null, 'A stage failed: ', s.state?.failure ? h('code', null, JSON.stringify(s.state.failure)) : 'see the last error above.');
@@ -1192,18 +1203,22 @@ class SessionView {
   // --- The accepted command sequence -------------------------------------------------------
 
   async loadCommands() {
-    this.commandsShown = true;
+    const revision = this.session?.revision;
+    this.commandsRevision = revision;
     const csv = `${this.base}/commands.csv`;
     let seq;
     try {
       seq = await api('GET', `${this.base}/commands`);
     } catch (err) {
-      this.commandsShown = false;
+      this.commandsRevision = undefined;
       showProblem(this.el.commands, err);
       return;
     }
+    if (this.commandsRevision !== revision) return; // a newer load is under way
     fill(
       this.el.commands,
+      this.signoffBox(seq),
+      this.reconciliationBox(),
       h(
         'p',
         null,
@@ -1239,6 +1254,108 @@ class SessionView {
               h('td', null, h('code', null, c.behavior_id), ' ', c.behavior ?? ''),
               h('td', null, c.name),
               h('td', null, h('code', { class: 'params' }, JSON.stringify(c.params))),
+            ),
+          ),
+        ),
+      ),
+    );
+  }
+
+  /** The sign-off state of the served sequence, and the action when it is unsigned. */
+  signoffBox(seq) {
+    const earlier = (this.session?.state?.signoffs ?? []).filter((so) => so.sha256 !== seq.sha256 || so.iteration !== seq.iteration);
+    const error = h('div', { class: 'action-error', 'aria-live': 'assertive' });
+    const name = h('input', { id: 'signoff-by', type: 'text', autocomplete: 'name', maxlength: '200', required: true });
+    const form =
+      !seq.signed &&
+      h(
+        'form',
+        {
+          class: 'inline',
+          onsubmit: async (e) => {
+            e.preventDefault();
+            await this.signOff(name.value, error);
+          },
+        },
+        h('label', { for: 'signoff-by' }, 'Flight director'),
+        name,
+        h('button', { type: 'submit', id: 'signoff-button' }, 'Sign off for uplink'),
+      );
+    return h(
+      'div',
+      { id: 'signoff', class: `signoff ${seq.signed ? 'signed' : 'unsigned'}`, role: 'status' },
+      h(
+        'p',
+        { class: 'signoff-state' },
+        h('strong', null, seq.signed ? `Signed off for uplink by ${seq.signed_by}` : 'Not signed off for uplink'),
+        seq.signed ? [' at ', time(seq.signed_at)] : ': no flight director has signed this command sequence.',
+      ),
+      h('p', null, `Iteration ${seq.iteration}, SHA-256 of commands.csv `, h('code', { id: 'plan-sha256' }, seq.sha256)),
+      earlier.length > 0 &&
+        h(
+          'p',
+          { class: 'hint' },
+          `Earlier sign-offs (${earlier.length}) are of other plans and do not cover this one: `,
+          earlier.map((so, i) => [i > 0 ? '; ' : '', `iteration ${so.iteration} by ${so.by} (`, h('code', null, so.sha256.slice(0, 12)), ')']),
+        ),
+      form,
+      error,
+    );
+  }
+
+  /** Signs the sequence on screen off at the session's revision; a 409 is shown and the view refreshed. */
+  async signOff(by, error) {
+    const revision = this.session.revision;
+    showProblem(error, null);
+    try {
+      const r = await api('POST', `${this.base}/signoff`, { revision, by });
+      fill(this.el.note, `Signed off by ${r.by} at revision ${r.revision}: SHA-256 ${r.sha256}.`);
+    } catch (err) {
+      const extra =
+        err.code === 'stale_revision'
+          ? `The sign-off was based on revision ${revision}, but the session is at revision ${err.details?.current ?? '?'}: check the commands shown now and sign again.`
+          : null;
+      showProblem(error, err, extra);
+    }
+    await this.refresh();
+  }
+
+  /** The latest telemetry reconciliation, if the rover has reported. */
+  reconciliationBox() {
+    const recs = this.session?.state?.reconciliations ?? [];
+    const r = recs[recs.length - 1];
+    if (!r) return null;
+    const shown = (v) => (v === null || v === undefined ? 'not reported' : typeof v === 'object' ? JSON.stringify(v) : String(v));
+    return h(
+      'div',
+      { id: 'reconciliation', class: 'reconciliation' },
+      h(
+        'p',
+        null,
+        h('strong', null, `Telemetry at `),
+        time(r.at),
+        ` (done: ${r.completed.length > 0 ? r.completed.join(', ') : 'nothing'}), against iteration ${r.iteration}: `,
+        r.replanned ? `beyond tolerance, planned again from the report (iteration ${r.new_iteration} on).` : 'within tolerance, the plan stands.',
+      ),
+      h(
+        'table',
+        { class: 'findings-table' },
+        h('caption', null, 'Predicted versus reported'),
+        h('thead', null, h('tr', null, ['Item', 'Field', 'Predicted', 'Reported', 'Delta', 'Tolerance', ''].map((t) => h('th', { scope: 'col' }, t)))),
+        h(
+          'tbody',
+          null,
+          r.findings.map((f) =>
+            h(
+              'tr',
+              { class: f.beyond_tolerance ? 'beyond' : null },
+              h('td', null, f.item),
+              h('td', null, f.field),
+              h('td', null, shown(f.predicted)),
+              h('td', null, shown(f.actual)),
+              h('td', { class: 'n' }, num(f.delta, 3)),
+              h('td', { class: 'n' }, String(f.tolerance)),
+              h('td', null, f.beyond_tolerance ? 'beyond tolerance' : 'within'),
             ),
           ),
         ),
