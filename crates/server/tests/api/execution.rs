@@ -58,6 +58,19 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
     assert_eq!(cmds.headers["x-plan-sha256"].to_str().unwrap(), hash);
     assert_eq!(cmds.body["sha256"], hash);
     assert_eq!(cmds.body["signed"], false);
+    // `hpom run` of the same scenario prints the same hash (the same plan, the same bytes).
+    let (lib, sc) = hpom::load(
+        &read("tests/scenarios/ce4-yutu2/library.json"),
+        &read("tests/scenarios/ce4-yutu2/scenario.json"),
+        &hpom::Registry::builtin(),
+    )
+    .unwrap();
+    let local = hpom::run_with_budget(&lib, &sc, &hpom::Registry::builtin()).unwrap();
+    let job = hpom::expand::job_of(&lib.library, &sc);
+    assert_eq!(
+        hpom::output(&job, &local).commands_sha256.as_deref(),
+        Some(hash.as_str())
+    );
 
     // A stale revision is refused, then the sign-off is recorded.
     let rev = s["revision"].as_i64().unwrap();
