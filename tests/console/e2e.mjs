@@ -14,7 +14,8 @@
 // 3. Session: stage 1 choose an option; a concurrent change makes the next action stale (409
 //    shown, view refreshed); proceed; stage 2 review the behaviors; proceed; stages 3-7 run; the
 //    consistency report; accepted; fine plan, artifacts, command table, commands.csv; the
-//    sequence shown unsigned with the SHA-256 of the downloaded bytes, signed off for uplink.
+//    sequence shown unsigned with the SHA-256 of the downloaded bytes, signed off for uplink;
+//    telemetry within tolerance from another client shown, the sign-off standing.
 // 4. With an API key in the tab, an iteration limit of 1: the report is inconsistent and the
 //    session waits for revision; reorder at stage 2, revise, accept; events over fetch.
 // 5. Without the event stream the view polls; cancel a session.
@@ -285,6 +286,24 @@ async function walkCe4() {
   const signed = await (await fetch(`${base}/api/v1/sessions/${id}/commands`)).json();
   check(signed.signed === true && signed.signed_by === 'FD e2e' && signed.sha256 === digest, 'the server has the sign-off of exactly these bytes');
   check((await page.getByRole('button', { name: 'Sign off for uplink' }).count()) === 0, 'a signed sequence offers no second sign-off');
+  // Telemetry from another client (the ground system), within tolerance: the console picks it
+  // up, shows the reconciliation, and the plan and its sign-off stand.
+  const now = await (await fetch(`${base}/api/v1/sessions/${id}`)).json();
+  const tl = await (await fetch(`${base}/api/v1/sessions/${id}/iterations/${now.iteration}/timeline`)).json();
+  // Everything up to the perception at S2 done, the rover there with about the planned charge.
+  const upTo = tl.behaviors.findIndex((b) => b.behavior === 'perceive' && b.params.site === 'S2');
+  const done = tl.behaviors.slice(0, upTo + 1);
+  const last = done[done.length - 1];
+  const posted = await fetch(`${base}/api/v1/sessions/${id}/telemetry`, {
+    method: 'POST',
+    headers: { 'content-type': 'application/json' },
+    body: JSON.stringify({ revision: now.revision, at: last.end, completed: done.map((b) => b.id), energy: last.energy_end - 1, position: 'S2' }),
+  });
+  check(posted.status === 202, `telemetry within tolerance is taken (${posted.status}: ${posted.status === 202 ? '' : await posted.text()})`);
+  await waitText('#reconciliation', 'within tolerance, the plan stands');
+  check((await page.locator('#reconciliation tr.beyond').count()) === 0, 'no finding is beyond tolerance');
+  await waitText('#signoff', 'Signed off for uplink by FD e2e');
+  log('ok: the reconciliation is shown and the sign-off still holds');
   // The server's list of the job's sessions shows this one, accepted.
   await page.locator('#job-table tbody tr', { hasText: 'ce4' }).first().getByRole('button', { name: 'Sessions' }).click();
   await waitText('#job-sessions', 'accepted (finished)');

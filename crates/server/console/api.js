@@ -89,7 +89,7 @@ export async function download(path, filename) {
   setTimeout(() => URL.revokeObjectURL(url), 10_000);
 }
 
-const KINDS = ['stage', 'planner_progress', 'report_ready'];
+const KINDS = ['stage', 'planner_progress', 'report_ready', 'signed_off', 'reconciled'];
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 /**

@@ -27,6 +27,9 @@ const OTHER = {
 const LABEL = { ...Object.fromEntries(STAGES), ...OTHER };
 const NUMBER = Object.fromEntries(STAGES.map(([s], i) => [s, i + 1]));
 const POLL_MS = 2000;
+/** How often an accepted session is read again (its event stream has ended, but sign-offs
+ * and telemetry from other clients still come). */
+const ACCEPTED_POLL_MS = 3000;
 
 function stageName(stage) {
   return NUMBER[stage] ? `${NUMBER[stage]}. ${LABEL[stage]}` : (LABEL[stage] ?? stage);
@@ -63,6 +66,7 @@ class SessionView {
       iterList: h('div', { class: 'iter-list' }),
       iterDetail: h('div', { class: 'iter-detail' }),
       commands: h('div', { class: 'commands' }),
+      telemetry: h('div', { class: 'telemetry' }),
       events: h('ol', { class: 'events' }),
       eventCount: h('span'),
     };
@@ -82,6 +86,7 @@ class SessionView {
         { 'aria-labelledby': 'commands-h' },
         h('h3', { id: 'commands-h' }, 'Accepted command sequence'),
         e.commands,
+        e.telemetry,
       ),
       h('details', { class: 'event-log' }, h('summary', null, 'Event log ', e.eventCount), e.events),
     );
@@ -129,12 +134,7 @@ class SessionView {
           return;
         }
         // While the stream is down, poll the session so that no change is missed.
-        if (mode === 'down' && !this.poller) {
-          this.poller = setInterval(() => this.refresh(), POLL_MS);
-        } else if (mode !== 'down') {
-          clearInterval(this.poller);
-          this.poller = null;
-        }
+        this.setPoll(mode === 'down' ? POLL_MS : this.afterEnd());
         this.renderLive();
       },
     });
@@ -192,6 +192,27 @@ class SessionView {
       fill(this.el.commands, h('p', { class: 'hint' }, 'Shown once the session is accepted again.'));
     }
     if (s.status === 'finished' && this.mode === 'down') this.watcher?.close();
+    if (this.mode === 'closed') this.setPoll(this.afterEnd());
+  }
+
+  /**
+   * How often to read the session once its event stream has ended: an accepted session still
+   * takes sign-offs and telemetry (from other clients too), and a round planned from telemetry
+   * runs without the stream, so it is read as while the stream is down; otherwise never.
+   */
+  afterEnd() {
+    if (this.closed || this.mode !== 'closed') return null;
+    const s = this.session;
+    if (s?.status === 'running' || s?.status === 'waiting_operator') return POLL_MS;
+    return s?.stage === 'accepted' ? ACCEPTED_POLL_MS : null;
+  }
+
+  /** Reads the session every `ms` (null: stops). */
+  setPoll(ms) {
+    if (this.pollEvery === ms) return;
+    clearInterval(this.poller);
+    this.poller = ms ? setInterval(() => this.refresh(), ms) : null;
+    this.pollEvery = ms;
   }
 
   // --- Operator actions --------------------------------------------------------------------
@@ -245,6 +266,7 @@ class SessionView {
     this.renderStepper(s);
     this.renderFacts(s);
     this.renderLive();
+    fill(this.el.telemetry, this.reconciliationBox());
     // The panel holds the operator's unsent edits: draw it again only when the session moved.
     const key = `${s.revision}/${s.status}/${this.library ? 'lib' : ''}`;
     if (key !== this.panelKey) {
@@ -1218,7 +1240,6 @@ class SessionView {
     fill(
       this.el.commands,
       this.signoffBox(seq),
-      this.reconciliationBox(),
       h(
         'p',
         null,
