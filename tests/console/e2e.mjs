@@ -304,6 +304,12 @@ async function walkCe4() {
   check((await page.locator('#reconciliation tr.beyond').count()) === 0, 'no finding is beyond tolerance');
   await waitText('#signoff', 'Signed off for uplink by FD e2e');
   log('ok: the reconciliation is shown and the sign-off still holds');
+  await mkdir(OUT, { recursive: true });
+  for (const [what, sel] of [['signoff', '#signoff'], ['reconciliation', '#reconciliation']]) {
+    const shot = path.join(OUT, `${what}.png`);
+    await page.locator(sel).screenshot({ path: shot });
+    log(`screenshot of the ${what}: ${shot}`);
+  }
   // The server's list of the job's sessions shows this one, accepted.
   await page.locator('#job-table tbody tr', { hasText: 'ce4' }).first().getByRole('button', { name: 'Sessions' }).click();
   await waitText('#job-sessions', 'accepted (finished)');
