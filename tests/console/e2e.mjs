@@ -305,10 +305,15 @@ async function walkCe4() {
   await waitText('#signoff', 'Signed off for uplink by FD e2e');
   log('ok: the reconciliation is shown and the sign-off still holds');
   await mkdir(OUT, { recursive: true });
+  // Pictures for people, not checks: a redraw under the camera (the view polls) skips one.
   for (const [what, sel] of [['signoff', '#signoff'], ['reconciliation', '#reconciliation']]) {
     const shot = path.join(OUT, `${what}.png`);
-    await page.locator(sel).screenshot({ path: shot });
-    log(`screenshot of the ${what}: ${shot}`);
+    try {
+      await page.locator(sel).screenshot({ path: shot, timeout: 5000 });
+      log(`screenshot of the ${what}: ${shot}`);
+    } catch (e) {
+      log(`no screenshot of the ${what}: ${e.message.split('\n')[0]}`);
+    }
   }
   // The server's list of the job's sessions shows this one, accepted.
   await page.locator('#job-table tbody tr', { hasText: 'ce4' }).first().getByRole('button', { name: 'Sessions' }).click();

@@ -266,7 +266,12 @@ class SessionView {
     this.renderStepper(s);
     this.renderFacts(s);
     this.renderLive();
-    fill(this.el.telemetry, this.reconciliationBox());
+    // Drawn again only when another report came (polling must not replace what is read).
+    const reports = s.state?.reconciliations?.length ?? 0;
+    if (reports !== this.telemetryShown) {
+      this.telemetryShown = reports;
+      fill(this.el.telemetry, this.reconciliationBox());
+    }
     // The panel holds the operator's unsent edits: draw it again only when the session moved.
     const key = `${s.revision}/${s.status}/${this.library ? 'lib' : ''}`;
     if (key !== this.panelKey) {
