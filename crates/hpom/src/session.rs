@@ -111,7 +111,7 @@ impl Stage {
 /// What happened to an iteration of stages 5–7, kept for the record.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct IterationRecord {
-    /// 1-based.
+    /// 1-based, through the whole session (its position in `history` plus one).
     pub iteration: u32,
     /// The coarse plan it planned.
     pub coarse: CoarsePlan,
@@ -472,8 +472,10 @@ impl Session {
 
     fn record(&mut self) -> Effect {
         if let Some(coarse) = &self.coarse {
+            // Numbered through the whole session (a revision or a round from telemetry
+            // starts `iteration` again), as the service numbers stored iterations.
             self.history.push(IterationRecord {
-                iteration: self.iteration,
+                iteration: self.history.len() as u32 + 1,
                 coarse: coarse.clone(),
                 problem: self.problem.clone(),
                 fine: self.fine.clone(),
