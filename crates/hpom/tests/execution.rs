@@ -202,6 +202,45 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
             .all(|r| !["b01", "b02", "b03", "b04"].contains(&r.behavior_id.as_str()))
     );
     assert_eq!(out.behaviors.iter().filter(|b| b.done).count(), 4);
+
+    // A later report is checked against the history: what was done stays done, and time
+    // does not go back; the next behavior done, within tolerance, leaves the plan.
+    let registry = Registry::builtin();
+    let ctx = hpom::expand::Ctx {
+        lib: &lib,
+        job: &job,
+        registry: &registry,
+    };
+    let forgetful = report(at + 60.0, sc.start, &["b01", "b02"], 50.0);
+    match hpom::run::telemetry_event(&ctx, &next, &forgetful) {
+        Err(hpom::run::RunError::Telemetry(e)) => assert_eq!(e.field, "/completed", "{e}"),
+        other => panic!("{other:?}"),
+    }
+    let back = report(at - 60.0, sc.start, &["b01", "b02", "b03", "b04"], 50.0);
+    match hpom::run::telemetry_event(&ctx, &next, &back) {
+        Err(hpom::run::RunError::Telemetry(e)) => assert_eq!(e.field, "/at", "{e}"),
+        other => panic!("{other:?}"),
+    }
+    let charge = rest[0].planned.clone();
+    let mut t = report(
+        charge.end(),
+        sc.start,
+        &["b01", "b02", "b03", "b04", charge.id.as_str()],
+        charge.energy_end,
+    );
+    t.position = ReportedPosition::Waypoint("S2".into());
+    let later = apply(&lib, &sc, &next, &t);
+    let rec = later.reconciliations.last().unwrap();
+    assert!(!rec.replanned, "{:?}", rec.findings);
+    // Only the newly done behavior is compared for its end.
+    let ends: Vec<&str> = rec
+        .findings
+        .iter()
+        .filter(|f| f.field == "end")
+        .map(|f| f.item.as_str())
+        .collect();
+    assert_eq!(ends, [charge.id.as_str()]);
+    assert_eq!(later.fine, next.fine);
 }
 
 /// The first coarse plan of a round from telemetry at `at` after b04.
