@@ -1,1546 +1,231 @@
-openapi: 3.1.0
-info:
-  title: hpom
-  description: 'Planning service for teleoperated planetary rovers. Every error has the body {code, message, details}. Authentication: `Authorization: Bearer KEY` with a key of role viewer (read, validate), operator (plan, jobs) or admin (libraries); a server without configured keys accepts every request and listens on loopback only.'
-  license:
-    name: Apache-2.0
-  version: 0.1.0
-paths:
-  /api/v1/jobs:
-    get:
-      tags:
-      - jobs
-      summary: Lists jobs, newest first.
-      operationId: list_jobs
-      parameters:
-      - name: limit
-        in: query
-        description: At most this many items (1 to 200, default 50).
-        required: false
-        schema:
-          type: integer
-          format: int32
-          minimum: 0
-      - name: before
-        in: query
-        description: 'The `next` cursor of the previous page: only items older than it.'
-        required: false
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: A page of jobs
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/JobList'
-        '400':
-          description: Bad query (code invalid_query)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-    post:
-      tags:
-      - jobs
-      summary: Creates a job.
-      operationId: create_job
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/NewJobRequest'
-        required: true
-      responses:
-        '201':
-          description: Created
-          headers:
-            location:
-              schema:
-                type: string
-              description: The job's URL
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/JobView'
-        '400':
-          description: Malformed JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body over the limit
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a scenario the HPOM core refuses (invalid_scenario, every fault's JSON pointer in details.errors)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/jobs/{id}:
-    get:
-      tags:
-      - jobs
-      summary: One job.
-      operationId: get_job
-      parameters:
-      - name: id
-        in: path
-        description: The job's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: The job
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/JobView'
-        '400':
-          description: Not a UUID (code invalid_id)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such job
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/jobs/{id}/sessions:
-    get:
-      tags:
-      - sessions
-      summary: Lists the sessions of a job, newest first.
-      operationId: list_job_sessions
-      parameters:
-      - name: id
-        in: path
-        description: The job's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: limit
-        in: query
-        description: At most this many items (1 to 200, default 50).
-        required: false
-        schema:
-          type: integer
-          format: int32
-          minimum: 0
-      - name: before
-        in: query
-        description: 'The `next` cursor of the previous page: only items older than it.'
-        required: false
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: A page of the job's sessions
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/SessionList'
-        '400':
-          description: Not a UUID (code invalid_id), or a bad query (invalid_query)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such job
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-    post:
-      tags:
-      - sessions
-      summary: Starts a session for a job, at stage 1 (operation planning, waiting for the operator).
-      operationId: create_job_session
-      parameters:
-      - name: id
-        in: path
-        description: The job's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '201':
-          description: Created
-          headers:
-            location:
-              schema:
-                type: string
-              description: The session's URL
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/SessionView'
-        '400':
-          description: Not a UUID (code invalid_id)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such job
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Stage 1 refuses the scenario (code invalid_scenario)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/libraries:
-    get:
-      tags:
-      - libraries
-      summary: Lists library versions, newest first.
-      operationId: list_libraries
-      parameters:
-      - name: name
-        in: query
-        description: Only versions of the library of this name.
-        required: false
-        schema:
-          type: string
-      - name: limit
-        in: query
-        description: At most this many items (1 to 200, default 50).
-        required: false
-        schema:
-          type: integer
-          format: int32
-          minimum: 0
-      - name: before
-        in: query
-        description: The `next` cursor of the previous page.
-        required: false
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: A page of versions
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/LibraryList'
-        '400':
-          description: Bad query (code invalid_query)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-    post:
-      tags:
-      - libraries
-      summary: |-
-        Stores a library version. The same name, version and document again is a no-op (200);
-        the same name and version with another document is refused (409): versions are immutable.
-      operationId: create_library
-      parameters:
-      - name: version
-        in: query
-        description: |-
-          The version to store the document under (1 to 100 characters; default `1`). The
-          document's own `version` is its format version, so the stored version is named here.
-        required: false
-        schema:
-          type: string
-      requestBody:
-        description: An HPOM domain library (format hpom-library)
-        content:
-          application/json:
-            schema:
-              type: object
-        required: true
-      responses:
-        '200':
-          description: This exact version was already stored
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/LibraryView'
-        '201':
-          description: Stored
-          headers:
-            location:
-              schema:
-                type: string
-              description: The new version's URL
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/LibraryView'
-        '400':
-          description: Malformed JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '409':
-          description: The version exists with another document (code library_version_exists)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body over the limit
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Not a valid library (code invalid_library, every fault's JSON pointer in details.errors)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/libraries/{id}:
-    get:
-      tags:
-      - libraries
-      summary: One library version, with its document.
-      operationId: get_library
-      parameters:
-      - name: id
-        in: path
-        description: The version's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: The version
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/LibraryView'
-        '400':
-          description: Not a UUID (code invalid_id)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such version
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/plan:
-    get:
-      tags:
-      - planning
-      summary: Lists planning runs, newest first.
-      operationId: list_planning_runs
-      parameters:
-      - name: limit
-        in: query
-        description: At most this many items (1 to 200, default 50).
-        required: false
-        schema:
-          type: integer
-          format: int32
-          minimum: 0
-      - name: before
-        in: query
-        description: 'The `next` cursor of the previous page: only items older than it.'
-        required: false
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: A page of runs
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/RunList'
-        '400':
-          description: Bad query (code invalid_query)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-    post:
-      tags:
-      - planning
-      summary: |-
-        Queues a planning run. The domain and problem are parsed and checked first: faults are a
-        422 `invalid_pddl` whose `details.diagnostics` give file, line, column and message.
-      operationId: create_planning_run
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/PlanRequest'
-        required: true
-      responses:
-        '202':
-          description: Queued
-          headers:
-            location:
-              schema:
-                type: string
-              description: The run's URL
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/RunView'
-        '400':
-          description: Malformed JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body over the limit
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Bad PDDL (invalid_pddl), wrong fields (invalid_body) or limits (invalid_limits)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '503':
-          description: The queue is full (queue_full)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/plan/{id}:
-    get:
-      tags:
-      - planning
-      summary: 'One planning run: status, progress, result.'
-      operationId: get_planning_run
-      parameters:
-      - name: id
-        in: path
-        description: The run's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: The run
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/RunView'
-        '400':
-          description: Not a UUID (code invalid_id)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such run
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-    delete:
-      tags:
-      - planning
-      summary: |-
-        Cancels a planning run. A queued run is cancelled at once (200, status `cancelled`); a
-        running one stops within moments (202, `cancel_requested`; watch its status or events).
-      operationId: cancel_planning_run
-      parameters:
-      - name: id
-        in: path
-        description: The run's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: Cancelled (it was queued)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/RunView'
-        '202':
-          description: Cancellation requested (it is running)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/RunView'
-        '400':
-          description: Not a UUID (code invalid_id)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such run
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '409':
-          description: Already finished (code run_finished)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/plan/{id}/events:
-    get:
-      tags:
-      - planning
-      summary: |-
-        The run's events as server-sent events: `status` (`{"status": ...}` at every change),
-        `progress` (about once a second while solving), `plan_found` (each improved plan), and
-        `cancel_requested`. Each event's id is its number; reconnect with `Last-Event-ID` to
-        resume. The stream ends after the run's final status.
-      operationId: planning_run_events
-      parameters:
-      - name: id
-        in: path
-        description: The run's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: last-event-id
-        in: header
-        description: Resume after this event
-        required: false
-        schema:
-          type:
-          - integer
-          - 'null'
-          format: int64
-      - name: after
-        in: query
-        description: Start after this event number (the `Last-Event-ID` header, if sent, wins).
-        required: false
-        schema:
-          type: integer
-          format: int64
-      responses:
-        '200':
-          description: An event stream
-          content:
-            text/event-stream:
-              schema:
-                type: string
-        '400':
-          description: Bad id or Last-Event-ID
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such run
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions:
-    post:
-      tags:
-      - sessions
-      summary: Starts a session for the job named in the body.
-      operationId: create_session
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/NewSessionRequest'
-        required: true
-      responses:
-        '201':
-          description: Created
-          headers:
-            location:
-              schema:
-                type: string
-              description: The session's URL
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/SessionView'
-        '400':
-          description: Malformed JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such job
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Wrong fields (invalid_body) or a scenario stage 1 refuses (invalid_scenario)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}:
-    get:
-      tags:
-      - sessions
-      summary: 'One session: stage, status, revision, iteration, what it waits for, last error.'
-      operationId: get_session
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: view
-        in: query
-        description: |-
-          `summary` (default: the operator's view of the state) or `full` (the whole machine
-          state, with the plans and the iteration history).
-        required: false
-        schema:
-          type: string
-      responses:
-        '200':
-          description: The session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/SessionView'
-        '400':
-          description: Not a UUID (code invalid_id), or an unknown view (invalid_query)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/actions:
-    post:
-      tags:
-      - sessions
-      summary: |-
-        An operator action. The transition and its outputs are committed in one transaction,
-        only if the session is still at `revision`.
-      operationId: session_action
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/ActionRequest'
-        required: true
-      responses:
-        '200':
-          description: Applied; the session after it
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/SessionView'
-        '400':
-          description: Malformed JSON or not a UUID
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '409':
-          description: A stale revision (code stale_revision, details.current), or an action the stage does not allow (code not_allowed_in_<stage>, details.stage and reason)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Wrong fields or types (invalid_body)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/commands:
-    get:
-      tags:
-      - sessions
-      summary: The accepted command sequence as JSON.
-      operationId: get_commands
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: The time-tagged commands
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/CommandSequence'
-        '404':
-          description: No such session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '409':
-          description: Not accepted (code not_accepted)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/commands.csv:
-    get:
-      tags:
-      - sessions
-      summary: |-
-        The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
-        as JSON).
-      operationId: get_commands_csv
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: CSV with a header row
-          content:
-            text/csv:
-              schema:
-                type: string
-        '404':
-          description: No such session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '409':
-          description: Not accepted (code not_accepted)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/compare:
-    get:
-      tags:
-      - sessions
-      summary: The newest comparison stored with the session.
-      operationId: get_comparison
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: The newest comparison
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/CompareResponse'
-        '400':
-          description: Not a UUID (code invalid_id)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such session, or none compared yet
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-    post:
-      tags:
-      - sessions
-      summary: |-
-        Compares every option of the session's operations (stage 1, or awaiting revision): one
-        row per (operation, option), each the whole loop run as `hpom run` runs it. The rows are
-        stored with the session.
-      operationId: compare_options
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/CompareRequest'
-        required: true
-      responses:
-        '200':
-          description: The rows, stored with the session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/CompareResponse'
-        '400':
-          description: Malformed JSON or not a UUID
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '409':
-          description: A stale revision (code stale_revision, details.current), or a stage that is not operation_planning or awaiting_revision, or a stage running (code compare_not_allowed, details.stage)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Wrong fields or types (invalid_body), or operations stage 1 refuses (invalid_operations)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/events:
-    get:
-      tags:
-      - sessions
-      summary: |-
-        The session's events as server-sent events: `stage` (every transition), `planner_progress`,
-        `report_ready`. Resumable with `Last-Event-ID`.
-      operationId: session_events
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: after
-        in: query
-        description: Resume after this event number (the `Last-Event-ID` header wins).
-        required: false
-        schema:
-          type: integer
-          format: int64
-      - name: last-event-id
-        in: header
-        description: Resume after this event
-        required: false
-        schema:
-          type:
-          - integer
-          - 'null'
-          format: int64
-      responses:
-        '200':
-          description: text/event-stream
-          content:
-            text/event-stream:
-              schema:
-                type: string
-        '400':
-          description: Bad Last-Event-ID
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/iterations:
-    get:
-      tags:
-      - sessions
-      summary: The iterations of a session.
-      operationId: list_iterations
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      responses:
-        '200':
-          description: The iterations, in order
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/IterationList'
-        '404':
-          description: No such session
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/iterations/{n}:
-    get:
-      tags:
-      - sessions
-      summary: One iteration and its artifacts.
-      operationId: get_iteration
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: n
-        in: path
-        description: The iteration, from 1
-        required: true
-        schema:
-          type: integer
-          format: int64
-      responses:
-        '200':
-          description: The iteration
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/IterationView'
-        '404':
-          description: No such session or iteration
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/iterations/{n}/diff:
-    get:
-      tags:
-      - sessions
-      summary: |-
-        What changed between iteration `against` (default `n - 1`) and iteration `n`: behaviors
-        added or removed, start, duration and energy shifts of the fine plan, what the later
-        iteration was planned with (fed-back values, pins), the report's verdict — each with its
-        cause.
-      operationId: get_iteration_diff
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: n
-        in: path
-        description: The later iteration, from 1
-        required: true
-        schema:
-          type: integer
-          format: int64
-      - name: against
-        in: query
-        description: The earlier iteration to compare with (from 1; default `n - 1`).
-        required: false
-        schema:
-          type: integer
-          format: int64
-          minimum: 1
-      responses:
-        '200':
-          description: The changes
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/DiffView'
-        '400':
-          description: Bad id or query (codes invalid_id, invalid_query)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such session or iteration
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: '`against` is not an earlier iteration (code invalid_against)'
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/iterations/{n}/margins:
-    get:
-      tags:
-      - sessions
-      summary: |-
-        The Monte-Carlo margins of the iteration's fine plan executed as scheduled: per behavior
-        the probability of missing its window and of hitting the energy floor and its slack's
-        percentiles, and `p_success`, the probability that none of this happens anywhere. Each
-        instruction's duration and energy vary around their computed values by the library's
-        spreads (`uncertainty`, default from `tolerances`) times `spread`; deterministic for one
-        `seed`; `spread=0` gives `p_success` 1 for an accepted plan. 404 when the iteration has no
-        fine plan.
-      operationId: get_margins
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: n
-        in: path
-        description: The iteration, from 1
-        required: true
-        schema:
-          type: integer
-          format: int64
-      - name: samples
-        in: query
-        description: Number of samples, 1 to 100000 (default 10000).
-        required: false
-        schema:
-          type: integer
-          format: int32
-          maximum: 100000
-          minimum: 1
-      - name: seed
-        in: query
-        description: 'Seed of the PRNG (ChaCha8), default 1: one seed gives one result.'
-        required: false
-        schema:
-          type: integer
-          format: int64
-          minimum: 0
-      - name: spread
-        in: query
-        description: 'Scales every instruction''s spread, 0 to 10 (default 1; 0: none).'
-        required: false
-        schema:
-          type: number
-          format: double
-          maximum: 10
-          minimum: 0
-      responses:
-        '200':
-          description: The fine plan's margins
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/MarginsBody'
-        '404':
-          description: No such session or iteration, or the iteration has no fine plan
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: A parameter out of range
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/iterations/{n}/timeline:
-    get:
-      tags:
-      - sessions
-      summary: |-
-        One iteration's plan in time: the job's communication windows (0-based `index`), the fine
-        plan's behaviors — each with exactly the fields of `hpom run --format json` plus
-        `instructions` and, when the iteration has a coarse plan, `coarse: {start, end}` — the
-        charge over time (`energy`), the `floor` and each behavior's `thresholds`. All times ISO 8601
-        UTC with milliseconds.
-      operationId: get_timeline
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: n
-        in: path
-        description: The iteration, from 1
-        required: true
-        schema:
-          type: integer
-          format: int64
-      responses:
-        '200':
-          description: The iteration's plan in time
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Timeline'
-        '404':
-          description: No such session or iteration
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/sessions/{id}/iterations/{n}/{artifact}:
-    get:
-      tags:
-      - sessions
-      summary: |-
-        One artifact of an iteration: `coarse_plan`, `planner_output`, `fine_plan`, `report`
-        (JSON), `domain.pddl`, `problem.pddl` (text; `?form=extended` for the extended form, also
-        `domain.extended.pddl`, `problem.extended.pddl`).
-      operationId: get_artifact
-      parameters:
-      - name: id
-        in: path
-        description: The session's id
-        required: true
-        schema:
-          type: string
-          format: uuid
-      - name: n
-        in: path
-        description: The iteration, from 1
-        required: true
-        schema:
-          type: integer
-          format: int64
-      - name: artifact
-        in: path
-        description: The artifact's name
-        required: true
-        schema:
-          type: string
-      - name: form
-        in: query
-        description: 'For `domain.pddl` and `problem.pddl`: `standard` (default) or `extended`.'
-        required: false
-        schema:
-          type: string
-      responses:
-        '200':
-          description: The artifact (JSON, or text/plain for PDDL)
-          content:
-            application/json:
-              schema:
-                type: object
-        '400':
-          description: Bad form (code invalid_query)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '404':
-          description: No such session, iteration, artifact, or not made yet
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /api/v1/validate:
-    post:
-      tags:
-      - planning
-      summary: |-
-        Validates a plan with VAL's semantics (`Validate -t 0.001` by default). An invalid plan is
-        a 200 with `valid: false` and the first failure; PDDL or plan text that does not parse or
-        check is a 422 `invalid_pddl` with file, line and column.
-      operationId: validate_plan
-      requestBody:
-        content:
-          application/json:
-            schema:
-              $ref: '#/components/schemas/ValidateRequest'
-        required: true
-      responses:
-        '200':
-          description: The verdict
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ValidateResponse'
-        '400':
-          description: Malformed JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '413':
-          description: Body over the limit
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '415':
-          description: Not JSON
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-        '422':
-          description: Bad PDDL or plan text (invalid_pddl), wrong fields (invalid_body), bad tolerance (invalid_tolerance)
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-      security:
-      - bearer: []
-  /healthz:
-    get:
-      tags:
-      - health
-      summary: 'Liveness: the process answers.'
-      operationId: healthz
-      responses:
-        '200':
-          description: The server is alive
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Health'
-  /readyz:
-    get:
-      tags:
-      - health
-      summary: 'Readiness: the database answers.'
-      operationId: readyz
-      responses:
-        '200':
-          description: Ready to serve
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Health'
-        '503':
-          description: The database does not answer
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
 components:
+  responses:
+    BadRequest:
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+      description: 'The request does not parse: malformed JSON (code malformed_json), a path parameter (invalid_id), a query (invalid_query) or a Last-Event-ID (invalid_last_event_id) that does not parse or is out of range'
+    Forbidden:
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+      description: The key's role may not do this (code forbidden, details.required and details.role)
+    PayloadTooLarge:
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+      description: The body is over the server's limit (code payload_too_large, details.limit)
+    Unauthorized:
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+      description: No valid API key (code unauthorized)
+      headers:
+        www-authenticate:
+          description: Always `Bearer`
+          schema:
+            type: string
+    UnsupportedMediaType:
+      content:
+        application/json:
+          schema:
+            $ref: '#/components/schemas/Problem'
+      description: The body is not JSON (code unsupported_media_type)
   schemas:
     Action:
+      description: An operator action, mapped to the HPOM machine's event.
       oneOf:
-      - type: object
-        description: Take the stage's state and go on (stage 1 or 2); also `advance`.
-        required:
-        - type
+      - description: Take the stage's state and go on (stage 1 or 2); also `advance`.
         properties:
           type:
-            type: string
             enum:
             - proceed
-      - type: object
-        description: 'Stage 1: choose the option of the operation at index `operation`.'
+            type: string
+        required:
+        - type
+        type: object
+      - description: 'Stage 1: choose the option of the operation at index `operation`.'
+        properties:
+          operation:
+            description: 0-based index in the operation plan.
+            minimum: 0
+            type: integer
+          option:
+            description: The option's name.
+            type: string
+          type:
+            enum:
+            - choose_option
+            type: string
         required:
         - operation
         - option
         - type
+        type: object
+      - description: 'Stage 1: set a parameter of an operation.'
         properties:
+          name:
+            description: The parameter.
+            type: string
           operation:
-            type: integer
             description: 0-based index in the operation plan.
             minimum: 0
-          option:
-            type: string
-            description: The option's name.
+            type: integer
           type:
-            type: string
             enum:
-            - choose_option
-      - type: object
-        description: 'Stage 1: set a parameter of an operation.'
+            - set_parameter
+            type: string
+          value:
+            $ref: '#/components/schemas/hpom.Value'
         required:
         - operation
         - name
         - value
         - type
-        properties:
-          name:
-            type: string
-            description: The parameter.
-          operation:
-            type: integer
-            description: 0-based index in the operation plan.
-            minimum: 0
-          type:
-            type: string
-            enum:
-            - set_parameter
-          value:
-            type: object
-            description: Its value.
-      - type: object
-        description: |-
+        type: object
+      - description: |-
           Stage 1: replace the list of operations (add, remove, reorder), each
           `{operation, option?, params?}` as in a scenario.
+        properties:
+          operations:
+            items:
+              $ref: '#/components/schemas/hpom.PlannedOperation'
+            type: array
+          type:
+            enum:
+            - set_operations
+            type: string
         required:
         - operations
         - type
+        type: object
+      - description: 'Stage 2: a new order of the behaviors (every id once).'
         properties:
-          operations:
-            type: array
+          order:
+            description: Behavior instance ids.
             items:
-              type: object
-            description: The new list, in logical order.
+              type: string
+            type: array
           type:
-            type: string
             enum:
-            - set_operations
-      - type: object
-        description: 'Stage 2: a new order of the behaviors (every id once).'
+            - reorder
+            type: string
         required:
         - order
         - type
-        properties:
-          order:
-            type: array
-            items:
-              type: string
-            description: Behavior instance ids.
-          type:
-            type: string
-            enum:
-            - reorder
-      - type: object
-        description: 'Stage 2: set a parameter of one behavior instance.'
-        required:
-        - behavior
-        - name
-        - value
-        - type
+        type: object
+      - description: 'Stage 2: set a parameter of one behavior instance.'
         properties:
           behavior:
-            type: string
             description: The behavior instance's id (`b01`, ...).
+            type: string
           name:
-            type: string
             description: The parameter.
-          type:
             type: string
+          type:
             enum:
             - set_behavior_parameter
+            type: string
           value:
-            type: object
-            description: Its value.
-      - type: object
-        description: |-
-          Stage 2: set a branch point of one behavior's instruction sequence (a repeat count,
-          an optional part on or off, a choice's variant).
+            $ref: '#/components/schemas/hpom.Value'
         required:
         - behavior
         - name
         - value
         - type
+        type: object
+      - description: |-
+          Stage 2: set a branch point of one behavior's instruction sequence (a repeat count,
+          an optional part on or off, a choice's variant).
         properties:
           behavior:
-            type: string
             description: The behavior instance's id.
+            type: string
           name:
-            type: string
             description: The branch point.
-          type:
             type: string
+          type:
             enum:
             - set_branch
+            type: string
           value:
-            type: object
-            description: Its setting.
-      - type: object
-        description: 'From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.'
+            $ref: '#/components/schemas/hpom.Value'
+        required:
+        - behavior
+        - name
+        - value
+        - type
+        type: object
+      - description: 'From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.'
+        properties:
+          to:
+            $ref: '#/components/schemas/RevisionTarget'
+            description: The stage to go back to.
+          type:
+            enum:
+            - revise
+            type: string
         required:
         - to
         - type
-        properties:
-          to:
-            type: string
-            description: The stage to go back to.
-          type:
-            type: string
-            enum:
-            - revise
-      - type: object
-        description: 'From awaiting_revision: take the fine plan as it is.'
-        required:
-        - type
+        type: object
+      - description: 'From awaiting_revision: take the fine plan as it is.'
         properties:
           type:
-            type: string
             enum:
             - accept
-      - type: object
-        description: Stop the session.
+            type: string
         required:
         - type
+        type: object
+      - description: Stop the session.
         properties:
           type:
-            type: string
             enum:
             - cancel
-      description: An operator action, mapped to the HPOM machine's event.
+            type: string
+        required:
+        - type
+        type: object
     ActionRequest:
-      type: object
+      additionalProperties: false
       description: An operator action with the revision it was based on.
-      required:
-      - revision
-      - event
       properties:
         event:
           $ref: '#/components/schemas/Action'
           description: What to do.
         revision:
-          type: integer
-          format: int64
           description: The session's revision the operator saw.
-      additionalProperties: false
-    BehaviorMargins:
-      type: object
-      description: One behavior's margins.
+          format: int64
+          minimum: 0
+          type: integer
       required:
-      - id
-      - behavior
-      - p_window_miss
-      - p_energy_floor
+      - revision
+      - event
+      type: object
+    BehaviorMargins:
+      description: One behavior's margins.
       properties:
         behavior:
-          type: string
           description: Behavior kind.
-        id:
           type: string
+        id:
           description: Instance id (as in the timeline).
+          type: string
         p_energy_floor:
-          type: number
-          format: double
           description: Probability that the charge falls below the floor during it.
-        p_window_miss:
-          type: number
           format: double
+          type: number
+        p_window_miss:
           description: |-
             Probability that it ends after its window's end (the loss of signal), or, unbound but
             needing the link, does not lie inside one window.
+          format: double
+          type: number
         slack_s:
           oneOf:
           - $ref: '#/components/schemas/SlackQuantiles'
@@ -1548,48 +233,76 @@ components:
               Seconds to its window's end (bound or link-needing behaviors) or to the next
               behavior's planned start; null when there is neither.
           - type: 'null'
-    ChangeView:
+      required:
+      - id
+      - behavior
+      - p_window_miss
+      - p_energy_floor
       type: object
+    ChangeView:
       description: One change between two iterations.
+      properties:
+        cause:
+          description: Why, in operator terms.
+          type: string
+        field:
+          description: |-
+            `behavior`, `start`, `duration`, `energy` (the fine plan), `coarse_behavior`,
+            `coarse_duration`, `coarse_energy`, `pinned` (what the later iteration was planned
+            with), `findings` (the report) or `fine_plan`.
+          type: string
+        from:
+          description: The earlier value (`null` when the item is new).
+        item:
+          description: The behavior instance, `plan` or `report`.
+          type: string
+        to:
+          description: The later value (`null` when the item is gone).
       required:
       - item
       - field
       - from
       - to
       - cause
-      properties:
-        cause:
-          type: string
-          description: Why, in operator terms.
-        field:
-          type: string
-          description: |-
-            `behavior`, `start`, `duration`, `energy` (the fine plan), `coarse_behavior`,
-            `coarse_duration`, `coarse_energy`, `pinned` (what the later iteration was planned
-            with), `findings` (the report) or `fine_plan`.
-        from:
-          description: The earlier value (`null` when the item is new).
-        item:
-          type: string
-          description: The behavior instance, `plan` or `report`.
-        to:
-          description: The later value (`null` when the item is gone).
-    CoarseSpan:
       type: object
+    CoarseSpan:
       description: Where the coarse plan had a behavior.
+      properties:
+        end:
+          description: End in the coarse plan.
+          type: string
+        start:
+          description: Start in the coarse plan, ISO 8601 UTC with milliseconds.
+          type: string
       required:
       - start
       - end
-      properties:
-        end:
-          type: string
-          description: End in the coarse plan.
-        start:
-          type: string
-          description: Start in the coarse plan, ISO 8601 UTC with milliseconds.
-    Command:
       type: object
+    Command:
       description: One time-tagged command of the accepted sequence.
+      properties:
+        behavior:
+          description: That behavior's kind (`enter_ttc`, `perceive`, ...).
+          type: string
+        behavior_id:
+          description: The behavior instance it belongs to.
+          type: string
+        end:
+          description: End.
+          type: string
+        name:
+          description: The instruction.
+          type: string
+        params:
+          description: Its parameters.
+          type: object
+        seq:
+          description: 1-based position.
+          minimum: 0
+          type: integer
+        start:
+          description: Start, ISO 8601 UTC.
+          type: string
       required:
       - seq
       - start
@@ -1598,75 +311,109 @@ components:
       - behavior
       - name
       - params
-      properties:
-        behavior:
-          type: string
-          description: That behavior's kind (`enter_ttc`, `perceive`, ...).
-        behavior_id:
-          type: string
-          description: The behavior instance it belongs to.
-        end:
-          type: string
-          description: End.
-        name:
-          type: string
-          description: The instruction.
-        params:
-          type: object
-          description: Its parameters.
-        seq:
-          type: integer
-          description: 1-based position.
-          minimum: 0
-        start:
-          type: string
-          description: Start, ISO 8601 UTC.
-    CommandSequence:
       type: object
+    CommandSequence:
       description: The accepted command sequence.
+      properties:
+        commands:
+          description: In time order.
+          items:
+            $ref: '#/components/schemas/Command'
+          type: array
+        session:
+          description: The session.
+          format: uuid
+          type: string
       required:
       - session
       - commands
-      properties:
-        commands:
-          type: array
-          items:
-            $ref: '#/components/schemas/Command'
-          description: In time order.
-        session:
-          type: string
-          format: uuid
-          description: The session.
-    CompareRequest:
       type: object
+    CompareRequest:
+      additionalProperties: false
       description: A comparison to run, based on the session's revision the operator saw.
-      required:
-      - revision
       properties:
         revision:
-          type: integer
-          format: int64
           description: The session's revision.
-      additionalProperties: false
-    CompareResponse:
+          format: int64
+          minimum: 0
+          type: integer
+      required:
+      - revision
       type: object
+    CompareResponse:
       description: 'A comparison: its rows and the session''s revision they were computed at.'
+      properties:
+        revision:
+          description: The session's revision (send it with `choose_option`).
+          format: int64
+          type: integer
+        rows:
+          description: One per (operation, option), in operation order.
+          items:
+            $ref: '#/components/schemas/CompareRow'
+          type: array
       required:
       - rows
       - revision
-      properties:
-        revision:
-          type: integer
-          format: int64
-          description: The session's revision (send it with `choose_option`).
-        rows:
-          type: array
-          items:
-            $ref: '#/components/schemas/CompareRow'
-          description: One per (operation, option), in operation order.
-    CompareRow:
       type: object
+    CompareRow:
       description: One (operation, option) of a comparison.
+      properties:
+        best:
+          description: Whether it is the operation's best accepted row by makespan.
+          type: boolean
+        current:
+          description: Whether it is the operation's current choice.
+          type: boolean
+        explanation:
+          description: Why it is not accepted, in operator terms.
+          type:
+          - string
+          - 'null'
+        final_energy:
+          description: The charge at the end, percent.
+          format: double
+          type:
+          - number
+          - 'null'
+        iterations:
+          description: Iterations of stages 5–7 run.
+          format: int32
+          minimum: 0
+          type: integer
+        link_s:
+          description: Time the plan uses the link, seconds.
+          format: double
+          type:
+          - number
+          - 'null'
+        makespan_s:
+          description: The last behavior's end minus the scenario's start, seconds.
+          format: double
+          type:
+          - number
+          - 'null'
+        min_energy:
+          description: The lowest charge of the plan, percent.
+          format: double
+          type:
+          - number
+          - 'null'
+        name:
+          description: The operation type.
+          type: string
+        operation:
+          description: |-
+            The operation's index in the operation plan, 1-based (`choose_option` takes it
+            0-based).
+          minimum: 0
+          type: integer
+        option:
+          description: The option.
+          type: string
+        outcome:
+          description: '`accepted`, `awaiting_revision` or `failed`.'
+          type: string
       required:
       - operation
       - name
@@ -1675,199 +422,194 @@ components:
       - best
       - outcome
       - iterations
-      properties:
-        best:
-          type: boolean
-          description: Whether it is the operation's best accepted row by makespan.
-        current:
-          type: boolean
-          description: Whether it is the operation's current choice.
-        explanation:
-          type:
-          - string
-          - 'null'
-          description: Why it is not accepted, in operator terms.
-        final_energy:
-          type:
-          - number
-          - 'null'
-          format: double
-          description: The charge at the end, percent.
-        iterations:
-          type: integer
-          format: int32
-          description: Iterations of stages 5–7 run.
-          minimum: 0
-        link_s:
-          type:
-          - number
-          - 'null'
-          format: double
-          description: Time the plan uses the link, seconds.
-        makespan_s:
-          type:
-          - number
-          - 'null'
-          format: double
-          description: The last behavior's end minus the scenario's start, seconds.
-        min_energy:
-          type:
-          - number
-          - 'null'
-          format: double
-          description: The lowest charge of the plan, percent.
-        name:
-          type: string
-          description: The operation type.
-        operation:
-          type: integer
-          description: |-
-            The operation's index in the operation plan, 1-based (`choose_option` takes it
-            0-based).
-          minimum: 0
-        option:
-          type: string
-          description: The option.
-        outcome:
-          type: string
-          description: '`accepted`, `awaiting_revision` or `failed`.'
-    DiffView:
       type: object
+    DiffView:
       description: The changes from iteration `from` to iteration `to`.
+      properties:
+        changes:
+          description: What changed.
+          items:
+            $ref: '#/components/schemas/ChangeView'
+          type: array
+        from:
+          description: The earlier iteration.
+          format: int32
+          minimum: 0
+          type: integer
+        to:
+          description: The later iteration.
+          format: int32
+          minimum: 0
+          type: integer
       required:
       - from
       - to
       - changes
-      properties:
-        changes:
-          type: array
-          items:
-            $ref: '#/components/schemas/ChangeView'
-          description: What changed.
-        from:
-          type: integer
-          format: int32
-          description: The earlier iteration.
-          minimum: 0
-        to:
-          type: integer
-          format: int32
-          description: The later iteration.
-          minimum: 0
-    EnergyPoint:
       type: object
+    EnergyPoint:
       description: The battery charge at an instant.
+      properties:
+        energy:
+          description: Charge, percent.
+          format: double
+          type: number
+        t:
+          description: ISO 8601 UTC with milliseconds.
+          type: string
       required:
       - t
       - energy
-      properties:
-        energy:
-          type: number
-          format: double
-          description: Charge, percent.
-        t:
-          type: string
-          description: ISO 8601 UTC with milliseconds.
-    FailureView:
       type: object
+    FailureView:
       description: Why a plan is not valid.
-      required:
-      - kind
-      - message
-      - time
       properties:
         action:
-          type:
-          - string
-          - 'null'
           description: The ground action or timed literal at fault.
-        event:
           type:
           - string
           - 'null'
+        event:
           description: 'Which point of the step: `action`, `start`, `end` or `timed_literal`.'
+          type:
+          - string
+          - 'null'
         kind:
-          type: string
           description: |-
             A stable code: `unknown_action`, `bad_arguments`, `missing_duration`,
             `unsatisfied_precondition`, `invariant_violated`, `bad_duration`, `mutex`,
             `goal_not_satisfied`, `undefined_fluent`, `division_by_zero`, `unsupported`.
-        message:
           type: string
+        message:
           description: The whole explanation, as `hpom validate` prints it.
+          type: string
         plan_step:
+          description: The plan step at fault, counted from 1.
+          minimum: 0
           type:
           - integer
           - 'null'
-          description: The plan step at fault, counted from 1.
-          minimum: 0
         time:
-          type: number
-          format: double
           description: The time of the failing happening.
-    Health:
+          format: double
+          type: number
+      required:
+      - kind
+      - message
+      - time
       type: object
+    Health:
       description: The answer of `/healthz` and `/readyz`.
+      properties:
+        queued:
+          description: Planning runs waiting for a solver (readiness only).
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+        running:
+          description: Planning runs being solved (readiness only).
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+        status:
+          description: '`ok` (alive) or `ready` (the database answers).'
+          type: string
+        version:
+          description: The server's version.
+          type: string
       required:
       - status
       - version
-      properties:
-        queued:
-          type:
-          - integer
-          - 'null'
-          description: Planning runs waiting for a solver (readiness only).
-          minimum: 0
-        running:
-          type:
-          - integer
-          - 'null'
-          description: Planning runs being solved (readiness only).
-          minimum: 0
-        status:
-          type: string
-          description: '`ok` (alive) or `ready` (the database answers).'
-        version:
-          type: string
-          description: The server's version.
-    IterationList:
       type: object
+    IterationList:
       description: The iterations of a session.
-      required:
-      - items
       properties:
         items:
-          type: array
+          description: In order.
           items:
             $ref: '#/components/schemas/IterationSummary'
-          description: In order.
-    IterationSummary:
+          type: array
+      required:
+      - items
       type: object
+    IterationSummary:
       description: An iteration in a list.
+      properties:
+        artifacts:
+          description: The artifacts stored so far (names as in the artifact URL).
+          items:
+            type: string
+          type: array
+        created_at:
+          description: When it was created.
+          type: string
+        number:
+          description: Its number, from 1 (global to the session).
+          format: int64
+          type: integer
+        updated_at:
+          description: When an artifact was last written.
+          type: string
       required:
       - number
       - artifacts
       - created_at
       - updated_at
-      properties:
-        artifacts:
-          type: array
-          items:
-            type: string
-          description: The artifacts stored so far (names as in the artifact URL).
-        created_at:
-          type: string
-          description: When it was created.
-        number:
-          type: integer
-          format: int64
-          description: Its number, from 1 (global to the session).
-        updated_at:
-          type: string
-          description: When an artifact was last written.
-    IterationView:
       type: object
+    IterationView:
       description: One iteration with every artifact stored so far.
+      properties:
+        coarse_plan:
+          description: The coarse plan (stage 4, or fed back).
+          type:
+          - object
+          - 'null'
+        created_at:
+          description: When it was created.
+          type: string
+        domain_extended:
+          description: Extended domain (`:processes`, procedures by name).
+          type:
+          - string
+          - 'null'
+        domain_standard:
+          description: Standard PDDL 2.1 domain.
+          type:
+          - string
+          - 'null'
+        fine_plan:
+          description: The fine plan.
+          type:
+          - object
+          - 'null'
+        number:
+          description: Its number, from 1.
+          format: int64
+          type: integer
+        planner_output:
+          description: 'The planner''s output: plan, makespan, validated.'
+          type:
+          - object
+          - 'null'
+        problem_extended:
+          description: Extended problem.
+          type:
+          - string
+          - 'null'
+        problem_standard:
+          description: Standard PDDL 2.1 problem.
+          type:
+          - string
+          - 'null'
+        report:
+          description: The consistency report.
+          type:
+          - object
+          - 'null'
+        updated_at:
+          description: When an artifact was last written.
+          type: string
       required:
       - number
       - coarse_plan
@@ -1876,130 +618,73 @@ components:
       - report
       - created_at
       - updated_at
-      properties:
-        coarse_plan:
-          type:
-          - object
-          - 'null'
-          description: The coarse plan (stage 4, or fed back).
-        created_at:
-          type: string
-          description: When it was created.
-        domain_extended:
-          type:
-          - string
-          - 'null'
-          description: Extended domain (`:processes`, procedures by name).
-        domain_standard:
-          type:
-          - string
-          - 'null'
-          description: Standard PDDL 2.1 domain.
-        fine_plan:
-          type:
-          - object
-          - 'null'
-          description: The fine plan.
-        number:
-          type: integer
-          format: int64
-          description: Its number, from 1.
-        planner_output:
-          type:
-          - object
-          - 'null'
-          description: 'The planner''s output: plan, makespan, validated.'
-        problem_extended:
-          type:
-          - string
-          - 'null'
-          description: Extended problem.
-        problem_standard:
-          type:
-          - string
-          - 'null'
-          description: Standard PDDL 2.1 problem.
-        report:
-          type:
-          - object
-          - 'null'
-          description: The consistency report.
-        updated_at:
-          type: string
-          description: When an artifact was last written.
-    JobLibrary:
       type: object
+    JobLibrary:
       description: The library version of a job.
+      properties:
+        id:
+          description: The version's id.
+          format: uuid
+          type: string
+        name:
+          description: The library's name.
+          type: string
+        version:
+          description: The version.
+          type: string
       required:
       - id
       - name
       - version
-      properties:
-        id:
-          type: string
-          format: uuid
-          description: The version's id.
-        name:
-          type: string
-          description: The library's name.
-        version:
-          type: string
-          description: The version.
+      type: object
     JobList:
       allOf:
       - $ref: '#/components/schemas/PageInfo'
         description: The cursor of the next page.
-      - type: object
-        required:
-        - items
-        properties:
+      - properties:
           items:
-            type: array
+            description: The jobs.
             items:
               $ref: '#/components/schemas/JobSummaryView'
-            description: The jobs.
+            type: array
+        required:
+        - items
+        type: object
       description: A page of jobs, newest first.
     JobSummaryView:
-      type: object
       description: A job in a list.
+      properties:
+        created_at:
+          description: When it was created.
+          type: string
+        id:
+          description: Its id.
+          format: uuid
+          type: string
+        library_id:
+          description: The id of its library version.
+          format: uuid
+          type: string
+        name:
+          description: A name for people.
+          type:
+          - string
+          - 'null'
       required:
       - id
       - library_id
       - created_at
-      properties:
-        created_at:
-          type: string
-          description: When it was created.
-        id:
-          type: string
-          format: uuid
-          description: Its id.
-        library_id:
-          type: string
-          format: uuid
-          description: The id of its library version.
-        name:
-          type:
-          - string
-          - 'null'
-          description: A name for people.
-    JobView:
       type: object
+    JobView:
       description: A stored job.
-      required:
-      - id
-      - library
-      - scenario
-      - limits
-      - created_at
       properties:
         created_at:
-          type: string
           description: When it was created.
-        id:
           type: string
-          format: uuid
+        id:
           description: Its id.
+          format: uuid
+          type: string
         library:
           $ref: '#/components/schemas/JobLibrary'
           description: The library version.
@@ -2007,128 +692,138 @@ components:
           $ref: '#/components/schemas/PlanLimits'
           description: Planner limits.
         name:
+          description: A name for people.
           type:
           - string
           - 'null'
-          description: A name for people.
         scenario:
-          type: object
           description: The scenario as sent.
+          type: object
+      required:
+      - id
+      - library
+      - scenario
+      - limits
+      - created_at
+      type: object
     LibraryList:
       allOf:
       - $ref: '#/components/schemas/PageInfo'
         description: The cursor of the next page.
-      - type: object
-        required:
-        - items
-        properties:
+      - properties:
           items:
-            type: array
+            description: The versions.
             items:
               $ref: '#/components/schemas/LibrarySummaryView'
-            description: The versions.
+            type: array
+        required:
+        - items
+        type: object
       description: A page of library versions, newest first.
     LibraryRef:
-      type: object
+      additionalProperties: false
       description: Which library version a job uses.
+      properties:
+        name:
+          description: 'The library''s name (as stored: 1 to 200 characters, not all blank).'
+          maxLength: 200
+          minLength: 1
+          pattern: \S
+          type: string
+        version:
+          description: 'The version (as stored: 1 to 100 characters, not all blank).'
+          maxLength: 100
+          minLength: 1
+          pattern: \S
+          type: string
       required:
       - name
       - version
-      properties:
-        name:
-          type: string
-          description: The library's name.
-        version:
-          type: string
-          description: The version.
-      additionalProperties: false
-    LibrarySummaryView:
       type: object
+    LibrarySummaryView:
       description: A library version in a list (without its document).
+      properties:
+        created_at:
+          description: When it was stored.
+          type: string
+        id:
+          description: The id of this version.
+          format: uuid
+          type: string
+        name:
+          description: The library's name.
+          type: string
+        version:
+          description: The version.
+          type: string
       required:
       - id
       - name
       - version
       - created_at
-      properties:
-        created_at:
-          type: string
-          description: When it was stored.
-        id:
-          type: string
-          format: uuid
-          description: The id of this version.
-        name:
-          type: string
-          description: The library's name.
-        version:
-          type: string
-          description: The version.
-    LibraryView:
       type: object
+    LibraryView:
       description: A stored library version.
+      properties:
+        body:
+          description: The document as it was sent.
+          type: object
+        created_at:
+          description: When it was stored.
+          type: string
+        id:
+          description: The id of this version.
+          format: uuid
+          type: string
+        name:
+          description: The library's name.
+          type: string
+        version:
+          description: The version.
+          type: string
       required:
       - id
       - name
       - version
       - created_at
       - body
-      properties:
-        body:
-          type: object
-          description: The document as it was sent.
-        created_at:
-          type: string
-          description: When it was stored.
-        id:
-          type: string
-          format: uuid
-          description: The id of this version.
-        name:
-          type: string
-          description: The library's name.
-        version:
-          type: string
-          description: The version.
-    MarginsBody:
       type: object
+    MarginsBody:
       description: The margins of a fine plan (the schema of [`Margins`]).
+      properties:
+        behaviors:
+          description: Per behavior, in plan order.
+          items:
+            $ref: '#/components/schemas/BehaviorMargins'
+          type: array
+        p_success:
+          description: Probability that no behavior misses its window or hits the floor.
+          format: double
+          type: number
+        samples:
+          description: Samples drawn.
+          format: int32
+          minimum: 0
+          type: integer
+        seed:
+          description: The seed.
+          format: int64
+          minimum: 0
+          type: integer
+        spread:
+          description: The spread scale.
+          format: double
+          type: number
       required:
       - samples
       - seed
       - spread
       - p_success
       - behaviors
-      properties:
-        behaviors:
-          type: array
-          items:
-            $ref: '#/components/schemas/BehaviorMargins'
-          description: Per behavior, in plan order.
-        p_success:
-          type: number
-          format: double
-          description: Probability that no behavior misses its window or hits the floor.
-        samples:
-          type: integer
-          format: int32
-          description: Samples drawn.
-          minimum: 0
-        seed:
-          type: integer
-          format: int64
-          description: The seed.
-          minimum: 0
-        spread:
-          type: number
-          format: double
-          description: The spread scale.
-    NewJobRequest:
       type: object
+    NewJobRequest:
+      additionalProperties: false
       description: A job to create.
-      required:
-      - library
-      - scenario
       properties:
         library:
           $ref: '#/components/schemas/LibraryRef'
@@ -2137,126 +832,134 @@ components:
           $ref: '#/components/schemas/PlanLimits'
           description: Planner limits for the job's solves.
         name:
+          description: A name for people (at most 200 characters).
+          maxLength: 200
           type:
           - string
           - 'null'
-          description: A name for people.
         scenario:
-          type: object
-          description: 'The scenario: an HPOM scenario document (format `hpom-scenario`).'
-      additionalProperties: false
-    NewSessionRequest:
-      type: object
-      description: A session to create with `POST /api/v1/sessions`.
+          $ref: '#/components/schemas/hpom.Scenario'
       required:
-      - job_id
+      - library
+      - scenario
+      type: object
+    NewSessionRequest:
+      additionalProperties: false
+      description: A session to create with `POST /api/v1/sessions`.
       properties:
         job_id:
-          type: string
-          format: uuid
           description: The job.
-      additionalProperties: false
-    PageInfo:
+          format: uuid
+          type: string
+      required:
+      - job_id
       type: object
+    PageInfo:
       description: The cursor part of a page.
       properties:
         next:
+          description: Pass as `before` to get the next (older) page; null on the last page.
+          format: uuid
           type:
           - string
           - 'null'
-          format: uuid
-          description: Pass as `before` to get the next (older) page; null on the last page.
-    PlanLimits:
       type: object
+    PlanLimits:
+      additionalProperties: false
       description: Limits of one solve.
       properties:
         first_only:
-          type: boolean
           description: Stop at the first plan instead of improving it until the limit.
+          type: boolean
         memory_mib:
-          type: integer
-          format: int64
-          description: Memory for stored search states, in MiB (default 1024, from 16 to 16384).
           default: 1024
+          description: Memory for stored search states, in MiB (default 1024, from 16 to 16384).
+          format: int64
           maximum: 16384
           minimum: 16
+          type: integer
         timeout_seconds:
-          type: number
-          format: double
+          default: 10.0
           description: |-
             Wall-clock limit in seconds (default 10; at most the server's `--max-plan-seconds`).
             The best plan found by then is the result.
-          default: 10.0
-          minimum: 0
           exclusiveMinimum: 0
-      additionalProperties: false
-    PlanRequest:
+          format: double
+          maximum: 600.0
+          type: number
       type: object
+    PlanRequest:
+      additionalProperties: false
       description: A planning request.
-      required:
-      - domain
-      - problem
       properties:
         domain:
-          type: string
           description: The domain, PDDL 2.1 text (faults are reported against `domain.pddl`).
+          type: string
         limits:
           $ref: '#/components/schemas/PlanLimits'
           description: Limits of the solve.
         problem:
-          type: string
           description: The problem, PDDL text (faults are reported against `problem.pddl`).
-      additionalProperties: false
-    Problem:
+          type: string
+      required:
+      - domain
+      - problem
       type: object
+    Problem:
       description: The body of every error response.
+      properties:
+        code:
+          description: A stable, machine-readable code (`not_found`, `malformed_json`, `invalid_pddl`, ...).
+          type: string
+        details:
+          description: |-
+            Structured facts about the fault (the JSON pointer of a bad field, PDDL diagnostics
+            with file, line and column, the current revision, ...), or null.
+          type:
+          - object
+          - 'null'
+        message:
+          description: What went wrong, for people.
+          type: string
       required:
       - code
       - message
       - details
-      properties:
-        code:
-          type: string
-          description: A stable, machine-readable code (`not_found`, `malformed_json`, `invalid_pddl`, ...).
-        details:
-          type:
-          - object
-          - 'null'
-          description: |-
-            Structured facts about the fault (the JSON pointer of a bad field, PDDL diagnostics
-            with file, line and column, the current revision, ...), or null.
-        message:
-          type: string
-          description: What went wrong, for people.
-    RunLinks:
       type: object
+    RevisionTarget:
+      description: The stages a revision goes back to.
+      enum:
+      - operation_planning
+      - coarse_behaviors
+      type: string
+    RunLinks:
       description: Links of a run.
+      properties:
+        events:
+          description: Its server-sent event stream.
+          type: string
+        self:
+          description: The run.
+          type: string
       required:
       - self
       - events
-      properties:
-        events:
-          type: string
-          description: Its server-sent event stream.
-        self:
-          type: string
-          description: The run.
+      type: object
     RunList:
       allOf:
       - $ref: '#/components/schemas/PageInfo'
         description: The cursor of the next page.
-      - type: object
-        required:
-        - items
-        properties:
+      - properties:
           items:
-            type: array
+            description: The runs.
             items:
               $ref: '#/components/schemas/RunSummaryView'
-            description: The runs.
+            type: array
+        required:
+        - items
+        type: object
       description: A page of planning runs, newest first.
     RunState:
-      type: string
       description: Where a planning run is.
       enum:
       - queued
@@ -2266,32 +969,86 @@ components:
       - no_plan
       - cancelled
       - error
+      type: string
     RunSummaryView:
-      type: object
       description: A planning run in a list.
+      properties:
+        created_at:
+          description: When it was queued.
+          type: string
+        finished_at:
+          description: When it finished.
+          type:
+          - string
+          - 'null'
+        id:
+          description: Its id.
+          format: uuid
+          type: string
+        status:
+          $ref: '#/components/schemas/RunState'
+          description: Where it is.
       required:
       - id
       - status
       - created_at
+      type: object
+    RunView:
+      description: A planning run.
       properties:
+        attempts:
+          description: 'How many times a solver started it (2 or more: resumed after a restart).'
+          format: int64
+          type: integer
+        cancel_requested:
+          description: Whether cancellation was asked for.
+          type: boolean
         created_at:
-          type: string
           description: When it was queued.
+          type: string
+        error:
+          oneOf:
+          - $ref: '#/components/schemas/Problem'
+            description: 'For `error`: what went wrong, in the shape of every error.'
+          - type: 'null'
         finished_at:
+          description: When it finished.
           type:
           - string
           - 'null'
-          description: When it finished.
         id:
-          type: string
-          format: uuid
           description: Its id.
+          format: uuid
+          type: string
+        limits:
+          $ref: '#/components/schemas/PlanLimits'
+          description: Its limits.
+        links:
+          $ref: '#/components/schemas/RunLinks'
+          description: Links.
+        progress:
+          description: |-
+            The last progress report: `elapsed_seconds`, `budget_used` (0 to 1), `expanded`,
+            `generated`, `evaluated`, `stored`, `memory_bytes`, `best`, `plans_found`.
+          type:
+          - object
+          - 'null'
+        result:
+          description: |-
+            The result once finished: for `solved`, `plan` (IPC format), `value`, `steps`,
+            `stopped` (why improving ended early, or null), `elapsed_seconds`, `statistics`; for
+            `unsolvable`, `reason`; for `no_plan` and `cancelled`, `stopped`.
+          type:
+          - object
+          - 'null'
+        started_at:
+          description: When a solver last started it.
+          type:
+          - string
+          - 'null'
         status:
           $ref: '#/components/schemas/RunState'
           description: Where it is.
-    RunView:
-      type: object
-      description: A planning run.
       required:
       - id
       - status
@@ -2302,77 +1059,71 @@ components:
       - result
       - created_at
       - links
-      properties:
-        attempts:
-          type: integer
-          format: int64
-          description: 'How many times a solver started it (2 or more: resumed after a restart).'
-        cancel_requested:
-          type: boolean
-          description: Whether cancellation was asked for.
-        created_at:
-          type: string
-          description: When it was queued.
-        error:
-          oneOf:
-          - $ref: '#/components/schemas/Problem'
-            description: 'For `error`: what went wrong, in the shape of every error.'
-          - type: 'null'
-        finished_at:
-          type:
-          - string
-          - 'null'
-          description: When it finished.
-        id:
-          type: string
-          format: uuid
-          description: Its id.
-        limits:
-          $ref: '#/components/schemas/PlanLimits'
-          description: Its limits.
-        links:
-          $ref: '#/components/schemas/RunLinks'
-          description: Links.
-        progress:
-          type:
-          - object
-          - 'null'
-          description: |-
-            The last progress report: `elapsed_seconds`, `budget_used` (0 to 1), `expanded`,
-            `generated`, `evaluated`, `stored`, `memory_bytes`, `best`, `plans_found`.
-        result:
-          type:
-          - object
-          - 'null'
-          description: |-
-            The result once finished: for `solved`, `plan` (IPC format), `value`, `steps`,
-            `stopped` (why improving ended early, or null), `elapsed_seconds`, `statistics`; for
-            `unsolvable`, `reason`; for `no_plan` and `cancelled`, `stopped`.
-        started_at:
-          type:
-          - string
-          - 'null'
-          description: When a solver last started it.
-        status:
-          $ref: '#/components/schemas/RunState'
-          description: Where it is.
+      type: object
     SessionList:
       allOf:
       - $ref: '#/components/schemas/PageInfo'
         description: The cursor of the next page.
-      - type: object
-        required:
-        - items
-        properties:
+      - properties:
           items:
-            type: array
+            description: The sessions.
             items:
               $ref: '#/components/schemas/SessionView'
-            description: The sessions.
+            type: array
+        required:
+        - items
+        type: object
       description: A page of a job's sessions, newest first (each as `GET /api/v1/sessions/{id}` gives it).
     SessionView:
-      type: object
       description: A session.
+      properties:
+        created_at:
+          description: When it was created.
+          type: string
+        id:
+          description: Its id.
+          format: uuid
+          type: string
+        iteration:
+          description: The iteration of stages 5–7 in progress or last finished (0 before the first).
+          format: int64
+          type: integer
+        job_id:
+          description: The job it runs.
+          format: uuid
+          type: string
+        last_error:
+          description: The last error (a failed stage), or null.
+          type:
+          - object
+          - 'null'
+        revision:
+          description: Committed transitions so far; every action carries the revision it was based on.
+          format: int64
+          type: integer
+        stage:
+          description: |-
+            The stage: the seven of SPEC §4 (`operation_planning` … `consistency_analysis`),
+            `awaiting_revision`, `accepted`, `cancelled` or `failed`.
+          type: string
+        state:
+          description: |-
+            The HPOM machine state as the operator needs it: stage, operations (stage 1),
+            behaviors (stage 2), the last report, infeasibility or failure, `has_fine_plan`. The
+            plans and the history are the iterations' artifacts; `?view=full` gives the whole
+            machine state instead.
+          type: object
+        status:
+          description: '`waiting_operator`, `running` or `finished`.'
+          type: string
+        updated_at:
+          description: When its last transition was committed.
+          type: string
+        waiting_for:
+          oneOf:
+          - $ref: '#/components/schemas/WaitingFor'
+            description: What the session waits for (null when finished).
+          - type: 'null'
       required:
       - id
       - job_id
@@ -2384,91 +1135,73 @@ components:
       - state
       - created_at
       - updated_at
-      properties:
-        created_at:
-          type: string
-          description: When it was created.
-        id:
-          type: string
-          format: uuid
-          description: Its id.
-        iteration:
-          type: integer
-          format: int64
-          description: The iteration of stages 5–7 in progress or last finished (0 before the first).
-        job_id:
-          type: string
-          format: uuid
-          description: The job it runs.
-        last_error:
-          type:
-          - object
-          - 'null'
-          description: The last error (a failed stage), or null.
-        revision:
-          type: integer
-          format: int64
-          description: Committed transitions so far; every action carries the revision it was based on.
-        stage:
-          type: string
-          description: |-
-            The stage: the seven of SPEC §4 (`operation_planning` … `consistency_analysis`),
-            `awaiting_revision`, `accepted`, `cancelled` or `failed`.
-        state:
-          type: object
-          description: |-
-            The HPOM machine state as the operator needs it: stage, operations (stage 1),
-            behaviors (stage 2), the last report, infeasibility or failure, `has_fine_plan`. The
-            plans and the history are the iterations' artifacts; `?view=full` gives the whole
-            machine state instead.
-        status:
-          type: string
-          description: '`waiting_operator`, `running` or `finished`.'
-        updated_at:
-          type: string
-          description: When its last transition was committed.
-        waiting_for:
-          oneOf:
-          - $ref: '#/components/schemas/WaitingFor'
-            description: What the session waits for (null when finished).
-          - type: 'null'
-    SlackQuantiles:
       type: object
+    SlackQuantiles:
       description: Percentiles of a behavior's slack, seconds.
+      properties:
+        p5:
+          description: 5th percentile.
+          format: double
+          type: number
+        p50:
+          description: Median.
+          format: double
+          type: number
+        p95:
+          description: 95th percentile.
+          format: double
+          type: number
       required:
       - p5
       - p50
       - p95
-      properties:
-        p5:
-          type: number
-          format: double
-          description: 5th percentile.
-        p50:
-          type: number
-          format: double
-          description: Median.
-        p95:
-          type: number
-          format: double
-          description: 95th percentile.
-    Threshold:
       type: object
+    Threshold:
       description: The charge a behavior needs at its start.
+      properties:
+        energy:
+          description: Charge needed at its start, percent.
+          format: double
+          type: number
+        id:
+          description: The behavior instance.
+          type: string
       required:
       - id
       - energy
-      properties:
-        energy:
-          type: number
-          format: double
-          description: Charge needed at its start, percent.
-        id:
-          type: string
-          description: The behavior instance.
-    Timeline:
       type: object
+    Timeline:
       description: One iteration's plan in time.
+      properties:
+        behaviors:
+          description: The fine plan's behaviors in plan order (empty when the iteration has no fine plan).
+          items:
+            $ref: '#/components/schemas/TimelineBehavior'
+          type: array
+        energy:
+          description: |-
+            The charge at each behavior's start and end and at each instruction's end, in time
+            order.
+          items:
+            $ref: '#/components/schemas/EnergyPoint'
+          type: array
+        floor:
+          description: 'The rover''s energy floor, percent: the charge must never fall below it.'
+          format: double
+          type: number
+        start:
+          description: The plan's origin (the scenario's `start`), ISO 8601 UTC with milliseconds.
+          type: string
+        thresholds:
+          description: The behaviors that need a least charge at their start.
+          items:
+            $ref: '#/components/schemas/Threshold'
+          type: array
+        windows:
+          description: The scenario's communication windows.
+          items:
+            $ref: '#/components/schemas/TimelineWindow'
+          type: array
       required:
       - start
       - windows
@@ -2476,43 +1209,43 @@ components:
       - energy
       - floor
       - thresholds
-      properties:
-        behaviors:
-          type: array
-          items:
-            $ref: '#/components/schemas/TimelineBehavior'
-          description: The fine plan's behaviors in plan order (empty when the iteration has no fine plan).
-        energy:
-          type: array
-          items:
-            $ref: '#/components/schemas/EnergyPoint'
-          description: |-
-            The charge at each behavior's start and end and at each instruction's end, in time
-            order.
-        floor:
-          type: number
-          format: double
-          description: 'The rover''s energy floor, percent: the charge must never fall below it.'
-        start:
-          type: string
-          description: The plan's origin (the scenario's `start`), ISO 8601 UTC with milliseconds.
-        thresholds:
-          type: array
-          items:
-            $ref: '#/components/schemas/Threshold'
-          description: The behaviors that need a least charge at their start.
-        windows:
-          type: array
-          items:
-            $ref: '#/components/schemas/TimelineWindow'
-          description: The scenario's communication windows.
+      type: object
     TimelineBehavior:
       allOf:
       - allOf:
-        - type: object
-          description: |-
+        - description: |-
             The fields of one behavior of `hpom run --format json`, as a timeline behavior carries
             them (the server sends exactly what `hpom run` prints).
+          properties:
+            behavior:
+              description: Behavior kind (`enter_ttc`, `perceive`, `charge`, ...).
+              type: string
+            end:
+              description: End.
+              type: string
+            energy_end:
+              description: Charge at the end, percent.
+              format: double
+              type: number
+            energy_start:
+              description: Charge at the start, percent.
+              format: double
+              type: number
+            id:
+              description: Instance id (`b01`, ...; inserted ones too).
+              type: string
+            inserted:
+              description: Inserted by the planner (a charge, ...).
+              type: boolean
+            note:
+              description: The plan table's note.
+              type: string
+            params:
+              description: Parameters and branch settings.
+              type: object
+            start:
+              description: Start, ISO 8601 UTC with milliseconds.
+              type: string
           required:
           - id
           - behavior
@@ -2523,42 +1256,10 @@ components:
           - params
           - inserted
           - note
-          properties:
-            behavior:
-              type: string
-              description: Behavior kind (`enter_ttc`, `perceive`, `charge`, ...).
-            end:
-              type: string
-              description: End.
-            energy_end:
-              type: number
-              format: double
-              description: Charge at the end, percent.
-            energy_start:
-              type: number
-              format: double
-              description: Charge at the start, percent.
-            id:
-              type: string
-              description: Instance id (`b01`, ...; inserted ones too).
-            inserted:
-              type: boolean
-              description: Inserted by the planner (a charge, ...).
-            note:
-              type: string
-              description: The plan table's note.
-            params:
-              type: object
-              description: Parameters and branch settings.
-            start:
-              type: string
-              description: Start, ISO 8601 UTC with milliseconds.
-        - type: object
-          description: The behavior as `hpom run --format json` prints it.
-      - type: object
-        required:
-        - instructions
-        properties:
+          type: object
+        - description: The behavior as `hpom run --format json` prints it.
+          type: object
+      - properties:
           coarse:
             oneOf:
             - $ref: '#/components/schemas/CoarseSpan'
@@ -2567,86 +1268,86 @@ components:
                 have (one the planner inserted) or an iteration without a coarse plan.
             - type: 'null'
           instructions:
-            type: array
+            description: Its virtual instructions, in order.
             items:
               $ref: '#/components/schemas/TimelineInstruction'
-            description: Its virtual instructions, in order.
+            type: array
+        required:
+        - instructions
+        type: object
       description: |-
         One behavior of the fine plan: the fields of `hpom run --format json` ([`RunBehavior`]),
         plus `instructions` and `coarse`.
     TimelineInstruction:
-      type: object
       description: A virtual instruction of a behavior.
+      properties:
+        end:
+          description: End.
+          type: string
+        name:
+          description: The instruction.
+          type: string
+        params:
+          description: Its parameter table.
+          type: object
+        start:
+          description: Start, ISO 8601 UTC with milliseconds.
+          type: string
       required:
       - name
       - start
       - end
       - params
+      type: object
+    TimelineWindow:
+      description: A communication window of the job's scenario.
       properties:
         end:
+          description: 'Loss of signal: work that needs the link ends at or before it.'
           type: string
-          description: End.
-        name:
-          type: string
-          description: The instruction.
-        params:
-          type: object
-          description: Its parameter table.
+        index:
+          description: 0-based, in the scenario's order (`forecasts.communication`).
+          minimum: 0
+          type: integer
         start:
+          description: First instant with a link, ISO 8601 UTC with milliseconds.
           type: string
-          description: Start, ISO 8601 UTC with milliseconds.
-    TimelineWindow:
-      type: object
-      description: A communication window of the job's scenario.
       required:
       - index
       - start
       - end
-      properties:
-        end:
-          type: string
-          description: 'Loss of signal: work that needs the link ends at or before it.'
-        index:
-          type: integer
-          description: 0-based, in the scenario's order (`forecasts.communication`).
-          minimum: 0
-        start:
-          type: string
-          description: First instant with a link, ISO 8601 UTC with milliseconds.
-    ValidateRequest:
       type: object
+    ValidateRequest:
+      additionalProperties: false
       description: A validation request.
+      properties:
+        domain:
+          description: The domain, PDDL text (faults are reported against `domain.pddl`).
+          type: string
+        plan:
+          description: |-
+            The plan in the IPC format, `0.000: (action arg ...) [duration]` a line (faults
+            against `plan.txt`).
+          type: string
+        problem:
+          description: The problem, PDDL text (faults against `problem.pddl`).
+          type: string
+        tolerance:
+          default: 0.001
+          description: |-
+            VAL's `-t`: the slack of duration constraints and ten times the width of a happening,
+            in seconds (default 0.001).
+          exclusiveMinimum: 0
+          format: double
+          maximum: 1
+          type: number
       required:
       - domain
       - problem
       - plan
-      properties:
-        domain:
-          type: string
-          description: The domain, PDDL text (faults are reported against `domain.pddl`).
-        plan:
-          type: string
-          description: |-
-            The plan in the IPC format, `0.000: (action arg ...) [duration]` a line (faults
-            against `plan.txt`).
-        problem:
-          type: string
-          description: The problem, PDDL text (faults against `problem.pddl`).
-        tolerance:
-          type: number
-          format: double
-          description: |-
-            VAL's `-t`: the slack of duration constraints and ten times the width of a happening,
-            in seconds (default 0.001).
-          default: 0.001
-      additionalProperties: false
-    ValidateResponse:
       type: object
+    ValidateResponse:
       description: The verdict.
-      required:
-      - valid
-      - makespan
-      - happenings
       properties:
         failure:
           oneOf:
@@ -2654,49 +1355,3018 @@ components:
             description: The first failure, when not valid.
           - type: 'null'
         happenings:
-          type: integer
           description: How many happenings the plan has.
           minimum: 0
+          type: integer
         makespan:
-          type: number
-          format: double
           description: The time of the last happening holding a plan step.
+          format: double
+          type: number
         valid:
-          type: boolean
           description: Whether VAL would say `Plan valid`.
+          type: boolean
         value:
+          description: The plan's value (the metric, or VAL's step count without one), when valid.
+          format: double
           type:
           - number
           - 'null'
-          format: double
-          description: The plan's value (the metric, or VAL's step count without one), when valid.
-    WaitingFor:
+      required:
+      - valid
+      - makespan
+      - happenings
       type: object
+    WaitingFor:
       description: What a session waits for.
+      properties:
+        actions:
+          description: The actions that apply now (`type` values of [`Action`]).
+          items:
+            type: string
+          type: array
+        kind:
+          description: '`operator` (an action) or `worker` (a stage function is running or queued).'
+          type: string
       required:
       - kind
       - actions
+      type: object
+    hpom.Behavior:
+      additionalProperties: false
+      description: 'Layer 2: a constrained behavior.'
       properties:
-        actions:
+        constraints:
+          $ref: '#/components/schemas/hpom.Constraints'
+          default:
+            comm_window: false
+          description: Temporal and resource constraints.
+        description:
+          description: Free text.
+          type: string
+        effects:
+          $ref: '#/components/schemas/hpom.StateEffects'
+          default: {}
+          description: Rover state at the end.
+        insertable:
+          default: false
+          description: The planner may insert it by itself, any number of times (charge, wait).
+          type: boolean
+        name:
+          description: 'Unique name (the behavior kind: `perceive`, `blind_move`, ...).'
+          type: string
+        note:
+          description: |-
+            A note for the plan table, an expression over parameters and the values computed
+            (`"site + ' sun ' + sun_azimuth"`); its instructions' parameters are in scope.
+          type:
+          - string
+          - 'null'
+        params:
+          default: []
+          description: Parameters.
+          items:
+            $ref: '#/components/schemas/hpom.ParamDecl'
           type: array
+        preconditions:
+          $ref: '#/components/schemas/hpom.StatePreconditions'
+          default: {}
+          description: Rover state required at the start.
+        sequence:
+          description: The one default instruction sequence.
+          type: string
+      required:
+      - name
+      - sequence
+      type: object
+    hpom.Bracket:
+      description: Which side of a TT&C bracket a behavior is (see [`Constraints::bracket`]).
+      oneOf:
+      - const: open
+        description: 'Opens the bracket: the work after it belongs to its window.'
+        type: string
+      - const: close
+        description: 'Closes the bracket: the work before it (back to the open) belongs to its window.'
+        type: string
+    hpom.BranchItem:
+      additionalProperties: false
+      description: '`{"branch": {...}}`: a branch point.'
+      properties:
+        branch:
+          $ref: '#/components/schemas/hpom.BranchPoint'
+          description: The branch point.
+      required:
+      - branch
+      type: object
+    hpom.BranchKind:
+      description: The kinds of branch point.
+      oneOf:
+      - const: repeat
+        description: Repeat `items` N times (N from the variable, an int ≥ 0).
+        type: string
+      - const: choice
+        description: Choose the variant named by the variable's value.
+        type: string
+      - const: optional
+        description: Include `items` if the variable is true.
+        type: string
+    hpom.BranchPoint:
+      additionalProperties: false
+      description: 'A branch point: expands the sequence by pattern (SPEC §2 layer 3).'
+      properties:
+        default:
+          description: The value when no option binds it.
+        items:
+          description: 'Repeat and optional: the items repeated or included.'
+          items:
+            $ref: '#/components/schemas/hpom.SequenceItem'
+          type: array
+        kind:
+          $ref: '#/components/schemas/hpom.BranchKind'
+          description: What kind of branch point.
+        name:
+          description: The branch variable's name; options bind it by this name.
+          type: string
+        type:
+          $ref: '#/components/schemas/hpom.ParamType'
+          description: |-
+            The variable's type: `int` for repeat, `bool` for optional, `enum` (or `string`,
+            `bool`, `int`) for choice.
+        values:
+          description: 'An enum''s members (for a choice: the variant names).'
           items:
             type: string
-          description: The actions that apply now (`type` values of [`Action`]).
-        kind:
+          type: array
+        variants:
+          additionalProperties:
+            items:
+              $ref: '#/components/schemas/hpom.SequenceItem'
+            type: array
+          description: 'Choice: the items of each variant, by value.'
+          type: object
+      required:
+      - name
+      - kind
+      - type
+      - default
+      type: object
+    hpom.ConstSource:
+      additionalProperties: false
+      description: A constant value.
+      properties:
+        const:
+          description: The value.
+        dynamic:
+          default: false
+          description: Recomputed when timing changes (meaningless for a constant; allowed for symmetry).
+          type: boolean
+      required:
+      - const
+      type: object
+    hpom.Constraints:
+      additionalProperties: false
+      description: |-
+        Temporal and resource constraints of a behavior. Expressions may read the behavior's
+        parameters, `duration` (its computed duration) and the job functions `window_start(i)`
+        and `window_end(i)`; times are seconds from the plan's origin. A window's end is the
+        instant the link is lost: work that needs it ends at or before that instant.
+      properties:
+        after:
+          description: Must come after the nearest earlier behavior of each of these kinds.
+          items:
+            type: string
+          type: array
+        before:
+          description: Must come before the nearest later behavior of each of these kinds.
+          items:
+            type: string
+          type: array
+        bracket:
+          anyOf:
+          - $ref: '#/components/schemas/hpom.Bracket'
+          - type: 'null'
+          description: |-
+            Makes the behavior one side of a TT&C bracket of its `window`: `open` (entering the
+            TT&C zone) or `close` (leaving it). Every behavior the operator places between the
+            `open` of window k and the `close` of window k (or the next `open`) is bound to
+            window k.
+        comm_window:
+          default: false
+          description: Needs the communication link over all of its duration.
+          type: boolean
+        deadline:
+          description: To end by this time.
+          type:
+          - string
+          - 'null'
+        max_duration:
+          description: Greatest acceptable duration, seconds.
+          type:
+          - string
+          - 'null'
+        min_duration:
+          description: Least acceptable duration, seconds.
+          type:
+          - string
+          - 'null'
+        min_energy_at_start:
+          description: Battery charge (percent) needed at the start.
+          type:
+          - string
+          - 'null'
+        release:
+          description: Not to start before this time.
+          type:
+          - string
+          - 'null'
+        window:
+          description: |-
+            Binds the instance to one communication window: an expression giving the window's
+            index (0-based, in the job's forecast). A bound behavior starts at or after the
+            window's start, ends at or before its end, and holds the link over all of it.
+          type:
+          - string
+          - 'null'
+      type: object
+    hpom.DriveModel:
+      additionalProperties: false
+      description: Driving figures for the path planner.
+      properties:
+        max_slope_deg:
+          default: 20.0
+          description: Steepest traversable slope, degrees (grid maps).
+          format: double
+          type: number
+        mode:
+          default: drive
+          description: Work mode while driving (its consumption applies).
           type: string
-          description: '`operator` (an action) or `worker` (a stage function is running or queued).'
+        speed_m_s:
+          description: Speed on flat ground, m/s.
+          format: double
+          type: number
+        turn_rate_deg_s:
+          description: Turning rate in place, degrees per second.
+          format: double
+          type: number
+      required:
+      - speed_m_s
+      - turn_rate_deg_s
+      type: object
+    hpom.Edge:
+      additionalProperties: false
+      description: A traversable edge between two waypoints.
+      properties:
+        cost:
+          default: 1.0
+          description: 'Cost factor (1: flat ground; 1.5: 50 % slower).'
+          format: double
+          type: number
+        from:
+          description: One end.
+          type: string
+        to:
+          description: The other end.
+          type: string
+      required:
+      - from
+      - to
+      type: object
+    hpom.ExprSource:
+      additionalProperties: false
+      description: |-
+        An expression over behavior parameters, branch variables, item arguments, earlier
+        parameters and the rover state (`energy`, `heading`, `time`).
+      properties:
+        dynamic:
+          default: false
+          description: Recomputed when timing changes.
+          type: boolean
+        expr:
+          description: The expression ([`crate::expr`]).
+          type: string
+      required:
+      - expr
+      type: object
+    hpom.Forecasts:
+      additionalProperties: false
+      description: Forecasts given with the job.
+      properties:
+        communication:
+          description: Communication (TT&C) windows, in time order.
+          items:
+            $ref: '#/components/schemas/hpom.Window'
+          type: array
+        sun:
+          description: |-
+            A sun forecast at the site; when given it is interpolated instead of the analytic
+            model.
+          items:
+            $ref: '#/components/schemas/hpom.SunSample'
+          type: array
+      required:
+      - communication
+      type: object
+    hpom.Grid:
+      additionalProperties: false
+      description: |-
+        A terrain grid: cells of `cell_m` metres, row 0 at `origin` (south-west corner), rows
+        going north.
+      properties:
+        cell_m:
+          description: Cell size, metres.
+          format: double
+          type: number
+        elevation:
+          description: 'Elevation of each cell, metres, row-major (`height * width` values); empty: flat.'
+          items:
+            format: double
+            type: number
+          type: array
+        height:
+          description: Rows.
+          format: uint
+          minimum: 0
+          type: integer
+        obstacles:
+          description: Obstacle cells as (column, row).
+          items:
+            maxItems: 2
+            minItems: 2
+            prefixItems:
+            - format: uint
+              minimum: 0
+              type: integer
+            - format: uint
+              minimum: 0
+              type: integer
+            type: array
+          type: array
+        origin:
+          $ref: '#/components/schemas/hpom.Point'
+          description: South-west corner of cell (0, 0).
+        width:
+          description: Columns.
+          format: uint
+          minimum: 0
+          type: integer
+      required:
+      - origin
+      - cell_m
+      - width
+      - height
+      type: object
+    hpom.InstructionItem:
+      additionalProperties: false
+      description: '`{"instruction": "trial_photo", "args": {"mode": "''trial''"}}`.'
+      properties:
+        args:
+          additionalProperties:
+            type: string
+          description: Extra names visible to the instruction's sources, each an expression.
+          type: object
+        instruction:
+          description: The instruction's name.
+          type: string
+      required:
+      - instruction
+      type: object
+    hpom.InstructionKind:
+      description: What a virtual instruction stands for (SPEC §2 layer 4).
+      oneOf:
+      - const: command
+        description: A real rover command whose parameters are computed.
+        type: string
+      - const: delay
+        description: A time placeholder (an active delay).
+        type: string
+      - const: computation
+        description: A computation request to a sub-planner.
+        type: string
+    hpom.InstructionParam:
+      additionalProperties: false
+      description: One row of an instruction's parameter table.
+      properties:
+        name:
+          description: Parameter name.
+          type: string
+        tolerance:
+          description: |-
+            Largest fine-versus-coarse difference that is still consistent (overrides the
+            library's default for the type).
+          format: double
+          type:
+          - number
+          - 'null'
+        type:
+          $ref: '#/components/schemas/hpom.ParamType'
+          description: Its type.
+        unit:
+          description: Unit, for people (`deg`, `s`, `Mbit`, ...).
+          type:
+          - string
+          - 'null'
+        value:
+          $ref: '#/components/schemas/hpom.ValueSource'
+          description: How the value is obtained.
+        values:
+          description: An enum's members.
+          items:
+            type: string
+          type: array
+      required:
+      - name
+      - type
+      - value
+      type: object
+    hpom.InstructionSequence:
+      additionalProperties: false
+      description: 'Layer 3: a multi-branch instruction sequence.'
+      properties:
+        description:
+          description: Free text.
+          type: string
+        items:
+          description: The items, in order.
+          items:
+            $ref: '#/components/schemas/hpom.SequenceItem'
+          type: array
+        name:
+          description: Unique name.
+          type: string
+      required:
+      - name
+      - items
+      type: object
+    hpom.Library:
+      additionalProperties: false
+      description: The four layers of the hierarchical plan object model (operations, behaviors, instruction sequences, virtual instructions) plus the rover's power and drive model and the consistency tolerances.
+      properties:
+        behaviors:
+          description: 'Layer 2: constrained behaviors.'
+          items:
+            $ref: '#/components/schemas/hpom.Behavior'
+          type: array
+        description:
+          description: Free text for operators.
+          type: string
+        format:
+          description: Always `hpom-library`.
+          type: string
+        instructions:
+          description: 'Layer 4: parameterised virtual instructions.'
+          items:
+            $ref: '#/components/schemas/hpom.VirtualInstruction'
+          type: array
+        name:
+          description: The library's name (becomes the PDDL domain name).
+          type: string
+        operations:
+          description: 'Layer 1: multi-option operations.'
+          items:
+            $ref: '#/components/schemas/hpom.Operation'
+          type: array
+        rover:
+          $ref: '#/components/schemas/hpom.RoverModel'
+          description: The rover's power and drive model, used by the built-in procedures.
+        sequences:
+          description: 'Layer 3: multi-branch instruction sequences.'
+          items:
+            $ref: '#/components/schemas/hpom.InstructionSequence'
+          type: array
+        tolerances:
+          $ref: '#/components/schemas/hpom.Tolerances'
+          default:
+            angle_deg: 0.5
+            duration_rel: 0.01
+            duration_s: 1.0
+            energy: 0.5
+            numeric_rel: 0.01
+          description: Tolerances of the fine-versus-coarse comparison (stage 7).
+        version:
+          description: Format version; this crate reads version 1.
+          format: uint32
+          minimum: 0
+          type: integer
+      required:
+      - format
+      - version
+      - name
+      - rover
+      - instructions
+      - sequences
+      - behaviors
+      - operations
+      title: HPOM domain library
+      type: object
+    hpom.Map:
+      additionalProperties: false
+      description: 'The terrain: waypoints, and either traversable edges between them or a grid.'
+      properties:
+        edges:
+          description: |-
+            Traversable edges (both directions). Empty and no grid: every pair is traversable
+            in a straight line.
+          items:
+            $ref: '#/components/schemas/hpom.Edge'
+          type: array
+        grid:
+          anyOf:
+          - $ref: '#/components/schemas/hpom.Grid'
+          - type: 'null'
+          description: A terrain grid; when given, paths are planned over it.
+        waypoints:
+          description: Named points of the local frame (x east, y north, metres).
+          items:
+            $ref: '#/components/schemas/hpom.Waypoint'
+          type: array
+      required:
+      - waypoints
+      type: object
+    hpom.Operation:
+      additionalProperties: false
+      description: 'Layer 1: a multi-option operation.'
+      properties:
+        default_option:
+          description: The option taken when the operator chooses none.
+          type: string
+        default_order:
+          description: |-
+            Behavior kinds in their default order; behaviors of an option are sorted by it
+            (stably; kinds not listed keep their place at the end). Empty: the option's order.
+          items:
+            type: string
+          type: array
+        goal:
+          description: The one clear goal, in words.
+          type: string
+        name:
+          description: Unique name.
+          type: string
+        options:
+          description: The options.
+          items:
+            $ref: '#/components/schemas/hpom.OperationOption'
+          type: array
+        params:
+          default: []
+          description: Parameters given when the operation is planned (e.g. the site).
+          items:
+            $ref: '#/components/schemas/hpom.ParamDecl'
+          type: array
+      required:
+      - name
+      - goal
+      - options
+      - default_option
+      type: object
+    hpom.OperationOption:
+      additionalProperties: false
+      description: |-
+        One option of an operation: a combination of behaviors with their parameters, and the
+        settings of every matching branch point in those behaviors.
+      properties:
+        behaviors:
+          description: The behaviors, with parameters as expressions over the operation's parameters.
+          items:
+            $ref: '#/components/schemas/hpom.OptionBehavior'
+          type: array
+        bindings:
+          additionalProperties: true
+          description: |-
+            Branch-point settings: `name` sets that branch point in every behavior of the option
+            that has it; `behavior.name` sets it in that behavior only.
+          type: object
+        description:
+          description: Free text.
+          type: string
+        name:
+          description: Name, unique within the operation.
+          type: string
+      required:
+      - name
+      - behaviors
+      type: object
+    hpom.OptionBehavior:
+      additionalProperties: false
+      description: A behavior of an option.
+      properties:
+        behavior:
+          description: The behavior kind.
+          type: string
+        params:
+          additionalProperties:
+            type: string
+          description: Parameters, each an expression over the operation's parameters.
+          type: object
+      required:
+      - behavior
+      type: object
+    hpom.ParamDecl:
+      additionalProperties: false
+      description: A named, typed parameter with an optional default (behaviors and operations).
+      properties:
+        default:
+          description: Value when none is given; without one the parameter is required.
+        name:
+          description: Name.
+          type: string
+        type:
+          $ref: '#/components/schemas/hpom.ParamType'
+          description: Type.
+        unit:
+          description: Unit, for people.
+          type:
+          - string
+          - 'null'
+        values:
+          description: An enum's members.
+          items:
+            type: string
+          type: array
+      required:
+      - name
+      - type
+      type: object
+    hpom.ParamType:
+      description: The type of a parameter (SPEC §2 layer 4; the issue's list plus `path`).
+      oneOf:
+      - const: int
+        description: A whole number.
+        type: string
+      - const: float
+        description: A real number.
+        type: string
+      - const: bool
+        description: '`true` or `false`.'
+        type: string
+      - const: string
+        description: Free text.
+        type: string
+      - const: enum
+        description: One of a declared list of names (`values`).
+        type: string
+      - const: angle
+        description: An angle in degrees.
+        type: string
+      - const: duration
+        description: A duration in seconds.
+        type: string
+      - const: position
+        description: A waypoint name or a point `{x, y}` of the local frame.
+        type: string
+      - const: path
+        description: A list of points (a sub-planner's path).
+        type: string
+    hpom.PlannedOperation:
+      additionalProperties: false
+      description: One operation of the job's plan.
+      properties:
+        operation:
+          description: The library operation.
+          type: string
+        option:
+          description: 'The chosen option; absent: the operation''s default.'
+          type:
+          - string
+          - 'null'
+        params:
+          additionalProperties:
+            $ref: '#/components/schemas/hpom.Value'
+          description: Parameters of the operation.
+          type: object
+      required:
+      - operation
+      type: object
+    hpom.Point:
+      additionalProperties: false
+      description: A point of the job's local metric frame (x east, y north, metres).
+      properties:
+        x:
+          description: Metres east of the frame's origin.
+          format: double
+          type: number
+        y:
+          description: Metres north of the frame's origin.
+          format: double
+          type: number
+      required:
+      - x
+      - y
+      type: object
+    hpom.ProcedureSource:
+      additionalProperties: false
+      description: A call of an external computation procedure (a sub-planner).
+      properties:
+        dynamic:
+          default: true
+          description: 'Recomputed when timing changes (default: yes, procedures read the rover state).'
+          type: boolean
+        inputs:
+          additionalProperties:
+            type: string
+          default: {}
+          description: Named inputs, each an expression.
+          type: object
+        output:
+          description: Which of the procedure's outputs is the value.
+          type: string
+        procedure:
+          description: The procedure's name in the registry.
+          type: string
+      required:
+      - procedure
+      - output
+      type: object
+    hpom.RoverModel:
+      additionalProperties: false
+      description: The rover model the built-in procedures use.
+      properties:
+        battery_wh:
+          description: Battery capacity, watt-hours (100 % of charge).
+          format: double
+          type: number
+        drive:
+          $ref: '#/components/schemas/hpom.DriveModel'
+          description: Driving.
+        energy_floor:
+          description: Charge (percent) never to be gone below.
+          format: double
+          type: number
+        energy_max:
+          default: 100.0
+          description: Charge (percent) of a full battery; computed energy is capped here.
+          format: double
+          type: number
+        idle_mode:
+          default: idle
+          description: The work mode between behaviors (its consumption applies while the rover waits).
+          type: string
+        modes:
+          additionalProperties:
+            format: double
+            type: number
+          description: Consumption per work mode, watts.
+          type: object
+        wings:
+          description: The solar wings.
+          items:
+            $ref: '#/components/schemas/hpom.Wing'
+          type: array
+      required:
+      - battery_wh
+      - energy_floor
+      - wings
+      - modes
+      - drive
+      type: object
+    hpom.RoverState:
+      additionalProperties: false
+      description: The rover's state.
+      properties:
+        energy:
+          description: Battery charge, percent.
+          format: double
+          type: number
+        heading_deg:
+          description: Heading, degrees from north through east.
+          format: double
+          type: number
+        pitch_deg:
+          default: 0.0
+          description: Pitch, degrees (nose up positive).
+          format: double
+          type: number
+        position:
+          description: The waypoint it stands at.
+          type: string
+        roll_deg:
+          default: 0.0
+          description: Roll, degrees (right side down positive).
+          format: double
+          type: number
+        work_mode:
+          description: Work mode.
+          type: string
+      required:
+      - position
+      - heading_deg
+      - energy
+      - work_mode
+      type: object
+    hpom.Scenario:
+      additionalProperties: false
+      description: A job.
+      properties:
+        description:
+          description: Free text.
+          type: string
+        forecasts:
+          $ref: '#/components/schemas/hpom.Forecasts'
+          description: Forecasts.
+        format:
+          description: Always `hpom-scenario`.
+          type: string
+        library:
+          description: |-
+            The library, as a path relative to the scenario file (read by the caller; this crate
+            does no I/O).
+          type: string
+        map:
+          $ref: '#/components/schemas/hpom.Map'
+          description: The terrain.
+        name:
+          description: Name.
+          type: string
+        operations:
+          description: 'Stage 1: the operations to complete, in logical order.'
+          items:
+            $ref: '#/components/schemas/hpom.PlannedOperation'
+          type: array
+        rover:
+          $ref: '#/components/schemas/hpom.RoverState'
+          description: The rover's state at `start`.
+        settings:
+          $ref: '#/components/schemas/hpom.Settings'
+          default:
+            max_iterations: 5
+            planner_expansions: 200000
+          description: Tunables of the run.
+        site:
+          $ref: '#/components/schemas/hpom.Site'
+          description: Where on the body the rover is.
+        start:
+          $ref: '#/components/schemas/hpom.UtcTime'
+          description: 'The plan''s origin: nothing starts earlier. Plan times are seconds from here.'
+        version:
+          description: Format version; 1.
+          format: uint32
+          minimum: 0
+          type: integer
+      required:
+      - format
+      - version
+      - name
+      - library
+      - start
+      - site
+      - rover
+      - forecasts
+      - map
+      - operations
+      title: Scenario
+      type: object
+    hpom.SequenceItem:
+      anyOf:
+      - $ref: '#/components/schemas/hpom.InstructionItem'
+        description: A virtual instruction.
+      - $ref: '#/components/schemas/hpom.SubSequenceItem'
+        description: 'A sub-sequence (a macro: sequences nest).'
+      - $ref: '#/components/schemas/hpom.BranchItem'
+        description: A branch point.
+      description: One item of a sequence.
+    hpom.Settings:
+      additionalProperties: false
+      description: Tunables of a run.
+      properties:
+        max_iterations:
+          default: 5
+          description: Most iterations of stages 5–7 before the session waits for revision.
+          format: uint32
+          minimum: 0
+          type: integer
+        planner_expansions:
+          default: 200000
+          description: Planner budget per solve, in expanded states.
+          format: uint64
+          minimum: 0
+          type: integer
+      type: object
+    hpom.Site:
+      additionalProperties: false
+      description: The landing site.
+      properties:
+        latitude_deg:
+          description: Selenographic latitude, degrees.
+          format: double
+          type: number
+        longitude_deg:
+          description: Selenographic longitude, degrees east (mean-Earth frame).
+          format: double
+          type: number
+      required:
+      - longitude_deg
+      - latitude_deg
+      type: object
+    hpom.StateEffects:
+      additionalProperties: false
+      description: Rover state after a behavior.
+      properties:
+        position:
+          description: Where the rover ends (expression giving a waypoint name).
+          type:
+          - string
+          - 'null'
+        work_mode:
+          description: The work mode it ends in.
+          type:
+          - string
+          - 'null'
+      type: object
+    hpom.StatePreconditions:
+      additionalProperties: false
+      description: Rover state a behavior needs at its start.
+      properties:
+        position:
+          description: The rover must stand here (expression giving a waypoint name) throughout.
+          type:
+          - string
+          - 'null'
+        work_mode:
+          description: The rover must be in one of these work modes.
+          items:
+            type: string
+          type: array
+      type: object
+    hpom.StateSets:
+      additionalProperties: false
+      description: State changes at the end of an instruction.
+      properties:
+        heading:
+          description: New heading, degrees from north through east.
+          type:
+          - string
+          - 'null'
+        position:
+          description: New rover position (waypoint name or point).
+          type:
+          - string
+          - 'null'
+        work_mode:
+          description: New work mode.
+          type:
+          - string
+          - 'null'
+      type: object
+    hpom.SubSequenceItem:
+      additionalProperties: false
+      description: '`{"sequence": "formal_photos", "args": {...}}`.'
+      properties:
+        args:
+          additionalProperties:
+            type: string
+          description: Extra names visible inside it, each an expression.
+          type: object
+        sequence:
+          description: The sub-sequence's name.
+          type: string
+      required:
+      - sequence
+      type: object
+    hpom.SunSample:
+      additionalProperties: false
+      description: One row of a sun forecast.
+      properties:
+        azimuth_deg:
+          description: Azimuth, degrees from north through east.
+          format: double
+          type: number
+        elevation_deg:
+          description: Elevation above the horizon, degrees.
+          format: double
+          type: number
+        time:
+          $ref: '#/components/schemas/hpom.UtcTime'
+          description: When.
+      required:
+      - time
+      - azimuth_deg
+      - elevation_deg
+      type: object
+    hpom.Tolerances:
+      additionalProperties: false
+      description: Largest fine-versus-coarse differences that are still consistent.
+      properties:
+        angle_deg:
+          default: 0.5
+          description: Angles, degrees.
+          format: double
+          type: number
+        duration_rel:
+          default: 0.01
+          description: 'Durations: relative part (the tolerance is the larger of the two).'
+          format: double
+          type: number
+        duration_s:
+          default: 1.0
+          description: 'Durations: absolute part, seconds.'
+          format: double
+          type: number
+        energy:
+          default: 0.5
+          description: Energies, percentage points.
+          format: double
+          type: number
+        numeric_rel:
+          default: 0.01
+          description: Other numbers, relative.
+          format: double
+          type: number
+      type: object
+    hpom.Uncertainty:
+      additionalProperties: false
+      description: |-
+        The relative spread of an instruction's real duration and energy around the computed
+        values: the real value is the computed one times a multiplier on `[1 − s, 1 + s]`
+        (triangular, see [`crate::margins`]).
+      properties:
+        duration_rel:
+          description: 'Relative spread of the duration, 0 to 1 (default: `tolerances.duration_rel`).'
+          format: double
+          maximum: 1.0
+          minimum: 0.0
+          type:
+          - number
+          - 'null'
+        energy_rel:
+          description: 'Relative spread of the energy change, 0 to 1 (default: `tolerances.numeric_rel`).'
+          format: double
+          maximum: 1.0
+          minimum: 0.0
+          type:
+          - number
+          - 'null'
+      type: object
+    hpom.UtcTime:
+      description: A UTC instant in ISO 8601, e.g. 2019-12-23T22:31:50.000Z
+      pattern: ^\d{4}-\d{2}-\d{2}T\d{2}:\d{2}(:\d{2}(\.\d+)?)?(Z|[+-]\d{2}:?\d{2})$
+      type: string
+    hpom.Value:
+      anyOf:
+      - description: '`true` / `false`.'
+        type: boolean
+      - description: A whole number.
+        format: int64
+        type: integer
+      - description: A real number.
+        format: double
+        type: number
+      - description: Text, an enum member or a waypoint name.
+        type: string
+      - $ref: '#/components/schemas/hpom.Point'
+        description: A point in the local frame.
+      - description: A list (a path is a list of points).
+        items:
+          $ref: '#/components/schemas/hpom.Value'
+        type: array
+      description: A computed or given value.
+    hpom.ValueSource:
+      anyOf:
+      - description: A number (static).
+        format: double
+        type: number
+      - description: An expression (static), e.g. `"volume_mbit * 1000 / rate_kbps"`.
+        type: string
+      - $ref: '#/components/schemas/hpom.ConstSource'
+        description: '`{"const": v, "dynamic": false}`.'
+      - $ref: '#/components/schemas/hpom.ExprSource'
+        description: '`{"expr": "...", "dynamic": false}`.'
+      - $ref: '#/components/schemas/hpom.ProcedureSource'
+        description: '`{"procedure": "path_planner", "inputs": {"to": "to"}, "output": "duration"}`.'
+      description: |-
+        How a value is obtained: a constant, an expression, or a procedure call. Static values
+        are computed once, in the coarse plan; dynamic ones are recomputed whenever the timing of
+        the layers above changes (in the fine plan of every iteration).
+    hpom.VirtualInstruction:
+      additionalProperties: false
+      description: 'Layer 4: a parameterised virtual instruction.'
+      properties:
+        description:
+          description: Free text.
+          type: string
+        duration:
+          $ref: '#/components/schemas/hpom.ValueSource'
+          description: How long the instruction takes, in seconds (may read the parameters).
+        energy:
+          anyOf:
+          - $ref: '#/components/schemas/hpom.ValueSource'
+          - type: 'null'
+          description: |-
+            Net energy change in percent of the battery (negative: consumed); may read the
+            parameters and `duration`. Absent: zero.
+        kind:
+          $ref: '#/components/schemas/hpom.InstructionKind'
+          description: Command, delay or computation.
+        name:
+          description: Unique name.
+          type: string
+        params:
+          default: []
+          description: The parameter table, computed in order (a later parameter may read an earlier one).
+          items:
+            $ref: '#/components/schemas/hpom.InstructionParam'
+          type: array
+        sets:
+          $ref: '#/components/schemas/hpom.StateSets'
+          description: |-
+            Rover state the instruction changes when it ends, each an expression over its
+            parameters (e.g. `heading` from a drive's final heading).
+        uncertainty:
+          anyOf:
+          - $ref: '#/components/schemas/hpom.Uncertainty'
+          - type: 'null'
+          description: |-
+            How much the real duration and energy draw may differ from the computed ones, for
+            the Monte-Carlo margins ([`crate::margins`]). Absent, or a spread absent from it:
+            the library's default from its `tolerances`.
+      required:
+      - name
+      - kind
+      - duration
+      type: object
+    hpom.Waypoint:
+      additionalProperties: false
+      description: A named point.
+      properties:
+        name:
+          description: Name (`S1`, `target`).
+          type: string
+        x:
+          description: Metres east.
+          format: double
+          type: number
+        y:
+          description: Metres north.
+          format: double
+          type: number
+      required:
+      - name
+      - x
+      - y
+      type: object
+    hpom.Window:
+      additionalProperties: false
+      description: A communication window, both ends included.
+      properties:
+        end:
+          $ref: '#/components/schemas/hpom.UtcTime'
+          description: Last instant with a link.
+        start:
+          $ref: '#/components/schemas/hpom.UtcTime'
+          description: First instant with a link.
+      required:
+      - start
+      - end
+      type: object
+    hpom.Wing:
+      additionalProperties: false
+      description: A flat solar wing fixed to the rover body.
+      properties:
+        area_m2:
+          description: Cell area, m².
+          format: double
+          type: number
+        azimuth_deg:
+          description: |-
+            Direction the normal leans to, degrees clockwise from the rover's forward axis
+            (90: right side, 270: left side).
+          format: double
+          type: number
+        efficiency:
+          description: Conversion efficiency, 0..1.
+          format: double
+          type: number
+        name:
+          description: Name, for reports.
+          type: string
+        tilt_deg:
+          description: Tilt of the wing's normal from the rover's up axis, degrees.
+          format: double
+          type: number
+      required:
+      - name
+      - area_m2
+      - efficiency
+      - tilt_deg
+      - azimuth_deg
+      type: object
   securitySchemes:
     bearer:
-      type: http
       scheme: bearer
+      type: http
+info:
+  description: 'Planning service for teleoperated planetary rovers. Every error has the body {code, message, details}. Authentication: `Authorization: Bearer KEY` with a key of role viewer (read, validate), operator (plan, jobs) or admin (libraries); a server without configured keys accepts every request and listens on loopback only.'
+  license:
+    name: Apache-2.0
+  title: hpom
+  version: 0.1.0
+openapi: 3.1.0
+paths:
+  /api/v1/jobs:
+    get:
+      operationId: list_jobs
+      parameters:
+      - description: At most this many items (1 to 200, default 50).
+        in: query
+        name: limit
+        required: false
+        schema:
+          format: int32
+          maximum: 200
+          minimum: 1
+          type: integer
+      - description: 'The `next` cursor of the previous page: only items older than it.'
+        in: query
+        name: before
+        required: false
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+          description: A page of jobs
+          links:
+            create_job_session:
+              operationId: create_job_session
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_job:
+              operationId: get_job
+              parameters:
+                path.id: $response.body#/items/0/id
+            list_job_sessions:
+              operationId: list_job_sessions
+              parameters:
+                path.id: $response.body#/items/0/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad query (code invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+      security:
+      - bearer: []
+      summary: Lists jobs, newest first.
+      tags:
+      - jobs
+    post:
+      operationId: create_job
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/NewJobRequest'
+        required: true
+      responses:
+        '201':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobView'
+          description: Created
+          headers:
+            location:
+              description: The job's URL
+              schema:
+                type: string
+          links:
+            create_job_session:
+              operationId: create_job_session
+              parameters:
+                path.id: $response.body#/id
+            get_job:
+              operationId: get_job
+              parameters:
+                path.id: $response.body#/id
+            list_job_sessions:
+              operationId: list_job_sessions
+              parameters:
+                path.id: $response.body#/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '413':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Body over the limit
+        '415':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not JSON
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a scenario the HPOM core refuses (invalid_scenario, every fault's JSON pointer in details.errors)
+      security:
+      - bearer: []
+      summary: Creates a job.
+      tags:
+      - jobs
+  /api/v1/jobs/{id}:
+    get:
+      operationId: get_job
+      parameters:
+      - description: The job's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobView'
+          description: The job
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such job
+      security:
+      - bearer: []
+      summary: One job.
+      tags:
+      - jobs
+  /api/v1/jobs/{id}/sessions:
+    get:
+      operationId: list_job_sessions
+      parameters:
+      - description: The job's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: At most this many items (1 to 200, default 50).
+        in: query
+        name: limit
+        required: false
+        schema:
+          format: int32
+          maximum: 200
+          minimum: 1
+          type: integer
+      - description: 'The `next` cursor of the previous page: only items older than it.'
+        in: query
+        name: before
+        required: false
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionList'
+          description: A page of the job's sessions
+          links:
+            compare_options:
+              operationId: compare_options
+              parameters:
+                path.id: $response.body#/items/0/id
+              requestBody:
+                revision: $response.body#/items/0/revision
+            get_artifact:
+              operationId: get_artifact
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_commands:
+              operationId: get_commands
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_commands_csv:
+              operationId: get_commands_csv
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_comparison:
+              operationId: get_comparison
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_iteration:
+              operationId: get_iteration
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_iteration_diff:
+              operationId: get_iteration_diff
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_margins:
+              operationId: get_margins
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_session:
+              operationId: get_session
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_timeline:
+              operationId: get_timeline
+              parameters:
+                path.id: $response.body#/items/0/id
+            list_iterations:
+              operationId: list_iterations
+              parameters:
+                path.id: $response.body#/items/0/id
+            session_action:
+              operationId: session_action
+              parameters:
+                path.id: $response.body#/items/0/id
+              requestBody:
+                revision: $response.body#/items/0/revision
+            session_events:
+              operationId: session_events
+              parameters:
+                path.id: $response.body#/items/0/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id), or a bad query (invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such job
+      security:
+      - bearer: []
+      summary: Lists the sessions of a job, newest first.
+      tags:
+      - sessions
+    post:
+      operationId: create_job_session
+      parameters:
+      - description: The job's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '201':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionView'
+          description: Created
+          headers:
+            location:
+              description: The session's URL
+              schema:
+                type: string
+          links:
+            compare_options:
+              operationId: compare_options
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
+            get_artifact:
+              operationId: get_artifact
+              parameters:
+                path.id: $response.body#/id
+            get_commands:
+              operationId: get_commands
+              parameters:
+                path.id: $response.body#/id
+            get_commands_csv:
+              operationId: get_commands_csv
+              parameters:
+                path.id: $response.body#/id
+            get_comparison:
+              operationId: get_comparison
+              parameters:
+                path.id: $response.body#/id
+            get_iteration:
+              operationId: get_iteration
+              parameters:
+                path.id: $response.body#/id
+            get_iteration_diff:
+              operationId: get_iteration_diff
+              parameters:
+                path.id: $response.body#/id
+            get_margins:
+              operationId: get_margins
+              parameters:
+                path.id: $response.body#/id
+            get_session:
+              operationId: get_session
+              parameters:
+                path.id: $response.body#/id
+            get_timeline:
+              operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            list_iterations:
+              operationId: list_iterations
+              parameters:
+                path.id: $response.body#/id
+            session_action:
+              operationId: session_action
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
+            session_events:
+              operationId: session_events
+              parameters:
+                path.id: $response.body#/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such job
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Stage 1 refuses the scenario (code invalid_scenario)
+      security:
+      - bearer: []
+      summary: Starts a session for a job, at stage 1 (operation planning, waiting for the operator).
+      tags:
+      - sessions
+  /api/v1/libraries:
+    get:
+      operationId: list_libraries
+      parameters:
+      - description: Only versions of the library of this name.
+        in: query
+        name: name
+        required: false
+        schema:
+          type: string
+      - description: At most this many items (1 to 200, default 50).
+        in: query
+        name: limit
+        required: false
+        schema:
+          format: int32
+          maximum: 200
+          minimum: 1
+          type: integer
+      - description: The `next` cursor of the previous page.
+        in: query
+        name: before
+        required: false
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LibraryList'
+          description: A page of versions
+          links:
+            get_library:
+              operationId: get_library
+              parameters:
+                path.id: $response.body#/items/0/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad query (code invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+      security:
+      - bearer: []
+      summary: Lists library versions, newest first.
+      tags:
+      - libraries
+    post:
+      operationId: create_library
+      parameters:
+      - description: |-
+          The version to store the document under (1 to 100 characters; default `1`). The
+          document's own `version` is its format version, so the stored version is named here.
+        in: query
+        name: version
+        required: false
+        schema:
+          maxLength: 100
+          minLength: 1
+          pattern: \S
+          type: string
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/hpom.Library'
+        description: An HPOM domain library (format hpom-library)
+        required: true
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LibraryView'
+          description: This exact version was already stored
+          links:
+            get_library:
+              operationId: get_library
+              parameters:
+                path.id: $response.body#/id
+        '201':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LibraryView'
+          description: Stored
+          headers:
+            location:
+              description: The new version's URL
+              schema:
+                type: string
+          links:
+            get_library:
+              operationId: get_library
+              parameters:
+                path.id: $response.body#/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: The version exists with another document (code library_version_exists)
+        '413':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Body over the limit
+        '415':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not JSON
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a valid library (code invalid_library, every fault's JSON pointer in details.errors)
+      security:
+      - bearer: []
+      summary: |-
+        Stores a library version. The same name, version and document again is a no-op (200);
+        the same name and version with another document is refused (409): versions are immutable.
+      tags:
+      - libraries
+  /api/v1/libraries/{id}:
+    get:
+      operationId: get_library
+      parameters:
+      - description: The version's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/LibraryView'
+          description: The version
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such version
+      security:
+      - bearer: []
+      summary: One library version, with its document.
+      tags:
+      - libraries
+  /api/v1/plan:
+    get:
+      operationId: list_planning_runs
+      parameters:
+      - description: At most this many items (1 to 200, default 50).
+        in: query
+        name: limit
+        required: false
+        schema:
+          format: int32
+          maximum: 200
+          minimum: 1
+          type: integer
+      - description: 'The `next` cursor of the previous page: only items older than it.'
+        in: query
+        name: before
+        required: false
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunList'
+          description: A page of runs
+          links:
+            cancel_planning_run:
+              operationId: cancel_planning_run
+              parameters:
+                path.id: $response.body#/items/0/id
+            get_planning_run:
+              operationId: get_planning_run
+              parameters:
+                path.id: $response.body#/items/0/id
+            planning_run_events:
+              operationId: planning_run_events
+              parameters:
+                path.id: $response.body#/items/0/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad query (code invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+      security:
+      - bearer: []
+      summary: Lists planning runs, newest first.
+      tags:
+      - planning
+    post:
+      operationId: create_planning_run
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/PlanRequest'
+        required: true
+      responses:
+        '202':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunView'
+          description: Queued
+          headers:
+            location:
+              description: The run's URL
+              schema:
+                type: string
+          links:
+            cancel_planning_run:
+              operationId: cancel_planning_run
+              parameters:
+                path.id: $response.body#/id
+            get_planning_run:
+              operationId: get_planning_run
+              parameters:
+                path.id: $response.body#/id
+            planning_run_events:
+              operationId: planning_run_events
+              parameters:
+                path.id: $response.body#/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '413':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Body over the limit
+        '415':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not JSON
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad PDDL (invalid_pddl), wrong fields (invalid_body) or limits (invalid_limits)
+        '503':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: The queue is full (queue_full)
+      security:
+      - bearer: []
+      summary: |-
+        Queues a planning run. The domain and problem are parsed and checked first: faults are a
+        422 `invalid_pddl` whose `details.diagnostics` give file, line, column and message.
+      tags:
+      - planning
+  /api/v1/plan/{id}:
+    delete:
+      operationId: cancel_planning_run
+      parameters:
+      - description: The run's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunView'
+          description: Cancelled (it was queued)
+        '202':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunView'
+          description: Cancellation requested (it is running)
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such run
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Already finished (code run_finished)
+      security:
+      - bearer: []
+      summary: |-
+        Cancels a planning run. A queued run is cancelled at once (200, status `cancelled`); a
+        running one stops within moments (202, `cancel_requested`; watch its status or events).
+      tags:
+      - planning
+    get:
+      operationId: get_planning_run
+      parameters:
+      - description: The run's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RunView'
+          description: The run
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such run
+      security:
+      - bearer: []
+      summary: 'One planning run: status, progress, result.'
+      tags:
+      - planning
+  /api/v1/plan/{id}/events:
+    get:
+      operationId: planning_run_events
+      parameters:
+      - description: The run's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: Resume after this event
+        in: header
+        name: last-event-id
+        required: false
+        schema:
+          format: int64
+          minimum: 0
+          type: integer
+      - description: Start after this event number (the `Last-Event-ID` header, if sent, wins).
+        in: query
+        name: after
+        required: false
+        schema:
+          format: int64
+          minimum: 0
+          type: integer
+      responses:
+        '200':
+          content:
+            text/event-stream:
+              schema:
+                type: string
+          description: An event stream
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad id or Last-Event-ID
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such run
+      security:
+      - bearer: []
+      summary: |-
+        The run's events as server-sent events: `status` (`{"status": ...}` at every change),
+        `progress` (about once a second while solving), `plan_found` (each improved plan), and
+        `cancel_requested`. Each event's id is its number; reconnect with `Last-Event-ID` to
+        resume. The stream ends after the run's final status.
+      tags:
+      - planning
+  /api/v1/sessions:
+    post:
+      operationId: create_session
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/NewSessionRequest'
+        required: true
+      responses:
+        '201':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionView'
+          description: Created
+          headers:
+            location:
+              description: The session's URL
+              schema:
+                type: string
+          links:
+            compare_options:
+              operationId: compare_options
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
+            get_artifact:
+              operationId: get_artifact
+              parameters:
+                path.id: $response.body#/id
+            get_commands:
+              operationId: get_commands
+              parameters:
+                path.id: $response.body#/id
+            get_commands_csv:
+              operationId: get_commands_csv
+              parameters:
+                path.id: $response.body#/id
+            get_comparison:
+              operationId: get_comparison
+              parameters:
+                path.id: $response.body#/id
+            get_iteration:
+              operationId: get_iteration
+              parameters:
+                path.id: $response.body#/id
+            get_iteration_diff:
+              operationId: get_iteration_diff
+              parameters:
+                path.id: $response.body#/id
+            get_margins:
+              operationId: get_margins
+              parameters:
+                path.id: $response.body#/id
+            get_session:
+              operationId: get_session
+              parameters:
+                path.id: $response.body#/id
+            get_timeline:
+              operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            list_iterations:
+              operationId: list_iterations
+              parameters:
+                path.id: $response.body#/id
+            session_action:
+              operationId: session_action
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
+            session_events:
+              operationId: session_events
+              parameters:
+                path.id: $response.body#/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such job
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Wrong fields (invalid_body) or a scenario stage 1 refuses (invalid_scenario)
+      security:
+      - bearer: []
+      summary: Starts a session for the job named in the body.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}:
+    get:
+      operationId: get_session
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: |-
+          `summary` (default: the operator's view of the state) or `full` (the whole machine
+          state, with the plans and the iteration history).
+        in: query
+        name: view
+        required: false
+        schema:
+          description: How much of the machine state `GET /api/v1/sessions/{id}` gives.
+          enum:
+          - summary
+          - full
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionView'
+          description: The session
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id), or an unknown view (invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+      security:
+      - bearer: []
+      summary: 'One session: stage, status, revision, iteration, what it waits for, last error.'
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/actions:
+    post:
+      operationId: session_action
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ActionRequest'
+        required: true
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionView'
+          description: Applied; the session after it
+          links:
+            compare_options:
+              operationId: compare_options
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
+            get_artifact:
+              operationId: get_artifact
+              parameters:
+                path.id: $response.body#/id
+            get_commands:
+              operationId: get_commands
+              parameters:
+                path.id: $response.body#/id
+            get_commands_csv:
+              operationId: get_commands_csv
+              parameters:
+                path.id: $response.body#/id
+            get_comparison:
+              operationId: get_comparison
+              parameters:
+                path.id: $response.body#/id
+            get_iteration:
+              operationId: get_iteration
+              parameters:
+                path.id: $response.body#/id
+            get_iteration_diff:
+              operationId: get_iteration_diff
+              parameters:
+                path.id: $response.body#/id
+            get_margins:
+              operationId: get_margins
+              parameters:
+                path.id: $response.body#/id
+            get_session:
+              operationId: get_session
+              parameters:
+                path.id: $response.body#/id
+            get_timeline:
+              operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            list_iterations:
+              operationId: list_iterations
+              parameters:
+                path.id: $response.body#/id
+            session_action:
+              operationId: session_action
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
+            session_events:
+              operationId: session_events
+              parameters:
+                path.id: $response.body#/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON or not a UUID
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: A stale revision (code stale_revision, details.current), or an action the stage does not allow (code not_allowed_in_<stage>, details.stage and reason)
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Wrong fields or types (invalid_body)
+      security:
+      - bearer: []
+      summary: |-
+        An operator action. The transition and its outputs are committed in one transaction,
+        only if the session is still at `revision`.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/commands:
+    get:
+      operationId: get_commands
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CommandSequence'
+          description: The time-tagged commands
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not accepted (code not_accepted)
+      security:
+      - bearer: []
+      summary: The accepted command sequence as JSON.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/commands.csv:
+    get:
+      operationId: get_commands_csv
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            text/csv:
+              schema:
+                type: string
+          description: CSV with a header row
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not accepted (code not_accepted)
+      security:
+      - bearer: []
+      summary: |-
+        The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
+        as JSON).
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/compare:
+    get:
+      operationId: get_comparison
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CompareResponse'
+          description: The newest comparison
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session, or none compared yet
+      security:
+      - bearer: []
+      summary: The newest comparison stored with the session.
+      tags:
+      - sessions
+    post:
+      operationId: compare_options
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/CompareRequest'
+        required: true
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/CompareResponse'
+          description: The rows, stored with the session
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON or not a UUID
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: A stale revision (code stale_revision, details.current), or a stage that is not operation_planning or awaiting_revision, or a stage running (code compare_not_allowed, details.stage)
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Wrong fields or types (invalid_body), or operations stage 1 refuses (invalid_operations)
+      security:
+      - bearer: []
+      summary: |-
+        Compares every option of the session's operations (stage 1, or awaiting revision): one
+        row per (operation, option), each the whole loop run as `hpom run` runs it. The rows are
+        stored with the session.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/events:
+    get:
+      operationId: session_events
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: Resume after this event number (the `Last-Event-ID` header wins).
+        in: query
+        name: after
+        required: false
+        schema:
+          format: int64
+          minimum: 0
+          type: integer
+      - description: Resume after this event
+        in: header
+        name: last-event-id
+        required: false
+        schema:
+          format: int64
+          minimum: 0
+          type: integer
+      responses:
+        '200':
+          content:
+            text/event-stream:
+              schema:
+                type: string
+          description: text/event-stream
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad Last-Event-ID
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+      security:
+      - bearer: []
+      summary: |-
+        The session's events as server-sent events: `stage` (every transition), `planner_progress`,
+        `report_ready`. Resumable with `Last-Event-ID`.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/iterations:
+    get:
+      operationId: list_iterations
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/IterationList'
+          description: The iterations, in order
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+      security:
+      - bearer: []
+      summary: The iterations of a session.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/iterations/{n}:
+    get:
+      operationId: get_iteration
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The iteration, from 1
+        in: path
+        name: n
+        required: true
+        schema:
+          format: int64
+          minimum: 1
+          type: integer
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/IterationView'
+          description: The iteration
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session or iteration
+      security:
+      - bearer: []
+      summary: One iteration and its artifacts.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/iterations/{n}/diff:
+    get:
+      operationId: get_iteration_diff
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The later iteration, from 1
+        in: path
+        name: n
+        required: true
+        schema:
+          format: int64
+          minimum: 1
+          type: integer
+      - description: The earlier iteration to compare with (from 1; default `n - 1`).
+        in: query
+        name: against
+        required: false
+        schema:
+          format: int64
+          minimum: 1
+          type: integer
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DiffView'
+          description: The changes
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad id or query (codes invalid_id, invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session or iteration
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: '`against` is not an earlier iteration (code invalid_against)'
+      security:
+      - bearer: []
+      summary: |-
+        What changed between iteration `against` (default `n - 1`) and iteration `n`: behaviors
+        added or removed, start, duration and energy shifts of the fine plan, what the later
+        iteration was planned with (fed-back values, pins), the report's verdict — each with its
+        cause.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/iterations/{n}/margins:
+    get:
+      operationId: get_margins
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The iteration, from 1
+        in: path
+        name: n
+        required: true
+        schema:
+          format: int64
+          minimum: 1
+          type: integer
+      - description: Number of samples, 1 to 100000 (default 10000).
+        in: query
+        name: samples
+        required: false
+        schema:
+          format: int32
+          maximum: 100000
+          minimum: 1
+          type: integer
+      - description: 'Seed of the PRNG (ChaCha8), default 1: one seed gives one result.'
+        in: query
+        name: seed
+        required: false
+        schema:
+          format: int64
+          minimum: 0
+          type: integer
+      - description: 'Scales every instruction''s spread, 0 to 10 (default 1; 0: none).'
+        in: query
+        name: spread
+        required: false
+        schema:
+          format: double
+          maximum: 10
+          minimum: 0
+          type: number
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/MarginsBody'
+          description: The fine plan's margins
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session or iteration, or the iteration has no fine plan
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: A parameter out of range
+      security:
+      - bearer: []
+      summary: |-
+        The Monte-Carlo margins of the iteration's fine plan executed as scheduled: per behavior
+        the probability of missing its window and of hitting the energy floor and its slack's
+        percentiles, and `p_success`, the probability that none of this happens anywhere. Each
+        instruction's duration and energy vary around their computed values by the library's
+        spreads (`uncertainty`, default from `tolerances`) times `spread`; deterministic for one
+        `seed`; `spread=0` gives `p_success` 1 for an accepted plan. 404 when the iteration has no
+        fine plan.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/iterations/{n}/timeline:
+    get:
+      operationId: get_timeline
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The iteration, from 1
+        in: path
+        name: n
+        required: true
+        schema:
+          format: int64
+          minimum: 1
+          type: integer
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Timeline'
+          description: The iteration's plan in time
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session or iteration
+      security:
+      - bearer: []
+      summary: |-
+        One iteration's plan in time: the job's communication windows (0-based `index`), the fine
+        plan's behaviors — each with exactly the fields of `hpom run --format json` plus
+        `instructions` and, when the iteration has a coarse plan, `coarse: {start, end}` — the
+        charge over time (`energy`), the `floor` and each behavior's `thresholds`. All times ISO 8601
+        UTC with milliseconds.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/iterations/{n}/{artifact}:
+    get:
+      operationId: get_artifact
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The iteration, from 1
+        in: path
+        name: n
+        required: true
+        schema:
+          format: int64
+          minimum: 1
+          type: integer
+      - description: The artifact's name
+        in: path
+        name: artifact
+        required: true
+        schema:
+          description: The artifacts of an iteration, by the name in their URL.
+          enum:
+          - coarse_plan
+          - planner_output
+          - fine_plan
+          - report
+          - domain.pddl
+          - problem.pddl
+          - domain.extended.pddl
+          - problem.extended.pddl
+          type: string
+      - description: 'For `domain.pddl` and `problem.pddl`: `standard` (default) or `extended`.'
+        in: query
+        name: form
+        required: false
+        schema:
+          description: The form of a PDDL artifact.
+          enum:
+          - standard
+          - extended
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                type: object
+            text/plain:
+              schema:
+                type: string
+          description: The artifact (JSON, or text/plain for PDDL)
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad form (code invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session, iteration, artifact, or not made yet
+      security:
+      - bearer: []
+      summary: |-
+        One artifact of an iteration: `coarse_plan`, `planner_output`, `fine_plan`, `report`
+        (JSON), `domain.pddl`, `problem.pddl` (text; `?form=extended` for the extended form, also
+        `domain.extended.pddl`, `problem.extended.pddl`).
+      tags:
+      - sessions
+  /api/v1/validate:
+    post:
+      operationId: validate_plan
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/ValidateRequest'
+        required: true
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ValidateResponse'
+          description: The verdict
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '413':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Body over the limit
+        '415':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not JSON
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad PDDL or plan text (invalid_pddl), wrong fields (invalid_body), bad tolerance (invalid_tolerance)
+      security:
+      - bearer: []
+      summary: |-
+        Validates a plan with VAL's semantics (`Validate -t 0.001` by default). An invalid plan is
+        a 200 with `valid: false` and the first failure; PDDL or plan text that does not parse or
+        check is a 422 `invalid_pddl` with file, line and column.
+      tags:
+      - planning
+  /healthz:
+    get:
+      operationId: healthz
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+          description: The server is alive
+      summary: 'Liveness: the process answers.'
+      tags:
+      - health
+  /readyz:
+    get:
+      operationId: readyz
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Health'
+          description: Ready to serve
+        '503':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: The database does not answer
+      summary: 'Readiness: the database answers.'
+      tags:
+      - health
 tags:
-- name: health
-  description: Liveness and readiness
-- name: libraries
-  description: HPOM domain libraries (immutable versions)
-- name: jobs
-  description: Scenarios to plan
-- name: sessions
-  description: 'HITL sessions: the HPOM state machine, iterations, artifacts, command sequences'
-- name: planning
-  description: Direct planning and validation of PDDL
+- description: Liveness and readiness
+  name: health
+- description: HPOM domain libraries (immutable versions)
+  name: libraries
+- description: Scenarios to plan
+  name: jobs
+- description: 'HITL sessions: the HPOM state machine, iterations, artifacts, command sequences'
+  name: sessions
+- description: Direct planning and validation of PDDL
+  name: planning

@@ -94,3 +94,10 @@ pub use session::{Effect, Event, Session, Stage, StageContext, run_stage, transi
 pub fn library_schema() -> serde_json::Value {
     serde_json::to_value(schemars::schema_for!(model::Library)).unwrap_or(serde_json::Value::Null)
 }
+
+/// The JSON Schema of the scenario document (the service's OpenAPI description embeds it
+/// as the shape of a job's `scenario`).
+pub fn scenario_schema() -> serde_json::Value {
+    serde_json::to_value(schemars::schema_for!(scenario::Scenario))
+        .unwrap_or(serde_json::Value::Null)
+}

@@ -56,13 +56,24 @@ impl EventHub {
 }
 
 /// The event number to resume after: `Last-Event-ID` (what browsers send on reconnecting),
-/// else the `after` query parameter, else 0 (from the start).
+/// else the `after` query parameter, else 0 (from the start). Event numbers are from 1, so
+/// a negative one is refused (`400 invalid_query`), as the document's `minimum: 0` says.
 pub fn resume_point(headers: &HeaderMap, after: Option<i64>) -> Result<i64, ApiError> {
+    let after = match after {
+        Some(n) if n < 0 => {
+            return Err(ApiError::BadRequest {
+                code: "invalid_query",
+                message: format!("after must be an event number (0 or more), found {n}"),
+                details: serde_json::json!({"parameter": "after"}),
+            });
+        }
+        other => other.unwrap_or(0),
+    };
     match headers.get("last-event-id") {
         Some(v) => {
             let text = v.to_str().unwrap_or("").trim();
             if text.is_empty() {
-                return Ok(after.unwrap_or(0).max(0));
+                return Ok(after);
             }
             text.parse::<i64>().ok().filter(|n| *n >= 0).ok_or_else(|| {
                 ApiError::bad_request(
@@ -71,7 +82,7 @@ pub fn resume_point(headers: &HeaderMap, after: Option<i64>) -> Result<i64, ApiE
                 )
             })
         }
-        None => Ok(after.unwrap_or(0).max(0)),
+        None => Ok(after),
     }
 }
 

@@ -4,7 +4,7 @@
 use crate::error::ApiError;
 use axum::body::Bytes;
 use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
-use axum::extract::{FromRequest, FromRequestParts, Path, Query, Request};
+use axum::extract::{FromRequest, FromRequestParts, Path, Query, RawPathParams, Request};
 use axum::http::header;
 use axum::http::request::Parts;
 use serde::de::DeserializeOwned;
@@ -122,22 +122,95 @@ where
             Ok(Path(v)) => Ok(ApiPath(v)),
             Err(PathRejection::FailedToDeserializePathParams(e)) => {
                 use axum::extract::path::ErrorKind;
-                let (key, value) = match e.kind() {
-                    ErrorKind::DeserializeError { key, value, .. }
-                    | ErrorKind::ParseErrorAtKey { key, value, .. } => (key.clone(), value.clone()),
-                    ErrorKind::ParseError { value, .. }
-                    | ErrorKind::ParseErrorAtIndex { value, .. } => ("id".into(), value.clone()),
-                    _ => ("id".into(), String::new()),
+                // Name what was expected: a UUID for ids, an integer for iteration numbers.
+                let (key, value, expected) = match e.kind() {
+                    ErrorKind::ParseErrorAtKey {
+                        key,
+                        value,
+                        expected_type,
+                    } => (key.clone(), value.clone(), expected_of(expected_type)),
+                    ErrorKind::DeserializeError { key, value, .. } => {
+                        (key.clone(), value.clone(), "a UUID")
+                    }
+                    // A tuple of parameters reports the position: name it from the route.
+                    ErrorKind::ParseErrorAtIndex {
+                        index,
+                        value,
+                        expected_type,
+                    } => {
+                        let names = RawPathParams::from_request_parts(parts, state).await;
+                        let key = names
+                            .ok()
+                            .and_then(|p| p.iter().nth(*index).map(|(k, _)| k.to_string()))
+                            .unwrap_or_else(|| "id".into());
+                        (key, value.clone(), expected_of(expected_type))
+                    }
+                    ErrorKind::ParseError {
+                        value,
+                        expected_type,
+                    } => ("id".into(), value.clone(), expected_of(expected_type)),
+                    _ => ("id".into(), String::new(), "a UUID"),
                 };
                 Err(ApiError::BadRequest {
                     code: "invalid_id",
-                    message: format!("{value:?} is not a valid {key}: expected a UUID"),
+                    message: format!("{value:?} is not a valid {key}: expected {expected}"),
                     details: json!({"parameter": key, "value": value}),
                 })
             }
             Err(e) => Err(ApiError::Internal(format!("path extraction: {e}"))),
         }
     }
+}
+
+/// What a path segment of Rust type `expected_type` should look like, for people.
+fn expected_of(expected_type: &str) -> &'static str {
+    if expected_type.contains("Uuid") || expected_type.contains("Id") {
+        "a UUID"
+    } else if ["i64", "u64", "i32", "u32", "usize"].contains(&expected_type) {
+        "an integer"
+    } else {
+        "another value"
+    }
+}
+
+/// Deserializes an integer field of a request body, also from a JSON number with a zero
+/// fraction (`3619.0`): JSON Schema's `integer`, which the OpenAPI document states, is any
+/// number whose fraction is zero, so a client validating against the document may send one.
+/// Anything else (a fraction, out of range, not a number) is refused as serde would.
+pub fn integer<'de, D, T>(deserializer: D) -> Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: TryFrom<i64> + TryFrom<u64>,
+{
+    use serde::Deserialize;
+    use serde::de::Error;
+    let n = serde_json::Number::deserialize(deserializer)?;
+    let out_of_range = || D::Error::custom(format!("{n} is out of range"));
+    if let Some(i) = n.as_i64() {
+        return T::try_from(i).map_err(|_| out_of_range());
+    }
+    if let Some(u) = n.as_u64() {
+        return T::try_from(u).map_err(|_| out_of_range());
+    }
+    match n.as_f64() {
+        // 2^63: every integral float below it converts to i64 exactly.
+        Some(f) if f.fract() == 0.0 && f.abs() < 9.223_372_036_854_775_808e18 => {
+            T::try_from(f as i64).map_err(|_| out_of_range())
+        }
+        _ => Err(D::Error::custom(format!(
+            "invalid type: {n}, expected an integer"
+        ))),
+    }
+}
+
+/// [`integer`] for a field with a default (`#[serde(default, deserialize_with = ...)]` needs
+/// the same function; this one is for `Option` fields).
+pub fn optional_integer<'de, D, T>(deserializer: D) -> Result<Option<T>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: TryFrom<i64> + TryFrom<u64>,
+{
+    integer(deserializer).map(Some)
 }
 
 /// A query string. A value that does not parse is `400 invalid_query`.

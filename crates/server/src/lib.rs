@@ -113,7 +113,6 @@ use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetReques
 use tower_http::sensitive_headers::SetSensitiveRequestHeadersLayer;
 use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::{DefaultOnResponse, TraceLayer};
-use utoipa::OpenApi;
 use utoipa_swagger_ui::SwaggerUi;
 
 /// The header that carries the request id (set if the client did not send one, and echoed
@@ -182,7 +181,8 @@ pub fn app(state: AppState) -> Router {
         .route("/readyz", get(api::health::readyz))
         .nest("/api/v1", v1)
         .merge(
-            SwaggerUi::new("/api/v1/docs").url("/api/v1/openapi.json", openapi::ApiDoc::openapi()),
+            SwaggerUi::new("/api/v1/docs")
+                .external_url_unchecked("/api/v1/openapi.json", openapi::document(&state.config)),
         )
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)

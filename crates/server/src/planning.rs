@@ -35,13 +35,17 @@ pub struct PlanLimits {
     /// Wall-clock limit in seconds (default 10; at most the server's `--max-plan-seconds`).
     /// The best plan found by then is the result.
     #[serde(default = "default_timeout")]
-    #[schema(default = 10.0, minimum = 0.0, exclusive_minimum = 0.0)]
+    // The maximum is the server's `--max-plan-seconds`: `openapi::document` writes it.
+    #[schema(default = 10.0, exclusive_minimum = 0.0)]
     pub timeout_seconds: f64,
     /// Stop at the first plan instead of improving it until the limit.
     #[serde(default)]
     pub first_only: bool,
     /// Memory for stored search states, in MiB (default 1024, from 16 to 16384).
-    #[serde(default = "default_memory")]
+    #[serde(
+        default = "default_memory",
+        deserialize_with = "crate::extract::integer"
+    )]
     #[schema(default = 1024, minimum = 16, maximum = 16384)]
     pub memory_mib: u64,
 }

@@ -23,6 +23,8 @@ use utoipa::ToSchema;
 #[serde(deny_unknown_fields)]
 pub struct CompareRequest {
     /// The session's revision.
+    #[serde(deserialize_with = "crate::extract::integer")]
+    #[schema(minimum = 0)]
     pub revision: i64,
 }
 

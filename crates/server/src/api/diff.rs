@@ -94,7 +94,7 @@ async fn record(state: &AppState, id: SessionId, n: i64) -> Result<IterationReco
 /// iteration was planned with (fed-back values, pins), the report's verdict — each with its
 /// cause.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/iterations/{n}/diff", operation_id = "get_iteration_diff", tag = "sessions",
-    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, description = "The later iteration, from 1"), DiffQuery),
+    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, minimum = 1, description = "The later iteration, from 1"), DiffQuery),
     responses(
         (status = 200, description = "The changes", body = DiffView),
         (status = 400, description = "Bad id or query (codes invalid_id, invalid_query)", body = Problem),
@@ -107,6 +107,8 @@ pub async fn get(
     ApiPath((id, n)): ApiPath<(SessionId, i64)>,
     ApiQuery(q): ApiQuery<DiffQuery>,
 ) -> Result<Json<DiffView>, ApiError> {
+    // The iteration first: no such session or iteration is a 404 whatever `against` says.
+    let later = record(&state, id, n).await?;
     let against = q.against.unwrap_or(n - 1);
     if against < 1 || against >= n {
         return Err(ApiError::invalid_field(
@@ -115,7 +117,6 @@ pub async fn get(
             format!("must be an earlier iteration than {n} (1 to {})", n - 1),
         ));
     }
-    let later = record(&state, id, n).await?;
     let earlier = record(&state, id, against).await?;
     let stored = state.store.get_session(id).await?;
     let job = state.store.get_job(stored.job).await?;

@@ -23,9 +23,11 @@ use uuid::Uuid;
 #[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LibraryRef {
-    /// The library's name.
+    /// The library's name (as stored: 1 to 200 characters, not all blank).
+    #[schema(min_length = 1, max_length = 200, pattern = r"\S")]
     pub name: String,
-    /// The version.
+    /// The version (as stored: 1 to 100 characters, not all blank).
+    #[schema(min_length = 1, max_length = 100, pattern = r"\S")]
     pub version: String,
 }
 
@@ -35,11 +37,12 @@ pub struct LibraryRef {
 pub struct NewJobRequest {
     /// The library version the scenario is written against (it must be stored).
     pub library: LibraryRef,
-    /// A name for people.
+    /// A name for people (at most 200 characters).
     #[serde(default)]
+    #[schema(max_length = 200)]
     pub name: Option<String>,
     /// The scenario: an HPOM scenario document (format `hpom-scenario`).
-    #[schema(value_type = Object)]
+    #[schema(schema_with = crate::openapi::scenario_ref)]
     pub scenario: Value,
     /// Planner limits for the job's solves.
     #[serde(default)]

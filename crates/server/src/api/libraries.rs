@@ -87,6 +87,7 @@ pub struct LibraryQuery {
     /// Only versions of the library of this name.
     pub name: Option<String>,
     /// At most this many items (1 to 200, default 50).
+    #[param(minimum = 1, maximum = 200)]
     pub limit: Option<u32>,
     /// The `next` cursor of the previous page.
     pub before: Option<Uuid>,
@@ -98,6 +99,7 @@ pub struct LibraryQuery {
 pub struct CreateLibraryQuery {
     /// The version to store the document under (1 to 100 characters; default `1`). The
     /// document's own `version` is its format version, so the stored version is named here.
+    #[param(min_length = 1, max_length = 100, pattern = r"\S")]
     pub version: Option<String>,
 }
 

@@ -110,7 +110,7 @@ impl MarginsQuery {
 /// `seed`; `spread=0` gives `p_success` 1 for an accepted plan. 404 when the iteration has no
 /// fine plan.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/iterations/{n}/margins", operation_id = "get_margins", tag = "sessions",
-    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, description = "The iteration, from 1"), MarginsQuery),
+    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, minimum = 1, description = "The iteration, from 1"), MarginsQuery),
     responses(
         (status = 200, description = "The fine plan's margins", body = MarginsBody),
         (status = 404, description = "No such session or iteration, or the iteration has no fine plan", body = Problem),

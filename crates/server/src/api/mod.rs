@@ -32,6 +32,7 @@ pub fn time(ts: Timestamp) -> String {
 #[into_params(parameter_in = Query)]
 pub struct PageQuery {
     /// At most this many items (1 to 200, default 50).
+    #[param(minimum = 1, maximum = 200)]
     pub limit: Option<u32>,
     /// The `next` cursor of the previous page: only items older than it.
     pub before: Option<Uuid>,

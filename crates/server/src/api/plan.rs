@@ -300,6 +300,7 @@ pub async fn cancel(
 #[into_params(parameter_in = Query)]
 pub struct EventsQuery {
     /// Start after this event number (the `Last-Event-ID` header, if sent, wins).
+    #[param(minimum = 0)]
     pub after: Option<i64>,
 }
 
@@ -310,7 +311,7 @@ pub struct EventsQuery {
 #[utoipa::path(get, path = "/api/v1/plan/{id}/events", operation_id = "planning_run_events", tag = "planning",
     params(
         ("id" = Uuid, Path, description = "The run's id"),
-        ("last-event-id" = Option<i64>, Header, description = "Resume after this event"),
+        ("last-event-id" = Option<u64>, Header, description = "Resume after this event", minimum = 0),
         EventsQuery,
     ),
     responses(

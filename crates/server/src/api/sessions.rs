@@ -134,6 +134,7 @@ pub enum Action {
     /// Stage 1: choose the option of the operation at index `operation`.
     ChooseOption {
         /// 0-based index in the operation plan.
+        #[serde(deserialize_with = "crate::extract::integer")]
         operation: usize,
         /// The option's name.
         option: String,
@@ -141,18 +142,19 @@ pub enum Action {
     /// Stage 1: set a parameter of an operation.
     SetParameter {
         /// 0-based index in the operation plan.
+        #[serde(deserialize_with = "crate::extract::integer")]
         operation: usize,
         /// The parameter.
         name: String,
         /// Its value.
-        #[schema(value_type = Object)]
+        #[schema(schema_with = crate::openapi::value_ref)]
         value: Value,
     },
     /// Stage 1: replace the list of operations (add, remove, reorder), each
     /// `{operation, option?, params?}` as in a scenario.
     SetOperations {
         /// The new list, in logical order.
-        #[schema(value_type = Vec<Object>)]
+        #[schema(schema_with = crate::openapi::planned_operations_ref)]
         operations: Vec<hpom::scenario::PlannedOperation>,
     },
     /// Stage 2: a new order of the behaviors (every id once).
@@ -167,7 +169,7 @@ pub enum Action {
         /// The parameter.
         name: String,
         /// Its value.
-        #[schema(value_type = Object)]
+        #[schema(schema_with = crate::openapi::value_ref)]
         value: Value,
     },
     /// Stage 2: set a branch point of one behavior's instruction sequence (a repeat count,
@@ -178,13 +180,13 @@ pub enum Action {
         /// The branch point.
         name: String,
         /// Its setting.
-        #[schema(value_type = Object)]
+        #[schema(schema_with = crate::openapi::value_ref)]
         value: Value,
     },
     /// From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.
     Revise {
         /// The stage to go back to.
-        to: String,
+        to: RevisionTarget,
     },
     /// From awaiting_revision: take the fine plan as it is.
     Accept,
@@ -192,11 +194,32 @@ pub enum Action {
     Cancel,
 }
 
+/// The stages a revision goes back to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum RevisionTarget {
+    /// Stage 1: the operations and their options.
+    OperationPlanning,
+    /// Stage 2: the behaviors.
+    CoarseBehaviors,
+}
+
+impl From<RevisionTarget> for Stage {
+    fn from(t: RevisionTarget) -> Stage {
+        match t {
+            RevisionTarget::OperationPlanning => Stage::OperationPlanning,
+            RevisionTarget::CoarseBehaviors => Stage::CoarseBehaviors,
+        }
+    }
+}
+
 /// An operator action with the revision it was based on.
 #[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ActionRequest {
     /// The session's revision the operator saw.
+    #[serde(deserialize_with = "crate::extract::integer")]
+    #[schema(minimum = 0)]
     pub revision: i64,
     /// What to do.
     pub event: Action,
@@ -273,15 +296,7 @@ fn to_event(a: Action) -> Result<Event, ApiError> {
                 value: hpom_value(value)?,
             },
         },
-        Action::Revise { to } => Event::Revise {
-            to: serde_json::from_value(Value::String(to.clone())).map_err(|_| {
-                ApiError::invalid_field(
-                    "invalid_body",
-                    "/event/to",
-                    format!("{to:?} is not a stage"),
-                )
-            })?,
-        },
+        Action::Revise { to } => Event::Revise { to: to.into() },
         Action::Accept => Event::Accept,
         Action::Cancel => Event::Cancel,
     })
@@ -408,7 +423,19 @@ pub async fn create(
 pub struct SessionQuery {
     /// `summary` (default: the operator's view of the state) or `full` (the whole machine
     /// state, with the plans and the iteration history).
-    pub view: Option<String>,
+    #[param(inline)]
+    pub view: Option<SessionViewKind>,
+}
+
+/// How much of the machine state `GET /api/v1/sessions/{id}` gives.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SessionViewKind {
+    /// The operator's view of the state (without the plans and the history).
+    #[default]
+    Summary,
+    /// The whole machine state.
+    Full,
 }
 
 /// One session: stage, status, revision, iteration, what it waits for, last error.
@@ -425,18 +452,15 @@ pub async fn get(
     ApiPath(id): ApiPath<SessionId>,
     ApiQuery(q): ApiQuery<SessionQuery>,
 ) -> Result<Json<SessionView>, ApiError> {
-    match q.view.as_deref() {
-        None | Some("summary") => Ok(Json(view(state.store.get_session_summary(id).await?, None))),
-        Some("full") => {
+    match q.view.unwrap_or_default() {
+        SessionViewKind::Summary => {
+            Ok(Json(view(state.store.get_session_summary(id).await?, None)))
+        }
+        SessionViewKind::Full => {
             let s = state.store.get_session(id).await?;
             let full = s.state.clone();
             Ok(Json(view(s.into(), Some(full))))
         }
-        Some(other) => Err(ApiError::BadRequest {
-            code: "invalid_query",
-            message: format!("view is 'summary' or 'full', not {other:?}"),
-            details: json!({"parameter": "view"}),
-        }),
     }
 }
 
@@ -592,7 +616,7 @@ pub async fn iterations(
 
 /// One iteration and its artifacts.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/iterations/{n}", operation_id = "get_iteration", tag = "sessions",
-    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, description = "The iteration, from 1")),
+    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, minimum = 1, description = "The iteration, from 1")),
     responses(
         (status = 200, description = "The iteration", body = IterationView),
         (status = 404, description = "No such session or iteration", body = Problem),
@@ -624,17 +648,59 @@ pub async fn iteration(
 #[into_params(parameter_in = Query)]
 pub struct ArtifactQuery {
     /// For `domain.pddl` and `problem.pddl`: `standard` (default) or `extended`.
-    pub form: Option<String>,
+    #[param(inline)]
+    pub form: Option<PddlForm>,
+}
+
+/// The form of a PDDL artifact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PddlForm {
+    /// Standard PDDL 2.1 (for any planner or VAL).
+    #[default]
+    Standard,
+    /// With `:processes`, procedures by name.
+    Extended,
+}
+
+/// The artifacts of an iteration, by the name in their URL.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+pub enum ArtifactName {
+    /// The coarse plan (JSON).
+    #[serde(rename = "coarse_plan")]
+    CoarsePlan,
+    /// The planner's output (JSON).
+    #[serde(rename = "planner_output")]
+    PlannerOutput,
+    /// The fine plan (JSON).
+    #[serde(rename = "fine_plan")]
+    FinePlan,
+    /// The consistency report (JSON).
+    #[serde(rename = "report")]
+    Report,
+    /// The domain (text; `?form=extended` for the extended form).
+    #[serde(rename = "domain.pddl")]
+    Domain,
+    /// The problem (text; `?form=extended` for the extended form).
+    #[serde(rename = "problem.pddl")]
+    Problem,
+    /// The extended domain (text).
+    #[serde(rename = "domain.extended.pddl")]
+    DomainExtended,
+    /// The extended problem (text).
+    #[serde(rename = "problem.extended.pddl")]
+    ProblemExtended,
 }
 
 /// One artifact of an iteration: `coarse_plan`, `planner_output`, `fine_plan`, `report`
 /// (JSON), `domain.pddl`, `problem.pddl` (text; `?form=extended` for the extended form, also
 /// `domain.extended.pddl`, `problem.extended.pddl`).
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/iterations/{n}/{artifact}", operation_id = "get_artifact", tag = "sessions",
-    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, description = "The iteration, from 1"),
-        ("artifact" = String, Path, description = "The artifact's name"), ArtifactQuery),
+    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, minimum = 1, description = "The iteration, from 1"),
+        ("artifact" = inline(ArtifactName), Path, description = "The artifact's name"), ArtifactQuery),
     responses(
-        (status = 200, description = "The artifact (JSON, or text/plain for PDDL)", body = Object),
+        (status = 200, description = "The artifact (JSON, or text/plain for PDDL)",
+            content((Object = "application/json"), (String = "text/plain"))),
         (status = 400, description = "Bad form (code invalid_query)", body = Problem),
         (status = 404, description = "No such session, iteration, artifact, or not made yet", body = Problem),
     ),
@@ -644,16 +710,10 @@ pub async fn artifact(
     ApiPath((id, n, name)): ApiPath<(SessionId, i64, String)>,
     ApiQuery(q): ApiQuery<ArtifactQuery>,
 ) -> Result<Response, ApiError> {
-    let extended = match q.form.as_deref() {
-        None | Some("standard") => false,
-        Some("extended") => true,
-        Some(other) => {
-            return Err(ApiError::bad_request(
-                "invalid_query",
-                format!("form is standard or extended, found {other:?}"),
-            ));
-        }
-    };
+    let extended = q.form.unwrap_or_default() == PddlForm::Extended;
+    // Parsed here rather than by the path extractor so that another name is a 404 (no such
+    // artifact), as before the names were a closed set in the document.
+    let artifact: Option<ArtifactName> = serde_json::from_value(Value::String(name.clone())).ok();
     let a = state.store.get_iteration(id, n).await?.artifacts;
     let missing = || ApiError::NotFound(format!("iteration {n} has no {name} (yet)"));
     let text = |t: Option<String>| -> Result<Response, ApiError> {
@@ -663,18 +723,18 @@ pub async fn artifact(
     let json = |v: Option<Value>| -> Result<Response, ApiError> {
         Ok(Json(v.ok_or_else(missing)?).into_response())
     };
-    match name.as_str() {
-        "coarse_plan" => json(a.coarse_plan),
-        "planner_output" => json(a.planner_output),
-        "fine_plan" => json(a.fine_plan),
-        "report" => json(a.report),
-        "domain.pddl" if extended => text(a.domain_extended),
-        "domain.pddl" => text(a.domain_standard),
-        "problem.pddl" if extended => text(a.problem_extended),
-        "problem.pddl" => text(a.problem_standard),
-        "domain.extended.pddl" => text(a.domain_extended),
-        "problem.extended.pddl" => text(a.problem_extended),
-        _ => Err(ApiError::NotFound(format!("no artifact {name:?}"))),
+    match artifact {
+        Some(ArtifactName::CoarsePlan) => json(a.coarse_plan),
+        Some(ArtifactName::PlannerOutput) => json(a.planner_output),
+        Some(ArtifactName::FinePlan) => json(a.fine_plan),
+        Some(ArtifactName::Report) => json(a.report),
+        Some(ArtifactName::Domain) if extended => text(a.domain_extended),
+        Some(ArtifactName::Domain) => text(a.domain_standard),
+        Some(ArtifactName::Problem) if extended => text(a.problem_extended),
+        Some(ArtifactName::Problem) => text(a.problem_standard),
+        Some(ArtifactName::DomainExtended) => text(a.domain_extended),
+        Some(ArtifactName::ProblemExtended) => text(a.problem_extended),
+        None => Err(ApiError::NotFound(format!("no artifact {name:?}"))),
     }
 }
 
@@ -806,6 +866,7 @@ pub async fn commands_csv(
 #[into_params(parameter_in = Query)]
 pub struct EventsQuery {
     /// Resume after this event number (the `Last-Event-ID` header wins).
+    #[param(minimum = 0)]
     pub after: Option<i64>,
 }
 
@@ -813,7 +874,7 @@ pub struct EventsQuery {
 /// `report_ready`. Resumable with `Last-Event-ID`.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/events", operation_id = "session_events", tag = "sessions",
     params(("id" = Uuid, Path, description = "The session's id"), EventsQuery,
-        ("last-event-id" = Option<i64>, Header, description = "Resume after this event")),
+        ("last-event-id" = Option<u64>, Header, description = "Resume after this event", minimum = 0)),
     responses(
         (status = 200, description = "text/event-stream", content_type = "text/event-stream", body = String),
         (status = 400, description = "Bad Last-Event-ID", body = Problem),

@@ -243,7 +243,7 @@ pub fn timeline(
 /// charge over time (`energy`), the `floor` and each behavior's `thresholds`. All times ISO 8601
 /// UTC with milliseconds.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/iterations/{n}/timeline", operation_id = "get_timeline", tag = "sessions",
-    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, description = "The iteration, from 1")),
+    params(("id" = Uuid, Path, description = "The session's id"), ("n" = i64, Path, minimum = 1, description = "The iteration, from 1")),
     responses(
         (status = 200, description = "The iteration's plan in time", body = Timeline),
         (status = 404, description = "No such session or iteration", body = Problem),

@@ -21,7 +21,7 @@ pub struct ValidateRequest {
     /// VAL's `-t`: the slack of duration constraints and ten times the width of a happening,
     /// in seconds (default 0.001).
     #[serde(default = "default_tolerance")]
-    #[schema(default = 0.001)]
+    #[schema(default = 0.001, exclusive_minimum = 0.0, maximum = 1.0)]
     pub tolerance: f64,
 }
 

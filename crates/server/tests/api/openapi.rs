@@ -1,7 +1,6 @@
 //! The checked-in `api/openapi.yaml` is what the code generates, and is what is served.
 
 use crate::helpers::*;
-use utoipa::OpenApi;
 
 #[test]
 fn checked_in_openapi_is_current() {
@@ -22,8 +21,7 @@ fn checked_in_openapi_is_current() {
 async fn served_description_is_the_generated_one() {
     let app = spawn_app().await;
     let served = app.get("/api/v1/openapi.json").await.body;
-    let generated: serde_json::Value =
-        serde_json::from_str(&server::openapi::ApiDoc::openapi().to_json().unwrap()).unwrap();
+    let generated = server::openapi::document(&test_config(&app.db));
     assert_eq!(served, generated);
     // Every route of the router is described.
     for path in [
