@@ -1060,6 +1060,31 @@ components:
       - created_at
       - links
       type: object
+    ServerSentEvent:
+      description: |-
+        One server-sent event as the OpenAPI document describes it (the body schema of the
+        `text/event-stream` responses, each event read as its fields). Only the documentation
+        uses this type: the streams are written by [`sse`].
+      properties:
+        data:
+          description: Its data, a JSON object as text.
+          pattern: ^\{
+          type: string
+        event:
+          description: |-
+            Its kind: `status`, `progress`, `plan_found` for planning runs; `stage`,
+            `planner_progress`, `report_ready` for sessions (more may be added).
+          minLength: 1
+          type: string
+        id:
+          description: 'The event''s number in its stream, from 1: what `Last-Event-ID` and `after` take.'
+          pattern: ^[1-9][0-9]*$
+          type: string
+      required:
+      - id
+      - event
+      - data
+      type: object
     SessionList:
       allOf:
       - $ref: '#/components/schemas/PageInfo'
@@ -2766,6 +2791,7 @@ paths:
               operationId: get_artifact
               parameters:
                 path.id: $response.body#/items/0/id
+                path.n: $response.body#/items/0/iteration
             get_commands:
               operationId: get_commands
               parameters:
@@ -2782,14 +2808,17 @@ paths:
               operationId: get_iteration
               parameters:
                 path.id: $response.body#/items/0/id
+                path.n: $response.body#/items/0/iteration
             get_iteration_diff:
               operationId: get_iteration_diff
               parameters:
                 path.id: $response.body#/items/0/id
+                path.n: $response.body#/items/0/iteration
             get_margins:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/items/0/id
+                path.n: $response.body#/items/0/iteration
             get_session:
               operationId: get_session
               parameters:
@@ -2798,6 +2827,7 @@ paths:
               operationId: get_timeline
               parameters:
                 path.id: $response.body#/items/0/id
+                path.n: $response.body#/items/0/iteration
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -2866,6 +2896,7 @@ paths:
               operationId: get_artifact
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_commands:
               operationId: get_commands
               parameters:
@@ -2882,14 +2913,17 @@ paths:
               operationId: get_iteration
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_iteration_diff:
               operationId: get_iteration_diff
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_margins:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_session:
               operationId: get_session
               parameters:
@@ -2898,6 +2932,7 @@ paths:
               operationId: get_timeline
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -3373,8 +3408,8 @@ paths:
           content:
             text/event-stream:
               schema:
-                type: string
-          description: An event stream
+                $ref: '#/components/schemas/ServerSentEvent'
+          description: The events (each with id, event and data)
         '400':
           content:
             application/json:
@@ -3432,6 +3467,7 @@ paths:
               operationId: get_artifact
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_commands:
               operationId: get_commands
               parameters:
@@ -3448,14 +3484,17 @@ paths:
               operationId: get_iteration
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_iteration_diff:
               operationId: get_iteration_diff
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_margins:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_session:
               operationId: get_session
               parameters:
@@ -3464,6 +3503,7 @@ paths:
               operationId: get_timeline
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -3539,6 +3579,64 @@ paths:
               schema:
                 $ref: '#/components/schemas/SessionView'
           description: The session
+          links:
+            compare_options:
+              operationId: compare_options
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
+            get_artifact:
+              operationId: get_artifact
+              parameters:
+                path.id: $response.body#/id
+                path.n: $response.body#/iteration
+            get_commands:
+              operationId: get_commands
+              parameters:
+                path.id: $response.body#/id
+            get_commands_csv:
+              operationId: get_commands_csv
+              parameters:
+                path.id: $response.body#/id
+            get_comparison:
+              operationId: get_comparison
+              parameters:
+                path.id: $response.body#/id
+            get_iteration:
+              operationId: get_iteration
+              parameters:
+                path.id: $response.body#/id
+                path.n: $response.body#/iteration
+            get_iteration_diff:
+              operationId: get_iteration_diff
+              parameters:
+                path.id: $response.body#/id
+                path.n: $response.body#/iteration
+            get_margins:
+              operationId: get_margins
+              parameters:
+                path.id: $response.body#/id
+                path.n: $response.body#/iteration
+            get_timeline:
+              operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+                path.n: $response.body#/iteration
+            list_iterations:
+              operationId: list_iterations
+              parameters:
+                path.id: $response.body#/id
+            session_action:
+              operationId: session_action
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
+            session_events:
+              operationId: session_events
+              parameters:
+                path.id: $response.body#/id
         '400':
           content:
             application/json:
@@ -3595,6 +3693,7 @@ paths:
               operationId: get_artifact
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_commands:
               operationId: get_commands
               parameters:
@@ -3611,14 +3710,17 @@ paths:
               operationId: get_iteration
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_iteration_diff:
               operationId: get_iteration_diff
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_margins:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             get_session:
               operationId: get_session
               parameters:
@@ -3627,6 +3729,7 @@ paths:
               operationId: get_timeline
               parameters:
                 path.id: $response.body#/id
+                path.n: $response.body#/iteration
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -3898,8 +4001,8 @@ paths:
           content:
             text/event-stream:
               schema:
-                type: string
-          description: text/event-stream
+                $ref: '#/components/schemas/ServerSentEvent'
+          description: The events (each with id, event and data)
         '400':
           content:
             application/json:

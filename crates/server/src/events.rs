@@ -19,6 +19,23 @@ use std::time::Duration;
 use store::{Event, EventStream};
 use tokio::sync::broadcast;
 
+/// One server-sent event as the OpenAPI document describes it (the body schema of the
+/// `text/event-stream` responses, each event read as its fields). Only the documentation
+/// uses this type: the streams are written by [`sse`].
+#[derive(Clone, Debug, serde::Serialize, utoipa::ToSchema)]
+pub struct ServerSentEvent {
+    /// The event's number in its stream, from 1: what `Last-Event-ID` and `after` take.
+    #[schema(pattern = "^[1-9][0-9]*$")]
+    pub id: String,
+    /// Its kind: `status`, `progress`, `plan_found` for planning runs; `stage`,
+    /// `planner_progress`, `report_ready` for sessions (more may be added).
+    #[schema(min_length = 1)]
+    pub event: String,
+    /// Its data, a JSON object as text.
+    #[schema(pattern = "^\\{")]
+    pub data: String,
+}
+
 /// How many events one read takes from the database.
 const BATCH: u32 = 100;
 

@@ -141,6 +141,9 @@ pub struct Producer {
     /// The JSON pointer of its `revision` in the body, for resources that have one: passed
     /// to the request bodies of the linked operations that take a `revision`.
     pub revision: Option<&'static str>,
+    /// The JSON pointer of the resource's latest iteration, for resources that have them:
+    /// passed as the `{n}` of the linked operations that take one.
+    pub iteration: Option<&'static str>,
 }
 
 const fn producer(
@@ -148,14 +151,30 @@ const fn producer(
     status: &'static str,
     resource: &'static str,
     id: &'static str,
-    revision: Option<&'static str>,
 ) -> Producer {
     Producer {
         operation,
         status,
         resource,
         id,
-        revision,
+        revision: None,
+        iteration: None,
+    }
+}
+
+/// A producer of sessions, found at `at` in its body (`""` for the body itself).
+const fn session(operation: &'static str, status: &'static str, at: &'static str) -> Producer {
+    let (id, revision, iteration) = match at.len() {
+        0 => ("/id", "/revision", "/iteration"),
+        _ => ("/items/0/id", "/items/0/revision", "/items/0/iteration"),
+    };
+    Producer {
+        operation,
+        status,
+        resource: SESSION_PATH,
+        id,
+        revision: Some(revision),
+        iteration: Some(iteration),
     }
 }
 
@@ -168,41 +187,18 @@ const SESSION_PATH: &str = "/api/v1/sessions/{id}";
 /// operation under one of these resource paths is linked from them without being listed
 /// here; a new kind of resource adds its producers.
 pub const PRODUCERS: &[Producer] = &[
-    producer("create_library", "201", LIBRARY_PATH, "/id", None),
-    producer("create_library", "200", LIBRARY_PATH, "/id", None),
-    producer("list_libraries", "200", LIBRARY_PATH, "/items/0/id", None),
-    producer("create_job", "201", JOB_PATH, "/id", None),
-    producer("list_jobs", "200", JOB_PATH, "/items/0/id", None),
-    producer("create_planning_run", "202", RUN_PATH, "/id", None),
-    producer("list_planning_runs", "200", RUN_PATH, "/items/0/id", None),
-    producer(
-        "create_session",
-        "201",
-        SESSION_PATH,
-        "/id",
-        Some("/revision"),
-    ),
-    producer(
-        "create_job_session",
-        "201",
-        SESSION_PATH,
-        "/id",
-        Some("/revision"),
-    ),
-    producer(
-        "session_action",
-        "200",
-        SESSION_PATH,
-        "/id",
-        Some("/revision"),
-    ),
-    producer(
-        "list_job_sessions",
-        "200",
-        SESSION_PATH,
-        "/items/0/id",
-        Some("/items/0/revision"),
-    ),
+    producer("create_library", "201", LIBRARY_PATH, "/id"),
+    producer("create_library", "200", LIBRARY_PATH, "/id"),
+    producer("list_libraries", "200", LIBRARY_PATH, "/items/0/id"),
+    producer("create_job", "201", JOB_PATH, "/id"),
+    producer("list_jobs", "200", JOB_PATH, "/items/0/id"),
+    producer("create_planning_run", "202", RUN_PATH, "/id"),
+    producer("list_planning_runs", "200", RUN_PATH, "/items/0/id"),
+    session("create_session", "201", ""),
+    session("create_job_session", "201", ""),
+    session("session_action", "200", ""),
+    session("get_session", "200", ""),
+    session("list_job_sessions", "200", "/items/0"),
 ];
 
 const METHODS: [&str; 8] = [
@@ -376,15 +372,16 @@ fn takes_revision(components: &Value, op: &Map<String, Value>) -> bool {
 /// Adds the links of [`PRODUCERS`] to their responses.
 fn add_links(doc: &mut Value) {
     let components = doc.get("components").cloned().unwrap_or(Value::Null);
-    // The targets of each resource: (operation id, takes a revision).
-    let mut targets: Vec<(&'static str, String, bool)> = Vec::new();
+    // The targets of each resource: (resource, operation id, takes a revision, takes `{n}`).
+    let mut targets: Vec<(&'static str, String, bool, bool)> = Vec::new();
     for (path, _, op) in operations_mut(doc) {
         let Some(id) = op.get("operationId").and_then(Value::as_str) else {
             continue;
         };
         for resource in PRODUCERS.iter().map(|p| p.resource) {
             if under(resource, &path) && !targets.iter().any(|t| t.0 == resource && t.1 == id) {
-                targets.push((resource, id.to_string(), takes_revision(&components, op)));
+                let n = path.contains("/{n}");
+                targets.push((resource, id.to_string(), takes_revision(&components, op), n));
             }
         }
     }
@@ -408,13 +405,20 @@ fn add_links(doc: &mut Value) {
             let Some(links) = links.as_object_mut() else {
                 continue;
             };
-            for (_, target, revision) in targets.iter().filter(|t| t.0 == p.resource) {
+            for (_, target, revision, n) in targets.iter().filter(|t| t.0 == p.resource) {
+                // A read links to itself only to follow what it returns, not the same id.
+                if *target == id && !*revision {
+                    continue;
+                }
                 let mut link = json!({
                     "operationId": target,
                     "parameters": {"path.id": format!("$response.body#{}", p.id)},
                 });
                 if let (true, Some(rev)) = (*revision, p.revision) {
                     link["requestBody"] = json!({"revision": format!("$response.body#{rev}")});
+                }
+                if let (true, Some(it)) = (*n, p.iteration) {
+                    link["parameters"]["path.n"] = json!(format!("$response.body#{it}"));
                 }
                 links.insert(target.clone(), link);
             }

@@ -315,7 +315,7 @@ pub struct EventsQuery {
         EventsQuery,
     ),
     responses(
-        (status = 200, description = "An event stream", content_type = "text/event-stream", body = String),
+        (status = 200, description = "The events (each with id, event and data)", content_type = "text/event-stream", body = crate::events::ServerSentEvent),
         (status = 400, description = "Bad id or Last-Event-ID", body = Problem),
         (status = 404, description = "No such run", body = Problem),
     ),

@@ -876,7 +876,7 @@ pub struct EventsQuery {
     params(("id" = Uuid, Path, description = "The session's id"), EventsQuery,
         ("last-event-id" = Option<u64>, Header, description = "Resume after this event", minimum = 0)),
     responses(
-        (status = 200, description = "text/event-stream", content_type = "text/event-stream", body = String),
+        (status = 200, description = "The events (each with id, event and data)", content_type = "text/event-stream", body = crate::events::ServerSentEvent),
         (status = 400, description = "Bad Last-Event-ID", body = Problem),
         (status = 404, description = "No such session", body = Problem),
     ),

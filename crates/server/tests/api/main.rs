@@ -18,6 +18,7 @@ mod margins;
 mod openapi;
 mod plan;
 mod resume;
+mod schemathesis;
 mod sessions;
 mod sse;
 mod timeline;

@@ -68,3 +68,66 @@ async fn served_description_is_the_generated_one() {
     assert!(n >= 30, "{n} operations");
     app.stop().await;
 }
+
+/// Every `$ref` of `v` (a JSON pointer into `doc`).
+fn refs<'a>(v: &'a serde_json::Value, out: &mut Vec<&'a str>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            if let Some(r) = m.get("$ref").and_then(|r| r.as_str()) {
+                out.push(r);
+            }
+            m.values().for_each(|x| refs(x, out));
+        }
+        serde_json::Value::Array(a) => a.iter().for_each(|x| refs(x, out)),
+        _ => {}
+    }
+}
+
+#[test]
+fn the_description_is_whole_and_follows_its_conventions() {
+    let doc = server::openapi::document(&server::Config::new("x.db"));
+    // Every reference resolves (the embedded HPOM schemas included).
+    let mut all = Vec::new();
+    refs(&doc, &mut all);
+    assert!(all.len() > 50, "{} references", all.len());
+    for r in all {
+        let pointer = r.strip_prefix('#').unwrap_or(r);
+        assert!(doc.pointer(pointer).is_some(), "{r} does not resolve");
+    }
+    // The responses every operation of its shape has; parameters are never nullable; the
+    // links go from producers to reads with the id.
+    let mut links = 0;
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            let responses = op["responses"].as_object().unwrap();
+            let has = |s: &str| responses.contains_key(s);
+            if op["security"].as_array().is_some_and(|s| !s.is_empty()) {
+                assert!(has("401") && has("403"), "{method} {path}");
+            }
+            if op.get("requestBody").is_some() {
+                assert!(has("400") && has("413") && has("415"), "{method} {path}");
+            }
+            for p in op["parameters"].as_array().into_iter().flatten() {
+                assert!(has("400"), "{method} {path}");
+                let t = &p["schema"]["type"];
+                assert!(!t.is_array() && t != "null", "{method} {path} {p}");
+            }
+            for r in responses.values() {
+                for (name, link) in r["links"].as_object().into_iter().flatten() {
+                    links += 1;
+                    assert_eq!(link["operationId"], *name);
+                    assert!(link["parameters"]["path.id"].is_string(), "{link}");
+                }
+            }
+        }
+    }
+    assert!(links > 40, "{links} links");
+    // The planning time limit's maximum is the configured one.
+    let mut config = server::Config::new("x.db");
+    config.max_plan_seconds = 42.0;
+    let doc = server::openapi::document(&config);
+    assert_eq!(
+        doc["components"]["schemas"]["PlanLimits"]["properties"]["timeout_seconds"]["maximum"],
+        42.0
+    );
+}
