@@ -35,11 +35,11 @@
 //!
 //! The defaults are generous for real libraries (the CE-4 library has 15 instructions, 9
 //! sequences and expressions of at most 95 bytes); [`parse_library`] and [`check_library`]
-//! use them, the `_with` forms take others. The service and `hpom run` use the defaults: the
-//! service checks a stored library again wherever it loads it (job creation, sessions), so
-//! a per-process setting would have to reach every one of those paths alike, and a stricter
-//! restart would leave stored libraries that no longer load; a deployment that needs other
-//! limits changes [`Limits::DEFAULT`].
+//! use them, the `_with` forms take others. `hpom run` uses the defaults; the service takes
+//! its limits from `hpom serve` (`--max-instructions`, `--max-expression-bytes`, ...) for the
+//! documents it is sent, and reads the documents it stored again (every job and session
+//! does) within limits no stricter than the defaults, so that lowering a limit does not
+//! strand what was stored before.
 
 use crate::expr::{Expr, ExprError, ExprLimits};
 use crate::model::*;

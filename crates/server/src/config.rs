@@ -1,6 +1,8 @@
 //! Configuration: the `hpom serve` arguments (each also an environment variable) and the
 //! runtime [`Config`] made from them, API keys and roles included.
 
+use hpom::check::{Limits, MAX_SEQUENCE_DEPTH};
+use hpom::expr::MAX_NESTING;
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -63,6 +65,104 @@ pub struct ServeArgs {
     /// running are put back in the queue and resume at the next start).
     #[arg(long, env = "HPOM_SHUTDOWN_GRACE", default_value_t = 10.0)]
     pub shutdown_grace: f64,
+    /// The size limits of the libraries and scenarios the service takes.
+    #[command(flatten)]
+    pub documents: DocumentLimitArgs,
+}
+
+/// The size limits of HPOM documents (libraries, scenarios) and their expressions, as
+/// `hpom serve` options. Each is named as in the 422 that refuses a document over it; the
+/// defaults are the HPOM core's ([`Limits::DEFAULT`]).
+#[derive(clap::Args, Clone, Debug)]
+#[command(
+    next_help_heading = "Document limits (a library or scenario over one is refused with 422 naming it)"
+)]
+pub struct DocumentLimitArgs {
+    /// The longest expression, in bytes (max_expression_bytes).
+    #[arg(long, env = "HPOM_MAX_EXPRESSION_BYTES", default_value_t = Limits::DEFAULT.expression.max_bytes)]
+    pub max_expression_bytes: usize,
+    /// The most terms of an expression: literals, names, calls, operators
+    /// (max_expression_terms).
+    #[arg(long, env = "HPOM_MAX_EXPRESSION_TERMS", default_value_t = Limits::DEFAULT.expression.max_terms)]
+    pub max_expression_terms: usize,
+    /// The deepest nesting of an expression, at most 256 (max_expression_depth).
+    #[arg(long, env = "HPOM_MAX_EXPRESSION_DEPTH", default_value_t = Limits::DEFAULT.expression.max_depth)]
+    pub max_expression_depth: usize,
+    /// Instructions in a library (max_instructions).
+    #[arg(long, env = "HPOM_MAX_INSTRUCTIONS", default_value_t = Limits::DEFAULT.max_instructions)]
+    pub max_instructions: usize,
+    /// Sequences in a library (max_sequences).
+    #[arg(long, env = "HPOM_MAX_SEQUENCES", default_value_t = Limits::DEFAULT.max_sequences)]
+    pub max_sequences: usize,
+    /// Behaviors in a library (max_behaviors).
+    #[arg(long, env = "HPOM_MAX_BEHAVIORS", default_value_t = Limits::DEFAULT.max_behaviors)]
+    pub max_behaviors: usize,
+    /// Operations in a library (max_operations).
+    #[arg(long, env = "HPOM_MAX_OPERATIONS", default_value_t = Limits::DEFAULT.max_operations)]
+    pub max_operations: usize,
+    /// Items of all sequences of a library, branch items included (max_sequence_items).
+    #[arg(long, env = "HPOM_MAX_SEQUENCE_ITEMS", default_value_t = Limits::DEFAULT.max_sequence_items)]
+    pub max_sequence_items: usize,
+    /// Nesting of sub-sequences and branch points, at most 128 (max_sequence_depth).
+    #[arg(long, env = "HPOM_MAX_SEQUENCE_DEPTH", default_value_t = Limits::DEFAULT.max_sequence_depth)]
+    pub max_sequence_depth: usize,
+    /// Sequence items the check may visit in all, expanding sub-sequences where they are
+    /// used: the expansion budget (max_expanded_items).
+    #[arg(long, env = "HPOM_MAX_EXPANDED_ITEMS", default_value_t = Limits::DEFAULT.max_expanded_items)]
+    pub max_expanded_items: usize,
+    /// Operations a scenario plans (max_scenario_operations).
+    #[arg(long, env = "HPOM_MAX_SCENARIO_OPERATIONS", default_value_t = Limits::DEFAULT.max_scenario_operations)]
+    pub max_scenario_operations: usize,
+}
+
+impl DocumentLimitArgs {
+    /// The limits, refusing a zero or a depth over its ceiling.
+    pub fn limits(&self) -> Result<Limits, ConfigError> {
+        let positive = |name: &str, v: usize| {
+            if v == 0 {
+                Err(ConfigError::OutOfRange(format!(
+                    "--{name} must be at least 1"
+                )))
+            } else {
+                Ok(v)
+            }
+        };
+        let at_most = |name: &str, v: usize, max: usize| {
+            if v > max {
+                Err(ConfigError::OutOfRange(format!(
+                    "--{name} must be at most {max}"
+                )))
+            } else {
+                positive(name, v)
+            }
+        };
+        Ok(Limits {
+            expression: hpom::expr::ExprLimits {
+                max_bytes: positive("max-expression-bytes", self.max_expression_bytes)?,
+                max_terms: positive("max-expression-terms", self.max_expression_terms)?,
+                max_depth: at_most(
+                    "max-expression-depth",
+                    self.max_expression_depth,
+                    MAX_NESTING,
+                )?,
+            },
+            max_instructions: positive("max-instructions", self.max_instructions)?,
+            max_sequences: positive("max-sequences", self.max_sequences)?,
+            max_behaviors: positive("max-behaviors", self.max_behaviors)?,
+            max_operations: positive("max-operations", self.max_operations)?,
+            max_sequence_items: positive("max-sequence-items", self.max_sequence_items)?,
+            max_sequence_depth: at_most(
+                "max-sequence-depth",
+                self.max_sequence_depth,
+                MAX_SEQUENCE_DEPTH,
+            )?,
+            max_expanded_items: positive("max-expanded-items", self.max_expanded_items)?,
+            max_scenario_operations: positive(
+                "max-scenario-operations",
+                self.max_scenario_operations,
+            )?,
+        })
+    }
 }
 
 /// What a key may do. Each role includes the ones before it.
@@ -227,6 +327,9 @@ pub struct Config {
     pub request_timeout: Duration,
     /// Log as JSON lines instead of text.
     pub json_logs: bool,
+    /// The size limits of the libraries and scenarios the service takes (new ones: library
+    /// and job creation).
+    pub document_limits: Limits,
 }
 
 /// One solver per core.
@@ -249,6 +352,31 @@ impl Config {
             shutdown_grace: Duration::from_secs(10),
             request_timeout: Duration::from_secs(30),
             json_logs: false,
+            document_limits: Limits::DEFAULT,
+        }
+    }
+
+    /// The limits a stored library or scenario is read again with (every job and session
+    /// reads its library and scenario from the database): the configured ones, but never
+    /// stricter than the defaults, so that lowering a limit refuses new documents without
+    /// stranding the jobs and sessions of documents stored under the defaults.
+    pub fn stored_document_limits(&self) -> Limits {
+        let c = &self.document_limits;
+        let d = &Limits::DEFAULT;
+        Limits {
+            expression: hpom::expr::ExprLimits {
+                max_bytes: c.expression.max_bytes.max(d.expression.max_bytes),
+                max_terms: c.expression.max_terms.max(d.expression.max_terms),
+                max_depth: c.expression.max_depth.max(d.expression.max_depth),
+            },
+            max_instructions: c.max_instructions.max(d.max_instructions),
+            max_sequences: c.max_sequences.max(d.max_sequences),
+            max_behaviors: c.max_behaviors.max(d.max_behaviors),
+            max_operations: c.max_operations.max(d.max_operations),
+            max_sequence_items: c.max_sequence_items.max(d.max_sequence_items),
+            max_sequence_depth: c.max_sequence_depth.max(d.max_sequence_depth),
+            max_expanded_items: c.max_expanded_items.max(d.max_expanded_items),
+            max_scenario_operations: c.max_scenario_operations.max(d.max_scenario_operations),
         }
     }
 
@@ -306,6 +434,7 @@ impl Config {
         }
         config.shutdown_grace = Duration::from_secs_f64(args.shutdown_grace.min(3600.0));
         config.json_logs = args.log_format == "json";
+        config.document_limits = args.documents.limits()?;
         config.check()?;
         Ok(config)
     }
@@ -347,6 +476,38 @@ mod tests {
             keys.add_entries([("d".to_string(), "viewer:short")].into_iter())
                 .is_err()
         );
+    }
+
+    /// `hpom serve`'s document limits: the defaults are the HPOM core's, each flag sets
+    /// its limit, and a zero or a depth over its ceiling is refused.
+    #[test]
+    fn document_limits_are_options() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            serve: ServeArgs,
+        }
+        let parse = |args: &[&str]| {
+            let cli = <Cli as clap::Parser>::try_parse_from(
+                std::iter::once("serve").chain(args.iter().copied()),
+            )
+            .unwrap();
+            Config::from_args(&cli.serve)
+        };
+        assert_eq!(parse(&[]).unwrap().document_limits, Limits::DEFAULT);
+        let c = parse(&["--max-expression-bytes", "64", "--max-sequence-depth", "8"]).unwrap();
+        assert_eq!(c.document_limits.expression.max_bytes, 64);
+        assert_eq!(c.document_limits.max_sequence_depth, 8);
+        // Stored documents are read within limits no stricter than the defaults.
+        assert_eq!(c.stored_document_limits(), Limits::DEFAULT);
+        assert!(matches!(
+            parse(&["--max-instructions", "0"]),
+            Err(ConfigError::OutOfRange(m)) if m.contains("--max-instructions")
+        ));
+        assert!(matches!(
+            parse(&["--max-sequence-depth", "129"]),
+            Err(ConfigError::OutOfRange(m)) if m.contains("at most 128")
+        ));
     }
 
     #[test]

@@ -88,6 +88,8 @@ const JOB_CACHE_SIZE: usize = 256;
 #[derive(Default)]
 pub struct JobCache {
     map: Mutex<Cached>,
+    /// What the stored documents are read with ([`crate::Config::stored_document_limits`]).
+    limits: hpom::check::Limits,
 }
 
 /// The entries, and their keys oldest first.
@@ -98,6 +100,14 @@ struct Cached {
 }
 
 impl JobCache {
+    /// An empty cache that reads documents within `limits`.
+    pub fn new(limits: hpom::check::Limits) -> Self {
+        JobCache {
+            map: Mutex::default(),
+            limits,
+        }
+    }
+
     /// The compiled job, from the cache, or read (its library) and compiled now and kept
     /// (the oldest entry goes when the cache is full).
     pub async fn get(&self, store: &Store, job: &store::Job) -> Result<Arc<Loaded>, ApiError> {
@@ -107,7 +117,7 @@ impl JobCache {
             return Ok(l.clone());
         }
         let library = store.get_library(job.library).await?;
-        let loaded = Arc::new(load(&library.body, &job.scenario)?);
+        let loaded = Arc::new(load_with(&library.body, &job.scenario, &self.limits)?);
         if let Ok(mut m) = self.map.lock() {
             let c = &mut *m;
             if c.map.insert(job.id, loaded.clone()).is_none() {
@@ -123,12 +133,23 @@ impl JobCache {
     }
 }
 
-/// Checks a stored library and scenario again (they were checked when stored).
+/// Checks a stored library and scenario again (they were checked when stored), within the
+/// default limits.
 pub fn load(library: &Value, scenario: &Value) -> Result<Loaded, ApiError> {
-    let (compiled, scenario) = hpom::load(
+    load_with(library, scenario, &hpom::check::Limits::DEFAULT)
+}
+
+/// Checks a stored library and scenario again within `limits`.
+pub fn load_with(
+    library: &Value,
+    scenario: &Value,
+    limits: &hpom::check::Limits,
+) -> Result<Loaded, ApiError> {
+    let (compiled, scenario) = hpom::load_with(
         &library.to_string(),
         &scenario.to_string(),
         &hpom::Registry::builtin(),
+        limits,
     )
     .map_err(|e| ApiError::Internal(format!("a stored job does not load: {e}")))?;
     Ok(Loaded { compiled, scenario })

@@ -3,7 +3,7 @@
 use crate::config::Config;
 use crate::events::EventHub;
 use crate::planning::Planner;
-use crate::sessions::SessionRunner;
+use crate::sessions::{JobCache, SessionRunner};
 use std::sync::Arc;
 use store::Store;
 use tokio_util::sync::CancellationToken;
@@ -39,13 +39,15 @@ impl AppState {
             shutdown.clone(),
         ));
         let (permits, tracker) = planner.pool();
-        let sessions = Arc::new(SessionRunner::new(
+        let mut sessions = SessionRunner::new(
             store.clone(),
             hub.clone(),
             shutdown.clone(),
             permits,
             tracker,
-        ));
+        );
+        sessions.jobs = JobCache::new(config.stored_document_limits());
+        let sessions = Arc::new(sessions);
         AppState {
             sessions,
             store,

@@ -180,7 +180,12 @@ pub async fn create(
         }
         Err(e) => return Err(e.into()),
     };
-    check_scenario(&lib.body, &req.scenario)?;
+    check_scenario(
+        &lib.body,
+        &req.scenario,
+        &state.config.stored_document_limits(),
+        &state.config.document_limits,
+    )?;
     let limits = serde_json::to_value(&req.limits)
         .map_err(|e| ApiError::Internal(format!("limits to JSON: {e}")))?;
     let job = state
@@ -199,11 +204,17 @@ pub async fn create(
     Ok((StatusCode::CREATED, headers, Json(view(&state, job).await?)))
 }
 
-/// Checks a scenario against a stored library with the HPOM core.
-pub fn check_scenario(library: &Value, scenario: &Value) -> Result<(), ApiError> {
-    let compiled = crate::api::libraries::compile_library(library)
+/// Checks a scenario within `limits` against a stored library (read within `stored`) with
+/// the HPOM core.
+pub fn check_scenario(
+    library: &Value,
+    scenario: &Value,
+    stored: &hpom::check::Limits,
+    limits: &hpom::check::Limits,
+) -> Result<(), ApiError> {
+    let compiled = crate::api::libraries::compile_library(library, stored)
         .map_err(|e| ApiError::Internal(format!("a stored library does not check: {e}")))?;
-    let sc = hpom::parse_scenario(&scenario.to_string())
+    let sc = hpom::check::parse_scenario_with(&scenario.to_string(), limits)
         .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))?;
     hpom::check_scenario(&sc, &compiled.library)
         .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))

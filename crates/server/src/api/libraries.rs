@@ -124,17 +124,27 @@ pub fn issues_error(code: &'static str, prefix: &str, issues: &hpom::Issues) -> 
     }
 }
 
-/// Checks a library document with the HPOM core (every fault, with its JSON pointer) and
-/// returns the compiled library.
-pub fn compile_library(body: &Value) -> Result<hpom::Compiled, ApiError> {
+/// Checks a library document with the HPOM core within `limits` (every fault, with its
+/// JSON pointer; a limit exceeded is named, e.g. `max_instructions`) and returns the
+/// compiled library.
+pub fn compile_library(
+    body: &Value,
+    limits: &hpom::check::Limits,
+) -> Result<hpom::Compiled, ApiError> {
     let text = body.to_string();
-    let lib = hpom::parse_library(&text).map_err(|i| issues_error("invalid_library", "", &i))?;
-    hpom::check_library(&lib, &hpom::Registry::builtin())
+    let lib = hpom::check::parse_library_with(&text, limits)
+        .map_err(|i| issues_error("invalid_library", "", &i))?;
+    hpom::check::check_library_with(&lib, &hpom::Registry::builtin(), limits)
         .map_err(|i| issues_error("invalid_library", "", &i))
 }
 
-/// Checks a library document and returns its name and the version to store it under.
-pub fn check_document(body: &Value, version: Option<&str>) -> Result<(String, String), ApiError> {
+/// Checks a library document within `limits` and returns its name and the version to store
+/// it under.
+pub fn check_document(
+    body: &Value,
+    version: Option<&str>,
+    limits: &hpom::check::Limits,
+) -> Result<(String, String), ApiError> {
     if !body.is_object() {
         return Err(ApiError::invalid_field(
             "invalid_library",
@@ -142,7 +152,7 @@ pub fn check_document(body: &Value, version: Option<&str>) -> Result<(String, St
             "a library is a JSON object",
         ));
     }
-    let compiled = compile_library(body)?;
+    let compiled = compile_library(body, limits)?;
     let name = compiled.library.name.clone();
     if name.trim().is_empty() || name.chars().count() > 200 {
         return Err(ApiError::invalid_field(
@@ -182,7 +192,8 @@ pub async fn create(
     ApiQuery(q): ApiQuery<CreateLibraryQuery>,
     ApiJson(body): ApiJson<Value>,
 ) -> Result<Response, ApiError> {
-    let (name, version) = check_document(&body, q.version.as_deref())?;
+    let (name, version) =
+        check_document(&body, q.version.as_deref(), &state.config.document_limits)?;
     let created = state
         .store
         .create_library(NewLibrary {

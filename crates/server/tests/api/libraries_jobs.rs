@@ -206,3 +206,38 @@ async fn job_content_is_checked() {
     );
     app.stop().await;
 }
+
+/// The document limits are the server's configuration (`hpom serve --max-expression-bytes`
+/// and the others): a server with lowered ones refuses, naming the limit, the CE-4 library
+/// and scenario that one with the defaults stores; documents stored before still load.
+#[tokio::test]
+async fn lowered_document_limits_refuse_what_the_defaults_accept() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("hpom.db");
+    let roomy = spawn_on(&db, |_| {}).await;
+    create_library(&roomy, "ce4", "1").await;
+    let job = json!({"library": {"name": "ce4", "version": "1"}, "scenario": ce4_scenario()});
+    let r = roomy.post("/api/v1/jobs", &job).await;
+    assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);
+    roomy.stop().await;
+
+    let app = spawn_on(&db, |c| {
+        // The CE-4 library's longest expression has 95 bytes; its scenario plans 11
+        // operations.
+        c.document_limits.expression.max_bytes = 64;
+        c.document_limits.max_scenario_operations = 4;
+    })
+    .await;
+    let r = app
+        .post("/api/v1/libraries?version=2", &ce4_library("ce4"))
+        .await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_library");
+    assert!(r.text.contains("max_expression_bytes = 64"), "{}", r.text);
+    // A new job over the library stored under the defaults: the library still loads (a
+    // stored document is read within limits no stricter than the defaults), the scenario is
+    // over the lowered limit.
+    let r = app.post("/api/v1/jobs", &job).await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_scenario");
+    assert!(r.text.contains("max_scenario_operations = 4"), "{}", r.text);
+    app.stop().await;
+}
