@@ -890,7 +890,60 @@ components:
       type: object
     PlanRequest:
       additionalProperties: false
-      description: A planning request.
+      description: |-
+        A planning request. The document's example is the project's rover-comm problem, so that
+        a client (and Schemathesis' examples phase) has one request that plans.
+      example:
+        domain: |
+          ; A small rover day after SPEC §3: a communication window as a timed literal pair, ordering
+          ; as done_* propositions, energy as a numeric fluent with a threshold.
+          (define (domain rover-comm)
+            (:requirements :typing :durative-actions :fluents :timed-initial-literals)
+            (:types rover location)
+            (:predicates
+              (at ?r - rover ?l - location)
+              (reachable ?from ?to - location)
+              (communication_accessible)
+              (done_perceive ?r - rover)
+              (done_downlink ?r - rover))
+            (:functions (energy ?r - rover) (distance ?from ?to - location))
+            (:durative-action move
+              :parameters (?r - rover ?from ?to - location)
+              :duration (= ?duration (* 2 (distance ?from ?to)))
+              :condition (and (at start (at ?r ?from))
+                              (at start (reachable ?from ?to))
+                              (at start (>= (energy ?r) 80)))
+              :effect (and (at start (not (at ?r ?from)))
+                           (at end (at ?r ?to))
+                           (at end (decrease (energy ?r) (distance ?from ?to)))))
+            (:durative-action perceive
+              :parameters (?r - rover ?l - location)
+              :duration (= ?duration 30)
+              :condition (and (over all (at ?r ?l)) (at start (>= (energy ?r) 10)))
+              :effect (and (at end (done_perceive ?r)) (at end (decrease (energy ?r) 5))))
+            (:durative-action downlink
+              :parameters (?r - rover)
+              :duration (and (>= ?duration 20) (<= ?duration 40))
+              :condition (and (at start (done_perceive ?r))
+                              (over all (communication_accessible)))
+              :effect (and (at end (done_downlink ?r)))))
+        limits:
+          first_only: true
+          timeout_seconds: 10
+        problem: |
+          (define (problem rover-comm-p01)
+            (:domain rover-comm)
+            (:objects yutu2 - rover s1 s2 - location)
+            (:init
+              (at yutu2 s1)
+              (reachable s1 s2)
+              (= (energy yutu2) 100)
+              (= (distance s1 s2) 10)
+              ; the window [66, 188] s: open at 66, closed from 189 (SPEC §3)
+              (at 66 (communication_accessible))
+              (at 189 (not (communication_accessible))))
+            (:goal (and (at yutu2 s2) (done_downlink yutu2)))
+            (:metric minimize (total-time)))
       properties:
         domain:
           description: The domain, PDDL 2.1 text (faults are reported against `domain.pddl`).
@@ -1344,7 +1397,62 @@ components:
       type: object
     ValidateRequest:
       additionalProperties: false
-      description: A validation request.
+      description: |-
+        A validation request. The document's example is the project's rover-comm problem and
+        its valid plan.
+      example:
+        domain: |
+          ; A small rover day after SPEC §3: a communication window as a timed literal pair, ordering
+          ; as done_* propositions, energy as a numeric fluent with a threshold.
+          (define (domain rover-comm)
+            (:requirements :typing :durative-actions :fluents :timed-initial-literals)
+            (:types rover location)
+            (:predicates
+              (at ?r - rover ?l - location)
+              (reachable ?from ?to - location)
+              (communication_accessible)
+              (done_perceive ?r - rover)
+              (done_downlink ?r - rover))
+            (:functions (energy ?r - rover) (distance ?from ?to - location))
+            (:durative-action move
+              :parameters (?r - rover ?from ?to - location)
+              :duration (= ?duration (* 2 (distance ?from ?to)))
+              :condition (and (at start (at ?r ?from))
+                              (at start (reachable ?from ?to))
+                              (at start (>= (energy ?r) 80)))
+              :effect (and (at start (not (at ?r ?from)))
+                           (at end (at ?r ?to))
+                           (at end (decrease (energy ?r) (distance ?from ?to)))))
+            (:durative-action perceive
+              :parameters (?r - rover ?l - location)
+              :duration (= ?duration 30)
+              :condition (and (over all (at ?r ?l)) (at start (>= (energy ?r) 10)))
+              :effect (and (at end (done_perceive ?r)) (at end (decrease (energy ?r) 5))))
+            (:durative-action downlink
+              :parameters (?r - rover)
+              :duration (and (>= ?duration 20) (<= ?duration 40))
+              :condition (and (at start (done_perceive ?r))
+                              (over all (communication_accessible)))
+              :effect (and (at end (done_downlink ?r)))))
+        plan: |
+          ; perceive at s1, drive to s2, downlink inside the window
+          0.000: (perceive yutu2 s1) [30.000]
+          30.001: (move yutu2 s1 s2) [20.000]
+          66.001: (downlink yutu2) [20.000]
+        problem: |
+          (define (problem rover-comm-p01)
+            (:domain rover-comm)
+            (:objects yutu2 - rover s1 s2 - location)
+            (:init
+              (at yutu2 s1)
+              (reachable s1 s2)
+              (= (energy yutu2) 100)
+              (= (distance s1 s2) 10)
+              ; the window [66, 188] s: open at 66, closed from 189 (SPEC §3)
+              (at 66 (communication_accessible))
+              (at 189 (not (communication_accessible))))
+            (:goal (and (at yutu2 s2) (done_downlink yutu2)))
+            (:metric minimize (total-time)))
       properties:
         domain:
           description: The domain, PDDL text (faults are reported against `domain.pddl`).

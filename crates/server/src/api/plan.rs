@@ -20,9 +20,15 @@ use store::{CancelOutcome, EventStream, NewRun, PlanningRun, RunId, RunStatus, R
 use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
-/// A planning request.
+/// A planning request. The document's example is the project's rover-comm problem, so that
+/// a client (and Schemathesis' examples phase) has one request that plans.
 #[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "domain": include_str!("../../../../tests/pddl/rover-comm/domain.pddl"),
+    "problem": include_str!("../../../../tests/pddl/rover-comm/p01.pddl"),
+    "limits": {"timeout_seconds": 10, "first_only": true},
+}))]
 pub struct PlanRequest {
     /// The domain, PDDL 2.1 text (faults are reported against `domain.pddl`).
     pub domain: String,

@@ -7,9 +7,15 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 use validate::{EventKind, FailureKind};
 
-/// A validation request.
+/// A validation request. The document's example is the project's rover-comm problem and
+/// its valid plan.
 #[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "domain": include_str!("../../../../tests/pddl/rover-comm/domain.pddl"),
+    "problem": include_str!("../../../../tests/pddl/rover-comm/p01.pddl"),
+    "plan": include_str!("../../../../tests/pddl/rover-comm/p01.plan"),
+}))]
 pub struct ValidateRequest {
     /// The domain, PDDL text (faults are reported against `domain.pddl`).
     pub domain: String,
