@@ -22,7 +22,7 @@ use tokio::sync::broadcast;
 /// One server-sent event as the OpenAPI document describes it (the body schema of the
 /// `text/event-stream` responses, each event read as its fields). Only the documentation
 /// uses this type: the streams are written by [`sse`].
-#[derive(Clone, Debug, serde::Serialize, utoipa::ToSchema)]
+#[derive(Clone, Debug, utoipa::ToSchema)]
 pub struct ServerSentEvent {
     /// The event's number in its stream, from 1: what `Last-Event-ID` and `after` take.
     #[schema(pattern = "^[1-9][0-9]*$")]

@@ -193,24 +193,14 @@ where
         return T::try_from(u).map_err(|_| out_of_range());
     }
     match n.as_f64() {
-        // 2^63: every integral float below it converts to i64 exactly.
-        Some(f) if f.fract() == 0.0 && f.abs() < 9.223_372_036_854_775_808e18 => {
+        // Every integral float below 2^63 in magnitude converts to i64 exactly.
+        Some(f) if f.fract() == 0.0 && f.abs() < (1u64 << 63) as f64 => {
             T::try_from(f as i64).map_err(|_| out_of_range())
         }
         _ => Err(D::Error::custom(format!(
             "invalid type: {n}, expected an integer"
         ))),
     }
-}
-
-/// [`integer`] for a field with a default (`#[serde(default, deserialize_with = ...)]` needs
-/// the same function; this one is for `Option` fields).
-pub fn optional_integer<'de, D, T>(deserializer: D) -> Result<Option<T>, D::Error>
-where
-    D: serde::Deserializer<'de>,
-    T: TryFrom<i64> + TryFrom<u64>,
-{
-    integer(deserializer).map(Some)
 }
 
 /// A query string. A value that does not parse is `400 invalid_query`.
@@ -233,6 +223,40 @@ where
                 details: Value::Null,
             }),
             Err(e) => Err(ApiError::bad_request("invalid_query", e.body_text())),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    struct Counts {
+        #[serde(deserialize_with = "integer")]
+        revision: i64,
+        #[serde(deserialize_with = "integer")]
+        operation: usize,
+    }
+
+    #[test]
+    fn integers_may_come_with_a_zero_fraction() {
+        let c: Counts = parse_json(br#"{"revision": 3619.0, "operation": 2}"#).unwrap();
+        assert_eq!((c.revision, c.operation), (3619, 2));
+        let c: Counts = parse_json(br#"{"revision": -1, "operation": 1e2}"#).unwrap();
+        assert_eq!((c.revision, c.operation), (-1, 100));
+        // A fraction, a negative index, a string: refused at the field's pointer.
+        for (body, pointer) in [
+            (r#"{"revision": 1.5, "operation": 0}"#, "/revision"),
+            (r#"{"revision": 0, "operation": -1}"#, "/operation"),
+            (r#"{"revision": 0, "operation": -1.0}"#, "/operation"),
+            (r#"{"revision": "1", "operation": 0}"#, "/revision"),
+            (r#"{"revision": 1e300, "operation": 0}"#, "/revision"),
+        ] {
+            let e = parse_json::<Counts>(body.as_bytes()).unwrap_err();
+            let p = e.problem();
+            assert_eq!(p.code, "invalid_body", "{body}");
+            assert_eq!(p.details["errors"][0]["path"], pointer, "{body}: {p:?}");
         }
     }
 }
