@@ -88,10 +88,9 @@ pub fn resume_point(headers: &HeaderMap, after: Option<i64>) -> Result<i64, ApiE
     };
     match headers.get("last-event-id") {
         Some(v) => {
+            // An empty one too is refused: a browser sends the header only when it has an
+            // event id, and the document's integer has no empty form.
             let text = v.to_str().unwrap_or("").trim();
-            if text.is_empty() {
-                return Ok(after);
-            }
             text.parse::<i64>().ok().filter(|n| *n >= 0).ok_or_else(|| {
                 ApiError::bad_request(
                     "invalid_last_event_id",

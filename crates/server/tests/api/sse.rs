@@ -69,16 +69,29 @@ async fn a_finished_run_replays_its_events_and_resumes_after_an_id() {
             .await
             .is_empty()
     );
+    // Not an event number (an empty one included, which the document's integer has no
+    // form for), and a negative `after`: 400.
+    for bad in ["soon", "", "-1"] {
+        let r = reply(
+            app.client
+                .get(&url)
+                .header("last-event-id", bad)
+                .send()
+                .await
+                .unwrap(),
+        )
+        .await;
+        assert_problem(&r, StatusCode::BAD_REQUEST, "invalid_last_event_id");
+    }
     let r = reply(
         app.client
-            .get(&url)
-            .header("last-event-id", "soon")
+            .get(format!("{url}?after=-1"))
             .send()
             .await
             .unwrap(),
     )
     .await;
-    assert_problem(&r, StatusCode::BAD_REQUEST, "invalid_last_event_id");
+    assert_problem(&r, StatusCode::BAD_REQUEST, "invalid_query");
     app.stop().await;
 }
 
