@@ -13,9 +13,10 @@
 //! pinned version into `target/ci-venv`). Without it the test is skipped with a line on
 //! stderr, unless `HPOM_REQUIRE_SCHEMATHESIS=1`: then it fails. `HPOM_SCHEMATHESIS_EXAMPLES`
 //! (default 20) bounds the examples per operation, `HPOM_SCHEMATHESIS_SEED` (default 1) fixes
-//! the data. The only configuration beyond the command line is
+//! the data. Reports (JUnit) and Schemathesis' cache go to `target/tmp/schemathesis/`. The
+//! only configuration beyond the command line is
 //! `tests/schemathesis/schemathesis.toml`, which says why a few operations may also answer
-//! 422 to schema-valid data. Reports (JUnit) go to `target/tmp/schemathesis/`.
+//! 422 to schema-valid data.
 
 use crate::helpers::*;
 use crate::sessions::{ce4_session, drive};
@@ -72,6 +73,7 @@ async fn schemathesis_finds_no_failure() {
         .map(|p| p.as_object().unwrap().len())
         .sum::<usize>();
     let report = root().join("target/tmp/schemathesis");
+    let report_dir = report.display().to_string();
     let config = root().join("tests/schemathesis/schemathesis.toml");
     let url = format!("{}/api/v1/openapi.json", server.base);
     let args: Vec<String> = vec![
@@ -96,14 +98,22 @@ async fn schemathesis_finds_no_failure() {
         "--report".into(),
         "junit".into(),
         "--report-dir".into(),
-        report.display().to_string(),
+        report_dir,
     ];
     eprintln!("running {} {}", program.to_string_lossy(), args.join(" "));
     let start = Instant::now();
-    let out = tokio::task::spawn_blocking(move || Command::new(program).args(&args).output())
-        .await
-        .unwrap()
-        .expect("the schemathesis program starts");
+    // It keeps a cache (the failures it found, to try them first next time) in its working
+    // directory: under target/, beside the reports, never in the source tree.
+    std::fs::create_dir_all(&report).unwrap();
+    let out = tokio::task::spawn_blocking(move || {
+        Command::new(program)
+            .args(&args)
+            .current_dir(&report)
+            .output()
+    })
+    .await
+    .unwrap()
+    .expect("the schemathesis program starts");
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     eprintln!("schemathesis took {:.0?}", start.elapsed());
