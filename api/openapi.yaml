@@ -2726,6 +2726,10 @@ paths:
               operationId: create_job_session
               parameters:
                 path.id: $response.body#/items/0/id
+            create_session:
+              operationId: create_session
+              requestBody:
+                job_id: $response.body#/items/0/id
             get_job:
               operationId: get_job
               parameters:
@@ -2774,6 +2778,10 @@ paths:
               operationId: create_job_session
               parameters:
                 path.id: $response.body#/id
+            create_session:
+              operationId: create_session
+              requestBody:
+                job_id: $response.body#/id
             get_job:
               operationId: get_job
               parameters:

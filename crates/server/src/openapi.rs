@@ -19,7 +19,8 @@
 //!   parse, a bad `Last-Event-ID`): [`crate::extract::ApiPath`], [`crate::extract::ApiQuery`];
 //! - links (for stateful testing and for clients): every operation that returns a resource
 //!   (see [`PRODUCERS`]) links to every operation under that resource's path with an `{id}`
-//!   parameter, passing the id (and the session's `revision` to bodies that take one);
+//!   parameter, passing the id (and the session's `revision` to bodies that take one, its
+//!   `iteration` as `{n}`), and to every operation whose body names it (see [`REFERENCES`]);
 //! - the HPOM library and scenario documents have the JSON Schemas of the HPOM core
 //!   (`hpom.Library`, `hpom.Scenario`), and the planning time limit's maximum is the
 //!   configured `--max-plan-seconds`.
@@ -351,6 +352,12 @@ fn under(resource: &str, path: &str) -> bool {
 /// Whether the operation's JSON request body has a `revision` property (directly or in the
 /// component it references).
 fn takes_revision(components: &Value, op: &Map<String, Value>) -> bool {
+    body_has(components, op, "revision")
+}
+
+/// Whether the operation's JSON request body has the property `name` (directly or in the
+/// component it references).
+fn body_has(components: &Value, op: &Map<String, Value>, name: &str) -> bool {
     let Some(schema) = op
         .get("requestBody")
         .and_then(|b| b.pointer("/content/application~1json/schema"))
@@ -365,9 +372,14 @@ fn takes_revision(components: &Value, op: &Map<String, Value>) -> bool {
         None => schema,
     };
     schema
-        .pointer("/properties/revision")
+        .get("properties")
+        .and_then(|p| p.get(name))
         .is_some_and(|p| !p.is_null())
 }
+
+/// The request-body properties that name a resource by its id: an operation whose body has
+/// one is linked from the resource's producers with the id in that property.
+pub const REFERENCES: &[(&str, &str)] = &[(JOB_PATH, "job_id")];
 
 /// Adds the links of [`PRODUCERS`] to their responses.
 fn add_links(doc: &mut Value) {
@@ -382,6 +394,18 @@ fn add_links(doc: &mut Value) {
             if under(resource, &path) && !targets.iter().any(|t| t.0 == resource && t.1 == id) {
                 let n = path.contains("/{n}");
                 targets.push((resource, id.to_string(), takes_revision(&components, op), n));
+            }
+        }
+    }
+    // The operations that name a resource in their body: (resource, operation id, property).
+    let mut by_reference: Vec<(&'static str, String, &'static str)> = Vec::new();
+    for (_, _, op) in operations_mut(doc) {
+        let Some(id) = op.get("operationId").and_then(Value::as_str) else {
+            continue;
+        };
+        for (resource, property) in REFERENCES {
+            if body_has(&components, op, property) {
+                by_reference.push((resource, id.to_string(), property));
             }
         }
     }
@@ -421,6 +445,15 @@ fn add_links(doc: &mut Value) {
                     link["parameters"]["path.n"] = json!(format!("$response.body#{it}"));
                 }
                 links.insert(target.clone(), link);
+            }
+            for (_, target, property) in by_reference.iter().filter(|t| t.0 == p.resource) {
+                links.insert(
+                    target.clone(),
+                    json!({
+                        "operationId": target,
+                        "requestBody": {*property: format!("$response.body#{}", p.id)},
+                    }),
+                );
             }
         }
     }

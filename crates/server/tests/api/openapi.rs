@@ -116,7 +116,12 @@ fn the_description_is_whole_and_follows_its_conventions() {
                 for (name, link) in r["links"].as_object().into_iter().flatten() {
                     links += 1;
                     assert_eq!(link["operationId"], *name);
-                    assert!(link["parameters"]["path.id"].is_string(), "{link}");
+                    // The id goes to the path, or (for create_session) to the body.
+                    assert!(
+                        link["parameters"]["path.id"].is_string()
+                            || link["requestBody"]["job_id"].is_string(),
+                        "{link}"
+                    );
                 }
             }
         }
