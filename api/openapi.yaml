@@ -3012,7 +3012,6 @@ paths:
               operationId: get_artifact
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_commands:
               operationId: get_commands
               parameters:
@@ -3029,17 +3028,14 @@ paths:
               operationId: get_iteration
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_iteration_diff:
               operationId: get_iteration_diff
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_margins:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_session:
               operationId: get_session
               parameters:
@@ -3048,7 +3044,6 @@ paths:
               operationId: get_timeline
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -3583,7 +3578,6 @@ paths:
               operationId: get_artifact
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_commands:
               operationId: get_commands
               parameters:
@@ -3600,17 +3594,14 @@ paths:
               operationId: get_iteration
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_iteration_diff:
               operationId: get_iteration_diff
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_margins:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_session:
               operationId: get_session
               parameters:
@@ -3619,7 +3610,6 @@ paths:
               operationId: get_timeline
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -3809,7 +3799,6 @@ paths:
               operationId: get_artifact
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_commands:
               operationId: get_commands
               parameters:
@@ -3826,17 +3815,14 @@ paths:
               operationId: get_iteration
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_iteration_diff:
               operationId: get_iteration_diff
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_margins:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             get_session:
               operationId: get_session
               parameters:
@@ -3845,7 +3831,6 @@ paths:
               operationId: get_timeline
               parameters:
                 path.id: $response.body#/id
-                path.n: $response.body#/iteration
             list_iterations:
               operationId: list_iterations
               parameters:

@@ -163,8 +163,16 @@ const fn producer(
     }
 }
 
-/// A producer of sessions, found at `at` in its body (`""` for the body itself).
-const fn session(operation: &'static str, status: &'static str, at: &'static str) -> Producer {
+/// A producer of sessions, found at `at` in its body (`""` for the body itself). Only the
+/// reads (`reads_iteration`) pass the session's iteration as `{n}`: a session just created
+/// or moved by an action may have none yet (iteration 0), and a link from a create promises
+/// that what it names exists.
+const fn session(
+    operation: &'static str,
+    status: &'static str,
+    at: &'static str,
+    reads_iteration: bool,
+) -> Producer {
     let (id, revision, iteration) = match at.len() {
         0 => ("/id", "/revision", "/iteration"),
         _ => ("/items/0/id", "/items/0/revision", "/items/0/iteration"),
@@ -175,7 +183,11 @@ const fn session(operation: &'static str, status: &'static str, at: &'static str
         resource: SESSION_PATH,
         id,
         revision: Some(revision),
-        iteration: Some(iteration),
+        iteration: if reads_iteration {
+            Some(iteration)
+        } else {
+            None
+        },
     }
 }
 
@@ -195,11 +207,11 @@ pub const PRODUCERS: &[Producer] = &[
     producer("list_jobs", "200", JOB_PATH, "/items/0/id"),
     producer("create_planning_run", "202", RUN_PATH, "/id"),
     producer("list_planning_runs", "200", RUN_PATH, "/items/0/id"),
-    session("create_session", "201", ""),
-    session("create_job_session", "201", ""),
-    session("session_action", "200", ""),
-    session("get_session", "200", ""),
-    session("list_job_sessions", "200", "/items/0"),
+    session("create_session", "201", "", false),
+    session("create_job_session", "201", "", false),
+    session("session_action", "200", "", false),
+    session("get_session", "200", "", true),
+    session("list_job_sessions", "200", "/items/0", true),
 ];
 
 const METHODS: [&str; 8] = [
