@@ -19,6 +19,23 @@ use std::time::Duration;
 use store::{Event, EventStream};
 use tokio::sync::broadcast;
 
+/// One server-sent event as the OpenAPI document describes it (the body schema of the
+/// `text/event-stream` responses, each event read as its fields). Only the documentation
+/// uses this type: the streams are written by [`sse`].
+#[derive(Clone, Debug, utoipa::ToSchema)]
+pub struct ServerSentEvent {
+    /// The event's number in its stream, from 1: what `Last-Event-ID` and `after` take.
+    #[schema(pattern = "^[1-9][0-9]*$")]
+    pub id: String,
+    /// Its kind: `status`, `progress`, `plan_found` for planning runs; `stage`,
+    /// `planner_progress`, `report_ready` for sessions (more may be added).
+    #[schema(min_length = 1)]
+    pub event: String,
+    /// Its data, a JSON object as text.
+    #[schema(pattern = "^\\{")]
+    pub data: String,
+}
+
 /// How many events one read takes from the database.
 const BATCH: u32 = 100;
 
@@ -56,14 +73,24 @@ impl EventHub {
 }
 
 /// The event number to resume after: `Last-Event-ID` (what browsers send on reconnecting),
-/// else the `after` query parameter, else 0 (from the start).
+/// else the `after` query parameter, else 0 (from the start). Event numbers are from 1, so
+/// a negative one is refused (`400 invalid_query`), as the document's `minimum: 0` says.
 pub fn resume_point(headers: &HeaderMap, after: Option<i64>) -> Result<i64, ApiError> {
+    let after = match after {
+        Some(n) if n < 0 => {
+            return Err(ApiError::BadRequest {
+                code: "invalid_query",
+                message: format!("after must be an event number (0 or more), found {n}"),
+                details: serde_json::json!({"parameter": "after"}),
+            });
+        }
+        other => other.unwrap_or(0),
+    };
     match headers.get("last-event-id") {
         Some(v) => {
+            // An empty one too is refused: a browser sends the header only when it has an
+            // event id, and the document's integer has no empty form.
             let text = v.to_str().unwrap_or("").trim();
-            if text.is_empty() {
-                return Ok(after.unwrap_or(0).max(0));
-            }
             text.parse::<i64>().ok().filter(|n| *n >= 0).ok_or_else(|| {
                 ApiError::bad_request(
                     "invalid_last_event_id",
@@ -71,7 +98,7 @@ pub fn resume_point(headers: &HeaderMap, after: Option<i64>) -> Result<i64, ApiE
                 )
             })
         }
-        None => Ok(after.unwrap_or(0).max(0)),
+        None => Ok(after),
     }
 }
 

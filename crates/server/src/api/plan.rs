@@ -20,9 +20,15 @@ use store::{CancelOutcome, EventStream, NewRun, PlanningRun, RunId, RunStatus, R
 use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
-/// A planning request.
+/// A planning request. The document's example is the project's rover-comm problem, so that
+/// a client (and Schemathesis' examples phase) has one request that plans.
 #[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "domain": include_str!("../../../../tests/pddl/rover-comm/domain.pddl"),
+    "problem": include_str!("../../../../tests/pddl/rover-comm/p01.pddl"),
+    "limits": {"timeout_seconds": 10, "first_only": true},
+}))]
 pub struct PlanRequest {
     /// The domain, PDDL 2.1 text (faults are reported against `domain.pddl`).
     pub domain: String,
@@ -300,6 +306,7 @@ pub async fn cancel(
 #[into_params(parameter_in = Query)]
 pub struct EventsQuery {
     /// Start after this event number (the `Last-Event-ID` header, if sent, wins).
+    #[param(minimum = 0)]
     pub after: Option<i64>,
 }
 
@@ -310,11 +317,11 @@ pub struct EventsQuery {
 #[utoipa::path(get, path = "/api/v1/plan/{id}/events", operation_id = "planning_run_events", tag = "planning",
     params(
         ("id" = Uuid, Path, description = "The run's id"),
-        ("last-event-id" = Option<i64>, Header, description = "Resume after this event"),
+        ("last-event-id" = Option<u64>, Header, description = "Resume after this event", minimum = 0),
         EventsQuery,
     ),
     responses(
-        (status = 200, description = "An event stream", content_type = "text/event-stream", body = String),
+        (status = 200, description = "The events (each with id, event and data)", content_type = "text/event-stream", body = crate::events::ServerSentEvent),
         (status = 400, description = "Bad id or Last-Event-ID", body = Problem),
         (status = 404, description = "No such run", body = Problem),
     ),
