@@ -313,19 +313,48 @@ components:
       - params
       type: object
     CommandSequence:
-      description: The accepted command sequence.
+      description: |-
+        The accepted command sequence (what is still to uplink: behaviors the rover has done
+        are left out), with its hash and sign-off.
       properties:
         commands:
           description: In time order.
           items:
             $ref: '#/components/schemas/Command'
           type: array
+        iteration:
+          description: The (session-global) iteration whose fine plan it is.
+          format: int64
+          type: integer
         session:
           description: The session.
           format: uuid
           type: string
+        sha256:
+          description: |-
+            SHA-256 (lower-case hex) of the exact bytes `commands.csv` serves for it (also the
+            `X-Plan-Sha256` header of both).
+          type: string
+        signed:
+          description: |-
+            Whether a flight director signed exactly this sequence off (this iteration, this
+            hash); a later plan is unsigned until signed again.
+          type: boolean
+        signed_at:
+          description: When it was signed (ISO 8601 UTC with milliseconds), when signed.
+          type:
+          - string
+          - 'null'
+        signed_by:
+          description: Who signed it, when signed.
+          type:
+          - string
+          - 'null'
       required:
       - session
+      - iteration
+      - sha256
+      - signed
       - commands
       type: object
     CompareRequest:
@@ -496,6 +525,47 @@ components:
       - kind
       - message
       - time
+      type: object
+    FindingView:
+      description: One comparison of a telemetry report with the fine plan.
+      properties:
+        actual:
+          description: 'What the report says (null: not reported done).'
+          type:
+          - object
+          - 'null'
+        beyond_tolerance:
+          description: Beyond the tolerance.
+          type: boolean
+        delta:
+          description: 'Actual minus predicted (a position: the distance).'
+          format: double
+          type: number
+        field:
+          description: '`energy` (percent), `position` (metres), `heading` (degrees) or `end` (seconds).'
+          type: string
+        item:
+          description: '`state` (the rover''s state at `at`) or a behavior''s id.'
+          type: string
+        message:
+          description: In operator terms.
+          type: string
+        predicted:
+          description: What the plan predicted (a number, a point, an ISO time).
+          type: object
+        tolerance:
+          description: The library's tolerance (`tolerances.telemetry`).
+          format: double
+          type: number
+      required:
+      - item
+      - field
+      - predicted
+      - actual
+      - delta
+      - tolerance
+      - beyond_tolerance
+      - message
       type: object
     Health:
       description: The answer of `/healthz` and `/readyz`.
@@ -979,6 +1049,46 @@ components:
       - message
       - details
       type: object
+    ReconciliationView:
+      description: A telemetry report's reconciliation (the schema of [`hpom::execution::Reconciliation`]).
+      properties:
+        at:
+          description: The report's time, ISO 8601 UTC with milliseconds.
+          type: string
+        completed:
+          description: The behaviors reported done.
+          items:
+            type: string
+          type: array
+        findings:
+          description: The comparisons.
+          items:
+            $ref: '#/components/schemas/FindingView'
+          type: array
+        iteration:
+          description: The iteration whose fine plan the report was compared with.
+          format: int64
+          type: integer
+        new_iteration:
+          description: The first iteration of the new planning round, when replanned.
+          format: int64
+          type:
+          - integer
+          - 'null'
+        replanned:
+          description: 'A finding was beyond tolerance: the rest was planned again from the report.'
+          type: boolean
+        telemetry:
+          description: The report as received.
+          type: object
+      required:
+      - at
+      - completed
+      - findings
+      - replanned
+      - iteration
+      - telemetry
+      type: object
     RevisionTarget:
       description: The stages a revision goes back to.
       enum:
@@ -1214,6 +1324,52 @@ components:
       - created_at
       - updated_at
       type: object
+    SignoffRequest:
+      additionalProperties: false
+      description: A sign-off request.
+      properties:
+        by:
+          description: Who signs (1 to 200 characters, not all blank).
+          maxLength: 200
+          minLength: 1
+          pattern: \S
+          type: string
+        revision:
+          description: The session's revision the flight director saw.
+          format: int64
+          minimum: 0
+          type: integer
+      required:
+      - revision
+      - by
+      type: object
+    SignoffView:
+      description: A sign-off as recorded.
+      properties:
+        by:
+          description: Who signed.
+          type: string
+        iteration:
+          description: The (session-global) iteration whose commands were signed.
+          format: int64
+          type: integer
+        revision:
+          description: The session's revision after the sign-off.
+          format: int64
+          type: integer
+        sha256:
+          description: SHA-256 (lower-case hex) of the exact `commands.csv` bytes signed.
+          type: string
+        signed_at:
+          description: When, ISO 8601 UTC with milliseconds.
+          type: string
+      required:
+      - sha256
+      - iteration
+      - by
+      - signed_at
+      - revision
+      type: object
     SlackQuantiles:
       description: Percentiles of a behavior's slack, seconds.
       properties:
@@ -1233,6 +1389,68 @@ components:
       - p5
       - p50
       - p95
+      type: object
+    TelemetryAccepted:
+      description: |-
+        The answer to a telemetry report: its reconciliation, and whether a new planning round
+        started (follow it with the session's events or `GET /api/v1/sessions/{id}`).
+      properties:
+        reconciliation:
+          $ref: '#/components/schemas/ReconciliationView'
+          description: The reconciliation (as `GET .../reconciliation` serves it).
+        revision:
+          description: The session's revision after the report.
+          format: int64
+          type: integer
+        stage:
+          description: |-
+            The session's stage after the report (`accepted`, or `instruction_expansion` when a
+            round from the reported state runs).
+          type: string
+      required:
+      - revision
+      - stage
+      - reconciliation
+      type: object
+    TelemetryRequest:
+      additionalProperties: false
+      description: A telemetry report with the revision it was based on.
+      properties:
+        at:
+          description: When the state was measured, ISO 8601 UTC (`2019-12-24T05:36:32.397Z`).
+          type: string
+        completed:
+          description: Every behavior completed so far, in plan order (`b01`, ..., inserted `c01` too).
+          items:
+            type: string
+          type: array
+        energy:
+          description: Battery charge, percent (0 to the rover's maximum, which the library sets).
+          format: double
+          minimum: 0
+          type: number
+        heading_deg:
+          description: Heading, degrees from north through east, if measured.
+          format: double
+          type:
+          - number
+          - 'null'
+        position:
+          description: |-
+            A waypoint's name (`"S2"`) or a point of the map's frame (`{"x": -32.5, "y": -0.9}`,
+            metres).
+          type: object
+        revision:
+          description: The session's revision the report was based on.
+          format: int64
+          minimum: 0
+          type: integer
+      required:
+      - revision
+      - at
+      - completed
+      - energy
+      - position
       type: object
     Threshold:
       description: The charge a behavior needs at its start.
@@ -1298,6 +1516,9 @@ components:
             behavior:
               description: Behavior kind (`enter_ttc`, `perceive`, `charge`, ...).
               type: string
+            done:
+              description: 'The rover has done it (telemetry): history, not commanded again.'
+              type: boolean
             end:
               description: End.
               type: string
@@ -1333,6 +1554,7 @@ components:
           - energy_end
           - params
           - inserted
+          - done
           - note
           type: object
         - description: The behavior as `hpom run --format json` prints it.
@@ -1974,6 +2196,11 @@ components:
             duration_s: 1.0
             energy: 0.5
             numeric_rel: 0.01
+            telemetry:
+              energy: 5.0
+              heading_deg: 5.0
+              position_m: 0.5
+              time_s: 300.0
           description: Tolerances of the fine-versus-coarse comparison (stage 7).
         version:
           description: Format version; this crate reads version 1.
@@ -2475,6 +2702,39 @@ components:
       - azimuth_deg
       - elevation_deg
       type: object
+    hpom.TelemetryTolerances:
+      additionalProperties: false
+      description: |-
+        Largest differences between a telemetry report and the fine plan's prediction that
+        leave the plan standing ([`crate::execution::reconcile`]). Beyond any of them the
+        remaining behaviors are planned again from the reported state.
+
+        They are wider than the fine-versus-coarse tolerances on purpose: those compare two
+        computations of the same model, these compare the model with the Moon.
+      properties:
+        energy:
+          default: 5.0
+          description: Battery charge, percentage points (default 5).
+          format: double
+          type: number
+        heading_deg:
+          default: 5.0
+          description: Heading, degrees, when the report gives one (default 5).
+          format: double
+          type: number
+        position_m:
+          default: 0.5
+          description: 'Position, metres (default 0.5: a tenth of a CE-4 traverse leg).'
+          format: double
+          type: number
+        time_s:
+          default: 300.0
+          description: |-
+            Time, seconds: how far a completed behavior's end (or the schedule) may be from the
+            plan (default 300).
+          format: double
+          type: number
+      type: object
     hpom.Tolerances:
       additionalProperties: false
       description: Largest fine-versus-coarse differences that are still consistent.
@@ -2504,6 +2764,16 @@ components:
           description: Other numbers, relative.
           format: double
           type: number
+        telemetry:
+          $ref: '#/components/schemas/hpom.TelemetryTolerances'
+          default:
+            energy: 5.0
+            heading_deg: 5.0
+            position_m: 0.5
+            time_s: 300.0
+          description: |-
+            How far the rover's reported state may be from the fine plan's prediction before
+            the rest of the day is planned again (telemetry reconciliation).
       type: object
     hpom.Uncertainty:
       additionalProperties: false
@@ -2935,6 +3205,10 @@ paths:
               parameters:
                 path.id: $response.body#/items/0/id
                 path.n: $response.body#/items/0/iteration
+            get_reconciliation:
+              operationId: get_reconciliation
+              parameters:
+                path.id: $response.body#/items/0/id
             get_session:
               operationId: get_session
               parameters:
@@ -2948,6 +3222,12 @@ paths:
               operationId: list_iterations
               parameters:
                 path.id: $response.body#/items/0/id
+            post_telemetry:
+              operationId: post_telemetry
+              parameters:
+                path.id: $response.body#/items/0/id
+              requestBody:
+                revision: $response.body#/items/0/revision
             session_action:
               operationId: session_action
               parameters:
@@ -2958,6 +3238,12 @@ paths:
               operationId: session_events
               parameters:
                 path.id: $response.body#/items/0/id
+            sign_off:
+              operationId: sign_off
+              parameters:
+                path.id: $response.body#/items/0/id
+              requestBody:
+                revision: $response.body#/items/0/revision
         '400':
           content:
             application/json:
@@ -3036,6 +3322,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_reconciliation:
+              operationId: get_reconciliation
+              parameters:
+                path.id: $response.body#/id
             get_session:
               operationId: get_session
               parameters:
@@ -3048,6 +3338,12 @@ paths:
               operationId: list_iterations
               parameters:
                 path.id: $response.body#/id
+            post_telemetry:
+              operationId: post_telemetry
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
             session_action:
               operationId: session_action
               parameters:
@@ -3058,6 +3354,12 @@ paths:
               operationId: session_events
               parameters:
                 path.id: $response.body#/id
+            sign_off:
+              operationId: sign_off
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
         '400':
           content:
             application/json:
@@ -3602,6 +3904,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_reconciliation:
+              operationId: get_reconciliation
+              parameters:
+                path.id: $response.body#/id
             get_session:
               operationId: get_session
               parameters:
@@ -3614,6 +3920,12 @@ paths:
               operationId: list_iterations
               parameters:
                 path.id: $response.body#/id
+            post_telemetry:
+              operationId: post_telemetry
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
             session_action:
               operationId: session_action
               parameters:
@@ -3624,6 +3936,12 @@ paths:
               operationId: session_events
               parameters:
                 path.id: $response.body#/id
+            sign_off:
+              operationId: sign_off
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
         '400':
           content:
             application/json:
@@ -3724,6 +4042,10 @@ paths:
               parameters:
                 path.id: $response.body#/id
                 path.n: $response.body#/iteration
+            get_reconciliation:
+              operationId: get_reconciliation
+              parameters:
+                path.id: $response.body#/id
             get_timeline:
               operationId: get_timeline
               parameters:
@@ -3733,6 +4055,12 @@ paths:
               operationId: list_iterations
               parameters:
                 path.id: $response.body#/id
+            post_telemetry:
+              operationId: post_telemetry
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
             session_action:
               operationId: session_action
               parameters:
@@ -3743,6 +4071,12 @@ paths:
               operationId: session_events
               parameters:
                 path.id: $response.body#/id
+            sign_off:
+              operationId: sign_off
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
         '400':
           content:
             application/json:
@@ -3823,6 +4157,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_reconciliation:
+              operationId: get_reconciliation
+              parameters:
+                path.id: $response.body#/id
             get_session:
               operationId: get_session
               parameters:
@@ -3835,6 +4173,12 @@ paths:
               operationId: list_iterations
               parameters:
                 path.id: $response.body#/id
+            post_telemetry:
+              operationId: post_telemetry
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
             session_action:
               operationId: session_action
               parameters:
@@ -3845,6 +4189,12 @@ paths:
               operationId: session_events
               parameters:
                 path.id: $response.body#/id
+            sign_off:
+              operationId: sign_off
+              parameters:
+                path.id: $response.body#/id
+              requestBody:
+                revision: $response.body#/revision
         '400':
           content:
             application/json:
@@ -3901,7 +4251,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/CommandSequence'
-          description: The time-tagged commands
+          description: The time-tagged commands still to uplink, with their hash and sign-off
+          headers:
+            x-plan-sha256:
+              description: SHA-256 of the commands.csv bytes of this sequence
+              schema:
+                type: string
         '400':
           $ref: '#/components/responses/BadRequest'
         '401':
@@ -3943,6 +4298,11 @@ paths:
               schema:
                 type: string
           description: CSV with a header row
+          headers:
+            x-plan-sha256:
+              description: SHA-256 of these bytes
+              schema:
+                type: string
         '400':
           $ref: '#/components/responses/BadRequest'
         '401':
@@ -3965,7 +4325,7 @@ paths:
       - bearer: []
       summary: |-
         The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
-        as JSON).
+        as JSON); the bytes a sign-off hashes.
       tags:
       - sessions
   /api/v1/sessions/{id}/compare:
@@ -4298,12 +4658,15 @@ paths:
           maximum: 100000
           minimum: 1
           type: integer
-      - description: 'Seed of the PRNG (ChaCha8), default 1: one seed gives one result.'
+      - description: |-
+          Seed of the PRNG (ChaCha8), 0 to 2^63 - 1, default 1: one seed gives one result.
+          (The document's integers are 64-bit signed, so the seed's range is theirs.)
         in: query
         name: seed
         required: false
         schema:
           format: int64
+          maximum: 9223372036854775807
           minimum: 0
           type: integer
       - description: 'Scales every instruction''s spread, 0 to 10 (default 1; 0: none).'
@@ -4477,6 +4840,182 @@ paths:
         One artifact of an iteration: `coarse_plan`, `planner_output`, `fine_plan`, `report`
         (JSON), `domain.pddl`, `problem.pddl` (text; `?form=extended` for the extended form, also
         `domain.extended.pddl`, `problem.extended.pddl`).
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/reconciliation:
+    get:
+      operationId: get_reconciliation
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ReconciliationView'
+          description: The latest reconciliation
+        '400':
+          $ref: '#/components/responses/BadRequest'
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session, or no telemetry yet
+      security:
+      - bearer: []
+      summary: |-
+        The latest telemetry reconciliation of a session (earlier ones stay in the session's
+        history, `GET /api/v1/sessions/{id}?view=full`, `reconciliations`).
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/signoff:
+    post:
+      operationId: sign_off
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SignoffRequest'
+        required: true
+      responses:
+        '201':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SignoffView'
+          description: Signed
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON or not a UUID
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: The key's role is below operator
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: A stale revision (stale_revision), or not accepted (not_allowed_in_<stage>)
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Wrong fields (invalid_body), an empty or too long name (invalid_signoff, /by)
+      security:
+      - bearer: []
+      summary: |-
+        Signs the accepted command sequence off: records the SHA-256 of the exact bytes
+        `commands.csv` serves for the current iteration, who signed and when. Any later plan
+        (a revision, a round from telemetry) is unsigned until signed again.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/telemetry:
+    post:
+      operationId: post_telemetry
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/TelemetryRequest'
+        required: true
+      responses:
+        '202':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TelemetryAccepted'
+          description: Reconciled; a new round runs when `reconciliation.replanned`
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Malformed JSON or not a UUID
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: The key's role is below operator
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: A stale revision (stale_revision), or not accepted (not_allowed_in_<stage>)
+        '413':
+          $ref: '#/components/responses/PayloadTooLarge'
+        '415':
+          $ref: '#/components/responses/UnsupportedMediaType'
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Wrong fields (invalid_body), or a report that does not fit the plan (invalid_telemetry; details.errors[0].path names the field)
+      security:
+      - bearer: []
+      summary: |-
+        Takes a telemetry report of an accepted (or signed) session: reconciles it with the fine
+        plan and, when anything is beyond the library's tolerances, starts a new planning round
+        from the reported state (the completed behaviors are history; stages 4–7 run in the
+        session's workers, ending accepted or awaiting revision). A report that does not fit
+        (an unknown behavior, a time before the session's start, a list out of plan order, ...)
+        changes nothing: 422 naming the field.
       tags:
       - sessions
   /api/v1/validate:

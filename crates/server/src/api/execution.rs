@@ -28,8 +28,11 @@ pub const MAX_SIGNER: usize = 200;
 #[serde(deny_unknown_fields)]
 pub struct SignoffRequest {
     /// The session's revision the flight director saw.
+    #[serde(deserialize_with = "crate::extract::integer")]
+    #[schema(minimum = 0)]
     pub revision: i64,
-    /// Who signs (1 to 200 characters).
+    /// Who signs (1 to 200 characters, not all blank).
+    #[schema(min_length = 1, max_length = 200, pattern = "\\S")]
     pub by: String,
 }
 
@@ -53,12 +56,15 @@ pub struct SignoffView {
 #[serde(deny_unknown_fields)]
 pub struct TelemetryRequest {
     /// The session's revision the report was based on.
+    #[serde(deserialize_with = "crate::extract::integer")]
+    #[schema(minimum = 0)]
     pub revision: i64,
     /// When the state was measured, ISO 8601 UTC (`2019-12-24T05:36:32.397Z`).
     pub at: String,
     /// Every behavior completed so far, in plan order (`b01`, ..., inserted `c01` too).
     pub completed: Vec<String>,
-    /// Battery charge, percent.
+    /// Battery charge, percent (0 to the rover's maximum, which the library sets).
+    #[schema(minimum = 0)]
     pub energy: f64,
     /// A waypoint's name (`"S2"`) or a point of the map's frame (`{"x": -32.5, "y": -0.9}`,
     /// metres).

@@ -25,7 +25,9 @@ pub struct MarginsQuery {
     /// Number of samples, 1 to 100000 (default 10000).
     #[param(minimum = 1, maximum = 100000)]
     pub samples: Option<u32>,
-    /// Seed of the PRNG (ChaCha8), default 1: one seed gives one result.
+    /// Seed of the PRNG (ChaCha8), 0 to 2^63 - 1, default 1: one seed gives one result.
+    /// (The document's integers are 64-bit signed, so the seed's range is theirs.)
+    #[param(minimum = 0, maximum = 9223372036854775807_i64)]
     pub seed: Option<u64>,
     /// Scales every instruction's spread, 0 to 10 (default 1; 0: none).
     #[param(minimum = 0, maximum = 10)]
@@ -94,9 +96,17 @@ impl MarginsQuery {
                 format!("must be from 0 to {MAX_SPREAD}, found {spread}"),
             ));
         }
+        let seed = self.seed.unwrap_or(1);
+        if i64::try_from(seed).is_err() {
+            return Err(ApiError::invalid_field(
+                "invalid_query",
+                "seed",
+                format!("must be from 0 to {}, found {seed}", i64::MAX),
+            ));
+        }
         Ok(MarginsOptions {
             samples,
-            seed: self.seed.unwrap_or(1),
+            seed,
             spread,
         })
     }
