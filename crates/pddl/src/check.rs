@@ -5,24 +5,84 @@
 //! declared twice; procedures and `?duration` appear only where they mean something; TILs are
 //! not in the past; the problem names its domain. All faults are returned, each at its place
 //! and saying what was expected and what was found.
+//!
+//! # What VAL reads and we read too
+//!
+//! Two repetitions are read the way VAL (KCL-Planning/VAL) reads them, because later IPC
+//! temporal domains and problems rely on them and VAL, LPG-td and Kairos accept them. They
+//! are *warnings* by default ([`Report::warnings`]), errors with `strict`
+//! ([`check_domain_report`], `hpom pddl check --strict`):
+//!
+//! - **A type declared again** (`rover - vehicle` … `rover - agent`): the type gets both
+//!   parents, i.e. multiple inheritance. VAL's parser looks type names up with
+//!   `symbol_ref` ("in order to support multiple declarations of a type symbol - this is
+//!   required for multiple inheritance", `pddl+.y`), and `typed_symbol_list::set_types`
+//!   turns the second parent into a list of both, from which `TypeHierarchy` makes one
+//!   edge per parent. Neither declaration wins; the last does not replace the first.
+//! - **An object or constant listed twice with two types** (also a problem object that
+//!   repeats a domain constant with another type): one object that is a member of both
+//!   types, usable wherever either is expected. VAL logs "Re-declaration of symbol in same
+//!   scope" but goes on, and records the types as a list that `TypeChecker::subType` reads
+//!   as a conjunction for constants (its comment: "c is of both types t1 and t2, so can be
+//!   substituted for any variable of either type"). [`crate::Objects`] keeps every type.
+//!
+//! - **A numeric initial value given twice** (`(= (f) 1)` … `(= (f) 2)`, IPC 2006
+//!   pathways-metric-time, 13 of 30 problems): the last counts. VAL's `State::setNew`
+//!   assigns the initial values in file order into one table; our validator and planner
+//!   do the same.
+//! - **A type glued to its hyphen** (`?g -goods`, IPC 2006 tpp-metric-time): read as
+//!   `?g - goods`, since VAL's lexer makes `-` a token of its own. This one is found by the
+//!   parser ([`crate::parse_domain_warned`]).
+//!
+//! A repetition with the same parent or type is harmless and also only a warning. The
+//! readings are checked against VAL's `Validate` by the files in `tests/pddl/lenient/`
+//! (see `crates/cli/tests/cli.rs`): a plan that uses the object or type in both roles is
+//! valid for VAL and for `hpom validate`.
 
 use crate::ast::*;
 use crate::span::{Diagnostic, Span};
 use crate::types::{Objects, TypeTree};
 use std::collections::{HashMap, HashSet};
 
-/// Checks a domain on its own.
-pub fn check_domain(domain: &Domain) -> Vec<Diagnostic> {
-    let mut c = Checker::new(domain, None);
-    c.domain();
-    c.errors
+/// What the checker found in one file: faults, and what VAL accepts but a careful writer
+/// would not write (see the module docs).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Report {
+    /// Faults: the file is not well formed.
+    pub errors: Vec<Diagnostic>,
+    /// Leniencies taken: the file is read as VAL reads it.
+    pub warnings: Vec<Diagnostic>,
 }
 
-/// Checks a problem against its (already checked) domain.
+/// Checks a domain on its own, reading what VAL reads (repetitions are not faults).
+pub fn check_domain(domain: &Domain) -> Vec<Diagnostic> {
+    check_domain_report(domain, false).errors
+}
+
+/// Checks a problem against its (already checked) domain, reading what VAL reads.
 pub fn check_problem(domain: &Domain, problem: &Problem) -> Vec<Diagnostic> {
-    let mut c = Checker::new(domain, Some(problem));
+    check_problem_report(domain, problem, false).errors
+}
+
+/// Checks a domain; with `strict`, the leniencies of the module docs are errors instead of
+/// warnings.
+pub fn check_domain_report(domain: &Domain, strict: bool) -> Report {
+    let mut c = Checker::new(domain, None, strict);
+    c.domain();
+    Report {
+        errors: c.errors,
+        warnings: c.warnings,
+    }
+}
+
+/// Checks a problem against its domain; `strict` as for [`check_domain_report`].
+pub fn check_problem_report(domain: &Domain, problem: &Problem, strict: bool) -> Report {
+    let mut c = Checker::new(domain, Some(problem), strict);
     c.problem(problem);
-    c.errors
+    Report {
+        errors: c.errors,
+        warnings: c.warnings,
+    }
 }
 
 /// Where a numeric expression stands, which decides what it may mention.
@@ -44,6 +104,9 @@ struct Checker<'a> {
     functions: HashMap<&'a str, &'a Signature>,
     processes: HashSet<&'a str>,
     errors: Vec<Diagnostic>,
+    warnings: Vec<Diagnostic>,
+    /// Whether the leniencies are errors.
+    strict: bool,
     reported: HashSet<(u32, String)>,
     /// Variables in scope, innermost last.
     scope: Vec<(String, Type)>,
@@ -75,7 +138,7 @@ fn type_text(t: &Type) -> String {
 }
 
 impl<'a> Checker<'a> {
-    fn new(domain: &'a Domain, problem: Option<&'a Problem>) -> Self {
+    fn new(domain: &'a Domain, problem: Option<&'a Problem>, strict: bool) -> Self {
         Checker {
             domain,
             types: TypeTree::new(domain),
@@ -84,6 +147,8 @@ impl<'a> Checker<'a> {
             functions: first_by_name(&domain.functions),
             processes: domain.processes.iter().map(|p| p.as_str()).collect(),
             errors: Vec::new(),
+            warnings: Vec::new(),
+            strict,
             reported: HashSet::new(),
             scope: Vec::new(),
             in_durative: false,
@@ -95,6 +160,49 @@ impl<'a> Checker<'a> {
         // One type written once for several names (`a b - t`) is one fault, not several.
         if self.reported.insert((d.span.start, d.message.clone())) {
             self.errors.push(d);
+        }
+    }
+
+    /// A leniency VAL takes: an error when strict (with `strict_message`, today's fault),
+    /// a warning otherwise.
+    fn lenient(&mut self, span: Span, strict_message: String, warning: String) {
+        if self.strict {
+            self.error(span, strict_message);
+        } else {
+            self.warnings.push(Diagnostic::new(span, warning));
+        }
+    }
+
+    /// Names declared more than once with a type (types with their parent, constants and
+    /// objects with their type): read as VAL reads them (module docs).
+    fn repeated(&mut self, what: &str, items: &[Typed], relation: &str, reading: &str) {
+        let mut seen: HashMap<&str, Vec<&Type>> = HashMap::new();
+        for t in items {
+            let Some(before) = seen.get_mut(t.name.as_str()) else {
+                seen.insert(t.name.as_str(), vec![&t.ty]);
+                continue;
+            };
+            let shown: Vec<String> = before.iter().map(|b| type_text(b)).collect();
+            let warning = if before.contains(&&t.ty) {
+                format!(
+                    "{what} '{}' is declared twice with the same {relation} {}",
+                    t.name,
+                    type_text(&t.ty)
+                )
+            } else {
+                format!(
+                    "{what} '{}' is declared again with {relation} {} (before: {}); {reading}",
+                    t.name,
+                    type_text(&t.ty),
+                    shown.join(", ")
+                )
+            };
+            before.push(&t.ty);
+            self.lenient(
+                t.name.span,
+                format!("{what} '{}' is declared twice", t.name),
+                warning,
+            );
         }
     }
 
@@ -126,8 +234,18 @@ impl<'a> Checker<'a> {
 
     fn domain(&mut self) {
         let d = self.domain;
-        self.duplicates("type", d.types.iter().map(|t| &t.name));
-        self.duplicates("constant", d.constants.iter().map(|t| &t.name));
+        self.repeated(
+            "type",
+            &d.types,
+            "parent",
+            "it is a subtype of each, as VAL reads it",
+        );
+        self.repeated(
+            "constant",
+            &d.constants,
+            "type",
+            "it is of each type, as VAL reads it",
+        );
         self.duplicates("predicate", d.predicates.iter().map(|p| &p.name));
         self.duplicates("function", d.functions.iter().map(|p| &p.name));
         self.duplicates("procedure", d.processes.iter());
@@ -216,25 +334,28 @@ impl<'a> Checker<'a> {
                 ),
             );
         }
-        self.duplicates("object", p.objects.iter().map(|o| &o.name));
+        self.repeated(
+            "object",
+            &p.objects,
+            "type",
+            "it is of each type, as VAL reads it",
+        );
         for o in &p.objects {
             self.check_type(&o.ty);
             if let Some(c) = self
                 .domain
                 .constants
                 .iter()
-                .find(|c| c.name.text == o.name.text)
-                && c.ty != o.ty
+                .find(|c| c.name.text == o.name.text && c.ty != o.ty)
             {
-                self.error(
-                    o.name.span,
-                    format!(
-                        "object '{}' is a constant of the domain with type {}, here declared {}",
-                        o.name,
-                        type_text(&c.ty),
-                        type_text(&o.ty)
-                    ),
+                let message = format!(
+                    "object '{}' is a constant of the domain with type {}, here declared {}",
+                    o.name,
+                    type_text(&c.ty),
+                    type_text(&o.ty)
                 );
+                let warning = format!("{message}; it is of both types, as VAL reads it");
+                self.lenient(o.name.span, message, warning);
             }
         }
         let mut values: HashMap<(String, Vec<String>), f64> = HashMap::new();
@@ -250,13 +371,12 @@ impl<'a> Checker<'a> {
                     if let Some(old) = values.insert(key, *v)
                         && old != *v
                     {
-                        self.error(
-                            *span,
-                            format!(
-                                "initial value of {} given twice ({old} and {v})",
-                                fluent_text(f)
-                            ),
+                        let message = format!(
+                            "initial value of {} given twice ({old} and {v})",
+                            fluent_text(f)
                         );
+                        let warning = format!("{message}; the last ({v}) counts, as VAL reads it");
+                        self.lenient(*span, message, warning);
                     }
                 }
                 InitElement::Timed(t, l, span) => {
@@ -313,7 +433,12 @@ impl<'a> Checker<'a> {
             let Some(actual) = self.term_type(arg) else {
                 continue;
             };
-            if !self.types.admits(&param.ty, &actual) {
+            let admitted = match arg {
+                // A constant listed with several types is of each (VAL).
+                Term::Const(c) => self.objects.is_a(&self.types, &c.text, &param.ty),
+                Term::Var(_) => self.types.admits(&param.ty, &actual),
+            };
+            if !admitted {
                 let shown = match arg {
                     Term::Var(v) => format!("?{v}"),
                     Term::Const(c) => c.text.clone(),
@@ -555,7 +680,7 @@ mod tests {
           (:init (at a r) (at -1 (at r a)) (= (energy r) 1) (= (energy r) 2) (at r c))
           (:goal (at r ?x)) (:metric minimize (total-time)))";
         let p = parse_problem(text).unwrap();
-        let r = render(&check_problem(&d, &p), text);
+        let r = render(&check_problem_report(&d, &p, true).errors, text);
         for want in [
             "f.pddl:1:30: problem is for domain 'other', but the domain given is 'd'",
             "object 'r' is declared twice",
@@ -568,5 +693,91 @@ mod tests {
         ] {
             assert!(r.contains(want), "missing {want:?} in\n{r}");
         }
+    }
+
+    #[test]
+    fn repetitions_are_warnings_unless_strict() {
+        let text = "(define (domain d) (:requirements :typing)
+          (:types vehicle agent - object rover - vehicle rover - agent place place)
+          (:constants base - place base - agent)
+          (:predicates (at ?v - vehicle ?p - place) (busy ?a - agent)))";
+        let d = parse_domain(text).unwrap();
+        let lenient = check_domain_report(&d, false);
+        assert!(lenient.errors.is_empty(), "{:?}", lenient.errors);
+        let w = render(&lenient.warnings, text);
+        for want in [
+            "type 'rover' is declared again with parent agent (before: vehicle); it is a subtype of each",
+            "type 'place' is declared twice with the same parent object",
+            "constant 'base' is declared again with type agent (before: place); it is of each type",
+        ] {
+            assert!(w.contains(want), "missing {want:?} in\n{w}");
+        }
+        let strict = check_domain_report(&d, true);
+        assert!(strict.warnings.is_empty());
+        let e = render(&strict.errors, text);
+        assert!(e.contains("type 'rover' is declared twice"), "{e}");
+        assert!(e.contains("constant 'base' is declared twice"), "{e}");
+        // Both parents hold: a rover is a vehicle and an agent.
+        let tree = TypeTree::new(&d);
+        assert!(tree.is_subtype("rover", "vehicle") && tree.is_subtype("rover", "agent"));
+    }
+
+    #[test]
+    fn an_object_listed_with_two_types_is_of_both() {
+        let d = parse_domain(
+            "(define (domain d) (:types vehicle agent place)
+              (:constants hub - place)
+              (:predicates (at ?v - vehicle ?p - place) (busy ?a - agent)))",
+        )
+        .unwrap();
+        let text = "(define (problem p) (:domain d) (:objects r1 - vehicle w - place r1 - agent hub - agent)
+          (:init (at r1 w) (busy r1) (busy hub) (at r1 hub)) (:goal (busy r1)))";
+        let p = parse_problem(text).unwrap();
+        let lenient = check_problem_report(&d, &p, false);
+        assert!(
+            lenient.errors.is_empty(),
+            "{:?}",
+            render(&lenient.errors, text)
+        );
+        let w = render(&lenient.warnings, text);
+        assert!(
+            w.contains("object 'r1' is declared again with type agent (before: vehicle)"),
+            "{w}"
+        );
+        assert!(w.contains("object 'hub' is a constant of the domain with type place, here declared agent; it is of both types"), "{w}");
+        let strict = render(&check_problem_report(&d, &p, true).errors, text);
+        assert!(strict.contains("object 'r1' is declared twice"), "{strict}");
+        // A type it was not given is still refused.
+        let bad = parse_problem(
+            "(define (problem p) (:domain d) (:objects r1 - vehicle r1 - agent w - place)
+              (:init (at w w)) (:goal (busy r1)))",
+        )
+        .unwrap();
+        let e = check_problem_report(&d, &bad, false).errors;
+        assert_eq!(e.len(), 1, "{e:?}");
+        let objects = Objects::new(&d, Some(&p));
+        let agent = Type::Name(Name {
+            text: "agent".into(),
+            span: Span::default(),
+        });
+        assert!(objects.is_a(&TypeTree::new(&d), "r1", &agent));
+        assert_eq!(objects.names().filter(|n| *n == "r1").count(), 1);
+    }
+
+    #[test]
+    fn a_repeated_initial_value_keeps_the_last_with_a_warning() {
+        let d = parse_domain(DOMAIN).unwrap();
+        let text = "(define (problem p) (:domain d) (:objects r - rover)
+          (:init (= (energy r) 1) (= (energy r) 2) (= (energy r) 2)) (:goal (and)))";
+        let p = parse_problem(text).unwrap();
+        let lenient = check_problem_report(&d, &p, false);
+        assert!(lenient.errors.is_empty());
+        assert_eq!(lenient.warnings.len(), 1);
+        assert!(
+            lenient.warnings[0]
+                .message
+                .ends_with("given twice (1 and 2); the last (2) counts, as VAL reads it")
+        );
+        assert_eq!(check_problem_report(&d, &p, true).errors.len(), 1);
     }
 }

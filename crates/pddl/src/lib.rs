@@ -17,8 +17,10 @@ pub mod span;
 pub mod types;
 
 pub use ast::*;
-pub use check::{check_domain, check_problem};
-pub use parse::{PddlFile, parse_any, parse_domain, parse_problem};
+pub use check::{Report, check_domain, check_domain_report, check_problem, check_problem_report};
+pub use parse::{
+    PddlFile, parse_any, parse_domain, parse_domain_warned, parse_problem, parse_problem_warned,
+};
 pub use plan::{Plan, PlanStep, parse_plan};
 pub use print::{print_domain, print_problem};
 pub use span::{Diagnostic, Diagnostics, LineCol, LineIndex, Span};

@@ -12,16 +12,29 @@ use crate::span::{Diagnostic, Diagnostics, Span};
 
 /// Parses a domain file.
 pub fn parse_domain(text: &str) -> Result<Domain, Diagnostics> {
-    let mut p = Parser::default();
-    let domain = p.domain(text);
-    p.finish(domain)
+    parse_domain_warned(text).map(|(d, _)| d)
 }
 
 /// Parses a problem file.
 pub fn parse_problem(text: &str) -> Result<Problem, Diagnostics> {
+    parse_problem_warned(text).map(|(p, _)| p)
+}
+
+/// Parses a domain file, also returning the leniencies taken (VAL's readings of what the
+/// grammar does not allow, e.g. `?g -goods` for `?g - goods`); `--strict` makes them faults.
+pub fn parse_domain_warned(text: &str) -> Result<(Domain, Vec<Diagnostic>), Diagnostics> {
+    let mut p = Parser::default();
+    let domain = p.domain(text);
+    let warnings = std::mem::take(&mut p.warnings);
+    p.finish(domain).map(|d| (d, warnings))
+}
+
+/// Parses a problem file, also returning the leniencies taken (see [`parse_domain_warned`]).
+pub fn parse_problem_warned(text: &str) -> Result<(Problem, Vec<Diagnostic>), Diagnostics> {
     let mut p = Parser::default();
     let problem = p.problem(text);
-    p.finish(problem)
+    let warnings = std::mem::take(&mut p.warnings);
+    p.finish(problem).map(|d| (d, warnings))
 }
 
 /// A parsed file of either kind.
@@ -53,6 +66,8 @@ pub fn parse_any(text: &str) -> Result<PddlFile, Diagnostics> {
 #[derive(Default)]
 struct Parser {
     errors: Vec<Diagnostic>,
+    /// Leniencies taken.
+    warnings: Vec<Diagnostic>,
     /// The domain's `:processes`: a bare name in a numeric position is one of these, or else
     /// a 0-ary function written without parentheses (as VAL accepts).
     processes: std::collections::HashSet<String>,
@@ -425,6 +440,30 @@ impl Parser {
                     }
                     i += 2;
                     continue;
+                }
+                // `?g -goods`: VAL's lexer reads a hyphen as its own token, so a type glued
+                // to it is still a type (IPC 2006 TPP writes `(ready-to-load ?g -goods ...)`).
+                Sexp::Atom(a, s)
+                    if a.len() > 1
+                        && a.starts_with('-')
+                        && !pending.is_empty()
+                        && !looks_numeric(a) =>
+                {
+                    let ty = &a[1..];
+                    let tspan = Span::new(s.start as usize + 1, s.end as usize);
+                    self.warnings.push(Diagnostic::new(
+                        *s,
+                        format!(
+                            "'{a}' read as '- {ty}' (a type glued to its hyphen), as VAL reads it"
+                        ),
+                    ));
+                    let ty = Type::Name(name(ty, tspan));
+                    for n in pending.drain(..) {
+                        out.push(Typed {
+                            name: n,
+                            ty: ty.clone(),
+                        });
+                    }
                 }
                 Sexp::Atom(a, s) => {
                     if vars {
@@ -1478,5 +1517,26 @@ mod tests {
           :condition (and) :effect (increase (f) (* #t 2))))";
         let e = parse_domain(t).unwrap_err();
         assert!(e.0[0].message.contains("unsupported: continuous"));
+    }
+
+    #[test]
+    fn a_type_glued_to_its_hyphen_is_read_with_a_warning() {
+        let text = "(define (domain d) (:types goods place)
+          (:functions (ready ?g -goods ?m - place) (f ?x - place)))";
+        let (d, warnings) = parse_domain_warned(text).unwrap();
+        assert_eq!(
+            d.functions[0].parameters[0].ty,
+            Type::Name(Name {
+                text: "goods".into(),
+                span: Span::default()
+            })
+        );
+        assert_eq!(warnings.len(), 1);
+        assert_eq!(
+            warnings[0].render("d.pddl", text),
+            "d.pddl:2:33: '-goods' read as '- goods' (a type glued to its hyphen), as VAL reads it"
+        );
+        // Before any name it is no type: still a fault.
+        assert!(parse_domain("(define (domain d) (:predicates (p -goods)))").is_err());
     }
 }

@@ -5,7 +5,10 @@ use crate::ast::{Domain, Problem, Type, Typed};
 use std::collections::{HashMap, HashSet};
 
 /// The declared types and their parents. `object` is the root; a type declared with
-/// `(either a b)` as parent is a subtype of both.
+/// `(either a b)` as parent is a subtype of both, and so is a type declared twice, once
+/// with parent `a` and once with `b` (multiple inheritance, as VAL's parser records it:
+/// `pddl_type_tab.symbol_ref` lets a type be declared again, and `set_types` then keeps the
+/// old parent and the new one, which `TypeHierarchy` turns into two edges).
 #[derive(Clone, Debug, Default)]
 pub struct TypeTree {
     parents: HashMap<String, Vec<String>>,
@@ -69,11 +72,17 @@ impl TypeTree {
     }
 }
 
-/// Every object of a task (domain constants and problem objects) with its type.
+/// Every object of a task (domain constants and problem objects) with its types.
+///
+/// An object listed more than once (`r1 - rover` and `r1 - agent`, or a problem object that
+/// repeats a domain constant with another type) is one object that belongs to *every* type
+/// it was given, as VAL reads it (`TypeChecker::subType` in VAL's `typecheck.cpp`: "the
+/// meaning of the multiple declarations is that c is of both types t1 and t2, so can be
+/// substituted for any variable of either type"). It keeps the place of its first listing.
 #[derive(Clone, Debug, Default)]
 pub struct Objects {
     order: Vec<String>,
-    types: HashMap<String, Type>,
+    types: HashMap<String, Vec<Type>>,
 }
 
 impl Objects {
@@ -85,17 +94,36 @@ impl Objects {
             .iter()
             .chain(problem.into_iter().flat_map(|p| p.objects.iter()));
         for Typed { name, ty } in all {
-            if !objects.types.contains_key(&name.text) {
-                objects.order.push(name.text.clone());
-                objects.types.insert(name.text.clone(), ty.clone());
+            match objects.types.get_mut(&name.text) {
+                Some(tys) => {
+                    if !tys.contains(ty) {
+                        tys.push(ty.clone());
+                    }
+                }
+                None => {
+                    objects.order.push(name.text.clone());
+                    objects.types.insert(name.text.clone(), vec![ty.clone()]);
+                }
             }
         }
         objects
     }
 
-    /// The declared type of object `name`.
+    /// The first declared type of object `name` (the one to show in messages).
     pub fn type_of(&self, name: &str) -> Option<&Type> {
-        self.types.get(name)
+        self.types.get(name).and_then(|t| t.first())
+    }
+
+    /// Every type object `name` was declared with, in the order given; empty if it is not
+    /// an object.
+    pub fn types_of(&self, name: &str) -> &[Type] {
+        self.types.get(name).map_or(&[], Vec::as_slice)
+    }
+
+    /// Whether object `name` may stand where `declared` is expected: one of its types is
+    /// admitted (VAL's rule for multiply declared constants).
+    pub fn is_a(&self, tree: &TypeTree, name: &str, declared: &Type) -> bool {
+        self.types_of(name).iter().any(|t| tree.admits(declared, t))
     }
 
     /// All object names in declaration order.
@@ -109,9 +137,9 @@ impl Objects {
         tree: &'a TypeTree,
         ty: &'a Type,
     ) -> impl Iterator<Item = &'a str> {
-        self.order.iter().filter_map(move |o| {
-            let t = self.types.get(o)?;
-            tree.admits(ty, t).then_some(o.as_str())
-        })
+        self.order
+            .iter()
+            .filter(move |o| self.is_a(tree, o, ty))
+            .map(String::as_str)
     }
 }

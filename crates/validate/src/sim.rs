@@ -155,12 +155,13 @@ pub(crate) fn run(domain: &Domain, problem: &Problem, plan: &Plan, options: &Opt
         }
         let mut bindings: Bindings<'_> = Vec::with_capacity(params.len());
         for (p, a) in params.iter().zip(&step.args) {
-            let Some(ty) = g.objects().type_of(a.as_str()) else {
+            if g.objects().type_of(a.as_str()).is_none() {
                 return fail(FailureKind::BadArguments {
                     reason: format!("'{}' is not an object of the problem", a.text),
                 });
-            };
-            if !g.types().admits(&p.ty, ty) {
+            }
+            // An object listed with several types is of each (VAL).
+            if !g.objects().is_a(g.types(), a.as_str(), &p.ty) {
                 let want: Vec<&str> = p.ty.names().iter().map(|n| n.as_str()).collect();
                 return fail(FailureKind::BadArguments {
                     reason: format!(
