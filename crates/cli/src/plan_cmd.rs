@@ -1,4 +1,5 @@
-//! `hpom plan DOMAIN PROBLEM [--timeout S] [--first] [--memory MB]`.
+//! `hpom plan DOMAIN PROBLEM [--timeout S] [--first] [--memory MB] [--planner NAME |
+//! --portfolio A,B] [--planners FILE]`.
 
 use crate::pddl_cmd::{load_domain, load_problem};
 use planner::search::{Progress, Stop};
@@ -30,6 +31,17 @@ pub struct PlanArgs {
     /// Report search progress on stderr about once a second.
     #[arg(long, short)]
     verbose: bool,
+    /// Plan with this planner: `hpom` (ours, the default) or an entry of the planners file.
+    /// An outside planner's plan is printed only if it validates.
+    #[arg(long, conflicts_with = "portfolio")]
+    planner: Option<String>,
+    /// Run these planners at once (comma-separated, `hpom` for ours) and print the best
+    /// validated plan; each one's outcome goes to stderr.
+    #[arg(long, value_name = "A,B")]
+    portfolio: Option<String>,
+    /// The planners file (`planners.toml`; its form is in `config/planners.toml`).
+    #[arg(long, env = "HPOM_PLANNERS", default_value = "planners.toml")]
+    planners: PathBuf,
 }
 
 struct Clock {
@@ -112,6 +124,14 @@ pub fn run(args: PlanArgs) -> ExitCode {
     let Some(problem) = load_problem(&args.problem, &domain) else {
         return ExitCode::from(2);
     };
+    let names = match (&args.planner, &args.portfolio) {
+        (Some(p), _) => vec![p.trim().to_string()],
+        (None, Some(list)) => portfolio::parse_names(list),
+        (None, None) => vec![portfolio::OURS.to_string()],
+    };
+    if names != [portfolio::OURS] {
+        return run_portfolio(&args, &names, &domain, &problem);
+    }
     let mut options = SolveOptions::default();
     options.search.first_only = args.first;
     options.search.memory_limit = args.memory.saturating_mul(1 << 20);
@@ -211,6 +231,88 @@ pub fn run(args: PlanArgs) -> ExitCode {
         Err(e) => {
             eprintln!("{e}");
             ExitCode::from(4)
+        }
+    }
+}
+
+/// `--planner NAME` (an outside one) or `--portfolio A,B`: every member at once, the best
+/// validated plan on stdout, each member's outcome on stderr.
+fn run_portfolio(
+    args: &PlanArgs,
+    names: &[String],
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+) -> ExitCode {
+    // Only `hpom` needs no planners file.
+    let file = if names.iter().all(|n| n == portfolio::OURS) {
+        portfolio::PlannersFile::default()
+    } else {
+        match portfolio::PlannersFile::load(&args.planners) {
+            Ok(f) => f,
+            Err(e) => {
+                eprintln!("{e}");
+                return ExitCode::from(2);
+            }
+        }
+    };
+    let texts = crate::input::read(&args.domain)
+        .and_then(|d| crate::input::read(&args.problem).map(|p| (d, p)));
+    let (dsrc, psrc) = match texts {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    let task = portfolio::Task {
+        domain,
+        problem,
+        domain_text: &dsrc.text,
+        problem_text: &psrc.text,
+    };
+    let limits = portfolio::Limits {
+        timeout: Duration::from_secs_f64(args.timeout),
+        cancel: Arc::new(std::sync::atomic::AtomicBool::new(false)),
+        first_only: args.first,
+        memory_bytes: args.memory.saturating_mul(1 << 20),
+    };
+    let env = |v: &str| std::env::var(v).ok();
+    let outcome = match portfolio::solve(&file, names, &task, &limits, &env) {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("{e}");
+            return ExitCode::from(2);
+        }
+    };
+    for m in &outcome.members {
+        eprintln!(
+            "; planner {}: {} ({:.3} s)",
+            m.name,
+            m.verdict.summary(),
+            m.elapsed_seconds
+        );
+        for r in &m.rejected {
+            eprintln!(";   rejected (its fault): {r}");
+        }
+    }
+    match outcome.best() {
+        Some(best) => {
+            if let Some(plan) = &best.plan {
+                print!("{plan}");
+            }
+            eprintln!("; best: {} ({})", best.name, best.verdict.summary());
+            ExitCode::SUCCESS
+        }
+        None if outcome.unsolvable() => {
+            eprintln!("unsolvable: no planner found a plan and one says none exists");
+            ExitCode::from(1)
+        }
+        None => {
+            eprintln!(
+                "no valid plan within the time limit ({:.3} s)",
+                args.timeout
+            );
+            ExitCode::from(3)
         }
     }
 }

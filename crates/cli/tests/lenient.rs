@@ -140,7 +140,14 @@ fn validate_gives_vals_verdicts_on_the_lenient_files() {
 #[test]
 fn plan_solves_with_the_lenient_readings() {
     // lander must reach itself as a place; yutu2 reports as an agent.
-    let out = hpom(&["plan", "domain.pddl", "p02.pddl", "--timeout", "5", "--first"]);
+    let out = hpom(&[
+        "plan",
+        "domain.pddl",
+        "p02.pddl",
+        "--timeout",
+        "5",
+        "--first",
+    ]);
     assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
     let plan = std::env::temp_dir().join(format!("hpom-lenient-{}.plan", std::process::id()));
     std::fs::write(&plan, &out.stdout).expect("write plan");
