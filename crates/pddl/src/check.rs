@@ -34,6 +34,26 @@
 //!   `?g - goods`, since VAL's lexer makes `-` a token of its own. This one is found by the
 //!   parser ([`crate::parse_domain_warned`]).
 //!
+//! # The survey behind these choices
+//!
+//! Every domain with durative actions in `potassco/pddl-instances` (IPC 2002–2014: 100
+//! domain folders, 2,794 problems; 91 files of that collection could not be had) was run
+//! through `hpom pddl check`, with and without `--strict`. Strict, 2,421 problems check;
+//! reading what VAL reads, 2,584. The 163 gained, by leniency:
+//!
+//! | leniency | files that need it |
+//! |---|---|
+//! | type declared again (`area - object` … `area - surface`) | storage-time 2006 (30), storage 2011 (20) and 2014 (20) |
+//! | object listed with two types (`kiln0 - kiln8`, `kiln0 - kiln20`) | temporal-machine-shop 2011 (20/20) and 2014 (20/20) |
+//! | initial value given twice | pathways-metric-time 2006 (13 of 30) |
+//! | type glued to its hyphen (`?g -goods`) | tpp-metric-time 2006 (40, through its domain) |
+//!
+//! What still fails is not a leniency: PDDL 3 preferences and constraints (the
+//! `*-preferences-complex` and `*-constraints` sets, 208 problems, refused as
+//! `unsupported`), and satellite-time-windows p31 of IPC 2004 (both variants), which uses
+//! an undeclared predicate `senty_image` that VAL refuses too ("Type problem in problem
+//! specification"). The IPC 2002–2008 sets in `../shared/benchmarks` need none of these.
+//!
 //! A repetition with the same parent or type is harmless and also only a warning. The
 //! readings are checked against VAL's `Validate` by the files in `tests/pddl/lenient/`
 //! (see `crates/cli/tests/cli.rs`): a plan that uses the object or type in both roles is
