@@ -2180,6 +2180,23 @@ components:
           default: 1024
           maximum: 16384
           minimum: 16
+        planner:
+          type:
+          - string
+          - 'null'
+          description: |-
+            Plan with this planner: `hpom` (ours, the default) or an entry of the server's
+            planners file (`hpom serve --planners`). An outside plan is used only if it
+            validates.
+        portfolio:
+          type:
+          - array
+          - 'null'
+          items:
+            type: string
+          description: |-
+            Run these planners at once (`hpom` for ours) and keep the best validated plan; the
+            result lists each one's outcome. Not with `planner`.
         timeout_seconds:
           type: number
           format: double

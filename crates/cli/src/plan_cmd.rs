@@ -277,7 +277,7 @@ fn run_portfolio(
         memory_bytes: args.memory.saturating_mul(1 << 20),
     };
     let env = |v: &str| std::env::var(v).ok();
-    let outcome = match portfolio::solve(&file, names, &task, &limits, &env) {
+    let outcome = match portfolio::solve(&file, names, &task, &limits, &env, &mut || false) {
         Ok(o) => o,
         Err(e) => {
             eprintln!("{e}");

@@ -249,13 +249,16 @@ pub fn check_plan_text(task: &Task<'_>, text: &str) -> Result<(pddl::Plan, f64, 
 }
 
 /// Runs the named planners at once and picks the best validated plan. `file` defines the
-/// outside ones (`hpom` is ours); `env` looks up `${VAR}` in their commands.
+/// outside ones (`hpom` is ours); `env` looks up `${VAR}` in their commands; `stop` is
+/// asked about every 10 ms on the calling thread while they run, and `true` cancels them
+/// all (a client's cancellation, a server shutdown, a session's observer).
 pub fn solve(
     file: &PlannersFile,
     names: &[String],
     task: &Task<'_>,
     limits: &Limits,
     env: &(dyn Fn(&str) -> Option<String> + Sync),
+    stop: &mut dyn FnMut() -> bool,
 ) -> Result<Outcome, PortfolioError> {
     if names.is_empty() {
         return Err(PortfolioError::Empty);
@@ -297,6 +300,18 @@ pub fn solve(
                 (name, spawned)
             })
             .collect();
+        loop {
+            let done = handles
+                .iter()
+                .all(|(_, h)| h.as_ref().map_or(true, |h| h.is_finished()));
+            if done {
+                break;
+            }
+            if !limits.cancel.load(Ordering::Relaxed) && stop() {
+                limits.cancel.store(true, Ordering::Relaxed);
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
         handles
             .into_iter()
             .map(|(name, h)| {

@@ -53,6 +53,10 @@ pub struct ServeArgs {
     /// The largest time limit a planning run may ask for, in seconds.
     #[arg(long, env = "HPOM_MAX_PLAN_SECONDS", default_value_t = 600.0)]
     pub max_plan_seconds: f64,
+    /// The planners file for the `planner` / `portfolio` limits (form: `config/planners.toml`);
+    /// without it only `hpom` is known.
+    #[arg(long, env = "HPOM_PLANNERS")]
+    pub planners: Option<PathBuf>,
     /// The largest request body accepted, in bytes (larger ones get 413).
     #[arg(long, env = "HPOM_BODY_LIMIT", default_value_t = DEFAULT_BODY_LIMIT)]
     pub body_limit: usize,
@@ -200,6 +204,9 @@ pub enum ConfigError {
     /// A number out of range.
     #[error("{0}")]
     OutOfRange(String),
+    /// The planners file (`--planners`) cannot be used.
+    #[error("{0}")]
+    Planners(String),
 }
 
 /// The service's configuration.
@@ -227,6 +234,8 @@ pub struct Config {
     pub request_timeout: Duration,
     /// Log as JSON lines instead of text.
     pub json_logs: bool,
+    /// The outside planners the `planner` / `portfolio` limits may name.
+    pub planners: std::sync::Arc<portfolio::PlannersFile>,
 }
 
 /// One solver per core.
@@ -249,6 +258,7 @@ impl Config {
             shutdown_grace: Duration::from_secs(10),
             request_timeout: Duration::from_secs(30),
             json_logs: false,
+            planners: std::sync::Arc::default(),
         }
     }
 
@@ -306,6 +316,11 @@ impl Config {
         }
         config.shutdown_grace = Duration::from_secs_f64(args.shutdown_grace.min(3600.0));
         config.json_logs = args.log_format == "json";
+        if let Some(path) = &args.planners {
+            let file = portfolio::PlannersFile::load(path)
+                .map_err(|e| ConfigError::Planners(e.to_string()))?;
+            config.planners = std::sync::Arc::new(file);
+        }
         config.check()?;
         Ok(config)
     }

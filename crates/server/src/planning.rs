@@ -44,6 +44,15 @@ pub struct PlanLimits {
     #[serde(default = "default_memory")]
     #[schema(default = 1024, minimum = 16, maximum = 16384)]
     pub memory_mib: u64,
+    /// Plan with this planner: `hpom` (ours, the default) or an entry of the server's
+    /// planners file (`hpom serve --planners`). An outside plan is used only if it
+    /// validates.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner: Option<String>,
+    /// Run these planners at once (`hpom` for ours) and keep the best validated plan; the
+    /// result lists each one's outcome. Not with `planner`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub portfolio: Option<Vec<String>>,
 }
 
 fn default_timeout() -> f64 {
@@ -60,11 +69,57 @@ impl Default for PlanLimits {
             timeout_seconds: default_timeout(),
             first_only: false,
             memory_mib: default_memory(),
+            planner: None,
+            portfolio: None,
         }
     }
 }
 
 impl PlanLimits {
+    /// The planners to run: `planner`, or `portfolio`, or ours alone.
+    pub fn planner_names(&self) -> Vec<String> {
+        match (&self.planner, &self.portfolio) {
+            (Some(p), _) => vec![p.clone()],
+            (None, Some(list)) => list.clone(),
+            (None, None) => vec![portfolio::OURS.to_string()],
+        }
+    }
+
+    /// Checks `planner` and `portfolio` against the server's planners file.
+    pub fn check_planners(
+        &self,
+        base: &str,
+        planners: &portfolio::PlannersFile,
+    ) -> Result<(), crate::error::ApiError> {
+        let field = if self.planner.is_some() {
+            "planner"
+        } else {
+            "portfolio"
+        };
+        let invalid = |message: String| {
+            crate::error::ApiError::invalid_field(
+                "invalid_limits",
+                &format!("{base}/{field}"),
+                message,
+            )
+        };
+        if self.planner.is_some() && self.portfolio.is_some() {
+            return Err(invalid("give planner or portfolio, not both".into()));
+        }
+        let names = self.planner_names();
+        if names.is_empty() {
+            return Err(invalid("the portfolio is empty".into()));
+        }
+        for (i, n) in names.iter().enumerate() {
+            if names[..i].contains(n) {
+                return Err(invalid(format!("planner '{n}' is named twice")));
+            }
+        }
+        planners
+            .check_names(&names)
+            .map_err(|e| invalid(e.to_string()))
+    }
+
     /// Checks the ranges; the error names the field by its JSON pointer under `base`.
     pub fn check(&self, base: &str, max_seconds: f64) -> Result<(), crate::error::ApiError> {
         let t = self.timeout_seconds;
@@ -274,7 +329,11 @@ impl Planner {
         let (tx, mut rx) = mpsc::unbounded_channel();
         let shutdown = self.shutdown.clone();
         let interval = self.config.progress_interval;
+        let planners = self.config.planners.clone();
         let blocking = tokio::task::spawn_blocking(move || {
+            if limits.planner_names() != [portfolio::OURS] {
+                return solve_portfolio(&run, &limits, &planners, cancel, shutdown);
+            }
             solve_blocking(&run, &limits, cancel, shutdown, interval, tx)
         });
         while let Some(update) = rx.recv().await {
@@ -464,6 +523,90 @@ fn solve_blocking(
             Outcome::Finished(error_finish("ground_error", &e.to_string()))
         }
         Err(e) => Outcome::Finished(error_finish("internal", &e.to_string())),
+    }
+}
+
+/// Solves one run with outside planners (and ours, if named): every member's outcome goes
+/// into the result as `planners`, the best validated plan is the run's plan.
+fn solve_portfolio(
+    run: &PlanningRun,
+    limits: &PlanLimits,
+    planners: &portfolio::PlannersFile,
+    cancel: Arc<AtomicBool>,
+    shutdown: CancellationToken,
+) -> Outcome {
+    let domain = match crate::pddl_input::domain(&run.domain) {
+        Ok(d) => d,
+        Err(e) => return input_error(e),
+    };
+    let problem = match crate::pddl_input::problem(&domain, &run.problem) {
+        Ok(p) => p,
+        Err(e) => return input_error(e),
+    };
+    let task = portfolio::Task {
+        domain: &domain,
+        problem: &problem,
+        domain_text: &run.domain,
+        problem_text: &run.problem,
+    };
+    let run_limits = portfolio::Limits {
+        timeout: Duration::from_secs_f64(limits.timeout_seconds.max(0.001)),
+        cancel: Arc::new(AtomicBool::new(false)),
+        first_only: limits.first_only,
+        memory_bytes: usize::try_from(limits.memory_mib.saturating_mul(1 << 20))
+            .unwrap_or(usize::MAX),
+    };
+    let start = Instant::now();
+    let env = |v: &str| std::env::var(v).ok();
+    let mut stop = || cancel.load(Ordering::SeqCst) || shutdown.is_cancelled();
+    let names = limits.planner_names();
+    let outcome = match portfolio::solve(planners, &names, &task, &run_limits, &env, &mut stop) {
+        Ok(o) => o,
+        Err(e) => return Outcome::Finished(error_finish("planner_error", &e.to_string())),
+    };
+    let elapsed = start.elapsed().as_secs_f64();
+    if shutdown.is_cancelled() && !cancel.load(Ordering::SeqCst) {
+        return Outcome::Interrupted;
+    }
+    let members = serde_json::to_value(&outcome.members).unwrap_or(Value::Null);
+    let finish = |status, result| {
+        Outcome::Finished(RunFinish {
+            status,
+            result: Some(result),
+            error: None,
+        })
+    };
+    match outcome.best() {
+        Some(best) => finish(
+            RunStatus::Solved,
+            json!({
+                "plan": best.plan.as_ref().map(|p| p.to_string()),
+                "value": match best.verdict {
+                    portfolio::Verdict::Valid { value, .. } => Some(value),
+                    _ => None,
+                },
+                "steps": best.plan.as_ref().map_or(0, |p| p.steps.len()),
+                "planner": best.name,
+                "planners": members,
+                "elapsed_seconds": elapsed,
+            }),
+        ),
+        None if cancel.load(Ordering::SeqCst) => finish(
+            RunStatus::Cancelled,
+            json!({"stopped": "cancelled", "planners": members, "elapsed_seconds": elapsed}),
+        ),
+        None if outcome.unsolvable() => finish(
+            RunStatus::Unsolvable,
+            json!({
+                "reason": "no planner found a plan and one says none exists",
+                "planners": members,
+                "elapsed_seconds": elapsed,
+            }),
+        ),
+        None => finish(
+            RunStatus::NoPlan,
+            json!({"stopped": "no valid plan", "planners": members, "elapsed_seconds": elapsed}),
+        ),
     }
 }
 

@@ -159,6 +159,8 @@ pub async fn create(
         ));
     }
     req.limits.check("/limits", state.config.max_plan_seconds)?;
+    req.limits
+        .check_planners("/limits", &state.config.planners)?;
     let lib = match state
         .store
         .find_library(&req.library.name, &req.library.version)

@@ -194,6 +194,8 @@ pub async fn create(
     ApiJson(req): ApiJson<PlanRequest>,
 ) -> Result<Response, ApiError> {
     req.limits.check("/limits", state.config.max_plan_seconds)?;
+    req.limits
+        .check_planners("/limits", &state.config.planners)?;
     state
         .planner
         .has_room()

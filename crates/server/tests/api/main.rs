@@ -17,6 +17,7 @@ mod libraries_jobs;
 mod margins;
 mod openapi;
 mod plan;
+mod portfolio;
 mod resume;
 mod sessions;
 mod sse;
