@@ -40,6 +40,7 @@ fn stage_times(
         initial: hpom::expand::initial_state(&job, sc),
         name: sc.name.clone(),
         solve_options: options,
+        solver: None,
     };
     let mut budget = hpom::solve::ExpansionBudget::new(sc.settings.planner_expansions);
     let (mut s, mut eff) = hpom::Session::new(lib, sc).unwrap();

@@ -78,6 +78,7 @@ pub fn run(
         initial: initial_state(&job, scenario),
         name: scenario.name.clone(),
         solve_options: options,
+        solver: None,
     };
     let (mut session, mut effects) = Session::new(lib, scenario)?;
     // Bounded: each transition either advances a stage or starts another iteration.

@@ -668,6 +668,8 @@ pub struct StageContext<'a> {
     pub name: String,
     /// Planner options.
     pub solve_options: planner::SolveOptions,
+    /// Stage 6's solver when not hpom's planner (the service's outside planners).
+    pub solver: Option<&'a dyn crate::solve::TaskSolver>,
 }
 
 /// Runs the stage the session is in (after an [`Effect::RunStage`]) and returns the event
@@ -740,6 +742,7 @@ pub fn run_stage(
                 files,
                 &sc.initial,
                 &sc.solve_options,
+                sc.solver,
                 observer,
             )
             .map(|o| match o {

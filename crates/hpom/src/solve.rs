@@ -89,8 +89,25 @@ pub struct Iterand {
     pub sequences: Vec<InstanceSequence>,
 }
 
+/// Who solves stage 6's standard PDDL task instead of hpom's own planner: the service plugs
+/// its portfolio of outside planners in here (this crate starts no processes). Whatever it
+/// returns is validated again below before it is mapped back.
+pub trait TaskSolver: Send + Sync {
+    /// Solves the task of `files` (already parsed as `domain` and `problem`); `observer`
+    /// carries the stage's time limit and cancellation. An `Err` is a planner failure.
+    fn solve(
+        &self,
+        domain: &pddl::Domain,
+        problem: &pddl::Problem,
+        files: &ProblemFiles,
+        options: &SolveOptions,
+        observer: &mut dyn Observer,
+    ) -> Result<Solved, String>;
+}
+
 /// Stage 6 — solving: plan, map back, recompute the instructions at the actual start times.
-/// `plan` (stage 1's operations) is for explaining a problem without a plan.
+/// `plan` (stage 1's operations) is for explaining a problem without a plan. `solver`
+/// replaces hpom's planner when given.
 #[allow(clippy::too_many_arguments)]
 pub fn solving(
     ctx: &Ctx,
@@ -100,11 +117,15 @@ pub fn solving(
     files: &ProblemFiles,
     initial: &SimState,
     options: &SolveOptions,
+    solver: Option<&dyn TaskSolver>,
     observer: &mut dyn Observer,
 ) -> Result<SolveOutcome, StageError> {
     let (domain, problem) = verify(files)?;
-    let solved = planner::solve(&domain, &problem, options, observer)
-        .map_err(|e| StageError::Planner(e.to_string()))?;
+    let solved = match solver {
+        Some(s) => s.solve(&domain, &problem, files, options, observer),
+        None => planner::solve(&domain, &problem, options, observer).map_err(|e| e.to_string()),
+    }
+    .map_err(StageError::Planner)?;
     let (found, proved) = match solved {
         Solved::Plan { best, .. } => (Ok(best), false),
         Solved::Unsolvable(why) => (Err(why), true),

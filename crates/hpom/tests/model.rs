@@ -237,6 +237,7 @@ fn the_session_walks_its_transition_table() {
         initial: expand::initial_state(&job, &sc),
         name: sc.name.clone(),
         solve_options: opts,
+        solver: None,
     };
     let (mut s, eff) = hpom::Session::new(&lib, &sc).unwrap();
     assert_eq!(
@@ -458,6 +459,7 @@ fn operators_replace_operations_and_adjust_behaviors() {
         initial: expand::initial_state(&job, &sc),
         name: sc.name.clone(),
         solve_options: planner::SolveOptions::default(),
+        solver: None,
     };
     let (running, _) = transition(&lib, &s1, Event::Proceed).unwrap();
     let done = hpom::run_stage(&stage_ctx, &running, &mut budget);

@@ -90,6 +90,7 @@ pub mod error;
 pub mod events;
 pub mod extract;
 pub mod openapi;
+pub mod outside;
 pub mod pddl_input;
 pub mod planning;
 pub mod serve;

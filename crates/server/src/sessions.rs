@@ -332,6 +332,8 @@ pub struct SessionRunner {
     cancels: Mutex<HashMap<SessionId, Arc<AtomicBool>>>,
     /// Compiled jobs, shared with the handlers.
     pub jobs: JobCache,
+    /// The outside planners a job's `planner` / `portfolio` limits may name (stage 6).
+    pub planners: Arc<portfolio::PlannersFile>,
 }
 
 impl SessionRunner {
@@ -351,6 +353,7 @@ impl SessionRunner {
             tracker,
             cancels: Mutex::new(HashMap::new()),
             jobs: JobCache::default(),
+            planners: Arc::default(),
         }
     }
 
@@ -449,7 +452,9 @@ impl SessionRunner {
         let shutdown = self.shutdown.clone();
         let loaded = self.jobs.get(&self.store, &job).await?;
         let state = stored.state;
+        let planners = self.planners.clone();
         let work = tokio::task::spawn_blocking(move || {
+            let outside = crate::outside::stage_solver(&limits, &planners);
             let session = read_state(&state)?;
             let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
             let mut options = planner::SolveOptions::default();
@@ -466,6 +471,7 @@ impl SessionRunner {
                 initial: hpom::expand::initial_state(&job, &loaded.scenario),
                 name: loaded.scenario.name.clone(),
                 solve_options: options,
+                solver: outside.as_ref().map(|s| s as &dyn hpom::solve::TaskSolver),
             };
             let limit = Duration::from_secs_f64(limits.timeout_seconds.max(0.001));
             let mut observer = StageObserver {

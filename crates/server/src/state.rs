@@ -39,13 +39,15 @@ impl AppState {
             shutdown.clone(),
         ));
         let (permits, tracker) = planner.pool();
-        let sessions = Arc::new(SessionRunner::new(
+        let mut runner = SessionRunner::new(
             store.clone(),
             hub.clone(),
             shutdown.clone(),
             permits,
             tracker,
-        ));
+        );
+        runner.planners = config.planners.clone();
+        let sessions = Arc::new(runner);
         AppState {
             sessions,
             store,

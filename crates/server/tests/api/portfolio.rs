@@ -135,3 +135,79 @@ async fn cancelling_a_portfolio_run_kills_its_outside_planners() {
     );
     app.stop().await;
 }
+
+/// Waits until a session is in a stage where it stops (finished or failed), driving it
+/// with the defaults.
+async fn drive_to_end(app: &TestApp, id: &str) -> Value {
+    let start = std::time::Instant::now();
+    loop {
+        assert!(
+            start.elapsed() < Duration::from_secs(240),
+            "session {id} did not end"
+        );
+        let s = app.get(&format!("/api/v1/sessions/{id}")).await.body;
+        match s["status"].as_str() {
+            Some("finished") | Some("failed") => return s,
+            Some("running") => tokio::time::sleep(Duration::from_millis(50)).await,
+            _ => {
+                let event = if s["stage"] == "awaiting_revision" {
+                    json!({"type": "accept"})
+                } else {
+                    json!({"type": "advance"})
+                };
+                let r = app
+                    .post(
+                        &format!("/api/v1/sessions/{id}/actions"),
+                        &json!({"revision": s["revision"], "event": event}),
+                    )
+                    .await;
+                assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+            }
+        }
+    }
+}
+
+#[tokio::test]
+async fn session_stage_6_plans_with_the_jobs_portfolio() {
+    let pid = std::env::temp_dir().join(format!("hpom-api-stage6-{}.pid", std::process::id()));
+    let file = fake_planners(&pid);
+    let app = spawn_with(move |c| c.planners = Arc::new(file)).await;
+    // Ours and a broken outside planner: the session plans with ours and is accepted.
+    let id = crate::sessions::session_for(
+        &app,
+        ce4_scenario(),
+        json!({"timeout_seconds": 60, "first_only": true, "portfolio": ["broken", "hpom"]}),
+    )
+    .await;
+    let s = drive_to_end(&app, &id).await;
+    assert_eq!(s["stage"], "accepted", "{s}");
+    app.stop().await;
+    // An outside planner alone whose plan is invalid for the CE-4 task: stage 6 fails and
+    // says whose fault it is.
+    let file = fake_planners(&pid);
+    let app = spawn_with(move |c| c.planners = Arc::new(file)).await;
+    let id = crate::sessions::session_for(
+        &app,
+        ce4_scenario(),
+        json!({"timeout_seconds": 10, "planner": "invalid"}),
+    )
+    .await;
+    let s = drive_to_end(&app, &id).await;
+    let error = s["last_error"].to_string();
+    assert!(
+        error.contains(
+            "no planner of invalid found a valid plan: invalid: invalid plan (its fault)"
+        ),
+        "{s}"
+    );
+    // A job naming an unknown planner is refused.
+    let r = app
+        .post(
+            "/api/v1/jobs",
+            &json!({"library": {"name": "yutu2", "version": "1"}, "name": "x",
+                    "scenario": ce4_scenario(), "limits": {"planner": "nope"}}),
+        )
+        .await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_limits");
+    app.stop().await;
+}
