@@ -9,6 +9,7 @@ use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::atomic::Ordering;
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 /// At most this much of a planner's standard output and error is kept (a runaway planner
@@ -66,7 +67,9 @@ pub(crate) fn prepare<'s>(
     })
 }
 
-fn reader(mut r: impl Read + Send + 'static) -> std::thread::JoinHandle<Vec<u8>> {
+/// Reads a pipe to its end on a thread of its own; the result comes through the channel.
+fn reader(mut r: impl Read + Send + 'static) -> mpsc::Receiver<Vec<u8>> {
+    let (tx, rx) = mpsc::channel();
     std::thread::spawn(move || {
         let mut kept = Vec::new();
         let mut buf = [0u8; 8192];
@@ -79,8 +82,16 @@ fn reader(mut r: impl Read + Send + 'static) -> std::thread::JoinHandle<Vec<u8>>
                 }
             }
         }
-        kept
-    })
+        let _ = tx.send(kept);
+    });
+    rx
+}
+
+/// What a reader got, waiting at most a second after the planner ended: a process that
+/// left its group (`setsid`) may still hold the pipe open, and must not hang the run.
+fn collected(rx: Option<mpsc::Receiver<Vec<u8>>>) -> Vec<u8> {
+    rx.and_then(|rx| rx.recv_timeout(Duration::from_secs(1)).ok())
+        .unwrap_or_default()
 }
 
 /// The last few lines of a planner's standard error, for crash reports.
@@ -245,8 +256,8 @@ pub(crate) fn run(p: Prepared<'_>, task: &Task<'_>, limits: &Limits, start: Inst
     };
     // Whatever it left running in its group goes too.
     kill_group(pid);
-    let stdout = out.and_then(|h| h.join().ok()).unwrap_or_default();
-    let stderr = err.and_then(|h| h.join().ok()).unwrap_or_default();
+    let stdout = collected(out);
+    let stderr = collected(err);
     if cancelled {
         return finish(member, Verdict::Cancelled);
     }
