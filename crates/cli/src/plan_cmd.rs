@@ -39,11 +39,6 @@ pub struct PlanArgs {
     /// validated plan; each one's outcome goes to stderr.
     #[arg(long, value_name = "A,B")]
     portfolio: Option<String>,
-    /// Our planner's threads: each runs another configuration of the pipeline and they
-    /// share the best makespan found (default: the cores, at most 4). `--threads 1` is the
-    /// single deterministic search.
-    #[arg(long)]
-    threads: Option<usize>,
     /// The planners file (`planners.toml`; its form is in `config/planners.toml`).
     #[arg(long, env = "HPOM_PLANNERS", default_value = "planners.toml")]
     planners: PathBuf,
@@ -59,8 +54,6 @@ struct Clock {
     last_report: Instant,
     /// The best plan so far, for the watchdog.
     best: Arc<Mutex<Option<(pddl::Plan, f64)>>>,
-    /// Whether the metric is maximised (which plan is better).
-    maximize: bool,
 }
 
 impl Observer for Clock {
@@ -97,15 +90,7 @@ impl Observer for Clock {
             progress.expanded
         );
         if let Ok(mut b) = self.best.lock() {
-            // Several threads report here: keep the best.
-            let better = match &*b {
-                None => true,
-                Some((_, old)) if self.maximize => value > *old,
-                Some((_, old)) => value < *old,
-            };
-            if better {
-                *b = Some((plan.clone(), value));
-            }
+            *b = Some((plan.clone(), value));
         }
     }
 }
@@ -117,50 +102,6 @@ fn limit_name(s: Stop) -> &'static str {
         Stop::Cancelled => "cancellation",
         Stop::Budget => "phase budget",
     }
-}
-
-/// The answer of `threads` planner threads, waiting until `until`: the best plan any of
-/// them found, else the first unsolvable proof (sound: a shared bound only prunes once some
-/// thread has a plan), else the first other answer. `Timeout` when they are not all done
-/// by then.
-fn collect(
-    rx: &mpsc::Receiver<Result<Solved, planner::SolveError>>,
-    threads: usize,
-    until: Instant,
-    maximize: bool,
-) -> Result<Result<Solved, planner::SolveError>, mpsc::RecvTimeoutError> {
-    let mut answers = Vec::with_capacity(threads);
-    while answers.len() < threads {
-        let left = until.saturating_duration_since(Instant::now());
-        answers.push(rx.recv_timeout(left)?);
-    }
-    let mut best: Option<usize> = None;
-    for (i, a) in answers.iter().enumerate() {
-        if let Ok(Solved::Plan { best: found, .. }) = a {
-            let better = match best.and_then(|b| match &answers[b] {
-                Ok(Solved::Plan { best: f, .. }) => Some(f.value),
-                _ => None,
-            }) {
-                None => true,
-                Some(v) if maximize => found.value > v,
-                Some(v) => found.value < v,
-            };
-            if better {
-                best = Some(i);
-            }
-        }
-    }
-    let pick = best
-        .or_else(|| {
-            answers
-                .iter()
-                .position(|a| matches!(a, Ok(Solved::Unsolvable(_))))
-        })
-        .unwrap_or(0);
-    answers
-        .into_iter()
-        .nth(pick)
-        .ok_or(mpsc::RecvTimeoutError::Disconnected)
 }
 
 /// How much of the time limit the search leaves for the planner's own ending (slack
@@ -202,55 +143,29 @@ pub fn run(args: PlanArgs) -> ExitCode {
     let search_limit = limit.saturating_sub(ENDING.min(limit.mul_f64(0.05)));
     let best = Arc::new(Mutex::new(None));
     let peak = Arc::new(AtomicUsize::new(0));
-    let maximize = problem
-        .metric
-        .as_ref()
-        .is_some_and(|m| m.optimization == pddl::Optimization::Maximize);
-    let threads = args
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get().min(4)));
-    if threads == 0 {
-        eprintln!("--threads must be at least 1");
-        return ExitCode::from(2);
-    }
-    if threads > 1 {
-        options.search.shared_bound = Some(Arc::new(std::sync::atomic::AtomicU64::new(
-            f64::INFINITY.to_bits(),
-        )));
-    }
-    let domain = Arc::new(domain);
-    let problem = Arc::new(problem);
+    let mut clock = Clock {
+        start,
+        limit: search_limit,
+        memory: options.search.memory_limit,
+        peak: peak.clone(),
+        verbose: args.verbose,
+        last_report: start,
+        best: best.clone(),
+    };
     let (tx, rx) = mpsc::channel();
-    for i in 0..threads {
-        let mut clock = Clock {
-            start,
-            limit: search_limit,
-            memory: options.search.memory_limit,
-            peak: peak.clone(),
-            // One progress line a second is enough: the first thread's.
-            verbose: args.verbose && i == 0,
-            last_report: start,
-            best: best.clone(),
-            maximize,
-        };
-        let mut options = options.clone();
-        options.configuration = i;
-        let (domain, problem, tx) = (domain.clone(), problem.clone(), tx.clone());
-        let solver = std::thread::Builder::new()
-            .name(format!("planner-{i}"))
-            .stack_size(64 << 20)
-            .spawn(move || {
-                let r = planner::solve(&domain, &problem, &options, &mut clock);
-                let _ = tx.send(r);
-            });
-        if let Err(e) = solver {
-            eprintln!("cannot start the planner thread: {e}");
-            return ExitCode::from(4);
-        }
+    let solver = std::thread::Builder::new()
+        .name("planner".into())
+        .stack_size(64 << 20)
+        .spawn(move || {
+            let r = planner::solve(&domain, &problem, &options, &mut clock);
+            let _ = tx.send(r);
+        });
+    if let Err(e) = solver {
+        eprintln!("cannot start the planner thread: {e}");
+        return ExitCode::from(4);
     }
-    drop(tx);
     let waited = limit.saturating_sub(start.elapsed());
-    let result = match collect(&rx, threads, start + waited, maximize) {
+    let result = match rx.recv_timeout(waited) {
         Ok(r) => r,
         Err(mpsc::RecvTimeoutError::Timeout) => {
             // The planner is still busy after the limit: print what it found and leave

@@ -271,31 +271,6 @@ fn plan_prints_a_plan_that_validates_and_its_value_on_stderr() {
 }
 
 #[test]
-fn plan_threads_1_is_deterministic_and_more_threads_print_a_valid_plan() {
-    let p02 = "tests/pddl/rover-comm/p02-next-window.pddl";
-    let one = |extra: &[&str]| {
-        let mut args = vec!["plan", DOMAIN, p02, "--first"];
-        args.extend_from_slice(extra);
-        let out = hpom(&args);
-        assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
-        text(&out.stdout)
-    };
-    let a = one(&["--threads", "1"]);
-    assert_eq!(a, one(&["--threads", "1"]));
-    for threads in ["2", "4"] {
-        let plan = scratch(
-            &format!("threads-{threads}.plan"),
-            &one(&["--threads", threads]),
-        );
-        let v = hpom(&["validate", DOMAIN, p02, plan.to_str().expect("utf-8 path")]);
-        assert_eq!(v.status.code(), Some(0), "{}", text(&v.stdout));
-    }
-    let out = hpom(&["plan", DOMAIN, p02, "--threads", "0"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(text(&out.stderr).contains("--threads must be at least 1"));
-}
-
-#[test]
 fn plan_exits_1_naming_the_goal_that_cannot_be_reached() {
     let out = hpom(&["plan", DOMAIN, "tests/pddl/rover-comm/p03-unreachable.pddl"]);
     assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));

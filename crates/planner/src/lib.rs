@@ -47,13 +47,6 @@
 //!   kept only if it validates.
 //! - **Deterministic**: no randomness, ties broken by insertion order (and clock); the same
 //!   input and options give the same plans (the time limit decides only how far it gets).
-//! - **Threads** (`hpom plan --threads N`): N searches of different
-//!   [`Configuration`](solve::Configuration)s (with or without the compressed phase, the
-//!   two tie orders swapped) run at once and publish their best makespan through
-//!   [`search::Options::shared_bound`], which the others read every 256 expansions to prune,
-//!   as Kairos runs the phases of its search at once. A shared bound never makes a thread
-//!   report a false "unsolvable" that is used: it prunes only once some thread has a plan.
-//!   With one thread nothing is shared and the search is the deterministic one.
 //!
 //! # The ground task
 //!

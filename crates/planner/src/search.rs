@@ -32,8 +32,6 @@ use crate::task::{
 use crate::temporal::{TemporalRelaxation, TemporalScratch};
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Pops from the helpful-actions queue granted for each new best heuristic value.
 const BOOST: u32 = 1000;
@@ -143,10 +141,6 @@ pub struct Options {
     /// Break ties between states of equal heuristic value by their clock, earliest first
     /// (else first in, first out): favours plans that keep agents busy in parallel.
     pub time_ties: bool,
-    /// An incumbent makespan shared by searches running in parallel (`hpom plan
-    /// --threads`), as the bits of an `f64`: read every few hundred expansions to tighten
-    /// `bound`. Non-negative floats order like their bits, so writers use `fetch_min`.
-    pub shared_bound: Option<Arc<AtomicU64>>,
 }
 
 impl Default for Options {
@@ -158,7 +152,6 @@ impl Default for Options {
             bound: f64::INFINITY,
             max_expansions: u64::MAX,
             time_ties: false,
-            shared_bound: None,
         }
     }
 }
@@ -786,9 +779,6 @@ impl<'a> Engine<'a> {
         loop {
             if self.progress.expanded.is_multiple_of(256) {
                 self.progress.stored = self.nodes.len();
-                if let Some(shared) = &options.shared_bound {
-                    bound = bound.min(f64::from_bits(shared.load(Ordering::Relaxed)));
-                }
                 if let Some(stop) = control.check(&self.progress) {
                     return if plans.is_empty() {
                         Outcome::Stopped(stop)

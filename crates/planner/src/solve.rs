@@ -19,34 +19,6 @@ pub struct SolveOptions {
     pub ground: GroundLimits,
     /// Search options (first plan only, memory cap).
     pub search: search::Options,
-    /// Which configuration of the pipeline runs (`hpom plan --threads N` runs 0..N at once,
-    /// sharing the incumbent through [`search::Options::shared_bound`]); see
-    /// [`Configuration`]. 0 is the default pipeline.
-    pub configuration: usize,
-}
-
-/// The configurations `hpom plan --threads` runs side by side, by index (modulo 4). They
-/// differ where the default pipeline makes a choice that helps some domains and hurts
-/// others (the two tie orders of the concurrent phase, the compressed first phase), so
-/// that what one misses another may find; the incumbent they share prunes them all.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Configuration {
-    /// Run the compressed (one action at a time) phase first.
-    pub compressed_first: bool,
-    /// Break ties by clock in the first concurrent phase (and FIFO in the second).
-    pub clock_ties_first: bool,
-}
-
-impl Configuration {
-    /// Configuration `i`: 0 the default; 1 the most different (no compressed phase, clock
-    /// ties first), so that two threads differ the most; 2 clock ties first; 3 no
-    /// compressed phase.
-    pub fn nth(i: usize) -> Configuration {
-        Configuration {
-            compressed_first: matches!(i % 4, 0 | 2),
-            clock_ties_first: matches!(i % 4, 1 | 2),
-        }
-    }
 }
 
 /// What the caller of [`solve`] provides: stopping and reporting.
@@ -130,8 +102,6 @@ struct Checker<'a> {
     best: Option<Found>,
     error: Option<String>,
     maximize: bool,
-    /// Where parallel searches publish their best makespan.
-    shared_bound: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
 }
 
 impl Checker<'_> {
@@ -257,12 +227,6 @@ impl Control for Checker<'_> {
             },
         };
         self.best_makespan = self.best_makespan.min(makespan);
-        if let Some(shared) = &self.shared_bound {
-            shared.fetch_min(
-                makespan.max(0.0).to_bits(),
-                std::sync::atomic::Ordering::Relaxed,
-            );
-        }
         if self.better(found.value) {
             self.observer.plan_found(&found.plan, found.value, progress);
             self.best = Some(found);
@@ -333,19 +297,13 @@ pub fn solve(
         best: None,
         error: None,
         maximize,
-        shared_bound: options.search.shared_bound.clone(),
     };
-    let config = Configuration::nth(options.configuration);
     // Phase 1: one action at a time (compressed), for the first plan, on half the budget.
     let mut first = options.search.clone();
     first.sequential = true;
     first.first_only = true;
     if checker.observer.budget_used().is_none() {
         first.max_expansions = first.max_expansions.min(200_000);
-    }
-    if !config.compressed_first {
-        // Only to learn whether the goals are reachable at all: no search.
-        first.max_expansions = 0;
     }
     let outcome1 = search::search(&task, &first, &mut checker);
     if let Outcome::Unreachable(_) = outcome1 {
@@ -367,7 +325,6 @@ pub fn solve(
         checker.share_needs_plan = true;
         let mut second = options.search.clone();
         second.sequential = false;
-        second.time_ties = config.clock_ties_first;
         second.bound = second.bound.min(checker.best_makespan);
         outcome = search::search(&task, &second, &mut checker);
         stopped = external(&outcome);
@@ -385,7 +342,7 @@ pub fn solve(
         if stopped.is_none() && budget_ended && !options.search.first_only {
             checker.phase_share = f64::INFINITY;
             let mut third = second.clone();
-            third.time_ties = !config.clock_ties_first;
+            third.time_ties = true;
             third.bound = options.search.bound.min(checker.best_makespan);
             outcome = search::search(&task, &third, &mut checker);
             stopped = external(&outcome);
