@@ -1,5 +1,5 @@
-//! `hpom plan DOMAIN PROBLEM [--timeout S] [--first] [--memory MB] [--planner NAME |
-//! --portfolio A,B] [--planners FILE]`.
+//! `hpom plan DOMAIN PROBLEM [--timeout S] [--first] [--memory MB] [--threads N]
+//! [--planner NAME | --portfolio A,B] [--planners FILE]`.
 
 use crate::pddl_cmd::{load_domain, load_problem};
 use planner::search::{Progress, Stop};
@@ -31,6 +31,10 @@ pub struct PlanArgs {
     /// Report search progress on stderr about once a second.
     #[arg(long, short)]
     verbose: bool,
+    /// Search threads: different search configurations at once, sharing the best plan.
+    /// Default: the machine's cores, at most 4. `--threads 1` is deterministic.
+    #[arg(long)]
+    threads: Option<usize>,
     /// Plan with this planner: `hpom` (ours, the default) or an entry of the planners file.
     /// An outside planner's plan is printed only if it validates.
     #[arg(long, conflicts_with = "portfolio")]
@@ -42,6 +46,12 @@ pub struct PlanArgs {
     /// The planners file (`planners.toml`; its form is in `config/planners.toml`).
     #[arg(long, env = "HPOM_PLANNERS", default_value = "planners.toml")]
     planners: PathBuf,
+}
+
+/// The default number of search threads: the cores, at most 4 (the improvement phase has at
+/// most four configurations to share out).
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get().min(4))
 }
 
 struct Clock {
@@ -124,6 +134,10 @@ pub fn run(args: PlanArgs) -> ExitCode {
     let Some(problem) = load_problem(&args.problem, &domain) else {
         return ExitCode::from(2);
     };
+    if args.threads == Some(0) {
+        eprintln!("--threads must be at least 1");
+        return ExitCode::from(2);
+    }
     let names = match (&args.planner, &args.portfolio) {
         (Some(p), _) => vec![p.trim().to_string()],
         (None, Some(list)) => portfolio::parse_names(list),
@@ -132,7 +146,10 @@ pub fn run(args: PlanArgs) -> ExitCode {
     if names != [portfolio::OURS] {
         return run_portfolio(&args, &names, &domain, &problem);
     }
-    let mut options = SolveOptions::default();
+    let mut options = SolveOptions {
+        threads: args.threads.unwrap_or_else(default_threads),
+        ..SolveOptions::default()
+    };
     options.search.first_only = args.first;
     options.search.memory_limit = args.memory.saturating_mul(1 << 20);
     // The user's limit is wall clock for the whole command. The search stops a little
