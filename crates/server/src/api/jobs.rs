@@ -23,9 +23,11 @@ use uuid::Uuid;
 #[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LibraryRef {
-    /// The library's name.
+    /// The library's name (as stored: 1 to 200 characters, not all blank).
+    #[schema(min_length = 1, max_length = 200, pattern = r"\S")]
     pub name: String,
-    /// The version.
+    /// The version (as stored: 1 to 100 characters, not all blank).
+    #[schema(min_length = 1, max_length = 100, pattern = r"\S")]
     pub version: String,
 }
 
@@ -35,11 +37,12 @@ pub struct LibraryRef {
 pub struct NewJobRequest {
     /// The library version the scenario is written against (it must be stored).
     pub library: LibraryRef,
-    /// A name for people.
+    /// A name for people (at most 200 characters).
     #[serde(default)]
+    #[schema(max_length = 200)]
     pub name: Option<String>,
     /// The scenario: an HPOM scenario document (format `hpom-scenario`).
-    #[schema(value_type = Object)]
+    #[schema(schema_with = crate::openapi::scenario_ref)]
     pub scenario: Value,
     /// Planner limits for the job's solves.
     #[serde(default)]
@@ -179,7 +182,12 @@ pub async fn create(
         }
         Err(e) => return Err(e.into()),
     };
-    check_scenario(&lib.body, &req.scenario)?;
+    check_scenario(
+        &lib.body,
+        &req.scenario,
+        &state.config.stored_document_limits(),
+        &state.config.document_limits,
+    )?;
     let limits = serde_json::to_value(&req.limits)
         .map_err(|e| ApiError::Internal(format!("limits to JSON: {e}")))?;
     let job = state
@@ -198,11 +206,17 @@ pub async fn create(
     Ok((StatusCode::CREATED, headers, Json(view(&state, job).await?)))
 }
 
-/// Checks a scenario against a stored library with the HPOM core.
-pub fn check_scenario(library: &Value, scenario: &Value) -> Result<(), ApiError> {
-    let compiled = crate::api::libraries::compile_library(library)
+/// Checks a scenario within `limits` against a stored library (read within `stored`) with
+/// the HPOM core.
+pub fn check_scenario(
+    library: &Value,
+    scenario: &Value,
+    stored: &hpom::check::Limits,
+    limits: &hpom::check::Limits,
+) -> Result<(), ApiError> {
+    let compiled = crate::api::libraries::compile_library(library, stored)
         .map_err(|e| ApiError::Internal(format!("a stored library does not check: {e}")))?;
-    let sc = hpom::parse_scenario(&scenario.to_string())
+    let sc = hpom::check::parse_scenario_with(&scenario.to_string(), limits)
         .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))?;
     hpom::check_scenario(&sc, &compiled.library)
         .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))

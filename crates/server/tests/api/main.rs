@@ -20,6 +20,7 @@ mod openapi;
 mod plan;
 mod portfolio;
 mod resume;
+mod schemathesis;
 mod sessions;
 mod sse;
 mod timeline;
