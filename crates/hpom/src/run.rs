@@ -88,6 +88,7 @@ fn stage_context<'a>(
         initial: initial_state(job, scenario),
         name: scenario.name.clone(),
         solve_options: options,
+        solver: None,
     }
 }
 

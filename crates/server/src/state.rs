@@ -47,6 +47,7 @@ impl AppState {
             tracker,
         );
         sessions.jobs = JobCache::new(config.stored_document_limits());
+        sessions.planners = config.planners.clone();
         let sessions = Arc::new(sessions);
         AppState {
             sessions,

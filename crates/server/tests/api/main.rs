@@ -18,6 +18,7 @@ mod libraries_jobs;
 mod margins;
 mod openapi;
 mod plan;
+mod portfolio;
 mod resume;
 mod schemathesis;
 mod sessions;
