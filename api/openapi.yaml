@@ -948,6 +948,23 @@ components:
           maximum: 16384
           minimum: 16
           type: integer
+        planner:
+          description: |-
+            Plan with this planner: `hpom` (ours, the default) or an entry of the server's
+            planners file (`hpom serve --planners`). An outside plan is used only if it
+            validates.
+          type:
+          - string
+          - 'null'
+        portfolio:
+          description: |-
+            Run these planners at once (`hpom` for ours) and keep the best validated plan; the
+            result lists each one's outcome. Not with `planner`.
+          items:
+            type: string
+          type:
+          - array
+          - 'null'
         timeout_seconds:
           default: 10.0
           description: |-
