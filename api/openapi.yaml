@@ -4378,7 +4378,13 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-          description: No such session, or none compared yet
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: None compared yet (code no_comparison)
       security:
       - bearer: []
       summary: The newest comparison stored with the session.
@@ -4888,7 +4894,13 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-          description: No such session, or no telemetry yet
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No telemetry yet (code no_telemetry)
       security:
       - bearer: []
       summary: |-

@@ -186,7 +186,8 @@ pub async fn compare(
     responses(
         (status = 200, description = "The newest comparison", body = CompareResponse),
         (status = 400, description = "Not a UUID (code invalid_id)", body = Problem),
-        (status = 404, description = "No such session, or none compared yet", body = Problem),
+        (status = 404, description = "No such session", body = Problem),
+        (status = 409, description = "None compared yet (code no_comparison)", body = Problem),
     ),
     security(("bearer" = [])))]
 pub async fn latest(
@@ -195,9 +196,13 @@ pub async fn latest(
 ) -> Result<Json<CompareResponse>, ApiError> {
     state.store.get_session_summary(id).await?;
     let Some(c) = state.store.latest_comparison(id).await? else {
-        return Err(ApiError::NotFound(format!(
-            "session {id} has no comparison yet"
-        )));
+        // The session exists; what is missing is a comparison (409, as for a session's
+        // commands before it is accepted).
+        return Err(ApiError::Conflict {
+            code: "no_comparison",
+            message: format!("session {id} has no comparison yet"),
+            details: serde_json::json!({}),
+        });
     };
     let rows: Vec<CompareRow> = serde_json::from_value(c.rows)
         .map_err(|e| ApiError::Internal(format!("stored comparison rows do not read: {e}")))?;

@@ -16,7 +16,7 @@ use hpom::execution::{ReportedPosition, Signoff, Telemetry};
 use hpom::session::TransitionError;
 use hpom::{Event, Stage};
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
+use serde_json::{Value, json};
 use store::{ExecutionKind, SessionId, Timestamp};
 use utoipa::ToSchema;
 
@@ -320,7 +320,8 @@ pub async fn telemetry(
     params(("id" = Uuid, Path, description = "The session's id")),
     responses(
         (status = 200, description = "The latest reconciliation", body = ReconciliationView),
-        (status = 404, description = "No such session, or no telemetry yet", body = Problem),
+        (status = 404, description = "No such session", body = Problem),
+        (status = 409, description = "No telemetry yet (code no_telemetry)", body = Problem),
     ),
     security(("bearer" = [])))]
 pub async fn reconciliation(
@@ -335,6 +336,12 @@ pub async fn reconciliation(
     let last = list
         .into_iter()
         .next_back()
-        .ok_or_else(|| ApiError::NotFound(format!("session {id} has no telemetry yet")))?;
+        // The session exists; what is missing is a report, as `commands` answers 409 for a
+        // session with no accepted plan yet.
+        .ok_or_else(|| ApiError::Conflict {
+            code: "no_telemetry",
+            message: format!("session {id} has no telemetry yet"),
+            details: json!({}),
+        })?;
     Ok(Json(reconciliation_view(last.record.body)?))
 }

@@ -24,7 +24,7 @@ async fn compare_short_window_refuses_full_panorama_accepts_quick_and_is_stored(
 
     // Nothing compared yet.
     let r = app.get(&path).await;
-    assert_problem(&r, StatusCode::NOT_FOUND, "not_found");
+    assert_problem(&r, StatusCode::CONFLICT, "no_comparison");
 
     // A stale revision is refused like an action.
     let r = app.post(&path, &json!({"revision": 7})).await;

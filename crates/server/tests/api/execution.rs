@@ -109,7 +109,7 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
     let none = app
         .get(&format!("/api/v1/sessions/{id}/reconciliation"))
         .await;
-    assert_problem(&none, StatusCode::NOT_FOUND, "not_found");
+    assert_problem(&none, StatusCode::CONFLICT, "no_telemetry");
 
     // Telemetry at the end of b04 with 50 % (the plan predicts about 75 %).
     let b04 = planned(&app, &id, "b04").await;
@@ -292,7 +292,7 @@ async fn telemetry_within_tolerance_and_refused_reports_change_nothing() {
     let none = op
         .get(&format!("/api/v1/sessions/{id}/reconciliation"))
         .await;
-    assert_eq!(none.status, StatusCode::NOT_FOUND);
+    assert_problem(&none, StatusCode::CONFLICT, "no_telemetry");
 
     // Within tolerance: the plan stands and the report says so.
     let before = op.get(&format!("/api/v1/sessions/{id}/commands.csv")).await;
