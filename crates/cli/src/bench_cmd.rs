@@ -21,7 +21,7 @@ pub struct BenchArgs {
     #[arg(required = true)]
     dirs: Vec<PathBuf>,
     /// Wall-clock limit per problem, in seconds.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_parser = crate::input::positive_seconds)]
     timeout: f64,
     /// Stop each problem at its first plan.
     #[arg(long)]

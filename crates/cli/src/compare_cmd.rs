@@ -21,19 +21,12 @@ pub struct CompareArgs {
     format: Format,
     /// Wall-clock limit for each planner call, in seconds (the scenario's expansion budget
     /// applies too).
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_parser = crate::input::positive_seconds)]
     timeout: f64,
 }
 
 /// Runs `hpom compare`.
 pub fn run(args: CompareArgs) -> ExitCode {
-    if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        eprintln!(
-            "--timeout must be a positive number of seconds, found {}",
-            args.timeout
-        );
-        return ExitCode::from(2);
-    }
     let Some((name, compiled, scenario, registry)) = load_scenario(&args.scenario) else {
         return ExitCode::from(2);
     };

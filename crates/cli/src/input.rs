@@ -30,3 +30,12 @@ pub fn read(path: &Path) -> Result<Source, String> {
         }
     }
 }
+
+/// Parses a `--timeout`: a finite, positive number of seconds (clap reports anything else
+/// as a usage error, exit 2).
+pub fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() && t > 0.0 => Ok(t),
+        _ => Err(format!("must be a positive number of seconds, found {s}")),
+    }
+}

@@ -19,7 +19,7 @@ pub struct PlanArgs {
     /// The problem file.
     problem: PathBuf,
     /// Wall-clock limit in seconds; the best plan found by then is printed.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_parser = crate::input::positive_seconds)]
     timeout: f64,
     /// Stop at the first plan instead of improving it until the limit.
     #[arg(long)]
@@ -121,13 +121,6 @@ const ENDING: Duration = Duration::from_millis(200);
 /// Runs `hpom plan`: exit 0 solved, 1 unsolvable, 2 bad input, 3 limit reached without a plan.
 pub fn run(args: PlanArgs) -> ExitCode {
     let start = Instant::now();
-    if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        eprintln!(
-            "--timeout must be a positive number of seconds, found {}",
-            args.timeout
-        );
-        return ExitCode::from(2);
-    }
     let Some((_, domain)) = load_domain(&args.domain) else {
         return ExitCode::from(2);
     };

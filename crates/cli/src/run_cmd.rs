@@ -34,7 +34,7 @@ pub struct RunArgs {
     format: Format,
     /// Wall-clock limit for each planner call, in seconds (the scenario's expansion budget
     /// applies too).
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_parser = crate::input::positive_seconds)]
     timeout: f64,
     /// Write each iteration's PDDL into this folder: `iteration-N/domain.pddl`,
     /// `problem.pddl` (the standard form, for `hpom validate` or VAL), `plan.txt` (the
@@ -149,13 +149,6 @@ pub(crate) fn load_scenario(
 
 /// Runs `hpom run`.
 pub fn run(args: RunArgs) -> ExitCode {
-    if !(args.timeout.is_finite() && args.timeout > 0.0) {
-        eprintln!(
-            "--timeout must be a positive number of seconds, found {}",
-            args.timeout
-        );
-        return ExitCode::from(2);
-    }
     let Some((name, compiled, scenario, registry)) = load_scenario(&args.scenario) else {
         return ExitCode::from(2);
     };

@@ -352,7 +352,7 @@ pub fn solve(
         last: Progress::default(),
     };
     let task = &task;
-    let (outcome, stopped, exhausted) = std::thread::scope(|scope| {
+    let turns = std::thread::scope(|scope| {
         // Threads 1.. take every `threads`-th configuration from the start, while this one
         // looks for the first plan one action at a time and then takes the rest.
         for k in 1..threads.min(configs.len()) {
@@ -376,9 +376,12 @@ pub fn solve(
     });
     // Plans the other threads sent after this one stopped listening.
     checker.drain();
-    let exhausted = exhausted || shared.done.load(Ordering::SeqCst);
+    let exhausted = turns.exhausted || shared.done.load(Ordering::SeqCst);
     if let Some(best) = checker.best {
-        return Ok(Solved::Plan { best, stopped });
+        return Ok(Solved::Plan {
+            best,
+            stopped: turns.stopped,
+        });
     }
     if let Some(why) = checker.error {
         return Err(SolveError::InvalidPlan(why));
@@ -386,7 +389,7 @@ pub fn solve(
     if exhausted {
         return Ok(unsolvable(task, Outcome::Exhausted));
     }
-    Ok(unsolvable(task, outcome))
+    Ok(unsolvable(task, turns.outcome))
 }
 
 /// Why a search ended, for the caller: the limit that stopped it, if it was not internal.
@@ -412,31 +415,32 @@ struct Turns {
 }
 
 /// The search on the main thread: phase 1 (one action at a time, for the first plan), then
-/// its share of the improvement configurations. Returns the last outcome, the external stop
-/// and whether a search ended by itself.
+/// its share of the improvement configurations.
 fn main_thread(
     task: &Task,
     options: &search::Options,
     configs: &[search::Options],
     checker: &mut Checker<'_>,
-) -> (Outcome, Option<Stop>, bool) {
+) -> Turns {
     let mut first = options.clone();
     first.sequential = true;
     first.first_only = true;
     if checker.observer.budget_used().is_none() {
         first.max_expansions = first.max_expansions.min(200_000);
     }
-    let outcome1 = search::search(task, &first, checker);
-    if let Outcome::Unreachable(_) = outcome1 {
-        return (outcome1, None, true);
-    }
-    let stopped = external(&outcome1);
-    if stopped.is_some() || (options.first_only && checker.best.is_some()) {
-        return (outcome1, stopped, false);
+    let outcome = search::search(task, &first, checker);
+    let stopped = external(&outcome);
+    // An unreachable goal is reported as such (the outcome names it), not as exhaustion.
+    let unreachable = matches!(outcome, Outcome::Unreachable(_));
+    if unreachable || stopped.is_some() || (options.first_only && checker.best.is_some()) {
+        return Turns {
+            outcome,
+            stopped,
+            exhausted: false,
+        };
     }
     checker.phase_share = f64::INFINITY;
-    let turns = take_turns(task, configs, checker);
-    (turns.outcome, turns.stopped, turns.exhausted)
+    take_turns(task, configs, checker)
 }
 
 /// Phase 2, concurrent and anytime, below the best makespan so far: `configs` take turns of

@@ -453,6 +453,13 @@ impl Observer for RunObserver {
     }
 }
 
+/// The run's domain and problem, parsed again (they were checked when it was submitted).
+fn read_texts(run: &PlanningRun) -> Result<(pddl::Domain, pddl::Problem), Outcome> {
+    let domain = crate::pddl_input::domain(&run.domain).map_err(input_error)?;
+    let problem = crate::pddl_input::problem(&domain, &run.problem).map_err(input_error)?;
+    Ok((domain, problem))
+}
+
 /// Solves one run on the current (blocking) thread.
 fn solve_blocking(
     run: &PlanningRun,
@@ -462,14 +469,9 @@ fn solve_blocking(
     interval: Duration,
     tx: mpsc::UnboundedSender<Update>,
 ) -> Outcome {
-    // The texts were checked when the run was submitted; read them again here.
-    let domain = match crate::pddl_input::domain(&run.domain) {
-        Ok(d) => d,
-        Err(e) => return input_error(e),
-    };
-    let problem = match crate::pddl_input::problem(&domain, &run.problem) {
-        Ok(p) => p,
-        Err(e) => return input_error(e),
+    let (domain, problem) = match read_texts(run) {
+        Ok(texts) => texts,
+        Err(outcome) => return outcome,
     };
     let mut options = SolveOptions::default();
     options.search.first_only = limits.first_only;
@@ -539,13 +541,9 @@ fn solve_portfolio(
     cancel: Arc<AtomicBool>,
     shutdown: CancellationToken,
 ) -> Outcome {
-    let domain = match crate::pddl_input::domain(&run.domain) {
-        Ok(d) => d,
-        Err(e) => return input_error(e),
-    };
-    let problem = match crate::pddl_input::problem(&domain, &run.problem) {
-        Ok(p) => p,
-        Err(e) => return input_error(e),
+    let (domain, problem) = match read_texts(run) {
+        Ok(texts) => texts,
+        Err(outcome) => return outcome,
     };
     let task = portfolio::Task {
         domain: &domain,
