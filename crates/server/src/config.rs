@@ -29,9 +29,20 @@ pub const MIN_KEY_LENGTH: usize = 16;
 #[derive(clap::Args, Clone, Debug)]
 #[command(after_help = SERVE_NOTES)]
 pub struct ServeArgs {
-    /// The SQLite database file (created if missing).
-    #[arg(long, env = "HPOM_DB", default_value = "./hpom.db")]
-    pub db: PathBuf,
+    /// The database: a SQLite file (created if missing; one server per file), or a
+    /// `postgres://USER:PASSWORD@HOST:PORT/DATABASE` URL, which any number of servers may
+    /// share.
+    #[arg(long, env = "HPOM_DB", default_value = "./hpom.db", hide_env_values = true)]
+    pub db: store::Location,
+    /// Seconds a server holds a claimed planning run or session stage without renewing it
+    /// (it renews every second while it works); the work of a server that dies is taken up
+    /// by another one this long after its last renewal. 2 to 30.
+    #[arg(long, env = "HPOM_LEASE_SECONDS", default_value_t = 15.0)]
+    pub lease_seconds: f64,
+    /// How often, in milliseconds, a PostgreSQL server looks for work and events that other
+    /// servers queued or appended (its own are seen at once). 50 to 10000.
+    #[arg(long, env = "HPOM_POLL_MS", default_value_t = 250)]
+    pub poll_ms: u64,
     /// The address to listen on, IP:PORT (port 0: any free port).
     #[arg(long, env = "HPOM_LISTEN", default_value = "127.0.0.1:8080")]
     pub listen: SocketAddr,
@@ -312,8 +323,12 @@ pub enum ConfigError {
 /// The service's configuration.
 #[derive(Clone, Debug)]
 pub struct Config {
-    /// The database file.
-    pub db: PathBuf,
+    /// The database.
+    pub db: store::Location,
+    /// How long a claim on automatic work lasts without renewal.
+    pub lease: Duration,
+    /// How often a server sharing its database looks for others' work and events.
+    pub poll_interval: Duration,
     /// The address to listen on.
     pub listen: SocketAddr,
     /// The API keys (none: authentication off, loopback only).
@@ -347,10 +362,13 @@ pub fn default_solvers() -> usize {
 }
 
 impl Config {
-    /// The defaults for a database file, on 127.0.0.1:8080, without keys.
-    pub fn new(db: impl Into<PathBuf>) -> Self {
+    /// The defaults for a database (a SQLite path or a [`store::Location`]), on
+    /// 127.0.0.1:8080, without keys.
+    pub fn new(db: impl Into<store::Location>) -> Self {
         Config {
             db: db.into(),
+            lease: Duration::from_secs(15),
+            poll_interval: Duration::from_millis(250),
             listen: SocketAddr::from(([127, 0, 0, 1], 8080)),
             keys: ApiKeys::none(),
             solvers: default_solvers(),
@@ -412,7 +430,19 @@ impl Config {
                 .enumerate()
                 .map(|(i, k)| (format!("--api-key #{}", i + 1), k.as_str())),
         )?;
-        let mut config = Config::new(&args.db);
+        let mut config = Config::new(args.db.clone());
+        if !(args.lease_seconds.is_finite() && (2.0..=30.0).contains(&args.lease_seconds)) {
+            return Err(ConfigError::OutOfRange(
+                "--lease-seconds must be between 2 and 30".into(),
+            ));
+        }
+        config.lease = Duration::from_secs_f64(args.lease_seconds);
+        if !(50..=10_000).contains(&args.poll_ms) {
+            return Err(ConfigError::OutOfRange(
+                "--poll-ms must be between 50 and 10000".into(),
+            ));
+        }
+        config.poll_interval = Duration::from_millis(args.poll_ms);
         config.listen = args.listen;
         config.keys = keys;
         config.solvers = match args.solvers {

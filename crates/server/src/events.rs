@@ -2,7 +2,9 @@
 //!
 //! The database is the source of truth: a stream reads the stored events after the client's
 //! last id, sends them, and when it has caught up waits for a wake-up from the [`EventHub`]
-//! (an in-process broadcast of "stream X has new events") before reading again. A client that
+//! (an in-process broadcast of "stream X has new events") before reading again; on
+//! PostgreSQL, where other servers append events this one hears nothing of, it also reads
+//! again every poll interval (`hpom serve --poll-ms`, 250 ms by default). A client that
 //! reconnects with `Last-Event-ID: N` therefore gets exactly the events after `N`, whether
 //! they were appended before, during or after its absence, and a restart of the server loses
 //! none of them. The same function serves planning runs and sessions; a stream ends when
@@ -15,7 +17,6 @@ use axum::response::sse::{Event as SseEvent, KeepAlive, Sse};
 use futures_util::Stream;
 use std::collections::VecDeque;
 use std::convert::Infallible;
-use std::time::Duration;
 use store::{Event, EventStream};
 use tokio::sync::broadcast;
 
@@ -38,9 +39,6 @@ pub struct ServerSentEvent {
 
 /// How many events one read takes from the database.
 const BATCH: u32 = 100;
-
-/// How long a caught-up stream waits for a wake-up before reading again anyway.
-const POLL: Duration = Duration::from_secs(15);
 
 /// Wakes event streams: a broadcast of the streams that have new events.
 #[derive(Clone)]
@@ -177,7 +175,7 @@ pub fn sse(
             let shutdown = c.state.shutdown.clone();
             tokio::select! {
                 _ = shutdown.cancelled() => return None,
-                _ = tokio::time::sleep(POLL) => {}
+                _ = tokio::time::sleep(c.state.event_poll()) => {}
                 _ = wait_for(&mut c.wake, c.stream) => {}
             }
         }

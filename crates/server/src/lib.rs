@@ -96,6 +96,7 @@ pub mod planning;
 pub mod serve;
 pub mod sessions;
 pub mod state;
+pub mod work;
 
 pub use config::{Config, ServeArgs};
 pub use serve::{Server, run_blocking};

@@ -1,16 +1,17 @@
 //! Planning runs: the bounded worker pool that solves them off the request path.
 //!
-//! A run is a row of the store (the durable queue) plus, while this process holds it, a task
-//! here. Each task waits for one of `solvers` permits (a fair semaphore, so runs start in
-//! submission order), marks the run `running`, solves on a blocking thread
-//! (`spawn_blocking`) and writes the outcome. Progress goes from the solver thread through a
+//! A run is a row of the store (the durable queue, shared by every server on the database).
+//! The claim loop ([`crate::work`]) takes the oldest queued run when one of `solvers` permits
+//! is free, with a lease; [`Planner::solve`] solves it on a blocking thread
+//! (`spawn_blocking`), renews the lease every heartbeat, and writes the outcome. Progress goes from the solver thread through a
 //! channel to the task, which stores it about once a second as a `progress` event; improved
 //! plans become `plan_found` events.
 //!
-//! Cancellation: a client's request sets the run's flag (and is recorded in the store, so it
-//! survives a crash); the planner's observer sees it within a few hundred expansions. At
-//! shutdown the observer stops every solve and the run is put back in the queue; at start-up
-//! [`Planner::recover`] queues again what an earlier process left queued or running.
+//! Cancellation: a client's request is recorded in the store (so it survives a crash and
+//! reaches the server solving the run, which sees it at its next heartbeat) and, when this
+//! server solves the run, sets its flag at once; the planner's observer sees the flag within
+//! a few hundred expansions. At shutdown the observer stops every solve and the run is put
+//! back in the queue, for this server's next start or another server.
 
 use crate::config::Config;
 use crate::events::EventHub;
@@ -19,11 +20,12 @@ use planner::{Observer, SolveError, SolveOptions, Solved};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use store::{EventStream, NewEvent, PlanningRun, RunFinish, RunId, RunStatus, Store};
 use tokio::sync::{Semaphore, mpsc};
+use crate::work::Claims;
 use tokio_util::sync::CancellationToken;
 use tokio_util::task::TaskTracker;
 use utoipa::ToSchema;
@@ -166,23 +168,30 @@ pub struct Planner {
     config: Arc<Config>,
     shutdown: CancellationToken,
     permits: Arc<Semaphore>,
-    waiting: Arc<AtomicUsize>,
     running: Mutex<HashMap<RunId, Arc<AtomicBool>>>,
     tracker: TaskTracker,
+    claims: Claims,
 }
 
-/// The pool cannot take another run now.
+/// The queue cannot take another run now.
 #[derive(Debug, thiserror::Error)]
-#[error("the planning queue is full ({0} runs waiting); try again later")]
-pub struct QueueFull(pub usize);
+pub enum QueueFull {
+    /// Too many runs wait.
+    #[error("the planning queue is full ({0} runs waiting); try again later")]
+    Full(i64),
+    /// The queue cannot be read.
+    #[error(transparent)]
+    Store(#[from] store::StoreError),
+}
 
 impl Planner {
-    /// A pool of `config.solvers` solvers.
+    /// A pool of `config.solvers` solvers, claiming work with `claims`.
     pub fn new(
         store: Store,
         hub: EventHub,
         config: Arc<Config>,
         shutdown: CancellationToken,
+        claims: Claims,
     ) -> Self {
         Planner {
             permits: Arc::new(Semaphore::new(config.solvers.max(1))),
@@ -190,10 +199,20 @@ impl Planner {
             hub,
             config,
             shutdown,
-            waiting: Arc::new(AtomicUsize::new(0)),
             running: Mutex::new(HashMap::new()),
             tracker: TaskTracker::new(),
+            claims,
         }
+    }
+
+    /// The store the pool claims from.
+    pub(crate) fn store(&self) -> &Store {
+        &self.store
+    }
+
+    /// The server's shutdown token.
+    pub(crate) fn shutdown_token(&self) -> CancellationToken {
+        self.shutdown.clone()
     }
 
     /// The pool's solver permits and task tracker, shared with session stages
@@ -202,53 +221,27 @@ impl Planner {
         (self.permits.clone(), self.tracker.clone())
     }
 
-    /// Whether another run may be queued.
-    pub fn has_room(&self) -> Result<(), QueueFull> {
-        let waiting = self.waiting.load(Ordering::SeqCst);
-        if waiting >= self.config.max_queued {
-            Err(QueueFull(waiting))
+    /// Whether another run may be queued: fewer than `max_queued` wait, on every server.
+    pub async fn has_room(&self) -> Result<(), QueueFull> {
+        let waiting = self.store.queued_runs().await?;
+        if waiting >= i64::try_from(self.config.max_queued).unwrap_or(i64::MAX) {
+            Err(QueueFull::Full(waiting))
         } else {
             Ok(())
         }
     }
 
-    /// How many runs wait for a solver, and how many are being solved.
-    pub fn load(&self) -> (usize, usize) {
+    /// How many runs wait for a solver (on every server sharing the database), and how many
+    /// this server is solving.
+    pub async fn load(&self) -> Result<(usize, usize), store::StoreError> {
         let running = self.running.lock().map_or(0, |m| m.len());
-        (self.waiting.load(Ordering::SeqCst), running)
+        let waiting = self.store.queued_runs().await?;
+        Ok((usize::try_from(waiting).unwrap_or(0), running))
     }
 
-    /// Takes up every run an earlier process left queued or running; returns how many.
-    pub async fn recover(self: &Arc<Self>) -> Result<usize, store::StoreError> {
-        let ids = self.store.recover_runs().await?;
-        for id in &ids {
-            self.hub.notify(EventStream::Run(*id));
-            self.enqueue(*id);
-        }
-        Ok(ids.len())
-    }
-
-    /// Queues a stored run for solving.
-    pub fn enqueue(self: &Arc<Self>, id: RunId) {
-        self.waiting.fetch_add(1, Ordering::SeqCst);
-        let this = self.clone();
-        self.tracker.spawn(async move {
-            let permit = tokio::select! {
-                p = this.permits.clone().acquire_owned() => p,
-                _ = this.shutdown.cancelled() => {
-                    this.waiting.fetch_sub(1, Ordering::SeqCst);
-                    return;
-                }
-            };
-            this.waiting.fetch_sub(1, Ordering::SeqCst);
-            let Ok(_permit) = permit else { return };
-            if this.shutdown.is_cancelled() {
-                return;
-            }
-            if let Err(e) = this.solve(id).await {
-                tracing::error!(run = %id, error = %e, "planning run failed in the store");
-            }
-        });
+    /// Says that a run was queued: the claim loop looks at once.
+    pub fn wake(&self) {
+        self.claims.wake.notify_one();
     }
 
     /// Asks the solver of a running run to stop (the store already records the request).
@@ -272,51 +265,77 @@ impl Planner {
         }
     }
 
-    #[tracing::instrument(skip(self), fields(run = %id))]
-    async fn solve(&self, id: RunId) -> Result<(), store::StoreError> {
-        // The flag is in place before the run is marked running, so a cancellation that
-        // sees it running always reaches the solver.
+    /// Solves a run this server claimed, renewing its lease until the outcome is written.
+    #[tracing::instrument(skip_all, fields(run = %run.id))]
+    pub(crate) async fn solve(&self, run: PlanningRun) {
+        let id = run.id;
+        // The flag is in place before anyone can see the run running here, so a cancellation
+        // that finds it running always reaches the solver.
         let flag = Arc::new(AtomicBool::new(false));
         if let Ok(mut map) = self.running.lock() {
             map.insert(id, flag.clone());
         }
-        let forget = || {
-            if let Ok(mut map) = self.running.lock() {
-                map.remove(&id);
-            }
-        };
-        let run = match self.store.start_run(id).await {
-            Ok(Some(run)) => run,
-            Ok(None) => {
-                forget(); // cancelled while queued
-                return Ok(());
-            }
-            Err(e) => {
-                forget();
-                return Err(e);
-            }
-        };
         self.hub.notify(EventStream::Run(id));
         tracing::info!(attempt = run.attempts, "solving");
-        let outcome = self.solve_running(run, flag).await;
-        forget();
-        match outcome {
+        let lost = AtomicBool::new(false);
+        let outcome = tokio::select! {
+            o = self.solve_running(run, flag.clone()) => o,
+            _ = self.keep_lease(id, &flag, &lost) => Outcome::Interrupted,
+        };
+        if let Ok(mut map) = self.running.lock() {
+            map.remove(&id);
+        }
+        if lost.load(Ordering::SeqCst) {
+            tracing::warn!("lease lost while solving (another server took the run); result dropped");
+            return;
+        }
+        let owner = &*self.claims.owner;
+        let written = match outcome {
             Outcome::Finished(finish) => {
                 tracing::info!(status = %finish.status, "finished");
-                self.store.finish_run(id, finish).await?;
+                self.store.finish_run(id, owner, finish).await.map(|_| ())
             }
             Outcome::Interrupted => {
                 tracing::info!("interrupted by shutdown; back in the queue");
                 self.store
                     .requeue_run(
                         id,
-                        "the server is shutting down; the run resumes at its next start",
+                        owner,
+                        "the server is shutting down; the run resumes at its next start or on another server",
                     )
-                    .await?;
+                    .await
             }
+        };
+        if let Err(e) = written {
+            tracing::error!(error = %e, "cannot write the run's outcome");
         }
         self.hub.notify(EventStream::Run(id));
-        Ok(())
+    }
+
+    /// Renews the lease on run `id` every heartbeat; never returns. Sets `flag` when a client
+    /// cancelled the run (from any server) and also `lost` when the lease is lost.
+    async fn keep_lease(&self, id: RunId, flag: &AtomicBool, lost: &AtomicBool) {
+        let mut beat = tokio::time::interval(self.claims.heartbeat);
+        beat.tick().await;
+        loop {
+            beat.tick().await;
+            match self
+                .store
+                .renew_run(id, &self.claims.owner, self.claims.lease)
+                .await
+            {
+                Ok(Some(cancel)) => {
+                    if cancel {
+                        flag.store(true, Ordering::SeqCst);
+                    }
+                }
+                Ok(None) => {
+                    lost.store(true, Ordering::SeqCst);
+                    flag.store(true, Ordering::SeqCst);
+                }
+                Err(e) => tracing::warn!(error = %e, "cannot renew the run's lease"),
+            }
+        }
     }
 
     async fn solve_running(&self, run: PlanningRun, cancel: Arc<AtomicBool>) -> Outcome {
@@ -342,7 +361,11 @@ impl Planner {
         });
         while let Some(update) = rx.recv().await {
             let stored = match update {
-                Update::Progress(p) => self.store.record_progress(id, p).await.map(|_| ()),
+                Update::Progress(p) => self
+                    .store
+                    .record_progress(id, &self.claims.owner, p)
+                    .await
+                    .map(|_| ()),
                 Update::PlanFound(p) => self
                     .store
                     .append_event(EventStream::Run(id), NewEvent::new("plan_found", p))

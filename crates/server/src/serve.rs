@@ -5,7 +5,7 @@ use crate::config::{Config, ConfigError, ServeArgs};
 use crate::state::AppState;
 use std::future::Future;
 use std::net::SocketAddr;
-use store::{Store, StoreError};
+use store::{Backend, Store, StoreError};
 use tokio::net::TcpListener;
 
 /// Why the service could not run.
@@ -17,7 +17,7 @@ pub enum ServeError {
     /// The database cannot be opened or migrated.
     #[error("database {path}: {error}")]
     Store {
-        /// The file.
+        /// The file or URL (without its password).
         path: String,
         /// Why.
         error: StoreError,
@@ -43,15 +43,26 @@ pub struct Server {
 }
 
 impl Server {
-    /// Opens the database, takes up the runs an earlier process left, and binds the address.
+    /// Opens the database, starts claiming the work queued there (what an earlier process
+    /// left included), and binds the address.
     pub async fn start(config: Config) -> Result<Server, ServeError> {
         config.check()?;
-        let store = Store::open(&config.db)
+        let store = Store::connect(&config.db)
             .await
             .map_err(|error| ServeError::Store {
-                path: config.db.display().to_string(),
+                path: config.db.to_string(),
                 error,
             })?;
+        if store.backend() == Backend::Sqlite {
+            // A SQLite file has one server: what an earlier process held is free at once.
+            store
+                .free_all_leases()
+                .await
+                .map_err(|error| ServeError::Store {
+                    path: config.db.to_string(),
+                    error,
+                })?;
+        }
         let listen = config.listen;
         if config.keys.is_empty() {
             tracing::warn!(
@@ -63,28 +74,7 @@ impl Server {
         }
         let solvers = config.solvers;
         let state = AppState::new(store, config);
-        let recovered = state
-            .planner
-            .recover()
-            .await
-            .map_err(|error| ServeError::Store {
-                path: state.config.db.display().to_string(),
-                error,
-            })?;
-        if recovered > 0 {
-            tracing::info!(runs = recovered, "planning runs taken up from the queue");
-        }
-        let resumed = state
-            .sessions
-            .resume()
-            .await
-            .map_err(|error| ServeError::Store {
-                path: state.config.db.display().to_string(),
-                error,
-            })?;
-        if resumed > 0 {
-            tracing::info!(sessions = resumed, "sessions in an automatic stage resumed");
-        }
+        state.start_work();
         let listener = TcpListener::bind(listen)
             .await
             .map_err(|error| ServeError::Bind {
@@ -92,7 +82,7 @@ impl Server {
                 error,
             })?;
         let addr = listener.local_addr()?;
-        tracing::info!(%addr, solvers, db = %state.config.db.display(), "listening");
+        tracing::info!(%addr, solvers, db = %state.config.db, owner = %state.claims.owner, "listening");
         Ok(Server {
             listener,
             state,

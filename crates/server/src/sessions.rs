@@ -5,13 +5,17 @@
 //! JSON) and written with [`store::Store::commit_transition`]: the new row, the iteration
 //! artifacts and the session's events in one transaction, compare-and-swap on `revision`.
 //!
-//! Automatic stages ([`hpom::Effect::RunStage`]) are queued on [`SessionRunner`], which
-//! shares the planning pool's permits: a task waits for a permit, re-reads the session (it
-//! must still be at the revision that queued it), runs [`hpom::run_stage`] on a blocking
-//! thread under an observer that stops at the job's time limit, the scenario's expansion
-//! budget, a cancellation or the server's shutdown, feeds the resulting event through
-//! [`hpom::transition`] and commits. A stop at shutdown commits nothing: the session stays
-//! `running` in its stage and [`SessionRunner::resume`] queues it again at the next start.
+//! Automatic stages ([`hpom::Effect::RunStage`]): a session whose status is `running` is work
+//! for the claim loop ([`crate::work`]), which shares the planning pool's permits. Whichever
+//! server claims it (with a lease) re-reads the session (it must still be at the claimed
+//! revision), runs [`hpom::run_stage`] on a blocking thread under an observer that stops at
+//! the job's time limit, the scenario's expansion budget, a cancellation or the server's
+//! shutdown, feeds the resulting event through [`hpom::transition`] and commits (compare and
+//! swap on the revision, which also frees the lease). While the stage runs the lease is
+//! renewed every heartbeat; a renewal that fails (the session moved on: an operator
+//! cancelled or revised it on any server) stops the stage. A stop at shutdown commits
+//! nothing: the lease is given up and the stage runs again, on this server's next start or on
+//! another server.
 //!
 //! Iteration numbers are global to the session: the n-th record of the machine's history is
 //! iteration n, the one in progress is `history.len() + 1`, so a revision never overwrites
@@ -30,9 +34,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use store::{EventStream, IterationWrite, JobId, NewEvent, SessionId, Store, Transition};
-use tokio::sync::{Semaphore, mpsc};
+use crate::work::Claims;
+use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
-use tokio_util::task::TaskTracker;
 
 /// The status of a session that a worker is running a stage for.
 pub const RUNNING: &str = "running";
@@ -377,9 +381,8 @@ pub struct SessionRunner {
     store: Store,
     hub: EventHub,
     shutdown: CancellationToken,
-    permits: Arc<Semaphore>,
-    tracker: TaskTracker,
     cancels: Mutex<HashMap<SessionId, Arc<AtomicBool>>>,
+    claims: Claims,
     /// Compiled jobs, shared with the handlers.
     pub jobs: JobCache,
     /// The outside planners a job's `planner` / `portfolio` limits may name (stage 6).
@@ -387,41 +390,25 @@ pub struct SessionRunner {
 }
 
 impl SessionRunner {
-    /// A runner over the planning pool's permits and tracker.
-    pub fn new(
-        store: Store,
-        hub: EventHub,
-        shutdown: CancellationToken,
-        permits: Arc<Semaphore>,
-        tracker: TaskTracker,
-    ) -> Self {
+    /// A runner whose stages the claim loop starts, holding leases with `claims`.
+    pub fn new(store: Store, hub: EventHub, shutdown: CancellationToken, claims: Claims) -> Self {
         SessionRunner {
             store,
             hub,
             shutdown,
-            permits,
-            tracker,
+            claims,
             cancels: Mutex::new(HashMap::new()),
             jobs: JobCache::default(),
             planners: Arc::default(),
         }
     }
 
-    /// Queues every session an earlier process left in an automatic stage; returns how many.
-    pub async fn resume(self: &Arc<Self>) -> Result<usize, store::StoreError> {
-        let ids = self.store.sessions_with_status(&[RUNNING]).await?;
-        for id in &ids {
-            let s = self.store.get_session(*id).await?;
-            self.enqueue(*id, s.revision);
-        }
-        Ok(ids.len())
-    }
-
-    /// Acts on the effects of a committed transition (now at `revision`).
-    pub fn after_commit(self: &Arc<Self>, id: SessionId, revision: i64, effects: &[Effect]) {
+    /// Acts on the effects of a committed transition: wakes its event streams, and the claim
+    /// loop when the new state asks for an automatic stage.
+    pub fn after_commit(&self, id: SessionId, effects: &[Effect]) {
         self.hub.notify(EventStream::Session(id));
         if effects.iter().any(|e| matches!(e, Effect::RunStage { .. })) {
-            self.enqueue(id, revision);
+            self.claims.wake.notify_one();
         }
     }
 
@@ -434,28 +421,17 @@ impl SessionRunner {
         }
     }
 
-    /// Queues the stage of a session at `revision`.
-    pub fn enqueue(self: &Arc<Self>, id: SessionId, revision: i64) {
-        let this = self.clone();
-        self.tracker.spawn(async move {
-            let permit = tokio::select! {
-                p = this.permits.clone().acquire_owned() => p,
-                _ = this.shutdown.cancelled() => return,
-            };
-            let Ok(_permit) = permit else { return };
-            if this.shutdown.is_cancelled() {
-                return;
+    /// Runs the stage of a session this server claimed at `revision`; a stage that goes wrong
+    /// fails the session with the error recorded rather than leaving it `running` for ever.
+    pub(crate) async fn run_claimed(self: &Arc<Self>, id: SessionId, revision: i64) {
+        if let Err(e) = self.step(id, revision).await {
+            tracing::error!(session = %id, error = %e, "session stage failed");
+            if !self.shutdown.is_cancelled()
+                && let Err(e) = self.fail(id, revision, &e.problem().message).await
+            {
+                tracing::error!(session = %id, error = %e, "could not record the failure");
             }
-            if let Err(e) = this.step(id, revision).await {
-                tracing::error!(session = %id, error = %e, "session stage failed");
-                // Not left `running` for ever: the session fails with the error recorded.
-                if !this.shutdown.is_cancelled()
-                    && let Err(e) = this.fail(id, revision, &e.problem().message).await
-                {
-                    tracing::error!(session = %id, error = %e, "could not record the failure");
-                }
-            }
-        });
+        }
     }
 
     /// Commits `stage_failed` for a stage whose worker went wrong (a panic, a machine
@@ -498,6 +474,7 @@ impl SessionRunner {
         if let Ok(mut map) = self.cancels.lock() {
             map.insert(id, flag.clone());
         }
+        let flag_here = flag.clone();
         let (tx, mut rx) = mpsc::unbounded_channel::<Value>();
         let shutdown = self.shutdown.clone();
         let loaded = self.jobs.get(&self.store, &job).await?;
@@ -540,9 +517,19 @@ impl SessionRunner {
             Ok::<_, ApiError>((session, result))
         });
         let mut work = std::pin::pin!(work);
+        let mut beat = tokio::time::interval(self.claims.heartbeat);
+        beat.tick().await;
         let joined = loop {
             tokio::select! {
                 r = &mut work => break r,
+                _ = beat.tick() => {
+                    match self.store.renew_session(id, &self.claims.owner, revision, self.claims.lease).await {
+                        Ok(true) => {}
+                        // Moved on (any server) or the lease is lost: the result would be stale.
+                        Ok(false) => flag_here.store(true, Ordering::SeqCst),
+                        Err(e) => tracing::warn!(error = %e, "cannot renew the session's lease"),
+                    }
+                }
                 Some(p) = rx.recv() => {
                     let _ = self.store.append_event(
                         EventStream::Session(id),
@@ -557,6 +544,7 @@ impl SessionRunner {
         }
         if self.shutdown.is_cancelled() {
             tracing::info!("stage interrupted by shutdown; it resumes at the next start");
+            self.store.release_session(id, &self.claims.owner).await?;
             return Ok(());
         }
         let (prev, result) =
@@ -564,8 +552,8 @@ impl SessionRunner {
         let (next, effects) = result.map_err(|e| ApiError::Internal(format!("machine: {e}")))?;
         let t = transition_write(id, revision, Some(&prev), &next, &effects)?;
         match self.store.commit_transition(t).await {
-            Ok((s, _)) => {
-                self.after_commit(id, s.revision, &effects);
+            Ok(_) => {
+                self.after_commit(id, &effects);
                 Ok(())
             }
             Err(store::StoreError::StaleRevision { .. }) => Ok(()), // cancelled meanwhile

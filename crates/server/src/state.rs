@@ -4,6 +4,7 @@ use crate::config::Config;
 use crate::events::EventHub;
 use crate::planning::Planner;
 use crate::sessions::{JobCache, SessionRunner};
+use crate::work::Claims;
 use std::sync::Arc;
 use store::Store;
 use tokio_util::sync::CancellationToken;
@@ -23,29 +24,27 @@ pub struct AppState {
     pub sessions: Arc<SessionRunner>,
     /// Cancelled when the server is shutting down (ends event streams, interrupts solves).
     pub shutdown: CancellationToken,
+    /// How this server claims automatic work.
+    pub claims: Claims,
 }
 
 impl AppState {
-    /// The state over an opened store. Starts nothing: [`Planner::recover`] takes up the
-    /// queue left by an earlier process.
+    /// The state over an opened store. Starts nothing: [`AppState::start_work`] starts the
+    /// claim loop.
     pub fn new(store: Store, config: Config) -> Self {
         let config = Arc::new(config);
         let hub = EventHub::new();
         let shutdown = CancellationToken::new();
+        let claims = Claims::new(store.backend(), config.lease, config.poll_interval);
         let planner = Arc::new(Planner::new(
             store.clone(),
             hub.clone(),
             config.clone(),
             shutdown.clone(),
+            claims.clone(),
         ));
-        let (permits, tracker) = planner.pool();
-        let mut sessions = SessionRunner::new(
-            store.clone(),
-            hub.clone(),
-            shutdown.clone(),
-            permits,
-            tracker,
-        );
+        let mut sessions =
+            SessionRunner::new(store.clone(), hub.clone(), shutdown.clone(), claims.clone());
         sessions.jobs = JobCache::new(config.stored_document_limits());
         sessions.planners = config.planners.clone();
         let sessions = Arc::new(sessions);
@@ -56,6 +55,26 @@ impl AppState {
             hub,
             planner,
             shutdown,
+            claims,
+        }
+    }
+
+    /// Starts claiming planning runs and session stages from the database (until shutdown).
+    pub fn start_work(&self) {
+        let (_, tracker) = self.planner.pool();
+        tracker.spawn(crate::work::claim_loop(
+            self.planner.clone(),
+            self.sessions.clone(),
+            self.claims.clone(),
+        ));
+    }
+
+    /// How often an event stream that has caught up reads again without a wake-up: other
+    /// servers sharing a PostgreSQL database append events this server hears nothing of.
+    pub fn event_poll(&self) -> std::time::Duration {
+        match self.store.backend() {
+            store::Backend::Postgres => self.config.poll_interval,
+            store::Backend::Sqlite => std::time::Duration::from_secs(15),
         }
     }
 }

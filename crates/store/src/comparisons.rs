@@ -27,7 +27,7 @@ impl Store {
         revision: i64,
         rows: &Value,
     ) -> Result<Comparison> {
-        let known: Option<String> = sqlx::query_scalar("SELECT id FROM sessions WHERE id = ?")
+        let known: Option<String> = sqlx::query_scalar("SELECT id FROM sessions WHERE id = $1")
             .bind(session.to_string())
             .fetch_optional(&self.pool)
             .await?;
@@ -40,7 +40,7 @@ impl Store {
         let now = Timestamp::now();
         sqlx::query(
             "INSERT INTO session_comparisons (session_id, revision, rows_json, created_at) \
-             VALUES (?, ?, ?, ?)",
+             VALUES ($1, $2, $3, $4)",
         )
         .bind(session.to_string())
         .bind(revision)
@@ -61,7 +61,7 @@ impl Store {
     pub async fn latest_comparison(&self, session: SessionId) -> Result<Option<Comparison>> {
         let row: Option<(i64, String, i64)> = sqlx::query_as(
             "SELECT revision, rows_json, created_at FROM session_comparisons \
-             WHERE session_id = ? ORDER BY id DESC LIMIT 1",
+             WHERE session_id = $1 ORDER BY id DESC LIMIT 1",
         )
         .bind(session.to_string())
         .fetch_optional(&self.pool)

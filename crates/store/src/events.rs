@@ -2,7 +2,7 @@
 
 use crate::{Result, RunId, SessionId, Store, Timestamp, parse_json};
 use serde_json::Value;
-use sqlx::SqliteConnection;
+use sqlx::AnyConnection;
 use std::fmt;
 
 /// Whose events: a session's or a planning run's.
@@ -77,7 +77,8 @@ struct Row {
 /// Appends an event on `conn` (inside the caller's transaction, if any); one statement, so the
 /// number is assigned atomically.
 pub(crate) async fn append(
-    conn: &mut SqliteConnection,
+    backend: crate::Backend,
+    conn: &mut AnyConnection,
     stream: EventStream,
     event: &NewEvent,
     now: Timestamp,
@@ -85,15 +86,27 @@ pub(crate) async fn append(
     let sql = match stream {
         EventStream::Session(_) => {
             "INSERT INTO events (session_id, seq, kind, data, created_at)
-             SELECT ?1, COALESCE(MAX(seq), 0) + 1, ?2, ?3, ?4 FROM events WHERE session_id = ?1
+             SELECT $1, COALESCE(MAX(seq), 0) + 1, $2, $3, $4 FROM events WHERE session_id = $1
              RETURNING seq"
         }
         EventStream::Run(_) => {
             "INSERT INTO events (run_id, seq, kind, data, created_at)
-             SELECT ?1, COALESCE(MAX(seq), 0) + 1, ?2, ?3, ?4 FROM events WHERE run_id = ?1
+             SELECT $1, COALESCE(MAX(seq), 0) + 1, $2, $3, $4 FROM events WHERE run_id = $1
              RETURNING seq"
         }
     };
+    if backend == crate::Backend::Postgres {
+        // Two transactions must not number events of one stream alike: each takes the
+        // stream owner's row lock first (SQLite's single writer serialises them anyway).
+        let lock = match stream {
+            EventStream::Session(_) => "SELECT id FROM sessions WHERE id = $1 FOR UPDATE",
+            EventStream::Run(_) => "SELECT id FROM planning_runs WHERE id = $1 FOR UPDATE",
+        };
+        sqlx::query(lock)
+            .bind(stream.id_text())
+            .execute(&mut *conn)
+            .await?;
+    }
     let seq: i64 = sqlx::query_scalar(sql)
         .bind(stream.id_text())
         .bind(&event.kind)
@@ -115,8 +128,10 @@ impl Store {
     /// ([`StoreError::Constraint`](crate::StoreError::Constraint) otherwise).
     #[tracing::instrument(skip_all, fields(%stream, kind = %event.kind))]
     pub async fn append_event(&self, stream: EventStream, event: NewEvent) -> Result<Event> {
-        let mut conn = self.pool.acquire().await?;
-        append(&mut conn, stream, &event, Timestamp::now()).await
+        let mut tx = self.write_tx().await?;
+        let e = append(self.backend, &mut tx, stream, &event, Timestamp::now()).await?;
+        tx.commit().await?;
+        Ok(e)
     }
 
     /// At most `limit` events of a stream numbered above `after`, in order.
@@ -130,11 +145,11 @@ impl Store {
         let sql = match stream {
             EventStream::Session(_) => {
                 "SELECT seq, kind, data, created_at FROM events
-                 WHERE session_id = ? AND seq > ? ORDER BY seq LIMIT ?"
+                 WHERE session_id = $1 AND seq > $2 ORDER BY seq LIMIT $3"
             }
             EventStream::Run(_) => {
                 "SELECT seq, kind, data, created_at FROM events
-                 WHERE run_id = ? AND seq > ? ORDER BY seq LIMIT ?"
+                 WHERE run_id = $1 AND seq > $2 ORDER BY seq LIMIT $3"
             }
         };
         let rows: Vec<Row> = sqlx::query_as(sql)

@@ -3,7 +3,7 @@
 
 use crate::{Result, SessionId, Store, Timestamp, parse_json};
 use serde_json::Value;
-use sqlx::SqliteConnection;
+use sqlx::AnyConnection;
 
 /// What kind of record.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,7 +51,7 @@ pub struct ExecutionRecord {
 }
 
 pub(crate) async fn write(
-    conn: &mut SqliteConnection,
+    conn: &mut AnyConnection,
     session: SessionId,
     revision: i64,
     w: &ExecutionWrite,
@@ -59,7 +59,7 @@ pub(crate) async fn write(
 ) -> Result<()> {
     sqlx::query(
         "INSERT INTO session_execution (session_id, revision, kind, iteration, sha256, body, created_at)
-         VALUES (?, ?, ?, ?, ?, ?, ?)",
+         VALUES ($1, $2, $3, $4, $5, $6, $7)",
     )
     .bind(session.to_string())
     .bind(revision)
@@ -83,7 +83,7 @@ impl Store {
     ) -> Result<Vec<ExecutionRecord>> {
         let rows: Vec<(i64, i64, Option<String>, String, i64)> = sqlx::query_as(
             "SELECT revision, iteration, sha256, body, created_at FROM session_execution
-             WHERE session_id = ? AND kind = ? ORDER BY id",
+             WHERE session_id = $1 AND kind = $2 ORDER BY id",
         )
         .bind(session.to_string())
         .bind(kind.as_str())

@@ -79,7 +79,7 @@ impl Store {
         };
         let done = sqlx::query(
             "INSERT INTO jobs (id, library_id, name, scenario, limits, created_at)
-             SELECT ?, id, ?, ?, ?, ? FROM libraries WHERE id = ?",
+             SELECT $1, id, $2, $3, $4, $5 FROM libraries WHERE id = $6",
         )
         .bind(job.id.to_string())
         .bind(&job.name)
@@ -102,7 +102,7 @@ impl Store {
     #[tracing::instrument(skip_all, fields(%id))]
     pub async fn get_job(&self, id: JobId) -> Result<Job> {
         let row: Option<Row> = sqlx::query_as(
-            "SELECT id, library_id, name, scenario, limits, created_at FROM jobs WHERE id = ?",
+            "SELECT id, library_id, name, scenario, limits, created_at FROM jobs WHERE id = $1",
         )
         .bind(id.to_string())
         .fetch_optional(&self.pool)
@@ -126,7 +126,7 @@ impl Store {
     pub async fn list_jobs(&self, page: PageRequest) -> Result<Page<JobSummary>> {
         let rows: Vec<SummaryRow> = sqlx::query_as(
             "SELECT id, library_id, name, created_at FROM jobs
-             WHERE (?1 IS NULL OR id < ?1) ORDER BY id DESC LIMIT ?2",
+             WHERE ($1 IS NULL OR id < $1) ORDER BY id DESC LIMIT $2",
         )
         .bind(page.sql_before())
         .bind(page.sql_limit() + 1)

@@ -39,6 +39,7 @@
 //!   server, and `#[sqlx::test]` would leave its databases in a `target/` folder inside the
 //!   crate.
 
+mod claims;
 mod comparisons;
 mod events;
 mod execution;
@@ -59,16 +60,124 @@ pub use libraries::{Created, Library, LibrarySummary, NewLibrary};
 pub use runs::{CancelOutcome, NewRun, PlanningRun, RunFinish, RunStatus, RunSummary};
 pub use sessions::{Iteration, IterationWrite, NewSession, Session, SessionSummary, Transition};
 
-use sqlx::sqlite::{
-    SqliteConnectOptions, SqliteJournalMode, SqlitePool, SqlitePoolOptions, SqliteSynchronous,
-};
-use std::path::Path;
+use sqlx::ConnectOptions;
+use sqlx::any::{AnyConnectOptions, AnyPoolOptions};
+use sqlx::AnyPool;
+use sqlx::sqlite::SqliteConnectOptions;
+use std::fmt;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::Duration;
 use uuid::Uuid;
 
-/// The migrations of `migrations/` at the workspace root, embedded at build time.
-pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations");
+/// The SQLite migrations (`migrations/sqlite/` at the workspace root), embedded at build time.
+pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations/sqlite");
+
+/// The PostgreSQL migrations (`migrations/postgres/`), embedded at build time.
+pub static MIGRATOR_POSTGRES: sqlx::migrate::Migrator =
+    sqlx::migrate!("../../migrations/postgres");
+
+/// Which database engine a store runs on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    /// One SQLite file, used by one server (the embedded default).
+    Sqlite,
+    /// A PostgreSQL database, shared by any number of servers.
+    Postgres,
+}
+
+/// Where the database is: what `hpom serve --db` takes. A `postgres://` or `postgresql://`
+/// URL is PostgreSQL; anything else is the path of a SQLite file (a `sqlite:` prefix is
+/// allowed and dropped).
+#[derive(Clone, PartialEq, Eq)]
+pub enum Location {
+    /// A SQLite file (created if missing).
+    Sqlite(PathBuf),
+    /// A PostgreSQL connection URL.
+    Postgres(String),
+}
+
+impl Location {
+    /// The backend this location is on.
+    pub fn backend(&self) -> Backend {
+        match self {
+            Location::Sqlite(_) => Backend::Sqlite,
+            Location::Postgres(_) => Backend::Postgres,
+        }
+    }
+}
+
+impl FromStr for Location {
+    type Err = std::convert::Infallible;
+    fn from_str(s: &str) -> std::result::Result<Self, Self::Err> {
+        if s.starts_with("postgres://") || s.starts_with("postgresql://") {
+            return Ok(Location::Postgres(s.to_string()));
+        }
+        let path = s
+            .strip_prefix("sqlite://")
+            .or_else(|| s.strip_prefix("sqlite:"))
+            .unwrap_or(s);
+        Ok(Location::Sqlite(PathBuf::from(path)))
+    }
+}
+
+impl From<&Path> for Location {
+    fn from(p: &Path) -> Self {
+        Location::Sqlite(p.to_path_buf())
+    }
+}
+
+impl From<&PathBuf> for Location {
+    fn from(p: &PathBuf) -> Self {
+        Location::Sqlite(p.clone())
+    }
+}
+
+impl From<&str> for Location {
+    fn from(s: &str) -> Self {
+        match s.parse() {
+            Ok(l) => l,
+            Err(never) => match never {},
+        }
+    }
+}
+
+impl From<PathBuf> for Location {
+    fn from(p: PathBuf) -> Self {
+        Location::Sqlite(p)
+    }
+}
+
+/// Shown without the password of a PostgreSQL URL (locations go to logs).
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Location::Sqlite(p) => write!(f, "{}", p.display()),
+            Location::Postgres(url) => f.write_str(&redact(url)),
+        }
+    }
+}
+
+impl fmt::Debug for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        fmt::Display::fmt(self, f)
+    }
+}
+
+/// A PostgreSQL URL with any password replaced by `***`.
+fn redact(url: &str) -> String {
+    let Some((scheme, rest)) = url.split_once("://") else {
+        return url.to_string();
+    };
+    let (auth, host) = match rest.split_once('@') {
+        Some((auth, host)) => (auth, host),
+        None => return url.to_string(),
+    };
+    match auth.split_once(':') {
+        Some((user, _)) => format!("{scheme}://{user}:***@{host}"),
+        None => url.to_string(),
+    }
+}
 
 /// Faults of the store.
 #[derive(Debug, thiserror::Error)]
@@ -178,36 +287,78 @@ impl<T> Page<T> {
     }
 }
 
-/// The store: a pool of connections to one SQLite file. Cheap to clone.
+/// The store: a pool of connections to one database. Cheap to clone.
 #[derive(Clone, Debug)]
 pub struct Store {
-    pool: SqlitePool,
+    pool: AnyPool,
+    backend: Backend,
 }
 
 impl Store {
-    /// Opens (creating it if missing) the database file at `path` and applies the migrations.
-    #[tracing::instrument(skip_all, fields(path = %path.display()))]
+    /// Opens (creating it if missing) the SQLite file at `path` and applies the migrations.
     pub async fn open(path: &Path) -> Result<Store> {
-        let options = SqliteConnectOptions::new()
-            .filename(path)
-            .create_if_missing(true)
-            .journal_mode(SqliteJournalMode::Wal)
-            .synchronous(SqliteSynchronous::Normal)
-            .foreign_keys(true)
-            .busy_timeout(Duration::from_secs(5));
-        let pool = SqlitePoolOptions::new()
-            .max_connections(8)
-            .min_connections(1)
-            .connect_with(options)
-            .await?;
-        MIGRATOR.run(&pool).await?;
-        Ok(Store { pool })
+        Store::connect(&Location::Sqlite(path.to_path_buf())).await
     }
 
-    /// A store over a pool someone else opened and migrated (`#[sqlx::test]` pools, tools
-    /// that embed the store). [`Store::open`] is the way for a file.
-    pub fn from_pool(pool: SqlitePool) -> Store {
-        Store { pool }
+    /// Connects to the database at `location` (a SQLite file is created if missing) and
+    /// applies the migrations. Several servers may connect to one PostgreSQL database at
+    /// once: the migrations run under PostgreSQL's advisory lock, so concurrent starts apply
+    /// each migration once.
+    #[tracing::instrument(skip_all, fields(db = %location))]
+    pub async fn connect(location: &Location) -> Result<Store> {
+        sqlx::any::install_default_drivers();
+        let store = match location {
+            Location::Sqlite(path) => {
+                let url = SqliteConnectOptions::new()
+                    .filename(path)
+                    .create_if_missing(true)
+                    .to_url_lossy();
+                let options = AnyConnectOptions::from_url(&url)?;
+                let pool = AnyPoolOptions::new()
+                    .max_connections(8)
+                    .min_connections(1)
+                    .after_connect(|conn, _| {
+                        Box::pin(async move {
+                            // WAL, `synchronous = NORMAL`, foreign keys on and a 5 s busy
+                            // timeout on every connection (see the crate docs).
+                            sqlx::raw_sql(
+                                "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;
+                                 PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000;",
+                            )
+                            .execute(conn)
+                            .await?;
+                            Ok(())
+                        })
+                    })
+                    .connect_with(options)
+                    .await?;
+                MIGRATOR.run(&pool).await?;
+                Store {
+                    pool,
+                    backend: Backend::Sqlite,
+                }
+            }
+            Location::Postgres(url) => {
+                let options = AnyConnectOptions::from_str(url)?;
+                let pool = AnyPoolOptions::new()
+                    .max_connections(16)
+                    .min_connections(1)
+                    .acquire_timeout(Duration::from_secs(10))
+                    .connect_with(options)
+                    .await?;
+                MIGRATOR_POSTGRES.run(&pool).await?;
+                Store {
+                    pool,
+                    backend: Backend::Postgres,
+                }
+            }
+        };
+        Ok(store)
+    }
+
+    /// The engine this store runs on.
+    pub fn backend(&self) -> Backend {
+        self.backend
     }
 
     /// Checks that the database answers.
@@ -221,9 +372,14 @@ impl Store {
         self.pool.close().await;
     }
 
-    /// Starts a write transaction that holds the write lock from its first statement.
-    async fn write_tx(&self) -> Result<sqlx::Transaction<'static, sqlx::Sqlite>> {
-        Ok(self.pool.begin_with("BEGIN IMMEDIATE").await?)
+    /// Starts a write transaction. On SQLite it holds the write lock from its first statement
+    /// (`BEGIN IMMEDIATE`), so two writers never deadlock on a lock upgrade; on PostgreSQL the
+    /// statements that must serialise take row locks ([`Store::lock_clause`]).
+    async fn write_tx(&self) -> Result<sqlx::Transaction<'static, sqlx::Any>> {
+        Ok(match self.backend {
+            Backend::Sqlite => self.pool.begin_with("BEGIN IMMEDIATE").await?,
+            Backend::Postgres => self.pool.begin().await?,
+        })
     }
 }
 
@@ -241,4 +397,49 @@ fn parse_json(what: &str, text: &str) -> Result<serde_json::Value> {
 /// Parses optional stored JSON text.
 fn parse_json_opt(what: &str, text: Option<&str>) -> Result<Option<serde_json::Value>> {
     text.map(|t| parse_json(what, t)).transpose()
+}
+
+/// Fresh databases for tests of the store and of the service (each test its own).
+pub mod testing {
+    use crate::{Location, Result};
+
+    /// The PostgreSQL server tests use: the `HPOM_TEST_POSTGRES` URL of a role that may
+    /// create databases (`.ci/run` starts such a server). `None` when it is not set, in
+    /// which case PostgreSQL tests skip, unless `HPOM_REQUIRE_POSTGRES=1`, which makes them
+    /// fail instead.
+    pub fn postgres_admin_url() -> Option<String> {
+        match std::env::var("HPOM_TEST_POSTGRES") {
+            Ok(url) if !url.is_empty() => Some(url),
+            _ => {
+                if std::env::var("HPOM_REQUIRE_POSTGRES").is_ok_and(|v| v == "1") {
+                    panic!("HPOM_REQUIRE_POSTGRES=1 but HPOM_TEST_POSTGRES is not set");
+                }
+                None
+            }
+        }
+    }
+
+    /// Creates an empty database with a new name on the server of `admin_url` and returns its
+    /// location (the same URL with the new database's name).
+    pub async fn fresh_postgres(admin_url: &str) -> Result<Location> {
+        use sqlx::Connection;
+        sqlx::any::install_default_drivers();
+        let name = format!("hpom_test_{}", uuid::Uuid::now_v7().simple());
+        let mut conn = sqlx::AnyConnection::connect(admin_url).await?;
+        // The name is ours (hex digits), never a user's: safe to splice.
+        sqlx::raw_sql(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
+            .execute(&mut conn)
+            .await?;
+        conn.close().await?;
+        let base = match admin_url.split_once('?') {
+            Some((b, _)) => b,
+            None => admin_url,
+        };
+        let (server, _) = base.rsplit_once('/').unwrap_or((base, ""));
+        let query = admin_url
+            .split_once('?')
+            .map(|(_, q)| format!("?{q}"))
+            .unwrap_or_default();
+        Ok(Location::Postgres(format!("{server}/{name}{query}")))
+    }
 }

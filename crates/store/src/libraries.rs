@@ -99,7 +99,7 @@ impl Store {
         let mut tx = self.write_tx().await?;
         let existing: Option<Row> = sqlx::query_as(
             "SELECT id, name, version, body, created_at FROM libraries
-             WHERE name = ? AND version = ?",
+             WHERE name = $1 AND version = $2",
         )
         .bind(&new.name)
         .bind(&new.version)
@@ -125,7 +125,7 @@ impl Store {
             created_at: Timestamp::now(),
         };
         sqlx::query(
-            "INSERT INTO libraries (id, name, version, body, created_at) VALUES (?, ?, ?, ?, ?)",
+            "INSERT INTO libraries (id, name, version, body, created_at) VALUES ($1, $2, $3, $4, $5)",
         )
         .bind(lib.id.to_string())
         .bind(&lib.name)
@@ -142,7 +142,7 @@ impl Store {
     #[tracing::instrument(skip_all, fields(%id))]
     pub async fn get_library(&self, id: LibraryId) -> Result<Library> {
         let row: Option<Row> = sqlx::query_as(
-            "SELECT id, name, version, body, created_at FROM libraries WHERE id = ?",
+            "SELECT id, name, version, body, created_at FROM libraries WHERE id = $1",
         )
         .bind(id.to_string())
         .fetch_optional(&self.pool)
@@ -159,7 +159,7 @@ impl Store {
     pub async fn find_library(&self, name: &str, version: &str) -> Result<Library> {
         let row: Option<Row> = sqlx::query_as(
             "SELECT id, name, version, body, created_at FROM libraries
-             WHERE name = ? AND version = ?",
+             WHERE name = $1 AND version = $2",
         )
         .bind(name)
         .bind(version)
@@ -181,8 +181,8 @@ impl Store {
     ) -> Result<Page<LibrarySummary>> {
         let rows: Vec<SummaryRow> = sqlx::query_as(
             "SELECT id, name, version, created_at FROM libraries
-             WHERE (?1 IS NULL OR name = ?1) AND (?2 IS NULL OR id < ?2)
-             ORDER BY id DESC LIMIT ?3",
+             WHERE ($1 IS NULL OR name = $1) AND ($2 IS NULL OR id < $2)
+             ORDER BY id DESC LIMIT $3",
         )
         .bind(name)
         .bind(page.sql_before())

@@ -4,7 +4,7 @@ use crate::events::{self, Event, EventStream, NewEvent};
 use crate::{Page, PageRequest, Result, RunId, SessionId, Store, StoreError, Timestamp};
 use crate::{parse_id, parse_json, parse_json_opt};
 use serde_json::{Value, json};
-use sqlx::SqliteConnection;
+use sqlx::AnyConnection;
 use std::fmt;
 use std::str::FromStr;
 
@@ -199,11 +199,11 @@ impl Row {
     }
 }
 
-async fn fetch(conn: &mut SqliteConnection, id: RunId) -> Result<PlanningRun> {
+pub(crate) async fn fetch(conn: &mut AnyConnection, id: RunId) -> Result<PlanningRun> {
     let row: Option<Row> = sqlx::query_as(
         "SELECT id, session_id, iteration, domain, problem, limits, status, cancel_requested,
                 attempts, progress, result, error, created_at, started_at, finished_at
-         FROM planning_runs WHERE id = ?",
+         FROM planning_runs WHERE id = $1",
     )
     .bind(id.to_string())
     .fetch_optional(conn)
@@ -229,7 +229,7 @@ impl Store {
         sqlx::query(
             "INSERT INTO planning_runs (id, session_id, iteration, domain, problem, limits,
                                         status, created_at, updated_at)
-             VALUES (?, ?, ?, ?, ?, ?, 'queued', ?, ?)",
+             VALUES ($1, $2, $3, $4, $5, $6, 'queued', $7, $8)",
         )
         .bind(id.to_string())
         .bind(new.session.map(|(s, _)| s.to_string()))
@@ -241,7 +241,7 @@ impl Store {
         .bind(now.0)
         .execute(&mut *tx)
         .await?;
-        events::append(
+        events::append(self.backend,
             &mut tx,
             EventStream::Run(id),
             &run_event("status", json!({"status": "queued"})),
@@ -265,7 +265,7 @@ impl Store {
     pub async fn list_runs(&self, page: PageRequest) -> Result<Page<RunSummary>> {
         let rows: Vec<(String, String, i64, Option<i64>)> = sqlx::query_as(
             "SELECT id, status, created_at, finished_at FROM planning_runs
-             WHERE (?1 IS NULL OR id < ?1) ORDER BY id DESC LIMIT ?2",
+             WHERE ($1 IS NULL OR id < $1) ORDER BY id DESC LIMIT $2",
         )
         .bind(page.sql_before())
         .bind(page.sql_limit() + 1)
@@ -285,52 +285,32 @@ impl Store {
         Ok(Page::from_rows(items, &page, |r| r.id.0))
     }
 
-    /// Marks a queued run as running (one more attempt) and returns it; `None` if it is not
-    /// queued any more (cancelled meanwhile), in which case the solver must skip it.
+    /// Records the progress figures of a run `owner` is solving, and appends them as a
+    /// `progress` event. `None`: `owner` does not hold the run's lease any more; nothing is
+    /// written.
     #[tracing::instrument(skip_all, fields(%id))]
-    pub async fn start_run(&self, id: RunId) -> Result<Option<PlanningRun>> {
+    pub async fn record_progress(
+        &self,
+        id: RunId,
+        owner: &str,
+        progress: Value,
+    ) -> Result<Option<Event>> {
         let now = Timestamp::now();
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
-            "UPDATE planning_runs
-             SET status = 'running', attempts = attempts + 1, started_at = ?, updated_at = ?
-             WHERE id = ? AND status = 'queued' AND cancel_requested = 0",
+            "UPDATE planning_runs SET progress = $1, updated_at = $2
+             WHERE id = $3 AND status = 'running' AND lease_owner = $4",
         )
-        .bind(now.0)
+        .bind(progress.to_string())
         .bind(now.0)
         .bind(id.to_string())
+        .bind(owner)
         .execute(&mut *tx)
         .await?;
         if done.rows_affected() == 0 {
             return Ok(None);
         }
-        let run = fetch(&mut tx, id).await?;
-        events::append(
-            &mut tx,
-            EventStream::Run(id),
-            &run_event(
-                "status",
-                json!({"status": "running", "attempt": run.attempts}),
-            ),
-            now,
-        )
-        .await?;
-        tx.commit().await?;
-        Ok(Some(run))
-    }
-
-    /// Records the progress figures of a running run, and appends them as a `progress` event.
-    #[tracing::instrument(skip_all, fields(%id))]
-    pub async fn record_progress(&self, id: RunId, progress: Value) -> Result<Event> {
-        let now = Timestamp::now();
-        let mut tx = self.write_tx().await?;
-        sqlx::query("UPDATE planning_runs SET progress = ?, updated_at = ? WHERE id = ?")
-            .bind(progress.to_string())
-            .bind(now.0)
-            .bind(id.to_string())
-            .execute(&mut *tx)
-            .await?;
-        let event = events::append(
+        let event = events::append(self.backend,
             &mut tx,
             EventStream::Run(id),
             &run_event("progress", progress),
@@ -338,14 +318,19 @@ impl Store {
         )
         .await?;
         tx.commit().await?;
-        Ok(event)
+        Ok(Some(event))
     }
 
-    /// Finishes a running run with a terminal status, result and error, and appends a
-    /// `status` event holding the status. A run that is not running is left as it is and
-    /// returned unchanged.
+    /// Finishes a run `owner` is solving with a terminal status, result and error, and
+    /// appends a `status` event holding the status. A run that is not running, or whose lease
+    /// `owner` lost, is left as it is and returned unchanged.
     #[tracing::instrument(skip_all, fields(%id, status = %finish.status))]
-    pub async fn finish_run(&self, id: RunId, finish: RunFinish) -> Result<PlanningRun> {
+    pub async fn finish_run(
+        &self,
+        id: RunId,
+        owner: &str,
+        finish: RunFinish,
+    ) -> Result<PlanningRun> {
         if !finish.status.is_terminal() {
             return Err(StoreError::Constraint(format!(
                 "cannot finish a run as {}",
@@ -356,8 +341,9 @@ impl Store {
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
             "UPDATE planning_runs
-             SET status = ?, result = ?, error = ?, finished_at = ?, updated_at = ?
-             WHERE id = ? AND status = 'running'",
+             SET status = $1, result = $2, error = $3, finished_at = $4, updated_at = $5,
+                 lease_owner = NULL, lease_until = NULL
+             WHERE id = $6 AND status = 'running' AND lease_owner = $7",
         )
         .bind(finish.status.as_str())
         .bind(finish.result.as_ref().map(Value::to_string))
@@ -365,10 +351,11 @@ impl Store {
         .bind(now.0)
         .bind(now.0)
         .bind(id.to_string())
+        .bind(owner)
         .execute(&mut *tx)
         .await?;
         if done.rows_affected() == 1 {
-            events::append(
+            events::append(self.backend,
                 &mut tx,
                 EventStream::Run(id),
                 &run_event("status", json!({"status": finish.status.as_str()})),
@@ -392,14 +379,14 @@ impl Store {
             RunStatus::Queued => {
                 sqlx::query(
                     "UPDATE planning_runs SET status = 'cancelled', cancel_requested = 1,
-                            finished_at = ?, updated_at = ? WHERE id = ?",
+                            finished_at = $1, updated_at = $2 WHERE id = $3",
                 )
                 .bind(now.0)
                 .bind(now.0)
                 .bind(id.to_string())
                 .execute(&mut *tx)
                 .await?;
-                events::append(
+                events::append(self.backend,
                     &mut tx,
                     EventStream::Run(id),
                     &run_event("status", json!({"status": "cancelled"})),
@@ -411,14 +398,14 @@ impl Store {
             RunStatus::Running => {
                 if !run.cancel_requested {
                     sqlx::query(
-                        "UPDATE planning_runs SET cancel_requested = 1, updated_at = ?
-                         WHERE id = ?",
+                        "UPDATE planning_runs SET cancel_requested = 1, updated_at = $1
+                         WHERE id = $2",
                     )
                     .bind(now.0)
                     .bind(id.to_string())
                     .execute(&mut *tx)
                     .await?;
-                    events::append(
+                    events::append(self.backend,
                         &mut tx,
                         EventStream::Run(id),
                         &run_event("cancel_requested", json!({})),
@@ -434,22 +421,24 @@ impl Store {
         Ok(outcome)
     }
 
-    /// Puts a running run back in the queue (the server is stopping and will resume it), with
-    /// a `status` event saying why.
+    /// Puts a run `owner` is solving back in the queue (the server is stopping; this or
+    /// another server resumes it), with a `status` event saying why.
     #[tracing::instrument(skip_all, fields(%id))]
-    pub async fn requeue_run(&self, id: RunId, reason: &str) -> Result<()> {
+    pub async fn requeue_run(&self, id: RunId, owner: &str, reason: &str) -> Result<()> {
         let now = Timestamp::now();
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
-            "UPDATE planning_runs SET status = 'queued', updated_at = ?
-             WHERE id = ? AND status = 'running'",
+            "UPDATE planning_runs SET status = 'queued', updated_at = $1,
+                    lease_owner = NULL, lease_until = NULL
+             WHERE id = $2 AND status = 'running' AND lease_owner = $3",
         )
         .bind(now.0)
         .bind(id.to_string())
+        .bind(owner)
         .execute(&mut *tx)
         .await?;
         if done.rows_affected() == 1 {
-            events::append(
+            events::append(self.backend,
                 &mut tx,
                 EventStream::Run(id),
                 &run_event("status", json!({"status": "queued", "reason": reason})),
@@ -459,58 +448,5 @@ impl Store {
         }
         tx.commit().await?;
         Ok(())
-    }
-
-    /// At start-up: every run left `running` (the process died while solving) goes back in
-    /// the queue, or is cancelled if a client had asked; returns every queued run, oldest
-    /// first, for the worker pool to take up again.
-    #[tracing::instrument(skip_all)]
-    pub async fn recover_runs(&self) -> Result<Vec<RunId>> {
-        let now = Timestamp::now();
-        let mut tx = self.write_tx().await?;
-        let interrupted: Vec<(String, i64)> = sqlx::query_as(
-            "SELECT id, cancel_requested FROM planning_runs WHERE status = 'running' ORDER BY id",
-        )
-        .fetch_all(&mut *tx)
-        .await?;
-        for (id, cancel) in interrupted {
-            let run: RunId = parse_id("planning run", &id)?;
-            let (status, data) = if cancel != 0 {
-                ("cancelled", json!({"status": "cancelled"}))
-            } else {
-                (
-                    "queued",
-                    json!({"status": "queued", "reason": "the server stopped while solving"}),
-                )
-            };
-            sqlx::query(
-                "UPDATE planning_runs SET status = ?, updated_at = ?,
-                        finished_at = CASE WHEN ? = 'cancelled' THEN ? ELSE finished_at END
-                 WHERE id = ?",
-            )
-            .bind(status)
-            .bind(now.0)
-            .bind(status)
-            .bind(now.0)
-            .bind(&id)
-            .execute(&mut *tx)
-            .await?;
-            events::append(
-                &mut tx,
-                EventStream::Run(run),
-                &run_event("status", data),
-                now,
-            )
-            .await?;
-        }
-        let queued: Vec<String> =
-            sqlx::query_scalar("SELECT id FROM planning_runs WHERE status = 'queued' ORDER BY id")
-                .fetch_all(&mut *tx)
-                .await?;
-        tx.commit().await?;
-        queued
-            .iter()
-            .map(|id| parse_id("planning run", id))
-            .collect()
     }
 }

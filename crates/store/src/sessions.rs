@@ -9,7 +9,7 @@ use crate::events::{self, Event, EventStream, NewEvent};
 use crate::{JobId, Page, PageRequest, Result, SessionId, Store, StoreError, Timestamp};
 use crate::{parse_id, parse_json, parse_json_opt};
 use serde_json::Value;
-use sqlx::SqliteConnection;
+use sqlx::AnyConnection;
 
 /// A session to create.
 #[derive(Clone, Debug, PartialEq)]
@@ -242,11 +242,11 @@ impl IterationRow {
     }
 }
 
-async fn fetch(conn: &mut SqliteConnection, id: SessionId) -> Result<Session> {
+async fn fetch(conn: &mut AnyConnection, id: SessionId) -> Result<Session> {
     let row: Option<Row> = sqlx::query_as(
         "SELECT id, job_id, stage, status, revision, iteration, state, summary, last_error,
                 created_at, updated_at
-         FROM sessions WHERE id = ?",
+         FROM sessions WHERE id = $1",
     )
     .bind(id.to_string())
     .fetch_optional(conn)
@@ -258,11 +258,11 @@ async fn fetch(conn: &mut SqliteConnection, id: SessionId) -> Result<Session> {
     .into_session()
 }
 
-async fn fetch_summary(conn: &mut SqliteConnection, id: SessionId) -> Result<SessionSummary> {
+async fn fetch_summary(conn: &mut AnyConnection, id: SessionId) -> Result<SessionSummary> {
     let row: Option<SummaryRow> = sqlx::query_as(
         "SELECT id, job_id, stage, status, revision, iteration, summary, last_error,
                 created_at, updated_at
-         FROM sessions WHERE id = ?",
+         FROM sessions WHERE id = $1",
     )
     .bind(id.to_string())
     .fetch_optional(conn)
@@ -292,7 +292,7 @@ impl SummaryRow {
 }
 
 async fn write_iteration(
-    conn: &mut SqliteConnection,
+    conn: &mut AnyConnection,
     session: SessionId,
     it: &IterationWrite,
     now: Timestamp,
@@ -308,16 +308,16 @@ async fn write_iteration(
         "INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
                                  problem_extended, domain_standard, problem_standard,
                                  planner_output, fine_plan, report, created_at, updated_at)
-         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?11)
+         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $11)
          ON CONFLICT (session_id, number) DO UPDATE SET
-             coarse_plan = COALESCE(excluded.coarse_plan, coarse_plan),
-             domain_extended = COALESCE(excluded.domain_extended, domain_extended),
-             problem_extended = COALESCE(excluded.problem_extended, problem_extended),
-             domain_standard = COALESCE(excluded.domain_standard, domain_standard),
-             problem_standard = COALESCE(excluded.problem_standard, problem_standard),
-             planner_output = COALESCE(excluded.planner_output, planner_output),
-             fine_plan = COALESCE(excluded.fine_plan, fine_plan),
-             report = COALESCE(excluded.report, report),
+             coarse_plan = COALESCE(excluded.coarse_plan, iterations.coarse_plan),
+             domain_extended = COALESCE(excluded.domain_extended, iterations.domain_extended),
+             problem_extended = COALESCE(excluded.problem_extended, iterations.problem_extended),
+             domain_standard = COALESCE(excluded.domain_standard, iterations.domain_standard),
+             problem_standard = COALESCE(excluded.problem_standard, iterations.problem_standard),
+             planner_output = COALESCE(excluded.planner_output, iterations.planner_output),
+             fine_plan = COALESCE(excluded.fine_plan, iterations.fine_plan),
+             report = COALESCE(excluded.report, iterations.report),
              updated_at = excluded.updated_at",
     )
     .bind(session.to_string())
@@ -347,7 +347,7 @@ impl Store {
         let done = sqlx::query(
             "INSERT INTO sessions (id, job_id, stage, status, revision, iteration, state,
                                    summary, created_at, updated_at)
-             SELECT ?, id, ?, ?, 0, 0, ?, ?, ?, ? FROM jobs WHERE id = ?",
+             SELECT $1, id, $2, $3, 0, 0, $4, $5, $6, $7 FROM jobs WHERE id = $8",
         )
         .bind(id.to_string())
         .bind(&new.stage)
@@ -367,7 +367,7 @@ impl Store {
         }
         let mut written = Vec::with_capacity(new.events.len());
         for e in &new.events {
-            written.push(events::append(&mut tx, EventStream::Session(id), e, now).await?);
+            written.push(events::append(self.backend,&mut tx, EventStream::Session(id), e, now).await?);
         }
         let session = fetch_summary(&mut tx, id).await?;
         tx.commit().await?;
@@ -396,7 +396,7 @@ impl Store {
         job: JobId,
         page: PageRequest,
     ) -> Result<Page<SessionSummary>> {
-        let known: Option<String> = sqlx::query_scalar("SELECT id FROM jobs WHERE id = ?")
+        let known: Option<String> = sqlx::query_scalar("SELECT id FROM jobs WHERE id = $1")
             .bind(job.to_string())
             .fetch_optional(&self.pool)
             .await?;
@@ -409,8 +409,8 @@ impl Store {
         let rows: Vec<SummaryRow> = sqlx::query_as(
             "SELECT id, job_id, stage, status, revision, iteration, summary, last_error,
                     created_at, updated_at
-             FROM sessions WHERE job_id = ?1 AND (?2 IS NULL OR id < ?2)
-             ORDER BY id DESC LIMIT ?3",
+             FROM sessions WHERE job_id = $1 AND ($2 IS NULL OR id < $2)
+             ORDER BY id DESC LIMIT $3",
         )
         .bind(job.to_string())
         .bind(page.sql_before())
@@ -424,34 +424,20 @@ impl Store {
         Ok(Page::from_rows(items, &page, |s| s.id.0))
     }
 
-    /// The ids of sessions whose status is one of `statuses` (at start-up: those in an
-    /// automatic stage, to resume them), oldest first.
-    #[tracing::instrument(skip_all)]
-    pub async fn sessions_with_status(&self, statuses: &[&str]) -> Result<Vec<SessionId>> {
-        let list = serde_json::to_string(statuses)
-            .map_err(|e| StoreError::Constraint(format!("status list: {e}")))?;
-        let ids: Vec<String> = sqlx::query_scalar(
-            "SELECT id FROM sessions WHERE status IN (SELECT value FROM json_each(?))
-             ORDER BY id",
-        )
-        .bind(list)
-        .fetch_all(&self.pool)
-        .await?;
-        ids.iter().map(|id| parse_id("session", id)).collect()
-    }
-
     /// Commits one transition: the session's new row (revision + 1), its iteration artifacts
     /// and its events, in one transaction. If the session moved on since
     /// `expected_revision`, nothing is written: [`StoreError::StaleRevision`]. Returns the
-    /// session without its state (the caller has that).
+    /// session without its state (the caller has that). The session's lease is freed: a stage
+    /// the new state asks for is claimed afresh ([`Store::claim_session`]).
     #[tracing::instrument(skip_all, fields(session = %t.session, revision = t.expected_revision))]
     pub async fn commit_transition(&self, t: Transition) -> Result<(SessionSummary, Vec<Event>)> {
         let now = Timestamp::now();
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
-            "UPDATE sessions SET stage = ?, status = ?, iteration = ?, state = ?, summary = ?,
-                    last_error = ?, revision = revision + 1, updated_at = ?
-             WHERE id = ? AND revision = ?",
+            "UPDATE sessions SET stage = $1, status = $2, iteration = $3, state = $4, summary = $5,
+                    last_error = $6, revision = revision + 1, updated_at = $7,
+                    lease_owner = NULL, lease_until = NULL
+             WHERE id = $8 AND revision = $9",
         )
         .bind(&t.stage)
         .bind(&t.status)
@@ -479,7 +465,7 @@ impl Store {
         }
         let mut written = Vec::with_capacity(t.events.len());
         for e in &t.events {
-            written.push(events::append(&mut tx, EventStream::Session(t.session), e, now).await?);
+            written.push(events::append(self.backend,&mut tx, EventStream::Session(t.session), e, now).await?);
         }
         let session = fetch_summary(&mut tx, t.session).await?;
         tx.commit().await?;
@@ -493,7 +479,7 @@ impl Store {
             "SELECT session_id, number, coarse_plan, domain_extended, problem_extended,
                     domain_standard, problem_standard, planner_output, fine_plan, report,
                     created_at, updated_at
-             FROM iterations WHERE session_id = ? ORDER BY number",
+             FROM iterations WHERE session_id = $1 ORDER BY number",
         )
         .bind(session.to_string())
         .fetch_all(&self.pool)
@@ -508,7 +494,7 @@ impl Store {
             "SELECT session_id, number, coarse_plan, domain_extended, problem_extended,
                     domain_standard, problem_standard, planner_output, fine_plan, report,
                     created_at, updated_at
-             FROM iterations WHERE session_id = ? AND number = ?",
+             FROM iterations WHERE session_id = $1 AND number = $2",
         )
         .bind(session.to_string())
         .bind(number)

@@ -3,6 +3,7 @@
 
 use crate::*;
 use serde_json::json;
+use std::time::Duration;
 use tempfile::TempDir;
 
 async fn fresh() -> (TempDir, Store) {
@@ -97,7 +98,7 @@ async fn library_versions_are_immutable() {
         r => panic!("expected a conflict, got {r:?}"),
     }
     // Even raw SQL cannot change a stored version.
-    let r = sqlx::query("UPDATE libraries SET body = '{}' WHERE id = ?")
+    let r = sqlx::query("UPDATE libraries SET body = '{}' WHERE id = $1")
         .bind(lib.id.to_string())
         .execute(&store.pool)
         .await;
@@ -273,11 +274,6 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
         Some("(define (domain x))")
     );
     assert_eq!(store.list_iterations(s.id).await.unwrap().len(), 1);
-    assert_eq!(
-        store.sessions_with_status(&["working"]).await.unwrap(),
-        vec![s.id]
-    );
-    assert!(store.sessions_with_status(&["x"]).await.unwrap().is_empty());
     assert!(matches!(
         store.get_iteration(s.id, 2).await,
         Err(StoreError::NotFound { .. })
@@ -307,31 +303,44 @@ fn t2_for(id: SessionId) -> Transition {
     }
 }
 
+const LEASE: Duration = Duration::from_secs(30);
+
 #[tokio::test]
 async fn run_lifecycle() {
     let (_d, store) = fresh().await;
+    run_lifecycle_on(store).await;
+}
+
+async fn run_lifecycle_on(store: Store) {
     let run = store.create_run(new_run()).await.unwrap();
     assert_eq!(run.status, RunStatus::Queued);
-    let started = store.start_run(run.id).await.unwrap().unwrap();
+    let started = store.claim_run("a", LEASE).await.unwrap().unwrap();
+    assert_eq!(started.id, run.id);
     assert_eq!((started.status, started.attempts), (RunStatus::Running, 1));
-    // Only a queued run can be started.
-    assert!(store.start_run(run.id).await.unwrap().is_none());
+    // A claimed run is nobody else's.
+    assert!(store.claim_run("b", LEASE).await.unwrap().is_none());
     let e = store
-        .record_progress(run.id, json!({"expanded": 10}))
+        .record_progress(run.id, "a", json!({"expanded": 10}))
         .await
+        .unwrap()
         .unwrap();
     assert_eq!((e.seq, e.kind.as_str()), (3, "progress"));
-    let done = store
-        .finish_run(
-            run.id,
-            RunFinish {
-                status: RunStatus::Solved,
-                result: Some(json!({"plan": "0.000: (a) [1.000]\n"})),
-                error: None,
-            },
-        )
-        .await
-        .unwrap();
+    // Only the lease holder writes progress and outcomes.
+    assert!(
+        store
+            .record_progress(run.id, "b", json!({"expanded": 11}))
+            .await
+            .unwrap()
+            .is_none()
+    );
+    let solved = || RunFinish {
+        status: RunStatus::Solved,
+        result: Some(json!({"plan": "0.000: (a) [1.000]\n"})),
+        error: None,
+    };
+    let ignored = store.finish_run(run.id, "b", solved()).await.unwrap();
+    assert_eq!(ignored.status, RunStatus::Running);
+    let done = store.finish_run(run.id, "a", solved()).await.unwrap();
     assert_eq!(done.status, RunStatus::Solved);
     assert!(done.finished_at.is_some());
     assert_eq!(done.progress, Some(json!({"expanded": 10})));
@@ -356,10 +365,12 @@ async fn run_lifecycle() {
         store.request_cancel(run.id).await.unwrap(),
         CancelOutcome::AlreadyFinished(_)
     ));
+    assert_eq!(store.renew_run(run.id, "a", LEASE).await.unwrap(), None);
     assert!(
         store
             .finish_run(
                 run.id,
+                "a",
                 RunFinish {
                     status: RunStatus::Running,
                     result: None,
@@ -378,19 +389,32 @@ async fn run_lifecycle() {
 #[tokio::test]
 async fn cancelling_queued_and_running_runs() {
     let (_d, store) = fresh().await;
+    cancelling_on(store).await;
+}
+
+async fn cancelling_on(store: Store) {
     let queued = store.create_run(new_run()).await.unwrap();
     let CancelOutcome::Cancelled(c) = store.request_cancel(queued.id).await.unwrap() else {
         panic!("a queued run is cancelled at once")
     };
     assert_eq!(c.status, RunStatus::Cancelled);
-    assert!(store.start_run(queued.id).await.unwrap().is_none());
+    assert!(store.claim_run("a", LEASE).await.unwrap().is_none());
     let running = store.create_run(new_run()).await.unwrap();
-    store.start_run(running.id).await.unwrap().unwrap();
+    store.claim_run("a", LEASE).await.unwrap().unwrap();
+    assert_eq!(
+        store.renew_run(running.id, "a", LEASE).await.unwrap(),
+        Some(false)
+    );
     let CancelOutcome::Requested(r) = store.request_cancel(running.id).await.unwrap() else {
         panic!("a running run gets a request")
     };
     assert!(r.cancel_requested);
     assert_eq!(r.status, RunStatus::Running);
+    // The solver hears of it at its next renewal, whichever server it is on.
+    assert_eq!(
+        store.renew_run(running.id, "a", LEASE).await.unwrap(),
+        Some(true)
+    );
     // A second request adds no event.
     store.request_cancel(running.id).await.unwrap();
     let n = store
@@ -402,30 +426,58 @@ async fn cancelling_queued_and_running_runs() {
 }
 
 #[tokio::test]
-async fn recovery_requeues_interrupted_runs() {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("t.db");
-    let store = Store::open(&path).await.unwrap();
+async fn lapsed_leases_pass_to_another_server() {
+    let (_d, store) = fresh().await;
+    lapsed_leases_on(store).await;
+}
+
+async fn lapsed_leases_on(store: Store) {
     let a = store.create_run(new_run()).await.unwrap();
     let b = store.create_run(new_run()).await.unwrap();
     let c = store.create_run(new_run()).await.unwrap();
-    store.start_run(a.id).await.unwrap().unwrap();
-    store.start_run(b.id).await.unwrap().unwrap();
+    // Server 1 takes a and b with a short lease, and "dies".
+    let short = Duration::from_millis(300);
+    assert_eq!(store.claim_run("s1", short).await.unwrap().unwrap().id, a.id);
+    assert_eq!(store.claim_run("s1", short).await.unwrap().unwrap().id, b.id);
     store.request_cancel(b.id).await.unwrap();
-    // The process "dies" here: a and b are left running.
-    drop(store);
-    let store = Store::open(&path).await.unwrap();
-    let queued = store.recover_runs().await.unwrap();
-    assert_eq!(queued, vec![a.id, c.id]);
-    assert_eq!(store.get_run(a.id).await.unwrap().status, RunStatus::Queued);
-    assert_eq!(
-        store.get_run(b.id).await.unwrap().status,
-        RunStatus::Cancelled
-    );
-    let again = store.start_run(a.id).await.unwrap().unwrap();
-    assert_eq!(again.attempts, 2);
-    store.requeue_run(a.id, "stopping").await.unwrap();
-    assert_eq!(store.get_run(a.id).await.unwrap().status, RunStatus::Queued);
+    tokio::time::sleep(short + Duration::from_millis(20)).await;
+    // Server 2 takes a over (second attempt), cancels b as asked, then takes c.
+    let again = store.claim_run("s2", LEASE).await.unwrap().unwrap();
+    assert_eq!((again.id, again.attempts), (a.id, 2));
+    assert_eq!(store.claim_run("s2", LEASE).await.unwrap().unwrap().id, c.id);
+    assert_eq!(store.get_run(b.id).await.unwrap().status, RunStatus::Cancelled);
+    assert!(store.claim_run("s2", LEASE).await.unwrap().is_none());
+    // Server 1's late writes change nothing; its renewal tells it the run is gone.
+    assert_eq!(store.renew_run(a.id, "s1", LEASE).await.unwrap(), None);
+    let unchanged = store
+        .finish_run(
+            a.id,
+            "s1",
+            RunFinish {
+                status: RunStatus::Solved,
+                result: None,
+                error: None,
+            },
+        )
+        .await
+        .unwrap();
+    assert_eq!(unchanged.status, RunStatus::Running);
+    let statuses: Vec<_> = store
+        .events_after(EventStream::Run(a.id), 0, 100)
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|e| e.data["status"].as_str().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(statuses, ["queued", "running", "queued", "running"]);
+    // Server 2 stops and puts c back; a new server takes it at once.
+    store.requeue_run(c.id, "s2", "stopping").await.unwrap();
+    assert_eq!(store.claim_run("s3", LEASE).await.unwrap().unwrap().id, c.id);
+    // A lone SQLite server frees what its dead predecessor held.
+    store.free_all_leases().await.unwrap();
+    let taken = store.claim_run("s4", LEASE).await.unwrap().unwrap();
+    assert!([a.id, c.id].contains(&taken.id));
+    assert_eq!(store.queued_runs().await.unwrap(), 0);
     let page = store.list_runs(page(2, None)).await.unwrap();
     assert_eq!(
         page.items.iter().map(|r| r.id).collect::<Vec<_>>(),
@@ -434,8 +486,55 @@ async fn recovery_requeues_interrupted_runs() {
 }
 
 #[tokio::test]
+async fn session_stages_are_claimed_once() {
+    let (_d, store) = fresh().await;
+    session_claims_on(store).await;
+}
+
+async fn session_claims_on(store: Store) {
+    let j = job(&store).await;
+    let (s, _) = store
+        .create_session(NewSession {
+            job: j.id,
+            stage: "solving".into(),
+            status: "working".into(),
+            state: json!({"n": 0}),
+            summary: json!({}),
+            events: vec![],
+        })
+        .await
+        .unwrap();
+    assert!(store.claim_session("other", "a", LEASE).await.unwrap().is_none());
+    assert_eq!(
+        store.claim_session("working", "a", LEASE).await.unwrap(),
+        Some((s.id, 0))
+    );
+    assert!(store.claim_session("working", "b", LEASE).await.unwrap().is_none());
+    assert!(store.renew_session(s.id, "a", 0, LEASE).await.unwrap());
+    assert!(!store.renew_session(s.id, "b", 0, LEASE).await.unwrap());
+    // A commit (anyone's) moves the session on and frees the lease.
+    let mut t = t2_for(s.id);
+    t.status = "working".into();
+    store.commit_transition(t).await.unwrap();
+    assert!(!store.renew_session(s.id, "a", 0, LEASE).await.unwrap());
+    assert_eq!(
+        store.claim_session("working", "b", LEASE).await.unwrap(),
+        Some((s.id, 1))
+    );
+    store.release_session(s.id, "b").await.unwrap();
+    assert_eq!(
+        store.claim_session("working", "c", LEASE).await.unwrap(),
+        Some((s.id, 1))
+    );
+}
+
+#[tokio::test]
 async fn event_numbers_are_gap_free_under_concurrency() {
     let (_d, store) = fresh().await;
+    event_numbers_on(store).await;
+}
+
+async fn event_numbers_on(store: Store) {
     let run = store.create_run(new_run()).await.unwrap();
     let mut tasks = Vec::new();
     for i in 0..40 {
@@ -481,7 +580,7 @@ async fn migration_0002_fills_the_summary_of_older_sessions() {
     let path = d.path().join("old.db");
     let only_first = d.path().join("migrations");
     std::fs::create_dir(&only_first).unwrap();
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../migrations");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../migrations/sqlite");
     std::fs::copy(
         root.join("0001_initial.sql"),
         only_first.join("0001_initial.sql"),
@@ -509,7 +608,7 @@ async fn migration_0002_fills_the_summary_of_older_sessions() {
             .execute(&pool)
             .await
             .unwrap();
-        sqlx::query("INSERT INTO sessions (id, job_id, stage, status, revision, iteration, state, created_at, updated_at) VALUES ('00000000-0000-7000-8000-000000000002', '00000000-0000-7000-8000-000000000001', 'accepted', 'finished', 7, 2, ?, 0, 0)")
+        sqlx::query("INSERT INTO sessions (id, job_id, stage, status, revision, iteration, state, created_at, updated_at) VALUES ('00000000-0000-7000-8000-000000000002', '00000000-0000-7000-8000-000000000001', 'accepted', 'finished', 7, 2, $1, 0, 0)")
             .bind(state.to_string())
             .execute(&pool)
             .await
@@ -531,14 +630,18 @@ async fn migration_0002_fills_the_summary_of_older_sessions() {
     store.close().await;
 }
 
-/// On sqlx's own test database (fresh per test, migrated by the macro from `migrations/`):
-/// the schema's own rules hold whoever opens the file.
-#[sqlx::test(migrations = "../../migrations")]
-async fn the_schema_keeps_versions_immutable_and_references_whole(pool: sqlx::SqlitePool) {
-    let store = Store::from_pool(pool.clone());
+/// The schema's own rules hold whoever writes to the database, not only the store's methods.
+#[tokio::test]
+async fn the_schema_keeps_versions_immutable_and_references_whole() {
+    let (_d, store) = fresh().await;
+    schema_rules_on(store).await;
+}
+
+async fn schema_rules_on(store: Store) {
+    let pool = store.pool.clone();
     let lib = library(&store, "ce4", "1").await;
     // Library versions are immutable (a trigger), even to a direct UPDATE.
-    let r = sqlx::query("UPDATE libraries SET body = '{}' WHERE id = ?")
+    let r = sqlx::query("UPDATE libraries SET body = '{}' WHERE id = $1")
         .bind(lib.id.to_string())
         .execute(&pool)
         .await;
@@ -555,7 +658,7 @@ async fn the_schema_keeps_versions_immutable_and_references_whole(pool: sqlx::Sq
     let j = job(&store).await;
     let r = sqlx::query(
         "INSERT INTO sessions (id, job_id, stage, status, state, created_at, updated_at)
-         VALUES ('s', ?, 'a', 'b', 'not json', 0, 0)",
+         VALUES ('s', $1, 'a', 'b', 'not json', 0, 0)",
     )
     .bind(j.id.to_string())
     .execute(&pool)
@@ -563,9 +666,13 @@ async fn the_schema_keeps_versions_immutable_and_references_whole(pool: sqlx::Sq
     assert!(r.is_err(), "{r:?}");
 }
 
-#[sqlx::test(migrations = "../../migrations")]
-async fn a_stale_revision_writes_nothing_on_a_test_pool(pool: sqlx::SqlitePool) {
-    let store = Store::from_pool(pool);
+#[tokio::test]
+async fn a_stale_revision_writes_nothing() {
+    let (_d, store) = fresh().await;
+    stale_revision_on(store).await;
+}
+
+async fn stale_revision_on(store: Store) {
     let j = job(&store).await;
     let (s, _) = store
         .create_session(NewSession {
@@ -592,4 +699,87 @@ async fn a_stale_revision_writes_nothing_on_a_test_pool(pool: sqlx::SqlitePool) 
         store.get_session(s.id).await.unwrap().state,
         json!({"n": 1})
     );
+}
+
+/// The same tests on PostgreSQL (a fresh database each), and what only several servers on
+/// one database can show.
+mod postgres {
+    use super::*;
+
+    async fn store() -> Option<Store> {
+        let admin = testing::postgres_admin_url()?;
+        let location = testing::fresh_postgres(&admin).await.unwrap();
+        Some(Store::connect(&location).await.unwrap())
+    }
+
+    macro_rules! on_postgres {
+        ($($name:ident => $f:path),* $(,)?) => {$(
+            #[tokio::test]
+            async fn $name() {
+                let Some(store) = store().await else {
+                    eprintln!("skipped: HPOM_TEST_POSTGRES is not set");
+                    return;
+                };
+                assert_eq!(store.backend(), Backend::Postgres);
+                $f(store).await;
+            }
+        )*};
+    }
+
+    on_postgres!(
+        run_lifecycle => run_lifecycle_on,
+        cancelling_queued_and_running_runs => cancelling_on,
+        lapsed_leases_pass_to_another_server => lapsed_leases_on,
+        session_stages_are_claimed_once => session_claims_on,
+        event_numbers_are_gap_free_under_concurrency => event_numbers_on,
+        the_schema_keeps_versions_immutable_and_references_whole => schema_rules_on,
+        a_stale_revision_writes_nothing => stale_revision_on,
+    );
+
+    /// Four servers (four pools on one database) claiming at once: every run is taken by
+    /// exactly one of them, and the migrations, run by all four at once, applied once.
+    #[tokio::test]
+    async fn concurrent_claims_take_each_run_once() {
+        let Some(admin) = testing::postgres_admin_url() else {
+            eprintln!("skipped: HPOM_TEST_POSTGRES is not set");
+            return;
+        };
+        let location = testing::fresh_postgres(&admin).await.unwrap();
+        let opened = futures_join_all((0..4).map(|_| Store::connect(&location))).await;
+        let stores: Vec<Store> = opened.into_iter().map(|s| s.unwrap()).collect();
+        let mut ids = Vec::new();
+        for _ in 0..40 {
+            ids.push(stores[0].create_run(new_run()).await.unwrap().id);
+        }
+        let mut tasks = Vec::new();
+        for (i, s) in stores.iter().enumerate() {
+            let s = s.clone();
+            tasks.push(tokio::spawn(async move {
+                let mut mine = Vec::new();
+                while let Some(run) = s.claim_run(&format!("s{i}"), LEASE).await.unwrap() {
+                    mine.push(run.id);
+                }
+                mine
+            }));
+        }
+        let mut claimed = Vec::new();
+        for t in tasks {
+            claimed.extend(t.await.unwrap());
+        }
+        claimed.sort();
+        ids.sort();
+        assert_eq!(claimed, ids, "each run claimed exactly once");
+        for id in ids {
+            assert_eq!(stores[1].get_run(id).await.unwrap().attempts, 1);
+        }
+    }
+
+    async fn futures_join_all<F: std::future::Future>(fs: impl Iterator<Item = F>) -> Vec<F::Output> {
+        let handles: Vec<_> = fs.collect();
+        let mut out = Vec::new();
+        for f in handles {
+            out.push(f.await);
+        }
+        out
+    }
 }

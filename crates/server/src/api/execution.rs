@@ -237,7 +237,7 @@ pub async fn signoff(
     .map_err(|e| refused(&e))?;
     let t = transition_write(id, stored.revision, Some(&machine), &next, &effects)?;
     let (s, _) = state.store.commit_transition(t).await?;
-    state.sessions.after_commit(id, s.revision, &effects);
+    state.sessions.after_commit(id, &effects);
     Ok((
         StatusCode::CREATED,
         Json(SignoffView {
@@ -303,7 +303,7 @@ pub async fn telemetry(
         (t, effects, next.stage, rec)
     };
     let (s, _) = state.store.commit_transition(t).await?;
-    state.sessions.after_commit(id, s.revision, &effects);
+    state.sessions.after_commit(id, &effects);
     Ok((
         StatusCode::ACCEPTED,
         Json(TelemetryAccepted {

@@ -48,7 +48,7 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
             message: "the database does not answer".into(),
         }
     })?;
-    let (queued, running) = state.planner.load();
+    let (queued, running) = state.planner.load().await?;
     Ok(Json(Health {
         status: "ready".into(),
         version: env!("CARGO_PKG_VERSION").into(),

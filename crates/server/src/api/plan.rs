@@ -8,7 +8,7 @@ use super::{PageInfo, PageQuery, time};
 use crate::error::{ApiError, Problem};
 use crate::events::{resume_point, sse};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
-use crate::planning::PlanLimits;
+use crate::planning::{PlanLimits, QueueFull};
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
@@ -202,13 +202,16 @@ pub async fn create(
     req.limits.check("/limits", state.config.max_plan_seconds)?;
     req.limits
         .check_planners("/limits", &state.config.planners)?;
-    state
-        .planner
-        .has_room()
-        .map_err(|e| ApiError::Unavailable {
-            code: "queue_full",
-            message: e.to_string(),
-        })?;
+    match state.planner.has_room().await {
+        Ok(()) => {}
+        Err(QueueFull::Store(e)) => return Err(e.into()),
+        Err(e @ QueueFull::Full(_)) => {
+            return Err(ApiError::Unavailable {
+                code: "queue_full",
+                message: e.to_string(),
+            });
+        }
+    }
     let req = tokio::task::spawn_blocking(move || -> Result<PlanRequest, ApiError> {
         let domain = crate::pddl_input::domain(&req.domain)?;
         crate::pddl_input::problem(&domain, &req.problem)?;
@@ -229,7 +232,7 @@ pub async fn create(
         .await?;
     let id = run.id;
     state.hub.notify(EventStream::Run(id));
-    state.planner.enqueue(id);
+    state.planner.wake();
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/plan/{id}")) {
         headers.insert(header::LOCATION, v);

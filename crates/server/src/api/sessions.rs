@@ -514,7 +514,7 @@ pub async fn act(
     if is_cancel {
         state.sessions.cancel(id);
     }
-    state.sessions.after_commit(id, s.revision, &effects);
+    state.sessions.after_commit(id, &effects);
     Ok(Json(view(s, None)))
 }
 
