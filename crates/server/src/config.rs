@@ -32,7 +32,12 @@ pub struct ServeArgs {
     /// The database: a SQLite file (created if missing; one server per file), or a
     /// `postgres://USER:PASSWORD@HOST:PORT/DATABASE` URL, which any number of servers may
     /// share.
-    #[arg(long, env = "HPOM_DB", default_value = "./hpom.db", hide_env_values = true)]
+    #[arg(
+        long,
+        env = "HPOM_DB",
+        default_value = "./hpom.db",
+        hide_env_values = true
+    )]
     pub db: store::Location,
     /// Seconds a server holds a claimed planning run or session stage without renewing it
     /// (it renews every second while it works); the work of a server that dies is taken up

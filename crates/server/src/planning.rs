@@ -15,6 +15,7 @@
 
 use crate::config::Config;
 use crate::events::EventHub;
+use crate::work::Claims;
 use planner::search::{Progress, Stop};
 use planner::{Observer, SolveError, SolveOptions, Solved};
 use serde::{Deserialize, Serialize};
@@ -25,7 +26,6 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use store::{EventStream, NewEvent, PlanningRun, RunFinish, RunId, RunStatus, Store};
 use tokio::sync::{Semaphore, mpsc};
-use crate::work::Claims;
 use tokio_util::sync::CancellationToken;
 use tokio_util::task::TaskTracker;
 use utoipa::ToSchema;
@@ -286,7 +286,9 @@ impl Planner {
             map.remove(&id);
         }
         if lost.load(Ordering::SeqCst) {
-            tracing::warn!("lease lost while solving (another server took the run); result dropped");
+            tracing::warn!(
+                "lease lost while solving (another server took the run); result dropped"
+            );
             return;
         }
         let owner = &*self.claims.owner;

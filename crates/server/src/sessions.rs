@@ -24,6 +24,7 @@
 use crate::error::ApiError;
 use crate::events::EventHub;
 use crate::planning::PlanLimits;
+use crate::work::Claims;
 use hpom::session::TransitionError;
 use hpom::{Effect, Stage};
 use planner::Observer;
@@ -34,7 +35,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use store::{EventStream, IterationWrite, JobId, NewEvent, SessionId, Store, Transition};
-use crate::work::Claims;
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
 

@@ -63,9 +63,9 @@ impl Store {
             let now = Timestamp::now();
             let mut tx = self.write_tx().await?;
             let found: Option<(String, String, i64)> = sqlx::query_as(sql)
-            .bind(now.0)
-            .fetch_optional(&mut *tx)
-            .await?;
+                .bind(now.0)
+                .fetch_optional(&mut *tx)
+                .await?;
             let Some((id_text, status, cancel)) = found else {
                 return Ok(None);
             };

@@ -60,9 +60,9 @@ pub use libraries::{Created, Library, LibrarySummary, NewLibrary};
 pub use runs::{CancelOutcome, NewRun, PlanningRun, RunFinish, RunStatus, RunSummary};
 pub use sessions::{Iteration, IterationWrite, NewSession, Session, SessionSummary, Transition};
 
+use sqlx::AnyPool;
 use sqlx::ConnectOptions;
 use sqlx::any::{AnyConnectOptions, AnyPoolOptions};
-use sqlx::AnyPool;
 use sqlx::sqlite::SqliteConnectOptions;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -74,8 +74,7 @@ use uuid::Uuid;
 pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations/sqlite");
 
 /// The PostgreSQL migrations (`migrations/postgres/`), embedded at build time.
-pub static MIGRATOR_POSTGRES: sqlx::migrate::Migrator =
-    sqlx::migrate!("../../migrations/postgres");
+pub static MIGRATOR_POSTGRES: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations/postgres");
 
 /// Which database engine a store runs on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,6 +97,14 @@ pub enum Location {
 }
 
 impl Location {
+    /// The location as `hpom serve --db` takes it (a PostgreSQL password included).
+    pub fn to_arg(&self) -> String {
+        match self {
+            Location::Sqlite(p) => p.display().to_string(),
+            Location::Postgres(url) => url.clone(),
+        }
+    }
+
     /// The backend this location is on.
     pub fn backend(&self) -> Backend {
         match self {

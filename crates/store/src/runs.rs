@@ -241,7 +241,8 @@ impl Store {
         .bind(now.0)
         .execute(&mut *tx)
         .await?;
-        events::append(self.backend,
+        events::append(
+            self.backend,
             &mut tx,
             EventStream::Run(id),
             &run_event("status", json!({"status": "queued"})),
@@ -310,7 +311,8 @@ impl Store {
         if done.rows_affected() == 0 {
             return Ok(None);
         }
-        let event = events::append(self.backend,
+        let event = events::append(
+            self.backend,
             &mut tx,
             EventStream::Run(id),
             &run_event("progress", progress),
@@ -355,7 +357,8 @@ impl Store {
         .execute(&mut *tx)
         .await?;
         if done.rows_affected() == 1 {
-            events::append(self.backend,
+            events::append(
+                self.backend,
                 &mut tx,
                 EventStream::Run(id),
                 &run_event("status", json!({"status": finish.status.as_str()})),
@@ -386,7 +389,8 @@ impl Store {
                 .bind(id.to_string())
                 .execute(&mut *tx)
                 .await?;
-                events::append(self.backend,
+                events::append(
+                    self.backend,
                     &mut tx,
                     EventStream::Run(id),
                     &run_event("status", json!({"status": "cancelled"})),
@@ -405,7 +409,8 @@ impl Store {
                     .bind(id.to_string())
                     .execute(&mut *tx)
                     .await?;
-                    events::append(self.backend,
+                    events::append(
+                        self.backend,
                         &mut tx,
                         EventStream::Run(id),
                         &run_event("cancel_requested", json!({})),
@@ -438,7 +443,8 @@ impl Store {
         .execute(&mut *tx)
         .await?;
         if done.rows_affected() == 1 {
-            events::append(self.backend,
+            events::append(
+                self.backend,
                 &mut tx,
                 EventStream::Run(id),
                 &run_event("status", json!({"status": "queued", "reason": reason})),

@@ -367,7 +367,9 @@ impl Store {
         }
         let mut written = Vec::with_capacity(new.events.len());
         for e in &new.events {
-            written.push(events::append(self.backend,&mut tx, EventStream::Session(id), e, now).await?);
+            written.push(
+                events::append(self.backend, &mut tx, EventStream::Session(id), e, now).await?,
+            );
         }
         let session = fetch_summary(&mut tx, id).await?;
         tx.commit().await?;
@@ -465,7 +467,16 @@ impl Store {
         }
         let mut written = Vec::with_capacity(t.events.len());
         for e in &t.events {
-            written.push(events::append(self.backend,&mut tx, EventStream::Session(t.session), e, now).await?);
+            written.push(
+                events::append(
+                    self.backend,
+                    &mut tx,
+                    EventStream::Session(t.session),
+                    e,
+                    now,
+                )
+                .await?,
+            );
         }
         let session = fetch_summary(&mut tx, t.session).await?;
         tx.commit().await?;

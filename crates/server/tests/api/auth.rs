@@ -124,7 +124,7 @@ async fn without_keys_only_loopback() {
     app.stop().await;
     // ...and a non-loopback address is refused at start.
     let dir = tempfile::tempdir().unwrap();
-    let mut config = test_config(&dir.path().join("x.db"));
+    let mut config = test_config(dir.path().join("x.db"));
     config.listen = "0.0.0.0:0".parse().unwrap();
     match server::Server::start(config.clone()).await {
         Err(ServeError::Config(ConfigError::OpenWithoutKeys(_))) => {}

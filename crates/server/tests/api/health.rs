@@ -44,3 +44,21 @@ async fn index_page_and_offline_docs() {
     assert!(r.body["paths"]["/api/v1/plan"].is_object());
     app.stop().await;
 }
+
+/// The PostgreSQL run of this suite (`tests/api_postgres`) is built only when
+/// `HPOM_TEST_POSTGRES` names a server; say when it is not, and fail when CI requires it.
+#[test]
+fn the_postgres_suite_is_built_when_a_server_is_given() {
+    let configured = std::env::var_os("HPOM_TEST_POSTGRES").is_some_and(|v| !v.is_empty());
+    let required = std::env::var("HPOM_REQUIRE_POSTGRES").is_ok_and(|v| v == "1");
+    if !configured {
+        assert!(
+            !required,
+            "HPOM_REQUIRE_POSTGRES=1 but HPOM_TEST_POSTGRES is not set"
+        );
+        eprintln!(
+            "note: the API suite on PostgreSQL is skipped; start a server with \
+             `eval \"$(.ci/postgres start)\"` to run it"
+        );
+    }
+}

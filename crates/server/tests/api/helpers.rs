@@ -45,8 +45,8 @@ pub struct TestApp {
     pub base: String,
     /// The client.
     pub client: Client,
-    /// The database file.
-    pub db: PathBuf,
+    /// The database.
+    pub db: store::Location,
     /// The bearer key sent with every request, if any.
     pub key: Option<String>,
     dir: Option<TempDir>,
@@ -54,9 +54,27 @@ pub struct TestApp {
     handle: Option<JoinHandle<()>>,
 }
 
-/// The test configuration: a fresh database file, port 0, one solver, quick progress.
-pub fn test_config(db: &Path) -> Config {
+/// A fresh database for one test, on the suite's backend ([`crate::POSTGRES`]: a new
+/// database on the `HPOM_TEST_POSTGRES` server, else a SQLite file), and a temporary folder
+/// (holding the SQLite file, and free for the test's other files).
+pub async fn fresh_db() -> (TempDir, store::Location) {
+    let dir = tempfile::tempdir().unwrap();
+    if crate::POSTGRES {
+        let admin = store::testing::postgres_admin_url()
+            .expect("the PostgreSQL suite is built only when HPOM_TEST_POSTGRES is set");
+        let db = store::testing::fresh_postgres(&admin).await.unwrap();
+        (dir, db)
+    } else {
+        let db = store::Location::Sqlite(dir.path().join("hpom.db"));
+        (dir, db)
+    }
+}
+
+/// The test configuration: port 0, one solver, quick progress, short leases and polls.
+pub fn test_config(db: impl Into<store::Location>) -> Config {
     let mut config = Config::new(db);
+    config.lease = Duration::from_secs(2);
+    config.poll_interval = Duration::from_millis(100);
     config.listen = "127.0.0.1:0".parse().unwrap();
     config.solvers = 1;
     config.progress_interval = Duration::from_millis(200);
@@ -71,16 +89,15 @@ pub async fn spawn_app() -> TestApp {
 
 /// Starts a server on a fresh database, with the configuration changed by `f`.
 pub async fn spawn_with(f: impl FnOnce(&mut Config)) -> TestApp {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("hpom.db");
+    let (dir, db) = fresh_db().await;
     let mut app = spawn_on(&db, f).await;
     app.dir = Some(dir);
     app
 }
 
-/// Starts a server on an existing (or new) database file.
-pub async fn spawn_on(db: &Path, f: impl FnOnce(&mut Config)) -> TestApp {
-    let mut config = test_config(db);
+/// Starts a server on an existing (or new) database.
+pub async fn spawn_on(db: &store::Location, f: impl FnOnce(&mut Config)) -> TestApp {
+    let mut config = test_config(db.clone());
     f(&mut config);
     let server = Server::start(config).await.unwrap();
     let addr = server.local_addr();
@@ -96,7 +113,7 @@ pub async fn spawn_on(db: &Path, f: impl FnOnce(&mut Config)) -> TestApp {
     TestApp {
         base: format!("http://{addr}"),
         client: Client::new(),
-        db: db.to_path_buf(),
+        db: db.clone(),
         key: None,
         dir: None,
         stop: Some(tx),
@@ -122,7 +139,7 @@ impl TestApp {
         TestApp {
             base: base.trim_end_matches('/').to_string(),
             client: Client::new(),
-            db: PathBuf::new(),
+            db: store::Location::Sqlite(PathBuf::new()),
             key: None,
             dir: None,
             stop: None,

@@ -212,8 +212,7 @@ async fn job_content_is_checked() {
 /// and scenario that one with the defaults stores; documents stored before still load.
 #[tokio::test]
 async fn lowered_document_limits_refuse_what_the_defaults_accept() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("hpom.db");
+    let (_dir, db) = fresh_db().await;
     let roomy = spawn_on(&db, |_| {}).await;
     create_library(&roomy, "ce4", "1").await;
     let job = json!({"library": {"name": "ce4", "version": "1"}, "scenario": ce4_scenario()});

@@ -21,7 +21,7 @@ fn checked_in_openapi_is_current() {
 async fn served_description_is_the_generated_one() {
     let app = spawn_app().await;
     let served = app.get("/api/v1/openapi.json").await.body;
-    let generated = server::openapi::document(&test_config(&app.db));
+    let generated = server::openapi::document(&test_config(app.db.clone()));
     assert_eq!(served, generated);
     // Every route of the router is described.
     for path in [

@@ -11,8 +11,7 @@ use std::time::{Duration, Instant};
 
 #[tokio::test]
 async fn graceful_shutdown_puts_solves_back_and_a_restart_takes_them_up() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("hpom.db");
+    let (_dir, db) = fresh_db().await;
     let app = spawn_on(&db, |_| {}).await;
     let (domain, problem) = holes();
     let id = app
@@ -22,7 +21,7 @@ async fn graceful_shutdown_puts_solves_back_and_a_restart_takes_them_up() {
         .await;
     app.stop().await;
     // Stopped gracefully: the run is back in the queue, not lost and not failed.
-    let store = store::Store::open(&db).await.unwrap();
+    let store = store::Store::connect(&db).await.unwrap();
     let run = store.get_run(id.parse().unwrap()).await.unwrap();
     assert_eq!(run.status, store::RunStatus::Queued);
     store.close().await;
@@ -63,14 +62,25 @@ fn serve_child() {
 }
 
 /// Starts `hpom serve` as a process on `db`; returns it and its base URL.
-fn start_server(db: &Path, log: &Path) -> (Child, String) {
+fn start_server(db: &store::Location, log: &Path) -> (Child, String) {
+    start_server_with(db, log, 1)
+}
+
+/// Starts `hpom serve` as a process on `db` with `solvers` solvers; returns it and its base
+/// URL.
+pub fn start_server_with(db: &store::Location, log: &Path, solvers: usize) -> (Child, String) {
     let args = vec![
         "--db".to_string(),
-        db.display().to_string(),
+        db.to_arg(),
+        // On a shared database a restarted server waits for its predecessor's leases.
+        "--lease-seconds".to_string(),
+        "2".to_string(),
+        "--poll-ms".to_string(),
+        "100".to_string(),
         "--listen".to_string(),
         "127.0.0.1:0".to_string(),
         "--solvers".to_string(),
-        "1".to_string(),
+        solvers.to_string(),
     ];
     let log = std::fs::OpenOptions::new()
         .create(true)
@@ -147,8 +157,7 @@ fn long_problem() -> (String, String, &'static str) {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn kill_9_while_solving_then_a_restart_finishes_the_run() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("hpom.db");
+    let (dir, db) = fresh_db().await;
     let log = dir.path().join("server.log");
     let (domain, problem, which) = long_problem();
     eprintln!("kill -9 test on {which}");
@@ -165,7 +174,7 @@ async fn kill_9_while_solving_then_a_restart_finishes_the_run() {
     first.kill().unwrap();
     first.wait().unwrap();
     {
-        let store = store::Store::open(&db).await.unwrap();
+        let store = store::Store::connect(&db).await.unwrap();
         let run = store.get_run(id.parse().unwrap()).await.unwrap();
         assert_eq!(run.status, store::RunStatus::Running, "killed mid-solve");
         store.close().await;
@@ -227,8 +236,7 @@ async fn kill_9_while_solving_then_a_restart_finishes_the_run() {
 /// the run and the session up again, and the session runs to `accepted`.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn kill_9_with_a_session_in_an_automatic_stage_then_a_restart_finishes_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("hpom.db");
+    let (dir, db) = fresh_db().await;
     let log = dir.path().join("server.log");
     let (mut first, base) = start_server(&db, &log);
     let app = TestApp::remote(&base);
@@ -250,7 +258,7 @@ async fn kill_9_with_a_session_in_an_automatic_stage_then_a_restart_finishes_it(
     first.kill().unwrap();
     first.wait().unwrap();
     {
-        let store = store::Store::open(&db).await.unwrap();
+        let store = store::Store::connect(&db).await.unwrap();
         let s = store.get_session(id.parse().unwrap()).await.unwrap();
         assert_eq!(
             (s.stage.as_str(), s.status.as_str(), s.revision),
@@ -286,8 +294,7 @@ async fn kill_9_with_a_session_in_an_automatic_stage_then_a_restart_finishes_it(
 /// state and the session runs to `accepted`, with its revision counting on from the stored one.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("hpom.db");
+    let (dir, db) = fresh_db().await;
     let log = dir.path().join("server.log");
     let (mut first, base) = start_server(&db, &log);
     let app = TestApp::remote(&base);
@@ -324,7 +331,7 @@ async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
         }
     };
     {
-        let store = store::Store::open(&db).await.unwrap();
+        let store = store::Store::connect(&db).await.unwrap();
         let s = store.get_session(id.parse().unwrap()).await.unwrap();
         assert_eq!(
             (s.stage.as_str(), s.status.as_str()),
@@ -355,8 +362,7 @@ async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
 /// process is killed; a restart on the same file runs the round to its end.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn kill_9_after_telemetry_then_a_restart_finishes_the_replanning() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("hpom.db");
+    let (dir, db) = fresh_db().await;
     let log = dir.path().join("server.log");
     let (mut first, base) = start_server(&db, &log);
     let app = TestApp::remote(&base);
@@ -396,7 +402,7 @@ async fn kill_9_after_telemetry_then_a_restart_finishes_the_replanning() {
     first.kill().unwrap();
     first.wait().unwrap();
     {
-        let store = store::Store::open(&db).await.unwrap();
+        let store = store::Store::connect(&db).await.unwrap();
         let s = store.get_session(id.parse().unwrap()).await.unwrap();
         assert_eq!(
             (s.stage.as_str(), s.status.as_str()),

@@ -275,13 +275,12 @@ async fn invalid_library_and_scenario_are_422_with_every_path() {
 /// (A graceful stop of the first server, then the state a crash leaves written directly.)
 #[tokio::test]
 async fn sessions_in_an_automatic_stage_resume_after_a_restart() {
-    let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("hpom.db");
+    let (_dir, db) = fresh_db().await;
     let app = spawn_on(&db, |_| {}).await;
     let id = ce4_session(&app).await;
     app.stop().await;
     // What a crash right after committing `proceed` leaves: stage 2, running, no worker.
-    let store = store::Store::open(&db).await.unwrap();
+    let store = store::Store::connect(&db).await.unwrap();
     let sid: store::SessionId = id.parse().unwrap();
     let stored = store.get_session(sid).await.unwrap();
     let job = store.get_job(stored.job).await.unwrap();

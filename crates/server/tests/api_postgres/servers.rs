@@ -1,0 +1,241 @@
+//! Several servers on one PostgreSQL database: sessions walked through two server processes
+//! at once, a cancellation and an event stream across them, and one of them `kill -9`-ed
+//! while it solves; the other finishes everything, and nothing is lost or done twice.
+
+use crate::helpers::*;
+use crate::resume::start_server_with;
+use crate::sessions::session_for;
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use std::collections::BTreeSet;
+use std::process::Child;
+use std::time::{Duration, Instant};
+
+async fn running_here(app: &TestApp) -> i64 {
+    let r = app.get("/readyz").await;
+    r.body["running"].as_i64().unwrap_or(0)
+}
+
+/// One operator step on a session at `app`: `None` once it is finished.
+async fn step(app: &TestApp, id: &str) -> Option<Value> {
+    let s = app.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(s.status, StatusCode::OK, "{}", s.text);
+    let s = s.body;
+    match s["status"].as_str().unwrap() {
+        "finished" => return None,
+        "running" => tokio::time::sleep(Duration::from_millis(50)).await,
+        _ => {
+            let event = if s["stage"] == "awaiting_revision" {
+                json!({"type": "accept"})
+            } else {
+                json!({"type": "advance"})
+            };
+            let r = app
+                .post(
+                    &format!("/api/v1/sessions/{id}/actions"),
+                    &json!({"revision": s["revision"], "event": event}),
+                )
+                .await;
+            // Another client (through the other server) may have acted first.
+            assert!(
+                r.status == StatusCode::OK || r.status == StatusCode::CONFLICT,
+                "{}",
+                r.text
+            );
+        }
+    }
+    Some(s)
+}
+
+/// Every event of a finished stream, from the start.
+async fn all_events(app: &TestApp, path: &str) -> Vec<(i64, String, Value)> {
+    let r = app
+        .client
+        .get(format!("{}{path}", app.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
+    read_events(r, Duration::from_secs(20), |_| false).await
+}
+
+fn kill_9(child: &mut Child) {
+    let status = std::process::Command::new("kill")
+        .args(["-9", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let _ = child.wait();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn two_servers_share_the_work_and_one_survives_the_other() {
+    let (dir, db) = fresh_db().await;
+    let log = dir.path().join("servers.log");
+    let (mut first, base_a) = start_server_with(&db, &log, 2);
+    let (mut second, base_b) = start_server_with(&db, &log, 2);
+    let logs = || std::fs::read_to_string(&log).unwrap_or_default();
+    let a = TestApp::remote(&base_a);
+    let b = TestApp::remote(&base_b);
+
+    // Sessions created on both servers, over one job.
+    let limits = json!({"timeout_seconds": 60, "first_only": true});
+    let mut sessions = vec![session_for(&a, ce4_scenario(), limits.clone()).await];
+    let job = a
+        .get(&format!("/api/v1/sessions/{}", sessions[0]))
+        .await
+        .body["job_id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    for i in 0..3 {
+        let at = if i % 2 == 0 { &b } else { &a };
+        let r = at
+            .post(&format!("/api/v1/jobs/{job}/sessions"), &json!({}))
+            .await;
+        assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);
+        sessions.push(r.body["id"].as_str().unwrap().to_string());
+    }
+    // A client of B follows a session that A's clients drive.
+    let watched = sessions[0].clone();
+    let watcher = {
+        let b = TestApp::remote(&base_b);
+        tokio::spawn(async move {
+            let r = b
+                .client
+                .get(format!("{}/api/v1/sessions/{watched}/events", b.base))
+                .send()
+                .await
+                .unwrap();
+            read_events(r, Duration::from_secs(120), |_| false).await
+        })
+    };
+
+    // A cancellation sent to the server that is not solving the run reaches the solver.
+    let (domain, problem) = holes();
+    let long = b
+        .submit(&domain, &problem, json!({"timeout_seconds": 60}))
+        .await;
+    b.wait_run(&long, Duration::from_secs(30), |r| r["status"] == "running")
+        .await;
+    let start = Instant::now();
+    let solver = loop {
+        match (running_here(&a).await, running_here(&b).await) {
+            (1, _) => break &a,
+            (_, 1) => break &b,
+            _ => assert!(
+                start.elapsed() < Duration::from_secs(10),
+                "nobody solves it"
+            ),
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let other = if std::ptr::eq(solver, &a) { &b } else { &a };
+    let r = other.delete(&format!("/api/v1/plan/{long}")).await;
+    assert_eq!(r.status, StatusCode::ACCEPTED, "{}", r.text);
+    let run = other.wait_finished(&long, Duration::from_secs(10)).await;
+    assert_eq!(run["status"], "cancelled", "{}", logs());
+
+    // Two long solves, then the sessions' first steps through both servers at once.
+    let runs = [
+        a.submit(&domain, &problem, json!({"timeout_seconds": 6}))
+            .await,
+        b.submit(&domain, &problem, json!({"timeout_seconds": 6}))
+            .await,
+    ];
+    for (i, id) in sessions.iter().enumerate() {
+        let at = if i % 2 == 0 { &a } else { &b };
+        step(at, id).await;
+    }
+    // A dies while it solves.
+    let start = Instant::now();
+    while running_here(&a).await == 0 {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "A never solved: {}",
+            logs()
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    kill_9(&mut first);
+
+    // B finishes everything: A's leases lapse (2 s) and B takes its work up.
+    let start = Instant::now();
+    let mut open: Vec<&String> = sessions.iter().collect();
+    while !open.is_empty() {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "sessions not finished: {open:?}\n{}",
+            logs()
+        );
+        let mut still = Vec::new();
+        for id in open {
+            if step(&b, id).await.is_some() {
+                still.push(id);
+            }
+        }
+        open = still;
+    }
+    for id in &runs {
+        b.wait_finished(id, Duration::from_secs(60)).await;
+    }
+
+    // Nothing lost, nothing twice.
+    let mut retried = 0;
+    for id in &runs {
+        let run = b.get(&format!("/api/v1/plan/{id}")).await.body;
+        assert_eq!(run["status"], "no_plan", "{run}");
+        let statuses: Vec<String> = all_events(&b, &format!("/api/v1/plan/{id}/events"))
+            .await
+            .into_iter()
+            .filter(|e| e.1 == "status")
+            .map(|e| e.2["status"].as_str().unwrap_or("").to_string())
+            .collect();
+        let attempts = run["attempts"].as_i64().unwrap();
+        let expected: Vec<&str> = if attempts == 1 {
+            vec!["queued", "running", "no_plan"]
+        } else {
+            retried += 1;
+            vec!["queued", "running", "queued", "running", "no_plan"]
+        };
+        assert_eq!(statuses, expected, "run {id}");
+    }
+    assert!(retried >= 1, "the killed server's solve was taken up again");
+    for id in &sessions {
+        let s = b.get(&format!("/api/v1/sessions/{id}")).await.body;
+        assert_eq!(s["stage"], "accepted", "{s}");
+        let events = all_events(&b, &format!("/api/v1/sessions/{id}/events")).await;
+        let seqs: Vec<i64> = events.iter().map(|e| e.0).collect();
+        assert_eq!(
+            seqs,
+            (1..=seqs.len() as i64).collect::<Vec<_>>(),
+            "gap-free"
+        );
+        // Every revision was reached by exactly one transition.
+        let revisions: Vec<i64> = events
+            .iter()
+            .filter(|e| e.1 == "stage")
+            .filter_map(|e| e.2["revision"].as_i64())
+            .collect();
+        let distinct: BTreeSet<i64> = revisions.iter().copied().collect();
+        assert_eq!(
+            revisions.len(),
+            distinct.len(),
+            "a revision twice: {revisions:?}"
+        );
+        assert_eq!(
+            s["revision"].as_i64(),
+            revisions.last().copied(),
+            "{revisions:?}"
+        );
+    }
+    // B's client saw the whole walk of a session A's clients started.
+    let seen = watcher.await.unwrap();
+    assert!(
+        seen.iter()
+            .any(|e| e.1 == "stage" && e.2["stage"] == "accepted"),
+        "{seen:?}"
+    );
+    second.kill().ok();
+    let _ = second.wait();
+}
