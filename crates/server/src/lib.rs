@@ -71,16 +71,18 @@
 //!    events in one transaction, compare-and-swap on `revision` (`409 stale_revision` with
 //!    the current revision); an event the machine refuses is a 409 whose code names the
 //!    stage (`not_allowed_in_<stage>`).
-//! 3. **Effects**: `RunStage` queues the stage on [`sessions::SessionRunner`], which shares
-//!    the planner's permits and task tracker, runs [`hpom::run_stage`] on a blocking thread
-//!    under an observer (the job's time limit, the scenario's expansion budget, cancel,
-//!    shutdown), feeds the event back through the machine and commits.
+//! 3. **Effects**: `RunStage` leaves the session `running`, which makes it work for the claim
+//!    loop of any server on the database ([`work`]); the server that claims it runs
+//!    [`hpom::run_stage`] in [`sessions::SessionRunner`] on a blocking thread under an
+//!    observer (the job's time limit, the scenario's expansion budget, cancel, shutdown),
+//!    renewing its lease, feeds the event back through the machine and commits.
 //! 4. **Events**: `stage` on every transition, `planner_progress` about once a second while
 //!    a stage function runs, `report_ready` per finished iteration; served by [`events::sse`]
 //!    with `EventStream::Session`.
-//! 5. **Resume**: at start-up, next to [`planning::Planner::recover`], sessions whose status
-//!    is `running` ([`store::Store::sessions_with_status`]) get their stage queued again from
-//!    their last committed state; a stage interrupted by shutdown commits nothing.
+//! 5. **Resume**: a stage interrupted by shutdown commits nothing and gives its lease up; one
+//!    whose server died keeps it until it runs out. Either way the session is still `running`
+//!    at its last committed state, and the next claim (this server's next start: a SQLite
+//!    server frees every lease at start; or another server) runs the stage again.
 
 pub mod api;
 pub mod auth;

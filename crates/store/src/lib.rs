@@ -1,7 +1,8 @@
-//! The hpom service's storage: SQLite through sqlx, behind typed methods. No SQL is written
-//! anywhere else in the workspace.
+//! The hpom service's storage: SQLite or PostgreSQL through sqlx, behind typed methods. No
+//! SQL is written anywhere else in the workspace.
 //!
-//! What it stores (schema in the top-level `migrations/`, applied by [`Store::open`]):
+//! What it stores (schema in the top-level `migrations/sqlite/` and `migrations/postgres/`,
+//! applied by [`Store::connect`]):
 //!
 //! - **libraries**: HPOM domain libraries as JSON documents; a `(name, version)` pair is
 //!   immutable once stored (a trigger refuses updates; storing the same pair again with the
@@ -15,13 +16,27 @@
 //!   domain and problem in the extended and the standard form, planner output, fine plan,
 //!   consistency report);
 //! - **planning runs**: one solve of a PDDL domain and problem, with limits, status, progress
-//!   and result; a durable queue for the server's worker pool ([`Store::recover_runs`] puts
-//!   runs that were running at a crash back in the queue);
+//!   and result; a durable queue shared by every server on the database, claimed with leases
+//!   ([`Store::claim_run`]; sessions in automatic stages likewise, [`Store::claim_session`]);
 //! - **events**: per stream (a session or a planning run), numbered 1, 2, 3... so that a
 //!   server-sent event stream resumes from `Last-Event-ID`.
 //!
 //! # Choices
 //!
+//! - **Two backends, one set of queries, through sqlx's `Any` driver.** SQLite is the embedded
+//!   default (one file, one server); PostgreSQL lets any number of servers share the work
+//!   ([`Location`]: a `postgres://` URL). The alternative, a trait with one implementation
+//!   per backend, would have doubled ~70 queries that are the same text on both, and every
+//!   later change with them. What differs is small and named in one place each: the
+//!   migrations (DDL differs: STRICT tables and `json_valid` against BIGINT, identity columns
+//!   and casts to json), how a write transaction starts ([`Store::write_tx`]: `BEGIN
+//!   IMMEDIATE` on SQLite), the row locks PostgreSQL needs where SQLite's single writer
+//!   already serialises (event numbering, `FOR UPDATE SKIP LOCKED` claims). The queries use
+//!   `$1` placeholders (both engines read them) and the common subset of SQL (`ON CONFLICT
+//!   ... DO UPDATE`, `RETURNING`, `COALESCE`). The cost of `Any` is a copy of each row into
+//!   its neutral values, small beside the JSON the rows hold.
+//! - **Concurrent starts are safe**: sqlx takes PostgreSQL's advisory lock around the
+//!   migrations, so servers starting at once apply each migration once.
 //! - **Runtime queries** (`query_as` + `bind`), never the compile-time `query!` macros, which
 //!   need a database or an offline cache at build time. Every query is a `&'static str`.
 //! - **One file, WAL, foreign keys on, `synchronous = NORMAL`**: a process crash (`kill -9`)
@@ -33,11 +48,14 @@
 //! - **Content is JSON text** (checked with `json_valid` in the schema) until the HPOM core
 //!   defines its types; the store neither knows nor checks what is inside.
 //! - **Event numbers** are assigned inside the inserting statement (`MAX(seq) + 1` for the
-//!   stream), so they are gap-free and increasing per stream whatever the concurrency.
+//!   stream), so they are gap-free and increasing per stream whatever the concurrency; on
+//!   PostgreSQL the transaction first locks the stream owner's row, so that two servers never
+//!   compute the same number.
 //! - Tests open real temporary database files through [`Store::open`] rather than
 //!   `#[sqlx::test]`: that exercises the same connection settings and migrations as the
 //!   server, and `#[sqlx::test]` would leave its databases in a `target/` folder inside the
-//!   crate.
+//!   crate. With `HPOM_TEST_POSTGRES` set they also run on a new PostgreSQL database each
+//!   ([`testing`]).
 
 mod claims;
 mod comparisons;
