@@ -13,7 +13,11 @@
 //!    on the idle server; prints p50, p90, p99, p99.9 and max;
 //! 3. the database size per session after a checkpoint.
 //!
-//! Environment: `LOAD_SESSIONS` (N), `LOAD_RATE` (requests/s), `LOAD_SECONDS`.
+//! Environment: `LOAD_SESSIONS` (N), `LOAD_RATE` (requests/s), `LOAD_SECONDS`;
+//! `LOAD_POSTGRES` (the URL of a PostgreSQL role that may create databases, e.g. the
+//! `HPOM_TEST_POSTGRES` of `.ci/postgres start`): the servers run on a new database there
+//! instead of a SQLite file; `LOAD_SERVERS` (1): how many `hpom serve` processes share that
+//! database, the client sending its requests to them in turn (as a load balancer would).
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
@@ -52,7 +56,7 @@ impl Drop for Served {
     }
 }
 
-fn serve(db: &Path) -> Served {
+fn serve(db: &str) -> Served {
     let mut child = Command::new(env!("CARGO_BIN_EXE_hpom"))
         .args(["serve", "--listen", "127.0.0.1:0", "--db"])
         .arg(db)
@@ -75,14 +79,21 @@ fn serve(db: &Path) -> Served {
 #[derive(Clone)]
 struct Api {
     client: reqwest::Client,
-    base: String,
+    bases: std::sync::Arc<Vec<String>>,
+    turn: std::sync::Arc<std::sync::atomic::AtomicUsize>,
 }
 
 impl Api {
+    /// The next server's base URL (round robin).
+    fn base(&self) -> &str {
+        let k = self.turn.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        &self.bases[k % self.bases.len()]
+    }
+
     async fn get(&self, path: &str) -> Value {
         let r = self
             .client
-            .get(format!("{}{path}", self.base))
+            .get(format!("{}{path}", self.base()))
             .send()
             .await
             .unwrap();
@@ -93,7 +104,7 @@ impl Api {
     async fn post(&self, path: &str, body: &Value) -> Value {
         let r = self
             .client
-            .post(format!("{}{path}", self.base))
+            .post(format!("{}{path}", self.base()))
             .json(body)
             .send()
             .await
@@ -160,7 +171,7 @@ async fn fixed_rate(api: &Api, ids: &[String], rate: f64, seconds: f64) -> Vec<D
             let t = Instant::now();
             let r = api
                 .client
-                .get(format!("{}{path}", api.base))
+                .get(format!("{}{path}", api.base()))
                 .send()
                 .await
                 .unwrap();
@@ -197,6 +208,17 @@ fn report(name: &str, lat: &[Duration], elapsed: Duration) {
     );
 }
 
+/// The size of a PostgreSQL database, through `psql` (0 if it is not there).
+fn postgres_size(url: &str) -> u64 {
+    Command::new("psql")
+        .args([url, "-tAc", "SELECT pg_database_size(current_database())"])
+        .output()
+        .ok()
+        .and_then(|o| String::from_utf8(o.stdout).ok())
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(0)
+}
+
 fn file_size(p: &PathBuf) -> u64 {
     std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)
 }
@@ -209,11 +231,27 @@ async fn main() {
     let rate: f64 = env_or("LOAD_RATE", 500.0);
     let seconds: f64 = env_or("LOAD_SECONDS", if quick { 0.5 } else { 10.0 });
     let dir = tempfile::tempdir().unwrap();
-    let db = dir.path().join("load.db");
-    let server = serve(&db);
+    let file = dir.path().join("load.db");
+    let postgres = std::env::var("LOAD_POSTGRES")
+        .ok()
+        .filter(|u| !u.is_empty());
+    let db = match &postgres {
+        Some(admin) => store::testing::fresh_postgres(admin)
+            .await
+            .unwrap()
+            .to_arg(),
+        None => file.display().to_string(),
+    };
+    let count: usize = env_or("LOAD_SERVERS", 1);
+    assert!(
+        count == 1 || postgres.is_some(),
+        "LOAD_SERVERS > 1 needs LOAD_POSTGRES (a SQLite file has one server)"
+    );
+    let servers: Vec<Served> = (0..count.max(1)).map(|_| serve(&db)).collect();
     let api = Api {
         client: reqwest::Client::new(),
-        base: server.base.clone(),
+        bases: std::sync::Arc::new(servers.iter().map(|s| s.base.clone()).collect()),
+        turn: Default::default(),
     };
     api.post("/api/v1/libraries?version=1", &data("library.json"))
         .await;
@@ -226,7 +264,16 @@ async fn main() {
         )
         .await;
     let job = job["id"].as_str().unwrap().to_string();
-    println!("hpom serve at {} on {}", server.base, db.display());
+    let backend = if postgres.is_some() {
+        "PostgreSQL"
+    } else {
+        "SQLite"
+    };
+    println!(
+        "{} hpom serve process(es) at {} on {backend}",
+        servers.len(),
+        api.bases.join(", ")
+    );
 
     let (ids, total, times) = sessions(&api, &job, n).await;
     println!(
@@ -261,9 +308,11 @@ async fn main() {
         t.elapsed(),
     );
 
-    drop(server);
-    let wal = db.with_extension("db-wal");
-    let bytes = file_size(&db) + file_size(&wal);
+    drop(servers);
+    let bytes = match &postgres {
+        Some(_) => postgres_size(&db),
+        None => file_size(&file) + file_size(&file.with_extension("db-wal")),
+    };
     println!(
         "database: {:.1} MiB for {} sessions ({:.0} KiB per session, with its iterations, \
          artifacts and events)",

@@ -558,6 +558,33 @@ mod tests {
             parse(&["--max-sequence-depth", "129"]),
             Err(ConfigError::OutOfRange(m)) if m.contains("at most 128")
         ));
+        // The database, the lease and the poll interval.
+        let c = parse(&[
+            "--db",
+            "postgres://u@h/d",
+            "--lease-seconds",
+            "5",
+            "--poll-ms",
+            "50",
+        ])
+        .unwrap();
+        assert_eq!(c.db.backend(), store::Backend::Postgres);
+        assert_eq!(c.lease, Duration::from_secs(5));
+        assert_eq!(c.poll_interval, Duration::from_millis(50));
+        assert_eq!(
+            parse(&[]).unwrap().db,
+            store::Location::Sqlite("./hpom.db".into())
+        );
+        for bad in [
+            ["--lease-seconds", "31"],
+            ["--lease-seconds", "1"],
+            ["--poll-ms", "20"],
+        ] {
+            assert!(
+                matches!(parse(&bad), Err(ConfigError::OutOfRange(m)) if m.contains(bad[0])),
+                "{bad:?}"
+            );
+        }
     }
 
     #[test]

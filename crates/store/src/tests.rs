@@ -812,3 +812,21 @@ mod postgres {
         out
     }
 }
+
+#[test]
+fn locations_parse_and_hide_passwords() {
+    let pg: Location = "postgres://hpom:s3cret@db:5432/hpom".parse().unwrap();
+    assert_eq!(pg.backend(), Backend::Postgres);
+    assert_eq!(pg.to_string(), "postgres://hpom:***@db:5432/hpom");
+    assert_eq!(pg.to_arg(), "postgres://hpom:s3cret@db:5432/hpom");
+    let no_password: Location = "postgresql://hpom@db/hpom".parse().unwrap();
+    assert_eq!(no_password.to_string(), "postgresql://hpom@db/hpom");
+    for (text, path) in [
+        ("./hpom.db", "./hpom.db"),
+        ("sqlite:///tmp/x.db", "/tmp/x.db"),
+        ("sqlite:x.db", "x.db"),
+    ] {
+        let l: Location = text.parse().unwrap();
+        assert_eq!(l, Location::Sqlite(path.into()), "{text}");
+    }
+}
