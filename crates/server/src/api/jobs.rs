@@ -152,13 +152,14 @@ pub async fn create(
             "must be a JSON object",
         ));
     }
+    // NUL: PostgreSQL text cannot hold it, so neither backend takes it.
     if let Some(name) = &req.name
-        && name.chars().count() > 200
+        && (name.chars().count() > 200 || name.contains('\0'))
     {
         return Err(ApiError::invalid_field(
             "invalid_body",
             "/name",
-            "must be at most 200 characters",
+            "must be at most 200 characters, without NUL",
         ));
     }
     req.limits.check("/limits", state.config.max_plan_seconds)?;

@@ -154,19 +154,20 @@ pub fn check_document(
     }
     let compiled = compile_library(body, limits)?;
     let name = compiled.library.name.clone();
-    if name.trim().is_empty() || name.chars().count() > 200 {
+    // NUL: PostgreSQL text cannot hold it, so neither backend takes it.
+    if name.trim().is_empty() || name.chars().count() > 200 || name.contains('\0') {
         return Err(ApiError::invalid_field(
             "invalid_library",
             "/name",
-            "must be a non-empty string of at most 200 characters",
+            "must be a non-empty string of at most 200 characters, without NUL",
         ));
     }
     let version = version.unwrap_or("1").to_string();
-    if version.trim().is_empty() || version.chars().count() > 100 {
+    if version.trim().is_empty() || version.chars().count() > 100 || version.contains('\0') {
         return Err(ApiError::invalid_field(
             "invalid_query",
             "?version",
-            "must be a non-empty string of at most 100 characters",
+            "must be a non-empty string of at most 100 characters, without NUL",
         ));
     }
     Ok((name, version))

@@ -202,6 +202,16 @@ pub async fn create(
     req.limits.check("/limits", state.config.max_plan_seconds)?;
     req.limits
         .check_planners("/limits", &state.config.planners)?;
+    // Stored as text, which on PostgreSQL cannot hold NUL: refused on both backends.
+    for (pointer, text) in [("/domain", &req.domain), ("/problem", &req.problem)] {
+        if text.contains('\0') {
+            return Err(ApiError::invalid_field(
+                "invalid_pddl",
+                pointer,
+                "contains a NUL character",
+            ));
+        }
+    }
     match state.planner.has_room().await {
         Ok(()) => {}
         Err(QueueFull::Store(e)) => return Err(e.into()),

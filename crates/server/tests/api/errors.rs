@@ -134,3 +134,36 @@ async fn ids_routes_methods_and_queries() {
     assert_problem(&r, StatusCode::METHOD_NOT_ALLOWED, "method_not_allowed");
     app.stop().await;
 }
+
+/// Text with a NUL character, which PostgreSQL cannot store, is a 422 on both backends (not a
+/// database error), naming where it is.
+#[tokio::test]
+async fn nul_characters_are_refused_where_they_are() {
+    let app = spawn_app().await;
+    let r = app
+        .post("/api/v1/libraries?version=1%00x", &ce4_library("yutu2"))
+        .await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_query");
+    assert!(r.text.contains("?version"), "{}", r.text);
+    create_library(&app, "yutu2", "1").await;
+    let r = app
+        .post(
+            "/api/v1/jobs",
+            &json!({"library": {"name": "yutu2", "version": "1"}, "name": "a\u{0}b",
+                    "scenario": ce4_scenario()}),
+        )
+        .await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_body");
+    assert!(r.text.contains("/name"), "{}", r.text);
+    let r = app
+        .post(
+            "/api/v1/plan",
+            &json!({"domain": format!("{}\n; \u{0}", rover_domain()),
+                    "problem": rover_problem("p01")}),
+        )
+        .await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_pddl");
+    assert!(r.text.contains("/domain"), "{}", r.text);
+    // The server still answers.
+    assert_eq!(app.get("/readyz").await.status, StatusCode::OK);
+}
