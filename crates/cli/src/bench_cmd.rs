@@ -135,9 +135,15 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 
 /// Runs `hpom bench`; exit 0 when every plan produced validated, 2 on unreadable folders.
 pub fn run(args: BenchArgs) -> ExitCode {
-    println!(
+    outln!(
         "{:<48} {:<8} {:>9} {:>12} {:>9} {:>9} {:>6}",
-        "problem", "result", "first s", "value", "best s", "wall s", "valid"
+        "problem",
+        "result",
+        "first s",
+        "value",
+        "best s",
+        "wall s",
+        "valid"
     );
     let (mut all_total, mut all_solved, mut all_valid) = (0, 0, 0);
     let mut bad_input = false;
@@ -157,18 +163,22 @@ pub fn run(args: BenchArgs) -> ExitCode {
                 ppath.file_name().and_then(|n| n.to_str()).unwrap_or("?")
             );
             let Some((_, domain)) = load_domain(dpath) else {
-                println!("{label:<48} {:<8}", "bad-input");
+                outln!("{label:<48} {:<8}", "bad-input");
                 continue;
             };
             let Some(problem) = load_problem(ppath, &domain) else {
-                println!("{label:<48} {:<8}", "bad-input");
+                outln!("{label:<48} {:<8}", "bad-input");
                 continue;
             };
             let o = plan_one(dpath, ppath, &args);
             if o.result != "solved" {
-                println!(
+                outln!(
                     "{label:<48} {:<8} {:>9} {:>12} {:>9} {:>9.3}",
-                    o.result, "-", "-", "-", o.wall
+                    o.result,
+                    "-",
+                    "-",
+                    "-",
+                    o.wall
                 );
                 continue;
             }
@@ -183,7 +193,7 @@ pub fn run(args: BenchArgs) -> ExitCode {
             let value = report.and_then(|r| r.value).unwrap_or(f64::NAN);
             let first = o.first.unwrap_or(o.wall);
             firsts.push(first);
-            println!(
+            outln!(
                 "{label:<48} {:<8} {first:>9.3} {value:>12.3} {:>9.3} {:>9.3} {:>6}",
                 "solved",
                 o.best_at.unwrap_or(first),
@@ -191,7 +201,7 @@ pub fn run(args: BenchArgs) -> ExitCode {
                 if ok { "yes" } else { "NO" }
             );
         }
-        println!(
+        outln!(
             "{:<48} solved {solved}/{} valid {valid}/{solved} median first plan {}",
             format!("total {}", dir.display()),
             list.len(),
@@ -201,7 +211,7 @@ pub fn run(args: BenchArgs) -> ExitCode {
         all_solved += solved;
         all_valid += valid;
     }
-    println!("overall solved {all_solved}/{all_total} valid {all_valid}/{all_solved}");
+    outln!("overall solved {all_solved}/{all_total} valid {all_valid}/{all_solved}");
     if bad_input {
         ExitCode::from(2)
     } else if all_valid == all_solved {

@@ -50,13 +50,13 @@ pub fn run(args: CompareArgs) -> ExitCode {
     let n = rows.len();
     match args.format {
         Format::Table => {
-            print!("{}", hpom::compare::render_table(&rows));
+            out!("{}", hpom::compare::render_table(&rows));
             if rows.is_empty() {
-                println!("no operation of {name} has more than one option");
+                outln!("no operation of {name} has more than one option");
             }
         }
         Format::Json => match serde_json::to_string_pretty(&hpom::compare::Comparison { rows }) {
-            Ok(text) => println!("{text}"),
+            Ok(text) => outln!("{text}"),
             Err(e) => {
                 eprintln!("cannot print the result: {e}");
                 return ExitCode::from(4);

@@ -4,6 +4,27 @@
 //! to output and exit codes. Exit codes are part of the interface: 0 success, 1 a negative
 //! verdict (plan invalid), 2 bad input, each fault printed as `file:line:column: message`.
 
+/// `print!` to stdout that ends the process quietly when stdout is closed (`hpom validate
+/// ... | head`), with exit 141 as a shell reports SIGPIPE, where `print!` would panic.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if write!(std::io::stdout(), $($arg)*).is_err() {
+            std::process::exit(141);
+        }
+    }};
+}
+
+/// `println!` as [`out!`] is `print!`.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        if writeln!(std::io::stdout(), $($arg)*).is_err() {
+            std::process::exit(141);
+        }
+    }};
+}
+
 mod bench_cmd;
 mod compare_cmd;
 mod heap;
@@ -68,8 +89,9 @@ enum Command {
     Compare(compare_cmd::CompareArgs),
     /// Run the HTTP service: REST API under /api/v1, API docs at /api/v1/docs/.
     ///
-    /// Stores libraries, jobs and planning runs in one SQLite file; options also come from
-    /// the environment variables shown. Stops gracefully on SIGTERM or SIGINT.
+    /// Stores libraries, jobs, sessions and planning runs in a SQLite file, or in a PostgreSQL
+    /// database that several servers may share; options also come from the environment
+    /// variables shown. Stops gracefully on SIGTERM or SIGINT.
     Serve(server::ServeArgs),
 }
 

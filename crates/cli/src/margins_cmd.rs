@@ -136,9 +136,9 @@ pub fn run(args: MarginsArgs) -> ExitCode {
         }
     };
     match args.format {
-        Format::Table => print!("{}", render_table(&m)),
+        Format::Table => out!("{}", render_table(&m)),
         Format::Json => match serde_json::to_string_pretty(&m) {
-            Ok(text) => println!("{text}"),
+            Ok(text) => outln!("{text}"),
             Err(e) => {
                 eprintln!("cannot print the result: {e}");
                 return ExitCode::from(4);

@@ -132,11 +132,11 @@ fn check(domain: PathBuf, problems: Vec<PathBuf>, strict: bool) -> ExitCode {
     let Some((dsrc, d)) = load_domain_with(&domain, strict) else {
         return ExitCode::from(2);
     };
-    println!("{}: ok (domain {})", dsrc.name, d.name);
+    outln!("{}: ok (domain {})", dsrc.name, d.name);
     let mut ok = true;
     for p in &problems {
         match load_problem_with(p, &d, strict) {
-            Some(problem) => println!("{}: ok (problem {})", p.display(), problem.name),
+            Some(problem) => outln!("{}: ok (problem {})", p.display(), problem.name),
             None => ok = false,
         }
     }
@@ -156,8 +156,8 @@ fn fmt(file: PathBuf) -> ExitCode {
         }
     };
     match pddl::parse_any(&src.text) {
-        Ok(PddlFile::Domain(d)) => print!("{}", pddl::print_domain(&d)),
-        Ok(PddlFile::Problem(p)) => print!("{}", pddl::print_problem(&p)),
+        Ok(PddlFile::Domain(d)) => out!("{}", pddl::print_domain(&d)),
+        Ok(PddlFile::Problem(p)) => out!("{}", pddl::print_problem(&p)),
         Err(e) => {
             eprint!("{}", e.render(&src.name, &src.text));
             return ExitCode::from(2);

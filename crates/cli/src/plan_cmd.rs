@@ -182,7 +182,7 @@ pub fn run(args: PlanArgs) -> ExitCode {
             // without waiting for it.
             let code = match best.lock().ok().and_then(|b| b.clone()) {
                 Some((plan, value)) => {
-                    print!("{plan}");
+                    out!("{plan}");
                     eprintln!(
                         "; best value {value:.3}, {} steps, {:.3} s (time limit)",
                         plan.steps.len(),
@@ -208,7 +208,7 @@ pub fn run(args: PlanArgs) -> ExitCode {
     };
     match result {
         Ok(Solved::Plan { best, stopped }) => {
-            print!("{}", best.plan);
+            out!("{}", best.plan);
             let why = stopped.map_or("search space exhausted".to_string(), |s| {
                 limit_name(s).to_string()
             });
@@ -308,7 +308,7 @@ fn run_portfolio(
     match outcome.best() {
         Some(best) => {
             if let Some(plan) = &best.plan {
-                print!("{plan}");
+                out!("{plan}");
             }
             eprintln!("; best: {} ({})", best.name, best.verdict.summary());
             ExitCode::SUCCESS

@@ -202,9 +202,9 @@ pub fn run(args: RunArgs) -> ExitCode {
     let job = hpom::expand::job_of(&compiled.library, &scenario);
     let out = hpom::output(&job, &session);
     match args.format {
-        Format::Table => print!("{}", hpom::render_table(&out)),
+        Format::Table => out!("{}", hpom::render_table(&out)),
         Format::Json => match serde_json::to_string_pretty(&out) {
-            Ok(text) => println!("{text}"),
+            Ok(text) => outln!("{text}"),
             Err(e) => {
                 eprintln!("cannot print the result: {e}");
                 return ExitCode::from(4);

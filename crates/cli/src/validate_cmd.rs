@@ -60,16 +60,16 @@ pub fn run(args: ValidateArgs) -> ExitCode {
     };
     let report = validate::validate(&domain, &problem, &plan, &options);
     if report.valid {
-        println!("Plan valid");
-        println!(
+        outln!("Plan valid");
+        outln!(
             "Value: {}",
             format_value(report.value.unwrap_or(report.makespan))
         );
         ExitCode::SUCCESS
     } else {
-        println!("Plan invalid");
+        outln!("Plan invalid");
         if let Some(f) = &report.failure {
-            println!("{f}");
+            outln!("{f}");
         }
         ExitCode::from(1)
     }

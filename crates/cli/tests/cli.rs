@@ -480,3 +480,25 @@ fn run_with_telemetry_prints_the_reconciliation_and_the_plan_from_it() {
         text(&out.stderr)
     );
 }
+
+/// A reader that goes away (`hpom ... | head -1`) ends the output quietly with exit 141, as a
+/// shell reports SIGPIPE, rather than a panic message.
+#[test]
+fn a_closed_stdout_ends_quietly() {
+    let domain = workspace().join("tests/pddl/rover-comm/domain.pddl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_hpom"))
+        .args(["pddl", "fmt"])
+        .arg(&domain)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(141), "{}", text(&out.stderr));
+    assert!(
+        !text(&out.stderr).contains("panicked"),
+        "{}",
+        text(&out.stderr)
+    );
+}
