@@ -62,3 +62,25 @@ fn the_postgres_suite_is_built_when_a_server_is_given() {
         );
     }
 }
+
+/// `tests/api_postgres` includes every test file of this suite but those it says it leaves
+/// out, so that a new file cannot silently run on SQLite only.
+#[test]
+fn the_postgres_suite_has_every_test_file() {
+    let modules = |rel: &str| -> Vec<String> {
+        read(rel)
+            .lines()
+            .filter_map(|l| l.strip_prefix("mod "))
+            .map(|m| m.trim_end_matches(';').to_string())
+            .collect()
+    };
+    let here = modules("crates/server/tests/api/main.rs");
+    let there = modules("crates/server/tests/api_postgres/main.rs");
+    let doc = read("crates/server/tests/api_postgres/main.rs");
+    for m in &here {
+        assert!(
+            there.contains(m) || doc.contains(&format!("`{m}`")),
+            "tests/api_postgres/main.rs neither includes nor names `{m}`"
+        );
+    }
+}

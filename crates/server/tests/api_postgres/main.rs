@@ -4,8 +4,8 @@
 //! script sets `cfg(hpom_pg)`), so a machine without PostgreSQL builds an empty binary;
 //! `tests/api/health.rs` says so, and fails under `HPOM_REQUIRE_POSTGRES=1`.
 //!
-//! Left out: the Schemathesis run (it checks the OpenAPI document against the handlers, which
-//! do not depend on the backend, and takes over a minute).
+//! Left out: `schemathesis`, the Schemathesis run (it checks the OpenAPI document against the
+//! handlers, which do not depend on the backend, and takes over a minute).
 
 #![cfg(hpom_pg)]
 // Test code: a failed unwrap is a failed test.
