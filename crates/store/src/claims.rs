@@ -32,7 +32,7 @@ macro_rules! free_run {
 
 macro_rules! free_session {
     () => {
-        "SELECT id, revision FROM sessions
+        "SELECT id FROM sessions
          WHERE status = $1 AND (lease_until IS NULL OR lease_until < $2)
          ORDER BY updated_at, id LIMIT 1"
     };
@@ -61,11 +61,20 @@ impl Store {
         // Each pass either takes a run or finishes a cancelled one, so this ends.
         loop {
             let now = Timestamp::now();
+            // A look on a reading connection first: with no run to take (the usual case of a
+            // loop that also claims sessions) the writer is not held up for nothing.
+            let any: Option<(String, String, i64)> = sqlx::query_as(free_run!())
+                .bind(now.0)
+                .fetch_optional(&self.pool)
+                .await?;
+            if any.is_none() {
+                return Ok(None);
+            }
             let mut tx = self.write_tx().await?;
             let found: Option<(String, String, i64)> = sqlx::query_as(sql)
-            .bind(now.0)
-            .fetch_optional(&mut *tx)
-            .await?;
+                .bind(now.0)
+                .fetch_optional(&mut *tx)
+                .await?;
             let Some((id_text, status, cancel)) = found else {
                 return Ok(None);
             };
@@ -129,7 +138,7 @@ impl Store {
         .bind(until(now, lease))
         .bind(id.to_string())
         .bind(owner)
-        .fetch_optional(&self.pool)
+        .fetch_optional(&self.writer)
         .await?;
         Ok(renewed.map(|c| c != 0))
     }
@@ -144,27 +153,31 @@ impl Store {
         owner: &str,
         lease: Duration,
     ) -> Result<Option<(SessionId, i64)>> {
+        // One statement, the find as its subquery: one round trip to the database, and on
+        // SQLite no transaction holding the writer while it is built.
         let sql = match self.backend {
-            Backend::Sqlite => free_session!(),
-            Backend::Postgres => concat!(free_session!(), " FOR UPDATE SKIP LOCKED"),
+            Backend::Sqlite => concat!(
+                "UPDATE sessions SET lease_owner = $3, lease_until = $4 WHERE id = (",
+                free_session!(),
+                ") RETURNING id, revision"
+            ),
+            Backend::Postgres => concat!(
+                "UPDATE sessions SET lease_owner = $3, lease_until = $4 WHERE id = (",
+                free_session!(),
+                " FOR UPDATE SKIP LOCKED) RETURNING id, revision"
+            ),
         };
         let now = Timestamp::now();
-        let mut tx = self.write_tx().await?;
         let found: Option<(String, i64)> = sqlx::query_as(sql)
             .bind(status)
             .bind(now.0)
-            .fetch_optional(&mut *tx)
+            .bind(owner)
+            .bind(until(now, lease))
+            .fetch_optional(&self.writer)
             .await?;
         let Some((id_text, revision)) = found else {
             return Ok(None);
         };
-        sqlx::query("UPDATE sessions SET lease_owner = $1, lease_until = $2 WHERE id = $3")
-            .bind(owner)
-            .bind(until(now, lease))
-            .bind(&id_text)
-            .execute(&mut *tx)
-            .await?;
-        tx.commit().await?;
         Ok(Some((parse_id("session", &id_text)?, revision)))
     }
 
@@ -187,7 +200,7 @@ impl Store {
         .bind(id.to_string())
         .bind(owner)
         .bind(revision)
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(done.rows_affected() == 1)
     }
@@ -201,7 +214,7 @@ impl Store {
         )
         .bind(id.to_string())
         .bind(owner)
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(())
     }

@@ -46,7 +46,7 @@ impl Store {
         .bind(revision)
         .bind(rows.to_string())
         .bind(now.0)
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         Ok(Comparison {
             session,

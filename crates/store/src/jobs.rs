@@ -87,7 +87,7 @@ impl Store {
         .bind(job.limits.to_string())
         .bind(job.created_at.0)
         .bind(job.library.to_string())
-        .execute(&self.pool)
+        .execute(&self.writer)
         .await?;
         if done.rows_affected() == 0 {
             return Err(StoreError::NotFound {

@@ -28,6 +28,14 @@
 //!   loses nothing committed; a power cut may lose the last transactions since the previous
 //!   WAL sync (the usual WAL trade-off, for far fewer fsyncs). A 5 s busy timeout. Write transactions that read first start with `BEGIN IMMEDIATE`, so two writers
 //!   never deadlock on a lock upgrade.
+//! - **On SQLite, write transactions run on a pool of one connection** beside the pool that
+//!   reads: SQLite has one writer at a time anyway, and writers that queue for that
+//!   connection wait in order and without sleeping, where writers racing for the lock waited
+//!   in SQLite's busy handler (sleeps of 1 to 100 ms) holding connections that reads needed.
+//! - **A session's machine state is a row of its own** (`session_states`), written in the
+//!   transaction of each transition: the session's row, which every poll and claim reads and
+//!   every lease rewrites, stays small (SQLite reads a large value's overflow pages to reach
+//!   any column stored after it).
 //! - **Ids are UUIDv7** (time-ordered): lists are newest first and paginate by keyset on the
 //!   id. Times are unix milliseconds ([`Timestamp`]).
 //! - **Content is JSON text** (checked with `json_valid` in the schema) until the HPOM core
@@ -60,9 +68,9 @@ pub use libraries::{Created, Library, LibrarySummary, NewLibrary};
 pub use runs::{CancelOutcome, NewRun, PlanningRun, RunFinish, RunStatus, RunSummary};
 pub use sessions::{Iteration, IterationWrite, NewSession, Session, SessionSummary, Transition};
 
+use sqlx::AnyPool;
 use sqlx::ConnectOptions;
 use sqlx::any::{AnyConnectOptions, AnyPoolOptions};
-use sqlx::AnyPool;
 use sqlx::sqlite::SqliteConnectOptions;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -74,8 +82,7 @@ use uuid::Uuid;
 pub static MIGRATOR: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations/sqlite");
 
 /// The PostgreSQL migrations (`migrations/postgres/`), embedded at build time.
-pub static MIGRATOR_POSTGRES: sqlx::migrate::Migrator =
-    sqlx::migrate!("../../migrations/postgres");
+pub static MIGRATOR_POSTGRES: sqlx::migrate::Migrator = sqlx::migrate!("../../migrations/postgres");
 
 /// Which database engine a store runs on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -291,6 +298,12 @@ impl<T> Page<T> {
 #[derive(Clone, Debug)]
 pub struct Store {
     pool: AnyPool,
+    /// What write transactions run on: on SQLite a pool of one connection, so that writers
+    /// queue here, in order, rather than in SQLite's busy handler, which polls the lock with
+    /// sleeps of 1 to 100 ms (under load most of a transition's time was spent asleep there)
+    /// and meanwhile holds a connection that a read needs. On PostgreSQL the same pool as
+    /// reads (writers take row locks).
+    writer: AnyPool,
     backend: Backend,
 }
 
@@ -314,27 +327,30 @@ impl Store {
                     .create_if_missing(true)
                     .to_url_lossy();
                 let options = AnyConnectOptions::from_url(&url)?;
-                let pool = AnyPoolOptions::new()
-                    .max_connections(8)
-                    .min_connections(1)
-                    .after_connect(|conn, _| {
-                        Box::pin(async move {
-                            // WAL, `synchronous = NORMAL`, foreign keys on and a 5 s busy
-                            // timeout on every connection (see the crate docs).
-                            sqlx::raw_sql(
-                                "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;
-                                 PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000;",
-                            )
-                            .execute(conn)
-                            .await?;
-                            Ok(())
+                let pool_of = |n: u32| {
+                    AnyPoolOptions::new()
+                        .max_connections(n)
+                        .min_connections(1)
+                        .after_connect(|conn, _| {
+                            Box::pin(async move {
+                                // WAL, `synchronous = NORMAL`, foreign keys on and a 5 s busy
+                                // timeout on every connection (see the crate docs).
+                                sqlx::raw_sql(
+                                    "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;
+                                     PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000;",
+                                )
+                                .execute(conn)
+                                .await?;
+                                Ok(())
+                            })
                         })
-                    })
-                    .connect_with(options)
-                    .await?;
+                };
+                let pool = pool_of(8).connect_with(options.clone()).await?;
                 MIGRATOR.run(&pool).await?;
+                let writer = pool_of(1).connect_with(options).await?;
                 Store {
                     pool,
+                    writer,
                     backend: Backend::Sqlite,
                 }
             }
@@ -348,6 +364,7 @@ impl Store {
                     .await?;
                 MIGRATOR_POSTGRES.run(&pool).await?;
                 Store {
+                    writer: pool.clone(),
                     pool,
                     backend: Backend::Postgres,
                 }
@@ -369,6 +386,7 @@ impl Store {
 
     /// Closes every connection (waits for those in use to be returned).
     pub async fn close(&self) {
+        self.writer.close().await;
         self.pool.close().await;
     }
 
@@ -377,8 +395,8 @@ impl Store {
     /// statements that must serialise take row locks ([`Store::lock_clause`]).
     async fn write_tx(&self) -> Result<sqlx::Transaction<'static, sqlx::Any>> {
         Ok(match self.backend {
-            Backend::Sqlite => self.pool.begin_with("BEGIN IMMEDIATE").await?,
-            Backend::Postgres => self.pool.begin().await?,
+            Backend::Sqlite => self.writer.begin_with("BEGIN IMMEDIATE").await?,
+            Backend::Postgres => self.writer.begin().await?,
         })
     }
 }

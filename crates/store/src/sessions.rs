@@ -243,10 +243,13 @@ impl IterationRow {
 }
 
 async fn fetch(conn: &mut AnyConnection, id: SessionId) -> Result<Session> {
+    // The state has its own table (migration 0007): the session's row, read by every poll
+    // and claim and rewritten by every lease, stays small.
     let row: Option<Row> = sqlx::query_as(
-        "SELECT id, job_id, stage, status, revision, iteration, state, summary, last_error,
-                created_at, updated_at
-         FROM sessions WHERE id = $1",
+        "SELECT s.id, s.job_id, s.stage, s.status, s.revision, s.iteration, st.state, s.summary,
+                s.last_error, s.created_at, s.updated_at
+         FROM sessions AS s JOIN session_states AS st ON st.session_id = s.id
+         WHERE s.id = $1",
     )
     .bind(id.to_string())
     .fetch_optional(conn)
@@ -343,17 +346,18 @@ impl Store {
     pub async fn create_session(&self, new: NewSession) -> Result<(SessionSummary, Vec<Event>)> {
         let id = SessionId::new();
         let now = Timestamp::now();
+        // Serialised before the write lock is taken.
+        let (state, summary) = (new.state.to_string(), new.summary.to_string());
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
-            "INSERT INTO sessions (id, job_id, stage, status, revision, iteration, state,
+            "INSERT INTO sessions (id, job_id, stage, status, revision, iteration,
                                    summary, created_at, updated_at)
-             SELECT $1, id, $2, $3, 0, 0, $4, $5, $6, $7 FROM jobs WHERE id = $8",
+             SELECT $1, id, $2, $3, 0, 0, $4, $5, $6 FROM jobs WHERE id = $7",
         )
         .bind(id.to_string())
         .bind(&new.stage)
         .bind(&new.status)
-        .bind(new.state.to_string())
-        .bind(new.summary.to_string())
+        .bind(summary)
         .bind(now.0)
         .bind(now.0)
         .bind(new.job.to_string())
@@ -365,9 +369,16 @@ impl Store {
                 id: new.job.to_string(),
             });
         }
+        sqlx::query("INSERT INTO session_states (session_id, state) VALUES ($1, $2)")
+            .bind(id.to_string())
+            .bind(state)
+            .execute(&mut *tx)
+            .await?;
         let mut written = Vec::with_capacity(new.events.len());
         for e in &new.events {
-            written.push(events::append(self.backend,&mut tx, EventStream::Session(id), e, now).await?);
+            written.push(
+                events::append(self.backend, &mut tx, EventStream::Session(id), e, now).await?,
+            );
         }
         let session = fetch_summary(&mut tx, id).await?;
         tx.commit().await?;
@@ -432,31 +443,43 @@ impl Store {
     #[tracing::instrument(skip_all, fields(session = %t.session, revision = t.expected_revision))]
     pub async fn commit_transition(&self, t: Transition) -> Result<(SessionSummary, Vec<Event>)> {
         let now = Timestamp::now();
+        // Serialised before the write lock is taken: the lock is held for the writes only.
+        let state = t.state.to_string();
+        let summary = t.summary.to_string();
+        let last_error = t.last_error.as_ref().map(Value::to_string);
         let mut tx = self.write_tx().await?;
-        let done = sqlx::query(
-            "UPDATE sessions SET stage = $1, status = $2, iteration = $3, state = $4, summary = $5,
-                    last_error = $6, revision = revision + 1, updated_at = $7,
+        // The row as it is after the update (what the caller gets back) comes with it: the
+        // rest of the transaction does not change it.
+        let updated: Option<SummaryRow> = sqlx::query_as(
+            "UPDATE sessions SET stage = $1, status = $2, iteration = $3, summary = $4,
+                    last_error = $5, revision = revision + 1, updated_at = $6,
                     lease_owner = NULL, lease_until = NULL
-             WHERE id = $8 AND revision = $9",
+             WHERE id = $7 AND revision = $8
+             RETURNING id, job_id, stage, status, revision, iteration, summary, last_error,
+                       created_at, updated_at",
         )
         .bind(&t.stage)
         .bind(&t.status)
         .bind(t.iteration)
-        .bind(t.state.to_string())
-        .bind(t.summary.to_string())
-        .bind(t.last_error.as_ref().map(Value::to_string))
+        .bind(summary)
+        .bind(last_error)
         .bind(now.0)
         .bind(t.session.to_string())
         .bind(t.expected_revision)
-        .execute(&mut *tx)
+        .fetch_optional(&mut *tx)
         .await?;
-        if done.rows_affected() == 0 {
+        let Some(updated) = updated else {
             let current = fetch_summary(&mut tx, t.session).await?;
             return Err(StoreError::StaleRevision {
                 expected: t.expected_revision,
                 current: current.revision,
             });
-        }
+        };
+        sqlx::query("UPDATE session_states SET state = $1 WHERE session_id = $2")
+            .bind(state)
+            .bind(t.session.to_string())
+            .execute(&mut *tx)
+            .await?;
         for it in &t.iterations {
             write_iteration(&mut tx, t.session, it, now).await?;
         }
@@ -465,11 +488,19 @@ impl Store {
         }
         let mut written = Vec::with_capacity(t.events.len());
         for e in &t.events {
-            written.push(events::append(self.backend,&mut tx, EventStream::Session(t.session), e, now).await?);
+            written.push(
+                events::append(
+                    self.backend,
+                    &mut tx,
+                    EventStream::Session(t.session),
+                    e,
+                    now,
+                )
+                .await?,
+            );
         }
-        let session = fetch_summary(&mut tx, t.session).await?;
         tx.commit().await?;
-        Ok((session, written))
+        Ok((updated.into_summary()?, written))
     }
 
     /// The iterations of a session, in order.

@@ -437,15 +437,27 @@ async fn lapsed_leases_on(store: Store) {
     let c = store.create_run(new_run()).await.unwrap();
     // Server 1 takes a and b with a short lease, and "dies".
     let short = Duration::from_millis(300);
-    assert_eq!(store.claim_run("s1", short).await.unwrap().unwrap().id, a.id);
-    assert_eq!(store.claim_run("s1", short).await.unwrap().unwrap().id, b.id);
+    assert_eq!(
+        store.claim_run("s1", short).await.unwrap().unwrap().id,
+        a.id
+    );
+    assert_eq!(
+        store.claim_run("s1", short).await.unwrap().unwrap().id,
+        b.id
+    );
     store.request_cancel(b.id).await.unwrap();
     tokio::time::sleep(short + Duration::from_millis(20)).await;
     // Server 2 takes a over (second attempt), cancels b as asked, then takes c.
     let again = store.claim_run("s2", LEASE).await.unwrap().unwrap();
     assert_eq!((again.id, again.attempts), (a.id, 2));
-    assert_eq!(store.claim_run("s2", LEASE).await.unwrap().unwrap().id, c.id);
-    assert_eq!(store.get_run(b.id).await.unwrap().status, RunStatus::Cancelled);
+    assert_eq!(
+        store.claim_run("s2", LEASE).await.unwrap().unwrap().id,
+        c.id
+    );
+    assert_eq!(
+        store.get_run(b.id).await.unwrap().status,
+        RunStatus::Cancelled
+    );
     assert!(store.claim_run("s2", LEASE).await.unwrap().is_none());
     // Server 1's late writes change nothing; its renewal tells it the run is gone.
     assert_eq!(store.renew_run(a.id, "s1", LEASE).await.unwrap(), None);
@@ -472,7 +484,10 @@ async fn lapsed_leases_on(store: Store) {
     assert_eq!(statuses, ["queued", "running", "queued", "running"]);
     // Server 2 stops and puts c back; a new server takes it at once.
     store.requeue_run(c.id, "s2", "stopping").await.unwrap();
-    assert_eq!(store.claim_run("s3", LEASE).await.unwrap().unwrap().id, c.id);
+    assert_eq!(
+        store.claim_run("s3", LEASE).await.unwrap().unwrap().id,
+        c.id
+    );
     // A lone SQLite server frees what its dead predecessor held.
     store.free_all_leases().await.unwrap();
     let taken = store.claim_run("s4", LEASE).await.unwrap().unwrap();
@@ -504,12 +519,24 @@ async fn session_claims_on(store: Store) {
         })
         .await
         .unwrap();
-    assert!(store.claim_session("other", "a", LEASE).await.unwrap().is_none());
+    assert!(
+        store
+            .claim_session("other", "a", LEASE)
+            .await
+            .unwrap()
+            .is_none()
+    );
     assert_eq!(
         store.claim_session("working", "a", LEASE).await.unwrap(),
         Some((s.id, 0))
     );
-    assert!(store.claim_session("working", "b", LEASE).await.unwrap().is_none());
+    assert!(
+        store
+            .claim_session("working", "b", LEASE)
+            .await
+            .unwrap()
+            .is_none()
+    );
     assert!(store.renew_session(s.id, "a", 0, LEASE).await.unwrap());
     assert!(!store.renew_session(s.id, "b", 0, LEASE).await.unwrap());
     // A commit (anyone's) moves the session on and frees the lease.
@@ -656,13 +683,17 @@ async fn schema_rules_on(store: Store) {
     assert!(r.is_err(), "foreign keys are on: {r:?}");
     // Session states must be JSON.
     let j = job(&store).await;
-    let r = sqlx::query(
-        "INSERT INTO sessions (id, job_id, stage, status, state, created_at, updated_at)
-         VALUES ('s', $1, 'a', 'b', 'not json', 0, 0)",
+    sqlx::query(
+        "INSERT INTO sessions (id, job_id, stage, status, created_at, updated_at)
+         VALUES ('s', $1, 'a', 'b', 0, 0)",
     )
     .bind(j.id.to_string())
     .execute(&pool)
-    .await;
+    .await
+    .unwrap();
+    let r = sqlx::query("INSERT INTO session_states (session_id, state) VALUES ('s', 'not json')")
+        .execute(&pool)
+        .await;
     assert!(r.is_err(), "{r:?}");
 }
 
@@ -774,7 +805,9 @@ mod postgres {
         }
     }
 
-    async fn futures_join_all<F: std::future::Future>(fs: impl Iterator<Item = F>) -> Vec<F::Output> {
+    async fn futures_join_all<F: std::future::Future>(
+        fs: impl Iterator<Item = F>,
+    ) -> Vec<F::Output> {
         let handles: Vec<_> = fs.collect();
         let mut out = Vec::new();
         for f in handles {
