@@ -92,6 +92,7 @@ pub mod extract;
 pub mod openapi;
 pub mod outside;
 pub mod pddl_input;
+pub mod persist;
 pub mod planning;
 pub mod serve;
 pub mod sessions;

@@ -24,6 +24,7 @@
 use crate::error::ApiError;
 use crate::events::EventHub;
 use crate::planning::PlanLimits;
+use crate::work::Claims;
 use hpom::session::TransitionError;
 use hpom::{Effect, Stage};
 use planner::Observer;
@@ -34,7 +35,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 use store::{EventStream, IterationWrite, JobId, NewEvent, SessionId, Store, Transition};
-use crate::work::Claims;
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
 
@@ -99,7 +99,7 @@ pub struct JobCache {
 /// The entries, and their keys oldest first.
 #[derive(Default)]
 struct Cached {
-    map: HashMap<JobId, Arc<Loaded>>,
+    map: HashMap<JobId, (Arc<Loaded>, Arc<store::Job>)>,
     order: std::collections::VecDeque<JobId>,
 }
 
@@ -115,16 +115,15 @@ impl JobCache {
     /// The compiled job, from the cache, or read (its library) and compiled now and kept
     /// (the oldest entry goes when the cache is full).
     pub async fn get(&self, store: &Store, job: &store::Job) -> Result<Arc<Loaded>, ApiError> {
-        if let Ok(m) = self.map.lock()
-            && let Some(l) = m.map.get(&job.id)
-        {
-            return Ok(l.clone());
+        if let Some((l, _)) = self.cached(job.id) {
+            return Ok(l);
         }
         let library = store.get_library(job.library).await?;
         let loaded = Arc::new(load_with(&library.body, &job.scenario, &self.limits)?);
         if let Ok(mut m) = self.map.lock() {
             let c = &mut *m;
-            if c.map.insert(job.id, loaded.clone()).is_none() {
+            let entry = (loaded.clone(), Arc::new(job.clone()));
+            if c.map.insert(job.id, entry).is_none() {
                 c.order.push_back(job.id);
             }
             while c.order.len() > JOB_CACHE_SIZE {
@@ -134,6 +133,24 @@ impl JobCache {
             }
         }
         Ok(loaded)
+    }
+
+    /// The compiled job and the job itself by id: from the cache without reading the job
+    /// (jobs are immutable too), or as [`JobCache::get`].
+    pub async fn by_id(
+        &self,
+        store: &Store,
+        id: JobId,
+    ) -> Result<(Arc<Loaded>, Arc<store::Job>), ApiError> {
+        if let Some(hit) = self.cached(id) {
+            return Ok(hit);
+        }
+        let job = Arc::new(store.get_job(id).await?);
+        Ok((self.get(store, &job).await?, job))
+    }
+
+    fn cached(&self, id: JobId) -> Option<(Arc<Loaded>, Arc<store::Job>)> {
+        self.map.lock().ok()?.map.get(&id).cloned()
     }
 }
 
@@ -159,10 +176,10 @@ pub fn load_with(
     Ok(Loaded { compiled, scenario })
 }
 
-/// Reads a stored machine state.
+/// Reads a stored machine state that has no slim history records (one with a history still
+/// empty, or rehydrated by [`crate::persist::rehydrate`]).
 pub fn read_state(state: &Value) -> Result<hpom::Session, ApiError> {
-    serde_json::from_value(state.clone())
-        .map_err(|e| ApiError::Internal(format!("a stored session state does not read: {e}")))
+    crate::persist::read_machine(state.clone())
 }
 
 /// The stable code of "this action is not allowed in this stage".
@@ -199,75 +216,119 @@ const HEAVY: [&str; 5] = ["history", "coarse", "fine", "problem", "iterand"];
 /// The operator's view of a machine state, stored beside it ([`store::Session::summary`]):
 /// the state without [`HEAVY`] parts, plus `has_fine_plan`.
 pub fn summary(state: &Value) -> Value {
-    let mut v = state.clone();
-    if let Some(m) = v.as_object_mut() {
-        let has_fine = m.get("fine").is_some_and(Value::is_object);
-        for k in HEAVY {
-            m.remove(k);
-        }
-        m.insert("has_fine_plan".into(), Value::Bool(has_fine));
-    }
-    v
+    let Some(m) = state.as_object() else {
+        return state.clone();
+    };
+    // Only the light parts are copied: the plans are most of the state.
+    let mut v: serde_json::Map<String, Value> = m
+        .iter()
+        .filter(|(k, _)| !HEAVY.contains(&k.as_str()))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
+    let has_fine = m.get("fine").is_some_and(Value::is_object);
+    v.insert("has_fine_plan".into(), Value::Bool(has_fine));
+    Value::Object(v)
 }
 
-/// The store write of one transition from `prev` (at `revision`) to `next`.
+/// The artifacts that the commit of a state left in the row of the iteration it has in
+/// progress: its number, coarse plan, problem files (from stage 6 on) and fine plan (at
+/// stage 7). `None` when no iteration is in progress.
+type InProgress<'a> = (
+    i64,
+    Option<&'a hpom::expand::CoarsePlan>,
+    Option<&'a hpom::construct::ProblemFiles>,
+    Option<&'a hpom::solve::FinePlan>,
+);
+
+fn in_progress(s: &hpom::Session) -> Option<InProgress<'_>> {
+    let running = s.running
+        && matches!(
+            s.stage,
+            Stage::ProblemConstruction | Stage::Solving | Stage::ConsistencyAnalysis
+        );
+    running.then(|| {
+        let problem = if s.stage == Stage::ProblemConstruction {
+            None
+        } else {
+            s.problem.as_ref()
+        };
+        let fine = if s.stage == Stage::ConsistencyAnalysis {
+            s.fine.as_ref()
+        } else {
+            None
+        };
+        (s.history.len() as i64 + 1, s.coarse.as_ref(), problem, fine)
+    })
+}
+
+/// The write of iteration `number`'s artifacts, leaving out (as `None`: the store keeps
+/// what it has) those that the previous transition already wrote to that row with the same
+/// value (`before`): a transition only writes what it made. Every artifact is written
+/// when the previous transition had another iteration, or none, in progress.
+fn iteration_write(
+    number: i64,
+    before: Option<&InProgress<'_>>,
+    coarse: Option<&hpom::expand::CoarsePlan>,
+    problem: Option<&hpom::construct::ProblemFiles>,
+    fine: Option<&hpom::solve::FinePlan>,
+    report: Option<&hpom::consistency::ConsistencyReport>,
+) -> Option<IterationWrite> {
+    let before = before.filter(|b| b.0 == number);
+    let coarse = coarse.filter(|c| !before.is_some_and(|b| b.1 == Some(*c)));
+    let problem = problem.filter(|p| !before.is_some_and(|b| b.2 == Some(*p)));
+    let fine = fine.filter(|f| !before.is_some_and(|b| b.3 == Some(*f)));
+    if coarse.is_none() && problem.is_none() && fine.is_none() && report.is_none() {
+        return None;
+    }
+    Some(IterationWrite {
+        number,
+        coarse_plan: coarse.and_then(|c| serde_json::to_value(c).ok()),
+        domain_extended: problem.map(|p| p.extended_domain.clone()),
+        problem_extended: problem.map(|p| p.extended_problem.clone()),
+        domain_standard: problem.map(|p| p.standard_domain.clone()),
+        problem_standard: problem.map(|p| p.standard_problem.clone()),
+        planner_output: fine.map(planner_output),
+        fine_plan: fine.and_then(|f| serde_json::to_value(f).ok()),
+        report: report.and_then(|r| serde_json::to_value(r).ok()),
+    })
+}
+
+/// The store write of one transition from `prev` (at `revision`) to `next`. The state is
+/// stored once ([`crate::persist`]): the history records this transition adds go to their
+/// iteration rows, in the same transaction as the slim state that points to them. (`next`
+/// is `&mut` only to set its history aside while the rest is serialised; it is returned as
+/// it came.)
 pub fn transition_write(
     id: SessionId,
     revision: i64,
     prev: Option<&hpom::Session>,
-    next: &hpom::Session,
+    next: &mut hpom::Session,
     effects: &[Effect],
 ) -> Result<Transition, ApiError> {
-    let state = serde_json::to_value(next)
-        .map_err(|e| ApiError::Internal(format!("session state to JSON: {e}")))?;
+    let state = crate::persist::stored_state(next)?;
+    let next = &*next;
+    let before = prev.and_then(in_progress);
     let mut iterations = Vec::new();
     let known = prev.map_or(0, |p| p.history.len());
     for (i, rec) in next.history.iter().enumerate().skip(known) {
-        iterations.push(IterationWrite {
-            number: i as i64 + 1,
-            coarse_plan: serde_json::to_value(&rec.coarse).ok(),
-            domain_extended: rec.problem.as_ref().map(|p| p.extended_domain.clone()),
-            problem_extended: rec.problem.as_ref().map(|p| p.extended_problem.clone()),
-            domain_standard: rec.problem.as_ref().map(|p| p.standard_domain.clone()),
-            problem_standard: rec.problem.as_ref().map(|p| p.standard_problem.clone()),
-            planner_output: rec.fine.as_ref().map(planner_output),
-            fine_plan: rec.fine.as_ref().and_then(|f| serde_json::to_value(f).ok()),
-            report: rec
-                .report
-                .as_ref()
-                .and_then(|r| serde_json::to_value(r).ok()),
-        });
+        iterations.extend(iteration_write(
+            i as i64 + 1,
+            before.as_ref(),
+            Some(&rec.coarse),
+            rec.problem.as_ref(),
+            rec.fine.as_ref(),
+            rec.report.as_ref(),
+        ));
     }
-    let in_progress = next.running
-        && matches!(
-            next.stage,
-            Stage::ProblemConstruction | Stage::Solving | Stage::ConsistencyAnalysis
-        );
-    if in_progress {
-        let problem = if next.stage == Stage::ProblemConstruction {
-            None
-        } else {
-            next.problem.as_ref()
-        };
-        let fine = if next.stage == Stage::ConsistencyAnalysis {
-            next.fine.as_ref()
-        } else {
-            None
-        };
-        iterations.push(IterationWrite {
-            number: next.history.len() as i64 + 1,
-            coarse_plan: next
-                .coarse
-                .as_ref()
-                .and_then(|c| serde_json::to_value(c).ok()),
-            domain_extended: problem.map(|p| p.extended_domain.clone()),
-            problem_extended: problem.map(|p| p.extended_problem.clone()),
-            domain_standard: problem.map(|p| p.standard_domain.clone()),
-            problem_standard: problem.map(|p| p.standard_problem.clone()),
-            planner_output: fine.map(planner_output),
-            fine_plan: fine.and_then(|f| serde_json::to_value(f).ok()),
-            report: None,
-        });
+    if let Some((number, coarse, problem, fine)) = in_progress(next) {
+        iterations.extend(iteration_write(
+            number,
+            before.as_ref(),
+            coarse,
+            problem,
+            fine,
+            None,
+        ));
     }
     let mut events = vec![NewEvent {
         kind: "stage".into(),
@@ -385,8 +446,20 @@ pub struct SessionRunner {
     claims: Claims,
     /// Compiled jobs, shared with the handlers.
     pub jobs: JobCache,
+    /// The machine states of the revisions last committed, shared with the handlers.
+    pub machines: crate::persist::Machines,
     /// The outside planners a job's `planner` / `portfolio` limits may name (stage 6).
     pub planners: Arc<portfolio::PlannersFile>,
+}
+
+/// Runs CPU work (a transition, (de)serialising a machine state) on a blocking thread, off
+/// the async workers that answer requests.
+pub async fn off_thread<T: Send + 'static>(
+    f: impl FnOnce() -> Result<T, ApiError> + Send + 'static,
+) -> Result<T, ApiError> {
+    tokio::task::spawn_blocking(f)
+        .await
+        .map_err(|e| ApiError::Internal(format!("a blocking task failed: {e}")))?
 }
 
 impl SessionRunner {
@@ -399,13 +472,56 @@ impl SessionRunner {
             claims,
             cancels: Mutex::new(HashMap::new()),
             jobs: JobCache::default(),
+            machines: crate::persist::Machines::default(),
             planners: Arc::default(),
         }
     }
 
-    /// Acts on the effects of a committed transition: wakes its event streams, and the claim
-    /// loop when the new state asks for an automatic stage.
-    pub fn after_commit(&self, id: SessionId, effects: &[Effect]) {
+    /// The session (without its stored state) and its whole machine state at its current
+    /// revision: the state from [`crate::persist::Machines`] when this server has it at
+    /// that revision, else read, rehydrated and parsed (on a blocking thread) and kept.
+    pub async fn current(
+        &self,
+        id: SessionId,
+    ) -> Result<(store::SessionSummary, Arc<hpom::Session>), ApiError> {
+        let head = self.store.get_session_summary(id).await?;
+        if let Some(m) = self.machines.get(id, head.revision) {
+            return Ok((head, m));
+        }
+        let (stored, state) = self.whole_state(id).await?;
+        let machine = Arc::new(off_thread(move || crate::persist::read_machine(state)).await?);
+        self.machines
+            .put(stored.id, stored.revision, machine.clone());
+        Ok((stored.into(), machine))
+    }
+
+    /// The stored session and its whole machine state as JSON (slim history records
+    /// rehydrated from the iteration rows), as [`hpom::Session`] serialises it.
+    pub async fn whole_state(&self, id: SessionId) -> Result<(store::Session, Value), ApiError> {
+        let mut stored = self.store.get_session(id).await?;
+        let mut state = std::mem::take(&mut stored.state);
+        if !crate::persist::slim_numbers(&state).is_empty() {
+            let rows = self.store.list_iterations(id).await?;
+            state = off_thread(move || {
+                crate::persist::rehydrate(&mut state, &rows)?;
+                Ok(state)
+            })
+            .await?;
+        }
+        Ok((stored, state))
+    }
+
+    /// Acts on the effects of a committed transition (now at `revision`, with the machine
+    /// state `machine`, kept for the next transition): wakes its event streams, and the
+    /// claim loop when the new state asks for an automatic stage.
+    pub fn after_commit(
+        &self,
+        id: SessionId,
+        revision: i64,
+        machine: hpom::Session,
+        effects: &[Effect],
+    ) {
+        self.machines.put(id, revision, Arc::new(machine));
         self.hub.notify(EventStream::Session(id));
         if effects.iter().any(|e| matches!(e, Effect::RunStage { .. })) {
             self.claims.wake.notify_one();
@@ -421,10 +537,17 @@ impl SessionRunner {
         }
     }
 
-    /// Runs the stage of a session this server claimed at `revision`; a stage that goes wrong
-    /// fails the session with the error recorded rather than leaving it `running` for ever.
-    pub(crate) async fn run_claimed(self: &Arc<Self>, id: SessionId, revision: i64) {
-        if let Err(e) = self.step(id, revision).await {
+    /// Runs the stage of a session this server claimed at `revision`, under a solver
+    /// `permit` (given up as soon as the stage's work is done: committing it waits for the
+    /// database, not for a core); a stage that goes wrong fails the session with the error
+    /// recorded rather than leaving it `running` for ever.
+    pub(crate) async fn run_claimed(
+        self: &Arc<Self>,
+        id: SessionId,
+        revision: i64,
+        permit: tokio::sync::OwnedSemaphorePermit,
+    ) {
+        if let Err(e) = self.step(id, revision, permit).await {
             tracing::error!(session = %id, error = %e, "session stage failed");
             if !self.shutdown.is_cancelled()
                 && let Err(e) = self.fail(id, revision, &e.problem().message).await
@@ -437,24 +560,30 @@ impl SessionRunner {
     /// Commits `stage_failed` for a stage whose worker went wrong (a panic, a machine
     /// refusal, a store fault), if the session is still at `revision`.
     async fn fail(&self, id: SessionId, revision: i64, why: &str) -> Result<(), ApiError> {
-        let stored = self.store.get_session(id).await?;
+        let (stored, machine) = self.current(id).await?;
         if stored.revision != revision || stored.status != RUNNING {
             return Ok(());
         }
-        let job = self.store.get_job(stored.job).await?;
-        let loaded = self.jobs.get(&self.store, &job).await?;
-        let t = {
-            let machine = read_state(&stored.state)?;
+        let (loaded, _) = self.jobs.by_id(&self.store, stored.job).await?;
+        let why = why.to_string();
+        let (t, next) = off_thread(move || {
             let event = hpom::Event::StageFailed {
                 stage: machine.stage,
                 error: hpom::expand::StageError::Edit(format!("the service failed: {why}")),
             };
-            let (next, effects) =
+            let (mut next, effects) =
                 hpom::transition(&loaded.compiled, &machine, event).map_err(|e| refused(&e))?;
-            transition_write(id, revision, Some(&machine), &next, &effects)?
-        };
+            let t = transition_write(id, revision, Some(&machine), &mut next, &effects)?;
+            Ok((t, next))
+        })
+        .await?;
         match self.store.commit_transition(t).await {
-            Ok(_) | Err(store::StoreError::StaleRevision { .. }) => {
+            Ok((s, _)) => {
+                self.machines.put(id, s.revision, Arc::new(next));
+                self.hub.notify(EventStream::Session(id));
+                Ok(())
+            }
+            Err(store::StoreError::StaleRevision { .. }) => {
                 self.hub.notify(EventStream::Session(id));
                 Ok(())
             }
@@ -462,13 +591,18 @@ impl SessionRunner {
         }
     }
 
-    #[tracing::instrument(skip(self), fields(session = %id))]
-    async fn step(self: &Arc<Self>, id: SessionId, revision: i64) -> Result<(), ApiError> {
-        let stored = self.store.get_session(id).await?;
+    #[tracing::instrument(skip(self, permit), fields(session = %id))]
+    async fn step(
+        self: &Arc<Self>,
+        id: SessionId,
+        revision: i64,
+        permit: tokio::sync::OwnedSemaphorePermit,
+    ) -> Result<(), ApiError> {
+        let (stored, session) = self.current(id).await?;
         if stored.revision != revision || stored.status != RUNNING {
             return Ok(()); // moved on: someone else acts on it
         }
-        let job = self.store.get_job(stored.job).await?;
+        let (loaded, job) = self.jobs.by_id(&self.store, stored.job).await?;
         let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
         let flag = Arc::new(AtomicBool::new(false));
         if let Ok(mut map) = self.cancels.lock() {
@@ -477,12 +611,9 @@ impl SessionRunner {
         let flag_here = flag.clone();
         let (tx, mut rx) = mpsc::unbounded_channel::<Value>();
         let shutdown = self.shutdown.clone();
-        let loaded = self.jobs.get(&self.store, &job).await?;
-        let state = stored.state;
         let planners = self.planners.clone();
         let work = tokio::task::spawn_blocking(move || {
             let outside = crate::outside::stage_solver(&limits, &planners);
-            let session = read_state(&state)?;
             let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
             let mut options = planner::SolveOptions::default();
             options.search.first_only = limits.first_only;
@@ -513,8 +644,11 @@ impl SessionRunner {
                 last_report: Instant::now(),
             };
             let event = hpom::run_stage(&sc, &session, &mut observer);
-            let result = hpom::transition(&loaded.compiled, &session, event);
-            Ok::<_, ApiError>((session, result))
+            // The transition and its write (the state's JSON) on this thread too.
+            let (mut next, effects) = hpom::transition(&loaded.compiled, &session, event)
+                .map_err(|e| ApiError::Internal(format!("machine: {e}")))?;
+            let t = transition_write(id, revision, Some(&session), &mut next, &effects)?;
+            Ok::<_, ApiError>((t, next, effects))
         });
         let mut work = std::pin::pin!(work);
         let mut beat = tokio::time::interval(self.claims.heartbeat);
@@ -539,6 +673,9 @@ impl SessionRunner {
                 }
             }
         };
+        // The stage's work is done: the solver permit goes to the next piece of work while
+        // this one is committed (the lease still covers the session until the commit).
+        drop(permit);
         if let Ok(mut map) = self.cancels.lock() {
             map.remove(&id);
         }
@@ -547,13 +684,11 @@ impl SessionRunner {
             self.store.release_session(id, &self.claims.owner).await?;
             return Ok(());
         }
-        let (prev, result) =
+        let (t, next, effects) =
             joined.map_err(|e| ApiError::Internal(format!("stage thread: {e}")))??;
-        let (next, effects) = result.map_err(|e| ApiError::Internal(format!("machine: {e}")))?;
-        let t = transition_write(id, revision, Some(&prev), &next, &effects)?;
         match self.store.commit_transition(t).await {
-            Ok(_) => {
-                self.after_commit(id, &effects);
+            Ok((s, _)) => {
+                self.after_commit(id, s.revision, next, &effects);
                 Ok(())
             }
             Err(store::StoreError::StaleRevision { .. }) => Ok(()), // cancelled meanwhile

@@ -112,8 +112,7 @@ pub async fn claim_loop(planner: Arc<Planner>, sessions: Arc<SessionRunner>, cla
             Ok(Some(Work::Session(id, revision))) => {
                 let sessions = sessions.clone();
                 tracker.spawn(async move {
-                    let _permit = permit;
-                    sessions.run_claimed(id, revision).await;
+                    sessions.run_claimed(id, revision, permit).await;
                 });
             }
             Ok(None) => {

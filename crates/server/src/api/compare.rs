@@ -6,7 +6,7 @@
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath};
 use crate::planning::PlanLimits;
-use crate::sessions::{RUNNING, read_state, stage_name};
+use crate::sessions::{RUNNING, stage_name};
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
@@ -106,7 +106,7 @@ pub async fn compare(
     ApiPath(id): ApiPath<SessionId>,
     ApiJson(req): ApiJson<CompareRequest>,
 ) -> Result<Json<CompareResponse>, ApiError> {
-    let stored = state.store.get_session(id).await?;
+    let (stored, machine) = state.sessions.current(id).await?;
     if stored.revision != req.revision {
         return Err(store::StoreError::StaleRevision {
             expected: req.revision,
@@ -114,7 +114,6 @@ pub async fn compare(
         }
         .into());
     }
-    let machine = read_state(&stored.state)?;
     if !matches!(
         machine.stage,
         Stage::OperationPlanning | Stage::AwaitingRevision

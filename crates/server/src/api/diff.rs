@@ -118,9 +118,8 @@ pub async fn get(
         ));
     }
     let earlier = record(&state, id, against).await?;
-    let stored = state.store.get_session(id).await?;
-    let job = state.store.get_job(stored.job).await?;
-    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
+    let stored = state.store.get_session_summary(id).await?;
+    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
     let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
     let d = hpom::diff::diff(&hjob, &earlier, &later);
     Ok(Json(DiffView {

@@ -7,7 +7,7 @@
 
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath};
-use crate::sessions::{read_state, refused, transition_write};
+use crate::sessions::{refused, transition_write};
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
@@ -168,8 +168,8 @@ async fn accepted_at(
     id: SessionId,
     revision: i64,
     event: &str,
-) -> Result<(store::Session, hpom::Session), ApiError> {
-    let stored = state.store.get_session(id).await?;
+) -> Result<(store::SessionSummary, std::sync::Arc<hpom::Session>), ApiError> {
+    let (stored, machine) = state.sessions.current(id).await?;
     if stored.revision != revision {
         return Err(store::StoreError::StaleRevision {
             expected: revision,
@@ -177,7 +177,6 @@ async fn accepted_at(
         }
         .into());
     }
-    let machine = read_state(&stored.state)?;
     if machine.stage != Stage::Accepted || machine.running {
         return Err(refused(&TransitionError {
             stage: machine.stage,
@@ -217,8 +216,7 @@ pub async fn signoff(
         ));
     }
     let (stored, machine) = accepted_at(&state, id, req.revision, "sign_off").await?;
-    let job = state.store.get_job(stored.job).await?;
-    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
+    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
     let served = super::sessions::served(&loaded, id, &machine);
     let signoff = Signoff {
         iteration: machine.history.len() as u32,
@@ -227,7 +225,7 @@ pub async fn signoff(
         signed_at: super::time(Timestamp::now()),
         revision: stored.revision + 1,
     };
-    let (next, effects) = hpom::transition(
+    let (mut next, effects) = hpom::transition(
         &loaded.compiled,
         &machine,
         Event::SignOff {
@@ -235,9 +233,9 @@ pub async fn signoff(
         },
     )
     .map_err(|e| refused(&e))?;
-    let t = transition_write(id, stored.revision, Some(&machine), &next, &effects)?;
+    let t = transition_write(id, stored.revision, Some(&machine), &mut next, &effects)?;
     let (s, _) = state.store.commit_transition(t).await?;
-    state.sessions.after_commit(id, &effects);
+    state.sessions.after_commit(id, s.revision, next, &effects);
     Ok((
         StatusCode::CREATED,
         Json(SignoffView {
@@ -275,9 +273,8 @@ pub async fn telemetry(
 ) -> Result<(StatusCode, Json<TelemetryAccepted>), ApiError> {
     let report = req.report()?;
     let (stored, machine) = accepted_at(&state, id, req.revision, "telemetry").await?;
-    let job = state.store.get_job(stored.job).await?;
-    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
-    let (t, effects, stage, rec) = {
+    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
+    let (t, next, effects, rec) = {
         let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
         let registry = hpom::Registry::builtin();
         let ctx = hpom::expand::Ctx {
@@ -292,18 +289,19 @@ pub async fn telemetry(
             hpom::run::RunError::Transition(t) => refused(&t),
             other => ApiError::Internal(other.to_string()),
         })?;
-        let (next, effects) =
+        let (mut next, effects) =
             hpom::transition(&loaded.compiled, &machine, event).map_err(|e| refused(&e))?;
         let rec = next
             .reconciliations
             .last()
             .and_then(|r| serde_json::to_value(r).ok())
             .ok_or_else(|| ApiError::Internal("the reconciliation was not recorded".into()))?;
-        let t = transition_write(id, stored.revision, Some(&machine), &next, &effects)?;
-        (t, effects, next.stage, rec)
+        let t = transition_write(id, stored.revision, Some(&machine), &mut next, &effects)?;
+        (t, next, effects, rec)
     };
+    let stage = next.stage;
     let (s, _) = state.store.commit_transition(t).await?;
-    state.sessions.after_commit(id, &effects);
+    state.sessions.after_commit(id, s.revision, next, &effects);
     Ok((
         StatusCode::ACCEPTED,
         Json(TelemetryAccepted {

@@ -134,9 +134,8 @@ pub async fn get(
 ) -> Result<Json<Margins>, ApiError> {
     let options = q.options()?;
     let it = state.store.get_iteration(id, n).await?;
-    let stored = state.store.get_session(id).await?;
-    let job = state.store.get_job(stored.job).await?;
-    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
+    let stored = state.store.get_session_summary(id).await?;
+    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
     let fine: FinePlan = it
         .artifacts
         .fine_plan

@@ -6,7 +6,7 @@ use crate::error::{ApiError, Problem};
 use crate::events::{resume_point, sse};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::sessions::{
-    RUNNING, WAITING, read_state, refused, stage_name, status_of, transition_write,
+    RUNNING, WAITING, off_thread, refused, stage_name, status_of, transition_write,
 };
 use crate::state::AppState;
 use axum::Json;
@@ -310,21 +310,16 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
         }
         Err(e) => return Err(e.into()),
     };
-    let (machine, effects) = {
-        let loaded = state.sessions.jobs.get(&state.store, &job).await?;
-        hpom::Session::new(&loaded.compiled, &loaded.scenario).map_err(|e| {
-            ApiError::Unprocessable {
+    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
+    let (machine, new) = off_thread(move || {
+        let (mut machine, effects) = hpom::Session::new(&loaded.compiled, &loaded.scenario)
+            .map_err(|e| ApiError::Unprocessable {
                 code: "invalid_scenario",
                 message: format!("stage 1 refuses the job's scenario: {e}"),
                 details: Value::Null,
-            }
-        })?
-    };
-    let st = serde_json::to_value(&machine)
-        .map_err(|e| ApiError::Internal(format!("session state to JSON: {e}")))?;
-    let (s, _) = state
-        .store
-        .create_session(NewSession {
+            })?;
+        let st = crate::persist::stored_state(&mut machine)?;
+        let new = NewSession {
             job: job_id,
             stage: stage_name(machine.stage),
             status: status_of(&machine).into(),
@@ -340,8 +335,15 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
                     "effects": serde_json::to_value(&effects).unwrap_or(Value::Null),
                 }),
             }],
-        })
-        .await?;
+        };
+        Ok((machine, new))
+    })
+    .await?;
+    let (s, _) = state.store.create_session(new).await?;
+    state
+        .sessions
+        .machines
+        .put(s.id, s.revision, std::sync::Arc::new(machine));
     state.hub.notify(EventStream::Session(s.id));
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/sessions/{}", s.id)) {
@@ -457,8 +459,9 @@ pub async fn get(
             Ok(Json(view(state.store.get_session_summary(id).await?, None)))
         }
         SessionViewKind::Full => {
-            let s = state.store.get_session(id).await?;
-            let full = s.state.clone();
+            // The whole state, as stored before it was stored once: the history's records
+            // filled from the iteration rows.
+            let (s, full) = state.sessions.whole_state(id).await?;
             Ok(Json(view(s.into(), Some(full))))
         }
     }
@@ -484,7 +487,7 @@ pub async fn act(
 ) -> Result<Json<SessionView>, ApiError> {
     let event = to_event(req.event)?;
     let is_cancel = matches!(event, Event::Cancel);
-    let stored = state.store.get_session(id).await?;
+    let (stored, machine) = state.sessions.current(id).await?;
     if stored.revision != req.revision {
         return Err(store::StoreError::StaleRevision {
             expected: req.revision,
@@ -492,29 +495,30 @@ pub async fn act(
         }
         .into());
     }
-    let job = state.store.get_job(stored.job).await?;
-    let (t, effects) = {
-        let loaded = state.sessions.jobs.get(&state.store, &job).await?;
-        let machine = read_state(&stored.state)?;
+    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
+    let revision = stored.revision;
+    // The transition, the scenario check and the state's JSON off the async workers.
+    let (t, next, effects) = off_thread(move || {
         let stage1_edit = matches!(
             event,
             Event::SetOperations { .. }
                 | Event::SetOperationParam { .. }
                 | Event::ChooseOption { .. }
         );
-        let (next, effects) =
+        let (mut next, effects) =
             hpom::transition(&loaded.compiled, &machine, event).map_err(|e| refused(&e))?;
         if stage1_edit {
             check_operations(&loaded, &next)?;
         }
-        let t = transition_write(id, stored.revision, Some(&machine), &next, &effects)?;
-        (t, effects)
-    };
+        let t = transition_write(id, revision, Some(&machine), &mut next, &effects)?;
+        Ok((t, next, effects))
+    })
+    .await?;
     let (s, _) = state.store.commit_transition(t).await?;
     if is_cancel {
         state.sessions.cancel(id);
     }
-    state.sessions.after_commit(id, &effects);
+    state.sessions.after_commit(id, s.revision, next, &effects);
     Ok(Json(view(s, None)))
 }
 
@@ -826,8 +830,7 @@ pub fn served(loaded: &crate::sessions::Loaded, id: SessionId, machine: &hpom::S
 }
 
 async fn commands_of(state: &AppState, id: SessionId) -> Result<Served, ApiError> {
-    let stored = state.store.get_session(id).await?;
-    let machine = read_state(&stored.state)?;
+    let (stored, machine) = state.sessions.current(id).await?;
     if machine.stage != Stage::Accepted || machine.running || machine.fine.is_none() {
         return Err(ApiError::Conflict {
             code: "not_accepted",
@@ -835,9 +838,8 @@ async fn commands_of(state: &AppState, id: SessionId) -> Result<Served, ApiError
             details: json!({"stage": stored.stage}),
         });
     }
-    let job = state.store.get_job(stored.job).await?;
-    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
-    Ok(served(&loaded, id, &machine))
+    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
+    off_thread(move || Ok(served(&loaded, id, &machine))).await
 }
 
 fn hash_header(sha256: &str) -> HeaderMap {

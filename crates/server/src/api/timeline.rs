@@ -6,7 +6,6 @@
 
 use crate::error::{ApiError, Problem};
 use crate::extract::ApiPath;
-use crate::sessions::read_state;
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
@@ -256,10 +255,8 @@ pub async fn get(
     ApiPath((id, n)): ApiPath<(SessionId, i64)>,
 ) -> Result<Json<Timeline>, ApiError> {
     let it = state.store.get_iteration(id, n).await?;
-    let stored = state.store.get_session(id).await?;
-    let job = state.store.get_job(stored.job).await?;
-    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
-    let machine = read_state(&stored.state)?;
+    let (stored, machine) = state.sessions.current(id).await?;
+    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
     let fine: Option<FinePlan> = it
         .artifacts
         .fine_plan

@@ -23,5 +23,6 @@ mod resume;
 mod schemathesis;
 mod sessions;
 mod sse;
+mod stored_once;
 mod timeline;
 mod validate;

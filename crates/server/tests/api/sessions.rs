@@ -288,9 +288,10 @@ async fn sessions_in_an_automatic_stage_resume_after_a_restart() {
     let lib = store.get_library(job.library).await.unwrap();
     let loaded = server::sessions::load(&lib.body, &job.scenario).unwrap();
     let machine = server::sessions::read_state(&stored.state).unwrap();
-    let (next, effects) =
+    let (mut next, effects) =
         hpom::transition(&loaded.compiled, &machine, hpom::Event::Proceed).unwrap();
-    let t = server::sessions::transition_write(sid, 0, Some(&machine), &next, &effects).unwrap();
+    let t =
+        server::sessions::transition_write(sid, 0, Some(&machine), &mut next, &effects).unwrap();
     store.commit_transition(t).await.unwrap();
     store.close().await;
     let app = spawn_on(&db, |_| {}).await;
