@@ -331,6 +331,9 @@ impl Store {
                     AnyPoolOptions::new()
                         .max_connections(n)
                         .min_connections(1)
+                        // A file does not drop connections: no ping (a round trip to the
+                        // connection's thread) before every query.
+                        .test_before_acquire(false)
                         .after_connect(|conn, _| {
                             Box::pin(async move {
                                 // WAL, `synchronous = NORMAL`, foreign keys on and a 5 s busy
