@@ -65,7 +65,8 @@
 //!    `GET /api/v1/sessions/{id}/iterations[/{n}[/{artifact}]]`,
 //!    `GET /api/v1/sessions/{id}/commands[.csv]` and `GET /api/v1/sessions/{id}/events`.
 //!    The policy in [`auth::required_role`] gives session actions to operators.
-//! 2. **A transition** is: load the session ([`store::Store::get_session`]), turn the request
+//! 2. **A transition** is: load the session's machine state ([`sessions::SessionRunner::current`];
+//!    stored once, [`persist`]), turn the request
 //!    into a machine event, call [`hpom::transition`], and write what it returns with
 //!    [`store::Store::commit_transition`]: new stage, status, state, iteration artifacts and
 //!    events in one transaction, compare-and-swap on `revision` (`409 stale_revision` with

@@ -1,9 +1,17 @@
 //! HITL sessions: the HPOM state machine ([`hpom::transition`]) persisted one transition at
 //! a time, and the workers that run its automatic stages.
 //!
-//! A transition is computed from the stored session (its `state` is the [`hpom::Session`] as
-//! JSON) and written with [`store::Store::commit_transition`]: the new row, the iteration
-//! artifacts and the session's events in one transaction, compare-and-swap on `revision`.
+//! A transition is computed from the session's machine state at its current revision
+//! ([`SessionRunner::current`]: kept in memory from this server's last commit, else read,
+//! rehydrated and parsed) and written with [`store::Store::commit_transition`]: the new row,
+//! the iteration artifacts and the session's events in one transaction, compare-and-swap on
+//! `revision`. The state is stored once ([`crate::persist`]): its history records point to
+//! the iteration rows that the same transactions wrote.
+//!
+//! Threads: the transition, the state's JSON and the rehydration of a read state run on
+//! blocking threads ([`off_thread`], or the stage's own), never on the async workers that
+//! answer requests; a stage gives its solver permit back as soon as its work is done, before
+//! its commit waits for the database.
 //!
 //! Automatic stages ([`hpom::Effect::RunStage`]): a session whose status is `running` is work
 //! for the claim loop ([`crate::work`]), which shares the planning pool's permits. Whichever
