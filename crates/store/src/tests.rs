@@ -683,13 +683,17 @@ async fn schema_rules_on(store: Store) {
     assert!(r.is_err(), "foreign keys are on: {r:?}");
     // Session states must be JSON.
     let j = job(&store).await;
-    let r = sqlx::query(
-        "INSERT INTO sessions (id, job_id, stage, status, state, created_at, updated_at)
-         VALUES ('s', $1, 'a', 'b', 'not json', 0, 0)",
+    sqlx::query(
+        "INSERT INTO sessions (id, job_id, stage, status, created_at, updated_at)
+         VALUES ('s', $1, 'a', 'b', 0, 0)",
     )
     .bind(j.id.to_string())
     .execute(&pool)
-    .await;
+    .await
+    .unwrap();
+    let r = sqlx::query("INSERT INTO session_states (session_id, state) VALUES ('s', 'not json')")
+        .execute(&pool)
+        .await;
     assert!(r.is_err(), "{r:?}");
 }
 

@@ -96,7 +96,8 @@ pub async fn spawn_with(f: impl FnOnce(&mut Config)) -> TestApp {
 }
 
 /// Starts a server on an existing (or new) database.
-pub async fn spawn_on(db: &store::Location, f: impl FnOnce(&mut Config)) -> TestApp {
+pub async fn spawn_on(db: impl Into<store::Location>, f: impl FnOnce(&mut Config)) -> TestApp {
+    let db: store::Location = db.into();
     let mut config = test_config(db.clone());
     f(&mut config);
     let server = Server::start(config).await.unwrap();

@@ -5,7 +5,9 @@
 //! `tests/api/health.rs` says so, and fails under `HPOM_REQUIRE_POSTGRES=1`.
 //!
 //! Left out: `schemathesis`, the Schemathesis run (it checks the OpenAPI document against the
-//! handlers, which do not depend on the backend, and takes over a minute).
+//! handlers, which do not depend on the backend, and takes over a minute), and `stored_once`,
+//! which rebuilds a SQLite file as older servers left it, to test SQLite's migrations 0006
+//! and 0007.
 
 #![cfg(hpom_pg)]
 // Test code: a failed unwrap is a failed test.
