@@ -39,6 +39,10 @@ pub struct ServeArgs {
         hide_env_values = true
     )]
     pub db: store::Location,
+    /// Database connections this server keeps at most (default 8 on SQLite, which writes on
+    /// one more, and 16 on PostgreSQL, which counts them against its `max_connections`).
+    #[arg(long, env = "HPOM_DB_CONNECTIONS")]
+    pub db_connections: Option<u32>,
     /// Seconds a server holds a claimed planning run or session stage without renewing it
     /// (it renews every second while it works); the work of a server that dies is taken up
     /// by another one this long after its last renewal. 2 to 30.
@@ -330,6 +334,8 @@ pub enum ConfigError {
 pub struct Config {
     /// The database.
     pub db: store::Location,
+    /// Database connections at most (`None`: the store's default for the backend).
+    pub db_connections: Option<u32>,
     /// How long a claim on automatic work lasts without renewal.
     pub lease: Duration,
     /// How often a server sharing its database looks for others' work and events.
@@ -372,6 +378,7 @@ impl Config {
     pub fn new(db: impl Into<store::Location>) -> Self {
         Config {
             db: db.into(),
+            db_connections: None,
             lease: Duration::from_secs(15),
             poll_interval: Duration::from_millis(250),
             listen: SocketAddr::from(([127, 0, 0, 1], 8080)),
@@ -442,6 +449,14 @@ impl Config {
             ));
         }
         config.lease = Duration::from_secs_f64(args.lease_seconds);
+        if let Some(n) = args.db_connections
+            && !(1..=1000).contains(&n)
+        {
+            return Err(ConfigError::OutOfRange(
+                "--db-connections must be between 1 and 1000".into(),
+            ));
+        }
+        config.db_connections = args.db_connections;
         if !(50..=10_000).contains(&args.poll_ms) {
             return Err(ConfigError::OutOfRange(
                 "--poll-ms must be between 50 and 10000".into(),

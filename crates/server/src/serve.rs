@@ -47,7 +47,7 @@ impl Server {
     /// left included), and binds the address.
     pub async fn start(config: Config) -> Result<Server, ServeError> {
         config.check()?;
-        let store = Store::connect(&config.db)
+        let store = Store::connect_with(&config.db, config.db_connections)
             .await
             .map_err(|error| ServeError::Store {
                 path: config.db.to_string(),

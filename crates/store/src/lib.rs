@@ -349,8 +349,14 @@ impl Store {
     /// applies the migrations. Several servers may connect to one PostgreSQL database at
     /// once: the migrations run under PostgreSQL's advisory lock, so concurrent starts apply
     /// each migration once.
-    #[tracing::instrument(skip_all, fields(db = %location))]
     pub async fn connect(location: &Location) -> Result<Store> {
+        Store::connect_with(location, None).await
+    }
+
+    /// [`Store::connect`] with at most `connections` connections for reads (and, on
+    /// PostgreSQL, writes; SQLite writes on one more). `None`: 8 on SQLite, 16 on PostgreSQL.
+    #[tracing::instrument(skip_all, fields(db = %location))]
+    pub async fn connect_with(location: &Location, connections: Option<u32>) -> Result<Store> {
         sqlx::any::install_default_drivers();
         let store = match location {
             Location::Sqlite(path) => {
@@ -380,7 +386,9 @@ impl Store {
                             })
                         })
                 };
-                let pool = pool_of(8).connect_with(options.clone()).await?;
+                let pool = pool_of(connections.unwrap_or(8).max(1))
+                    .connect_with(options.clone())
+                    .await?;
                 MIGRATOR.run(&pool).await?;
                 let writer = pool_of(1).connect_with(options).await?;
                 Store {
@@ -392,7 +400,7 @@ impl Store {
             Location::Postgres(url) => {
                 let options = AnyConnectOptions::from_str(url)?;
                 let pool = AnyPoolOptions::new()
-                    .max_connections(16)
+                    .max_connections(connections.unwrap_or(16).max(1))
                     .min_connections(1)
                     .acquire_timeout(Duration::from_secs(10))
                     .connect_with(options)
