@@ -51,8 +51,31 @@ async fn act(app: &TestApp, id: &str, revision: &Value, event: Value) -> Reply {
     .await
 }
 
-/// Drives a session to its end taking the defaults: proceed at every operator stage,
-/// accept when it waits for revision. Returns the final session.
+/// One step of an operator taking the defaults: proceed at every operator stage, accept when
+/// it waits for revision, wait a little while it runs. `Err` with the session once it is
+/// finished. With `shared`, another client may have acted first (a 409 is fine).
+pub async fn step(app: &TestApp, id: &str, shared: bool) -> Result<(), Value> {
+    let s = app.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(s.status, StatusCode::OK, "{}", s.text);
+    let s = s.body;
+    match s["status"].as_str().unwrap() {
+        "finished" => return Err(s),
+        "running" => tokio::time::sleep(Duration::from_millis(50)).await,
+        _ => {
+            let event = if s["stage"] == "awaiting_revision" {
+                json!({"type": "accept"})
+            } else {
+                json!({"type": "advance"})
+            };
+            let r = act(app, id, &s["revision"], event).await;
+            let conflict = shared && r.status == StatusCode::CONFLICT;
+            assert!(r.status == StatusCode::OK || conflict, "{}", r.text);
+        }
+    }
+    Ok(())
+}
+
+/// Drives a session to its end taking the defaults ([`step`]). Returns the final session.
 pub async fn drive(app: &TestApp, id: &str, limit: Duration) -> Value {
     let start = Instant::now();
     loop {
@@ -60,21 +83,8 @@ pub async fn drive(app: &TestApp, id: &str, limit: Duration) -> Value {
             start.elapsed() < limit,
             "session {id} not finished in {limit:?}"
         );
-        let s = app.get(&format!("/api/v1/sessions/{id}")).await;
-        assert_eq!(s.status, StatusCode::OK, "{}", s.text);
-        let s = s.body;
-        match s["status"].as_str().unwrap() {
-            "finished" => return s,
-            "running" => tokio::time::sleep(Duration::from_millis(50)).await,
-            _ => {
-                let event = if s["stage"] == "awaiting_revision" {
-                    json!({"type": "accept"})
-                } else {
-                    json!({"type": "advance"})
-                };
-                let r = act(app, id, &s["revision"], event).await;
-                assert_eq!(r.status, StatusCode::OK, "{}", r.text);
-            }
+        if let Err(finished) = step(app, id, false).await {
+            return finished;
         }
     }
 }

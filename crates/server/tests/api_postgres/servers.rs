@@ -4,7 +4,7 @@
 
 use crate::helpers::*;
 use crate::resume::start_server_with;
-use crate::sessions::session_for;
+use crate::sessions::{session_for, step};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use std::collections::BTreeSet;
@@ -14,37 +14,6 @@ use std::time::{Duration, Instant};
 async fn running_here(app: &TestApp) -> i64 {
     let r = app.get("/readyz").await;
     r.body["running"].as_i64().unwrap_or(0)
-}
-
-/// One operator step on a session at `app`: `None` once it is finished.
-async fn step(app: &TestApp, id: &str) -> Option<Value> {
-    let s = app.get(&format!("/api/v1/sessions/{id}")).await;
-    assert_eq!(s.status, StatusCode::OK, "{}", s.text);
-    let s = s.body;
-    match s["status"].as_str().unwrap() {
-        "finished" => return None,
-        "running" => tokio::time::sleep(Duration::from_millis(50)).await,
-        _ => {
-            let event = if s["stage"] == "awaiting_revision" {
-                json!({"type": "accept"})
-            } else {
-                json!({"type": "advance"})
-            };
-            let r = app
-                .post(
-                    &format!("/api/v1/sessions/{id}/actions"),
-                    &json!({"revision": s["revision"], "event": event}),
-                )
-                .await;
-            // Another client (through the other server) may have acted first.
-            assert!(
-                r.status == StatusCode::OK || r.status == StatusCode::CONFLICT,
-                "{}",
-                r.text
-            );
-        }
-    }
-    Some(s)
 }
 
 /// Every event of a finished stream, from the start.
@@ -145,7 +114,8 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
     ];
     for (i, id) in sessions.iter().enumerate() {
         let at = if i % 2 == 0 { &a } else { &b };
-        step(at, id).await;
+        // Another client (through the other server) may act on it too.
+        let _ = step(at, id, true).await;
     }
     // A dies while it solves.
     let start = Instant::now();
@@ -170,7 +140,7 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
         );
         let mut still = Vec::new();
         for id in open {
-            if step(&b, id).await.is_some() {
+            if step(&b, id, true).await.is_ok() {
                 still.push(id);
             }
         }
