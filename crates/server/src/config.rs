@@ -69,6 +69,11 @@ pub struct ServeArgs {
     /// Planner threads: solves that run at once (default: one per core); more wait in a queue.
     #[arg(long, env = "HPOM_SOLVERS")]
     pub solvers: Option<usize>,
+    /// The nice value (0 to 19) of the threads that solve: higher lets the threads that
+    /// answer requests run first when all cores are busy solving; 0 keeps the server's own
+    /// priority.
+    #[arg(long, env = "HPOM_SOLVER_NICE", default_value_t = crate::solver_thread::DEFAULT_NICE)]
+    pub solver_nice: i32,
     /// How many planning runs may wait for a solver before new ones are refused with 503.
     #[arg(long, env = "HPOM_MAX_QUEUED", default_value_t = 256)]
     pub max_queued: usize,
@@ -346,6 +351,8 @@ pub struct Config {
     pub keys: ApiKeys,
     /// Solves that run at once.
     pub solvers: usize,
+    /// The nice value of solver threads ([`crate::solver_thread`]).
+    pub solver_nice: i32,
     /// Planning runs that may wait for a solver.
     pub max_queued: usize,
     /// The largest time limit of a planning run.
@@ -384,6 +391,7 @@ impl Config {
             listen: SocketAddr::from(([127, 0, 0, 1], 8080)),
             keys: ApiKeys::none(),
             solvers: default_solvers(),
+            solver_nice: crate::solver_thread::DEFAULT_NICE,
             max_queued: 256,
             max_plan_seconds: 600.0,
             body_limit: DEFAULT_BODY_LIMIT,
@@ -474,6 +482,12 @@ impl Config {
             Some(n) => n,
             None => default_solvers(),
         };
+        if !(0..=19).contains(&args.solver_nice) {
+            return Err(ConfigError::OutOfRange(
+                "--solver-nice must be between 0 and 19".into(),
+            ));
+        }
+        config.solver_nice = args.solver_nice;
         config.max_queued = args.max_queued;
         if !(args.max_plan_seconds.is_finite() && args.max_plan_seconds > 0.0) {
             return Err(ConfigError::OutOfRange(

@@ -42,7 +42,8 @@
 //! - **Planning runs are durable jobs.** `POST /api/v1/plan` checks the PDDL (faults keep
 //!   `file:line:column`), stores a run and queues it; [`planning::Planner`] solves it under a
 //!   semaphore of `--solvers` permits (one per core by default; more runs wait, up to
-//!   `--max-queued`, then 503) on `spawn_blocking` threads, stores progress about once a
+//!   `--max-queued`, then 503) on threads of their own at a lower OS priority
+//!   ([`solver_thread`], `--solver-nice`), stores progress about once a
 //!   second, honours cancellation within a few hundred expansions, and at start-up queues
 //!   again what a crashed process left `running`.
 //! - **Events are stored, then streamed.** Every change of a run appends a numbered event;
@@ -99,6 +100,7 @@ pub mod persist;
 pub mod planning;
 pub mod serve;
 pub mod sessions;
+pub mod solver_thread;
 pub mod state;
 pub mod work;
 

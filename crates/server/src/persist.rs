@@ -40,10 +40,26 @@ use store::{Iteration, SessionId};
 /// The key of a slim record's artifact flags (a whole record has `coarse` instead).
 const ARTIFACTS: &str = "artifacts";
 
-/// The machine state as stored: the session's JSON with every history record slim. The
-/// history is set aside while the rest is serialised (so that its records are not built
-/// only to be dropped) and put back before this returns.
-pub fn stored_state(machine: &mut hpom::Session) -> Result<Value, ApiError> {
+/// A machine state as stored ([`stored_state`]), and the operator's view of it.
+pub struct StoredState {
+    /// The state's JSON text, every history record slim.
+    pub text: String,
+    /// The summary that reading a session returns: the state without [`HEAVY`] parts,
+    /// plus `has_fine_plan`.
+    pub summary: Value,
+}
+
+/// The parts of the machine state that reading a session leaves out: the iteration history
+/// and the plans, which the iterations and their artifacts serve. (Migration 0002 fills the
+/// summary of older rows with the same rule, in SQL.)
+pub const HEAVY: [&str; 5] = ["history", "coarse", "fine", "problem", "iterand"];
+
+/// The machine state as stored, with its summary. The heavy parts are set aside while the
+/// light rest is serialised into a tree (which is the summary too), and are then written
+/// as text straight from their types: the plans are most of the state, and building them
+/// as a tree only to print and drop it was most of a transition's write. They are put back
+/// before this returns (`machine` is `&mut` only for that).
+pub fn stored_state(machine: &mut hpom::Session) -> Result<StoredState, ApiError> {
     let to_json = |e: serde_json::Error| ApiError::Internal(format!("session state to JSON: {e}"));
     let history: Vec<Value> = machine
         .history
@@ -51,14 +67,53 @@ pub fn stored_state(machine: &mut hpom::Session) -> Result<Value, ApiError> {
         .map(slim_record)
         .collect::<Result<_, _>>()
         .map_err(to_json)?;
-    let kept = std::mem::take(&mut machine.history);
-    let v = serde_json::to_value(&*machine);
-    machine.history = kept;
-    let mut v = v.map_err(to_json)?;
-    if let Some(m) = v.as_object_mut() {
-        m.insert("history".into(), Value::Array(history));
+    let kept = (
+        std::mem::take(&mut machine.history),
+        machine.iterand.take(),
+        machine.coarse.take(),
+        machine.problem.take(),
+        machine.fine.take(),
+    );
+    let light = serde_json::to_value(&*machine);
+    (
+        machine.history,
+        machine.iterand,
+        machine.coarse,
+        machine.problem,
+        machine.fine,
+    ) = kept;
+    let Value::Object(mut light) = light.map_err(to_json)? else {
+        return Err(ApiError::Internal(
+            "a session state serialises to a non-object".into(),
+        ));
+    };
+    for key in HEAVY {
+        light.remove(key);
     }
-    Ok(v)
+    let mut text = serde_json::to_string(&light).map_err(to_json)?;
+    text.pop(); // the closing brace; the heavy fields follow
+    let parts = [
+        ("history", serde_json::to_string(&history)),
+        ("iterand", serde_json::to_string(&machine.iterand)),
+        ("coarse", serde_json::to_string(&machine.coarse)),
+        ("problem", serde_json::to_string(&machine.problem)),
+        ("fine", serde_json::to_string(&machine.fine)),
+    ];
+    for (key, part) in parts {
+        if text.len() > 1 {
+            text.push(',');
+        }
+        text.push('"');
+        text.push_str(key);
+        text.push_str("\":");
+        text.push_str(&part.map_err(to_json)?);
+    }
+    text.push('}');
+    light.insert("has_fine_plan".into(), Value::Bool(machine.fine.is_some()));
+    Ok(StoredState {
+        text,
+        summary: Value::Object(light),
+    })
 }
 
 /// A history record as stored: what the iteration row does not hold.
@@ -230,5 +285,38 @@ impl Machines {
                 None => break,
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stored text reads back as the machine serialises itself (the history, empty
+    /// here, aside), and the summary is that value without the heavy parts.
+    #[test]
+    fn stored_text_is_the_state_and_the_summary_its_light_part() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../tests/scenarios/ce4-yutu2");
+        let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+        let (compiled, scenario) = hpom::load_with(
+            &read("library.json"),
+            &read("scenario.json"),
+            &hpom::Registry::builtin(),
+            &hpom::check::Limits::DEFAULT,
+        )
+        .unwrap();
+        let (mut machine, _) = hpom::Session::new(&compiled, &scenario).unwrap();
+        let whole = serde_json::to_value(&machine).unwrap();
+        let stored = stored_state(&mut machine).unwrap();
+        let text: Value = serde_json::from_str(&stored.text).unwrap();
+        assert_eq!(text, whole);
+        assert_eq!(serde_json::to_value(&machine).unwrap(), whole, "put back");
+        let mut light = whole.as_object().unwrap().clone();
+        for k in HEAVY {
+            assert!(light.remove(k).is_some(), "{k}");
+        }
+        light.insert("has_fine_plan".into(), Value::Bool(false));
+        assert_eq!(stored.summary, Value::Object(light));
     }
 }

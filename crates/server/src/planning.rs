@@ -2,9 +2,9 @@
 //!
 //! A run is a row of the store (the durable queue, shared by every server on the database).
 //! The claim loop ([`crate::work`]) takes the oldest queued run when one of `solvers` permits
-//! is free, with a lease; [`Planner::solve`] solves it on a blocking thread
-//! (`spawn_blocking`), renews the lease every heartbeat, and writes the outcome. Progress goes from the solver thread through a
-//! channel to the task, which stores it about once a second as a `progress` event; improved
+//! is free, with a lease; [`Planner::solve`] solves it on a solver thread of its own, at a
+//! lower priority ([`crate::solver_thread`]), renews the lease every heartbeat, and writes
+//! the outcome. Progress goes from the solver thread through a channel to the task, which stores it about once a second as a `progress` event; improved
 //! plans become `plan_found` events.
 //!
 //! Cancellation: a client's request is recorded in the store (so it survives a crash and
@@ -355,7 +355,7 @@ impl Planner {
         let shutdown = self.shutdown.clone();
         let interval = self.config.progress_interval;
         let planners = self.config.planners.clone();
-        let blocking = tokio::task::spawn_blocking(move || {
+        let blocking = crate::solver_thread::run(self.config.solver_nice, move || {
             if limits.planner_names() != [portfolio::OURS] {
                 return solve_portfolio(&run, &limits, &planners, cancel, shutdown);
             }

@@ -216,28 +216,6 @@ pub fn refused(e: &TransitionError) -> ApiError {
     }
 }
 
-/// The parts of the machine state that reading a session leaves out: the iteration history
-/// and the plans, which the iterations and their artifacts serve. (Migration 0002 fills the
-/// summary of older rows with the same rule, in SQL.)
-const HEAVY: [&str; 5] = ["history", "coarse", "fine", "problem", "iterand"];
-
-/// The operator's view of a machine state, stored beside it ([`store::Session::summary`]):
-/// the state without [`HEAVY`] parts, plus `has_fine_plan`.
-pub fn summary(state: &Value) -> Value {
-    let Some(m) = state.as_object() else {
-        return state.clone();
-    };
-    // Only the light parts are copied: the plans are most of the state.
-    let mut v: serde_json::Map<String, Value> = m
-        .iter()
-        .filter(|(k, _)| !HEAVY.contains(&k.as_str()))
-        .map(|(k, v)| (k.clone(), v.clone()))
-        .collect();
-    let has_fine = m.get("fine").is_some_and(Value::is_object);
-    v.insert("has_fine_plan".into(), Value::Bool(has_fine));
-    Value::Object(v)
-}
-
 /// The artifacts that the commit of a state left in the row of the iteration it has in
 /// progress: its number, coarse plan, problem files (from stage 6 on) and fine plan (at
 /// stage 7). `None` when no iteration is in progress.
@@ -313,7 +291,7 @@ pub fn transition_write(
     next: &mut hpom::Session,
     effects: &[Effect],
 ) -> Result<Transition, ApiError> {
-    let state = crate::persist::stored_state(next)?;
+    let stored = crate::persist::stored_state(next)?;
     let next = &*next;
     let before = prev.and_then(in_progress);
     let mut iterations = Vec::new();
@@ -390,8 +368,8 @@ pub fn transition_write(
         stage: stage_name(next.stage),
         status: status_of(next).into(),
         iteration: iteration_of(next),
-        summary: summary(&state),
-        state,
+        summary: stored.summary,
+        state: stored.text,
         last_error: next
             .failure
             .as_ref()
@@ -458,6 +436,8 @@ pub struct SessionRunner {
     pub machines: crate::persist::Machines,
     /// The outside planners a job's `planner` / `portfolio` limits may name (stage 6).
     pub planners: Arc<portfolio::PlannersFile>,
+    /// The nice value of the threads that run stages ([`crate::solver_thread`]).
+    pub solver_nice: i32,
 }
 
 /// Runs CPU work (a transition, (de)serialising a machine state) on a blocking thread, off
@@ -482,6 +462,7 @@ impl SessionRunner {
             jobs: JobCache::default(),
             machines: crate::persist::Machines::default(),
             planners: Arc::default(),
+            solver_nice: crate::solver_thread::DEFAULT_NICE,
         }
     }
 
@@ -620,7 +601,9 @@ impl SessionRunner {
         let (tx, mut rx) = mpsc::unbounded_channel::<Value>();
         let shutdown = self.shutdown.clone();
         let planners = self.planners.clone();
-        let work = tokio::task::spawn_blocking(move || {
+        // A thread of its own at the solvers' priority: the stage's search, then the
+        // transition and its write (the state's JSON).
+        let work = crate::solver_thread::run(self.solver_nice, move || {
             let outside = crate::outside::stage_solver(&limits, &planners);
             let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
             let mut options = planner::SolveOptions::default();
@@ -652,7 +635,6 @@ impl SessionRunner {
                 last_report: Instant::now(),
             };
             let event = hpom::run_stage(&sc, &session, &mut observer);
-            // The transition and its write (the state's JSON) on this thread too.
             let (mut next, effects) = hpom::transition(&loaded.compiled, &session, event)
                 .map_err(|e| ApiError::Internal(format!("machine: {e}")))?;
             let t = transition_write(id, revision, Some(&session), &mut next, &effects)?;

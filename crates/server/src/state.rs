@@ -47,6 +47,7 @@ impl AppState {
             SessionRunner::new(store.clone(), hub.clone(), shutdown.clone(), claims.clone());
         sessions.jobs = JobCache::new(config.stored_document_limits());
         sessions.planners = config.planners.clone();
+        sessions.solver_nice = config.solver_nice;
         let sessions = Arc::new(sessions);
         AppState {
             sessions,

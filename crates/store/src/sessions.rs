@@ -6,7 +6,7 @@
 //! the revision the transition was computed from.
 
 use crate::events::{self, Event, EventStream, NewEvent};
-use crate::{JobId, Page, PageRequest, Result, SessionId, Store, StoreError, Timestamp};
+use crate::{JobId, JsonText, Page, PageRequest, Result, SessionId, Store, StoreError, Timestamp};
 use crate::{parse_id, parse_json, parse_json_opt};
 use serde_json::Value;
 use sqlx::AnyConnection;
@@ -20,8 +20,8 @@ pub struct NewSession {
     pub stage: String,
     /// The initial status.
     pub status: String,
-    /// The state machine's initial state.
-    pub state: Value,
+    /// The state machine's initial state, as JSON text.
+    pub state: String,
     /// The operator's view of that state (what reading the session returns).
     pub summary: Value,
     /// The events of its creation.
@@ -46,7 +46,7 @@ pub struct Session {
     /// The state machine's state.
     pub state: Value,
     /// The operator's view of the state.
-    pub summary: Value,
+    pub summary: JsonText,
     /// The last error, if the last transition recorded one.
     pub last_error: Option<Value>,
     /// When it was created.
@@ -72,7 +72,7 @@ pub struct SessionSummary {
     /// The current iteration's number.
     pub iteration: i64,
     /// The operator's view of the state.
-    pub summary: Value,
+    pub summary: JsonText,
     /// The last error, if the last transition recorded one.
     pub last_error: Option<Value>,
     /// When it was created.
@@ -149,8 +149,9 @@ pub struct Transition {
     pub status: String,
     /// The new iteration number.
     pub iteration: i64,
-    /// The new state.
-    pub state: Value,
+    /// The new state, as JSON text (its writer serialises it once, straight from its
+    /// types).
+    pub state: String,
     /// The operator's view of the new state.
     pub summary: Value,
     /// The error to record (`None` clears it).
@@ -282,7 +283,7 @@ impl SummaryRow {
         Ok(SessionSummary {
             id: parse_id("session", &self.id)?,
             job: parse_id("job", &self.job_id)?,
-            summary: parse_json("session summary", &self.summary)?,
+            summary: JsonText::parse("session summary", self.summary)?,
             last_error: parse_json_opt("session error", self.last_error.as_deref())?,
             stage: self.stage,
             status: self.status,
@@ -347,7 +348,7 @@ impl Store {
         let id = SessionId::new();
         let now = Timestamp::now();
         // Serialised before the write lock is taken.
-        let (state, summary) = (new.state.to_string(), new.summary.to_string());
+        let (state, summary) = (new.state, new.summary.to_string());
         let mut tx = self.write_tx().await?;
         let done = sqlx::query(
             "INSERT INTO sessions (id, job_id, stage, status, revision, iteration,
@@ -444,7 +445,6 @@ impl Store {
     pub async fn commit_transition(&self, t: Transition) -> Result<(SessionSummary, Vec<Event>)> {
         let now = Timestamp::now();
         // Serialised before the write lock is taken: the lock is held for the writes only.
-        let state = t.state.to_string();
         let summary = t.summary.to_string();
         let last_error = t.last_error.as_ref().map(Value::to_string);
         let mut tx = self.write_tx().await?;
@@ -476,7 +476,7 @@ impl Store {
             });
         };
         sqlx::query("UPDATE session_states SET state = $1 WHERE session_id = $2")
-            .bind(state)
+            .bind(&t.state)
             .bind(t.session.to_string())
             .execute(&mut *tx)
             .await?;

@@ -181,7 +181,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
             job: j.id,
             stage: "operation_planning".into(),
             status: "waiting_for_operator".into(),
-            state: json!({"ops": []}),
+            state: json!({"ops": []}).to_string(),
             summary: json!({"ops": 0}),
             events: vec![NewEvent::new(
                 "stage",
@@ -198,7 +198,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
         stage: "coarse_sequence".into(),
         status: "working".into(),
         iteration: 1,
-        state: json!({"ops": [1]}),
+        state: json!({"ops": [1]}).to_string(),
         summary: json!({"ops": 1}),
         last_error: None,
         iterations: vec![IterationWrite {
@@ -217,7 +217,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
     assert_eq!(s1.stage, "coarse_sequence");
     let sum = store.get_session_summary(s.id).await.unwrap();
     assert_eq!(sum, s1);
-    assert_eq!(sum.summary, json!({"ops": 1}));
+    assert_eq!(sum.summary.to_value(), json!({"ops": 1}));
     assert_eq!(evs.iter().map(|e| e.seq).collect::<Vec<_>>(), [2, 3]);
     // The same transition again is stale: nothing is written.
     match store.commit_transition(t.clone()).await {
@@ -294,7 +294,7 @@ fn t2_for(id: SessionId) -> Transition {
         stage: "s".into(),
         status: "s".into(),
         iteration: 0,
-        state: json!({}),
+        state: json!({}).to_string(),
         summary: json!({}),
         last_error: None,
         iterations: vec![],
@@ -513,7 +513,7 @@ async fn session_claims_on(store: Store) {
             job: j.id,
             stage: "solving".into(),
             status: "working".into(),
-            state: json!({"n": 0}),
+            state: json!({"n": 0}).to_string(),
             summary: json!({}),
             events: vec![],
         })
@@ -647,7 +647,7 @@ async fn migration_0002_fills_the_summary_of_older_sessions() {
     let s = store.get_session_summary(id).await.unwrap();
     assert_eq!(s.revision, 7);
     assert_eq!(
-        s.summary,
+        s.summary.to_value(),
         json!({"stage": "accepted", "operations": {"operations": [1, 2]},
                "report": {"consistent": true}, "has_fine_plan": true})
     );
@@ -710,14 +710,14 @@ async fn stale_revision_on(store: Store) {
             job: j.id,
             stage: "operation_planning".into(),
             status: "waiting_operator".into(),
-            state: json!({"n": 0}),
+            state: json!({"n": 0}).to_string(),
             summary: json!({}),
             events: vec![],
         })
         .await
         .unwrap();
     let mut t = t2_for(s.id);
-    t.state = json!({"n": 1});
+    t.state = json!({"n": 1}).to_string();
     store.commit_transition(t.clone()).await.unwrap();
     assert!(matches!(
         store.commit_transition(t).await,

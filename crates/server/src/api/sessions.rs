@@ -31,7 +31,7 @@ pub struct WaitingFor {
 }
 
 /// A session.
-#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[derive(Clone, Debug, Serialize, ToSchema)]
 pub struct SessionView {
     /// Its id.
     pub id: Uuid,
@@ -56,7 +56,7 @@ pub struct SessionView {
     /// plans and the history are the iterations' artifacts; `?view=full` gives the whole
     /// machine state instead.
     #[schema(value_type = Object)]
-    pub state: Value,
+    pub state: store::JsonText,
     /// When it was created.
     pub created_at: String,
     /// When its last transition was committed.
@@ -97,12 +97,18 @@ fn waiting_for(stage: Stage, status: &str, has_fine_plan: bool) -> Option<Waitin
 }
 
 fn view(s: store::SessionSummary, full: Option<Value>) -> SessionView {
+    /// The one field of the summary that reading a session looks at.
+    #[derive(Deserialize)]
+    struct Flags {
+        #[serde(default)]
+        has_fine_plan: bool,
+    }
     let stage: Option<Stage> = serde_json::from_value(Value::String(s.stage.clone())).ok();
     SessionView {
         id: s.id.0,
         job_id: s.job.0,
         waiting_for: stage.and_then(|st| {
-            let has_fine = s.summary["has_fine_plan"].as_bool().unwrap_or(false);
+            let has_fine = s.summary.read::<Flags>().is_ok_and(|f| f.has_fine_plan);
             waiting_for(st, &s.status, has_fine)
         }),
         stage: s.stage,
@@ -110,7 +116,8 @@ fn view(s: store::SessionSummary, full: Option<Value>) -> SessionView {
         revision: s.revision,
         iteration: s.iteration,
         last_error: s.last_error,
-        state: full.unwrap_or(s.summary),
+        // The stored summary goes out as it was stored.
+        state: full.map_or(s.summary, |v| store::JsonText::from_value(&v)),
         created_at: time(s.created_at),
         updated_at: time(s.updated_at),
     }
@@ -323,8 +330,8 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
             job: job_id,
             stage: stage_name(machine.stage),
             status: status_of(&machine).into(),
-            summary: crate::sessions::summary(&st),
-            state: st,
+            summary: st.summary,
+            state: st.text,
             events: vec![NewEvent {
                 kind: "stage".into(),
                 data: json!({
@@ -371,7 +378,7 @@ pub async fn create_for_job(
 }
 
 /// A page of a job's sessions, newest first (each as `GET /api/v1/sessions/{id}` gives it).
-#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[derive(Clone, Debug, Serialize, ToSchema)]
 pub struct SessionList {
     /// The sessions.
     pub items: Vec<SessionView>,

@@ -82,6 +82,7 @@ pub fn start_server_with(db: &store::Location, log: &Path, solvers: usize) -> (C
         "--solvers".to_string(),
         solvers.to_string(),
     ];
+    let log_path = log.to_path_buf();
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -119,9 +120,13 @@ pub fn start_server_with(db: &store::Location, log: &Path, solvers: usize) -> (C
             }
         }
     });
-    let base = rx
-        .recv_timeout(Duration::from_secs(30))
-        .expect("the server did not say where it listens");
+    let Ok(base) = rx.recv_timeout(Duration::from_secs(30)) else {
+        let _ = child.kill();
+        panic!(
+            "the server did not say where it listens within 30 s; its log:\n{}",
+            std::fs::read_to_string(&log_path).unwrap_or_default()
+        );
+    };
     (child, base)
 }
 
