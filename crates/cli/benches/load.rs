@@ -17,7 +17,9 @@
 //! `LOAD_POSTGRES` (the URL of a PostgreSQL role that may create databases, e.g. the
 //! `HPOM_TEST_POSTGRES` of `.ci/postgres start`): the servers run on a new database there
 //! instead of a SQLite file; `LOAD_SERVERS` (1): how many `hpom serve` processes share that
-//! database, the client sending its requests to them in turn (as a load balancer would).
+//! database, the client sending its requests to them in turn (as a load balancer would);
+//! `LOAD_BIN`: another `hpom` binary to serve with (to compare two builds with one client);
+//! `LOAD_SERVE_ARGS`: more `hpom serve` arguments, split at whitespace.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
@@ -57,9 +59,12 @@ impl Drop for Served {
 }
 
 fn serve(db: &str) -> Served {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_hpom"))
+    let bin = std::env::var("LOAD_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_hpom").into());
+    let extra = std::env::var("LOAD_SERVE_ARGS").unwrap_or_default();
+    let mut child = Command::new(bin)
         .args(["serve", "--listen", "127.0.0.1:0", "--db"])
         .arg(db)
+        .args(extra.split_whitespace())
         .env("RUST_LOG", "info")
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
