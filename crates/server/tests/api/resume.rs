@@ -115,7 +115,9 @@ pub fn start_server_with(db: &store::Location, log: &Path, solvers: usize) -> (C
     std::thread::spawn(move || {
         for line in BufReader::new(stdout).lines() {
             let Ok(line) = line else { break };
-            if let Some(addr) = line.strip_prefix("listening on ") {
+            // Anywhere in the line: with one test thread (a one-core machine) the child's
+            // harness prints `test resume::serve_child ... ` on the same line first.
+            if let Some((_, addr)) = line.split_once("listening on ") {
                 let _ = tx.send(addr.trim().to_string());
             }
         }
