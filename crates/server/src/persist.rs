@@ -92,13 +92,15 @@ pub fn stored_state(machine: &mut hpom::Session) -> Result<StoredState, ApiError
     }
     let mut text = serde_json::to_string(&light).map_err(to_json)?;
     text.pop(); // the closing brace; the heavy fields follow
+    // In the order of HEAVY, which names them for the summary.
     let parts = [
         ("history", serde_json::to_string(&history)),
-        ("iterand", serde_json::to_string(&machine.iterand)),
         ("coarse", serde_json::to_string(&machine.coarse)),
-        ("problem", serde_json::to_string(&machine.problem)),
         ("fine", serde_json::to_string(&machine.fine)),
+        ("problem", serde_json::to_string(&machine.problem)),
+        ("iterand", serde_json::to_string(&machine.iterand)),
     ];
+    debug_assert!(parts.iter().map(|p| p.0).eq(HEAVY));
     for (key, part) in parts {
         if text.len() > 1 {
             text.push(',');

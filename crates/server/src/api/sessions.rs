@@ -63,7 +63,13 @@ pub struct SessionView {
     pub updated_at: String,
 }
 
-fn waiting_for(stage: Stage, status: &str, has_fine_plan: bool) -> Option<WaitingFor> {
+/// What the session waits for; `has_fine_plan` is asked only where it matters (it reads
+/// the summary's text again).
+fn waiting_for(
+    stage: Stage,
+    status: &str,
+    has_fine_plan: impl FnOnce() -> bool,
+) -> Option<WaitingFor> {
     let actions: &[&str] = match (stage, status) {
         (_, RUNNING) => &["cancel"],
         (Stage::OperationPlanning, WAITING) => &[
@@ -81,7 +87,7 @@ fn waiting_for(stage: Stage, status: &str, has_fine_plan: bool) -> Option<Waitin
             "cancel",
         ],
         // Accepting needs a fine plan (a problem found infeasible has none).
-        (Stage::AwaitingRevision, WAITING) if has_fine_plan => &["revise", "accept", "cancel"],
+        (Stage::AwaitingRevision, WAITING) if has_fine_plan() => &["revise", "accept", "cancel"],
         (Stage::AwaitingRevision, WAITING) => &["revise", "cancel"],
         _ => return None,
     };
@@ -108,8 +114,9 @@ fn view(s: store::SessionSummary, full: Option<Value>) -> SessionView {
         id: s.id.0,
         job_id: s.job.0,
         waiting_for: stage.and_then(|st| {
-            let has_fine = s.summary.read::<Flags>().is_ok_and(|f| f.has_fine_plan);
-            waiting_for(st, &s.status, has_fine)
+            waiting_for(st, &s.status, || {
+                s.summary.read::<Flags>().is_ok_and(|f| f.has_fine_plan)
+            })
         }),
         stage: s.stage,
         status: s.status,
