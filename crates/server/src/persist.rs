@@ -17,6 +17,15 @@
 //! was stored twice and made most of the state's 216 KB, parsed and written again on every
 //! transition.
 //!
+//! The current plans (`coarse`, `problem`, `fine`) are stored the same way whenever an
+//! iteration row holds them: the row of the iteration in progress (which the same
+//! transaction writes, [`in_progress`]) or of a history record equal to them (after stage 7
+//! the state keeps the last iteration's plans). Such a plan is stored as a reference,
+//! `{"$iteration": n}` (the problem with its action map: `{"$iteration": n, "actions":
+//! {...}}`), and a plan no row holds is stored whole. Without this, the plans (about 75 KB of
+//! the CE-4 state's 90) were written again by every transition of stages 5 to 7, beside the
+//! rows that hold them.
+//!
 //! The rows a slim record points to never change after it is written: a transition writes
 //! the rows of the records it adds and the row of the iteration in progress (number
 //! `history.len() + 1`), never an earlier one. So reading the session row and then its
@@ -32,6 +41,7 @@
 //! is the stored one.
 
 use crate::error::ApiError;
+use hpom::Stage;
 use serde_json::{Map, Value, json};
 use std::collections::{HashMap, VecDeque};
 use std::sync::{Arc, Mutex};
@@ -39,6 +49,84 @@ use store::{Iteration, SessionId};
 
 /// The key of a slim record's artifact flags (a whole record has `coarse` instead).
 const ARTIFACTS: &str = "artifacts";
+
+/// The key of a reference to an iteration row, in place of a plan that the row holds (no
+/// plan's fields start with `$`).
+const ROW: &str = "$iteration";
+
+/// The artifacts that the commit of a state left in the row of the iteration it has in
+/// progress: its number, coarse plan, problem files (from stage 6 on) and fine plan (at
+/// stage 7). `None` when no iteration is in progress.
+pub(crate) type InProgress<'a> = (
+    i64,
+    Option<&'a hpom::expand::CoarsePlan>,
+    Option<&'a hpom::construct::ProblemFiles>,
+    Option<&'a hpom::solve::FinePlan>,
+);
+
+/// The iteration in progress and what its row holds once this state is committed.
+pub(crate) fn in_progress(s: &hpom::Session) -> Option<InProgress<'_>> {
+    let running = s.running
+        && matches!(
+            s.stage,
+            Stage::ProblemConstruction | Stage::Solving | Stage::ConsistencyAnalysis
+        );
+    running.then(|| {
+        let problem = if s.stage == Stage::ProblemConstruction {
+            None
+        } else {
+            s.problem.as_ref()
+        };
+        let fine = if s.stage == Stage::ConsistencyAnalysis {
+            s.fine.as_ref()
+        } else {
+            None
+        };
+        (s.history.len() as i64 + 1, s.coarse.as_ref(), problem, fine)
+    })
+}
+
+/// The iteration rows that hold the state's current plans once it is committed: for each
+/// of coarse plan, problem and fine plan, the number of a row holding exactly that value,
+/// if one does. The row in progress first, then the history, newest first.
+fn rows_holding(m: &hpom::Session) -> [Option<i64>; 3] {
+    fn find<T: PartialEq>(
+        current: Option<&T>,
+        in_row: Option<(i64, Option<&T>)>,
+        history: &[hpom::session::IterationRecord],
+        of: impl Fn(&hpom::session::IterationRecord) -> Option<&T>,
+    ) -> Option<i64> {
+        let current = current?;
+        if let Some((n, Some(v))) = in_row
+            && v == current
+        {
+            return Some(n);
+        }
+        history
+            .iter()
+            .rev()
+            .find(|r| of(r) == Some(current))
+            .map(|r| i64::from(r.iteration))
+    }
+    let row = in_progress(m);
+    [
+        find(
+            m.coarse.as_ref(),
+            row.map(|r| (r.0, r.1)),
+            &m.history,
+            |r| Some(&r.coarse),
+        ),
+        find(
+            m.problem.as_ref(),
+            row.map(|r| (r.0, r.2)),
+            &m.history,
+            |r| r.problem.as_ref(),
+        ),
+        find(m.fine.as_ref(), row.map(|r| (r.0, r.3)), &m.history, |r| {
+            r.fine.as_ref()
+        }),
+    ]
+}
 
 /// A machine state as stored ([`stored_state`]), and the operator's view of it.
 pub struct StoredState {
@@ -93,11 +181,26 @@ pub fn stored_state(machine: &mut hpom::Session) -> Result<StoredState, ApiError
     let mut text = serde_json::to_string(&light).map_err(to_json)?;
     text.pop(); // the closing brace; the heavy fields follow
     // In the order of HEAVY, which names them for the summary.
+    let [coarse_row, problem_row, fine_row] = rows_holding(machine);
+    let reference = |n: i64| Ok(json!({ ROW: n }).to_string());
     let parts = [
         ("history", serde_json::to_string(&history)),
-        ("coarse", serde_json::to_string(&machine.coarse)),
-        ("fine", serde_json::to_string(&machine.fine)),
-        ("problem", serde_json::to_string(&machine.problem)),
+        (
+            "coarse",
+            coarse_row.map_or_else(|| serde_json::to_string(&machine.coarse), reference),
+        ),
+        (
+            "fine",
+            fine_row.map_or_else(|| serde_json::to_string(&machine.fine), reference),
+        ),
+        (
+            "problem",
+            match (problem_row, &machine.problem) {
+                (Some(n), Some(p)) => serde_json::to_value(&p.actions)
+                    .map(|actions| json!({ ROW: n, "actions": actions }).to_string()),
+                _ => serde_json::to_string(&machine.problem),
+            },
+        ),
         ("iterand", serde_json::to_string(&machine.iterand)),
     ];
     debug_assert!(parts.iter().map(|p| p.0).eq(HEAVY));
@@ -134,9 +237,15 @@ fn slim_record(rec: &hpom::session::IterationRecord) -> Result<Value, serde_json
     }))
 }
 
-/// The iteration numbers a stored state's slim history records point to.
+/// The iteration number a stored plan refers to, if it is a reference.
+fn reference(plan: &Value) -> Option<i64> {
+    plan.get(ROW)?.as_i64()
+}
+
+/// The iteration numbers a stored state's slim history records and plan references point
+/// to.
 pub fn slim_numbers(state: &Value) -> Vec<i64> {
-    state["history"]
+    let mut numbers: Vec<i64> = state["history"]
         .as_array()
         .map(|h| {
             h.iter()
@@ -144,81 +253,119 @@ pub fn slim_numbers(state: &Value) -> Vec<i64> {
                 .filter_map(|r| r["iteration"].as_i64())
                 .collect()
         })
-        .unwrap_or_default()
+        .unwrap_or_default();
+    numbers.extend(
+        ["coarse", "problem", "fine"]
+            .iter()
+            .filter_map(|k| reference(&state[*k])),
+    );
+    numbers
 }
 
-/// Fills the slim history records of a stored state from the session's iteration rows
-/// (`rows`: at least those [`slim_numbers`] names), giving the state as
-/// [`hpom::Session`] serialises it.
-pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ApiError> {
-    let Some(history) = state.get_mut("history").and_then(Value::as_array_mut) else {
-        return Ok(());
+/// The error of a stored state that names an artifact its iteration row does not hold.
+fn missing(n: i64, what: &str) -> ApiError {
+    ApiError::Internal(format!(
+        "a stored session state names iteration {n}, whose {what} is not stored"
+    ))
+}
+
+/// Problem files as [`hpom::construct::ProblemFiles`] serialises them: the row's four PDDL
+/// texts and the stored action map.
+fn problem_of(n: i64, row: &store::IterationWrite, actions: &Value) -> Result<Value, ApiError> {
+    let text = |t: &Option<String>, what: &str| {
+        t.clone().map(Value::String).ok_or_else(|| missing(n, what))
     };
-    for rec in history.iter_mut() {
-        let Some(m) = rec.as_object_mut() else {
-            continue;
-        };
-        if m.contains_key("coarse") {
-            continue; // stored whole
-        }
-        let Some(flags) = m.remove(ARTIFACTS) else {
-            continue;
-        };
-        let n = m.get("iteration").and_then(Value::as_i64).unwrap_or(0);
-        let corrupt = |what: &str| {
-            ApiError::Internal(format!(
-                "a stored session state names iteration {n}, whose {what} is not stored"
-            ))
-        };
-        let row = rows
-            .iter()
+    let mut p = Map::new();
+    p.insert("actions".into(), actions.clone());
+    p.insert(
+        "standard_domain".into(),
+        text(&row.domain_standard, "domain")?,
+    );
+    p.insert(
+        "standard_problem".into(),
+        text(&row.problem_standard, "problem")?,
+    );
+    p.insert(
+        "extended_domain".into(),
+        text(&row.domain_extended, "extended domain")?,
+    );
+    p.insert(
+        "extended_problem".into(),
+        text(&row.problem_extended, "extended problem")?,
+    );
+    Ok(Value::Object(p))
+}
+
+/// Fills the slim history records and the plan references of a stored state from the
+/// session's iteration rows (`rows`: at least those [`slim_numbers`] names), giving the
+/// state as [`hpom::Session`] serialises it.
+pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ApiError> {
+    let row = |n: i64| {
+        rows.iter()
             .find(|r| r.number == n)
             .map(|r| &r.artifacts)
-            .ok_or_else(|| corrupt("row"))?;
-        let coarse = row
+            .ok_or_else(|| missing(n, "row"))
+    };
+    if let Some(history) = state.get_mut("history").and_then(Value::as_array_mut) {
+        for rec in history.iter_mut() {
+            let Some(m) = rec.as_object_mut() else {
+                continue;
+            };
+            if m.contains_key("coarse") {
+                continue; // stored whole
+            }
+            let Some(flags) = m.remove(ARTIFACTS) else {
+                continue;
+            };
+            let n = m.get("iteration").and_then(Value::as_i64).unwrap_or(0);
+            let row = row(n)?;
+            let coarse = row
+                .coarse_plan
+                .clone()
+                .ok_or_else(|| missing(n, "coarse plan"))?;
+            let problem = match flags.get("problem_actions") {
+                Some(actions) if !actions.is_null() => problem_of(n, row, actions)?,
+                _ => Value::Null,
+            };
+            let optional = |flag: &str, v: &Option<Value>, what: &str| {
+                if flags.get(flag).and_then(Value::as_bool).unwrap_or(false) {
+                    v.clone().ok_or_else(|| missing(n, what))
+                } else {
+                    Ok(Value::Null)
+                }
+            };
+            let fine = optional("fine", &row.fine_plan, "fine plan")?;
+            let report = optional("report", &row.report, "report")?;
+            m.insert("coarse".into(), coarse);
+            m.insert("problem".into(), problem);
+            m.insert("fine".into(), fine);
+            m.insert("report".into(), report);
+        }
+    }
+    let Some(m) = state.as_object_mut() else {
+        return Ok(());
+    };
+    if let Some(slot) = m.get_mut("coarse")
+        && let Some(n) = reference(slot)
+    {
+        *slot = row(n)?
             .coarse_plan
             .clone()
-            .ok_or_else(|| corrupt("coarse plan"))?;
-        let problem = match flags.get("problem_actions") {
-            Some(actions) if !actions.is_null() => {
-                let text = |t: &Option<String>, what: &str| {
-                    t.clone().map(Value::String).ok_or_else(|| corrupt(what))
-                };
-                let mut p = Map::new();
-                p.insert("actions".into(), actions.clone());
-                p.insert(
-                    "standard_domain".into(),
-                    text(&row.domain_standard, "domain")?,
-                );
-                p.insert(
-                    "standard_problem".into(),
-                    text(&row.problem_standard, "problem")?,
-                );
-                p.insert(
-                    "extended_domain".into(),
-                    text(&row.domain_extended, "extended domain")?,
-                );
-                p.insert(
-                    "extended_problem".into(),
-                    text(&row.problem_extended, "extended problem")?,
-                );
-                Value::Object(p)
-            }
-            _ => Value::Null,
-        };
-        let optional = |flag: &str, v: &Option<Value>, what: &str| {
-            if flags.get(flag).and_then(Value::as_bool).unwrap_or(false) {
-                v.clone().ok_or_else(|| corrupt(what))
-            } else {
-                Ok(Value::Null)
-            }
-        };
-        let fine = optional("fine", &row.fine_plan, "fine plan")?;
-        let report = optional("report", &row.report, "report")?;
-        m.insert("coarse".into(), coarse);
-        m.insert("problem".into(), problem);
-        m.insert("fine".into(), fine);
-        m.insert("report".into(), report);
+            .ok_or_else(|| missing(n, "coarse plan"))?;
+    }
+    if let Some(slot) = m.get_mut("problem")
+        && let Some(n) = reference(slot)
+    {
+        let actions = slot.get("actions").cloned().unwrap_or(Value::Null);
+        *slot = problem_of(n, row(n)?, &actions)?;
+    }
+    if let Some(slot) = m.get_mut("fine")
+        && let Some(n) = reference(slot)
+    {
+        *slot = row(n)?
+            .fine_plan
+            .clone()
+            .ok_or_else(|| missing(n, "fine plan"))?;
     }
     Ok(())
 }
@@ -294,20 +441,123 @@ impl Machines {
 mod tests {
     use super::*;
 
-    /// The stored text reads back as the machine serialises itself (the history, empty
-    /// here, aside), and the summary is that value without the heavy parts.
-    #[test]
-    fn stored_text_is_the_state_and_the_summary_its_light_part() {
+    fn ce4() -> (hpom::Compiled, hpom::Scenario) {
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("../../tests/scenarios/ce4-yutu2");
         let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
-        let (compiled, scenario) = hpom::load_with(
+        hpom::load_with(
             &read("library.json"),
             &read("scenario.json"),
             &hpom::Registry::builtin(),
             &hpom::check::Limits::DEFAULT,
         )
-        .unwrap();
+        .unwrap()
+    }
+
+    /// A whole CE-4 session through the machine, every transition stored as the service
+    /// stores it (the iteration rows merged as the store merges them: a `None` keeps what
+    /// the row has): at every revision the stored text, rehydrated from the rows, is the
+    /// machine state; and from stage 6 on the plans are references, not copies.
+    #[test]
+    fn every_stored_revision_rehydrates_to_its_machine_state() {
+        let (compiled, scenario) = ce4();
+        let registry = hpom::Registry::builtin();
+        let job = hpom::expand::job_of(&compiled.library, &scenario);
+        let mut options = planner::SolveOptions::default();
+        options.search.first_only = true;
+        let sc = hpom::StageContext {
+            ctx: hpom::expand::Ctx {
+                lib: &compiled,
+                job: &job,
+                registry: &registry,
+            },
+            initial: hpom::expand::initial_state(&job, &scenario),
+            name: scenario.name.clone(),
+            solve_options: options,
+            solver: None,
+        };
+        let id = SessionId::new();
+        let (mut machine, mut effects) = hpom::Session::new(&compiled, &scenario).unwrap();
+        let mut rows: Vec<Iteration> = Vec::new();
+        let mut references = 0;
+        let mut revision = 0;
+        while machine.stage != hpom::Stage::Accepted {
+            assert!(revision < 40, "the session does not end");
+            let event = if machine.running {
+                hpom::run_stage(
+                    &sc,
+                    &machine,
+                    &mut hpom::solve::ExpansionBudget::new(1_000_000),
+                )
+            } else if machine.stage == hpom::Stage::AwaitingRevision {
+                hpom::Event::Accept
+            } else {
+                hpom::Event::Proceed
+            };
+            let (mut next, eff) = hpom::transition(&compiled, &machine, event).unwrap();
+            let t =
+                crate::sessions::transition_write(id, revision, Some(&machine), &mut next, &eff)
+                    .unwrap();
+            for w in t.iterations {
+                let at = match rows.iter().position(|r| r.number == w.number) {
+                    Some(at) => at,
+                    None => {
+                        rows.push(Iteration {
+                            session: id,
+                            number: w.number,
+                            artifacts: store::IterationWrite {
+                                number: w.number,
+                                ..Default::default()
+                            },
+                            created_at: store::Timestamp(0),
+                            updated_at: store::Timestamp(0),
+                        });
+                        rows.len() - 1
+                    }
+                };
+                let a = &mut rows[at].artifacts;
+                macro_rules! keep {
+                    ($($f:ident),*) => { $( if w.$f.is_some() { a.$f = w.$f.clone(); } )* };
+                }
+                keep!(
+                    coarse_plan,
+                    domain_extended,
+                    problem_extended,
+                    domain_standard,
+                    problem_standard,
+                    planner_output,
+                    fine_plan,
+                    report
+                );
+            }
+            let mut stored: Value = serde_json::from_str(&t.state).unwrap();
+            references += ["coarse", "problem", "fine"]
+                .iter()
+                .filter(|k| reference(&stored[**k]).is_some())
+                .count();
+            rehydrate(&mut stored, &rows).unwrap();
+            assert_eq!(
+                stored,
+                serde_json::to_value(&next).unwrap(),
+                "revision {} ({:?})",
+                revision + 1,
+                next.stage
+            );
+            assert_eq!(read_machine(stored).unwrap(), next);
+            machine = next;
+            effects = eff;
+            revision += 1;
+        }
+        assert!(!effects.is_empty());
+        assert!(machine.history.len() >= 2, "more than one iteration");
+        assert!(references >= 6, "plans stored as references: {references}");
+    }
+
+    /// The stored text reads back as the machine serialises itself (the history, empty
+    /// here, aside), and the summary is that value without the heavy parts.
+    #[test]
+    fn stored_text_is_the_state_and_the_summary_its_light_part() {
+        let (compiled, scenario) = ce4();
         let (mut machine, _) = hpom::Session::new(&compiled, &scenario).unwrap();
         let whole = serde_json::to_value(&machine).unwrap();
         let stored = stored_state(&mut machine).unwrap();

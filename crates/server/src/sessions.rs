@@ -216,44 +216,13 @@ pub fn refused(e: &TransitionError) -> ApiError {
     }
 }
 
-/// The artifacts that the commit of a state left in the row of the iteration it has in
-/// progress: its number, coarse plan, problem files (from stage 6 on) and fine plan (at
-/// stage 7). `None` when no iteration is in progress.
-type InProgress<'a> = (
-    i64,
-    Option<&'a hpom::expand::CoarsePlan>,
-    Option<&'a hpom::construct::ProblemFiles>,
-    Option<&'a hpom::solve::FinePlan>,
-);
-
-fn in_progress(s: &hpom::Session) -> Option<InProgress<'_>> {
-    let running = s.running
-        && matches!(
-            s.stage,
-            Stage::ProblemConstruction | Stage::Solving | Stage::ConsistencyAnalysis
-        );
-    running.then(|| {
-        let problem = if s.stage == Stage::ProblemConstruction {
-            None
-        } else {
-            s.problem.as_ref()
-        };
-        let fine = if s.stage == Stage::ConsistencyAnalysis {
-            s.fine.as_ref()
-        } else {
-            None
-        };
-        (s.history.len() as i64 + 1, s.coarse.as_ref(), problem, fine)
-    })
-}
-
 /// The write of iteration `number`'s artifacts, leaving out (as `None`: the store keeps
 /// what it has) those that the previous transition already wrote to that row with the same
 /// value (`before`): a transition only writes what it made. Every artifact is written
 /// when the previous transition had another iteration, or none, in progress.
 fn iteration_write(
     number: i64,
-    before: Option<&InProgress<'_>>,
+    before: Option<&crate::persist::InProgress<'_>>,
     coarse: Option<&hpom::expand::CoarsePlan>,
     problem: Option<&hpom::construct::ProblemFiles>,
     fine: Option<&hpom::solve::FinePlan>,
@@ -293,7 +262,7 @@ pub fn transition_write(
 ) -> Result<Transition, ApiError> {
     let stored = crate::persist::stored_state(next)?;
     let next = &*next;
-    let before = prev.and_then(in_progress);
+    let before = prev.and_then(crate::persist::in_progress);
     let mut iterations = Vec::new();
     let known = prev.map_or(0, |p| p.history.len());
     for (i, rec) in next.history.iter().enumerate().skip(known) {
@@ -306,7 +275,7 @@ pub fn transition_write(
             rec.report.as_ref(),
         ));
     }
-    if let Some((number, coarse, problem, fine)) = in_progress(next) {
+    if let Some((number, coarse, problem, fine)) = crate::persist::in_progress(next) {
         iterations.extend(iteration_write(
             number,
             before.as_ref(),

@@ -152,7 +152,23 @@ async fn a_session_stored_whole_before_0006_is_stored_once_and_served_the_same()
     let app = spawn_on(&old_db, |_| {}).await;
     let converted = stored_state(&old_db, &id).await;
     assert!(all_slim(&converted), "0006 converts the row: {converted}");
-    assert_eq!(converted, slim, "0006 stores what the server stores");
+    // 0006 stores the history as the server stores it. The current plans stay whole in the
+    // converted row (a server now stores them as references to their iteration rows, at
+    // the session's next transition); both forms read the same, as the reads below show.
+    assert_eq!(
+        converted["history"], slim["history"],
+        "0006 stores what the server stores"
+    );
+    let without_plans = |v: &Value| {
+        let mut v = v.clone();
+        for k in ["coarse", "problem", "fine"] {
+            v.as_object_mut().unwrap().remove(k);
+        }
+        v
+    };
+    assert_eq!(without_plans(&converted), without_plans(&slim));
+    assert!(slim["coarse"]["$iteration"].is_i64(), "{}", slim["coarse"]);
+    assert!(converted["coarse"]["behaviors"].is_array());
     let after = reads(&app, &id).await;
     assert_eq!(before.len(), after.len());
     for ((p, a), (_, b)) in before.iter().zip(&after) {
