@@ -30,9 +30,44 @@ pub enum ServeError {
         /// Why.
         error: std::io::Error,
     },
+    /// Another server holds the SQLite file.
+    #[error(
+        "database {path}: another hpom serve is using it (it holds {lock}); a SQLite file has \
+         one server, several servers share a PostgreSQL database (--db postgres://...)"
+    )]
+    Locked {
+        /// The database file.
+        path: String,
+        /// The lock file beside it.
+        lock: String,
+    },
     /// Serving failed.
     #[error("server: {0}")]
     Io(#[from] std::io::Error),
+}
+
+/// Takes the lock that makes this process the one server of a SQLite file: an exclusive
+/// `flock` on `<file>.lock`, which the kernel drops when the process ends however it ends
+/// (a `kill -9` leaves nothing to clean up). Being the only writer is what lets the store
+/// answer session reads from its own commits ([`Store::with_summary_cache`]) and free every
+/// lease at start.
+fn lock_sqlite(path: &std::path::Path) -> Result<std::fs::File, ServeError> {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".lock");
+    let lock = std::path::PathBuf::from(name);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&lock)?;
+    match rustix::fs::flock(&file, rustix::fs::FlockOperation::NonBlockingLockExclusive) {
+        Ok(()) => Ok(file),
+        Err(rustix::io::Errno::WOULDBLOCK) => Err(ServeError::Locked {
+            path: path.display().to_string(),
+            lock: lock.display().to_string(),
+        }),
+        Err(e) => Err(ServeError::Io(e.into())),
+    }
 }
 
 /// A server that is listening but not yet serving.
@@ -40,6 +75,8 @@ pub struct Server {
     listener: TcpListener,
     state: AppState,
     addr: SocketAddr,
+    /// The SQLite file's lock ([`lock_sqlite`]), held until the server stops.
+    _lock: Option<std::fs::File>,
 }
 
 impl Server {
@@ -47,13 +84,18 @@ impl Server {
     /// left included), and binds the address.
     pub async fn start(config: Config) -> Result<Server, ServeError> {
         config.check()?;
-        let store = Store::connect_with(&config.db, config.db_connections)
+        let lock = match &config.db {
+            store::Location::Sqlite(path) => Some(lock_sqlite(path)?),
+            store::Location::Postgres(_) => None,
+        };
+        let mut store = Store::connect_with(&config.db, config.db_connections)
             .await
             .map_err(|error| ServeError::Store {
                 path: config.db.to_string(),
                 error,
             })?;
         if store.backend() == Backend::Sqlite {
+            store = store.with_summary_cache(store::SUMMARY_CACHE_CAPACITY);
             // A SQLite file has one server: what an earlier process held is free at once.
             store
                 .free_all_leases()
@@ -87,6 +129,7 @@ impl Server {
             listener,
             state,
             addr,
+            _lock: lock,
         })
     }
 
@@ -107,6 +150,7 @@ impl Server {
         signal: impl Future<Output = ()> + Send + 'static,
     ) -> Result<(), ServeError> {
         let state = self.state;
+        let _lock = self._lock;
         let shutdown = state.shutdown.clone();
         let grace = state.config.shutdown_grace;
         let trigger = shutdown.clone();

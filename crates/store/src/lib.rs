@@ -75,6 +75,7 @@ mod json;
 mod libraries;
 mod runs;
 mod sessions;
+mod summaries;
 #[cfg(test)]
 mod tests;
 
@@ -87,6 +88,7 @@ pub use json::JsonText;
 pub use libraries::{Created, Library, LibrarySummary, NewLibrary};
 pub use runs::{CancelOutcome, NewRun, PlanningRun, RunFinish, RunStatus, RunSummary};
 pub use sessions::{Iteration, IterationWrite, NewSession, Session, SessionSummary, Transition};
+pub use summaries::DEFAULT_CAPACITY as SUMMARY_CACHE_CAPACITY;
 
 use sqlx::AnyPool;
 use sqlx::ConnectOptions;
@@ -339,6 +341,9 @@ pub struct Store {
     /// reads (writers take row locks).
     writer: AnyPool,
     backend: Backend,
+    /// The sessions' rows as last committed, when this store is its database's only writer
+    /// ([`Store::with_summary_cache`]).
+    summaries: Option<std::sync::Arc<summaries::Summaries>>,
 }
 
 impl Store {
@@ -397,6 +402,7 @@ impl Store {
                     pool,
                     writer,
                     backend: Backend::Sqlite,
+                    summaries: None,
                 }
             }
             Location::Postgres(url) => {
@@ -412,10 +418,30 @@ impl Store {
                     writer: pool.clone(),
                     pool,
                     backend: Backend::Postgres,
+                    summaries: None,
                 }
             }
         };
         Ok(store)
+    }
+
+    /// This store, answering reads of a session's row ([`Store::get_session_summary`]) from
+    /// the rows its own commits wrote (at most `capacity` of them) instead of reading the
+    /// database. Only for a store that every write of the sessions table goes through: a
+    /// SQLite file with one server, which holds the file's lock (the server's job). A
+    /// PostgreSQL store is shared by several servers and ignores this.
+    pub fn with_summary_cache(mut self, capacity: usize) -> Store {
+        if self.backend == Backend::Sqlite {
+            self.summaries = Some(std::sync::Arc::new(summaries::Summaries::new(capacity)));
+        }
+        self
+    }
+
+    /// Keeps a session's row just committed, when this store caches them.
+    fn committed(&self, row: &SessionSummary) {
+        if let Some(c) = &self.summaries {
+            c.put(row);
+        }
     }
 
     /// The engine this store runs on.

@@ -383,6 +383,7 @@ impl Store {
         }
         let session = fetch_summary(&mut tx, id).await?;
         tx.commit().await?;
+        self.committed(&session);
         Ok((session, written))
     }
 
@@ -396,8 +397,15 @@ impl Store {
     /// The session with this id without its machine state (see [`SessionSummary`]).
     #[tracing::instrument(skip_all, fields(%id))]
     pub async fn get_session_summary(&self, id: SessionId) -> Result<SessionSummary> {
+        if let Some(c) = &self.summaries
+            && let Some(row) = c.get(id)
+        {
+            return Ok(row);
+        }
         let mut conn = self.pool.acquire().await?;
-        fetch_summary(&mut conn, id).await
+        let row = fetch_summary(&mut conn, id).await?;
+        self.committed(&row);
+        Ok(row)
     }
 
     /// The sessions of a job, newest first, without their states. An unknown job is
@@ -500,7 +508,9 @@ impl Store {
             );
         }
         tx.commit().await?;
-        Ok((updated.into_summary()?, written))
+        let updated = updated.into_summary()?;
+        self.committed(&updated);
+        Ok((updated, written))
     }
 
     /// The iterations of a session, in order.

@@ -732,6 +732,57 @@ async fn stale_revision_on(store: Store) {
     );
 }
 
+/// A store that caches session rows answers reads with what its commits wrote: the same
+/// rows a store without the cache reads from the file, at every revision, and a stale
+/// commit changes neither.
+#[tokio::test]
+async fn cached_session_rows_are_the_stored_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.db");
+    let store = Store::open(&path).await.unwrap().with_summary_cache(2);
+    let plain = Store::open(&path).await.unwrap();
+    let j = job(&store).await;
+    let mut ids = Vec::new();
+    for n in 0..3 {
+        let (s, _) = store
+            .create_session(NewSession {
+                job: j.id,
+                stage: "operation_planning".into(),
+                status: "waiting_operator".into(),
+                state: json!({"n": n}).to_string(),
+                summary: json!({"n": n}),
+                events: vec![],
+            })
+            .await
+            .unwrap();
+        ids.push(s.id);
+    }
+    for round in 1..=3 {
+        for id in &ids {
+            let mut t = t2_for(*id);
+            t.expected_revision = round - 1;
+            t.summary = json!({"round": round});
+            t.last_error = (round == 2).then(|| json!({"code": "x"}));
+            let (committed, _) = store.commit_transition(t.clone()).await.unwrap();
+            assert!(matches!(
+                store.commit_transition(t).await,
+                Err(StoreError::StaleRevision { .. })
+            ));
+            let cached = store.get_session_summary(*id).await.unwrap();
+            assert_eq!(cached, committed);
+            assert_eq!(cached, plain.get_session_summary(*id).await.unwrap());
+            assert_eq!(cached.revision, round);
+        }
+    }
+    // Two rows are kept: the first session's was read from the file again, and is right.
+    for id in &ids {
+        assert_eq!(
+            store.get_session_summary(*id).await.unwrap(),
+            plain.get_session_summary(*id).await.unwrap()
+        );
+    }
+}
+
 /// The same tests on PostgreSQL (a fresh database each), and what only several servers on
 /// one database can show.
 mod postgres {

@@ -460,3 +460,37 @@ async fn kill_9_after_telemetry_then_a_restart_finishes_the_replanning() {
     assert_eq!(rec.body["replanned"], true);
     stop_with_sigterm(second, "");
 }
+
+/// A SQLite file has one server: a second start on it is refused, naming the file, before
+/// it touches the database (it would free the first server's leases); once the first has
+/// stopped, the file is free again. (PostgreSQL is shared: several servers on one database
+/// is `two_servers_share_the_work_and_one_survives_the_other`.)
+#[tokio::test]
+async fn a_second_server_on_a_sqlite_file_is_refused() {
+    if crate::POSTGRES {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("one.db");
+    let app = spawn_on(&file, |_| {}).await;
+    let id = crate::sessions::ce4_session(&app).await;
+    match server::Server::start(test_config(file.clone())).await {
+        Err(e @ server::serve::ServeError::Locked { .. }) => {
+            let text = e.to_string();
+            assert!(
+                text.contains("one.db") && text.contains("another hpom serve"),
+                "{text}"
+            );
+        }
+        Err(e) => panic!("unexpected error: {e}"),
+        Ok(_) => panic!("a second server started on the same SQLite file"),
+    }
+    // The first one still serves.
+    let r = app.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+    app.stop().await;
+    let again = spawn_on(&file, |_| {}).await;
+    let r = again.get(&format!("/api/v1/sessions/{id}")).await;
+    assert_eq!(r.status, StatusCode::OK, "{}", r.text);
+    again.stop().await;
+}
