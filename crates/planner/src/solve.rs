@@ -101,8 +101,9 @@ struct Checker<'a> {
     /// ... but only once there is a plan (a phase that searches for the first one goes on).
     share_needs_plan: bool,
     best_makespan: f64,
-    domain: &'a Domain,
-    problem: &'a Problem,
+    /// Validates every plan the search reports and every variant of it that action
+    /// elimination and compression try: one validator, so each step is grounded once.
+    validator: validate::Validator<'a>,
     task: &'a Task,
     observer: &'a mut dyn Observer,
     best: Option<Found>,
@@ -118,16 +119,11 @@ struct Checker<'a> {
 
 impl Checker<'_> {
     /// Validates a plan as printed (text round trip included).
-    fn check_plan(&self, schedule: &Schedule) -> Result<Found, String> {
+    fn check_plan(&mut self, schedule: &Schedule) -> Result<Found, String> {
         let plan = to_plan(self.task, schedule);
         let printed = plan.to_string();
         let reread = pddl::parse_plan(&printed).map_err(|e| e.to_string())?;
-        let report = validate::validate(
-            self.domain,
-            self.problem,
-            &reread,
-            &validate::Options::default(),
-        );
+        let report = self.validator.validate(&reread);
         if report.valid {
             Ok(Found {
                 plan: reread,
@@ -180,12 +176,7 @@ impl Checker<'_> {
                         steps: candidate.clone(),
                     },
                 );
-                let report = validate::validate(
-                    self.domain,
-                    self.problem,
-                    &plan,
-                    &validate::Options::default(),
-                );
+                let report = self.validator.validate(&plan);
                 if report.valid {
                     let better = match (report.value, self.best.as_ref()) {
                         (Some(v), Some(b)) if self.maximize => v >= b.value,
@@ -340,8 +331,7 @@ pub fn solve(
         phase_share: if task.tils.is_empty() { 0.5 } else { 0.15 },
         share_needs_plan: false,
         best_makespan: f64::INFINITY,
-        domain,
-        problem,
+        validator: validate::Validator::new(domain, problem, &validate::Options::default()),
         task: &task,
         observer,
         best: None,

@@ -17,6 +17,13 @@
 //! Pure: no I/O, no panics on any input, linear in the plan's length (each step's formulas
 //! are grounded once, over interned atoms and fluents).
 //!
+//! Many plans of one problem ([`Validator`]): a planner validates every plan it finds and
+//! every variant it tries (action elimination drops one step at a time, compression moves
+//! them), and grounding was most of each validation. A `Validator` grounds the problem's
+//! parts once and each distinct step (action, arguments, duration) the first time a plan
+//! has it; then each plan is simulation alone. Its reports are exactly the fresh ones (the
+//! corpus test validates all 1,164 corpus plans both ways).
+//!
 //! # Semantics, and where VAL says so
 //!
 //! File names refer to `libraries/VAL/` and `applications/Validate/` in KCL-Planning/VAL.
@@ -126,6 +133,7 @@ mod sim;
 
 pub use eval::COMPARISON_SLACK;
 pub use report::{EventKind, Failure, FailureKind, Report};
+pub use sim::Validator;
 
 /// How to validate.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -152,5 +160,5 @@ pub fn validate(
     plan: &pddl::Plan,
     options: &Options,
 ) -> Report {
-    sim::run(domain, problem, plan, options)
+    Validator::new(domain, problem, options).validate(plan)
 }

@@ -4,13 +4,15 @@
 use crate::Options;
 use crate::eval::{EvalError, State, reads};
 use crate::ground::{
-    Bindings, GCond, GDur, GEffects, GExpr, GSpanningWhen, GroundError, Grounder, Id, Show, Tables,
+    Bindings, GCond, GDur, GDurative, GEffects, GExpr, GSpanningWhen, GroundError, Grounder, Id,
+    Show, Tables,
 };
 use crate::own::{Conflict, Owner, Ownership, Thing};
 use crate::report::{EventKind, Failure, FailureKind, Report};
 use pddl::ast::{ActionDef, AssignOp, CompOp, InitElement, Requirement};
 use pddl::plan::format_number;
 use pddl::{Domain, Plan, Problem};
+use std::collections::HashMap;
 
 /// One event: an instantaneous action, one end of a durative action, or a TIL.
 struct Event {
@@ -78,8 +80,8 @@ impl Record {
     }
 }
 
-struct Sim {
-    tables: Tables,
+struct Sim<'t> {
+    tables: &'t Tables,
     events: Vec<Event>,
     runs: Vec<Run>,
     spanning: Vec<Spanning>,
@@ -116,80 +118,99 @@ fn ground_failure(e: GroundError) -> FailureKind {
     }
 }
 
-/// Validates `plan`; see the crate documentation for the semantics.
-pub(crate) fn run(domain: &Domain, problem: &Problem, plan: &Plan, options: &Options) -> Report {
-    let mut g = Grounder::new(domain, problem);
-    let mut events = Vec::new();
-    let mut runs = Vec::new();
-    let mut spanning = Vec::new();
-    // VAL times untimed steps 1, 2, 3, ... (`planBuilder::defaultTime`).
-    let mut default_time = 1.0;
-    for (i, step) in plan.steps.iter().enumerate() {
-        let time = step.time.unwrap_or_else(|| {
-            let t = default_time;
-            default_time += 1.0;
-            t
-        });
-        let mut name = format!("({}", step.action.text);
-        for a in &step.args {
-            name.push(' ');
-            name.push_str(&a.text);
+/// A step as grounded, before it is placed in a plan: what its events hold besides their
+/// time, index and name.
+#[derive(Clone)]
+enum Ground {
+    Instant { pre: GCond, effects: GEffects },
+    Durative(GDurative),
+}
+
+/// What identifies a step's grounding: its action, its arguments, and its duration when
+/// the action is durative (the duration is a number in its constraints and effects).
+type StepKey = (String, Vec<String>, Option<u64>);
+
+/// The problem's own parts, grounded: the timed literals (time, effects, name), the goal,
+/// the metric and the initial state.
+struct ProblemParts {
+    tils: Vec<(f64, GEffects, String)>,
+    goal: GCond,
+    metric: Option<GExpr>,
+    init_atoms: Vec<Id>,
+    init_values: Vec<(Id, f64)>,
+}
+
+/// A domain and problem to validate many plans against, grounding each formula once: the
+/// problem's parts at the first plan that reaches them, each distinct step (action,
+/// arguments, duration) at the first plan that has it. A planner that tries many variants
+/// of one plan (dropping a step, compressing the schedule) validates each variant by
+/// simulation alone. Reports are exactly those of [`crate::validate`], which is one plan on
+/// a new `Validator`.
+pub struct Validator<'a> {
+    domain: &'a Domain,
+    problem: &'a Problem,
+    options: Options,
+    g: Grounder,
+    steps: HashMap<StepKey, Result<Ground, FailureKind>>,
+    parts: Option<Result<ProblemParts, Failure>>,
+}
+
+impl<'a> Validator<'a> {
+    /// A validator of plans for `problem` in `domain` (nothing is grounded yet).
+    pub fn new(domain: &'a Domain, problem: &'a Problem, options: &Options) -> Self {
+        Validator {
+            domain,
+            problem,
+            options: *options,
+            g: Grounder::new(domain, problem),
+            steps: HashMap::new(),
+            parts: None,
         }
-        name.push(')');
-        let fail = |kind| invalid(failure(time, Some(i), Some(name.clone()), kind), 0, 0.0);
-        let Some(def) = domain.action(step.action.as_str()) else {
-            return fail(FailureKind::UnknownAction {
-                name: step.action.text.clone(),
+    }
+
+    /// Validates `plan`; see the crate documentation for the semantics.
+    pub fn validate(&mut self, plan: &Plan) -> Report {
+        let domain = self.domain;
+        let mut events = Vec::new();
+        let mut runs = Vec::new();
+        let mut spanning = Vec::new();
+        // VAL times untimed steps 1, 2, 3, ... (`planBuilder::defaultTime`).
+        let mut default_time = 1.0;
+        for (i, step) in plan.steps.iter().enumerate() {
+            let time = step.time.unwrap_or_else(|| {
+                let t = default_time;
+                default_time += 1.0;
+                t
             });
-        };
-        let params = def.parameters();
-        if params.len() != step.args.len() {
-            return fail(FailureKind::BadArguments {
-                reason: format!(
-                    "{} takes {} argument(s), the plan gives {}",
-                    def.name(),
-                    params.len(),
-                    step.args.len()
-                ),
-            });
-        }
-        let mut bindings: Bindings<'_> = Vec::with_capacity(params.len());
-        for (p, a) in params.iter().zip(&step.args) {
-            if g.objects().type_of(a.as_str()).is_none() {
-                return fail(FailureKind::BadArguments {
-                    reason: format!("'{}' is not an object of the problem", a.text),
-                });
+            let mut name = format!("({}", step.action.text);
+            for a in &step.args {
+                name.push(' ');
+                name.push_str(&a.text);
             }
-            // An object listed with several types is of each (VAL).
-            if !g.objects().is_a(g.types(), a.as_str(), &p.ty) {
-                let want: Vec<&str> = p.ty.names().iter().map(|n| n.as_str()).collect();
-                return fail(FailureKind::BadArguments {
-                    reason: format!(
-                        "'{}' is not of type {} (parameter ?{})",
-                        a.text,
-                        want.join(" or "),
-                        p.name
-                    ),
-                });
-            }
-            let Some(id) = g.tables.find_object(a.as_str()) else {
-                return fail(FailureKind::BadArguments {
-                    reason: format!("'{}' is not an object of the problem", a.text),
-                });
+            name.push(')');
+            let durative = matches!(
+                domain.action(step.action.as_str()),
+                Some(ActionDef::Durative(_))
+            );
+            let key: StepKey = (
+                step.action.as_str().to_string(),
+                step.args.iter().map(|a| a.as_str().to_string()).collect(),
+                step.duration.filter(|_| durative).map(f64::to_bits),
+            );
+            let ground = match self.steps.get(&key) {
+                Some(g) => g.clone(),
+                None => {
+                    let g = ground_step(&mut self.g, domain, step);
+                    self.steps.insert(key, g.clone());
+                    g
+                }
             };
-            bindings.push((p.name.as_str(), id));
-        }
-        match def {
-            ActionDef::Instant(a) => {
-                let pre = match g.condition(&a.precondition, &mut bindings, 0.0) {
-                    Ok(c) => c,
-                    Err(e) => return fail(ground_failure(e)),
-                };
-                let effects = match g.effect(&a.effect, &mut bindings) {
-                    Ok(e) => e,
-                    Err(e) => return fail(ground_failure(e)),
-                };
-                events.push(Event {
+            let ground = match ground {
+                Ok(g) => g,
+                Err(kind) => return invalid(failure(time, Some(i), Some(name), kind), 0, 0.0),
+            };
+            match ground {
+                Ground::Instant { pre, effects } => events.push(Event {
                     time,
                     kind: EventKind::Action,
                     step: Some(i),
@@ -199,68 +220,179 @@ pub(crate) fn run(domain: &Domain, problem: &Problem, plan: &Plan, options: &Opt
                     duration: 0.0,
                     effects,
                     run: None,
-                });
-            }
-            ActionDef::Durative(da) => {
-                let Some(d) = step.duration else {
-                    return fail(FailureKind::MissingDuration);
-                };
-                let gd = match g.durative(da, &mut bindings, d) {
-                    Ok(gd) => gd,
-                    Err(e) => return fail(ground_failure(e)),
-                };
-                let r = runs.len();
-                let first = spanning.len();
-                spanning.extend(gd.spanning.into_iter().map(|when| Spanning {
-                    when,
-                    status: true,
-                    run: r,
-                }));
-                runs.push(Run {
-                    step: i,
-                    name: name.clone(),
-                    inv: gd.inv,
-                    spanning: first..spanning.len(),
-                });
-                events.push(Event {
-                    time,
-                    kind: EventKind::Start,
-                    step: Some(i),
-                    name: name.clone(),
-                    pre: gd.start_pre,
-                    durs: gd.start_durs,
-                    duration: d,
-                    effects: gd.start_effects,
-                    run: Some(r),
-                });
-                events.push(Event {
-                    time: time + d,
-                    kind: EventKind::End,
-                    step: Some(i),
-                    name,
-                    pre: gd.end_pre,
-                    durs: gd.end_durs,
-                    duration: d,
-                    effects: gd.end_effects,
-                    run: Some(r),
-                });
+                }),
+                Ground::Durative(gd) => {
+                    // A durative step's grounding needs its duration: it is in the key.
+                    let d = step.duration.unwrap_or(0.0);
+                    let r = runs.len();
+                    let first = spanning.len();
+                    spanning.extend(gd.spanning.into_iter().map(|when| Spanning {
+                        when,
+                        status: true,
+                        run: r,
+                    }));
+                    runs.push(Run {
+                        step: i,
+                        name: name.clone(),
+                        inv: gd.inv,
+                        spanning: first..spanning.len(),
+                    });
+                    events.push(Event {
+                        time,
+                        kind: EventKind::Start,
+                        step: Some(i),
+                        name: name.clone(),
+                        pre: gd.start_pre,
+                        durs: gd.start_durs,
+                        duration: d,
+                        effects: gd.start_effects,
+                        run: Some(r),
+                    });
+                    events.push(Event {
+                        time: time + d,
+                        kind: EventKind::End,
+                        step: Some(i),
+                        name,
+                        pre: gd.end_pre,
+                        durs: gd.end_durs,
+                        duration: d,
+                        effects: gd.end_effects,
+                        run: Some(r),
+                    });
+                }
             }
         }
-    }
 
-    // Timed initial literals become actions of their own, after the plan's steps
-    // (`getTimedInitialLiteralActions`, Validate/main.cpp).
-    let mut til_count = 0usize;
+        let (g, problem) = (&mut self.g, self.problem);
+        let parts = match self.parts.get_or_insert_with(|| ground_problem(g, problem)) {
+            Ok(p) => &*p,
+            Err(f) => return invalid(f.clone(), 0, 0.0),
+        };
+        // Timed initial literals become actions of their own, after the plan's steps
+        // (`getTimedInitialLiteralActions`, Validate/main.cpp).
+        for (t, effects, name) in &parts.tils {
+            events.push(Event {
+                time: *t,
+                kind: EventKind::TimedLiteral,
+                step: None,
+                name: name.clone(),
+                pre: None,
+                durs: Vec::new(),
+                duration: 0.0,
+                effects: effects.clone(),
+                run: None,
+            });
+        }
+
+        // The initial state.
+        let tables = &self.g.tables;
+        let mut state = State::new(tables.atom_count(), tables.fluent_count());
+        for &a in &parts.init_atoms {
+            state.set(a, true);
+        }
+        for &(f, v) in &parts.init_values {
+            if let Some(slot) = state.values.get_mut(f as usize) {
+                *slot = Some(v);
+            }
+        }
+        // VAL's step count (plan steps plus TILs): `total-time` outside durative domains and
+        // the value of a plan without a metric.
+        let step_count = (plan.steps.len() + parts.tils.len()) as f64;
+        if !domain.has_requirement(Requirement::DurativeActions) {
+            state.total_time_override = Some(step_count);
+        }
+
+        let mut sim = Sim {
+            tables,
+            events,
+            runs,
+            spanning,
+            state,
+            tolerance: self.options.tolerance,
+        };
+        sim.execute(&parts.goal, parts.metric.as_ref(), step_count)
+    }
+}
+
+/// Grounds one plan step (checking its action, arity and argument types first), or says
+/// what is wrong with it.
+fn ground_step(
+    g: &mut Grounder,
+    domain: &Domain,
+    step: &pddl::plan::PlanStep,
+) -> Result<Ground, FailureKind> {
+    let Some(def) = domain.action(step.action.as_str()) else {
+        return Err(FailureKind::UnknownAction {
+            name: step.action.text.clone(),
+        });
+    };
+    let params = def.parameters();
+    if params.len() != step.args.len() {
+        return Err(FailureKind::BadArguments {
+            reason: format!(
+                "{} takes {} argument(s), the plan gives {}",
+                def.name(),
+                params.len(),
+                step.args.len()
+            ),
+        });
+    }
+    let mut bindings: Bindings<'_> = Vec::with_capacity(params.len());
+    for (p, a) in params.iter().zip(&step.args) {
+        if g.objects().type_of(a.as_str()).is_none() {
+            return Err(FailureKind::BadArguments {
+                reason: format!("'{}' is not an object of the problem", a.text),
+            });
+        }
+        // An object listed with several types is of each (VAL).
+        if !g.objects().is_a(g.types(), a.as_str(), &p.ty) {
+            let want: Vec<&str> = p.ty.names().iter().map(|n| n.as_str()).collect();
+            return Err(FailureKind::BadArguments {
+                reason: format!(
+                    "'{}' is not of type {} (parameter ?{})",
+                    a.text,
+                    want.join(" or "),
+                    p.name
+                ),
+            });
+        }
+        let Some(id) = g.tables.find_object(a.as_str()) else {
+            return Err(FailureKind::BadArguments {
+                reason: format!("'{}' is not an object of the problem", a.text),
+            });
+        };
+        bindings.push((p.name.as_str(), id));
+    }
+    match def {
+        ActionDef::Instant(a) => {
+            let pre = g
+                .condition(&a.precondition, &mut bindings, 0.0)
+                .map_err(ground_failure)?;
+            let effects = g.effect(&a.effect, &mut bindings).map_err(ground_failure)?;
+            Ok(Ground::Instant { pre, effects })
+        }
+        ActionDef::Durative(da) => {
+            let Some(d) = step.duration else {
+                return Err(FailureKind::MissingDuration);
+            };
+            let gd = g.durative(da, &mut bindings, d).map_err(ground_failure)?;
+            Ok(Ground::Durative(gd))
+        }
+    }
+}
+
+/// Grounds the problem's timed literals, goal, metric and initial state, in that order (the
+/// first that cannot be grounded is the failure).
+fn ground_problem(g: &mut Grounder, problem: &Problem) -> Result<ProblemParts, Failure> {
     let no_bindings: Bindings<'_> = Vec::new();
+    let mut tils = Vec::new();
     for el in &problem.init {
         let InitElement::Timed(t, lit, _) = el else {
             continue;
         };
-        til_count += 1;
-        let atom = match g.atom(&lit.atom, &no_bindings) {
-            Ok(a) => a,
-            Err(e) => return invalid(failure(*t, None, None, ground_failure(e)), 0, 0.0),
-        };
+        let atom = g
+            .atom(&lit.atom, &no_bindings)
+            .map_err(|e| failure(*t, None, None, ground_failure(e)))?;
         let mut effects = GEffects::default();
         let literal = if lit.positive {
             effects.adds.push(atom);
@@ -269,77 +401,41 @@ pub(crate) fn run(domain: &Domain, problem: &Problem, plan: &Plan, options: &Opt
             effects.dels.push(atom);
             format!("(not {})", g.tables.atom_name(atom))
         };
-        events.push(Event {
-            time: *t,
-            kind: EventKind::TimedLiteral,
-            step: None,
-            name: format!("timed initial literal (at {} {literal})", format_number(*t)),
-            pre: None,
-            durs: Vec::new(),
-            duration: 0.0,
+        tils.push((
+            *t,
             effects,
-            run: None,
-        });
+            format!("timed initial literal (at {} {literal})", format_number(*t)),
+        ));
     }
-
-    let goal = match g.condition(&problem.goal, &mut Vec::new(), 0.0) {
-        Ok(c) => c,
-        Err(e) => return invalid(failure(0.0, None, None, ground_failure(e)), 0, 0.0),
-    };
+    let at_start = |e| failure(0.0, None, None, ground_failure(e));
+    let goal = g
+        .condition(&problem.goal, &mut Vec::new(), 0.0)
+        .map_err(at_start)?;
     let metric = match &problem.metric {
-        Some(m) => match g.expression(&m.expr, &no_bindings, 0.0) {
-            Ok(e) => Some(e),
-            Err(e) => return invalid(failure(0.0, None, None, ground_failure(e)), 0, 0.0),
-        },
+        Some(m) => Some(g.expression(&m.expr, &no_bindings, 0.0).map_err(at_start)?),
         None => None,
     };
-
-    // The initial state.
     let mut init_atoms = Vec::new();
     let mut init_values = Vec::new();
     for el in &problem.init {
         match el {
-            InitElement::Atom(a) => match g.atom(a, &no_bindings) {
-                Ok(id) => init_atoms.push(id),
-                Err(e) => return invalid(failure(0.0, None, None, ground_failure(e)), 0, 0.0),
-            },
-            InitElement::Value(f, v, _) => match g.fluent(f, &no_bindings) {
-                Ok(id) => init_values.push((id, *v)),
-                Err(e) => return invalid(failure(0.0, None, None, ground_failure(e)), 0, 0.0),
-            },
+            InitElement::Atom(a) => init_atoms.push(g.atom(a, &no_bindings).map_err(at_start)?),
+            InitElement::Value(f, v, _) => {
+                init_values.push((g.fluent(f, &no_bindings).map_err(at_start)?, *v))
+            }
             InitElement::NotAtom(..) | InitElement::Timed(..) => {}
         }
     }
-    let tables = g.tables;
-    let mut state = State::new(tables.atom_count(), tables.fluent_count());
-    for a in init_atoms {
-        state.set(a, true);
-    }
-    for (f, v) in init_values {
-        if let Some(slot) = state.values.get_mut(f as usize) {
-            *slot = Some(v);
-        }
-    }
-    // VAL's step count (plan steps plus TILs): `total-time` outside durative domains and the
-    // value of a plan without a metric.
-    let step_count = (plan.steps.len() + til_count) as f64;
-    let durative = domain.has_requirement(Requirement::DurativeActions);
-    if !durative {
-        state.total_time_override = Some(step_count);
-    }
-
-    let mut sim = Sim {
-        tables,
-        events,
-        runs,
-        spanning,
-        state,
-        tolerance: options.tolerance,
-    };
-    sim.execute(&goal, metric.as_ref(), step_count)
+    Ok(ProblemParts {
+        tils,
+        goal,
+        metric,
+        init_atoms,
+        init_values,
+    })
 }
 
-impl Sim {
+impl Sim<'_> {
     fn label(&self, owner: Owner) -> String {
         let n = self.events.len();
         let o = owner as usize;
@@ -389,7 +485,7 @@ impl Sim {
 
     /// The first false part of `c`, with the values of compared numbers.
     fn explain(&self, c: &GCond) -> String {
-        let show = Show(&self.tables);
+        let show = Show(self.tables);
         match c {
             GCond::And(cs) => {
                 for c in cs {
@@ -709,7 +805,7 @@ impl Sim {
                     CompOp::Eq => (actual - bound).abs() < tol,
                 };
                 if !ok {
-                    let show = Show(&self.tables);
+                    let show = Show(self.tables);
                     let constraint =
                         format!("({} ?duration {})", d.op.symbol(), show.expr_string(&d.rhs));
                     let tolerance = if matches!(d.op, CompOp::Gt | CompOp::Lt) {

@@ -135,3 +135,56 @@ fn agrees_with_val_on_the_corpus() {
         disagreements.join("\n")
     );
 }
+
+/// One [`validate::Validator`] per problem, validating every corpus plan of that problem in
+/// turn (so later plans reuse what earlier ones grounded, failures included), reports
+/// exactly what a fresh validation of each plan reports.
+#[test]
+fn one_validator_per_problem_reports_as_fresh_validations() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
+    let root = benchmarks();
+    let Ok(text) = std::fs::read_to_string(corpus.join("manifest.tsv")) else {
+        println!("skipped: no corpus manifest");
+        return;
+    };
+    if !root.is_dir() {
+        println!("skipped: no benchmarks at {}", root.display());
+        return;
+    }
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split('\t').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (c_set, c_dom, c_prob, c_plan) = (col("set"), col("domain"), col("problem"), col("plan"));
+    let mut groups: std::collections::BTreeMap<(PathBuf, PathBuf), Vec<pddl::Plan>> =
+        Default::default();
+    for line in lines.filter(|l| !l.trim().is_empty()) {
+        let f: Vec<&str> = line.split('\t').collect();
+        let folder = root.join(f[c_set]);
+        let Ok(plan) = pddl::parse_plan(&read(&corpus.join(f[c_plan])).unwrap()) else {
+            continue;
+        };
+        groups
+            .entry((folder.join(f[c_dom]), folder.join(f[c_prob])))
+            .or_default()
+            .push(plan);
+    }
+    let options = validate::Options::default();
+    let (mut plans, mut invalid) = (0, 0);
+    for ((dom, prob), group) in &groups {
+        let domain = pddl::parse_domain(&read(dom).unwrap()).unwrap();
+        let problem = pddl::parse_problem(&read(prob).unwrap()).unwrap();
+        let mut one = validate::Validator::new(&domain, &problem, &options);
+        // Twice through: the second pass has every step grounded already.
+        for plan in group.iter().chain(group) {
+            let fresh = validate::validate(&domain, &problem, plan, &options);
+            assert_eq!(one.validate(plan), fresh, "{}", prob.display());
+            plans += 1;
+            invalid += usize::from(!fresh.valid);
+        }
+    }
+    println!(
+        "{plans} validations on {} validators ({invalid} invalid) as fresh ones",
+        groups.len()
+    );
+    assert!(invalid > 0 && invalid < plans);
+}
