@@ -123,7 +123,7 @@ fn ground_failure(e: GroundError) -> FailureKind {
 #[derive(Clone)]
 enum Ground {
     Instant { pre: GCond, effects: GEffects },
-    Durative(GDurative),
+    Durative(Box<GDurative>),
 }
 
 /// What identifies a step's grounding: its action, its arguments, and its duration when
@@ -222,6 +222,7 @@ impl<'a> Validator<'a> {
                     run: None,
                 }),
                 Ground::Durative(gd) => {
+                    let gd = *gd;
                     // A durative step's grounding needs its duration: it is in the key.
                     let d = step.duration.unwrap_or(0.0);
                     let r = runs.len();
@@ -376,7 +377,7 @@ fn ground_step(
                 return Err(FailureKind::MissingDuration);
             };
             let gd = g.durative(da, &mut bindings, d).map_err(ground_failure)?;
-            Ok(Ground::Durative(gd))
+            Ok(Ground::Durative(Box::new(gd)))
         }
     }
 }
