@@ -47,6 +47,10 @@
 //!   reads: SQLite has one writer at a time anyway, and writers that queue for that
 //!   connection wait in order and without sleeping, where writers racing for the lock waited
 //!   in SQLite's busy handler (sleeps of 1 to 100 ms) holding connections that reads needed.
+//! - **A store that is its file's only writer answers session reads from its own commits**
+//!   ([`Store::with_summary_cache`]; the server takes the file's lock first): a poll then
+//!   costs no hand-off to SQLite's connection thread, which was most of a poll's cost.
+//!   PostgreSQL stores never cache (several servers write there).
 //! - **A session's machine state is a row of its own** (`session_states`), written in the
 //!   transaction of each transition: the session's row, which every poll and claim reads and
 //!   every lease rewrites, stays small (SQLite reads a large value's overflow pages to reach
