@@ -269,30 +269,29 @@ fn missing(n: i64, what: &str) -> ApiError {
     ))
 }
 
+/// A row's artifact that a stored state names (`what` for the error when it is not there).
+fn artifact(n: i64, v: &Option<Value>, what: &str) -> Result<Value, ApiError> {
+    v.clone().ok_or_else(|| missing(n, what))
+}
+
 /// Problem files as [`hpom::construct::ProblemFiles`] serialises them: the row's four PDDL
 /// texts and the stored action map.
 fn problem_of(n: i64, row: &store::IterationWrite, actions: &Value) -> Result<Value, ApiError> {
-    let text = |t: &Option<String>, what: &str| {
-        t.clone().map(Value::String).ok_or_else(|| missing(n, what))
-    };
     let mut p = Map::new();
     p.insert("actions".into(), actions.clone());
-    p.insert(
-        "standard_domain".into(),
-        text(&row.domain_standard, "domain")?,
-    );
-    p.insert(
-        "standard_problem".into(),
-        text(&row.problem_standard, "problem")?,
-    );
-    p.insert(
-        "extended_domain".into(),
-        text(&row.domain_extended, "extended domain")?,
-    );
-    p.insert(
-        "extended_problem".into(),
-        text(&row.problem_extended, "extended problem")?,
-    );
+    for (key, text, what) in [
+        ("standard_domain", &row.domain_standard, "domain"),
+        ("standard_problem", &row.problem_standard, "problem"),
+        ("extended_domain", &row.domain_extended, "extended domain"),
+        (
+            "extended_problem",
+            &row.problem_extended,
+            "extended problem",
+        ),
+    ] {
+        let text = text.clone().ok_or_else(|| missing(n, what))?;
+        p.insert(key.into(), Value::String(text));
+    }
     Ok(Value::Object(p))
 }
 
@@ -319,17 +318,14 @@ pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ApiError> 
             };
             let n = m.get("iteration").and_then(Value::as_i64).unwrap_or(0);
             let row = row(n)?;
-            let coarse = row
-                .coarse_plan
-                .clone()
-                .ok_or_else(|| missing(n, "coarse plan"))?;
+            let coarse = artifact(n, &row.coarse_plan, "coarse plan")?;
             let problem = match flags.get("problem_actions") {
                 Some(actions) if !actions.is_null() => problem_of(n, row, actions)?,
                 _ => Value::Null,
             };
             let optional = |flag: &str, v: &Option<Value>, what: &str| {
                 if flags.get(flag).and_then(Value::as_bool).unwrap_or(false) {
-                    v.clone().ok_or_else(|| missing(n, what))
+                    artifact(n, v, what)
                 } else {
                     Ok(Value::Null)
                 }
@@ -345,27 +341,26 @@ pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ApiError> 
     let Some(m) = state.as_object_mut() else {
         return Ok(());
     };
-    if let Some(slot) = m.get_mut("coarse")
-        && let Some(n) = reference(slot)
-    {
-        *slot = row(n)?
-            .coarse_plan
-            .clone()
-            .ok_or_else(|| missing(n, "coarse plan"))?;
-    }
-    if let Some(slot) = m.get_mut("problem")
-        && let Some(n) = reference(slot)
-    {
-        let actions = slot.get("actions").cloned().unwrap_or(Value::Null);
-        *slot = problem_of(n, row(n)?, &actions)?;
-    }
-    if let Some(slot) = m.get_mut("fine")
-        && let Some(n) = reference(slot)
-    {
-        *slot = row(n)?
-            .fine_plan
-            .clone()
-            .ok_or_else(|| missing(n, "fine plan"))?;
+    for (key, what) in [
+        ("coarse", "coarse plan"),
+        ("problem", "problem"),
+        ("fine", "fine plan"),
+    ] {
+        let Some(slot) = m.get_mut(key) else {
+            continue;
+        };
+        let Some(n) = reference(slot) else {
+            continue; // stored whole (or none)
+        };
+        let row = row(n)?;
+        *slot = match key {
+            "problem" => {
+                let actions = slot.get("actions").cloned().unwrap_or(Value::Null);
+                problem_of(n, row, &actions)?
+            }
+            "coarse" => artifact(n, &row.coarse_plan, what)?,
+            _ => artifact(n, &row.fine_plan, what)?,
+        };
     }
     Ok(())
 }

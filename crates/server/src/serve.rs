@@ -76,7 +76,7 @@ pub struct Server {
     state: AppState,
     addr: SocketAddr,
     /// The SQLite file's lock ([`lock_sqlite`]), held until the server stops.
-    _lock: Option<std::fs::File>,
+    lock: Option<std::fs::File>,
 }
 
 impl Server {
@@ -129,7 +129,7 @@ impl Server {
             listener,
             state,
             addr,
-            _lock: lock,
+            lock,
         })
     }
 
@@ -150,7 +150,8 @@ impl Server {
         signal: impl Future<Output = ()> + Send + 'static,
     ) -> Result<(), ServeError> {
         let state = self.state;
-        let _lock = self._lock;
+        // Held until the server has stopped: dropped when this returns.
+        let _lock = self.lock;
         let shutdown = state.shutdown.clone();
         let grace = state.config.shutdown_grace;
         let trigger = shutdown.clone();
