@@ -10,16 +10,24 @@
 //! still get every cycle nobody else wants: the throughput of solving is the same on an
 //! otherwise idle machine.
 //!
-//! Each piece of work gets a new thread (`hpom-solver`): a thread's priority can be lowered
-//! but, without privileges, not raised again, so a thread of the shared blocking pool must
-//! not be lowered. Starting a thread costs tens of microseconds; a stage costs milliseconds
-//! or more. The planner's own worker threads (`--threads`) and the outside planners it
-//! starts inherit the priority.
+//! The threads (`hpom-solver`) are kept for the next piece of work at the same nice value:
+//! a thread's priority can be lowered but, without privileges, not raised again, so the
+//! shared blocking pool's threads must not be lowered, and these are not given back to it.
+//! Work never waits for a thread: with none idle at its nice value a new one starts. A
+//! thread idle for [`IDLE_EXIT`] ends. Reuse matters under load: a session's automatic
+//! stage costs a few milliseconds, and a fresh thread for each one cost its start, the page
+//! faults of a fresh stack and a fresh allocator heap, and frees of its results from other
+//! threads (together about a tenth of the server's CPU in the load benchmark). The
+//! planner's own worker threads (`--threads`) and the outside planners it starts inherit
+//! the priority.
 //!
 //! On Linux, the nice value is per thread (`setpriority(PRIO_PROCESS, tid, n)`, through
 //! rustix's safe wrappers); elsewhere the work runs at the normal priority.
 
 use std::panic::AssertUnwindSafe;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Mutex, mpsc};
+use std::time::Duration;
 
 /// The default nice value of solver threads (`--solver-nice`).
 pub const DEFAULT_NICE: i32 = 10;
@@ -35,7 +43,25 @@ pub enum SolverThreadError {
     Panicked(String),
 }
 
-/// Starts `work` on a new thread at nice value `nice` (0: the server's own priority) at
+/// How long a solver thread waits for more work before it ends.
+pub const IDLE_EXIT: Duration = Duration::from_secs(30);
+
+type Job = Box<dyn FnOnce() + Send>;
+
+/// An idle solver thread: its nice value, its number and the sender of its own queue.
+struct Idle {
+    nice: i32,
+    number: u64,
+    jobs: mpsc::Sender<Job>,
+}
+
+/// The idle solver threads.
+static IDLE: Mutex<Vec<Idle>> = Mutex::new(Vec::new());
+
+/// The number of the next solver thread.
+static NEXT: AtomicU64 = AtomicU64::new(0);
+
+/// Starts `work` on a solver thread at nice value `nice` (0: the server's own priority) at
 /// once, like `spawn_blocking`; the future waits for its result without blocking the async
 /// workers.
 pub fn run<T: Send + 'static>(
@@ -43,13 +69,10 @@ pub fn run<T: Send + 'static>(
     work: impl FnOnce() -> T + Send + 'static,
 ) -> impl Future<Output = Result<T, SolverThreadError>> {
     let (tx, rx) = tokio::sync::oneshot::channel();
-    let started = std::thread::Builder::new()
-        .name("hpom-solver".into())
-        .spawn(move || {
-            lower_priority(nice);
-            let _ = tx.send(std::panic::catch_unwind(AssertUnwindSafe(work)));
-        })
-        .map_err(SolverThreadError::Spawn);
+    let job: Job = Box::new(move || {
+        let _ = tx.send(std::panic::catch_unwind(AssertUnwindSafe(work)));
+    });
+    let started = start(nice, job);
     async move {
         started?;
         match rx.await {
@@ -59,6 +82,70 @@ pub fn run<T: Send + 'static>(
             // process is gone too; report it rather than hang.
             Err(_) => Err(SolverThreadError::Panicked("no result".into())),
         }
+    }
+}
+
+/// Hands `job` to an idle thread at `nice`, or to a new one.
+fn start(nice: i32, job: Job) -> Result<(), SolverThreadError> {
+    let mut job = job;
+    loop {
+        let idle = IDLE.lock().ok().and_then(|mut idle| {
+            let k = idle.iter().rposition(|t| t.nice == nice)?;
+            Some(idle.swap_remove(k).jobs)
+        });
+        let Some(worker) = idle else { break };
+        match worker.send(job) {
+            Ok(()) => return Ok(()),
+            // That thread is gone (it cannot be: an idle thread leaves the list before it
+            // stops listening); try the next one.
+            Err(mpsc::SendError(back)) => job = back,
+        }
+    }
+    let (tx, rx) = mpsc::channel::<Job>();
+    let number = NEXT.fetch_add(1, Ordering::Relaxed);
+    std::thread::Builder::new()
+        .name("hpom-solver".into())
+        .spawn(move || {
+            lower_priority(nice);
+            job();
+            serve(nice, number, tx, rx);
+        })
+        .map(drop)
+        .map_err(SolverThreadError::Spawn)
+}
+
+/// A solver thread's life after its first job: idle in the list, run what comes, end when
+/// nothing came for [`IDLE_EXIT`].
+fn serve(nice: i32, number: u64, tx: mpsc::Sender<Job>, rx: mpsc::Receiver<Job>) {
+    loop {
+        match IDLE.lock() {
+            Ok(mut idle) => idle.push(Idle {
+                nice,
+                number,
+                jobs: tx.clone(),
+            }),
+            Err(_) => return,
+        }
+        let job = match rx.recv_timeout(IDLE_EXIT) {
+            Ok(job) => job,
+            Err(_) => {
+                // Leave the list, unless someone took this thread meanwhile: then its job is
+                // on the way.
+                let listed = IDLE.lock().ok().and_then(|mut idle| {
+                    let k = idle.iter().position(|t| t.number == number)?;
+                    idle.swap_remove(k);
+                    Some(())
+                });
+                match listed {
+                    Some(()) => return,
+                    None => match rx.recv() {
+                        Ok(job) => job,
+                        Err(_) => return,
+                    },
+                }
+            }
+        };
+        job();
     }
 }
 
@@ -105,6 +192,27 @@ mod tests {
             "the caller's thread keeps its priority"
         );
         assert_eq!(run(0, current_nice).await.unwrap(), before);
+    }
+
+    /// A thread that finished its work takes the next work at its nice value (and keeps
+    /// that nice value); work at another nice value gets another thread.
+    #[cfg(target_os = "linux")]
+    #[tokio::test]
+    async fn an_idle_thread_takes_the_next_work_at_its_nice_value() {
+        let tid = || rustix::thread::gettid().as_raw_nonzero().get();
+        let first = run(13, tid).await.unwrap();
+        // The result is sent before the thread lists itself as idle.
+        let listed = || IDLE.lock().unwrap().iter().any(|t| t.nice == 13);
+        let t0 = std::time::Instant::now();
+        while !listed() {
+            assert!(t0.elapsed() < Duration::from_secs(10), "never idle");
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        let (again, nice) = run(13, move || (tid(), current_nice())).await.unwrap();
+        assert_eq!(again, first, "the idle thread was reused");
+        assert!(nice >= 13, "nice {nice}");
+        let other = run(14, tid).await.unwrap();
+        assert_ne!(other, first, "another nice value, another thread");
     }
 
     /// Like `spawn_blocking`, the work starts without the future being polled: a caller may
