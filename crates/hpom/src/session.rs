@@ -58,6 +58,7 @@ use crate::scenario::{PlannedOperation, Scenario};
 use crate::solve::{FinePlan, Iterand, SolveOutcome, solving};
 use crate::value::Value;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// Where a session is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -114,11 +115,11 @@ pub struct IterationRecord {
     /// 1-based, through the whole session (its position in `history` plus one).
     pub iteration: u32,
     /// The coarse plan it planned.
-    pub coarse: CoarsePlan,
+    pub coarse: Arc<CoarsePlan>,
     /// The PDDL files.
-    pub problem: Option<ProblemFiles>,
+    pub problem: Option<Arc<ProblemFiles>>,
     /// The fine plan.
-    pub fine: Option<FinePlan>,
+    pub fine: Option<Arc<FinePlan>>,
     /// The consistency report.
     pub report: Option<ConsistencyReport>,
     /// Why no plan.
@@ -141,13 +142,13 @@ pub struct Session {
     /// Stage 2's result.
     pub behaviors: Option<BehaviorSequence>,
     /// Stage 3's result (then the fed-back behaviors of later iterations).
-    pub iterand: Option<Iterand>,
+    pub iterand: Option<Arc<Iterand>>,
     /// Stage 4's result (then the fed-back coarse plan).
-    pub coarse: Option<CoarsePlan>,
+    pub coarse: Option<Arc<CoarsePlan>>,
     /// Stage 5's result.
-    pub problem: Option<ProblemFiles>,
+    pub problem: Option<Arc<ProblemFiles>>,
     /// Stage 6's result.
-    pub fine: Option<FinePlan>,
+    pub fine: Option<Arc<FinePlan>>,
     /// Stage 7's result.
     pub report: Option<ConsistencyReport>,
     /// Why there is no plan, when there is none.
@@ -690,26 +691,26 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
         }
         (Stage::InstructionGeneration, StageOutput::Sequences { sequences }) => {
             let behaviors = s.behaviors.clone().ok_or("no behaviors")?;
-            s.iterand = Some(Iterand {
+            s.iterand = Some(Arc::new(Iterand {
                 behaviors,
                 sequences,
-            });
+            }));
             Ok(s.run(Stage::InstructionExpansion))
         }
         (Stage::InstructionExpansion, StageOutput::Coarse(c)) => {
-            s.coarse = Some(c);
+            s.coarse = Some(Arc::new(c));
             s.iteration = 1;
             Ok(s.run(Stage::ProblemConstruction))
         }
         (Stage::InstructionExpansion, StageOutput::Replan(r)) if s.execution.is_some() => {
             let (iterand, coarse) = *r;
-            s.iterand = Some(iterand);
-            s.coarse = Some(coarse);
+            s.iterand = Some(Arc::new(iterand));
+            s.coarse = Some(Arc::new(coarse));
             s.iteration = 1;
             Ok(s.run(Stage::ProblemConstruction))
         }
         (Stage::ProblemConstruction, StageOutput::Problem(p)) => {
-            s.problem = Some(p);
+            s.problem = Some(Arc::new(p));
             Ok(s.run(Stage::Solving))
         }
         (Stage::ProblemConstruction | Stage::Solving, StageOutput::Infeasible(i)) => {
@@ -720,7 +721,7 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
             Ok((s, eff))
         }
         (Stage::Solving, StageOutput::Fine(f)) => {
-            s.fine = Some(f);
+            s.fine = Some(Arc::new(f));
             s.infeasibility = None;
             Ok(s.run(Stage::ConsistencyAnalysis))
         }
@@ -745,8 +746,8 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
             match next {
                 Some(n) if fixable && s.iteration < s.max_iterations => {
                     let (iterand, coarse) = *n;
-                    s.iterand = Some(iterand);
-                    s.coarse = Some(coarse);
+                    s.iterand = Some(Arc::new(iterand));
+                    s.coarse = Some(Arc::new(coarse));
                     s.problem = None;
                     s.iteration += 1;
                     let (s, mut eff) = s.run(Stage::ProblemConstruction);

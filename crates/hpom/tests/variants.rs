@@ -310,7 +310,7 @@ fn stage_7_reports_a_fine_plan_that_breaks_the_rule() {
     };
     let planned = &session.iterand.as_ref().unwrap().behaviors.behaviors;
     let coarse = session.coarse.as_ref().unwrap();
-    let fine = session.fine.as_ref().unwrap();
+    let fine: &hpom::solve::FinePlan = session.fine.as_ref().unwrap();
     let report = hpom::consistency::consistency_analysis(&ctx, planned, coarse, fine);
     assert!(report.consistent, "{:?}", report.items);
     let shifted = |id: &str, by: f64| {

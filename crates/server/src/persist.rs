@@ -59,10 +59,16 @@ const ROW: &str = "$iteration";
 /// stage 7). `None` when no iteration is in progress.
 pub(crate) type InProgress<'a> = (
     i64,
-    Option<&'a hpom::expand::CoarsePlan>,
-    Option<&'a hpom::construct::ProblemFiles>,
-    Option<&'a hpom::solve::FinePlan>,
+    Option<&'a Arc<hpom::expand::CoarsePlan>>,
+    Option<&'a Arc<hpom::construct::ProblemFiles>>,
+    Option<&'a Arc<hpom::solve::FinePlan>>,
 );
+
+/// Whether two shared artifacts are equal: at once when they are one value (a transition
+/// shares what it does not change), else by comparing them.
+pub(crate) fn same<T: PartialEq>(a: &Arc<T>, b: &Arc<T>) -> bool {
+    Arc::ptr_eq(a, b) || **a == **b
+}
 
 /// The iteration in progress and what its row holds once this state is committed.
 pub(crate) fn in_progress(s: &hpom::Session) -> Option<InProgress<'_>> {
@@ -91,21 +97,21 @@ pub(crate) fn in_progress(s: &hpom::Session) -> Option<InProgress<'_>> {
 /// if one does. The row in progress first, then the history, newest first.
 fn rows_holding(m: &hpom::Session) -> [Option<i64>; 3] {
     fn find<T: PartialEq>(
-        current: Option<&T>,
-        in_row: Option<(i64, Option<&T>)>,
+        current: Option<&Arc<T>>,
+        in_row: Option<(i64, Option<&Arc<T>>)>,
         history: &[hpom::session::IterationRecord],
-        of: impl Fn(&hpom::session::IterationRecord) -> Option<&T>,
+        of: impl Fn(&hpom::session::IterationRecord) -> Option<&Arc<T>>,
     ) -> Option<i64> {
         let current = current?;
         if let Some((n, Some(v))) = in_row
-            && v == current
+            && same(v, current)
         {
             return Some(n);
         }
         history
             .iter()
             .rev()
-            .find(|r| of(r) == Some(current))
+            .find(|r| of(r).is_some_and(|v| same(v, current)))
             .map(|r| i64::from(r.iteration))
     }
     let row = in_progress(m);
@@ -270,8 +276,10 @@ fn missing(n: i64, what: &str) -> ApiError {
 }
 
 /// A row's artifact that a stored state names (`what` for the error when it is not there).
-fn artifact(n: i64, v: &Option<Value>, what: &str) -> Result<Value, ApiError> {
-    v.clone().ok_or_else(|| missing(n, what))
+fn artifact(n: i64, v: &Option<store::JsonText>, what: &str) -> Result<Value, ApiError> {
+    v.as_ref()
+        .map(store::JsonText::to_value)
+        .ok_or_else(|| missing(n, what))
 }
 
 /// Problem files as [`hpom::construct::ProblemFiles`] serialises them: the row's four PDDL
@@ -323,7 +331,7 @@ pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ApiError> 
                 Some(actions) if !actions.is_null() => problem_of(n, row, actions)?,
                 _ => Value::Null,
             };
-            let optional = |flag: &str, v: &Option<Value>, what: &str| {
+            let optional = |flag: &str, v: &Option<store::JsonText>, what: &str| {
                 if flags.get(flag).and_then(Value::as_bool).unwrap_or(false) {
                     artifact(n, v, what)
                 } else {

@@ -16,10 +16,14 @@
 //! Automatic stages ([`hpom::Effect::RunStage`]): a session whose status is `running` is work
 //! for the claim loop ([`crate::work`]), which shares the planning pool's permits. Whichever
 //! server claims it (with a lease) re-reads the session (it must still be at the claimed
-//! revision), runs [`hpom::run_stage`] on a blocking thread under an observer that stops at
+//! revision), runs [`hpom::run_stage`] on a solver thread under an observer that stops at
 //! the job's time limit, the scenario's expansion budget, a cancellation or the server's
 //! shutdown, feeds the resulting event through [`hpom::transition`] and commits (compare and
-//! swap on the revision, which also frees the lease). While the stage runs the lease is
+//! swap on the revision). When the new state asks for another automatic stage, the commit
+//! keeps the lease and the same worker goes on with that stage once it has a permit again
+//! (renewing the lease while it waits); otherwise the commit frees the lease. So the five
+//! automatic stages of a round cost one claim, not five (a claim is a write, a wake-up of
+//! the claim loop, and under load a pass that finds nothing). While the stage runs the lease is
 //! renewed every heartbeat; a renewal that fails (the session moved on: an operator
 //! cancelled or revised it on any server) stops the stage. A stop at shutdown commits
 //! nothing: the lease is given up and the stage runs again, on this server's next start or on
@@ -42,7 +46,7 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
-use store::{EventStream, IterationWrite, JobId, NewEvent, SessionId, Store, Transition};
+use store::{EventStream, IterationWrite, JobId, JsonText, NewEvent, SessionId, Store, Transition};
 use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
 
@@ -223,28 +227,32 @@ pub fn refused(e: &TransitionError) -> ApiError {
 fn iteration_write(
     number: i64,
     before: Option<&crate::persist::InProgress<'_>>,
-    coarse: Option<&hpom::expand::CoarsePlan>,
-    problem: Option<&hpom::construct::ProblemFiles>,
-    fine: Option<&hpom::solve::FinePlan>,
+    coarse: Option<&Arc<hpom::expand::CoarsePlan>>,
+    problem: Option<&Arc<hpom::construct::ProblemFiles>>,
+    fine: Option<&Arc<hpom::solve::FinePlan>>,
     report: Option<&hpom::consistency::ConsistencyReport>,
 ) -> Option<IterationWrite> {
+    use crate::persist::same;
     let before = before.filter(|b| b.0 == number);
-    let coarse = coarse.filter(|c| !before.is_some_and(|b| b.1 == Some(*c)));
-    let problem = problem.filter(|p| !before.is_some_and(|b| b.2 == Some(*p)));
-    let fine = fine.filter(|f| !before.is_some_and(|b| b.3 == Some(*f)));
+    fn written<T: PartialEq>(old: Option<&Arc<T>>, new: &Arc<T>) -> bool {
+        old.is_some_and(|o| same(o, new))
+    }
+    let coarse = coarse.filter(|c| !before.is_some_and(|b| written(b.1, c)));
+    let problem = problem.filter(|p| !before.is_some_and(|b| written(b.2, p)));
+    let fine = fine.filter(|f| !before.is_some_and(|b| written(b.3, f)));
     if coarse.is_none() && problem.is_none() && fine.is_none() && report.is_none() {
         return None;
     }
     Some(IterationWrite {
         number,
-        coarse_plan: coarse.and_then(|c| serde_json::to_value(c).ok()),
+        coarse_plan: coarse.and_then(|c| JsonText::of(c).ok()),
         domain_extended: problem.map(|p| p.extended_domain.clone()),
         problem_extended: problem.map(|p| p.extended_problem.clone()),
         domain_standard: problem.map(|p| p.standard_domain.clone()),
         problem_standard: problem.map(|p| p.standard_problem.clone()),
-        planner_output: fine.map(planner_output),
-        fine_plan: fine.and_then(|f| serde_json::to_value(f).ok()),
-        report: report.and_then(|r| serde_json::to_value(r).ok()),
+        planner_output: fine.and_then(|f| planner_output(f)),
+        fine_plan: fine.and_then(|f| JsonText::of(f).ok()),
+        report: report.and_then(|r| JsonText::of(r).ok()),
     })
 }
 
@@ -346,11 +354,23 @@ pub fn transition_write(
         iterations,
         events,
         execution,
+        lease: None,
     })
 }
 
-fn planner_output(f: &hpom::solve::FinePlan) -> Value {
-    json!({"plan": f.plan, "makespan": f.makespan, "validated": f.validated})
+fn planner_output(f: &hpom::solve::FinePlan) -> Option<JsonText> {
+    #[derive(serde::Serialize)]
+    struct Output<'a> {
+        plan: &'a str,
+        makespan: f64,
+        validated: bool,
+    }
+    JsonText::of(&Output {
+        plan: &f.plan,
+        makespan: f.makespan,
+        validated: f.validated,
+    })
+    .ok()
 }
 
 /// Stops a stage function: the job's time limit, the scenario's expansion budget, the
@@ -497,21 +517,82 @@ impl SessionRunner {
 
     /// Runs the stage of a session this server claimed at `revision`, under a solver
     /// `permit` (given up as soon as the stage's work is done: committing it waits for the
-    /// database, not for a core); a stage that goes wrong fails the session with the error
-    /// recorded rather than leaving it `running` for ever.
+    /// database, not for a core), then each automatic stage after it: the commit keeps the
+    /// lease when the new state is running again, and the next stage waits for a permit
+    /// from `permits` like any other work, without a claim (a claim is a write and a wake of
+    /// the claim loop; five automatic stages follow each operator action in a round). A
+    /// stage that goes wrong fails the session with the error recorded rather than leaving
+    /// it `running` for ever.
     pub(crate) async fn run_claimed(
         self: &Arc<Self>,
         id: SessionId,
         revision: i64,
         permit: tokio::sync::OwnedSemaphorePermit,
+        permits: Arc<tokio::sync::Semaphore>,
     ) {
-        if let Err(e) = self.step(id, revision, permit).await {
-            tracing::error!(session = %id, error = %e, "session stage failed");
-            if !self.shutdown.is_cancelled()
-                && let Err(e) = self.fail(id, revision, &e.problem().message).await
-            {
-                tracing::error!(session = %id, error = %e, "could not record the failure");
+        let (mut revision, mut permit) = (revision, permit);
+        loop {
+            match self.step(id, revision, permit).await {
+                Ok(None) => return,
+                Ok(Some(next)) => {
+                    revision = next;
+                    permit = match self.wait_for_permit(id, revision, &permits).await {
+                        Some(p) => p,
+                        None => return,
+                    };
+                }
+                Err(e) => {
+                    tracing::error!(session = %id, error = %e, "session stage failed");
+                    if !self.shutdown.is_cancelled()
+                        && let Err(e) = self.fail(id, revision, &e.problem().message).await
+                    {
+                        tracing::error!(session = %id, error = %e, "could not record the failure");
+                    }
+                    return;
+                }
             }
+        }
+    }
+
+    /// A solver permit for the next stage of a session this server holds at `revision`,
+    /// renewing the lease while it waits (work ahead of it may take minutes). `None`: the
+    /// lease is lost or the session moved on (nothing to do), or the server is stopping (the
+    /// lease is given up).
+    async fn wait_for_permit(
+        &self,
+        id: SessionId,
+        revision: i64,
+        permits: &Arc<tokio::sync::Semaphore>,
+    ) -> Option<tokio::sync::OwnedSemaphorePermit> {
+        let mut beat = tokio::time::interval(self.claims.heartbeat);
+        beat.tick().await;
+        // One wait, kept across renewals: its place in the semaphore's queue.
+        let mut acquire = std::pin::pin!(permits.clone().acquire_owned());
+        loop {
+            tokio::select! {
+                p = &mut acquire => match p {
+                    Ok(p) => return Some(p),
+                    Err(_) => break,
+                },
+                _ = self.shutdown.cancelled() => break,
+                _ = beat.tick() => {
+                    match self.store.renew_session(id, &self.claims.owner, revision, self.claims.lease).await {
+                        Ok(true) => {}
+                        Ok(false) => return None,
+                        Err(e) => tracing::warn!(error = %e, "cannot renew the session's lease"),
+                    }
+                }
+            }
+        }
+        self.give_up(id).await;
+        None
+    }
+
+    /// Gives up this server's lease on a session whose next stage it will not run (the
+    /// server is stopping): the stage runs on the next start or on another server.
+    async fn give_up(&self, id: SessionId) {
+        if let Err(e) = self.store.release_session(id, &self.claims.owner).await {
+            tracing::warn!(session = %id, error = %e, "cannot give up the session's lease");
         }
     }
 
@@ -549,16 +630,19 @@ impl SessionRunner {
         }
     }
 
+    /// Runs one stage of a session held at `revision` and commits it. `Some(revision)`: the
+    /// new state, at that revision, asks for another automatic stage and the lease is kept
+    /// for it.
     #[tracing::instrument(skip(self, permit), fields(session = %id))]
     async fn step(
         self: &Arc<Self>,
         id: SessionId,
         revision: i64,
         permit: tokio::sync::OwnedSemaphorePermit,
-    ) -> Result<(), ApiError> {
+    ) -> Result<Option<i64>, ApiError> {
         let (stored, session) = self.current(id).await?;
         if stored.revision != revision || stored.status != RUNNING {
-            return Ok(()); // moved on: someone else acts on it
+            return Ok(None); // moved on: someone else acts on it
         }
         let (loaded, job) = self.jobs.by_id(&self.store, stored.job).await?;
         let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
@@ -570,6 +654,10 @@ impl SessionRunner {
         let (tx, mut rx) = mpsc::unbounded_channel::<Value>();
         let shutdown = self.shutdown.clone();
         let planners = self.planners.clone();
+        let lease = store::Lease {
+            owner: self.claims.owner.to_string(),
+            duration: self.claims.lease,
+        };
         // A thread of its own at the solvers' priority: the stage's search, then the
         // transition and its write (the state's JSON).
         let work = crate::solver_thread::run(self.solver_nice, move || {
@@ -606,7 +694,8 @@ impl SessionRunner {
             let event = hpom::run_stage(&sc, &session, &mut observer);
             let (mut next, effects) = hpom::transition(&loaded.compiled, &session, event)
                 .map_err(|e| ApiError::Internal(format!("machine: {e}")))?;
-            let t = transition_write(id, revision, Some(&session), &mut next, &effects)?;
+            let mut t = transition_write(id, revision, Some(&session), &mut next, &effects)?;
+            t.lease = (status_of(&next) == RUNNING).then_some(lease);
             Ok::<_, ApiError>((t, next, effects))
         });
         let mut work = std::pin::pin!(work);
@@ -641,16 +730,22 @@ impl SessionRunner {
         if self.shutdown.is_cancelled() {
             tracing::info!("stage interrupted by shutdown; it resumes at the next start");
             self.store.release_session(id, &self.claims.owner).await?;
-            return Ok(());
+            return Ok(None);
         }
         let (t, next, effects) =
             joined.map_err(|e| ApiError::Internal(format!("stage thread: {e}")))??;
+        let chained = t.lease.is_some();
         match self.store.commit_transition(t).await {
+            Ok((s, _)) if chained => {
+                self.machines.put(id, s.revision, Arc::new(next));
+                self.hub.notify(EventStream::Session(id));
+                Ok(Some(s.revision))
+            }
             Ok((s, _)) => {
                 self.after_commit(id, s.revision, next, &effects);
-                Ok(())
+                Ok(None)
             }
-            Err(store::StoreError::StaleRevision { .. }) => Ok(()), // cancelled meanwhile
+            Err(store::StoreError::StaleRevision { .. }) => Ok(None), // cancelled meanwhile
             Err(e) => Err(e.into()),
         }
     }

@@ -111,8 +111,9 @@ pub async fn claim_loop(planner: Arc<Planner>, sessions: Arc<SessionRunner>, cla
             }
             Ok(Some(Work::Session(id, revision))) => {
                 let sessions = sessions.clone();
+                let permits = permits.clone();
                 tracker.spawn(async move {
-                    sessions.run_claimed(id, revision, permit).await;
+                    sessions.run_claimed(id, revision, permit, permits).await;
                 });
             }
             Ok(None) => {

@@ -21,6 +21,15 @@ use crate::{Backend, Result, RunId, SessionId, Store, Timestamp, parse_id, runs}
 use serde_json::json;
 use std::time::Duration;
 
+/// A claim on a piece of work: who holds it and for how long from when it is written.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Lease {
+    /// The holder (a server's id).
+    pub owner: String,
+    /// How long it lasts without renewal.
+    pub duration: Duration,
+}
+
 macro_rules! free_run {
     () => {
         "SELECT id, status, cancel_requested FROM planning_runs
@@ -38,7 +47,8 @@ macro_rules! free_session {
     };
 }
 
-fn until(now: Timestamp, lease: Duration) -> i64 {
+/// The end of a lease of `lease` from `now` (unix ms).
+pub(crate) fn until(now: Timestamp, lease: Duration) -> i64 {
     now.0
         .saturating_add(i64::try_from(lease.as_millis()).unwrap_or(i64::MAX))
 }

@@ -74,16 +74,10 @@ struct Row {
     created_at: i64,
 }
 
-/// Appends an event on `conn` (inside the caller's transaction, if any); one statement, so the
-/// number is assigned atomically.
-pub(crate) async fn append(
-    backend: crate::Backend,
-    conn: &mut AnyConnection,
-    stream: EventStream,
-    event: &NewEvent,
-    now: Timestamp,
-) -> Result<Event> {
-    let sql = match stream {
+/// The insert of an event into `stream` (`$1` the stream's id, `$2` kind, `$3` data as
+/// JSON text, `$4` time) that numbers it after the stream's last one and returns its number.
+pub(crate) fn insert_sql(stream: EventStream) -> &'static str {
+    match stream {
         EventStream::Session(_) => {
             "INSERT INTO events (session_id, seq, kind, data, created_at)
              SELECT $1, COALESCE(MAX(seq), 0) + 1, $2, $3, $4 FROM events WHERE session_id = $1
@@ -94,7 +88,19 @@ pub(crate) async fn append(
              SELECT $1, COALESCE(MAX(seq), 0) + 1, $2, $3, $4 FROM events WHERE run_id = $1
              RETURNING seq"
         }
-    };
+    }
+}
+
+/// Appends an event on `conn` (inside the caller's transaction, if any); one statement, so the
+/// number is assigned atomically.
+pub(crate) async fn append(
+    backend: crate::Backend,
+    conn: &mut AnyConnection,
+    stream: EventStream,
+    event: &NewEvent,
+    now: Timestamp,
+) -> Result<Event> {
+    let sql = insert_sql(stream);
     if backend == crate::Backend::Postgres {
         // Two transactions must not number events of one stream alike: each takes the
         // stream owner's row lock first (SQLite's single writer serialises them anyway).

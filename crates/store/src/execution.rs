@@ -1,9 +1,9 @@
 //! The execution loop's log: sign-offs and telemetry reconciliations of a session, written
 //! with the transition that recorded them ([`crate::Transition::execution`]).
 
+use crate::batch::Arg;
 use crate::{Result, SessionId, Store, Timestamp, parse_json};
 use serde_json::Value;
-use sqlx::AnyConnection;
 
 /// What kind of record.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -50,27 +50,26 @@ pub struct ExecutionRecord {
     pub created_at: Timestamp,
 }
 
-pub(crate) async fn write(
-    conn: &mut AnyConnection,
+/// The insert of an execution record of `session` at `revision`, with its arguments.
+pub(crate) fn insert(
     session: SessionId,
     revision: i64,
     w: &ExecutionWrite,
     now: Timestamp,
-) -> Result<()> {
-    sqlx::query(
+) -> (&'static str, Vec<Arg>) {
+    (
         "INSERT INTO session_execution (session_id, revision, kind, iteration, sha256, body, created_at)
          VALUES ($1, $2, $3, $4, $5, $6, $7)",
+        vec![
+            session.to_string().into(),
+            revision.into(),
+            w.kind.as_str().to_string().into(),
+            w.iteration.into(),
+            w.sha256.clone().into(),
+            w.body.to_string().into(),
+            now.0.into(),
+        ],
     )
-    .bind(session.to_string())
-    .bind(revision)
-    .bind(w.kind.as_str())
-    .bind(w.iteration)
-    .bind(&w.sha256)
-    .bind(w.body.to_string())
-    .bind(now.0)
-    .execute(conn)
-    .await?;
-    Ok(())
 }
 
 impl Store {

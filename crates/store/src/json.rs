@@ -25,9 +25,19 @@ impl JsonText {
         JsonText(serde_json::value::to_raw_value(v).unwrap_or_else(|_| RawValue::NULL.to_owned()))
     }
 
+    /// The text of a value of any serialisable type, written straight from it (no tree).
+    pub fn of<T: Serialize + ?Sized>(v: &T) -> Result<Self, serde_json::Error> {
+        serde_json::value::to_raw_value(v).map(JsonText)
+    }
+
     /// The JSON text.
     pub fn get(&self) -> &str {
         self.0.get()
+    }
+
+    /// The JSON text, owned.
+    pub fn into_string(self) -> String {
+        Box::<str>::from(self.0).into_string()
     }
 
     /// The value as a tree, for a reader that looks inside.

@@ -47,6 +47,11 @@
 //!   reads: SQLite has one writer at a time anyway, and writers that queue for that
 //!   connection wait in order and without sleeping, where writers racing for the lock waited
 //!   in SQLite's busy handler (sleeps of 1 to 100 ms) holding connections that reads needed.
+//! - **A transition's writes after its compare-and-swap go in one batch**
+//!   ([`batch`]): on SQLite one multi-statement call to the connection's thread instead of
+//!   one per row (each call is two thread wake-ups; under load the hops, not SQLite, were
+//!   most of a commit and of the time the write lock was held), on PostgreSQL statement by
+//!   statement. A commit is then four calls: begin, the compare-and-swap, the batch, commit.
 //! - **A store that is its file's only writer answers session reads from its own commits**
 //!   ([`Store::with_summary_cache`]; the server takes the file's lock first): a poll then
 //!   costs no hand-off to SQLite's connection thread, which was most of a poll's cost.
@@ -61,14 +66,16 @@
 //!   defines its types; the store neither knows nor checks what is inside.
 //! - **Event numbers** are assigned inside the inserting statement (`MAX(seq) + 1` for the
 //!   stream), so they are gap-free and increasing per stream whatever the concurrency; on
-//!   PostgreSQL the transaction first locks the stream owner's row, so that two servers never
-//!   compute the same number.
+//!   PostgreSQL the transaction first locks the stream owner's row (a transition's
+//!   compare-and-swap update has locked it already), so that two servers never compute the
+//!   same number.
 //! - Tests open real temporary database files through [`Store::open`] rather than
 //!   `#[sqlx::test]`: that exercises the same connection settings and migrations as the
 //!   server, and `#[sqlx::test]` would leave its databases in a `target/` folder inside the
 //!   crate. With `HPOM_TEST_POSTGRES` set they also run on a new PostgreSQL database each
 //!   ([`testing`]).
 
+mod batch;
 mod claims;
 mod comparisons;
 mod events;
@@ -83,6 +90,7 @@ mod summaries;
 #[cfg(test)]
 mod tests;
 
+pub use claims::Lease;
 pub use comparisons::Comparison;
 pub use events::{Event, EventStream, NewEvent};
 pub use execution::{ExecutionKind, ExecutionRecord, ExecutionWrite};

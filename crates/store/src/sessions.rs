@@ -5,6 +5,7 @@
 //! and the events of one transition in one transaction, and only if the session is still at
 //! the revision the transition was computed from.
 
+use crate::batch::{Arg, Batch};
 use crate::events::{self, Event, EventStream, NewEvent};
 use crate::{JobId, JsonText, Page, PageRequest, Result, SessionId, Store, StoreError, Timestamp};
 use crate::{parse_id, parse_json, parse_json_opt};
@@ -104,7 +105,7 @@ pub struct IterationWrite {
     /// The iteration's number, from 1.
     pub number: i64,
     /// The coarse plan (stage 4).
-    pub coarse_plan: Option<Value>,
+    pub coarse_plan: Option<JsonText>,
     /// The domain in the extended form, procedures by name (stage 5).
     pub domain_extended: Option<String>,
     /// The problem in the extended form (stage 5).
@@ -114,11 +115,11 @@ pub struct IterationWrite {
     /// The problem in standard PDDL 2.1 (stage 5).
     pub problem_standard: Option<String>,
     /// The planner's output: plan, metric, search statistics (stage 6).
-    pub planner_output: Option<Value>,
+    pub planner_output: Option<JsonText>,
     /// The fine plan (stage 6).
-    pub fine_plan: Option<Value>,
+    pub fine_plan: Option<JsonText>,
     /// The consistency report (stage 7).
-    pub report: Option<Value>,
+    pub report: Option<JsonText>,
 }
 
 /// A stored iteration.
@@ -162,6 +163,11 @@ pub struct Transition {
     pub events: Vec<NewEvent>,
     /// Execution records (sign-offs, telemetry) to log with it.
     pub execution: Vec<crate::ExecutionWrite>,
+    /// The lease the committed row keeps: `None` frees it (the usual case: a stage the new
+    /// state asks for is claimed afresh); `Some` keeps the session claimed by this owner for
+    /// this long from the commit, for a worker that goes on with the next automatic stage
+    /// itself.
+    pub lease: Option<crate::Lease>,
 }
 
 #[derive(sqlx::FromRow)]
@@ -228,19 +234,24 @@ impl IterationRow {
             number: self.number,
             artifacts: IterationWrite {
                 number: self.number,
-                coarse_plan: parse_json_opt("coarse plan", self.coarse_plan.as_deref())?,
+                coarse_plan: text_opt("coarse plan", self.coarse_plan)?,
                 domain_extended: self.domain_extended,
                 problem_extended: self.problem_extended,
                 domain_standard: self.domain_standard,
                 problem_standard: self.problem_standard,
-                planner_output: parse_json_opt("planner output", self.planner_output.as_deref())?,
-                fine_plan: parse_json_opt("fine plan", self.fine_plan.as_deref())?,
-                report: parse_json_opt("report", self.report.as_deref())?,
+                planner_output: text_opt("planner output", self.planner_output)?,
+                fine_plan: text_opt("fine plan", self.fine_plan)?,
+                report: text_opt("report", self.report)?,
             },
             created_at: Timestamp(self.created_at),
             updated_at: Timestamp(self.updated_at),
         })
     }
+}
+
+/// Stored JSON text, checked, when there is some.
+fn text_opt(what: &str, text: Option<String>) -> Result<Option<JsonText>> {
+    text.map(|t| JsonText::parse(what, t)).transpose()
 }
 
 async fn fetch(conn: &mut AnyConnection, id: SessionId) -> Result<Session> {
@@ -295,49 +306,46 @@ impl SummaryRow {
     }
 }
 
-async fn write_iteration(
-    conn: &mut AnyConnection,
-    session: SessionId,
-    it: &IterationWrite,
-    now: Timestamp,
-) -> Result<()> {
+/// The upsert of an iteration's artifacts (`$1` session, `$2` number, `$3`–`$10` the
+/// artifacts, NULL keeping what the row has, `$11` the time).
+const ITERATION_UPSERT: &str =
+    "INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
+                         problem_extended, domain_standard, problem_standard,
+                         planner_output, fine_plan, report, created_at, updated_at)
+ VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $11)
+ ON CONFLICT (session_id, number) DO UPDATE SET
+     coarse_plan = COALESCE(excluded.coarse_plan, iterations.coarse_plan),
+     domain_extended = COALESCE(excluded.domain_extended, iterations.domain_extended),
+     problem_extended = COALESCE(excluded.problem_extended, iterations.problem_extended),
+     domain_standard = COALESCE(excluded.domain_standard, iterations.domain_standard),
+     problem_standard = COALESCE(excluded.problem_standard, iterations.problem_standard),
+     planner_output = COALESCE(excluded.planner_output, iterations.planner_output),
+     fine_plan = COALESCE(excluded.fine_plan, iterations.fine_plan),
+     report = COALESCE(excluded.report, iterations.report),
+     updated_at = excluded.updated_at";
+
+/// The arguments of [`ITERATION_UPSERT`] for `it`.
+fn iteration_args(session: SessionId, it: IterationWrite, now: Timestamp) -> Result<Vec<Arg>> {
     if it.number < 1 {
         return Err(StoreError::Constraint(format!(
             "iteration numbers start at 1, found {}",
             it.number
         )));
     }
-    let json = |v: &Option<Value>| v.as_ref().map(Value::to_string);
-    sqlx::query(
-        "INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
-                                 problem_extended, domain_standard, problem_standard,
-                                 planner_output, fine_plan, report, created_at, updated_at)
-         VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $11)
-         ON CONFLICT (session_id, number) DO UPDATE SET
-             coarse_plan = COALESCE(excluded.coarse_plan, iterations.coarse_plan),
-             domain_extended = COALESCE(excluded.domain_extended, iterations.domain_extended),
-             problem_extended = COALESCE(excluded.problem_extended, iterations.problem_extended),
-             domain_standard = COALESCE(excluded.domain_standard, iterations.domain_standard),
-             problem_standard = COALESCE(excluded.problem_standard, iterations.problem_standard),
-             planner_output = COALESCE(excluded.planner_output, iterations.planner_output),
-             fine_plan = COALESCE(excluded.fine_plan, iterations.fine_plan),
-             report = COALESCE(excluded.report, iterations.report),
-             updated_at = excluded.updated_at",
-    )
-    .bind(session.to_string())
-    .bind(it.number)
-    .bind(json(&it.coarse_plan))
-    .bind(&it.domain_extended)
-    .bind(&it.problem_extended)
-    .bind(&it.domain_standard)
-    .bind(&it.problem_standard)
-    .bind(json(&it.planner_output))
-    .bind(json(&it.fine_plan))
-    .bind(json(&it.report))
-    .bind(now.0)
-    .execute(conn)
-    .await?;
-    Ok(())
+    let json = |v: Option<JsonText>| Arg::Text(v.map(JsonText::into_string));
+    Ok(vec![
+        session.to_string().into(),
+        it.number.into(),
+        json(it.coarse_plan),
+        it.domain_extended.into(),
+        it.problem_extended.into(),
+        it.domain_standard.into(),
+        it.problem_standard.into(),
+        json(it.planner_output),
+        json(it.fine_plan),
+        json(it.report),
+        now.0.into(),
+    ])
 }
 
 impl Store {
@@ -447,8 +455,9 @@ impl Store {
     /// Commits one transition: the session's new row (revision + 1), its iteration artifacts
     /// and its events, in one transaction. If the session moved on since
     /// `expected_revision`, nothing is written: [`StoreError::StaleRevision`]. Returns the
-    /// session without its state (the caller has that). The session's lease is freed: a stage
-    /// the new state asks for is claimed afresh ([`Store::claim_session`]).
+    /// session without its state (the caller has that). The session's lease is freed (a stage
+    /// the new state asks for is claimed afresh, [`Store::claim_session`]) unless the
+    /// transition keeps it ([`Transition::lease`]).
     #[tracing::instrument(skip_all, fields(session = %t.session, revision = t.expected_revision))]
     pub async fn commit_transition(&self, t: Transition) -> Result<(SessionSummary, Vec<Event>)> {
         let now = Timestamp::now();
@@ -461,7 +470,7 @@ impl Store {
         let updated: Option<SummaryRow> = sqlx::query_as(
             "UPDATE sessions SET stage = $1, status = $2, iteration = $3, summary = $4,
                     last_error = $5, revision = revision + 1, updated_at = $6,
-                    lease_owner = NULL, lease_until = NULL
+                    lease_owner = $9, lease_until = $10
              WHERE id = $7 AND revision = $8
              RETURNING id, job_id, stage, status, revision, iteration, summary, last_error,
                        created_at, updated_at",
@@ -474,6 +483,12 @@ impl Store {
         .bind(now.0)
         .bind(t.session.to_string())
         .bind(t.expected_revision)
+        .bind(t.lease.as_ref().map(|l| l.owner.as_str()))
+        .bind(
+            t.lease
+                .as_ref()
+                .map(|l| crate::claims::until(now, l.duration)),
+        )
         .fetch_optional(&mut *tx)
         .await?;
         let Some(updated) = updated else {
@@ -483,30 +498,53 @@ impl Store {
                 current: current.revision,
             });
         };
-        sqlx::query("UPDATE session_states SET state = $1 WHERE session_id = $2")
-            .bind(&t.state)
-            .bind(t.session.to_string())
-            .execute(&mut *tx)
-            .await?;
-        for it in &t.iterations {
-            write_iteration(&mut tx, t.session, it, now).await?;
+        // The rest in one batch (one call on SQLite). On PostgreSQL the update above holds
+        // the session's row lock, which numbers its events one transaction at a time.
+        let id = t.session.to_string();
+        let mut batch = Batch::default();
+        batch.push(
+            "UPDATE session_states SET state = $1 WHERE session_id = $2",
+            vec![t.state.into(), id.clone().into()],
+        );
+        for it in t.iterations {
+            batch.push(ITERATION_UPSERT, iteration_args(t.session, it, now)?);
         }
         for x in &t.execution {
-            crate::execution::write(&mut tx, t.session, t.expected_revision + 1, x, now).await?;
+            let (sql, args) = crate::execution::insert(t.session, t.expected_revision + 1, x, now);
+            batch.push(sql, args);
         }
-        let mut written = Vec::with_capacity(t.events.len());
+        let stream = EventStream::Session(t.session);
         for e in &t.events {
-            written.push(
-                events::append(
-                    self.backend,
-                    &mut tx,
-                    EventStream::Session(t.session),
-                    e,
-                    now,
-                )
-                .await?,
+            batch.push(
+                events::insert_sql(stream),
+                vec![
+                    id.clone().into(),
+                    e.kind.clone().into(),
+                    e.data.to_string().into(),
+                    now.0.into(),
+                ],
             );
         }
+        let seqs = batch.run(self.backend, &mut tx).await?;
+        if seqs.len() != t.events.len() {
+            return Err(StoreError::Corrupt(format!(
+                "{} events written, {} numbered",
+                t.events.len(),
+                seqs.len()
+            )));
+        }
+        let written = t
+            .events
+            .into_iter()
+            .zip(seqs)
+            .map(|(e, seq)| Event {
+                stream,
+                seq,
+                kind: e.kind,
+                data: e.data,
+                created_at: now,
+            })
+            .collect();
         tx.commit().await?;
         let updated = updated.into_summary()?;
         self.committed(&updated);

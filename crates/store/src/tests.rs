@@ -203,7 +203,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
         last_error: None,
         iterations: vec![IterationWrite {
             number: 1,
-            coarse_plan: Some(json!({"behaviors": 3})),
+            coarse_plan: Some(JsonText::from_value(&json!({"behaviors": 3}))),
             ..Default::default()
         }],
         events: vec![
@@ -211,6 +211,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
             NewEvent::new("report", json!({})),
         ],
         execution: vec![],
+        lease: None,
     };
     let (s1, evs) = store.commit_transition(t.clone()).await.unwrap();
     assert_eq!(s1.revision, 1);
@@ -268,7 +269,10 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
             .is_empty()
     );
     let it = store.get_iteration(s.id, 1).await.unwrap();
-    assert_eq!(it.artifacts.coarse_plan, Some(json!({"behaviors": 3})));
+    assert_eq!(
+        it.artifacts.coarse_plan,
+        Some(JsonText::from_value(&json!({"behaviors": 3})))
+    );
     assert_eq!(
         it.artifacts.domain_standard.as_deref(),
         Some("(define (domain x))")
@@ -300,6 +304,7 @@ fn t2_for(id: SessionId) -> Transition {
         iterations: vec![],
         events: vec![],
         execution: vec![],
+        lease: None,
     }
 }
 

@@ -60,7 +60,7 @@ async fn record(state: &AppState, id: SessionId, n: i64) -> Result<IterationReco
         ))
     };
     let coarse: CoarsePlan = match it.artifacts.coarse_plan {
-        Some(v) => serde_json::from_value(v).map_err(|e| parse("coarse plan", e))?,
+        Some(t) => t.read().map_err(|e| parse("coarse plan", e))?,
         None => CoarsePlan {
             behaviors: Vec::new(),
             insertable: Vec::new(),
@@ -70,20 +70,22 @@ async fn record(state: &AppState, id: SessionId, n: i64) -> Result<IterationReco
     let fine: Option<FinePlan> = it
         .artifacts
         .fine_plan
-        .map(serde_json::from_value)
+        .as_ref()
+        .map(store::JsonText::read)
         .transpose()
         .map_err(|e| parse("fine plan", e))?;
     let report: Option<ConsistencyReport> = it
         .artifacts
         .report
-        .map(serde_json::from_value)
+        .as_ref()
+        .map(store::JsonText::read)
         .transpose()
         .map_err(|e| parse("report", e))?;
     Ok(IterationRecord {
         iteration: u32::try_from(n).unwrap_or(0),
-        coarse,
+        coarse: coarse.into(),
         problem: None,
-        fine,
+        fine: fine.map(Into::into),
         report,
         infeasibility: None,
     })

@@ -139,7 +139,8 @@ pub async fn get(
     let fine: FinePlan = it
         .artifacts
         .fine_plan
-        .map(serde_json::from_value)
+        .as_ref()
+        .map(store::JsonText::read)
         .transpose()
         .map_err(|e| ApiError::Internal(format!("a stored fine plan does not read: {e}")))?
         .ok_or_else(|| ApiError::NotFound(format!("iteration {n} has no fine plan")))?;

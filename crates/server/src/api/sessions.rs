@@ -648,14 +648,14 @@ pub async fn iteration(
     let a = i.artifacts;
     Ok(Json(IterationView {
         number: i.number,
-        coarse_plan: a.coarse_plan,
+        coarse_plan: a.coarse_plan.as_ref().map(store::JsonText::to_value),
         domain_standard: a.domain_standard,
         problem_standard: a.problem_standard,
         domain_extended: a.domain_extended,
         problem_extended: a.problem_extended,
-        planner_output: a.planner_output,
-        fine_plan: a.fine_plan,
-        report: a.report,
+        planner_output: a.planner_output.as_ref().map(store::JsonText::to_value),
+        fine_plan: a.fine_plan.as_ref().map(store::JsonText::to_value),
+        report: a.report.as_ref().map(store::JsonText::to_value),
         created_at: time(i.created_at),
         updated_at: time(i.updated_at),
     }))
@@ -738,7 +738,7 @@ pub async fn artifact(
         let t = t.ok_or_else(missing)?;
         Ok(([(header::CONTENT_TYPE, "text/plain; charset=utf-8")], t).into_response())
     };
-    let json = |v: Option<Value>| -> Result<Response, ApiError> {
+    let json = |v: Option<store::JsonText>| -> Result<Response, ApiError> {
         Ok(Json(v.ok_or_else(missing)?).into_response())
     };
     match artifact {

@@ -167,7 +167,7 @@ pub fn timeline(
         .unwrap_or_default();
     // The run output's behaviors exactly as `hpom run` prints them, from this fine plan.
     let mut m = machine.clone();
-    m.fine = fine;
+    m.fine = fine.map(Into::into);
     let out = hpom::output(job, &m);
     let mut instructions: HashMap<&str, Vec<TimelineInstruction>> = HashMap::new();
     for i in &out.instructions {
@@ -260,13 +260,15 @@ pub async fn get(
     let fine: Option<FinePlan> = it
         .artifacts
         .fine_plan
-        .map(serde_json::from_value)
+        .as_ref()
+        .map(store::JsonText::read)
         .transpose()
         .map_err(|e| ApiError::Internal(format!("a stored fine plan does not read: {e}")))?;
     let coarse: Option<CoarsePlan> = it
         .artifacts
         .coarse_plan
-        .map(serde_json::from_value)
+        .as_ref()
+        .map(store::JsonText::read)
         .transpose()
         .map_err(|e| ApiError::Internal(format!("a stored coarse plan does not read: {e}")))?;
     let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);

@@ -92,6 +92,33 @@ async fn as_before_0006(from: &Path, to: &Path, id: &str, whole: &Value) {
     ] {
         sqlx::query(copy).execute(&mut *c).await.unwrap();
     }
+    // A server before 0006 wrote every JSON artifact through a tree (keys in sorted
+    // order), as it wrote the state; the server now writes the artifacts straight from
+    // their types (keys in field order), which 0006, comparing text, never sees.
+    type Artifacts = (i64, Option<String>, Option<String>, Option<String>);
+    let rows: Vec<Artifacts> = sqlx::query_as(
+        "SELECT number, coarse_plan, fine_plan, report FROM iterations WHERE session_id = ?",
+    )
+    .bind(id)
+    .fetch_all(&mut *c)
+    .await
+    .unwrap();
+    let sorted =
+        |t: Option<String>| t.map(|t| serde_json::from_str::<Value>(&t).unwrap().to_string());
+    for (n, coarse, fine, report) in rows {
+        sqlx::query(
+            "UPDATE iterations SET coarse_plan = ?, fine_plan = ?, report = ?
+             WHERE session_id = ? AND number = ?",
+        )
+        .bind(sorted(coarse))
+        .bind(sorted(fine))
+        .bind(sorted(report))
+        .bind(id)
+        .bind(n)
+        .execute(&mut *c)
+        .await
+        .unwrap();
+    }
     drop(c);
     pool.close().await;
 }
