@@ -558,6 +558,38 @@ async fn session_claims_on(store: Store) {
         store.claim_session("working", "c", LEASE).await.unwrap(),
         Some((s.id, 1))
     );
+    // A commit that keeps the lease (its worker goes on with the next stage): nobody else
+    // claims the session, and the holder renews it at the new revision.
+    let mut t = t2_for(s.id);
+    t.expected_revision = 1;
+    t.status = "working".into();
+    t.lease = Some(Lease {
+        owner: "c".into(),
+        duration: LEASE,
+    });
+    store.commit_transition(t).await.unwrap();
+    assert!(
+        store
+            .claim_session("working", "d", LEASE)
+            .await
+            .unwrap()
+            .is_none()
+    );
+    assert!(store.renew_session(s.id, "c", 2, LEASE).await.unwrap());
+    // Kept for no time at all, the lease has run out at once: the stage is free again.
+    let mut t = t2_for(s.id);
+    t.expected_revision = 2;
+    t.status = "working".into();
+    t.lease = Some(Lease {
+        owner: "c".into(),
+        duration: Duration::ZERO,
+    });
+    store.commit_transition(t).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(5)).await;
+    assert_eq!(
+        store.claim_session("working", "d", LEASE).await.unwrap(),
+        Some((s.id, 3))
+    );
 }
 
 #[tokio::test]
