@@ -9,8 +9,9 @@
 //!    wall time and per-session times;
 //! 2. **GET /api/v1/sessions/{id} at a fixed rate (default 500 requests/s) for 10 s**, open
 //!    loop (each request is sent at its scheduled time whatever the others do, so a slow
-//!    server shows as latency, not as a lower rate), twice: while another N sessions run, and
-//!    on the idle server; prints p50, p90, p99, p99.9 and max;
+//!    server shows as latency, not as a lower rate), twice: while another N sessions run
+//!    (only the requests sent before the last of them is accepted: the rest would measure an
+//!    idle server), and on the idle server; prints p50, p90, p99, p99.9 and max;
 //! 3. the database size per session after a checkpoint.
 //!
 //! Environment: `LOAD_SESSIONS` (N), `LOAD_RATE` (requests/s), `LOAD_SECONDS`;
@@ -28,6 +29,8 @@ use serde_json::{Value, json};
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
@@ -84,8 +87,8 @@ fn serve(db: &str) -> Served {
 #[derive(Clone)]
 struct Api {
     client: reqwest::Client,
-    bases: std::sync::Arc<Vec<String>>,
-    turn: std::sync::Arc<std::sync::atomic::AtomicUsize>,
+    bases: Arc<Vec<String>>,
+    turn: Arc<std::sync::atomic::AtomicUsize>,
 }
 
 impl Api {
@@ -162,14 +165,24 @@ async fn sessions(api: &Api, job: &str, n: usize) -> (Vec<String>, Duration, Vec
     (ids, total, times)
 }
 
-/// GETs of sessions at `rate` per second for `seconds`, open loop; sorted latencies.
-async fn fixed_rate(api: &Api, ids: &[String], rate: f64, seconds: f64) -> Vec<Duration> {
+/// GETs of sessions at `rate` per second for `seconds` (or until `while_busy` turns false),
+/// open loop; sorted latencies.
+async fn fixed_rate(
+    api: &Api,
+    ids: &[String],
+    rate: f64,
+    seconds: f64,
+    while_busy: Option<&AtomicBool>,
+) -> Vec<Duration> {
     let n = (rate * seconds) as usize;
     let period = Duration::from_secs_f64(1.0 / rate);
     let start = tokio::time::Instant::now();
     let mut tasks = Vec::with_capacity(n);
     for k in 0..n {
         tokio::time::sleep_until(start + period * k as u32).await;
+        if while_busy.is_some_and(|b| !b.load(Ordering::SeqCst)) {
+            break;
+        }
         let api = api.clone();
         let path = format!("/api/v1/sessions/{}", ids[k % ids.len()]);
         tasks.push(tokio::spawn(async move {
@@ -255,7 +268,7 @@ async fn main() {
     let servers: Vec<Served> = (0..count.max(1)).map(|_| serve(&db)).collect();
     let api = Api {
         client: reqwest::Client::new(),
-        bases: std::sync::Arc::new(servers.iter().map(|s| s.base.clone()).collect()),
+        bases: Arc::new(servers.iter().map(|s| s.base.clone()).collect()),
         turn: Default::default(),
     };
     api.post("/api/v1/libraries?version=1", &data("library.json"))
@@ -289,14 +302,19 @@ async fn main() {
         times[times.len() - 1].as_secs_f64(),
     );
 
+    let running = Arc::new(AtomicBool::new(true));
     let busy = {
-        let (api2, job2) = (api.clone(), job.clone());
-        tokio::spawn(async move { sessions(&api2, &job2, n).await })
+        let (api2, job2, running) = (api.clone(), job.clone(), running.clone());
+        tokio::spawn(async move {
+            let done = sessions(&api2, &job2, n).await;
+            running.store(false, Ordering::SeqCst);
+            done
+        })
     };
     let t = Instant::now();
-    let lat = fixed_rate(&api, &ids, rate, seconds).await;
+    let lat = fixed_rate(&api, &ids, rate, seconds, Some(&running)).await;
     report(
-        &format!("GET session at {rate}/s while {n} more sessions run"),
+        &format!("GET session at {rate}/s while {n} more sessions run (sent while they ran)"),
         &lat,
         t.elapsed(),
     );
@@ -306,7 +324,7 @@ async fn main() {
         total2.as_secs_f64()
     );
     let t = Instant::now();
-    let lat = fixed_rate(&api, &ids, rate, seconds).await;
+    let lat = fixed_rate(&api, &ids, rate, seconds, None).await;
     report(
         &format!("GET session at {rate}/s, idle server"),
         &lat,
