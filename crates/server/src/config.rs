@@ -43,6 +43,10 @@ pub struct ServeArgs {
     /// one more, and 16 on PostgreSQL, which counts them against its `max_connections`).
     #[arg(long, env = "HPOM_DB_CONNECTIONS")]
     pub db_connections: Option<u32>,
+    /// PostgreSQL connections this server writes on at most, beside the
+    /// `--db-connections` that read (default 2; a SQLite file is written on one).
+    #[arg(long, env = "HPOM_DB_WRITERS")]
+    pub db_writers: Option<u32>,
     /// Seconds a server holds a claimed planning run or session stage without renewing it
     /// (it renews every second while it works); the work of a server that dies is taken up
     /// by another one this long after its last renewal. 2 to 30.
@@ -341,6 +345,8 @@ pub struct Config {
     pub db: store::Location,
     /// Database connections at most (`None`: the store's default for the backend).
     pub db_connections: Option<u32>,
+    /// PostgreSQL connections for writes at most (`None`: the store's default).
+    pub db_writers: Option<u32>,
     /// How long a claim on automatic work lasts without renewal.
     pub lease: Duration,
     /// How often a server sharing its database looks for others' work and events.
@@ -386,6 +392,7 @@ impl Config {
         Config {
             db: db.into(),
             db_connections: None,
+            db_writers: None,
             lease: Duration::from_secs(15),
             poll_interval: Duration::from_millis(250),
             listen: SocketAddr::from(([127, 0, 0, 1], 8080)),
@@ -465,6 +472,20 @@ impl Config {
             ));
         }
         config.db_connections = args.db_connections;
+        if let Some(n) = args.db_writers {
+            if args.db.backend() != store::Backend::Postgres {
+                return Err(ConfigError::OutOfRange(
+                    "--db-writers applies to a PostgreSQL database (a SQLite file has one writer)"
+                        .into(),
+                ));
+            }
+            if !(1..=100).contains(&n) {
+                return Err(ConfigError::OutOfRange(
+                    "--db-writers must be between 1 and 100".into(),
+                ));
+            }
+        }
+        config.db_writers = args.db_writers;
         if !(50..=10_000).contains(&args.poll_ms) {
             return Err(ConfigError::OutOfRange(
                 "--poll-ms must be between 50 and 10000".into(),
@@ -555,6 +576,32 @@ mod tests {
             keys.add_entries([("d".to_string(), "viewer:short")].into_iter())
                 .is_err()
         );
+    }
+
+    /// `--db-writers` sizes a PostgreSQL store's write pool; on a SQLite file (one writer)
+    /// and out of range it is refused, naming the flag.
+    #[test]
+    fn db_writers_are_for_postgres() {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            serve: ServeArgs,
+        }
+        let parse = |args: &[&str]| {
+            let cli = <Cli as clap::Parser>::try_parse_from(
+                std::iter::once("serve").chain(args.iter().copied()),
+            )
+            .unwrap();
+            Config::from_args(&cli.serve)
+        };
+        let pg = ["--db", "postgres://hpom@127.0.0.1:5432/hpom"];
+        assert_eq!(parse(&pg).unwrap().db_writers, None);
+        let c = parse(&[pg[0], pg[1], "--db-writers", "3"]).unwrap();
+        assert_eq!(c.db_writers, Some(3));
+        let e = parse(&[pg[0], pg[1], "--db-writers", "0"]).unwrap_err();
+        assert!(e.to_string().contains("--db-writers"), "{e}");
+        let e = parse(&["--db", "x.db", "--db-writers", "2"]).unwrap_err();
+        assert!(e.to_string().contains("SQLite"), "{e}");
     }
 
     /// `hpom serve`'s document limits: the defaults are the HPOM core's, each flag sets

@@ -88,7 +88,11 @@ impl Server {
             store::Location::Sqlite(path) => Some(lock_sqlite(path)?),
             store::Location::Postgres(_) => None,
         };
-        let mut store = Store::connect_with(&config.db, config.db_connections)
+        let pools = store::Pools {
+            connections: config.db_connections,
+            writers: config.db_writers,
+        };
+        let mut store = Store::connect_with(&config.db, pools)
             .await
             .map_err(|error| ServeError::Store {
                 path: config.db.to_string(),

@@ -17,7 +17,9 @@
 //! finds the lapsed leases, which no notification announces. A SQLite file has one server, so
 //! its loop polls only as a safety net.
 //!
-//! Runs and sessions take turns at the head of the loop, so neither starves the other.
+//! Runs and sessions take turns at the head of the loop, so neither starves the other. A
+//! session is claimed once per round: its worker keeps the lease through the round's later
+//! automatic stages ([`crate::sessions`]), queueing for a permit like any other work.
 
 use crate::planning::Planner;
 use crate::sessions::{RUNNING, SessionRunner};

@@ -47,6 +47,13 @@
 //!   reads: SQLite has one writer at a time anyway, and writers that queue for that
 //!   connection wait in order and without sleeping, where writers racing for the lock waited
 //!   in SQLite's busy handler (sleeps of 1 to 100 ms) holding connections that reads needed.
+//! - **On PostgreSQL, write transactions run on a pool of two connections** (configurable,
+//!   [`Pools::writers`]) beside the pool that reads: with writes on the shared pool of 16,
+//!   under the load benchmark's 100 concurrent sessions as many backends ran commits at once
+//!   on two cores, contending for the CPU and the session rows, and a `GET`'s read waited
+//!   behind them (p99 26–33 ms); with two writers per server the p99 was 5–8 ms and the
+//!   sessions finished sooner (1.65 s against 1.8–1.9 s); with one, the p99 was 3–4 ms but
+//!   the sessions took 1.9–2.4 s.
 //! - **A transition's writes after its compare-and-swap go in one batch**
 //!   ([`batch`]): on SQLite one multi-statement call to the connection's thread instead of
 //!   one per row (each call is two thread wake-ups; under load the hops, not SQLite, were
@@ -342,6 +349,19 @@ impl<T> Page<T> {
     }
 }
 
+/// How many connections a PostgreSQL store writes on by default ([`Pools::writers`]).
+pub const POSTGRES_WRITERS: u32 = 2;
+
+/// How many connections a store keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Pools {
+    /// Connections for reads at most. `None`: 8 on SQLite, 16 on PostgreSQL.
+    pub connections: Option<u32>,
+    /// Connections for write transactions at most, on PostgreSQL (`None`:
+    /// [`POSTGRES_WRITERS`]); SQLite writes on one, whatever this says.
+    pub writers: Option<u32>,
+}
+
 /// The store: a pool of connections to one database. Cheap to clone.
 #[derive(Clone, Debug)]
 pub struct Store {
@@ -349,8 +369,9 @@ pub struct Store {
     /// What write transactions run on: on SQLite a pool of one connection, so that writers
     /// queue here, in order, rather than in SQLite's busy handler, which polls the lock with
     /// sleeps of 1 to 100 ms (under load most of a transition's time was spent asleep there)
-    /// and meanwhile holds a connection that a read needs. On PostgreSQL the same pool as
-    /// reads (writers take row locks).
+    /// and meanwhile holds a connection that a read needs. On PostgreSQL a pool of a few
+    /// ([`Pools::writers`]): sixteen transactions at once, each a handful of round trips,
+    /// kept as many backends busy on a small machine, and reads waited behind them.
     writer: AnyPool,
     backend: Backend,
     /// The sessions' rows as last committed, when this store is its database's only writer
@@ -369,13 +390,13 @@ impl Store {
     /// once: the migrations run under PostgreSQL's advisory lock, so concurrent starts apply
     /// each migration once.
     pub async fn connect(location: &Location) -> Result<Store> {
-        Store::connect_with(location, None).await
+        Store::connect_with(location, Pools::default()).await
     }
 
-    /// [`Store::connect`] with at most `connections` connections for reads (and, on
-    /// PostgreSQL, writes; SQLite writes on one more). `None`: 8 on SQLite, 16 on PostgreSQL.
+    /// [`Store::connect`] with the pool sizes of `pools`.
     #[tracing::instrument(skip_all, fields(db = %location))]
-    pub async fn connect_with(location: &Location, connections: Option<u32>) -> Result<Store> {
+    pub async fn connect_with(location: &Location, pools: Pools) -> Result<Store> {
+        let connections = pools.connections;
         sqlx::any::install_default_drivers();
         let store = match location {
             Location::Sqlite(path) => {
@@ -426,8 +447,14 @@ impl Store {
                     .connect_with(options)
                     .await?;
                 MIGRATOR_POSTGRES.run(&pool).await?;
+                let writer = AnyPoolOptions::new()
+                    .max_connections(pools.writers.unwrap_or(POSTGRES_WRITERS).max(1))
+                    .min_connections(1)
+                    .acquire_timeout(Duration::from_secs(10))
+                    .connect_with(AnyConnectOptions::from_str(url)?)
+                    .await?;
                 Store {
-                    writer: pool.clone(),
+                    writer,
                     pool,
                     backend: Backend::Postgres,
                     summaries: None,
