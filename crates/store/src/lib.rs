@@ -51,9 +51,9 @@
 //!   [`Pools::writers`]) beside the pool that reads: with writes on the shared pool of 16,
 //!   under the load benchmark's 100 concurrent sessions as many backends ran commits at once
 //!   on two cores, contending for the CPU and the session rows, and a `GET`'s read waited
-//!   behind them (p99 26–33 ms); with two writers per server the p99 was 5–8 ms and the
-//!   sessions finished sooner (1.65 s against 1.8–1.9 s); with one, the p99 was 3–4 ms but
-//!   the sessions took 1.9–2.4 s.
+//!   behind them (p99 26–33 ms); with two writers per server the p99 was 4.6–11 ms and the
+//!   sessions finished sooner (1.5–1.9 s against 1.8–1.9 s); with one, the p99 was 3–4 ms
+//!   but the sessions took 1.9–2.4 s.
 //! - **A transition's writes after its compare-and-swap go in one batch**
 //!   ([`batch`]): on SQLite one multi-statement call to the connection's thread instead of
 //!   one per row (each call is two thread wake-ups; under load the hops, not SQLite, were
