@@ -70,7 +70,11 @@
 //! - **Ids are UUIDv7** (time-ordered): lists are newest first and paginate by keyset on the
 //!   id. Times are unix milliseconds ([`Timestamp`]).
 //! - **Content is JSON text** (checked with `json_valid` in the schema) until the HPOM core
-//!   defines its types; the store neither knows nor checks what is inside.
+//!   defines its types; the store neither knows nor checks what is inside. Every read parses
+//!   it again ([`JsonText`]; a fault is [`StoreError::Corrupt`] naming the column). On
+//!   PostgreSQL an iteration's JSON columns are checked only there: PostgreSQL evaluates all
+//!   of a row's CHECK constraints on every update of it, and re-parsing an iteration's 50 KB
+//!   of JSON at each of its upserts was 0.25 ms of their 0.28 ms (migration 0004).
 //! - **Event numbers** are assigned inside the inserting statement (`MAX(seq) + 1` for the
 //!   stream), so they are gap-free and increasing per stream whatever the concurrency; on
 //!   PostgreSQL the transaction first locks the stream owner's row (a transition's
@@ -440,17 +444,11 @@ impl Store {
             }
             Location::Postgres(url) => {
                 let options = AnyConnectOptions::from_str(url)?;
-                let pool = AnyPoolOptions::new()
-                    .max_connections(connections.unwrap_or(16).max(1))
-                    .min_connections(1)
-                    .acquire_timeout(Duration::from_secs(10))
+                let pool = postgres_pool(connections.unwrap_or(16))
                     .connect_with(options)
                     .await?;
                 MIGRATOR_POSTGRES.run(&pool).await?;
-                let writer = AnyPoolOptions::new()
-                    .max_connections(pools.writers.unwrap_or(POSTGRES_WRITERS).max(1))
-                    .min_connections(1)
-                    .acquire_timeout(Duration::from_secs(10))
+                let writer = postgres_pool(pools.writers.unwrap_or(POSTGRES_WRITERS))
                     .connect_with(AnyConnectOptions::from_str(url)?)
                     .await?;
                 Store {
@@ -512,6 +510,32 @@ impl Store {
 }
 
 /// Parses a stored id.
+/// How long a PostgreSQL connection may sit idle in its pool before it is pinged when handed
+/// out (see [`postgres_pool`]).
+const PING_IF_IDLE_FOR: Duration = Duration::from_secs(5);
+
+/// The options of a PostgreSQL pool of at most `max` connections. A connection is pinged
+/// before it is handed out only when it has been idle for [`PING_IF_IDLE_FOR`]: sqlx's
+/// default pings before every acquire, a round trip to the server per query that, under
+/// load, doubled the cross-process wake-ups of every read. A connection in steady use has
+/// just answered; one that went quiet (the server restarted, a proxy dropped it) is the one
+/// worth checking.
+fn postgres_pool(max: u32) -> AnyPoolOptions {
+    AnyPoolOptions::new()
+        .max_connections(max.max(1))
+        .min_connections(1)
+        .acquire_timeout(Duration::from_secs(10))
+        .test_before_acquire(false)
+        .before_acquire(|conn, meta| {
+            Box::pin(async move {
+                if meta.idle_for >= PING_IF_IDLE_FOR {
+                    sqlx::Connection::ping(conn).await?;
+                }
+                Ok(true)
+            })
+        })
+}
+
 fn parse_id<T: FromStr>(what: &str, text: &str) -> Result<T> {
     text.parse()
         .map_err(|_| StoreError::Corrupt(format!("{what} id {text:?} is not a UUID")))

@@ -734,6 +734,51 @@ async fn schema_rules_on(store: Store) {
     assert!(r.is_err(), "{r:?}");
 }
 
+/// An iteration's JSON that is not JSON never reaches a reader as JSON: SQLite's schema refuses
+/// it; on PostgreSQL, which checks those columns where they are read (migration 0004), the
+/// read reports the column as corrupt.
+#[tokio::test]
+async fn iteration_json_that_is_not_json_is_refused_or_reported() {
+    let (_d, store) = fresh().await;
+    iteration_json_on(store).await;
+}
+
+async fn iteration_json_on(store: Store) {
+    let j = job(&store).await;
+    let (s, _) = store
+        .create_session(NewSession {
+            job: j.id,
+            stage: "s".into(),
+            status: "s".into(),
+            state: json!({}).to_string(),
+            summary: json!({}),
+            events: vec![],
+        })
+        .await
+        .unwrap();
+    let r = sqlx::query(
+        "INSERT INTO iterations (session_id, number, fine_plan, created_at, updated_at)
+         VALUES ($1, 1, '{\"steps\": [', 0, 0)",
+    )
+    .bind(s.id.to_string())
+    .execute(&store.pool)
+    .await;
+    match store.backend() {
+        Backend::Sqlite => assert!(r.is_err(), "{r:?}"),
+        Backend::Postgres => {
+            r.unwrap();
+            match store.get_iteration(s.id, 1).await {
+                Err(StoreError::Corrupt(m)) => assert!(m.contains("fine plan"), "{m}"),
+                other => panic!("expected a corrupt fine plan, got {other:?}"),
+            }
+            assert!(matches!(
+                store.list_iterations(s.id).await,
+                Err(StoreError::Corrupt(_))
+            ));
+        }
+    }
+}
+
 #[tokio::test]
 async fn a_stale_revision_writes_nothing() {
     let (_d, store) = fresh().await;
@@ -853,6 +898,7 @@ mod postgres {
         event_numbers_are_gap_free_under_concurrency => event_numbers_on,
         the_schema_keeps_versions_immutable_and_references_whole => schema_rules_on,
         a_stale_revision_writes_nothing => stale_revision_on,
+        iteration_json_that_is_not_json_is_refused_or_reported => iteration_json_on,
     );
 
     /// Four servers (four pools on one database) claiming at once: every run is taken by
