@@ -175,6 +175,10 @@ async fn jobs_need_their_library() {
 #[tokio::test]
 async fn transitions_check_the_revision_and_write_everything_at_once() {
     let (_d, store) = fresh().await;
+    transitions_on(store).await;
+}
+
+async fn transitions_on(store: Store) {
     let j = job(&store).await;
     let (s, evs) = store
         .create_session(NewSession {
@@ -252,7 +256,7 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
         }],
         ..t
     };
-    store.commit_transition(t2).await.unwrap();
+    store.commit_transition(t2.clone()).await.unwrap();
     // The log keeps the record with the revision it made.
     let signed = store
         .list_execution(s.id, ExecutionKind::Signoff)
@@ -282,6 +286,56 @@ async fn transitions_check_the_revision_and_write_everything_at_once() {
         store.get_iteration(s.id, 2).await,
         Err(StoreError::NotFound { .. })
     ));
+    // Two iterations at once (one finished, the next begun), and events numbered on.
+    let t4 = Transition {
+        expected_revision: 2,
+        iterations: vec![
+            IterationWrite {
+                number: 1,
+                report: Some(JsonText::from_value(&json!({"consistent": false}))),
+                ..Default::default()
+            },
+            IterationWrite {
+                number: 2,
+                coarse_plan: Some(JsonText::from_value(&json!({"behaviors": 4}))),
+                ..Default::default()
+            },
+        ],
+        events: vec![NewEvent::new("stage", json!({"n": 4}))],
+        execution: vec![],
+        ..t2.clone()
+    };
+    let (s4, evs) = store.commit_transition(t4).await.unwrap();
+    assert_eq!(s4.revision, 3);
+    assert_eq!(evs.iter().map(|e| e.seq).collect::<Vec<_>>(), [4]);
+    let its = store.list_iterations(s.id).await.unwrap();
+    assert_eq!(its.len(), 2);
+    assert_eq!(
+        its[0].artifacts.report,
+        Some(JsonText::from_value(&json!({"consistent": false})))
+    );
+    assert_eq!(
+        its[0].artifacts.domain_standard.as_deref(),
+        Some("(define (domain x))")
+    );
+    assert_eq!(
+        its[1].artifacts.coarse_plan,
+        Some(JsonText::from_value(&json!({"behaviors": 4})))
+    );
+    // An iteration numbered below 1 is refused, and nothing of its transition written.
+    let t5 = Transition {
+        expected_revision: 3,
+        iterations: vec![IterationWrite {
+            number: 0,
+            ..Default::default()
+        }],
+        ..t2
+    };
+    assert!(matches!(
+        store.commit_transition(t5).await,
+        Err(StoreError::Constraint(_))
+    ));
+    assert_eq!(store.get_session_summary(s.id).await.unwrap().revision, 3);
     // A missing session is not found, not stale.
     let mut t3 = t2_for(SessionId::new());
     t3.expected_revision = 0;
@@ -891,6 +945,7 @@ mod postgres {
     }
 
     on_postgres!(
+        transitions_check_the_revision_and_write_everything_at_once => transitions_on,
         run_lifecycle => run_lifecycle_on,
         cancelling_queued_and_running_runs => cancelling_on,
         lapsed_leases_pass_to_another_server => lapsed_leases_on,
