@@ -1,16 +1,15 @@
-//! The writes of one transaction sent to the database together where the engine allows it.
+//! The writes of one SQLite transaction sent together.
 //!
 //! A transition writes several rows (the state, its iteration artifacts, its events). On
 //! SQLite each statement sent through sqlx is a round trip to the connection's own thread
 //! (two thread wake-ups), and under load those hops, not SQLite's work, were most of a
 //! commit's cost and of the time the file's write lock was held. SQLite runs a text of
-//! several statements in one call, so on SQLite a batch is one such text: the statements'
-//! `$n` placeholders renumbered after those before them, the arguments bound in order. The
-//! PostgreSQL protocol does not prepare several statements at once, so there a batch is sent
-//! statement by statement (each one a network round trip to a server that works in its own
-//! process, where a hop costs no wake-up of ours).
+//! several statements in one call, so a batch is one such text: the statements' `$n`
+//! placeholders renumbered after those before them, the arguments bound in order.
+//! PostgreSQL's protocol prepares one statement at a time; there the same writes are one
+//! statement of data-modifying CTEs (`sessions::postgres_writes`).
 
-use crate::{Backend, Result};
+use crate::Result;
 use sqlx::{AnyConnection, Row};
 
 /// An argument of a statement in a batch.
@@ -52,43 +51,33 @@ impl Batch {
         self.writes.push((sql, args));
     }
 
-    /// Runs the statements in order on `conn`; returns the first column of every row they
-    /// return (`RETURNING` an integer), in order.
-    pub(crate) async fn run(self, backend: Backend, conn: &mut AnyConnection) -> Result<Vec<i64>> {
+    /// Runs the statements in order on `conn` (SQLite) in one call; returns the first column
+    /// of every row they return (`RETURNING` an integer), in order.
+    pub(crate) async fn run(self, conn: &mut AnyConnection) -> Result<Vec<i64>> {
         let mut out = Vec::new();
-        match backend {
-            Backend::Sqlite => {
-                if self.writes.is_empty() {
-                    return Ok(out);
-                }
-                let mut script = String::new();
-                let mut offset = 0;
-                for (sql, args) in &self.writes {
-                    renumber(sql, offset, &mut script);
-                    script.push_str(";\n");
-                    offset += args.len();
-                }
-                let args = self.writes.into_iter().flat_map(|(_, a)| a);
-                let rows = bind(sqlx::query(sqlx::AssertSqlSafe(script)), args)
-                    .fetch_all(&mut *conn)
-                    .await?;
-                for row in rows {
-                    out.push(row.try_get::<i64, _>(0)?);
-                }
-            }
-            Backend::Postgres => {
-                for (sql, args) in self.writes {
-                    for row in bind(sqlx::query(sql), args).fetch_all(&mut *conn).await? {
-                        out.push(row.try_get::<i64, _>(0)?);
-                    }
-                }
-            }
+        if self.writes.is_empty() {
+            return Ok(out);
+        }
+        let mut script = String::new();
+        let mut offset = 0;
+        for (sql, args) in &self.writes {
+            renumber(sql, offset, &mut script);
+            script.push_str(";\n");
+            offset += args.len();
+        }
+        let args = self.writes.into_iter().flat_map(|(_, a)| a);
+        let rows = bind(sqlx::query(sqlx::AssertSqlSafe(script)), args)
+            .fetch_all(&mut *conn)
+            .await?;
+        for row in rows {
+            out.push(row.try_get::<i64, _>(0)?);
         }
         Ok(out)
     }
 }
 
-fn bind<'q>(
+/// Binds `args` to `q` in order.
+pub(crate) fn bind<'q>(
     mut q: sqlx::query::Query<'q, sqlx::Any, sqlx::any::AnyArguments>,
     args: impl IntoIterator<Item = Arg>,
 ) -> sqlx::query::Query<'q, sqlx::Any, sqlx::any::AnyArguments> {

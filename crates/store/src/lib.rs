@@ -54,11 +54,16 @@
 //!   behind them (p99 26–33 ms); with two writers per server the p99 was 4.6–11 ms and the
 //!   sessions finished sooner (1.5–1.9 s against 1.8–1.9 s); with one, the p99 was 3–4 ms
 //!   but the sessions took 1.9–2.4 s.
-//! - **A transition's writes after its compare-and-swap go in one batch**
-//!   ([`batch`]): on SQLite one multi-statement call to the connection's thread instead of
-//!   one per row (each call is two thread wake-ups; under load the hops, not SQLite, were
-//!   most of a commit and of the time the write lock was held), on PostgreSQL statement by
-//!   statement. A commit is then four calls: begin, the compare-and-swap, the batch, commit.
+//! - **A transition's writes after its compare-and-swap go in one call**: on SQLite one
+//!   multi-statement batch ([`batch`]) to the connection's thread instead of one call per
+//!   row (each call is two thread wake-ups; under load the hops, not SQLite, were most of a
+//!   commit and of the time the write lock was held); on PostgreSQL, whose protocol prepares
+//!   one statement at a time, one statement of data-modifying CTEs (`sessions.rs`,
+//!   `postgres_writes`) instead of one round trip per row. A commit is then four calls on
+//!   both: begin, the compare-and-swap, the rest, commit. On PostgreSQL that cut the
+//!   statements of the load benchmark's sessions by 22 % at the same execution time; a
+//!   plpgsql function doing the whole transition in one call was tried and dropped (its
+//!   execution took half as long again).
 //! - **A store that is its file's only writer answers session reads from its own commits**
 //!   ([`Store::with_summary_cache`]; the server takes the file's lock first): a poll then
 //!   costs no hand-off to SQLite's connection thread, which was most of a poll's cost.

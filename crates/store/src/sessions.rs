@@ -5,12 +5,14 @@
 //! and the events of one transition in one transaction, and only if the session is still at
 //! the revision the transition was computed from.
 
+use crate::Backend;
 use crate::batch::{Arg, Batch};
 use crate::events::{self, Event, EventStream, NewEvent};
 use crate::{JobId, JsonText, Page, PageRequest, Result, SessionId, Store, StoreError, Timestamp};
 use crate::{parse_id, parse_json, parse_json_opt};
 use serde_json::Value;
 use sqlx::AnyConnection;
+use sqlx::Row as _;
 
 /// A session to create.
 #[derive(Clone, Debug, PartialEq)]
@@ -324,14 +326,20 @@ const ITERATION_UPSERT: &str =
      report = COALESCE(excluded.report, iterations.report),
      updated_at = excluded.updated_at";
 
-/// The arguments of [`ITERATION_UPSERT`] for `it`.
-fn iteration_args(session: SessionId, it: IterationWrite, now: Timestamp) -> Result<Vec<Arg>> {
+/// Refuses an iteration number below 1 (what the schema's check would say).
+fn check_number(it: &IterationWrite) -> Result<()> {
     if it.number < 1 {
         return Err(StoreError::Constraint(format!(
             "iteration numbers start at 1, found {}",
             it.number
         )));
     }
+    Ok(())
+}
+
+/// The arguments of [`ITERATION_UPSERT`] for `it`.
+fn iteration_args(session: SessionId, it: IterationWrite, now: Timestamp) -> Result<Vec<Arg>> {
+    check_number(&it)?;
     let json = |v: Option<JsonText>| Arg::Text(v.map(JsonText::into_string));
     Ok(vec![
         session.to_string().into(),
@@ -346,6 +354,130 @@ fn iteration_args(session: SessionId, it: IterationWrite, now: Timestamp) -> Res
         json(it.report),
         now.0.into(),
     ])
+}
+
+/// On PostgreSQL, the writes of a transition after its compare-and-swap as one statement of
+/// data-modifying CTEs with its arguments: the state, the iterations (`ITERATION_UPSERT`'s
+/// upsert each), the execution records, and the events numbered after the stream's last one,
+/// whose numbers it returns in order. The statement runs after the compare-and-swap's update
+/// in the same transaction, so it sees every event committed before that update took the
+/// session's row lock, which every appender of the session's events takes first.
+/// PostgreSQL runs a data-modifying CTE once and to completion whether or not the query reads
+/// it; all of them see one snapshot, so two may not touch one row: writes to one iteration
+/// number are merged first (later fields over earlier, as the upserts in turn would).
+fn postgres_writes(
+    session: SessionId,
+    state: String,
+    iterations: Vec<IterationWrite>,
+    execution: &[crate::ExecutionWrite],
+    revision: i64,
+    events: &[NewEvent],
+    now: Timestamp,
+) -> Result<(String, Vec<Arg>)> {
+    let mut args: Vec<Arg> = vec![state.into(), session.to_string().into(), now.0.into()];
+    let next = |args: &mut Vec<Arg>, a: Arg| {
+        args.push(a);
+        format!("${}", args.len())
+    };
+    let mut sql =
+        String::from("WITH st AS (UPDATE session_states SET state = $1 WHERE session_id = $2)");
+    for (k, it) in merge_by_number(iterations)?.into_iter().enumerate() {
+        let json = |v: Option<JsonText>| Arg::Text(v.map(JsonText::into_string));
+        let vals = [
+            next(&mut args, it.number.into()),
+            next(&mut args, json(it.coarse_plan)),
+            next(&mut args, it.domain_extended.into()),
+            next(&mut args, it.problem_extended.into()),
+            next(&mut args, it.domain_standard.into()),
+            next(&mut args, it.problem_standard.into()),
+            next(&mut args, json(it.planner_output)),
+            next(&mut args, json(it.fine_plan)),
+            next(&mut args, json(it.report)),
+        ]
+        .join(", ");
+        sql.push_str(&format!(
+            ",\n it{k} AS (INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
+                         problem_extended, domain_standard, problem_standard,
+                         planner_output, fine_plan, report, created_at, updated_at)
+             VALUES ($2, {vals}, $3, $3)
+             ON CONFLICT (session_id, number) DO UPDATE SET
+                 coarse_plan = COALESCE(excluded.coarse_plan, iterations.coarse_plan),
+                 domain_extended = COALESCE(excluded.domain_extended, iterations.domain_extended),
+                 problem_extended = COALESCE(excluded.problem_extended, iterations.problem_extended),
+                 domain_standard = COALESCE(excluded.domain_standard, iterations.domain_standard),
+                 problem_standard = COALESCE(excluded.problem_standard, iterations.problem_standard),
+                 planner_output = COALESCE(excluded.planner_output, iterations.planner_output),
+                 fine_plan = COALESCE(excluded.fine_plan, iterations.fine_plan),
+                 report = COALESCE(excluded.report, iterations.report),
+                 updated_at = excluded.updated_at)"
+        ));
+    }
+    for (k, x) in execution.iter().enumerate() {
+        let vals = [
+            next(&mut args, revision.into()),
+            next(&mut args, x.kind.as_str().to_string().into()),
+            next(&mut args, x.iteration.into()),
+            next(&mut args, x.sha256.clone().into()),
+            next(&mut args, x.body.to_string().into()),
+        ]
+        .join(", ");
+        sql.push_str(&format!(
+            ",\n ex{k} AS (INSERT INTO session_execution
+                 (session_id, revision, kind, iteration, sha256, body, created_at)
+             VALUES ($2, {vals}, $3))"
+        ));
+    }
+    if events.is_empty() {
+        sql.push_str("\nSELECT 0::BIGINT WHERE FALSE");
+        return Ok((sql, args));
+    }
+    let rows: Vec<String> = events
+        .iter()
+        .enumerate()
+        .map(|(k, e)| {
+            let kind = next(&mut args, e.kind.clone().into());
+            let data = next(&mut args, e.data.to_string().into());
+            format!("({}, {kind}, {data})", k + 1)
+        })
+        .collect();
+    sql.push_str(&format!(
+        ",\n last AS (SELECT COALESCE(MAX(seq), 0) AS seq FROM events WHERE session_id = $2),
+         ev AS (INSERT INTO events (session_id, seq, kind, data, created_at)
+                SELECT $2, last.seq + v.k, v.kind, v.data, $3
+                FROM last, (VALUES {}) AS v (k, kind, data)
+                RETURNING seq)
+         SELECT seq FROM ev ORDER BY seq",
+        rows.join(", ")
+    ));
+    Ok((sql, args))
+}
+
+/// Iteration writes with one per number, in the order of first appearance: a later write's
+/// artifacts over an earlier one's.
+fn merge_by_number(writes: Vec<IterationWrite>) -> Result<Vec<IterationWrite>> {
+    let mut out: Vec<IterationWrite> = Vec::with_capacity(writes.len());
+    for w in writes {
+        check_number(&w)?;
+        match out.iter_mut().find(|o| o.number == w.number) {
+            Some(o) => {
+                let keep = |new: Option<String>, old: &mut Option<String>| {
+                    if new.is_some() {
+                        *old = new;
+                    }
+                };
+                keep(w.domain_extended, &mut o.domain_extended);
+                keep(w.problem_extended, &mut o.problem_extended);
+                keep(w.domain_standard, &mut o.domain_standard);
+                keep(w.problem_standard, &mut o.problem_standard);
+                o.coarse_plan = w.coarse_plan.or(o.coarse_plan.take());
+                o.planner_output = w.planner_output.or(o.planner_output.take());
+                o.fine_plan = w.fine_plan.or(o.fine_plan.take());
+                o.report = w.report.or(o.report.take());
+            }
+            None => out.push(w),
+        }
+    }
+    Ok(out)
 }
 
 impl Store {
@@ -498,34 +630,58 @@ impl Store {
                 current: current.revision,
             });
         };
-        // The rest in one batch (one call on SQLite). On PostgreSQL the update above holds
-        // the session's row lock, which numbers its events one transaction at a time.
-        let id = t.session.to_string();
-        let mut batch = Batch::default();
-        batch.push(
-            "UPDATE session_states SET state = $1 WHERE session_id = $2",
-            vec![t.state.into(), id.clone().into()],
-        );
-        for it in t.iterations {
-            batch.push(ITERATION_UPSERT, iteration_args(t.session, it, now)?);
-        }
-        for x in &t.execution {
-            let (sql, args) = crate::execution::insert(t.session, t.expected_revision + 1, x, now);
-            batch.push(sql, args);
-        }
+        // The rest in one call: on SQLite one batch (one call to the connection's thread),
+        // on PostgreSQL one statement (a round trip per statement is what a commit there
+        // cost). On PostgreSQL the update above holds the session's row lock, which numbers
+        // its events one transaction at a time.
         let stream = EventStream::Session(t.session);
-        for e in &t.events {
-            batch.push(
-                events::insert_sql(stream),
-                vec![
-                    id.clone().into(),
-                    e.kind.clone().into(),
-                    e.data.to_string().into(),
-                    now.0.into(),
-                ],
-            );
-        }
-        let seqs = batch.run(self.backend, &mut tx).await?;
+        let seqs = match self.backend {
+            Backend::Sqlite => {
+                let id = t.session.to_string();
+                let mut batch = Batch::default();
+                batch.push(
+                    "UPDATE session_states SET state = $1 WHERE session_id = $2",
+                    vec![t.state.into(), id.clone().into()],
+                );
+                for it in t.iterations {
+                    batch.push(ITERATION_UPSERT, iteration_args(t.session, it, now)?);
+                }
+                for x in &t.execution {
+                    let (sql, args) =
+                        crate::execution::insert(t.session, t.expected_revision + 1, x, now);
+                    batch.push(sql, args);
+                }
+                for e in &t.events {
+                    batch.push(
+                        events::insert_sql(stream),
+                        vec![
+                            id.clone().into(),
+                            e.kind.clone().into(),
+                            e.data.to_string().into(),
+                            now.0.into(),
+                        ],
+                    );
+                }
+                batch.run(&mut tx).await?
+            }
+            Backend::Postgres => {
+                let (sql, args) = postgres_writes(
+                    t.session,
+                    t.state,
+                    t.iterations,
+                    &t.execution,
+                    t.expected_revision + 1,
+                    &t.events,
+                    now,
+                )?;
+                let rows = crate::batch::bind(sqlx::query(sqlx::AssertSqlSafe(sql)), args)
+                    .fetch_all(&mut *tx)
+                    .await?;
+                rows.iter()
+                    .map(|r| r.try_get::<i64, _>(0))
+                    .collect::<std::result::Result<Vec<_>, _>>()?
+            }
+        };
         if seqs.len() != t.events.len() {
             return Err(StoreError::Corrupt(format!(
                 "{} events written, {} numbered",

@@ -298,6 +298,14 @@ async fn transitions_on(store: Store) {
             IterationWrite {
                 number: 2,
                 coarse_plan: Some(JsonText::from_value(&json!({"behaviors": 4}))),
+                domain_standard: Some("(define (domain a))".into()),
+                ..Default::default()
+            },
+            // A second write to one number in one transition: later fields over earlier.
+            IterationWrite {
+                number: 2,
+                domain_standard: Some("(define (domain b))".into()),
+                fine_plan: Some(JsonText::from_value(&json!({"steps": []}))),
                 ..Default::default()
             },
         ],
@@ -321,6 +329,14 @@ async fn transitions_on(store: Store) {
     assert_eq!(
         its[1].artifacts.coarse_plan,
         Some(JsonText::from_value(&json!({"behaviors": 4})))
+    );
+    assert_eq!(
+        its[1].artifacts.domain_standard.as_deref(),
+        Some("(define (domain b))")
+    );
+    assert_eq!(
+        its[1].artifacts.fine_plan,
+        Some(JsonText::from_value(&json!({"steps": []})))
     );
     // An iteration numbered below 1 is refused, and nothing of its transition written.
     let t5 = Transition {
