@@ -102,6 +102,7 @@ mod json;
 mod libraries;
 mod runs;
 mod sessions;
+mod stash;
 mod summaries;
 #[cfg(test)]
 mod tests;
@@ -386,6 +387,8 @@ pub struct Store {
     /// The sessions' rows as last committed, when this store is its database's only writer
     /// ([`Store::with_summary_cache`]).
     summaries: Option<std::sync::Arc<summaries::Summaries>>,
+    /// Read connections kept between reads of a session's row ([`stash`]).
+    reads: std::sync::Arc<stash::Stash>,
 }
 
 impl Store {
@@ -445,6 +448,7 @@ impl Store {
                     writer,
                     backend: Backend::Sqlite,
                     summaries: None,
+                    reads: Default::default(),
                 }
             }
             Location::Postgres(url) => {
@@ -461,6 +465,7 @@ impl Store {
                     pool,
                     backend: Backend::Postgres,
                     summaries: None,
+                    reads: Default::default(),
                 }
             }
         };
@@ -499,6 +504,7 @@ impl Store {
 
     /// Closes every connection (waits for those in use to be returned).
     pub async fn close(&self) {
+        self.reads.clear();
         self.writer.close().await;
         self.pool.close().await;
     }
@@ -517,7 +523,7 @@ impl Store {
 /// Parses a stored id.
 /// How long a PostgreSQL connection may sit idle in its pool before it is pinged when handed
 /// out (see [`postgres_pool`]).
-const PING_IF_IDLE_FOR: Duration = Duration::from_secs(5);
+pub(crate) const PING_IF_IDLE_FOR: Duration = Duration::from_secs(5);
 
 /// The options of a PostgreSQL pool of at most `max` connections. A connection is pinged
 /// before it is handed out only when it has been idle for [`PING_IF_IDLE_FOR`]: sqlx's

@@ -542,8 +542,14 @@ impl Store {
         {
             return Ok(row);
         }
-        let mut conn = self.pool.acquire().await?;
-        let row = fetch_summary(&mut conn, id).await?;
+        let mut conn = self.reads.take(&self.pool).await?;
+        let row = fetch_summary(&mut conn, id).await;
+        // A session that is not there is an answer too; any other error keeps the
+        // connection out of the stash.
+        if matches!(row, Ok(_) | Err(StoreError::NotFound { .. })) {
+            self.reads.put(conn);
+        }
+        let row = row?;
         self.committed(&row);
         Ok(row)
     }

@@ -849,6 +849,48 @@ async fn iteration_json_on(store: Store) {
     }
 }
 
+/// Reads of a session's row keep their connections out of the pool between reads
+/// (`stash`): they go on answering, an unknown session included, and closing the store is not
+/// held up by them.
+#[tokio::test]
+async fn kept_read_connections_answer_and_let_the_store_close() {
+    let (_d, store) = fresh().await;
+    kept_reads_on(store).await;
+}
+
+async fn kept_reads_on(store: Store) {
+    let j = job(&store).await;
+    let (s, _) = store
+        .create_session(NewSession {
+            job: j.id,
+            stage: "s".into(),
+            status: "s".into(),
+            state: json!({}).to_string(),
+            summary: json!({"n": 1}),
+            events: vec![],
+        })
+        .await
+        .unwrap();
+    // Concurrent reads, so that several connections are kept.
+    let reads: Vec<_> = (0..20)
+        .map(|_| {
+            let store = store.clone();
+            tokio::spawn(async move { store.get_session_summary(s.id).await })
+        })
+        .collect();
+    for r in reads {
+        assert_eq!(r.await.unwrap().unwrap().id, s.id);
+    }
+    assert!(matches!(
+        store.get_session_summary(SessionId::new()).await,
+        Err(StoreError::NotFound { .. })
+    ));
+    assert_eq!(store.get_session_summary(s.id).await.unwrap().revision, 0);
+    tokio::time::timeout(Duration::from_secs(10), store.close())
+        .await
+        .expect("the store closes with read connections kept");
+}
+
 #[tokio::test]
 async fn a_stale_revision_writes_nothing() {
     let (_d, store) = fresh().await;
@@ -970,6 +1012,7 @@ mod postgres {
         the_schema_keeps_versions_immutable_and_references_whole => schema_rules_on,
         a_stale_revision_writes_nothing => stale_revision_on,
         iteration_json_that_is_not_json_is_refused_or_reported => iteration_json_on,
+        kept_read_connections_answer_and_let_the_store_close => kept_reads_on,
     );
 
     /// Four servers (four pools on one database) claiming at once: every run is taken by

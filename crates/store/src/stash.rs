@@ -1,0 +1,74 @@
+//! Read connections kept out of the pool between reads of a session's row.
+//!
+//! sqlx pings a connection every time it goes back to its pool (to flush what a dropped
+//! query may have left, such as a rollback): a second round trip per read, and on PostgreSQL
+//! a second wake-up of its backend process. A session's row is what every poll and every
+//! `GET` of a session reads (about 1,500 reads a second under the load benchmark), so the
+//! connections that answered it are kept here, ready, instead of being handed back. Only a
+//! read that succeeded puts its connection back, so a connection that saw an error goes back
+//! to the pool (which pings it and closes it when broken); one left idle here for
+//! [`crate::PING_IF_IDLE_FOR`] goes back too, and the pool checks it before its next use.
+
+use crate::Result;
+use sqlx::pool::PoolConnection;
+use sqlx::{Any, AnyPool};
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// At most this many connections wait here; the rest go back to the pool.
+const CAPACITY: usize = 4;
+
+/// The kept connections, each with the time it was put back.
+#[derive(Debug, Default)]
+pub(crate) struct Stash {
+    kept: Mutex<Kept>,
+}
+
+#[derive(Debug, Default)]
+struct Kept {
+    conns: Vec<(PoolConnection<Any>, Instant)>,
+    /// Set by [`Stash::clear`]: nothing is kept any more, so that closing the pool, which
+    /// waits for every connection, is not kept waiting by a read that finishes after.
+    closed: bool,
+}
+
+impl Stash {
+    /// A kept connection that was in use recently, or one from `pool`.
+    pub(crate) async fn take(&self, pool: &AnyPool) -> Result<PoolConnection<Any>> {
+        let kept = {
+            let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
+            let mut found = None;
+            while let Some((conn, since)) = kept.conns.pop() {
+                if since.elapsed() < crate::PING_IF_IDLE_FOR {
+                    found = Some(conn);
+                    break;
+                }
+                // Dropped here: back to the pool, which checks it before it is used again.
+            }
+            found
+        };
+        match kept {
+            Some(conn) => Ok(conn),
+            None => Ok(pool.acquire().await?),
+        }
+    }
+
+    /// Keeps `conn`, which has just answered a read, if there is room.
+    pub(crate) fn put(&self, conn: PoolConnection<Any>) {
+        let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
+        if !kept.closed && kept.conns.len() < CAPACITY {
+            kept.conns.push((conn, Instant::now()));
+        }
+    }
+
+    /// Hands every kept connection back to the pool and keeps none from now on (before the
+    /// pool is closed, which waits for all of its connections).
+    pub(crate) fn clear(&self) {
+        let drained: Vec<_> = {
+            let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
+            kept.closed = true;
+            kept.conns.drain(..).collect()
+        };
+        drop(drained);
+    }
+}
