@@ -438,9 +438,8 @@ impl Store {
                             })
                         })
                 };
-                let pool = pool_of(connections.unwrap_or(8).max(1))
-                    .connect_with(options.clone())
-                    .await?;
+                let size = connections.unwrap_or(8).max(1);
+                let pool = pool_of(size).connect_with(options.clone()).await?;
                 MIGRATOR.run(&pool).await?;
                 let writer = pool_of(1).connect_with(options).await?;
                 Store {
@@ -448,14 +447,13 @@ impl Store {
                     writer,
                     backend: Backend::Sqlite,
                     summaries: None,
-                    reads: Default::default(),
+                    reads: std::sync::Arc::new(stash::Stash::new(size)),
                 }
             }
             Location::Postgres(url) => {
                 let options = AnyConnectOptions::from_str(url)?;
-                let pool = postgres_pool(connections.unwrap_or(16))
-                    .connect_with(options)
-                    .await?;
+                let size = connections.unwrap_or(16).max(1);
+                let pool = postgres_pool(size).connect_with(options).await?;
                 MIGRATOR_POSTGRES.run(&pool).await?;
                 let writer = postgres_pool(pools.writers.unwrap_or(POSTGRES_WRITERS))
                     .connect_with(AnyConnectOptions::from_str(url)?)
@@ -465,7 +463,7 @@ impl Store {
                     pool,
                     backend: Backend::Postgres,
                     summaries: None,
-                    reads: Default::default(),
+                    reads: std::sync::Arc::new(stash::Stash::new(size)),
                 }
             }
         };

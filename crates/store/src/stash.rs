@@ -19,9 +19,12 @@ use std::time::Instant;
 const CAPACITY: usize = 4;
 
 /// The kept connections, each with the time it was put back.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub(crate) struct Stash {
     kept: Mutex<Kept>,
+    /// How many may be kept: at most half of the pool's connections, so that the store's
+    /// other reads, which take theirs from the pool, always find some.
+    capacity: usize,
 }
 
 #[derive(Debug, Default)]
@@ -33,6 +36,14 @@ struct Kept {
 }
 
 impl Stash {
+    /// A stash beside a pool of `pool_size` connections.
+    pub(crate) fn new(pool_size: u32) -> Self {
+        Stash {
+            kept: Mutex::default(),
+            capacity: CAPACITY.min(pool_size as usize / 2),
+        }
+    }
+
     /// A kept connection that was in use recently, or one from `pool`.
     pub(crate) async fn take(&self, pool: &AnyPool) -> Result<PoolConnection<Any>> {
         let kept = {
@@ -56,7 +67,7 @@ impl Stash {
     /// Keeps `conn`, which has just answered a read, if there is room.
     pub(crate) fn put(&self, conn: PoolConnection<Any>) {
         let mut kept = self.kept.lock().unwrap_or_else(|p| p.into_inner());
-        if !kept.closed && kept.conns.len() < CAPACITY {
+        if !kept.closed && kept.conns.len() < self.capacity {
             kept.conns.push((conn, Instant::now()));
         }
     }

@@ -891,6 +891,39 @@ async fn kept_reads_on(store: Store) {
         .expect("the store closes with read connections kept");
 }
 
+/// With one read connection nothing is kept (it would be the pool's last), so the other reads
+/// still get it.
+#[tokio::test]
+async fn a_pool_of_one_keeps_no_read_connection() {
+    let dir = tempfile::tempdir().unwrap();
+    let location = Location::Sqlite(dir.path().join("t.db"));
+    let pools = Pools {
+        connections: Some(1),
+        writers: None,
+    };
+    let store = Store::connect_with(&location, pools).await.unwrap();
+    let j = job(&store).await;
+    let (s, _) = store
+        .create_session(NewSession {
+            job: j.id,
+            stage: "s".into(),
+            status: "s".into(),
+            state: json!({}).to_string(),
+            summary: json!({}),
+            events: vec![],
+        })
+        .await
+        .unwrap();
+    store.get_session_summary(s.id).await.unwrap();
+    let listed = tokio::time::timeout(
+        Duration::from_secs(10),
+        store.list_sessions(j.id, page(10, None)),
+    )
+    .await
+    .expect("the pool's one connection is free");
+    assert_eq!(listed.unwrap().items.len(), 1);
+}
+
 #[tokio::test]
 async fn a_stale_revision_writes_nothing() {
     let (_d, store) = fresh().await;
