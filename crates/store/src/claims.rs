@@ -178,13 +178,15 @@ impl Store {
             ),
         };
         let now = Timestamp::now();
+        let mut conn = self.writes.take(&self.writer).await?;
         let found: Option<(String, i64)> = sqlx::query_as(sql)
             .bind(status)
             .bind(now.0)
             .bind(owner)
             .bind(until(now, lease))
-            .fetch_optional(&self.writer)
+            .fetch_optional(&mut *conn)
             .await?;
+        self.writes.put(conn);
         let Some((id_text, revision)) = found else {
             return Ok(None);
         };
@@ -202,6 +204,7 @@ impl Store {
         lease: Duration,
     ) -> Result<bool> {
         let now = Timestamp::now();
+        let mut conn = self.writes.take(&self.writer).await?;
         let done = sqlx::query(
             "UPDATE sessions SET lease_until = $1
              WHERE id = $2 AND lease_owner = $3 AND revision = $4",
@@ -210,8 +213,9 @@ impl Store {
         .bind(id.to_string())
         .bind(owner)
         .bind(revision)
-        .execute(&self.writer)
+        .execute(&mut *conn)
         .await?;
+        self.writes.put(conn);
         Ok(done.rows_affected() == 1)
     }
 

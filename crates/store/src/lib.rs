@@ -389,6 +389,9 @@ pub struct Store {
     summaries: Option<std::sync::Arc<summaries::Summaries>>,
     /// Read connections kept between reads of a session's row ([`stash`]).
     reads: std::sync::Arc<stash::Stash>,
+    /// Write connections kept between transitions, claims and lease renewals of sessions
+    /// ([`stash`]; at most half of [`Store::writer`], so none on SQLite's single writer).
+    writes: std::sync::Arc<stash::Stash>,
 }
 
 impl Store {
@@ -448,6 +451,7 @@ impl Store {
                     backend: Backend::Sqlite,
                     summaries: None,
                     reads: std::sync::Arc::new(stash::Stash::new(size)),
+                    writes: std::sync::Arc::new(stash::Stash::new(1)),
                 }
             }
             Location::Postgres(url) => {
@@ -455,7 +459,8 @@ impl Store {
                 let size = connections.unwrap_or(16).max(1);
                 let pool = postgres_pool(size).connect_with(options).await?;
                 MIGRATOR_POSTGRES.run(&pool).await?;
-                let writer = postgres_pool(pools.writers.unwrap_or(POSTGRES_WRITERS))
+                let writers = pools.writers.unwrap_or(POSTGRES_WRITERS).max(1);
+                let writer = postgres_pool(writers)
                     .connect_with(AnyConnectOptions::from_str(url)?)
                     .await?;
                 Store {
@@ -464,6 +469,7 @@ impl Store {
                     backend: Backend::Postgres,
                     summaries: None,
                     reads: std::sync::Arc::new(stash::Stash::new(size)),
+                    writes: std::sync::Arc::new(stash::Stash::new(writers)),
                 }
             }
         };
@@ -503,6 +509,7 @@ impl Store {
     /// Closes every connection (waits for those in use to be returned).
     pub async fn close(&self) {
         self.reads.clear();
+        self.writes.clear();
         self.writer.close().await;
         self.pool.close().await;
     }
@@ -516,9 +523,19 @@ impl Store {
             Backend::Postgres => self.writer.begin().await?,
         })
     }
+
+    /// [`Store::write_tx`] on a connection of the caller's (one from [`Store::writes`]).
+    async fn write_tx_on<'c>(
+        &self,
+        conn: &'c mut sqlx::AnyConnection,
+    ) -> Result<sqlx::Transaction<'c, sqlx::Any>> {
+        Ok(match self.backend {
+            Backend::Sqlite => sqlx::Connection::begin_with(conn, "BEGIN IMMEDIATE").await?,
+            Backend::Postgres => sqlx::Connection::begin(conn).await?,
+        })
+    }
 }
 
-/// Parses a stored id.
 /// How long a PostgreSQL connection may sit idle in its pool before it is pinged when handed
 /// out (see [`postgres_pool`]).
 pub(crate) const PING_IF_IDLE_FOR: Duration = Duration::from_secs(5);
@@ -528,7 +545,8 @@ pub(crate) const PING_IF_IDLE_FOR: Duration = Duration::from_secs(5);
 /// default pings before every acquire, a round trip to the server per query that, under
 /// load, doubled the cross-process wake-ups of every read. A connection in steady use has
 /// just answered; one that went quiet (the server restarted, a proxy dropped it) is the one
-/// worth checking.
+/// worth checking. (sqlx also pings every connection handed back; [`stash`] keeps the
+/// hottest ones from being handed back.)
 fn postgres_pool(max: u32) -> AnyPoolOptions {
     AnyPoolOptions::new()
         .max_connections(max.max(1))
@@ -545,6 +563,7 @@ fn postgres_pool(max: u32) -> AnyPoolOptions {
         })
 }
 
+/// Parses a stored id.
 fn parse_id<T: FromStr>(what: &str, text: &str) -> Result<T> {
     text.parse()
         .map_err(|_| StoreError::Corrupt(format!("{what} id {text:?} is not a UUID")))

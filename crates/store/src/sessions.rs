@@ -602,7 +602,10 @@ impl Store {
         // Serialised before the write lock is taken: the lock is held for the writes only.
         let summary = t.summary.to_string();
         let last_error = t.last_error.as_ref().map(Value::to_string);
-        let mut tx = self.write_tx().await?;
+        // A kept write connection ([`crate::stash`]), back in the stash once committed; on
+        // any error it goes back to the pool, whose ping flushes the rollback.
+        let mut conn = self.writes.take(&self.writer).await?;
+        let mut tx = self.write_tx_on(&mut conn).await?;
         // The row as it is after the update (what the caller gets back) comes with it: the
         // rest of the transaction does not change it.
         let updated: Option<SummaryRow> = sqlx::query_as(
@@ -708,6 +711,7 @@ impl Store {
             })
             .collect();
         tx.commit().await?;
+        self.writes.put(conn);
         let updated = updated.into_summary()?;
         self.committed(&updated);
         Ok((updated, written))
