@@ -530,8 +530,12 @@ impl Store {
     /// The session with this id.
     #[tracing::instrument(skip_all, fields(%id))]
     pub async fn get_session(&self, id: SessionId) -> Result<Session> {
-        let mut conn = self.pool.acquire().await?;
-        fetch(&mut conn, id).await
+        let mut conn = self.reads.take(&self.pool).await?;
+        let session = fetch(&mut conn, id).await;
+        if matches!(session, Ok(_) | Err(StoreError::NotFound { .. })) {
+            self.reads.put(conn);
+        }
+        session
     }
 
     /// The session with this id without its machine state (see [`SessionSummary`]).

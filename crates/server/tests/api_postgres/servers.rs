@@ -105,11 +105,15 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
     let run = other.wait_finished(&long, Duration::from_secs(10)).await;
     assert_eq!(run["status"], "cancelled", "{}", logs());
 
-    // Two long solves, then the sessions' first steps through both servers at once.
+    // Three long solves, then the sessions' first steps through both servers at once. Which
+    // server claims a run is a race (B, woken by its own submission, may take A's as well);
+    // with two solvers each, B cannot take all three, so A solves one.
     let runs = [
         a.submit(&domain, &problem, json!({"timeout_seconds": 6}))
             .await,
         b.submit(&domain, &problem, json!({"timeout_seconds": 6}))
+            .await,
+        a.submit(&domain, &problem, json!({"timeout_seconds": 6}))
             .await,
     ];
     for (i, id) in sessions.iter().enumerate() {
