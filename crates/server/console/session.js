@@ -769,13 +769,19 @@ class SessionView {
   // --- Iterations --------------------------------------------------------------------------
 
   async loadIterations() {
+    // Answers may come back out of order (two events in quick succession): only the latest
+    // call's answer is shown, or an older list, without the newest iteration, would choose
+    // an older one.
+    const call = (this.iterationsCall = (this.iterationsCall ?? 0) + 1);
+    let list;
     try {
-      const list = await api('GET', `${this.base}/iterations`);
-      this.iterations = list.items;
+      list = await api('GET', `${this.base}/iterations`);
     } catch (err) {
-      showProblem(this.el.iterDetail, err);
+      if (call === this.iterationsCall) showProblem(this.el.iterDetail, err);
       return;
     }
+    if (call !== this.iterationsCall) return;
+    this.iterations = list.items;
     const numbers = this.iterations.map((i) => i.number);
     if (!numbers.includes(this.selected)) this.selected = numbers[numbers.length - 1] ?? null;
     this.renderIterList();
