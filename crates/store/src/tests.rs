@@ -849,6 +849,58 @@ async fn iteration_json_on(store: Store) {
     }
 }
 
+/// A session's state or summary that is not JSON: SQLite refuses it; PostgreSQL, which
+/// checks these columns where they are read (migration 0007), reports it as corrupt with the
+/// column named.
+#[tokio::test]
+async fn session_json_that_is_not_json_is_refused_or_reported() {
+    let (_d, store) = fresh().await;
+    session_json_on(store).await;
+}
+
+async fn session_json_on(store: Store) {
+    let j = job(&store).await;
+    let (s, _) = store
+        .create_session(NewSession {
+            job: j.id,
+            stage: "s".into(),
+            status: "s".into(),
+            state: json!({}).to_string(),
+            summary: json!({}),
+            events: vec![],
+        })
+        .await
+        .unwrap();
+    let state =
+        sqlx::query("UPDATE session_states SET state = '{\"stage\": ' WHERE session_id = $1")
+            .bind(s.id.to_string())
+            .execute(&store.pool)
+            .await;
+    let summary = sqlx::query("UPDATE sessions SET summary = '[1,' WHERE id = $1")
+        .bind(s.id.to_string())
+        .execute(&store.pool)
+        .await;
+    match store.backend() {
+        Backend::Sqlite => {
+            assert!(state.is_err(), "{state:?}");
+            assert!(summary.is_err(), "{summary:?}");
+            store.get_session(s.id).await.unwrap();
+        }
+        Backend::Postgres => {
+            state.unwrap();
+            summary.unwrap();
+            match store.get_session(s.id).await {
+                Err(StoreError::Corrupt(m)) => assert!(m.contains("session state"), "{m}"),
+                other => panic!("expected a corrupt state, got {other:?}"),
+            }
+            match store.get_session_summary(s.id).await {
+                Err(StoreError::Corrupt(m)) => assert!(m.contains("session summary"), "{m}"),
+                other => panic!("expected a corrupt summary, got {other:?}"),
+            }
+        }
+    }
+}
+
 /// Reads of a session's row keep their connections out of the pool between reads
 /// (`stash`): they go on answering, an unknown session included, and closing the store is not
 /// held up by them.
@@ -1045,6 +1097,7 @@ mod postgres {
         the_schema_keeps_versions_immutable_and_references_whole => schema_rules_on,
         a_stale_revision_writes_nothing => stale_revision_on,
         iteration_json_that_is_not_json_is_refused_or_reported => iteration_json_on,
+        session_json_that_is_not_json_is_refused_or_reported => session_json_on,
         kept_read_connections_answer_and_let_the_store_close => kept_reads_on,
     );
 
