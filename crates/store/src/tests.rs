@@ -788,20 +788,8 @@ async fn schema_rules_on(store: Store) {
     .execute(&pool)
     .await;
     assert!(r.is_err(), "foreign keys are on: {r:?}");
-    // Session states must be JSON.
-    let j = job(&store).await;
-    sqlx::query(
-        "INSERT INTO sessions (id, job_id, stage, status, created_at, updated_at)
-         VALUES ('s', $1, 'a', 'b', 0, 0)",
-    )
-    .bind(j.id.to_string())
-    .execute(&pool)
-    .await
-    .unwrap();
-    let r = sqlx::query("INSERT INTO session_states (session_id, state) VALUES ('s', 'not json')")
-        .execute(&pool)
-        .await;
-    assert!(r.is_err(), "{r:?}");
+    // Whether session states must be JSON depends on the backend: see
+    // `session_json_that_is_not_json_is_refused_or_reported`.
 }
 
 /// An iteration's JSON that is not JSON never reaches a reader as JSON: SQLite's schema refuses
