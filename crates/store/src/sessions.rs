@@ -308,14 +308,21 @@ impl SummaryRow {
     }
 }
 
-/// The upsert of an iteration's artifacts (`$1` session, `$2` number, `$3`–`$10` the
-/// artifacts, NULL keeping what the row has, `$11` the time).
-const ITERATION_UPSERT: &str =
-    "INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
+/// The head of the insert of an iteration's row: its columns. Shared by
+/// [`ITERATION_UPSERT`] and [`postgres_writes`], like [`iteration_merge!`].
+macro_rules! iteration_insert {
+    () => {
+        "INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
                          problem_extended, domain_standard, problem_standard,
-                         planner_output, fine_plan, report, created_at, updated_at)
- VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $11)
- ON CONFLICT (session_id, number) DO UPDATE SET
+                         planner_output, fine_plan, report, created_at, updated_at)"
+    };
+}
+
+/// What an upsert of an iteration's row keeps of the stored row: an artifact written NULL
+/// keeps the stored one. One text for both backends' upserts, so that they cannot drift.
+macro_rules! iteration_merge {
+    () => {
+        " ON CONFLICT (session_id, number) DO UPDATE SET
      coarse_plan = COALESCE(excluded.coarse_plan, iterations.coarse_plan),
      domain_extended = COALESCE(excluded.domain_extended, iterations.domain_extended),
      problem_extended = COALESCE(excluded.problem_extended, iterations.problem_extended),
@@ -324,7 +331,17 @@ const ITERATION_UPSERT: &str =
      planner_output = COALESCE(excluded.planner_output, iterations.planner_output),
      fine_plan = COALESCE(excluded.fine_plan, iterations.fine_plan),
      report = COALESCE(excluded.report, iterations.report),
-     updated_at = excluded.updated_at";
+     updated_at = excluded.updated_at"
+    };
+}
+
+/// The upsert of an iteration's artifacts (`$1` session, `$2` number, `$3`–`$10` the
+/// artifacts, NULL keeping what the row has, `$11` the time).
+const ITERATION_UPSERT: &str = concat!(
+    iteration_insert!(),
+    " VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11, $11)",
+    iteration_merge!()
+);
 
 /// Refuses an iteration number below 1 (what the schema's check would say).
 fn check_number(it: &IterationWrite) -> Result<()> {
@@ -396,20 +413,15 @@ fn postgres_writes(
         ]
         .join(", ");
         sql.push_str(&format!(
-            ",\n it{k} AS (INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
-                         problem_extended, domain_standard, problem_standard,
-                         planner_output, fine_plan, report, created_at, updated_at)
-             VALUES ($2, {vals}, $3, $3)
-             ON CONFLICT (session_id, number) DO UPDATE SET
-                 coarse_plan = COALESCE(excluded.coarse_plan, iterations.coarse_plan),
-                 domain_extended = COALESCE(excluded.domain_extended, iterations.domain_extended),
-                 problem_extended = COALESCE(excluded.problem_extended, iterations.problem_extended),
-                 domain_standard = COALESCE(excluded.domain_standard, iterations.domain_standard),
-                 problem_standard = COALESCE(excluded.problem_standard, iterations.problem_standard),
-                 planner_output = COALESCE(excluded.planner_output, iterations.planner_output),
-                 fine_plan = COALESCE(excluded.fine_plan, iterations.fine_plan),
-                 report = COALESCE(excluded.report, iterations.report),
-                 updated_at = excluded.updated_at)"
+            concat!(
+                ",\n it{k} AS (",
+                iteration_insert!(),
+                " VALUES ($2, {vals}, $3, $3)",
+                iteration_merge!(),
+                ")"
+            ),
+            k = k,
+            vals = vals
         ));
     }
     for (k, x) in execution.iter().enumerate() {
