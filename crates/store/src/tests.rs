@@ -41,6 +41,19 @@ async fn job(store: &Store) -> Job {
         .unwrap()
 }
 
+/// A new session of `job` at a placeholder stage, with an empty state and summary and no
+/// events: what most tests start from.
+fn new_session(job: &Job) -> NewSession {
+    NewSession {
+        job: job.id,
+        stage: "s".into(),
+        status: "s".into(),
+        state: json!({}).to_string(),
+        summary: json!({}),
+        events: vec![],
+    }
+}
+
 fn new_run() -> NewRun {
     NewRun {
         domain: "(define (domain d))".into(),
@@ -803,17 +816,7 @@ async fn iteration_json_that_is_not_json_is_refused_or_reported() {
 
 async fn iteration_json_on(store: Store) {
     let j = job(&store).await;
-    let (s, _) = store
-        .create_session(NewSession {
-            job: j.id,
-            stage: "s".into(),
-            status: "s".into(),
-            state: json!({}).to_string(),
-            summary: json!({}),
-            events: vec![],
-        })
-        .await
-        .unwrap();
+    let (s, _) = store.create_session(new_session(&j)).await.unwrap();
     let r = sqlx::query(
         "INSERT INTO iterations (session_id, number, fine_plan, created_at, updated_at)
          VALUES ($1, 1, '{\"steps\": [', 0, 0)",
@@ -848,17 +851,7 @@ async fn session_json_that_is_not_json_is_refused_or_reported() {
 
 async fn session_json_on(store: Store) {
     let j = job(&store).await;
-    let (s, _) = store
-        .create_session(NewSession {
-            job: j.id,
-            stage: "s".into(),
-            status: "s".into(),
-            state: json!({}).to_string(),
-            summary: json!({}),
-            events: vec![],
-        })
-        .await
-        .unwrap();
+    let (s, _) = store.create_session(new_session(&j)).await.unwrap();
     let state =
         sqlx::query("UPDATE session_states SET state = '{\"stage\": ' WHERE session_id = $1")
             .bind(s.id.to_string())
@@ -902,12 +895,8 @@ async fn kept_reads_on(store: Store) {
     let j = job(&store).await;
     let (s, _) = store
         .create_session(NewSession {
-            job: j.id,
-            stage: "s".into(),
-            status: "s".into(),
-            state: json!({}).to_string(),
             summary: json!({"n": 1}),
-            events: vec![],
+            ..new_session(&j)
         })
         .await
         .unwrap();
@@ -943,17 +932,7 @@ async fn a_pool_of_one_keeps_no_read_connection() {
     };
     let store = Store::connect_with(&location, pools).await.unwrap();
     let j = job(&store).await;
-    let (s, _) = store
-        .create_session(NewSession {
-            job: j.id,
-            stage: "s".into(),
-            status: "s".into(),
-            state: json!({}).to_string(),
-            summary: json!({}),
-            events: vec![],
-        })
-        .await
-        .unwrap();
+    let (s, _) = store.create_session(new_session(&j)).await.unwrap();
     store.get_session_summary(s.id).await.unwrap();
     let listed = tokio::time::timeout(
         Duration::from_secs(10),
