@@ -552,6 +552,20 @@ impl Config {
 mod tests {
     use super::*;
 
+    /// The configuration of `hpom serve` with `args` (which clap must accept).
+    fn parse(args: &[&str]) -> Result<Config, ConfigError> {
+        #[derive(clap::Parser)]
+        struct Cli {
+            #[command(flatten)]
+            serve: ServeArgs,
+        }
+        let cli = <Cli as clap::Parser>::try_parse_from(
+            std::iter::once("serve").chain(args.iter().copied()),
+        )
+        .unwrap();
+        Config::from_args(&cli.serve)
+    }
+
     #[test]
     fn keys_parse_and_match() {
         let mut keys = ApiKeys::none();
@@ -582,18 +596,6 @@ mod tests {
     /// and out of range it is refused, naming the flag.
     #[test]
     fn db_writers_are_for_postgres() {
-        #[derive(clap::Parser)]
-        struct Cli {
-            #[command(flatten)]
-            serve: ServeArgs,
-        }
-        let parse = |args: &[&str]| {
-            let cli = <Cli as clap::Parser>::try_parse_from(
-                std::iter::once("serve").chain(args.iter().copied()),
-            )
-            .unwrap();
-            Config::from_args(&cli.serve)
-        };
         let pg = ["--db", "postgres://hpom@127.0.0.1:5432/hpom"];
         assert_eq!(parse(&pg).unwrap().db_writers, None);
         let c = parse(&[pg[0], pg[1], "--db-writers", "3"]).unwrap();
@@ -608,18 +610,6 @@ mod tests {
     /// its limit, and a zero or a depth over its ceiling is refused.
     #[test]
     fn document_limits_are_options() {
-        #[derive(clap::Parser)]
-        struct Cli {
-            #[command(flatten)]
-            serve: ServeArgs,
-        }
-        let parse = |args: &[&str]| {
-            let cli = <Cli as clap::Parser>::try_parse_from(
-                std::iter::once("serve").chain(args.iter().copied()),
-            )
-            .unwrap();
-            Config::from_args(&cli.serve)
-        };
         assert_eq!(parse(&[]).unwrap().document_limits, Limits::DEFAULT);
         let c = parse(&["--max-expression-bytes", "64", "--max-sequence-depth", "8"]).unwrap();
         assert_eq!(c.document_limits.expression.max_bytes, 64);
