@@ -1,6 +1,6 @@
 //! Every option compared (`hpom compare`): for each operation of a scenario whose operation
 //! type has more than one option, the whole loop (stages 1–7 with iterations, as
-//! [`crate::run`] runs it) once per option, the other operations as the scenario has them.
+//! [`crate::run()`] runs it) once per option, the other operations as the scenario has them.
 //!
 //! Pure like the rest of the crate: [`cases`] lists the scenarios to run, [`run_case`] runs
 //! one with the caller's planner observer (so the caller may run cases on threads, each with
@@ -106,7 +106,7 @@ pub fn cases(lib: &Compiled, scenario: &Scenario) -> Result<Vec<Case>, StageErro
     Ok(out)
 }
 
-/// Runs one case to its end as [`crate::run`] does, with `observer` stopping the planner,
+/// Runs one case to its end as [`crate::run()`] does, with `observer` stopping the planner,
 /// and reads the result into its row ([`mark_best`] sets `best` later).
 pub fn run_case(
     lib: &Compiled,

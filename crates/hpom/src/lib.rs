@@ -25,7 +25,7 @@
 //! | [`execution`] | after acceptance: sign-off, telemetry reconciliation, the round planned from the reported state |
 //! | [`explain`] | infeasibility as data: which behaviors, window, energy budget |
 //! | [`session`] | the state machine `(session, event) -> (session, effects)` and the stage runner |
-//! | [`run`] | a whole session without a person (`hpom run`), and its table and JSON |
+//! | [`run`](mod@run) | a whole session without a person (`hpom run`), and its table and JSON |
 //!
 //! # Choices, and why
 //!

@@ -967,7 +967,7 @@ pub enum Slice {
 }
 
 /// A search that can be paused and resumed, so that one thread can interleave several
-/// configurations without losing any one's work (the improvement phase of [`crate::solve`]).
+/// configurations without losing any one's work (the improvement phase of [`crate::solve()`]).
 pub struct Search<'a> {
     engine: Engine<'a>,
     options: Options,

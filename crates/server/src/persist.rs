@@ -19,7 +19,7 @@
 //!
 //! The current plans (`coarse`, `problem`, `fine`) are stored the same way whenever an
 //! iteration row holds them: the row of the iteration in progress (which the same
-//! transaction writes, [`in_progress`]) or of a history record equal to them (after stage 7
+//! transaction writes, `in_progress`) or of a history record equal to them (after stage 7
 //! the state keeps the last iteration's plans). Such a plan is stored as a reference,
 //! `{"$iteration": n}` (the problem with its action map: `{"$iteration": n, "actions":
 //! {...}}`), and a plan no row holds is stored whole. Without this, the plans (about 75 KB of

@@ -2,7 +2,7 @@
 //!
 //! A run is a row of the store (the durable queue, shared by every server on the database).
 //! The claim loop ([`crate::work`]) takes the oldest queued run when one of `solvers` permits
-//! is free, with a lease; [`Planner::solve`] solves it on a solver thread of its own, at a
+//! is free, with a lease; `Planner::solve` solves it on a solver thread of its own, at a
 //! lower priority ([`crate::solver_thread`]), renews the lease every heartbeat, and writes
 //! the outcome. Progress goes from the solver thread through a channel to the task, which stores it about once a second as a `progress` event; improved
 //! plans become `plan_found` events.

@@ -29,7 +29,7 @@
 //!   per backend, would have doubled ~70 queries that are the same text on both, and every
 //!   later change with them. What differs is small and named in one place each: the
 //!   migrations (DDL differs: STRICT tables and `json_valid` against BIGINT, identity columns
-//!   and casts to json), how a write transaction starts ([`Store::write_tx`]: `BEGIN
+//!   and casts to json), how a write transaction starts (`Store::write_tx`: `BEGIN
 //!   IMMEDIATE` on SQLite), the row locks PostgreSQL needs where SQLite's single writer
 //!   already serialises (event numbering, `FOR UPDATE SKIP LOCKED` claims). The queries use
 //!   `$1` placeholders (both engines read them) and the common subset of SQL (`ON CONFLICT
@@ -55,7 +55,7 @@
 //!   sessions finished sooner (1.5–1.9 s against 1.8–1.9 s); with one, the p99 was 3–4 ms
 //!   but the sessions took 1.9–2.4 s.
 //! - **A transition's writes after its compare-and-swap go in one call**: on SQLite one
-//!   multi-statement batch ([`batch`]) to the connection's thread instead of one call per
+//!   multi-statement batch (the `batch` module) to the connection's thread instead of one call per
 //!   row (each call is two thread wake-ups; under load the hops, not SQLite, were most of a
 //!   commit and of the time the write lock was held); on PostgreSQL, whose protocol prepares
 //!   one statement at a time, one statement of data-modifying CTEs (`sessions.rs`,
