@@ -6,19 +6,20 @@
 //! commit's cost and of the time the file's write lock was held. SQLite runs a text of
 //! several statements in one call, so a batch is one such text: the statements' `$n`
 //! placeholders renumbered after those before them, the arguments bound in order.
-//! PostgreSQL's protocol prepares one statement at a time; there the same writes are one
-//! statement of data-modifying CTEs (`sessions::postgres_writes`).
+//! PostgreSQL's protocol prepares one statement at a time; there a whole transition is one
+//! statement of data-modifying CTEs (`sessions::postgres_transition`), whose arguments are
+//! these too.
 
 use crate::Result;
 use sqlx::{AnyConnection, Row};
 
 /// An argument of a statement in a batch.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub(crate) enum Arg {
     /// Text, or NULL.
     Text(Option<String>),
-    /// An integer.
-    Int(i64),
+    /// An integer, or NULL.
+    Int(Option<i64>),
 }
 
 impl From<String> for Arg {
@@ -35,6 +36,12 @@ impl From<Option<String>> for Arg {
 
 impl From<i64> for Arg {
     fn from(i: i64) -> Self {
+        Arg::Int(Some(i))
+    }
+}
+
+impl From<Option<i64>> for Arg {
+    fn from(i: Option<i64>) -> Self {
         Arg::Int(i)
     }
 }

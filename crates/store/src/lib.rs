@@ -57,12 +57,20 @@
 //! - **A transition's writes after its compare-and-swap go in one call**: on SQLite one
 //!   multi-statement batch (the `batch` module) to the connection's thread instead of one call per
 //!   row (each call is two thread wake-ups; under load the hops, not SQLite, were most of a
-//!   commit and of the time the write lock was held); on PostgreSQL, whose protocol prepares
-//!   one statement at a time, one statement of data-modifying CTEs (`sessions.rs`,
-//!   `postgres_writes`) instead of one round trip per row. A commit is then four calls on
-//!   both: begin, the compare-and-swap, the rest, commit. On PostgreSQL that cut the
-//!   statements of the load benchmark's sessions by 22 % at the same execution time; a
-//!   plpgsql function doing the whole transition in one call was tried and dropped (its
+//!   commit and of the time the write lock was held). A commit on SQLite is four calls:
+//!   begin, the compare-and-swap, the rest, commit.
+//! - **On PostgreSQL, whose protocol prepares one statement at a time, a whole transition is
+//!   one statement** of data-modifying CTEs outside any explicit transaction (`sessions.rs`,
+//!   `postgres_transition`): the compare-and-swap first, and every write taking its rows
+//!   from the compare-and-swap's, so that a stale revision writes nothing. One round trip
+//!   where there were first one per row, then four (begin, compare-and-swap, the rest,
+//!   commit), and the session's row lock is held for one statement. The four-call commit had
+//!   cut the load benchmark's statements by 22 % at the same execution time; the single
+//!   statement then cut PostgreSQL's CPU for 200 sessions by 8–19 % and the server's by
+//!   8–20 % (3 pairs). Its one snapshot is taken before it waits for the row lock, so an
+//!   event appended meanwhile by the lock's holder can take its events' numbers: the
+//!   statement then fails on the stream's unique numbering without writing, and runs again.
+//!   A plpgsql function doing the whole transition in one call was tried and dropped (its
 //!   execution took half as long again).
 //! - **A store that is its file's only writer answers session reads from its own commits**
 //!   ([`Store::with_summary_cache`]; the server takes the file's lock first): a poll then

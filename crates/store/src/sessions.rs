@@ -12,6 +12,7 @@ use crate::{JobId, JsonText, Page, PageRequest, Result, SessionId, Store, StoreE
 use crate::{parse_id, parse_json, parse_json_opt};
 use serde_json::Value;
 use sqlx::AnyConnection;
+use sqlx::FromRow as _;
 use sqlx::Row as _;
 
 /// A session to create.
@@ -309,7 +310,7 @@ impl SummaryRow {
 }
 
 /// The head of the insert of an iteration's row: its columns. Shared by
-/// [`ITERATION_UPSERT`] and [`postgres_writes`], like [`iteration_merge!`].
+/// [`ITERATION_UPSERT`] and [`postgres_transition`], like [`iteration_merge!`].
 macro_rules! iteration_insert {
     () => {
         "INSERT INTO iterations (session_id, number, coarse_plan, domain_extended,
@@ -373,32 +374,99 @@ fn iteration_args(session: SessionId, it: IterationWrite, now: Timestamp) -> Res
     ])
 }
 
-/// On PostgreSQL, the writes of a transition after its compare-and-swap as one statement of
-/// data-modifying CTEs with its arguments: the state, the iterations (`ITERATION_UPSERT`'s
-/// upsert each), the execution records, and the events numbered after the stream's last one,
-/// whose numbers it returns in order. The statement runs after the compare-and-swap's update
-/// in the same transaction, so it sees every event committed before that update took the
-/// session's row lock, which every appender of the session's events takes first.
-/// PostgreSQL runs a data-modifying CTE once and to completion whether or not the query reads
-/// it; all of them see one snapshot, so two may not touch one row: writes to one iteration
-/// number are merged first (later fields over earlier, as the upserts in turn would).
-fn postgres_writes(
-    session: SessionId,
-    state: String,
-    iterations: Vec<IterationWrite>,
-    execution: &[crate::ExecutionWrite],
-    revision: i64,
-    events: &[NewEvent],
+/// The compare-and-swap of a transition: the session's new row if it is still at the
+/// expected revision (`$1` stage, `$2` status, `$3` iteration, `$4` summary, `$5` last
+/// error, `$6` the time, `$7` the session, `$8` the expected revision, `$9` and `$10` the
+/// lease: [`cas_args`]). One text for both backends.
+macro_rules! compare_and_swap {
+    () => {
+        "UPDATE sessions SET stage = $1, status = $2, iteration = $3, summary = $4,
+                last_error = $5, revision = revision + 1, updated_at = $6,
+                lease_owner = $9, lease_until = $10
+         WHERE id = $7 AND revision = $8"
+    };
+}
+
+/// The columns of a [`SummaryRow`], as a transition returns them.
+macro_rules! summary_columns {
+    () => {
+        "id, job_id, stage, status, revision, iteration, summary, last_error, created_at,
+         updated_at"
+    };
+}
+
+/// The arguments of [`compare_and_swap!`].
+fn cas_args(
+    t: &Transition,
     now: Timestamp,
+    summary: String,
+    last_error: Option<String>,
+) -> Vec<Arg> {
+    let lease_until = t
+        .lease
+        .as_ref()
+        .map(|l| crate::claims::until(now, l.duration));
+    vec![
+        t.stage.clone().into(),
+        t.status.clone().into(),
+        t.iteration.into(),
+        summary.into(),
+        last_error.into(),
+        now.0.into(),
+        t.session.to_string().into(),
+        t.expected_revision.into(),
+        t.lease.as_ref().map(|l| l.owner.clone()).into(),
+        lease_until.into(),
+    ]
+}
+
+/// How many times a transition's statement runs on PostgreSQL when its events' numbers keep
+/// being taken by other writers ([`postgres_transition`]).
+const NUMBERING_ATTEMPTS: u32 = 3;
+
+/// On PostgreSQL, a whole transition as one statement of data-modifying CTEs, run outside
+/// any explicit transaction (one round trip, where `BEGIN`, the compare-and-swap, the writes
+/// and `COMMIT` took four): the compare-and-swap (`cas`, [`compare_and_swap!`]), then, from
+/// its row so that nothing is written when it matched none, the state, the iterations
+/// ([`ITERATION_UPSERT`]'s upsert each), the execution records and the events numbered after
+/// the stream's last one. The statement answers the session's new row and the number before
+/// the first event's, or no row when the session is not at the expected revision.
+///
+/// PostgreSQL runs every data-modifying CTE once and to completion, all of them on one
+/// snapshot, so two may not touch one row: writes to one iteration number are merged first
+/// (later fields over earlier, as the upserts in turn would). That snapshot is taken before
+/// the compare-and-swap waits for the session's row lock, so an event another writer
+/// committed meanwhile can be missing from `last`: the insert then breaks the stream's
+/// unique numbering, the statement writes nothing, and [`Store::commit_on_postgres`] runs it
+/// again.
+fn postgres_transition(
+    t: &mut Transition,
+    now: Timestamp,
+    summary: String,
+    last_error: Option<String>,
 ) -> Result<(String, Vec<Arg>)> {
-    let mut args: Vec<Arg> = vec![state.into(), session.to_string().into(), now.0.into()];
+    let mut args = cas_args(t, now, summary, last_error);
     let next = |args: &mut Vec<Arg>, a: Arg| {
         args.push(a);
         format!("${}", args.len())
     };
-    let mut sql =
-        String::from("WITH st AS (UPDATE session_states SET state = $1 WHERE session_id = $2)");
-    for (k, it) in merge_by_number(iterations)?.into_iter().enumerate() {
+    let state = next(&mut args, std::mem::take(&mut t.state).into());
+    let mut sql = format!(
+        concat!(
+            "WITH cas AS (",
+            compare_and_swap!(),
+            " RETURNING ",
+            summary_columns!(),
+            "),\n st AS (UPDATE session_states SET state = {state}
+                WHERE session_id = (SELECT id FROM cas))"
+        ),
+        state = state
+    );
+    let revision = t.expected_revision + 1;
+    for (k, it) in merge_by_number(std::mem::take(&mut t.iterations))?
+        .into_iter()
+        .enumerate()
+    {
         let json = |v: Option<JsonText>| Arg::Text(v.map(JsonText::into_string));
         let vals = [
             next(&mut args, it.number.into()),
@@ -416,7 +484,7 @@ fn postgres_writes(
             concat!(
                 ",\n it{k} AS (",
                 iteration_insert!(),
-                " VALUES ($2, {vals}, $3, $3)",
+                " SELECT $7, {vals}, $6, $6 FROM cas",
                 iteration_merge!(),
                 ")"
             ),
@@ -424,7 +492,7 @@ fn postgres_writes(
             vals = vals
         ));
     }
-    for (k, x) in execution.iter().enumerate() {
+    for (k, x) in t.execution.iter().enumerate() {
         let vals = [
             next(&mut args, revision.into()),
             next(&mut args, x.kind.as_str().to_string().into()),
@@ -436,14 +504,19 @@ fn postgres_writes(
         sql.push_str(&format!(
             ",\n ex{k} AS (INSERT INTO session_execution
                  (session_id, revision, kind, iteration, sha256, body, created_at)
-             VALUES ($2, {vals}, $3))"
+             SELECT $7, {vals}, $6 FROM cas)"
         ));
     }
-    if events.is_empty() {
-        sql.push_str("\nSELECT 0::BIGINT WHERE FALSE");
+    if t.events.is_empty() {
+        sql.push_str(concat!(
+            "\nSELECT ",
+            summary_columns!(),
+            ", 0::BIGINT AS before FROM cas"
+        ));
         return Ok((sql, args));
     }
-    let rows: Vec<String> = events
+    let rows: Vec<String> = t
+        .events
         .iter()
         .enumerate()
         .map(|(k, e)| {
@@ -453,15 +526,38 @@ fn postgres_writes(
         })
         .collect();
     sql.push_str(&format!(
-        ",\n last AS (SELECT COALESCE(MAX(seq), 0) AS seq FROM events WHERE session_id = $2),
-         ev AS (INSERT INTO events (session_id, seq, kind, data, created_at)
-                SELECT $2, last.seq + v.k, v.kind, v.data, $3
-                FROM last, (VALUES {}) AS v (k, kind, data)
-                RETURNING seq)
-         SELECT seq FROM ev ORDER BY seq",
-        rows.join(", ")
+        concat!(
+            ",\n last AS (SELECT COALESCE(MAX(seq), 0) AS seq FROM events WHERE session_id = $7),
+             ev AS (INSERT INTO events (session_id, seq, kind, data, created_at)
+                    SELECT $7, last.seq + v.k, v.kind, v.data, $6
+                    FROM cas, last, (VALUES {rows}) AS v (k, kind, data))
+             SELECT ",
+            summary_columns!(),
+            ", last.seq AS before FROM cas, last"
+        ),
+        rows = rows.join(", ")
     ));
     Ok((sql, args))
+}
+
+/// The events a transition wrote to `stream` at `now`, with the numbers they were given.
+fn numbered(
+    stream: EventStream,
+    events: Vec<NewEvent>,
+    seqs: impl IntoIterator<Item = i64>,
+    now: Timestamp,
+) -> Vec<Event> {
+    events
+        .into_iter()
+        .zip(seqs)
+        .map(|(e, seq)| Event {
+            stream,
+            seq,
+            kind: e.kind,
+            data: e.data,
+            created_at: now,
+        })
+        .collect()
 }
 
 /// Iteration writes with one per number, in the order of first appearance: a later write's
@@ -618,36 +714,27 @@ impl Store {
         // Serialised before the write lock is taken: the lock is held for the writes only.
         let summary = t.summary.to_string();
         let last_error = t.last_error.as_ref().map(Value::to_string);
+        if self.backend == Backend::Postgres {
+            return self.commit_on_postgres(t, now, summary, last_error).await;
+        }
         // A kept write connection ([`crate::stash`]), back in the stash once committed; on
         // any error it goes back to the pool, whose ping flushes the rollback.
         let mut conn = self.writes.take(&self.writer).await?;
         let mut tx = self.write_tx_on(&mut conn).await?;
         // The row as it is after the update (what the caller gets back) comes with it: the
         // rest of the transaction does not change it.
-        let updated: Option<SummaryRow> = sqlx::query_as(
-            "UPDATE sessions SET stage = $1, status = $2, iteration = $3, summary = $4,
-                    last_error = $5, revision = revision + 1, updated_at = $6,
-                    lease_owner = $9, lease_until = $10
-             WHERE id = $7 AND revision = $8
-             RETURNING id, job_id, stage, status, revision, iteration, summary, last_error,
-                       created_at, updated_at",
-        )
-        .bind(&t.stage)
-        .bind(&t.status)
-        .bind(t.iteration)
-        .bind(summary)
-        .bind(last_error)
-        .bind(now.0)
-        .bind(t.session.to_string())
-        .bind(t.expected_revision)
-        .bind(t.lease.as_ref().map(|l| l.owner.as_str()))
-        .bind(
-            t.lease
-                .as_ref()
-                .map(|l| crate::claims::until(now, l.duration)),
+        let updated = crate::batch::bind(
+            sqlx::query(concat!(
+                compare_and_swap!(),
+                " RETURNING ",
+                summary_columns!()
+            )),
+            cas_args(&t, now, summary, last_error),
         )
         .fetch_optional(&mut *tx)
-        .await?;
+        .await?
+        .map(|r| SummaryRow::from_row(&r))
+        .transpose()?;
         let Some(updated) = updated else {
             let current = fetch_summary(&mut tx, t.session).await?;
             return Err(StoreError::StaleRevision {
@@ -655,58 +742,33 @@ impl Store {
                 current: current.revision,
             });
         };
-        // The rest in one call: on SQLite one batch (one call to the connection's thread),
-        // on PostgreSQL one statement (a round trip per statement is what a commit there
-        // cost). On PostgreSQL the update above holds the session's row lock, which numbers
-        // its events one transaction at a time.
+        // The rest in one call to the connection's thread: one batch.
         let stream = EventStream::Session(t.session);
-        let seqs = match self.backend {
-            Backend::Sqlite => {
-                let id = t.session.to_string();
-                let mut batch = Batch::default();
-                batch.push(
-                    "UPDATE session_states SET state = $1 WHERE session_id = $2",
-                    vec![t.state.into(), id.clone().into()],
-                );
-                for it in t.iterations {
-                    batch.push(ITERATION_UPSERT, iteration_args(t.session, it, now)?);
-                }
-                for x in &t.execution {
-                    let (sql, args) =
-                        crate::execution::insert(t.session, t.expected_revision + 1, x, now);
-                    batch.push(sql, args);
-                }
-                for e in &t.events {
-                    batch.push(
-                        events::insert_sql(stream),
-                        vec![
-                            id.clone().into(),
-                            e.kind.clone().into(),
-                            e.data.to_string().into(),
-                            now.0.into(),
-                        ],
-                    );
-                }
-                batch.run(&mut tx).await?
-            }
-            Backend::Postgres => {
-                let (sql, args) = postgres_writes(
-                    t.session,
-                    t.state,
-                    t.iterations,
-                    &t.execution,
-                    t.expected_revision + 1,
-                    &t.events,
-                    now,
-                )?;
-                let rows = crate::batch::bind(sqlx::query(sqlx::AssertSqlSafe(sql)), args)
-                    .fetch_all(&mut *tx)
-                    .await?;
-                rows.iter()
-                    .map(|r| r.try_get::<i64, _>(0))
-                    .collect::<std::result::Result<Vec<_>, _>>()?
-            }
-        };
+        let id = t.session.to_string();
+        let mut batch = Batch::default();
+        batch.push(
+            "UPDATE session_states SET state = $1 WHERE session_id = $2",
+            vec![t.state.into(), id.clone().into()],
+        );
+        for it in t.iterations {
+            batch.push(ITERATION_UPSERT, iteration_args(t.session, it, now)?);
+        }
+        for x in &t.execution {
+            let (sql, args) = crate::execution::insert(t.session, t.expected_revision + 1, x, now);
+            batch.push(sql, args);
+        }
+        for e in &t.events {
+            batch.push(
+                events::insert_sql(stream),
+                vec![
+                    id.clone().into(),
+                    e.kind.clone().into(),
+                    e.data.to_string().into(),
+                    now.0.into(),
+                ],
+            );
+        }
+        let seqs = batch.run(&mut tx).await?;
         if seqs.len() != t.events.len() {
             return Err(StoreError::Corrupt(format!(
                 "{} events written, {} numbered",
@@ -714,21 +776,55 @@ impl Store {
                 seqs.len()
             )));
         }
-        let written = t
-            .events
-            .into_iter()
-            .zip(seqs)
-            .map(|(e, seq)| Event {
-                stream,
-                seq,
-                kind: e.kind,
-                data: e.data,
-                created_at: now,
-            })
-            .collect();
+        let written = numbered(stream, t.events, seqs, now);
         tx.commit().await?;
         self.writes.put(conn);
         let updated = updated.into_summary()?;
+        self.committed(&updated);
+        Ok((updated, written))
+    }
+
+    /// [`Store::commit_transition`] on PostgreSQL: one statement ([`postgres_transition`]) on
+    /// a kept write connection, run again (up to [`NUMBERING_ATTEMPTS`] in all) when another
+    /// writer took its events' numbers meanwhile.
+    async fn commit_on_postgres(
+        &self,
+        mut t: Transition,
+        now: Timestamp,
+        summary: String,
+        last_error: Option<String>,
+    ) -> Result<(SessionSummary, Vec<Event>)> {
+        let (sql, args) = postgres_transition(&mut t, now, summary, last_error)?;
+        // Back in the stash once committed; after an error it goes back to the pool. Outside
+        // an explicit transaction a failed statement leaves nothing open on it.
+        let mut conn = self.writes.take(&self.writer).await?;
+        let mut attempt = 1;
+        let row = loop {
+            let run =
+                crate::batch::bind(sqlx::query(sqlx::AssertSqlSafe(sql.clone())), args.clone())
+                    .fetch_optional(&mut *conn)
+                    .await;
+            match run {
+                Err(sqlx::Error::Database(e))
+                    if attempt < NUMBERING_ATTEMPTS
+                        && e.constraint() == Some("events_by_session") =>
+                {
+                    attempt += 1;
+                }
+                run => break run?,
+            }
+        };
+        let Some(row) = row else {
+            let current = fetch_summary(&mut conn, t.session).await?;
+            return Err(StoreError::StaleRevision {
+                expected: t.expected_revision,
+                current: current.revision,
+            });
+        };
+        let before: i64 = row.try_get("before")?;
+        let updated = SummaryRow::from_row(&row)?.into_summary()?;
+        self.writes.put(conn);
+        let written = numbered(EventStream::Session(t.session), t.events, before + 1.., now);
         self.committed(&updated);
         Ok((updated, written))
     }

@@ -1068,6 +1068,83 @@ mod postgres {
         kept_read_connections_answer_and_let_the_store_close => kept_reads_on,
     );
 
+    /// A transition is one statement on PostgreSQL, whose snapshot is taken before it waits
+    /// for the session's row lock: an event appended by the lock's holder meanwhile is not in
+    /// that snapshot, so the transition's events first take its number. The statement then
+    /// fails on the stream's unique numbering, writes nothing, and runs again: the
+    /// transition's events follow the appended one, and nothing is written twice.
+    #[tokio::test]
+    async fn a_transition_numbers_its_events_after_one_appended_while_it_waited() {
+        let Some(store) = store().await else {
+            eprintln!("skipped: HPOM_TEST_POSTGRES is not set");
+            return;
+        };
+        let j = job(&store).await;
+        let (s, _) = store.create_session(new_session(&j)).await.unwrap();
+        let stream = EventStream::Session(s.id);
+        // Another writer holds the row lock and has numbered an event (1), not yet committed.
+        let mut other = store.pool.begin().await.unwrap();
+        let appended = crate::events::append(
+            Backend::Postgres,
+            &mut other,
+            stream,
+            &NewEvent::new("planner_progress", json!({})),
+            Timestamp::now(),
+        )
+        .await
+        .unwrap();
+        assert_eq!(appended.seq, 1);
+        let t = Transition {
+            session: s.id,
+            expected_revision: 0,
+            stage: "b".into(),
+            status: "b".into(),
+            iteration: 1,
+            state: json!({"n": 1}).to_string(),
+            summary: json!({"n": 1}),
+            last_error: None,
+            iterations: vec![IterationWrite {
+                number: 1,
+                coarse_plan: Some(JsonText::from_value(&json!({"behaviors": 1}))),
+                ..Default::default()
+            }],
+            events: vec![
+                NewEvent::new("stage", json!({})),
+                NewEvent::new("report", json!({})),
+            ],
+            execution: vec![],
+            lease: None,
+        };
+        let committing = tokio::spawn({
+            let store = store.clone();
+            async move { store.commit_transition(t).await }
+        });
+        // Long enough for the statement to start and wait for the lock.
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        assert!(
+            !committing.is_finished(),
+            "the transition waits for the row lock"
+        );
+        other.commit().await.unwrap();
+        let (summary, events) = committing.await.unwrap().unwrap();
+        assert_eq!(summary.revision, 1);
+        assert_eq!(events.iter().map(|e| e.seq).collect::<Vec<_>>(), [2, 3]);
+        let stored = store.events_after(stream, 0, 100).await.unwrap();
+        assert_eq!(
+            stored
+                .iter()
+                .map(|e| (e.seq, e.kind.as_str()))
+                .collect::<Vec<_>>(),
+            [(1, "planner_progress"), (2, "stage"), (3, "report")]
+        );
+        let it = store.get_iteration(s.id, 1).await.unwrap();
+        assert!(it.artifacts.coarse_plan.is_some());
+        assert_eq!(
+            store.get_session(s.id).await.unwrap().state,
+            json!({"n": 1})
+        );
+    }
+
     /// Four servers (four pools on one database) claiming at once: every run is taken by
     /// exactly one of them, and the migrations, run by all four at once, applied once.
     #[tokio::test]
