@@ -39,11 +39,30 @@ macro_rules! free_run {
     };
 }
 
+/// The session in status `$1` that has waited longest (`updated_at`) and whose lease is free
+/// or lapsed before `$2`, with `$lock` (empty on SQLite) locking the rows it considers. Each
+/// half comes from its own partial index (migrations sqlite/0009, postgres/0008) and stops at
+/// its first row: one query with `lease_until IS NULL OR lease_until < $2` walked every
+/// session whose lease is held, and on PostgreSQL visited each row (a row to be locked is
+/// read from the table). A lapsed lease (a dead server's work) competes by age with the free
+/// ones, so it is never starved by them.
 macro_rules! free_session {
-    () => {
-        "SELECT id FROM sessions
-         WHERE status = $1 AND (lease_until IS NULL OR lease_until < $2)
-         ORDER BY updated_at, id LIMIT 1"
+    ($lock:literal) => {
+        concat!(
+            "SELECT id FROM (
+               SELECT * FROM (SELECT id, updated_at FROM sessions
+                              WHERE status = $1 AND lease_until IS NULL
+                              ORDER BY updated_at, id LIMIT 1 ",
+            $lock,
+            ") AS free
+               UNION ALL
+               SELECT * FROM (SELECT id, updated_at FROM sessions
+                              WHERE status = $1 AND lease_until < $2
+                              ORDER BY updated_at, id LIMIT 1 ",
+            $lock,
+            ") AS lapsed
+             ) AS c ORDER BY updated_at, id LIMIT 1"
+        )
     };
 }
 
@@ -168,13 +187,13 @@ impl Store {
         let sql = match self.backend {
             Backend::Sqlite => concat!(
                 "UPDATE sessions SET lease_owner = $3, lease_until = $4 WHERE id = (",
-                free_session!(),
+                free_session!(""),
                 ") RETURNING id, revision"
             ),
             Backend::Postgres => concat!(
                 "UPDATE sessions SET lease_owner = $3, lease_until = $4 WHERE id = (",
-                free_session!(),
-                " FOR UPDATE SKIP LOCKED) RETURNING id, revision"
+                free_session!("FOR UPDATE SKIP LOCKED"),
+                ") RETURNING id, revision"
             ),
         };
         let now = Timestamp::now();

@@ -594,6 +594,46 @@ async fn session_stages_are_claimed_once() {
     session_claims_on(store).await;
 }
 
+/// Sessions are claimed in the order they have waited (`updated_at`), whether their lease is
+/// free or has lapsed (the two halves of the claim query, each from its own index), and a
+/// held lease is never taken.
+#[tokio::test]
+async fn sessions_are_claimed_oldest_first_free_or_lapsed() {
+    let (_d, store) = fresh().await;
+    claim_order_on(store).await;
+}
+
+async fn claim_order_on(store: Store) {
+    let j = job(&store).await;
+    let mut ids = Vec::new();
+    for _ in 0..4 {
+        let (s, _) = store.create_session(new_session(&j)).await.unwrap();
+        ids.push(s.id);
+    }
+    // Waiting since 10, 20, 30, 40: the second's lease has lapsed, the third's is held.
+    for (k, id) in ids.iter().enumerate() {
+        sqlx::query("UPDATE sessions SET status = 'working', updated_at = $1 WHERE id = $2")
+            .bind(10 * (k as i64 + 1))
+            .bind(id.to_string())
+            .execute(&store.pool)
+            .await
+            .unwrap();
+    }
+    let lease = |id: SessionId, until: i64| {
+        sqlx::query("UPDATE sessions SET lease_owner = 'gone', lease_until = $1 WHERE id = $2")
+            .bind(until)
+            .bind(id.to_string())
+    };
+    lease(ids[1], 1).execute(&store.pool).await.unwrap();
+    lease(ids[2], i64::MAX).execute(&store.pool).await.unwrap();
+    let mut taken = Vec::new();
+    while let Some((id, _)) = store.claim_session("working", "a", LEASE).await.unwrap() {
+        taken.push(id);
+        assert!(taken.len() <= 3, "claimed {taken:?}");
+    }
+    assert_eq!(taken, [ids[0], ids[1], ids[3]]);
+}
+
 async fn session_claims_on(store: Store) {
     let j = job(&store).await;
     let (s, _) = store
@@ -1060,6 +1100,7 @@ mod postgres {
         cancelling_queued_and_running_runs => cancelling_on,
         lapsed_leases_pass_to_another_server => lapsed_leases_on,
         session_stages_are_claimed_once => session_claims_on,
+        sessions_are_claimed_oldest_first_free_or_lapsed => claim_order_on,
         event_numbers_are_gap_free_under_concurrency => event_numbers_on,
         the_schema_keeps_versions_immutable_and_references_whole => schema_rules_on,
         a_stale_revision_writes_nothing => stale_revision_on,
