@@ -12,7 +12,8 @@
 //!    server shows as latency, not as a lower rate), twice: while another N sessions run
 //!    (only the requests sent before the last of them is accepted: the rest would measure an
 //!    idle server), and on the idle server; prints p50, p90, p99, p99.9 and max;
-//! 3. the database size per session after a checkpoint.
+//! 3. the database size per session after a checkpoint (a PostgreSQL database is then
+//!    dropped).
 //!
 //! Environment: `LOAD_SESSIONS` (N), `LOAD_RATE` (requests/s), `LOAD_SECONDS`;
 //! `LOAD_POSTGRES` (the URL of a PostgreSQL role that may create databases, e.g. the
@@ -237,6 +238,17 @@ fn postgres_size(url: &str) -> u64 {
         .unwrap_or(0)
 }
 
+/// Drops the benchmark's database `url` through the role of `admin`, so that runs on a
+/// long-lived development server do not pile up databases (autovacuum visits each of them).
+fn drop_postgres(admin: &str, url: &str) {
+    let name = url.split('?').next().and_then(|b| b.rsplit('/').next());
+    if let Some(name) = name.filter(|n| n.starts_with("hpom_test_")) {
+        let _ = Command::new("psql")
+            .args([admin, "-qc", &format!("DROP DATABASE {name}")])
+            .status();
+    }
+}
+
 fn file_size(p: &PathBuf) -> u64 {
     std::fs::metadata(p).map(|m| m.len()).unwrap_or(0)
 }
@@ -333,7 +345,11 @@ async fn main() {
 
     drop(servers);
     let bytes = match &postgres {
-        Some(_) => postgres_size(&db),
+        Some(admin) => {
+            let size = postgres_size(&db);
+            drop_postgres(admin, &db);
+            size
+        }
         None => file_size(&file) + file_size(&file.with_extension("db-wal")),
     };
     println!(
