@@ -777,7 +777,10 @@ class SessionView {
     try {
       list = await api('GET', `${this.base}/iterations`);
     } catch (err) {
-      if (call === this.iterationsCall) showProblem(this.el.iterDetail, err);
+      if (call === this.iterationsCall) {
+        this.drawnKey = null;
+        showProblem(this.el.iterDetail, err);
+      }
       return;
     }
     if (call !== this.iterationsCall) return;
@@ -786,7 +789,10 @@ class SessionView {
     if (!numbers.includes(this.selected)) this.selected = numbers[numbers.length - 1] ?? null;
     this.renderIterList();
     if (this.selected !== null) this.loadIteration(this.selected);
-    else fill(this.el.iterDetail, h('p', { class: 'hint' }, 'No iteration yet: the first starts at stage 5.'));
+    else {
+      this.drawnKey = null;
+      fill(this.el.iterDetail, h('p', { class: 'hint' }, 'No iteration yet: the first starts at stage 5.'));
+    }
   }
 
   renderIterList() {
@@ -823,8 +829,17 @@ class SessionView {
     // Nothing new (an event replayed, a refresh): keep what is shown, with its zoom and focus.
     const summaryOf = (k) => this.iterations.find((i) => i.number === k);
     const key = `${n}/${summaryOf(n)?.updated_at}/${from}/${summaryOf(from)?.updated_at}`;
-    if (key === this.shownKey && this.el.iterDetail.isConnected) return;
-    this.shownKey = key;
+    // Only the latest call draws, and a call for what is already drawn draws nothing and
+    // stops any call still on its way: replayed report events switch the selection back and
+    // forth, and each drawing replaces the view under the operator's zoom and focus.
+    if (key === this.drawnKey && this.el.iterDetail.isConnected) {
+      this.iterationCall = (this.iterationCall ?? 0) + 1;
+      this.pendingKey = null;
+      return;
+    }
+    if (key === this.pendingKey) return;
+    this.pendingKey = key;
+    const call = (this.iterationCall = (this.iterationCall ?? 0) + 1);
     const timelineOf = (k) =>
       api('GET', `${this.base}/iterations/${k}/timeline`).catch((err) => ({ error: err }));
     let it;
@@ -842,11 +857,16 @@ class SessionView {
         from === null || from >= n ? null : api('GET', `${this.base}/iterations/${n}/diff?against=${from}`).catch(() => null),
       ]);
     } catch (err) {
-      this.shownKey = null;
+      if (call !== this.iterationCall) return;
+      this.pendingKey = null;
+      this.drawnKey = null;
       showProblem(this.el.iterDetail, err);
       return;
     }
-    if (n !== this.selected || this.closed || key !== this.shownKey) return;
+    if (call !== this.iterationCall) return;
+    this.pendingKey = null;
+    if (n !== this.selected || this.closed) return;
+    this.drawnKey = key;
     const keepFocus = this.el.iterDetail.contains(document.activeElement) ? document.activeElement.id : null;
     const summary = this.iterations.find((i) => i.number === n);
     const origin = this.job?.scenario?.start;
