@@ -535,6 +535,15 @@ async function walkTimeline() {
   await page.keyboard.press('ArrowRight');
   const second = await page.evaluate(() => document.activeElement?.dataset?.id);
   check(second === timeline.behaviors[1].id, `ArrowRight moves to the next bar (${second})`);
+  // A drawing the operator did not ask for (here a resize; the margins' colours arriving do
+  // the same) replaces the bars but keeps the keyboard on the same one.
+  const draws = Number(await page.locator('svg.timeline').getAttribute('data-draws'));
+  await page.setViewportSize({ width: 1380, height: 1000 });
+  await page.waitForFunction((n) => Number(document.querySelector('svg.timeline')?.dataset.draws) > n, draws);
+  check((await page.evaluate(() => document.activeElement?.dataset?.id)) === second, 'a redraw keeps the focus on the bar');
+  const redrawn = Number(await page.locator('svg.timeline').getAttribute('data-draws'));
+  await page.setViewportSize({ width: 1400, height: 1000 });
+  await page.waitForFunction((n) => Number(document.querySelector('svg.timeline')?.dataset.draws) > n, redrawn);
   await page.locator('.tl-tip').waitFor({ state: 'visible' });
   await page.keyboard.press('Enter');
   await page.locator('[data-testid="timeline-instruction"]').first().waitFor();

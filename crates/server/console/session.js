@@ -148,7 +148,10 @@ class SessionView {
       this.progress = { ...data, at: new Date().toISOString() };
       this.renderLive();
     } else if (kind === 'report_ready') {
-      this.selected = data.iteration ?? this.selected;
+      // A new iteration's report is shown; a replayed one (the stream starts with the log)
+      // leaves the selection where it is.
+      const newest = Math.max(0, ...(this.iterations ?? []).map((i) => i.number));
+      if (this.selected === null || (data.iteration ?? 0) >= newest) this.selected = data.iteration ?? this.selected;
       this.loadIterations();
     } else {
       this.scheduleRefresh();
@@ -909,7 +912,8 @@ class SessionView {
     if (tl?.error) {
       showProblem(tlRoot, tl.error);
     } else if (tl) {
-      const prevView = this.timeline && this.timelineOf === n ? this.timeline.view() : null;
+      // A new drawing of the same iteration keeps the operator's range, opened bars and focus.
+      const kept = this.timeline && this.timelineOf === n ? this.timeline.keep() : null;
       this.timeline = createTimeline(tlRoot, tl, {
         compare: diff ? { data: before, label: `Iteration ${from}` } : null,
         marks,
@@ -917,7 +921,7 @@ class SessionView {
         classOf: (id) => risk.get(id),
       });
       this.timelineOf = n;
-      if (prevView) this.timeline.setView(prevView[0], prevView[1]);
+      if (kept) this.timeline.restore(kept);
       const tlc = this.timeline;
       if (this.session?.stage === 'accepted' && it.fine_plan) loadMargins(marginsRoot, this.base, n, risk, () => tlc.redraw());
       else marginsRoot.hidden = true;

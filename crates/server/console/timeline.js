@@ -161,7 +161,7 @@ function tickLabel(t, step, prev) {
  * iteration's timeline data and its `label`, drawn as a lane), `marks` (a Map of behavior id
  * to a class: `diff-added`, `diff-changed`), `classOf(id)` (another class for a bar, read at
  * every drawing: the margins' risk), `onSelect(id)` when a bar is chosen. Returns a
- * controller: `select(id)`, `setView(t0, t1)`, `view()`, `redraw()`, `drawMs` (the last drawing's time).
+ * controller: `select(id)`, `setView(t0, t1)`, `view()`, `keep()` and `restore(kept)`, `redraw()`, `drawMs` (the last drawing's time).
  */
 export function createTimeline(root, data, options = {}) {
   const d = prepare(data);
@@ -257,7 +257,19 @@ export function createTimeline(root, data, options = {}) {
   }
   root.replaceChildren(toolbar, wrap, legend);
 
-  const ctl = { drawMs: 0, select, setView, view: () => [state.t0, state.t1], redraw: () => draw(), svg, energySvg };
+  const ctl = { drawMs: 0, select, setView, view: () => [state.t0, state.t1], keep, restore, redraw: () => draw(), svg, energySvg };
+
+  /** What the operator did to this view (range, opened bars, the focused bar), for `restore`. */
+  function keep() {
+    return { t0: state.t0, t1: state.t1, expanded: [...state.expanded], focus: state.focus, focused: svg.contains(document.activeElement) };
+  }
+  /** Takes back what `keep` gave (from a drawing of the same plan that this one replaces). */
+  function restore(k) {
+    for (const id of k.expanded) if (d.byId.has(id)) state.expanded.add(id);
+    state.focus = k.focus && d.byId.has(k.focus) ? k.focus : null;
+    setView(k.t0, k.t1);
+    if (k.focused) refocus();
+  }
 
   // --- Geometry ---------------------------------------------------------------------------
 
@@ -298,6 +310,11 @@ export function createTimeline(root, data, options = {}) {
 
   function draw() {
     const started = performance.now();
+    // The bars are replaced: a focused bar is focused again once drawn (a drawing that is not
+    // the operator's, such as the margins' colours arriving, must not drop the keyboard focus).
+    const active = document.activeElement;
+    const hadFocus = svg.contains(active) && active.dataset?.testid === 'timeline-behavior';
+    if (hadFocus && !state.focus) state.focus = active.dataset.id;
     width = Math.max(480, Math.floor(wrap.clientWidth || root.clientWidth || 1000));
     const expandedRows = state.expanded.size > 0;
     // Lanes, top to bottom.
@@ -456,6 +473,7 @@ export function createTimeline(root, data, options = {}) {
     svg.setAttribute('height', height);
     svg.setAttribute('viewBox', `0 0 ${width} ${height}`);
     svg.replaceChildren(frag);
+    if (hadFocus) refocus();
     drawEnergy();
     range.textContent = `Showing ${stamp(state.t0)} – ${stamp(state.t1)} UTC (${duration(state.t1 - state.t0)})`;
     range.dataset.t0 = iso(state.t0);
@@ -463,6 +481,7 @@ export function createTimeline(root, data, options = {}) {
     allBtn.setAttribute('aria-pressed', String(state.expanded.size > 0 && state.expanded.size === d.behaviors.length));
     ctl.drawMs = performance.now() - started;
     svg.dataset.drawMs = ctl.drawMs.toFixed(1);
+    svg.dataset.draws = String(Number(svg.dataset.draws ?? 0) + 1);
   }
 
   function drawEnergy() {
