@@ -607,13 +607,70 @@ pub mod testing {
         }
     }
 
+    /// The name of every test database starts so, then the simple form of a UUIDv7 (which
+    /// holds the time it was made).
+    const TEST_PREFIX: &str = "hpom_test_";
+
+    /// Test databases older than this are left over from earlier runs (no run of the suite
+    /// takes this long: CI gives it 90 minutes).
+    pub const STALE_AFTER: std::time::Duration = std::time::Duration::from_secs(3 * 3600);
+
+    /// Whether this process has dropped the stale test databases already.
+    static SWEPT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+    /// Drops the test databases of earlier runs: tests do not drop their own (a test that
+    /// fails leaves its database to look at), and on a developer's long-lived server they
+    /// piled up, each visited by autovacuum. A database still in use is not dropped
+    /// (`DROP DATABASE` without `FORCE` refuses it); any failure leaves it for the next run.
+    async fn drop_stale(conn: &mut sqlx::AnyConnection) {
+        let Ok(names) = sqlx::query_scalar::<_, String>(
+            "SELECT datname::text FROM pg_database WHERE datname LIKE 'hpom\\_test\\_%'",
+        )
+        .fetch_all(&mut *conn)
+        .await
+        else {
+            return;
+        };
+        let now = std::time::SystemTime::now();
+        for name in names {
+            if is_stale(&name, now) {
+                // The name is one of ours (checked by `is_stale`: hex digits): safe to splice.
+                let _ = sqlx::raw_sql(sqlx::AssertSqlSafe(format!("DROP DATABASE {name}")))
+                    .execute(&mut *conn)
+                    .await;
+            }
+        }
+    }
+
+    /// Whether `name` is a test database made longer than [`STALE_AFTER`] before `now`.
+    fn is_stale(name: &str, now: std::time::SystemTime) -> bool {
+        let Some(hex) = name.strip_prefix(TEST_PREFIX) else {
+            return false;
+        };
+        let Ok(id) = uuid::Uuid::try_parse(hex) else {
+            return false;
+        };
+        if id.simple().to_string() != hex {
+            return false;
+        }
+        let Some((secs, nanos)) = id.get_timestamp().map(|t| t.to_unix()) else {
+            return false;
+        };
+        let made = std::time::UNIX_EPOCH + std::time::Duration::new(secs, nanos);
+        now.duration_since(made).is_ok_and(|age| age > STALE_AFTER)
+    }
+
     /// Creates an empty database with a new name on the server of `admin_url` and returns its
-    /// location (the same URL with the new database's name).
+    /// location (the same URL with the new database's name). The first call of a process
+    /// also drops the test databases of earlier runs ([`STALE_AFTER`]).
     pub async fn fresh_postgres(admin_url: &str) -> Result<Location> {
         use sqlx::Connection;
         sqlx::any::install_default_drivers();
-        let name = format!("hpom_test_{}", uuid::Uuid::now_v7().simple());
+        let name = format!("{TEST_PREFIX}{}", uuid::Uuid::now_v7().simple());
         let mut conn = sqlx::AnyConnection::connect(admin_url).await?;
+        if !SWEPT.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            drop_stale(&mut conn).await;
+        }
         // The name is ours (hex digits), never a user's: safe to splice.
         sqlx::raw_sql(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
             .execute(&mut conn)
@@ -629,5 +686,69 @@ pub mod testing {
             .map(|(_, q)| format!("?{q}"))
             .unwrap_or_default();
         Ok(Location::Postgres(format!("{server}/{name}{query}")))
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use std::time::{Duration, SystemTime};
+
+        #[test]
+        fn only_our_old_test_databases_are_stale() {
+            let name = format!("{TEST_PREFIX}{}", uuid::Uuid::now_v7().simple());
+            let now = SystemTime::now();
+            assert!(!is_stale(&name, now), "a new one");
+            assert!(is_stale(&name, now + STALE_AFTER + Duration::from_secs(1)));
+            assert!(!is_stale(
+                &name,
+                now + STALE_AFTER - Duration::from_secs(60)
+            ));
+            let later = now + STALE_AFTER * 2;
+            assert!(!is_stale("hpom", later), "not a test database");
+            assert!(!is_stale("hpom_test_", later));
+            assert!(!is_stale("hpom_test_x; DROP TABLE t", later));
+            let upper = name.to_uppercase().replace("HPOM_TEST_", TEST_PREFIX);
+            assert!(!is_stale(&upper, later), "not the form we make");
+            let v4 = uuid::Builder::from_random_bytes([7; 16]).into_uuid();
+            let v4 = format!("{TEST_PREFIX}{}", v4.simple());
+            assert!(!is_stale(&v4, later), "no time in it");
+        }
+
+        #[tokio::test]
+        async fn stale_test_databases_are_dropped_and_others_kept() {
+            use sqlx::Connection;
+            let Some(admin) = postgres_admin_url() else {
+                eprintln!("skipped: HPOM_TEST_POSTGRES is not set");
+                return;
+            };
+            sqlx::any::install_default_drivers();
+            let made = SystemTime::now() - STALE_AFTER - Duration::from_secs(60);
+            let since = made
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap_or_default();
+            let ts = uuid::Timestamp::from_unix(uuid::NoContext, since.as_secs(), 0);
+            let old = format!("{TEST_PREFIX}{}", uuid::Uuid::new_v7(ts).simple());
+            let new = format!("{TEST_PREFIX}{}", uuid::Uuid::now_v7().simple());
+            let mut conn = sqlx::AnyConnection::connect(&admin).await.expect("connect");
+            for name in [&old, &new] {
+                sqlx::raw_sql(sqlx::AssertSqlSafe(format!("CREATE DATABASE {name}")))
+                    .execute(&mut conn)
+                    .await
+                    .expect("create");
+            }
+            drop_stale(&mut conn).await;
+            let left: Vec<String> = sqlx::query_scalar(
+                "SELECT datname::text FROM pg_database WHERE datname = $1 OR datname = $2",
+            )
+            .bind(&old)
+            .bind(&new)
+            .fetch_all(&mut conn)
+            .await
+            .expect("list");
+            assert_eq!(left, vec![new.clone()], "only the new one is left");
+            let _ = sqlx::raw_sql(sqlx::AssertSqlSafe(format!("DROP DATABASE {new}")))
+                .execute(&mut conn)
+                .await;
+        }
     }
 }
