@@ -13,34 +13,36 @@ use pddl::ast::{ActionDef, AssignOp, CompOp, InitElement, Requirement};
 use pddl::plan::format_number;
 use pddl::{Domain, Plan, Problem};
 use std::collections::HashMap;
+use std::sync::Arc;
 
-/// One event: an instantaneous action, one end of a durative action, or a TIL.
-struct Event {
+/// One event: an instantaneous action, one end of a durative action, or a TIL. Its formulas
+/// are borrowed from the validator's groundings, which many plans share.
+struct Event<'g> {
     time: f64,
     kind: EventKind,
     step: Option<usize>,
     /// `(name args)`, or the literal of a TIL.
-    name: String,
-    pre: Option<GCond>,
-    durs: Vec<GDur>,
+    name: &'g str,
+    pre: Option<&'g GCond>,
+    durs: &'g [GDur],
     /// The plan's duration (durative events only).
     duration: f64,
-    effects: GEffects,
+    effects: &'g GEffects,
     /// The durative run this event starts or ends.
     run: Option<usize>,
 }
 
 /// One durative step while it runs.
-struct Run {
+struct Run<'g> {
     step: usize,
-    name: String,
-    inv: Option<GCond>,
+    name: &'g str,
+    inv: Option<&'g GCond>,
     /// Indices into `Sim::spanning`.
     spanning: std::ops::Range<usize>,
 }
 
-struct Spanning {
-    when: GSpanningWhen,
+struct Spanning<'g> {
+    when: &'g GSpanningWhen,
     /// VAL's `CondCommunicationAction::status`: the condition has held so far.
     status: bool,
     run: usize,
@@ -82,9 +84,9 @@ impl Record {
 
 struct Sim<'t> {
     tables: &'t Tables,
-    events: Vec<Event>,
-    runs: Vec<Run>,
-    spanning: Vec<Spanning>,
+    events: Vec<Event<'t>>,
+    runs: Vec<Run<'t>>,
+    spanning: Vec<Spanning<'t>>,
     state: State,
     tolerance: f64,
 }
@@ -130,6 +132,25 @@ enum Ground {
 /// the action is durative (the duration is a number in its constraints and effects).
 type StepKey = (String, Vec<String>, Option<u64>);
 
+/// A step's grounding and its name `(action args)`, kept by the validator for every plan
+/// that has the step: events borrow them instead of each plan cloning its formulas (the
+/// clones and their frees were most of the time a planner spent validating its variants).
+struct Grounded {
+    ground: Ground,
+    name: String,
+}
+
+/// `(action args)`, as VAL names a step.
+fn step_name(step: &pddl::plan::PlanStep) -> String {
+    let mut name = format!("({}", step.action.text);
+    for a in &step.args {
+        name.push(' ');
+        name.push_str(&a.text);
+    }
+    name.push(')');
+    name
+}
+
 /// The problem's own parts, grounded: the timed literals (time, effects, name), the goal,
 /// the metric and the initial state.
 struct ProblemParts {
@@ -148,18 +169,27 @@ struct ProblemParts {
 /// a new `Validator`.
 pub struct Validator<'a> {
     domain: &'a Domain,
+    /// The domain's actions by name (the first of a name, as [`Domain::action`] finds it):
+    /// a plan step looked its action up by a scan of the domain's list, and an HPOM problem
+    /// has an action per behavior, so that scan made a validation quadratic in the plan.
+    actions: HashMap<&'a str, &'a ActionDef>,
     problem: &'a Problem,
     options: Options,
     g: Grounder,
-    steps: HashMap<StepKey, Result<Ground, FailureKind>>,
+    steps: HashMap<StepKey, Result<Arc<Grounded>, FailureKind>>,
     parts: Option<Result<ProblemParts, Failure>>,
 }
 
 impl<'a> Validator<'a> {
     /// A validator of plans for `problem` in `domain` (nothing is grounded yet).
     pub fn new(domain: &'a Domain, problem: &'a Problem, options: &Options) -> Self {
+        let mut actions = HashMap::with_capacity(domain.actions.len());
+        for a in &domain.actions {
+            actions.entry(a.name().as_str()).or_insert(a);
+        }
         Validator {
             domain,
+            actions,
             problem,
             options: *options,
             g: Grounder::new(domain, problem),
@@ -171,9 +201,8 @@ impl<'a> Validator<'a> {
     /// Validates `plan`; see the crate documentation for the semantics.
     pub fn validate(&mut self, plan: &Plan) -> Report {
         let domain = self.domain;
-        let mut events = Vec::new();
-        let mut runs = Vec::new();
-        let mut spanning = Vec::new();
+        // Each step's time and grounding (grounded at the first plan that has the step).
+        let mut steps = Vec::with_capacity(plan.steps.len());
         // VAL times untimed steps 1, 2, 3, ... (`planBuilder::defaultTime`).
         let mut default_time = 1.0;
         for (i, step) in plan.steps.iter().enumerate() {
@@ -182,71 +211,82 @@ impl<'a> Validator<'a> {
                 default_time += 1.0;
                 t
             });
-            let mut name = format!("({}", step.action.text);
-            for a in &step.args {
-                name.push(' ');
-                name.push_str(&a.text);
-            }
-            name.push(')');
-            let durative = matches!(
-                domain.action(step.action.as_str()),
-                Some(ActionDef::Durative(_))
-            );
+            let def = self.actions.get(step.action.as_str()).copied();
+            let durative = matches!(def, Some(ActionDef::Durative(_)));
             let key: StepKey = (
                 step.action.as_str().to_string(),
                 step.args.iter().map(|a| a.as_str().to_string()).collect(),
                 step.duration.filter(|_| durative).map(f64::to_bits),
             );
-            let ground = match self.steps.get(&key) {
+            let grounded = match self.steps.get(&key) {
                 Some(g) => g.clone(),
                 None => {
-                    let g = ground_step(&mut self.g, domain, step);
+                    let g = ground_step(&mut self.g, def, step).map(|ground| {
+                        Arc::new(Grounded {
+                            ground,
+                            name: step_name(step),
+                        })
+                    });
                     self.steps.insert(key, g.clone());
                     g
                 }
             };
-            let ground = match ground {
-                Ok(g) => g,
-                Err(kind) => return invalid(failure(time, Some(i), Some(name), kind), 0, 0.0),
-            };
-            match ground {
+            match grounded {
+                Ok(g) => steps.push((time, step.duration.unwrap_or(0.0), g)),
+                Err(kind) => {
+                    let f = failure(time, Some(i), Some(step_name(step)), kind);
+                    return invalid(f, 0, 0.0);
+                }
+            }
+        }
+        let (g, problem) = (&mut self.g, self.problem);
+        let parts = match self.parts.get_or_insert_with(|| ground_problem(g, problem)) {
+            Ok(p) => &*p,
+            Err(f) => return invalid(f.clone(), 0, 0.0),
+        };
+
+        let mut events = Vec::with_capacity(2 * steps.len() + parts.tils.len());
+        let mut runs = Vec::new();
+        let mut spanning = Vec::new();
+        for (i, (time, d, grounded)) in steps.iter().enumerate() {
+            let (time, name) = (*time, grounded.name.as_str());
+            match &grounded.ground {
                 Ground::Instant { pre, effects } => events.push(Event {
                     time,
                     kind: EventKind::Action,
                     step: Some(i),
                     name,
                     pre: Some(pre),
-                    durs: Vec::new(),
+                    durs: &[],
                     duration: 0.0,
                     effects,
                     run: None,
                 }),
                 Ground::Durative(gd) => {
-                    let gd = *gd;
                     // A durative step's grounding needs its duration: it is in the key.
-                    let d = step.duration.unwrap_or(0.0);
+                    let d = *d;
                     let r = runs.len();
                     let first = spanning.len();
-                    spanning.extend(gd.spanning.into_iter().map(|when| Spanning {
+                    spanning.extend(gd.spanning.iter().map(|when| Spanning {
                         when,
                         status: true,
                         run: r,
                     }));
                     runs.push(Run {
                         step: i,
-                        name: name.clone(),
-                        inv: gd.inv,
+                        name,
+                        inv: gd.inv.as_ref(),
                         spanning: first..spanning.len(),
                     });
                     events.push(Event {
                         time,
                         kind: EventKind::Start,
                         step: Some(i),
-                        name: name.clone(),
-                        pre: gd.start_pre,
-                        durs: gd.start_durs,
+                        name,
+                        pre: gd.start_pre.as_ref(),
+                        durs: &gd.start_durs,
                         duration: d,
-                        effects: gd.start_effects,
+                        effects: &gd.start_effects,
                         run: Some(r),
                     });
                     events.push(Event {
@@ -254,21 +294,15 @@ impl<'a> Validator<'a> {
                         kind: EventKind::End,
                         step: Some(i),
                         name,
-                        pre: gd.end_pre,
-                        durs: gd.end_durs,
+                        pre: gd.end_pre.as_ref(),
+                        durs: &gd.end_durs,
                         duration: d,
-                        effects: gd.end_effects,
+                        effects: &gd.end_effects,
                         run: Some(r),
                     });
                 }
             }
         }
-
-        let (g, problem) = (&mut self.g, self.problem);
-        let parts = match self.parts.get_or_insert_with(|| ground_problem(g, problem)) {
-            Ok(p) => &*p,
-            Err(f) => return invalid(f.clone(), 0, 0.0),
-        };
         // Timed initial literals become actions of their own, after the plan's steps
         // (`getTimedInitialLiteralActions`, Validate/main.cpp).
         for (t, effects, name) in &parts.tils {
@@ -276,11 +310,11 @@ impl<'a> Validator<'a> {
                 time: *t,
                 kind: EventKind::TimedLiteral,
                 step: None,
-                name: name.clone(),
+                name,
                 pre: None,
-                durs: Vec::new(),
+                durs: &[],
                 duration: 0.0,
-                effects: effects.clone(),
+                effects,
                 run: None,
             });
         }
@@ -315,14 +349,14 @@ impl<'a> Validator<'a> {
     }
 }
 
-/// Grounds one plan step (checking its action, arity and argument types first), or says
-/// what is wrong with it.
+/// Grounds one plan step of action `def` (none: the domain has no such action), checking
+/// its arity and argument types first, or says what is wrong with it.
 fn ground_step(
     g: &mut Grounder,
-    domain: &Domain,
+    def: Option<&ActionDef>,
     step: &pddl::plan::PlanStep,
 ) -> Result<Ground, FailureKind> {
-    let Some(def) = domain.action(step.action.as_str()) else {
+    let Some(def) = def else {
         return Err(FailureKind::UnknownAction {
             name: step.action.text.clone(),
         });
@@ -447,7 +481,7 @@ impl Sim<'_> {
             match self.spanning.get(o - n) {
                 Some(s) => format!(
                     "{} - conditional effect",
-                    self.runs.get(s.run).map_or("?", |r| r.name.as_str())
+                    self.runs.get(s.run).map_or("?", |r| r.name)
                 ),
                 None => "?".into(),
             }
@@ -466,7 +500,7 @@ impl Sim<'_> {
         Failure {
             time,
             step: e.step,
-            action: Some(e.name.clone()),
+            action: Some(e.name.to_string()),
             event: Some(e.kind),
             kind,
         }
@@ -684,7 +718,7 @@ impl Sim<'_> {
                     let run_fail = |kind| Failure {
                         time: prev_time,
                         step: Some(self.runs[r].step),
-                        action: Some(self.runs[r].name.clone()),
+                        action: Some(self.runs[r].name.to_string()),
                         event: None,
                         kind,
                     };
@@ -719,7 +753,7 @@ impl Sim<'_> {
                             return Err(Failure {
                                 time: prev_time,
                                 step: Some(self.runs[r].step),
-                                action: Some(self.runs[r].name.clone()),
+                                action: Some(self.runs[r].name.to_string()),
                                 event: None,
                                 kind: self.eval_failure(
                                     e,
@@ -788,7 +822,7 @@ impl Sim<'_> {
                 }
             }
             let ev = &self.events[e];
-            for d in &ev.durs {
+            for d in ev.durs {
                 let bound = match self.state.eval(&d.rhs) {
                     Ok(b) => b,
                     Err(err) => {
@@ -878,7 +912,7 @@ impl Sim<'_> {
                 if let Some(pre) = &ev.pre {
                     let _ = own.mark_cond(by, pre);
                 }
-                for d in &ev.durs {
+                for d in ev.durs {
                     let _ = own.mark_expr(by, &d.rhs);
                 }
             }
@@ -886,7 +920,7 @@ impl Sim<'_> {
         for &e in evs {
             let ev = &self.events[e];
             let by = e as Owner;
-            let mut result = self.effects(by, &ev.effects, mark, own, record);
+            let mut result = self.effects(by, ev.effects, mark, own, record);
             if result.is_ok()
                 && ev.kind == EventKind::End
                 && let Some(r) = ev.run
