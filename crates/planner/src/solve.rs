@@ -153,21 +153,33 @@ impl Checker<'_> {
     /// unloaded again, a truck driven back and forth) that no rescheduling removes. The
     /// validator judges each candidate at the steps' own times and names the step that
     /// fails, which is the next one to drop. Bounded: at most `4 n` validations, and it
-    /// stops when the observer asks.
+    /// stops when the observer asks. Steps that [`indispensable`] proves needed are not
+    /// tried, and a cascade that would drop one stops: in an HPOM plan that is nearly every
+    /// step (each behavior's action alone achieves its part of the goal), and those failing
+    /// validations were most of the time a large plan took to solve.
     fn eliminate(&mut self, schedule: &Schedule, progress: &Progress) -> Schedule {
         let mut steps = schedule.steps.clone();
         let n = steps.len();
         if !(2..=2000).contains(&n) {
             return schedule.clone();
         }
+        let mut needed = indispensable(self.task, &steps);
         let mut validations = 0;
         let mut i = 0;
         while i < steps.len() && validations < 4 * n {
+            if needed.get(i).copied().unwrap_or(false) {
+                i += 1;
+                continue;
+            }
             if validations % 32 == 0 && self.observer.check(progress).is_some() {
                 break;
             }
             let mut candidate = steps.clone();
             candidate.remove(i);
+            // Which of the candidate's steps are needed: a cascade that reaches one can only
+            // fail, so it stops there.
+            let mut candidate_needed = needed.clone();
+            candidate_needed.remove(i);
             let accepted = loop {
                 validations += 1;
                 let plan = to_plan(
@@ -186,20 +198,89 @@ impl Checker<'_> {
                 }
                 // Only a step at or after the one removed may be dropped in its wake.
                 match report.failure.and_then(|f| f.step) {
-                    Some(j) if j >= i && j < candidate.len() && validations < 4 * n => {
+                    Some(j)
+                        if j >= i
+                            && j < candidate.len()
+                            && !candidate_needed[j]
+                            && validations < 4 * n =>
+                    {
                         candidate.remove(j);
+                        candidate_needed.remove(j);
                     }
                     _ => break false,
                 }
             };
             if accepted {
                 steps = candidate;
+                needed = indispensable(self.task, &steps);
             } else {
                 i += 1;
             }
         }
         Schedule { steps }
     }
+}
+
+/// Which steps of a valid plan no elimination can drop: a step is needed when it is the
+/// only one of the plan that may add (conditionally or not) a fact of the goal's conjunction
+/// that is neither true initially nor added by a timed literal, or such a fact of a condition
+/// (at start, over all, at end) of a needed step. Without it that fact never holds, so the
+/// goal, or the needed step (and, when it is dropped in turn, the goal), fails: trying to drop
+/// it could only fail. Other steps may or may not be droppable; they are tried.
+fn indispensable(task: &Task, steps: &[search::Step]) -> Vec<bool> {
+    /// No step adds the fact (`usize::MAX`), or more than one does (`usize::MAX - 1`).
+    const NONE: usize = usize::MAX;
+    const MANY: usize = usize::MAX - 1;
+    let mut free = vec![false; task.facts.len()];
+    for f in &task.init {
+        if let Some(x) = free.get_mut(f.index()) {
+            *x = true;
+        }
+    }
+    for t in task.tils.iter().filter(|t| t.add) {
+        if let Some(x) = free.get_mut(t.fact.index()) {
+            *x = true;
+        }
+    }
+    let mut adder = vec![NONE; task.facts.len()];
+    for (k, step) in steps.iter().enumerate() {
+        let Some(action) = task.actions.get(step.action.index()) else {
+            return vec![false; steps.len()];
+        };
+        for f in action.facts_added() {
+            if let Some(a) = adder.get_mut(f.index()) {
+                *a = if *a == NONE { k } else { MANY };
+            }
+        }
+    }
+    let mut needed = vec![false; steps.len()];
+    let mut todo = Vec::new();
+    let need = |f: crate::task::FactId, todo: &mut Vec<usize>, needed: &mut Vec<bool>| {
+        if free.get(f.index()).copied().unwrap_or(true) {
+            return;
+        }
+        match adder.get(f.index()) {
+            Some(&k) if k < steps.len() && !needed[k] => {
+                needed[k] = true;
+                todo.push(k);
+            }
+            _ => {}
+        }
+    };
+    for &f in &task.goal.pos {
+        need(f, &mut todo, &mut needed);
+    }
+    while let Some(k) = todo.pop() {
+        let Some(action) = task.actions.get(steps[k].action.index()) else {
+            continue;
+        };
+        for c in action.conditions() {
+            for &f in &c.pos {
+                need(f, &mut todo, &mut needed);
+            }
+        }
+    }
+    needed
 }
 
 impl Checker<'_> {
@@ -597,5 +678,66 @@ fn unsolvable(task: &Task, outcome: Outcome) -> Solved {
             ))
         }
         Outcome::Stopped(s) => Solved::Stopped(s),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DOMAIN: &str = "(define (domain walk)
+  (:requirements :typing :durative-actions)
+  (:types place)
+  (:predicates (at ?p - place) (link ?a ?b - place) (visited ?p - place))
+  (:durative-action move
+    :parameters (?a ?b - place)
+    :duration (= ?duration 1)
+    :condition (and (at start (at ?a)) (over all (link ?a ?b)))
+    :effect (and (at start (not (at ?a))) (at end (at ?b)) (at end (visited ?b)))))";
+
+    fn task() -> Task {
+        let problem = "(define (problem p) (:domain walk)
+  (:objects a b c - place)
+  (:init (at a) (link a b) (link b a) (link b c))
+  (:goal (visited c)))";
+        let domain = pddl::parse_domain(DOMAIN).unwrap_or_else(|e| panic!("{e:?}"));
+        let problem = pddl::parse_problem(problem).unwrap_or_else(|e| panic!("{e:?}"));
+        ground(&domain, &problem, &GroundLimits::default()).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The steps `(move from to)` in turn, 1.01 s apart.
+    fn plan(task: &Task, moves: &[(&str, &str)]) -> Vec<search::Step> {
+        moves
+            .iter()
+            .enumerate()
+            .map(|(k, (from, to))| {
+                let i = task
+                    .actions
+                    .iter()
+                    .position(|a| a.args == [from.to_string(), to.to_string()])
+                    .unwrap_or_else(|| panic!("no action (move {from} {to})"));
+                search::Step {
+                    action: crate::task::ActionId(i as u32),
+                    time: k as f64 * 1.01,
+                    duration: Some(1.0),
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_chain_to_the_goal_is_needed_step_by_step() {
+        let t = task();
+        let steps = plan(&t, &[("a", "b"), ("b", "c")]);
+        assert_eq!(indispensable(&t, &steps), [true, true]);
+    }
+
+    #[test]
+    fn a_detour_may_be_dropped_and_is_tried() {
+        let t = task();
+        // (at b) and (visited b) are added twice, (visited a) is in no goal or condition:
+        // only the last move is provably needed.
+        let steps = plan(&t, &[("a", "b"), ("b", "a"), ("a", "b"), ("b", "c")]);
+        assert_eq!(indispensable(&t, &steps), [false, false, false, true]);
     }
 }
