@@ -55,6 +55,11 @@
 //!   fails, keep the shorter plan if it still reaches the goal — with the validator as the
 //!   judge and as the one that names the step that fails. Relaxed-plan guidance leaves
 //!   detours (depots: a crate loaded, unloaded, loaded again) that no rescheduling removes.
+//!   A step that alone may add a fact the goal (or a condition of such a needed step) needs,
+//!   which neither the initial state nor a timed literal gives, is not tried, and a cascade
+//!   stops at one: dropping it can only fail. Without this, an HPOM plan of n behaviors (all
+//!   needed) cost up to 4 n failing validations of n steps each (1,499 behaviors: 6.2 s,
+//!   1.9 s with it).
 //! - **Slack removal** ([`schedule`]): the found plan is lifted to the partial order of its
 //!   happenings (last writer and readers of every fact and value, over-all conditions at both
 //!   ends of their action) and rescheduled earliest-first on the 1 ms grid; the result is
