@@ -871,6 +871,9 @@ class SessionView {
     if (n !== this.selected || this.closed) return;
     this.drawnKey = key;
     const keepFocus = this.el.iterDetail.contains(document.activeElement) ? document.activeElement.id : null;
+    // A new drawing of the same iteration keeps the operator's range, opened bars and focus
+    // (taken before the old view leaves the page, with the focus on it).
+    const kept = this.timeline && this.timelineOf === n ? this.timeline.keep() : null;
     const summary = this.iterations.find((i) => i.number === n);
     const origin = this.job?.scenario?.start;
     const flagged = new Set((it.report?.items ?? []).map((i) => i.behavior_id));
@@ -912,8 +915,6 @@ class SessionView {
     if (tl?.error) {
       showProblem(tlRoot, tl.error);
     } else if (tl) {
-      // A new drawing of the same iteration keeps the operator's range, opened bars and focus.
-      const kept = this.timeline && this.timelineOf === n ? this.timeline.keep() : null;
       this.timeline = createTimeline(tlRoot, tl, {
         compare: diff ? { data: before, label: `Iteration ${from}` } : null,
         marks,

@@ -161,7 +161,7 @@ function tickLabel(t, step, prev) {
  * iteration's timeline data and its `label`, drawn as a lane), `marks` (a Map of behavior id
  * to a class: `diff-added`, `diff-changed`), `classOf(id)` (another class for a bar, read at
  * every drawing: the margins' risk), `onSelect(id)` when a bar is chosen. Returns a
- * controller: `select(id)`, `setView(t0, t1)`, `view()`, `keep()` and `restore(kept)`, `redraw()`, `drawMs` (the last drawing's time).
+ * controller: `select(id)`, `setView(t0, t1)`, `keep()` and `restore(kept)`, `redraw()`, `drawMs` (the last drawing's time).
  */
 export function createTimeline(root, data, options = {}) {
   const d = prepare(data);
@@ -257,7 +257,7 @@ export function createTimeline(root, data, options = {}) {
   }
   root.replaceChildren(toolbar, wrap, legend);
 
-  const ctl = { drawMs: 0, select, setView, view: () => [state.t0, state.t1], keep, restore, redraw: () => draw(), svg, energySvg };
+  const ctl = { drawMs: 0, select, setView, keep, restore, redraw: () => draw(), svg, energySvg };
 
   /** What the operator did to this view (range, opened bars, the focused bar), for `restore`. */
   function keep() {

@@ -122,7 +122,6 @@ fn ground_failure(e: GroundError) -> FailureKind {
 
 /// A step as grounded, before it is placed in a plan: what its events hold besides their
 /// time, index and name.
-#[derive(Clone)]
 enum Ground {
     Instant { pre: GCond, effects: GEffects },
     Durative(Box<GDurative>),
