@@ -41,7 +41,9 @@
 //!   need a database or an offline cache at build time. Every query is a `&'static str`.
 //! - **One file, WAL, foreign keys on, `synchronous = NORMAL`**: a process crash (`kill -9`)
 //!   loses nothing committed; a power cut may lose the last transactions since the previous
-//!   WAL sync (the usual WAL trade-off, for far fewer fsyncs). A 5 s busy timeout. Write transactions that read first start with `BEGIN IMMEDIATE`, so two writers
+//!   WAL sync (the usual WAL trade-off, for far fewer fsyncs). The store takes the WAL's
+//!   checkpoints itself, off the commit path ([`checkpoint`]): in a commit they held every
+//!   writer waiting. A 5 s busy timeout. Write transactions that read first start with `BEGIN IMMEDIATE`, so two writers
 //!   never deadlock on a lock upgrade.
 //! - **On SQLite, write transactions run on a pool of one connection** beside the pool that
 //!   reads: SQLite has one writer at a time anyway, and writers that queue for that
@@ -100,6 +102,7 @@
 //!   ([`testing`]).
 
 mod batch;
+mod checkpoint;
 mod claims;
 mod comparisons;
 mod events;
@@ -391,6 +394,9 @@ pub struct Store {
     /// ([`Pools::writers`]): sixteen transactions at once, each a handful of round trips,
     /// kept as many backends busy on a small machine, and reads waited behind them.
     writer: AnyPool,
+    /// Held by every clone of the store: the background work of a SQLite store
+    /// ([`checkpoint`]) ends once the last clone is gone.
+    _alive: std::sync::Arc<()>,
     backend: Backend,
     /// The sessions' rows as last committed, when this store is its database's only writer
     /// ([`Store::with_summary_cache`]).
@@ -438,10 +444,12 @@ impl Store {
                         .after_connect(|conn, _| {
                             Box::pin(async move {
                                 // WAL, `synchronous = NORMAL`, foreign keys on and a 5 s busy
-                                // timeout on every connection (see the crate docs).
+                                // timeout on every connection (see the crate docs), and no
+                                // checkpoints in commits ([`checkpoint`] takes them).
                                 sqlx::raw_sql(
                                     "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;
-                                     PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000;",
+                                     PRAGMA foreign_keys = ON; PRAGMA busy_timeout = 5000;
+                                     PRAGMA wal_autocheckpoint = 0;",
                                 )
                                 .execute(conn)
                                 .await?;
@@ -453,9 +461,16 @@ impl Store {
                 let pool = pool_of(size).connect_with(options.clone()).await?;
                 MIGRATOR.run(&pool).await?;
                 let writer = pool_of(1).connect_with(options).await?;
+                let alive = std::sync::Arc::new(());
+                checkpoint::spawn(
+                    pool.clone(),
+                    writer.clone(),
+                    std::sync::Arc::downgrade(&alive),
+                );
                 Store {
                     pool,
                     writer,
+                    _alive: alive,
                     backend: Backend::Sqlite,
                     summaries: None,
                     reads: std::sync::Arc::new(stash::Stash::new(size)),
@@ -474,6 +489,7 @@ impl Store {
                 Store {
                     writer,
                     pool,
+                    _alive: std::sync::Arc::new(()),
                     backend: Backend::Postgres,
                     summaries: None,
                     reads: std::sync::Arc::new(stash::Stash::new(size)),

@@ -86,6 +86,41 @@ async fn opens_with_wal_and_foreign_keys_and_reopens() {
     again.ping().await.unwrap();
 }
 
+/// With SQLite's automatic checkpoints off, the store's own keep the log bounded under
+/// writes that never pause, and restart it (a checkpoint alone, beside the writes, never let
+/// the log start again: it grew with everything written).
+#[tokio::test]
+async fn the_log_is_checkpointed_and_restarted_while_writes_go_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.db");
+    let store = Store::open(&path).await.unwrap();
+    let auto: i64 = sqlx::query_scalar("PRAGMA wal_autocheckpoint")
+        .fetch_one(&store.writer)
+        .await
+        .unwrap();
+    assert_eq!(auto, 0);
+    let run = store.create_run(new_run()).await.unwrap();
+    let pad = "x".repeat(64 * 1024);
+    let log = path.with_extension("db-wal");
+    let (mut written, mut largest) = (0, 0);
+    for i in 0..250 {
+        store
+            .append_event(
+                EventStream::Run(run.id),
+                NewEvent::new("x", json!({"i": i, "pad": pad})),
+            )
+            .await
+            .unwrap();
+        written += pad.len() as u64;
+        largest = largest.max(std::fs::metadata(&log).map_or(0, |m| m.len()));
+        tokio::time::sleep(Duration::from_millis(8)).await;
+    }
+    assert!(
+        largest < written / 2,
+        "the log reached {largest} bytes for {written} written"
+    );
+}
+
 #[tokio::test]
 async fn library_versions_are_immutable() {
     let (_d, store) = fresh().await;
