@@ -35,6 +35,11 @@
 //! its iteration row, so the migration kept it) is read as it is: [`rehydrate`] only fills
 //! slim records.
 //!
+//! The iterand (the behaviors and sequences the iteration plans, about 11 of a CE-4 state's
+//! 16 KB) is stored apart, in its own column (migration `0010_iterand_apart`), and only by
+//! the transitions that change it (two of a CE-4 session's eleven): [`stored_state`] leaves
+//! it out of the state's text, and the whole state read back gets it again.
+//!
 //! The fast path does not read the state at all: [`Machines`] keeps the machine state of
 //! the last revision each server committed, and a revision names one state for ever
 //! (compare-and-swap on `revision`), so a cached state at the session's current revision
@@ -136,8 +141,11 @@ fn rows_holding(m: &hpom::Session) -> [Option<i64>; 3] {
 
 /// A machine state as stored ([`stored_state`]), and the operator's view of it.
 pub struct StoredState {
-    /// The state's JSON text, every history record slim.
+    /// The state's JSON text without its iterand, every history record slim.
     pub text: String,
+    /// The iterand's JSON text, stored apart (migration `0010_iterand_apart`): `None` when
+    /// it is the one of the state before, which is stored already.
+    pub iterand: Option<String>,
     /// The summary that reading a session returns: the state without [`HEAVY`] parts,
     /// plus `has_fine_plan`.
     pub summary: Value,
@@ -153,7 +161,15 @@ pub const HEAVY: [&str; 5] = ["history", "coarse", "fine", "problem", "iterand"]
 /// as text straight from their types: the plans are most of the state, and building them
 /// as a tree only to print and drop it was most of a transition's write. They are put back
 /// before this returns (`machine` is `&mut` only for that).
-pub fn stored_state(machine: &mut hpom::Session) -> Result<StoredState, ApiError> {
+///
+/// The iterand (the behaviors and sequences the iteration plans, two thirds of a CE-4
+/// state) is stored apart and only when it is not the one of `prev`, the state stored
+/// before (`None`: there is none): most transitions leave it as it was, and writing it again
+/// at each was most of what they wrote.
+pub fn stored_state(
+    machine: &mut hpom::Session,
+    prev: Option<&hpom::Session>,
+) -> Result<StoredState, ApiError> {
     let to_json = |e: serde_json::Error| ApiError::Internal(format!("session state to JSON: {e}"));
     let history: Vec<Value> = machine
         .history
@@ -207,9 +223,9 @@ pub fn stored_state(machine: &mut hpom::Session) -> Result<StoredState, ApiError
                 _ => serde_json::to_string(&machine.problem),
             },
         ),
-        ("iterand", serde_json::to_string(&machine.iterand)),
     ];
-    debug_assert!(parts.iter().map(|p| p.0).eq(HEAVY));
+    // The iterand, last in HEAVY, is stored apart.
+    debug_assert!(parts.iter().map(|p| p.0).eq(HEAVY[..4].iter().copied()));
     for (key, part) in parts {
         if text.len() > 1 {
             text.push(',');
@@ -220,9 +236,19 @@ pub fn stored_state(machine: &mut hpom::Session) -> Result<StoredState, ApiError
         text.push_str(&part.map_err(to_json)?);
     }
     text.push('}');
+    let unchanged = prev.is_some_and(|p| match (&p.iterand, &machine.iterand) {
+        (Some(a), Some(b)) => same(a, b),
+        (a, b) => a.is_none() && b.is_none(),
+    });
+    let iterand = if unchanged {
+        None
+    } else {
+        Some(serde_json::to_string(&machine.iterand).map_err(to_json)?)
+    };
     light.insert("has_fine_plan".into(), Value::Bool(machine.fine.is_some()));
     Ok(StoredState {
         text,
+        iterand,
         summary: Value::Object(light),
     })
 }
@@ -459,8 +485,9 @@ mod tests {
 
     /// A whole CE-4 session through the machine, every transition stored as the service
     /// stores it (the iteration rows merged as the store merges them: a `None` keeps what
-    /// the row has): at every revision the stored text, rehydrated from the rows, is the
-    /// machine state; and from stage 6 on the plans are references, not copies.
+    /// the row has, and so does a `None` iterand): at every revision the stored text, with
+    /// its iterand and rehydrated from the rows, is the machine state; from stage 6 on the
+    /// plans are references, not copies; and most transitions do not write the iterand.
     #[test]
     fn every_stored_revision_rehydrates_to_its_machine_state() {
         let (compiled, scenario) = ce4();
@@ -481,6 +508,8 @@ mod tests {
         };
         let id = SessionId::new();
         let (mut machine, mut effects) = hpom::Session::new(&compiled, &scenario).unwrap();
+        let mut iterand = stored_state(&mut machine, None).unwrap().iterand.unwrap();
+        let (mut iterand_writes, mut transitions) = (0, 0);
         let mut rows: Vec<Iteration> = Vec::new();
         let mut references = 0;
         let mut revision = 0;
@@ -534,6 +563,13 @@ mod tests {
                 );
             }
             let mut stored: Value = serde_json::from_str(&t.state).unwrap();
+            assert!(stored.get("iterand").is_none(), "stored apart");
+            transitions += 1;
+            if let Some(text) = &t.iterand {
+                iterand.clone_from(text);
+                iterand_writes += 1;
+            }
+            stored["iterand"] = serde_json::from_str(&iterand).unwrap();
             references += ["coarse", "problem", "fine"]
                 .iter()
                 .filter(|k| reference(&stored[**k]).is_some())
@@ -554,18 +590,30 @@ mod tests {
         assert!(!effects.is_empty());
         assert!(machine.history.len() >= 2, "more than one iteration");
         assert!(references >= 6, "plans stored as references: {references}");
+        assert!(
+            iterand_writes * 2 < transitions,
+            "the iterand written by {iterand_writes} of {transitions} transitions"
+        );
     }
 
-    /// The stored text reads back as the machine serialises itself (the history, empty
-    /// here, aside), and the summary is that value without the heavy parts.
+    /// The stored text and iterand read back as the machine serialises itself (the history,
+    /// empty here, aside), and the summary is that value without the heavy parts.
     #[test]
     fn stored_text_is_the_state_and_the_summary_its_light_part() {
         let (compiled, scenario) = ce4();
         let (mut machine, _) = hpom::Session::new(&compiled, &scenario).unwrap();
         let whole = serde_json::to_value(&machine).unwrap();
-        let stored = stored_state(&mut machine).unwrap();
-        let text: Value = serde_json::from_str(&stored.text).unwrap();
+        let stored = stored_state(&mut machine, None).unwrap();
+        let mut text: Value = serde_json::from_str(&stored.text).unwrap();
+        assert!(text.get("iterand").is_none());
+        text["iterand"] = serde_json::from_str(&stored.iterand.unwrap()).unwrap();
         assert_eq!(text, whole);
+        // Stored after itself, it has its iterand stored already.
+        let prev = machine.clone();
+        assert_eq!(
+            stored_state(&mut machine, Some(&prev)).unwrap().iterand,
+            None
+        );
         assert_eq!(serde_json::to_value(&machine).unwrap(), whole, "put back");
         let mut light = whole.as_object().unwrap().clone();
         for k in HEAVY {

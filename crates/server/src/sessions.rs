@@ -268,7 +268,7 @@ pub fn transition_write(
     next: &mut hpom::Session,
     effects: &[Effect],
 ) -> Result<Transition, ApiError> {
-    let stored = crate::persist::stored_state(next)?;
+    let stored = crate::persist::stored_state(next, prev)?;
     let next = &*next;
     let before = prev.and_then(crate::persist::in_progress);
     let mut iterations = Vec::new();
@@ -347,6 +347,7 @@ pub fn transition_write(
         iteration: iteration_of(next),
         summary: stored.summary,
         state: stored.text,
+        iterand: stored.iterand,
         last_error: next
             .failure
             .as_ref()
@@ -478,6 +479,10 @@ impl SessionRunner {
     pub async fn whole_state(&self, id: SessionId) -> Result<(store::Session, Value), ApiError> {
         let mut stored = self.store.get_session(id).await?;
         let mut state = std::mem::take(&mut stored.state);
+        // The iterand is stored apart (`persist::stored_state`).
+        if let Value::Object(m) = &mut state {
+            m.insert("iterand".into(), std::mem::take(&mut stored.iterand));
+        }
         if !crate::persist::slim_numbers(&state).is_empty() {
             let rows = self.store.list_iterations(id).await?;
             state = off_thread(move || {

@@ -81,7 +81,8 @@
 //! - **A session's machine state is a row of its own** (`session_states`), written in the
 //!   transaction of each transition: the session's row, which every poll and claim reads and
 //!   every lease rewrites, stays small (SQLite reads a large value's overflow pages to reach
-//!   any column stored after it).
+//!   any column stored after it). Its iterand, which few transitions change, is a column of
+//!   that row written only when a transition gives it ([`Transition::iterand`]).
 //! - **Ids are UUIDv7** (time-ordered): lists are newest first and paginate by keyset on the
 //!   id. Times are unix milliseconds ([`Timestamp`]).
 //! - **Content is JSON text** (checked with `json_valid` in the schema) until the HPOM core

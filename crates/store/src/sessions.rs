@@ -24,8 +24,12 @@ pub struct NewSession {
     pub stage: String,
     /// The initial status.
     pub status: String,
-    /// The state machine's initial state, as JSON text.
+    /// The state machine's initial state, as JSON text, without its iterand.
     pub state: String,
+    /// The state's iterand, as JSON text (`None`: null). It is stored apart from the rest of
+    /// the state (migration 0010) so that a transition that does not change it does not
+    /// write it again ([`Transition::iterand`]).
+    pub iterand: Option<String>,
     /// The operator's view of that state (what reading the session returns).
     pub summary: Value,
     /// The events of its creation.
@@ -47,8 +51,10 @@ pub struct Session {
     pub revision: i64,
     /// The current iteration's number (0 before the first).
     pub iteration: i64,
-    /// The state machine's state.
+    /// The state machine's state, without its iterand.
     pub state: Value,
+    /// The state's iterand (see [`NewSession::iterand`]).
+    pub iterand: Value,
     /// The operator's view of the state.
     pub summary: JsonText,
     /// The last error, if the last transition recorded one.
@@ -153,9 +159,12 @@ pub struct Transition {
     pub status: String,
     /// The new iteration number.
     pub iteration: i64,
-    /// The new state, as JSON text (its writer serialises it once, straight from its
-    /// types).
+    /// The new state without its iterand, as JSON text (its writer serialises it once,
+    /// straight from its types).
     pub state: String,
+    /// The new state's iterand as JSON text, when the transition changed it; `None` keeps
+    /// the stored one.
+    pub iterand: Option<String>,
     /// The operator's view of the new state.
     pub summary: Value,
     /// The error to record (`None` clears it).
@@ -178,11 +187,13 @@ struct Row {
     #[sqlx(flatten)]
     head: SummaryRow,
     state: String,
+    iterand: String,
 }
 
 impl Row {
     fn into_session(self) -> Result<Session> {
         let state = parse_json("session state", &self.state)?;
+        let iterand = parse_json("session iterand", &self.iterand)?;
         let h = self.head.into_summary()?;
         Ok(Session {
             id: h.id,
@@ -192,6 +203,7 @@ impl Row {
             revision: h.revision,
             iteration: h.iteration,
             state,
+            iterand,
             summary: h.summary,
             last_error: h.last_error,
             created_at: h.created_at,
@@ -261,7 +273,7 @@ async fn fetch(conn: &mut AnyConnection, id: SessionId) -> Result<Session> {
     // The state has its own table (migration 0007): the session's row, read by every poll
     // and claim and rewritten by every lease, stays small.
     let row: Option<Row> = sqlx::query_as(
-        "SELECT s.id, s.job_id, s.stage, s.status, s.revision, s.iteration, st.state, s.summary,
+        "SELECT s.id, s.job_id, s.stage, s.status, s.revision, s.iteration, st.state, st.iterand, s.summary,
                 s.last_error, s.created_at, s.updated_at
          FROM sessions AS s JOIN session_states AS st ON st.session_id = s.id
          WHERE s.id = $1",
@@ -451,16 +463,19 @@ fn postgres_transition(
         format!("${}", args.len())
     };
     let state = next(&mut args, std::mem::take(&mut t.state).into());
+    let iterand = next(&mut args, t.iterand.take().into());
     let mut sql = format!(
         concat!(
             "WITH cas AS (",
             compare_and_swap!(),
             " RETURNING ",
             summary_columns!(),
-            "),\n st AS (UPDATE session_states SET state = {state}
+            "),\n st AS (UPDATE session_states SET state = {state},
+                iterand = COALESCE({iterand}, iterand)
                 WHERE session_id = (SELECT id FROM cas))"
         ),
-        state = state
+        state = state,
+        iterand = iterand
     );
     let revision = t.expected_revision + 1;
     for (k, it) in merge_by_number(std::mem::take(&mut t.iterations))?
@@ -618,9 +633,10 @@ impl Store {
                 id: new.job.to_string(),
             });
         }
-        sqlx::query("INSERT INTO session_states (session_id, state) VALUES ($1, $2)")
+        sqlx::query("INSERT INTO session_states (session_id, state, iterand) VALUES ($1, $2, $3)")
             .bind(id.to_string())
             .bind(state)
+            .bind(new.iterand.unwrap_or_else(|| "null".into()))
             .execute(&mut *tx)
             .await?;
         let mut written = Vec::with_capacity(new.events.len());
@@ -747,8 +763,9 @@ impl Store {
         let id = t.session.to_string();
         let mut batch = Batch::default();
         batch.push(
-            "UPDATE session_states SET state = $1 WHERE session_id = $2",
-            vec![t.state.into(), id.clone().into()],
+            "UPDATE session_states SET state = $1, iterand = COALESCE($3, iterand)
+             WHERE session_id = $2",
+            vec![t.state.into(), id.clone().into(), t.iterand.into()],
         );
         for it in t.iterations {
             batch.push(ITERATION_UPSERT, iteration_args(t.session, it, now)?);

@@ -2,7 +2,7 @@
 //! settings and migrations).
 
 use crate::*;
-use serde_json::json;
+use serde_json::{Value, json};
 use std::time::Duration;
 use tempfile::TempDir;
 
@@ -49,6 +49,7 @@ fn new_session(job: &Job) -> NewSession {
         stage: "s".into(),
         status: "s".into(),
         state: json!({}).to_string(),
+        iterand: None,
         summary: json!({}),
         events: vec![],
     }
@@ -234,6 +235,7 @@ async fn transitions_on(store: Store) {
             stage: "operation_planning".into(),
             status: "waiting_for_operator".into(),
             state: json!({"ops": []}).to_string(),
+            iterand: None,
             summary: json!({"ops": 0}),
             events: vec![NewEvent::new(
                 "stage",
@@ -251,6 +253,7 @@ async fn transitions_on(store: Store) {
         status: "working".into(),
         iteration: 1,
         state: json!({"ops": [1]}).to_string(),
+        iterand: None,
         summary: json!({"ops": 1}),
         last_error: None,
         iterations: vec![IterationWrite {
@@ -417,12 +420,73 @@ fn t2_for(id: SessionId) -> Transition {
         status: "s".into(),
         iteration: 0,
         state: json!({}).to_string(),
+        iterand: None,
         summary: json!({}),
         last_error: None,
         iterations: vec![],
         events: vec![],
         execution: vec![],
         lease: None,
+    }
+}
+
+/// A session's iterand is stored apart from the rest of its state: a transition without one
+/// keeps the stored one, a transition with one replaces it, and a stale transition changes
+/// nothing.
+#[tokio::test]
+async fn a_transition_writes_the_iterand_only_when_it_gives_one() {
+    let (_d, store) = fresh().await;
+    iterand_on(store).await;
+}
+
+async fn iterand_on(store: Store) {
+    let j = job(&store).await;
+    let new = NewSession {
+        iterand: Some(json!({"b": [1, 2]}).to_string()),
+        ..new_session(&j)
+    };
+    let (s, _) = store.create_session(new).await.unwrap();
+    let read = store.get_session(s.id).await.unwrap();
+    assert_eq!(
+        (read.state, read.iterand),
+        (json!({}), json!({"b": [1, 2]}))
+    );
+    let t = Transition {
+        state: json!({"k": 1}).to_string(),
+        ..t2_for(s.id)
+    };
+    store.commit_transition(t).await.unwrap();
+    let read = store.get_session(s.id).await.unwrap();
+    assert_eq!(
+        (read.state, read.iterand),
+        (json!({"k": 1}), json!({"b": [1, 2]}))
+    );
+    let t = Transition {
+        expected_revision: 1,
+        iterand: Some("null".into()),
+        ..t2_for(s.id)
+    };
+    store.commit_transition(t).await.unwrap();
+    assert_eq!(store.get_session(s.id).await.unwrap().iterand, Value::Null);
+    let stale = Transition {
+        expected_revision: 1,
+        iterand: Some(json!({"stale": true}).to_string()),
+        ..t2_for(s.id)
+    };
+    assert!(matches!(
+        store.commit_transition(stale).await,
+        Err(StoreError::StaleRevision { .. })
+    ));
+    assert_eq!(store.get_session(s.id).await.unwrap().iterand, Value::Null);
+    // Not JSON: reported on read, with the column named.
+    sqlx::query("UPDATE session_states SET iterand = '{' WHERE session_id = $1")
+        .bind(s.id.to_string())
+        .execute(&store.pool)
+        .await
+        .unwrap();
+    match store.get_session(s.id).await {
+        Err(StoreError::Corrupt(m)) => assert!(m.contains("session iterand"), "{m}"),
+        other => panic!("expected a corrupt iterand, got {other:?}"),
     }
 }
 
@@ -677,6 +741,7 @@ async fn session_claims_on(store: Store) {
             stage: "solving".into(),
             status: "working".into(),
             state: json!({"n": 0}).to_string(),
+            iterand: None,
             summary: json!({}),
             events: vec![],
         })
@@ -846,9 +911,12 @@ async fn migration_0002_fills_the_summary_of_older_sessions() {
         json!({"stage": "accepted", "operations": {"operations": [1, 2]},
                "report": {"consistent": true}, "has_fine_plan": true})
     );
-    // The state itself is untouched.
+    // The state itself is untouched but for its iterand, which migration 0010 moves to its
+    // own column.
     let full = store.get_session(id).await.unwrap();
     assert_eq!(full.state["history"], json!([{"big": "x"}]));
+    assert_eq!(full.state.get("iterand"), None);
+    assert_eq!(full.iterand, json!({}));
     store.close().await;
 }
 
@@ -970,6 +1038,7 @@ async fn kept_reads_on(store: Store) {
     let j = job(&store).await;
     let (s, _) = store
         .create_session(NewSession {
+            iterand: None,
             summary: json!({"n": 1}),
             ..new_session(&j)
         })
@@ -1032,6 +1101,7 @@ async fn stale_revision_on(store: Store) {
             stage: "operation_planning".into(),
             status: "waiting_operator".into(),
             state: json!({"n": 0}).to_string(),
+            iterand: None,
             summary: json!({}),
             events: vec![],
         })
@@ -1071,6 +1141,7 @@ async fn cached_session_rows_are_the_stored_rows() {
                 stage: "operation_planning".into(),
                 status: "waiting_operator".into(),
                 state: json!({"n": n}).to_string(),
+                iterand: None,
                 summary: json!({"n": n}),
                 events: vec![],
             })
@@ -1142,6 +1213,7 @@ mod postgres {
         iteration_json_that_is_not_json_is_refused_or_reported => iteration_json_on,
         session_json_that_is_not_json_is_refused_or_reported => session_json_on,
         kept_read_connections_answer_and_let_the_store_close => kept_reads_on,
+        a_transition_writes_the_iterand_only_when_it_gives_one => iterand_on,
     );
 
     /// A transition is one statement on PostgreSQL, whose snapshot is taken before it waits
@@ -1177,6 +1249,7 @@ mod postgres {
             status: "b".into(),
             iteration: 1,
             state: json!({"n": 1}).to_string(),
+            iterand: None,
             summary: json!({"n": 1}),
             last_error: None,
             iterations: vec![IterationWrite {

@@ -332,13 +332,14 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
                 message: format!("stage 1 refuses the job's scenario: {e}"),
                 details: Value::Null,
             })?;
-        let st = crate::persist::stored_state(&mut machine)?;
+        let st = crate::persist::stored_state(&mut machine, None)?;
         let new = NewSession {
             job: job_id,
             stage: stage_name(machine.stage),
             status: status_of(&machine).into(),
             summary: st.summary,
             state: st.text,
+            iterand: st.iterand,
             events: vec![NewEvent {
                 kind: "stage".into(),
                 data: json!({
