@@ -42,9 +42,9 @@
 //! - **One file, WAL, foreign keys on, `synchronous = NORMAL`**: a process crash (`kill -9`)
 //!   loses nothing committed; a power cut may lose the last transactions since the previous
 //!   WAL sync (the usual WAL trade-off, for far fewer fsyncs). The store takes the WAL's
-//!   checkpoints itself, off the commit path ([`checkpoint`]): in a commit they held every
-//!   writer waiting. A 5 s busy timeout. Write transactions that read first start with `BEGIN IMMEDIATE`, so two writers
-//!   never deadlock on a lock upgrade.
+//!   checkpoints itself, off the commit path (the `checkpoint` module): in a commit they held
+//!   every writer waiting. A 5 s busy timeout. Write transactions that read first start with
+//!   `BEGIN IMMEDIATE`, so two writers never deadlock on a lock upgrade.
 //! - **On SQLite, write transactions run on a pool of one connection** beside the pool that
 //!   reads: SQLite has one writer at a time anyway, and writers that queue for that
 //!   connection wait in order and without sleeping, where writers racing for the lock waited
