@@ -479,30 +479,81 @@ fn action_text(name: &str, duration: &str, cond: &[String], eff: &[String]) -> S
     )
 }
 
-/// Parses and checks both forms; any fault is an hpom bug, reported, never ignored.
+/// Parses and checks both forms; any fault is an hpom bug, reported, never ignored. Returns
+/// the standard form, parsed.
 pub fn verify(files: &ProblemFiles) -> Result<(pddl::Domain, pddl::Problem), StageError> {
-    let mut std_pair = None;
-    for (which, d, p) in [
-        ("standard", &files.standard_domain, &files.standard_problem),
-        ("extended", &files.extended_domain, &files.extended_problem),
-    ] {
-        let domain = pddl::parse_domain(d).map_err(|e| {
-            StageError::Pddl(format!("{which} domain: {}", e.render("domain.pddl", d)))
-        })?;
-        let problem = pddl::parse_problem(p).map_err(|e| {
-            StageError::Pddl(format!("{which} problem: {}", e.render("problem.pddl", p)))
-        })?;
-        let mut faults = pddl::check_domain(&domain);
-        faults.extend(pddl::check_problem(&domain, &problem));
-        if let Some(f) = faults.first() {
-            return Err(StageError::Pddl(format!(
-                "{which}: {}",
-                f.render("domain.pddl", d)
-            )));
-        }
-        if which == "standard" {
-            std_pair = Some((domain, problem));
+    parse_checked("extended", &files.extended_domain, &files.extended_problem)?;
+    verify_standard(files)
+}
+
+/// Parses and checks the standard form only: what stage 6 solves. Stage 5 verified both
+/// forms when it wrote them ([`verify`]), and the extended form is an artifact that nothing
+/// after it reads, so parsing it again at each solve (a third of stage 6's parsing) was
+/// wasted.
+pub fn verify_standard(files: &ProblemFiles) -> Result<(pddl::Domain, pddl::Problem), StageError> {
+    parse_checked("standard", &files.standard_domain, &files.standard_problem)
+}
+
+/// One form's domain and problem, parsed and checked (`which` names the form in a fault).
+fn parse_checked(
+    which: &str,
+    d: &str,
+    p: &str,
+) -> Result<(pddl::Domain, pddl::Problem), StageError> {
+    let domain = pddl::parse_domain(d)
+        .map_err(|e| StageError::Pddl(format!("{which} domain: {}", e.render("domain.pddl", d))))?;
+    let problem = pddl::parse_problem(p).map_err(|e| {
+        StageError::Pddl(format!("{which} problem: {}", e.render("problem.pddl", p)))
+    })?;
+    // Each fault rendered against the text its span points into (a problem's faults were
+    // rendered against the domain's text, at the wrong line).
+    if let Some(f) = pddl::check_domain(&domain).first() {
+        return Err(StageError::Pddl(format!(
+            "{which}: {}",
+            f.render("domain.pddl", d)
+        )));
+    }
+    if let Some(f) = pddl::check_problem(&domain, &problem).first() {
+        return Err(StageError::Pddl(format!(
+            "{which}: {}",
+            f.render("problem.pddl", p)
+        )));
+    }
+    Ok((domain, problem))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DOMAIN: &str = "(define (domain d)\n  (:requirements :strips)\n  (:predicates (p))\n  (:action a :parameters () :precondition (p) :effect (not (p))))\n";
+
+    fn files(standard_problem: &str, extended_problem: &str) -> ProblemFiles {
+        ProblemFiles {
+            standard_domain: DOMAIN.into(),
+            standard_problem: standard_problem.into(),
+            extended_domain: DOMAIN.into(),
+            extended_problem: extended_problem.into(),
+            actions: BTreeMap::new(),
         }
     }
-    std_pair.ok_or_else(|| StageError::Pddl("no standard form".into()))
+
+    const GOOD: &str = "(define (problem q) (:domain d)\n  (:init (p))\n  (:goal (not (p))))\n";
+    const BAD: &str = "(define (problem q) (:domain d)\n  (:init (p))\n  (:goal (nosuch)))\n";
+
+    /// A fault of a problem is located in the problem's text, and stage 6, which solves the
+    /// standard form, reads only that one (stage 5 verified both).
+    #[test]
+    fn faults_are_located_in_their_file_and_stage_6_reads_the_standard_form() {
+        let Err(StageError::Pddl(m)) = verify(&files(BAD, GOOD)) else {
+            panic!("a fault in the standard problem is reported");
+        };
+        assert!(m.starts_with("standard: problem.pddl:3:"), "{m}");
+        let Err(StageError::Pddl(m)) = verify(&files(GOOD, BAD)) else {
+            panic!("a fault in the extended problem is reported");
+        };
+        assert!(m.starts_with("extended: problem.pddl:3:"), "{m}");
+        assert!(verify_standard(&files(GOOD, BAD)).is_ok());
+        assert!(verify(&files(GOOD, GOOD)).is_ok());
+    }
 }

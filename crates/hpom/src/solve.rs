@@ -4,7 +4,7 @@
 //! recomputed from the rover's state at its actual start (dynamic values only), giving the
 //! fine plan.
 
-use crate::construct::{ActionRole, ProblemFiles, verify};
+use crate::construct::{ActionRole, ProblemFiles, verify_standard};
 use crate::expand::{
     BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, InstanceSequence, OperationPlan,
     PlannedBehavior, SimState, StageError, expand_behavior, idle_until, resolve_behavior,
@@ -120,7 +120,7 @@ pub fn solving(
     solver: Option<&dyn TaskSolver>,
     observer: &mut dyn Observer,
 ) -> Result<SolveOutcome, StageError> {
-    let (domain, problem) = verify(files)?;
+    let (domain, problem) = verify_standard(files)?;
     let solved = match solver {
         Some(s) => s.solve(&domain, &problem, files, options, observer),
         None => planner::solve(&domain, &problem, options, observer).map_err(|e| e.to_string()),
