@@ -50,6 +50,26 @@ pub struct SunPosition {
 /// The selenographic coordinates of the subsolar point (degrees; longitude east in
 /// `(-180, 180]`) and the Sun's distance in AU.
 pub fn subsolar_point(t: Utc) -> (f64, f64, f64) {
+    // The last instant asked on this thread, and its answer. Expansion asks for each
+    // instruction's start and end, and an instruction starts when the one before ended: of
+    // the 677 instants a CE-4 session asks for, 302 are the one asked just before.
+    type Point = (f64, f64, f64);
+    thread_local! {
+        static LAST: std::cell::Cell<Option<(u64, Point)>> = const { std::cell::Cell::new(None) };
+    }
+    let key = t.0.to_bits();
+    if let Some((k, point)) = LAST.get()
+        && k == key
+    {
+        return point;
+    }
+    let point = compute_subsolar_point(t);
+    LAST.set(Some((key, point)));
+    point
+}
+
+/// [`subsolar_point`], computed.
+fn compute_subsolar_point(t: Utc) -> (f64, f64, f64) {
     let jde = t.tt_jd();
     let tc = (jde - 2_451_545.0) / 36_525.0;
     let (t2, t3, t4) = (tc * tc, tc * tc * tc, tc * tc * tc * tc);
@@ -366,6 +386,17 @@ mod tests {
         assert!((s.azimuth_deg - 355.0).abs() < 1e-9, "{s:?}");
         assert!((s.elevation_deg - 20.5).abs() < 1e-9);
         assert!(sun_at(&job, t0.plus(7200.0)).is_err());
+    }
+
+    /// The memo of the last instant answers that instant only.
+    #[test]
+    fn the_last_instant_is_remembered_exactly() {
+        let a = Utc(1_576_000_000.0);
+        let b = Utc(a.0 + 1e-3);
+        for t in [a, a, b, a, b, b] {
+            assert_eq!(subsolar_point(t), compute_subsolar_point(t));
+        }
+        assert_ne!(subsolar_point(a), subsolar_point(b));
     }
 
     #[test]
