@@ -433,36 +433,38 @@ impl Machines {
     }
 
     /// Keeps the state of `id` at `revision` (the newest revision wins; a terminal state
-    /// drops the entry). The oldest session goes when full.
+    /// drops the entry). The oldest session goes when full. The states it replaces are
+    /// dropped after the lock is released: freeing what a state does not share with its
+    /// successor must not hold up the other requests' lookups.
     pub fn put(&self, id: SessionId, revision: i64, machine: Arc<hpom::Session>) {
-        let Ok(mut m) = self.inner.lock() else {
-            return;
-        };
-        let c = &mut *m;
-        if machine.stage.is_terminal() {
-            c.map.remove(&id);
-            return;
-        }
-        match c.map.get(&id) {
-            Some((r, _)) if *r > revision => {}
-            Some(_) => {
-                c.map.insert(id, (revision, machine));
-            }
-            None => {
-                c.map.insert(id, (revision, machine));
-                c.order.push_back(id);
-            }
-        }
-        // `order` may name sessions already dropped (terminal); they go first.
-        while c.map.len() > MACHINES || c.order.len() > 2 * MACHINES {
-            match c.order.pop_front() {
-                Some(old) if c.order.contains(&old) => {}
-                Some(old) => {
-                    c.map.remove(&old);
+        let mut replaced = Vec::new();
+        {
+            let Ok(mut m) = self.inner.lock() else {
+                return;
+            };
+            let c = &mut *m;
+            if machine.stage.is_terminal() {
+                replaced.extend(c.map.remove(&id));
+            } else {
+                match c.map.get(&id) {
+                    Some((r, _)) if *r > revision => replaced.push((revision, machine)),
+                    Some(_) => replaced.extend(c.map.insert(id, (revision, machine))),
+                    None => {
+                        c.map.insert(id, (revision, machine));
+                        c.order.push_back(id);
+                    }
                 }
-                None => break,
+                // `order` may name sessions already dropped (terminal); they go first.
+                while c.map.len() > MACHINES || c.order.len() > 2 * MACHINES {
+                    match c.order.pop_front() {
+                        Some(old) if c.order.contains(&old) => {}
+                        Some(old) => replaced.extend(c.map.remove(&old)),
+                        None => break,
+                    }
+                }
             }
         }
+        drop(replaced);
     }
 }
 
