@@ -548,17 +548,6 @@ impl Store {
             Backend::Postgres => self.writer.begin().await?,
         })
     }
-
-    /// [`Store::write_tx`] on a connection of the caller's (one from [`Store::writes`]).
-    async fn write_tx_on<'c>(
-        &self,
-        conn: &'c mut sqlx::AnyConnection,
-    ) -> Result<sqlx::Transaction<'c, sqlx::Any>> {
-        Ok(match self.backend {
-            Backend::Sqlite => sqlx::Connection::begin_with(conn, "BEGIN IMMEDIATE").await?,
-            Backend::Postgres => sqlx::Connection::begin(conn).await?,
-        })
-    }
 }
 
 /// How long a PostgreSQL connection may sit idle in its pool before it is pinged when handed

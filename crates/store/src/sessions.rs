@@ -736,7 +736,8 @@ impl Store {
         // A kept write connection ([`crate::stash`]), back in the stash once committed; on
         // any error it goes back to the pool, whose ping flushes the rollback.
         let mut conn = self.writes.take(&self.writer).await?;
-        let mut tx = self.write_tx_on(&mut conn).await?;
+        // PostgreSQL returned above: `BEGIN IMMEDIATE`, as in [`Store::write_tx`].
+        let mut tx = sqlx::Connection::begin_with(&mut *conn, "BEGIN IMMEDIATE").await?;
         // The row as it is after the update (what the caller gets back) comes with it: the
         // rest of the transaction does not change it.
         let updated = crate::batch::bind(
