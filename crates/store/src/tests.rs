@@ -74,11 +74,13 @@ async fn opens_with_wal_and_foreign_keys_and_reopens() {
         .await
         .unwrap();
     assert_eq!(mode, "wal");
-    let fk: i64 = sqlx::query_scalar("PRAGMA foreign_keys")
-        .fetch_one(&store.pool)
-        .await
-        .unwrap();
-    assert_eq!(fk, 1);
+    for (pragma, value) in [("foreign_keys", 1), ("wal_autocheckpoint", 0)] {
+        let v: i64 = sqlx::query_scalar(sqlx::AssertSqlSafe(format!("PRAGMA {pragma}")))
+            .fetch_one(&store.writer)
+            .await
+            .unwrap();
+        assert_eq!(v, value, "{pragma}");
+    }
     let lib = library(&store, "a", "1").await;
     store.close().await;
     // Migrations are idempotent and data survives.
@@ -87,7 +89,7 @@ async fn opens_with_wal_and_foreign_keys_and_reopens() {
     again.ping().await.unwrap();
 }
 
-/// With SQLite's automatic checkpoints off, the store's own keep the log bounded under
+/// With SQLite's automatic checkpoints off (above), the store's own keep the log bounded under
 /// writes that never pause, and restart it (a checkpoint alone, beside the writes, never let
 /// the log start again: it grew with everything written).
 #[tokio::test]
@@ -95,11 +97,6 @@ async fn the_log_is_checkpointed_and_restarted_while_writes_go_on() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("t.db");
     let store = Store::open(&path).await.unwrap();
-    let auto: i64 = sqlx::query_scalar("PRAGMA wal_autocheckpoint")
-        .fetch_one(&store.writer)
-        .await
-        .unwrap();
-    assert_eq!(auto, 0);
     let run = store.create_run(new_run()).await.unwrap();
     let pad = "x".repeat(64 * 1024);
     let log = path.with_extension("db-wal");
