@@ -238,7 +238,8 @@ pub fn stored_state(
     text.push('}');
     let unchanged = prev.is_some_and(|p| match (&p.iterand, &machine.iterand) {
         (Some(a), Some(b)) => same(a, b),
-        (a, b) => a.is_none() && b.is_none(),
+        (None, None) => true,
+        _ => false,
     });
     let iterand = if unchanged {
         None
@@ -433,9 +434,9 @@ impl Machines {
     }
 
     /// Keeps the state of `id` at `revision` (the newest revision wins; a terminal state
-    /// drops the entry). The oldest session goes when full. The states it replaces are
-    /// dropped after the lock is released: freeing what a state does not share with its
-    /// successor must not hold up the other requests' lookups.
+    /// drops the entry). The oldest session goes when full. The states it replaces (and a
+    /// `machine` it does not keep) are dropped after the lock is released: freeing what a
+    /// state does not share with its successor must not hold up the other requests' lookups.
     pub fn put(&self, id: SessionId, revision: i64, machine: Arc<hpom::Session>) {
         let mut replaced = Vec::new();
         {
@@ -447,7 +448,7 @@ impl Machines {
                 replaced.extend(c.map.remove(&id));
             } else {
                 match c.map.get(&id) {
-                    Some((r, _)) if *r > revision => replaced.push((revision, machine)),
+                    Some((r, _)) if *r > revision => {}
                     Some(_) => replaced.extend(c.map.insert(id, (revision, machine))),
                     None => {
                         c.map.insert(id, (revision, machine));

@@ -395,9 +395,9 @@ pub struct Store {
     /// ([`Pools::writers`]): sixteen transactions at once, each a handful of round trips,
     /// kept as many backends busy on a small machine, and reads waited behind them.
     writer: AnyPool,
-    /// Held by every clone of the store: the background work of a SQLite store
-    /// ([`checkpoint`]) ends once the last clone is gone.
-    _alive: std::sync::Arc<()>,
+    /// On SQLite, held by every clone of the store: its checkpoints ([`checkpoint`]) end
+    /// once the last clone is gone. A PostgreSQL store has no background work.
+    _alive: Option<std::sync::Arc<()>>,
     backend: Backend,
     /// The sessions' rows as last committed, when this store is its database's only writer
     /// ([`Store::with_summary_cache`]).
@@ -471,7 +471,7 @@ impl Store {
                 Store {
                     pool,
                     writer,
-                    _alive: alive,
+                    _alive: Some(alive),
                     backend: Backend::Sqlite,
                     summaries: None,
                     reads: std::sync::Arc::new(stash::Stash::new(size)),
@@ -490,7 +490,7 @@ impl Store {
                 Store {
                     writer,
                     pool,
-                    _alive: std::sync::Arc::new(()),
+                    _alive: None,
                     backend: Backend::Postgres,
                     summaries: None,
                     reads: std::sync::Arc::new(stash::Stash::new(size)),

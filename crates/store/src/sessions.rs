@@ -273,8 +273,8 @@ async fn fetch(conn: &mut AnyConnection, id: SessionId) -> Result<Session> {
     // The state has its own table (migration 0007): the session's row, read by every poll
     // and claim and rewritten by every lease, stays small.
     let row: Option<Row> = sqlx::query_as(
-        "SELECT s.id, s.job_id, s.stage, s.status, s.revision, s.iteration, st.state, st.iterand, s.summary,
-                s.last_error, s.created_at, s.updated_at
+        "SELECT s.id, s.job_id, s.stage, s.status, s.revision, s.iteration, st.state,
+                st.iterand, s.summary, s.last_error, s.created_at, s.updated_at
          FROM sessions AS s JOIN session_states AS st ON st.session_id = s.id
          WHERE s.id = $1",
     )
