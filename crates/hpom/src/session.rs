@@ -98,6 +98,43 @@ pub enum Stage {
 }
 
 impl Stage {
+    /// Every stage: the seven of SPEC §4 in order, then the states between and after rounds.
+    pub const ALL: [Stage; 11] = [
+        Stage::OperationPlanning,
+        Stage::CoarseBehaviors,
+        Stage::InstructionGeneration,
+        Stage::InstructionExpansion,
+        Stage::ProblemConstruction,
+        Stage::Solving,
+        Stage::ConsistencyAnalysis,
+        Stage::AwaitingRevision,
+        Stage::Accepted,
+        Stage::Cancelled,
+        Stage::Failed,
+    ];
+
+    /// The snake_case name the JSON, the store and the API use.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Stage::OperationPlanning => "operation_planning",
+            Stage::CoarseBehaviors => "coarse_behaviors",
+            Stage::InstructionGeneration => "instruction_generation",
+            Stage::InstructionExpansion => "instruction_expansion",
+            Stage::ProblemConstruction => "problem_construction",
+            Stage::Solving => "solving",
+            Stage::ConsistencyAnalysis => "consistency_analysis",
+            Stage::AwaitingRevision => "awaiting_revision",
+            Stage::Accepted => "accepted",
+            Stage::Cancelled => "cancelled",
+            Stage::Failed => "failed",
+        }
+    }
+
+    /// The stage named `name` ([`Stage::name`]), if any.
+    pub fn from_name(name: &str) -> Option<Stage> {
+        Stage::ALL.into_iter().find(|s| s.name() == name)
+    }
+
     /// Whether nothing follows.
     pub fn is_terminal(self) -> bool {
         matches!(self, Stage::Accepted | Stage::Cancelled | Stage::Failed)

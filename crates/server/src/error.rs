@@ -5,9 +5,11 @@
 //! snake_case `code`. Internal faults are logged with the request id and answered with a
 //! generic message: nothing about the database or the file system leaks to clients.
 
+use crate::fault::ServiceError;
 use axum::Json;
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use hpom::Stage;
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 use store::StoreError;
@@ -198,6 +200,64 @@ impl From<StoreError> for ApiError {
             }
             other => ApiError::Internal(other.to_string()),
         }
+    }
+}
+
+impl From<ServiceError> for ApiError {
+    fn from(e: ServiceError) -> Self {
+        match e {
+            ServiceError::Store(e) => e.into(),
+            ServiceError::Refused(t) => ApiError::Conflict {
+                code: not_allowed_code(t.stage),
+                message: t.to_string(),
+                details: json!({"stage": t.stage.name(), "event": t.event, "reason": t.reason}),
+            },
+            ServiceError::InvalidField {
+                code,
+                pointer,
+                message,
+            } => ApiError::invalid_field(code, &pointer, message),
+            ServiceError::Invalid {
+                code,
+                message,
+                details,
+            } => ApiError::Unprocessable {
+                code,
+                message,
+                details,
+            },
+            ServiceError::Conflict {
+                code,
+                message,
+                details,
+            } => ApiError::Conflict {
+                code,
+                message,
+                details,
+            },
+            e @ ServiceError::QueueFull(_) => ApiError::Unavailable {
+                code: "queue_full",
+                message: e.to_string(),
+            },
+            ServiceError::Internal(why) => ApiError::Internal(why),
+        }
+    }
+}
+
+/// The stable code of "this action is not allowed in this stage".
+pub fn not_allowed_code(stage: Stage) -> &'static str {
+    match stage {
+        Stage::OperationPlanning => "not_allowed_in_operation_planning",
+        Stage::CoarseBehaviors => "not_allowed_in_coarse_behaviors",
+        Stage::InstructionGeneration => "not_allowed_in_instruction_generation",
+        Stage::InstructionExpansion => "not_allowed_in_instruction_expansion",
+        Stage::ProblemConstruction => "not_allowed_in_problem_construction",
+        Stage::Solving => "not_allowed_in_solving",
+        Stage::ConsistencyAnalysis => "not_allowed_in_consistency_analysis",
+        Stage::AwaitingRevision => "not_allowed_in_awaiting_revision",
+        Stage::Accepted => "not_allowed_in_accepted",
+        Stage::Cancelled => "not_allowed_in_cancelled",
+        Stage::Failed => "not_allowed_in_failed",
     }
 }
 

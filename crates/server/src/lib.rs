@@ -47,7 +47,7 @@
 //!   second, honours cancellation within a few hundred expansions, and at start-up queues
 //!   again what a crashed process left `running`.
 //! - **Events are stored, then streamed.** Every change of a run appends a numbered event;
-//!   the SSE endpoint ([`events::sse`]) reads from the database after `Last-Event-ID` and
+//!   the SSE endpoint ([`api::events::sse`]) reads from the database after `Last-Event-ID` and
 //!   waits on an in-process wake-up ([`events::EventHub`]), so a reconnecting client misses
 //!   nothing, even across a restart of the server.
 //! - **Graceful shutdown.** On SIGTERM or SIGINT the server stops accepting, ends event
@@ -67,7 +67,7 @@
 //!    `GET /api/v1/sessions/{id}/commands[.csv]` and `GET /api/v1/sessions/{id}/events`.
 //!    The policy in [`auth::required_role`] gives session actions to operators.
 //! 2. **A transition** is: load the session's machine state ([`sessions::SessionRunner::current`];
-//!    stored once, [`persist`]), turn the request
+//!    stored once, [`sessions::persist`]), turn the request
 //!    into a machine event, call [`hpom::transition`], and write what it returns with
 //!    [`store::Store::commit_transition`]: new stage, status, state, iteration artifacts and
 //!    events in one transaction, compare-and-swap on `revision` (`409 stale_revision` with
@@ -79,7 +79,7 @@
 //!    observer (the job's time limit, the scenario's expansion budget, cancel, shutdown),
 //!    renewing its lease, feeds the event back through the machine and commits.
 //! 4. **Events**: `stage` on every transition, `planner_progress` about once a second while
-//!    a stage function runs, `report_ready` per finished iteration; served by [`events::sse`]
+//!    a stage function runs, `report_ready` per finished iteration; served by [`api::events::sse`]
 //!    with `EventStream::Session`.
 //! 5. **Resume**: a stage interrupted by shutdown commits nothing and gives its lease up; one
 //!    whose server died keeps it until it runs out. Either way the session is still `running`
@@ -88,15 +88,17 @@
 
 pub mod api;
 pub mod auth;
+pub mod claims;
 pub mod compare_runs;
 pub mod config;
 pub mod error;
 pub mod events;
 pub mod extract;
+pub mod fault;
+pub mod limits;
 pub mod openapi;
 pub mod outside;
 pub mod pddl_input;
-pub mod persist;
 pub mod planning;
 pub mod serve;
 pub mod sessions;

@@ -30,7 +30,7 @@
 use crate::api;
 use crate::config::Config;
 use crate::error::Problem;
-use crate::planning::PlanLimits;
+use crate::limits::PlanLimits;
 use serde_json::{Map, Value, json};
 use utoipa::openapi::schema::Schema;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};

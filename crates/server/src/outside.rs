@@ -2,7 +2,7 @@
 //! an [`hpom::solve::TaskSolver`] over the server's planners file. Kept apart from the
 //! session runner, which only plugs it in.
 
-use crate::planning::PlanLimits;
+use crate::limits::PlanLimits;
 use planner::search::{Progress, Stop};
 use planner::{Found, Observer, SolveOptions, Solved};
 use std::sync::Arc;

@@ -1,6 +1,6 @@
 //! Reading PDDL sent in a request: parse and check, with faults as `file:line:column`.
 
-use crate::error::ApiError;
+use crate::fault::ServiceError;
 use pddl::{Diagnostic, Domain, LineIndex, Problem};
 use serde_json::{Value, json};
 
@@ -25,7 +25,7 @@ fn diagnostic_json(file: &str, index: &LineIndex<'_>, d: &Diagnostic) -> Value {
 }
 
 /// `422 invalid_pddl` for the faults of one text, in file order, the first in the message.
-pub fn invalid_pddl(file: &str, text: &str, diagnostics: &[Diagnostic]) -> ApiError {
+pub fn invalid_pddl(file: &str, text: &str, diagnostics: &[Diagnostic]) -> ServiceError {
     let index = LineIndex::new(text);
     let mut sorted: Vec<&Diagnostic> = diagnostics.iter().collect();
     sorted.sort_by_key(|d| d.span.start);
@@ -44,7 +44,7 @@ pub fn invalid_pddl(file: &str, text: &str, diagnostics: &[Diagnostic]) -> ApiEr
     } else {
         first
     };
-    ApiError::Unprocessable {
+    ServiceError::Invalid {
         code: "invalid_pddl",
         message,
         details: json!({ "diagnostics": list }),
@@ -52,7 +52,7 @@ pub fn invalid_pddl(file: &str, text: &str, diagnostics: &[Diagnostic]) -> ApiEr
 }
 
 /// Parses and checks a domain.
-pub fn domain(text: &str) -> Result<Domain, ApiError> {
+pub fn domain(text: &str) -> Result<Domain, ServiceError> {
     let domain = pddl::parse_domain(text).map_err(|d| invalid_pddl(DOMAIN_FILE, text, &d.0))?;
     let faults = pddl::check_domain(&domain);
     if !faults.is_empty() {
@@ -62,7 +62,7 @@ pub fn domain(text: &str) -> Result<Domain, ApiError> {
 }
 
 /// Parses a problem and checks it against `domain`.
-pub fn problem(domain: &Domain, text: &str) -> Result<Problem, ApiError> {
+pub fn problem(domain: &Domain, text: &str) -> Result<Problem, ServiceError> {
     let problem = pddl::parse_problem(text).map_err(|d| invalid_pddl(PROBLEM_FILE, text, &d.0))?;
     let faults = pddl::check_problem(domain, &problem);
     if !faults.is_empty() {
@@ -72,6 +72,6 @@ pub fn problem(domain: &Domain, text: &str) -> Result<Problem, ApiError> {
 }
 
 /// Parses a plan in the IPC format.
-pub fn plan(text: &str) -> Result<pddl::Plan, ApiError> {
+pub fn plan(text: &str) -> Result<pddl::Plan, ServiceError> {
     pddl::parse_plan(text).map_err(|d| invalid_pddl(PLAN_FILE, text, &d.0))
 }

@@ -1,10 +1,10 @@
 //! The application state shared by every handler.
 
+use crate::claims::Claims;
 use crate::config::Config;
 use crate::events::EventHub;
 use crate::planning::Planner;
 use crate::sessions::{JobCache, SessionRunner};
-use crate::work::Claims;
 use std::sync::Arc;
 use store::Store;
 use tokio_util::sync::CancellationToken;

@@ -21,44 +21,11 @@
 //! session is claimed once per round: its worker keeps the lease through the round's later
 //! automatic stages ([`crate::sessions`]), queueing for a permit like any other work.
 
+use crate::claims::Claims;
 use crate::planning::Planner;
-use crate::sessions::{RUNNING, SessionRunner};
+use crate::sessions::SessionRunner;
 use std::sync::Arc;
 use std::time::Duration;
-use store::Backend;
-use tokio::sync::Notify;
-
-/// How a server claims and holds work.
-#[derive(Clone, Debug)]
-pub struct Claims {
-    /// This server's id in the leases it holds: unique per process.
-    pub owner: Arc<str>,
-    /// How long a claim lasts without renewal.
-    pub lease: Duration,
-    /// How often a task renews its lease (and sees remote cancellations).
-    pub heartbeat: Duration,
-    /// How often an idle loop looks for work anyway.
-    pub poll: Duration,
-    /// Wakes the claim loop: something was queued here.
-    pub wake: Arc<Notify>,
-}
-
-impl Claims {
-    /// Claims for a server on `backend` with `lease` and `poll` (see [`crate::Config`]).
-    pub fn new(backend: Backend, lease: Duration, poll: Duration) -> Self {
-        let owner = format!("{}/{}", std::process::id(), uuid::Uuid::now_v7().simple());
-        Claims {
-            owner: owner.into(),
-            lease,
-            heartbeat: (lease / 3).min(Duration::from_secs(1)),
-            poll: match backend {
-                Backend::Postgres => poll,
-                Backend::Sqlite => Duration::from_secs(5),
-            },
-            wake: Arc::new(Notify::new()),
-        }
-    }
-}
 
 enum Work {
     Run(Box<store::PlanningRun>),
@@ -73,7 +40,7 @@ async fn claim(
     for turn in 0..2 {
         let found = if (turn == 0) == sessions_first {
             store
-                .claim_session(RUNNING, &claims.owner, claims.lease)
+                .claim_session(store::SessionStatus::Running, &claims.owner, claims.lease)
                 .await?
                 .map(|(id, rev)| Work::Session(id, rev))
         } else {

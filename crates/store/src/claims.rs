@@ -16,7 +16,7 @@
 //! session never advances twice from one revision is the revision compare-and-swap of
 //! [`Store::commit_transition`], which holds whoever holds a lease.
 
-use crate::events::{self, EventStream, NewEvent};
+use crate::events::{self, EventKind, EventStream, NewEvent};
 use crate::{Backend, Result, RunId, SessionId, Store, Timestamp, parse_id, runs};
 use serde_json::json;
 use std::time::Duration;
@@ -120,13 +120,13 @@ impl Store {
                     .bind(&id_text)
                     .execute(&mut *tx)
                     .await?;
-                    let e = NewEvent::new("status", json!({"status": "cancelled"}));
+                    let e = NewEvent::new(EventKind::Status, json!({"status": "cancelled"}));
                     events::append(self.backend, &mut tx, stream, &e, now).await?;
                     tx.commit().await?;
                     continue;
                 }
                 let e = NewEvent::new(
-                    "status",
+                    EventKind::Status,
                     json!({"status": "queued", "reason": "the server stopped while solving"}),
                 );
                 events::append(self.backend, &mut tx, stream, &e, now).await?;
@@ -145,7 +145,7 @@ impl Store {
             .await?;
             let run = runs::fetch(&mut tx, id).await?;
             let e = NewEvent::new(
-                "status",
+                EventKind::Status,
                 json!({"status": "running", "attempt": run.attempts}),
             );
             events::append(self.backend, &mut tx, stream, &e, now).await?;
@@ -178,7 +178,7 @@ impl Store {
     #[tracing::instrument(skip_all, fields(owner))]
     pub async fn claim_session(
         &self,
-        status: &str,
+        status: crate::SessionStatus,
         owner: &str,
         lease: Duration,
     ) -> Result<Option<(SessionId, i64)>> {
@@ -199,7 +199,7 @@ impl Store {
         let now = Timestamp::now();
         let mut conn = self.writes.take(&self.writer).await?;
         let found: Option<(String, i64)> = sqlx::query_as(sql)
-            .bind(status)
+            .bind(status.as_str())
             .bind(now.0)
             .bind(owner)
             .bind(until(now, lease))

@@ -1,6 +1,6 @@
 //! Events: per stream (a session or a planning run), numbered 1, 2, 3... for SSE resume.
 
-use crate::{Result, RunId, SessionId, Store, Timestamp, parse_json};
+use crate::{Result, RunId, SessionId, Store, StoreError, Timestamp, parse_json};
 use serde_json::Value;
 use sqlx::AnyConnection;
 use std::fmt;
@@ -32,22 +32,88 @@ impl EventStream {
     }
 }
 
+/// What an event says happened: its SSE event name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum EventKind {
+    /// A planning run's status changed (`queued`, `running`, a terminal status).
+    Status,
+    /// A planning run's search progress.
+    Progress,
+    /// A planning run found a better plan.
+    PlanFound,
+    /// A client asked to cancel a planning run.
+    CancelRequested,
+    /// A session committed a transition: its new stage, status and revision.
+    Stage,
+    /// The search progress of a session's stage 6.
+    PlannerProgress,
+    /// A session's iteration has its consistency report.
+    ReportReady,
+    /// A session's commands were signed off.
+    SignedOff,
+    /// A session's telemetry was reconciled with its plan.
+    Reconciled,
+}
+
+impl EventKind {
+    /// Every kind.
+    pub const ALL: [EventKind; 9] = [
+        EventKind::Status,
+        EventKind::Progress,
+        EventKind::PlanFound,
+        EventKind::CancelRequested,
+        EventKind::Stage,
+        EventKind::PlannerProgress,
+        EventKind::ReportReady,
+        EventKind::SignedOff,
+        EventKind::Reconciled,
+    ];
+
+    /// The stored (and SSE) name.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            EventKind::Status => "status",
+            EventKind::Progress => "progress",
+            EventKind::PlanFound => "plan_found",
+            EventKind::CancelRequested => "cancel_requested",
+            EventKind::Stage => "stage",
+            EventKind::PlannerProgress => "planner_progress",
+            EventKind::ReportReady => "report_ready",
+            EventKind::SignedOff => "signed_off",
+            EventKind::Reconciled => "reconciled",
+        }
+    }
+}
+
+impl fmt::Display for EventKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for EventKind {
+    type Err = StoreError;
+    fn from_str(s: &str) -> Result<Self> {
+        EventKind::ALL
+            .into_iter()
+            .find(|k| k.as_str() == s)
+            .ok_or_else(|| StoreError::Corrupt(format!("unknown event kind {s:?}")))
+    }
+}
+
 /// An event to append.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NewEvent {
-    /// What happened (`stage`, `progress`, `finished`, ...): the SSE event name.
-    pub kind: String,
+    /// What happened: the SSE event name.
+    pub kind: EventKind,
     /// Its data.
     pub data: Value,
 }
 
 impl NewEvent {
     /// An event of `kind` with `data`.
-    pub fn new(kind: impl Into<String>, data: Value) -> Self {
-        NewEvent {
-            kind: kind.into(),
-            data,
-        }
+    pub fn new(kind: EventKind, data: Value) -> Self {
+        NewEvent { kind, data }
     }
 }
 
@@ -59,7 +125,7 @@ pub struct Event {
     /// Its number in the stream, from 1: the SSE id.
     pub seq: i64,
     /// What happened.
-    pub kind: String,
+    pub kind: EventKind,
     /// Its data.
     pub data: Value,
     /// When it was stored.
@@ -115,7 +181,7 @@ pub(crate) async fn append(
     }
     let seq: i64 = sqlx::query_scalar(sql)
         .bind(stream.id_text())
-        .bind(&event.kind)
+        .bind(event.kind.as_str())
         .bind(event.data.to_string())
         .bind(now.0)
         .fetch_one(conn)
@@ -123,7 +189,7 @@ pub(crate) async fn append(
     Ok(Event {
         stream,
         seq,
-        kind: event.kind.clone(),
+        kind: event.kind,
         data: event.data.clone(),
         created_at: now,
     })
@@ -170,7 +236,7 @@ impl Store {
                     stream,
                     seq: r.seq,
                     data: parse_json("event data", &r.data)?,
-                    kind: r.kind,
+                    kind: r.kind.parse()?,
                     created_at: Timestamp(r.created_at),
                 })
             })

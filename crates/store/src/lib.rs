@@ -121,14 +121,17 @@ mod tests;
 
 pub use claims::Lease;
 pub use comparisons::Comparison;
-pub use events::{Event, EventStream, NewEvent};
+pub use events::{Event, EventKind, EventStream, NewEvent};
 pub use execution::{ExecutionKind, ExecutionRecord, ExecutionWrite};
+pub use hpom::Stage;
 pub use ids::{JobId, LibraryId, RunId, SessionId, Timestamp};
 pub use jobs::{Job, JobSummary, NewJob};
 pub use json::JsonText;
 pub use libraries::{Created, Library, LibrarySummary, NewLibrary};
 pub use runs::{CancelOutcome, NewRun, PlanningRun, RunFinish, RunStatus, RunSummary};
-pub use sessions::{Iteration, IterationWrite, NewSession, Session, SessionSummary, Transition};
+pub use sessions::{
+    Iteration, IterationWrite, NewSession, Session, SessionStatus, SessionSummary, Transition,
+};
 pub use summaries::DEFAULT_CAPACITY as SUMMARY_CACHE_CAPACITY;
 
 use sqlx::AnyPool;

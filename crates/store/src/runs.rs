@@ -1,6 +1,6 @@
 //! Planning runs: a durable queue of solves for the server's worker pool.
 
-use crate::events::{self, Event, EventStream, NewEvent};
+use crate::events::{self, Event, EventKind, EventStream, NewEvent};
 use crate::{Page, PageRequest, Result, RunId, SessionId, Store, StoreError, Timestamp};
 use crate::{parse_id, parse_json, parse_json_opt};
 use serde_json::{Value, json};
@@ -215,7 +215,7 @@ pub(crate) async fn fetch(conn: &mut AnyConnection, id: RunId) -> Result<Plannin
     .into_run()
 }
 
-fn run_event(kind: &str, data: Value) -> NewEvent {
+fn run_event(kind: EventKind, data: Value) -> NewEvent {
     NewEvent::new(kind, data)
 }
 
@@ -245,7 +245,7 @@ impl Store {
             self.backend,
             &mut tx,
             EventStream::Run(id),
-            &run_event("status", json!({"status": "queued"})),
+            &run_event(EventKind::Status, json!({"status": "queued"})),
             now,
         )
         .await?;
@@ -315,7 +315,7 @@ impl Store {
             self.backend,
             &mut tx,
             EventStream::Run(id),
-            &run_event("progress", progress),
+            &run_event(EventKind::Progress, progress),
             now,
         )
         .await?;
@@ -361,7 +361,7 @@ impl Store {
                 self.backend,
                 &mut tx,
                 EventStream::Run(id),
-                &run_event("status", json!({"status": finish.status.as_str()})),
+                &run_event(EventKind::Status, json!({"status": finish.status.as_str()})),
                 now,
             )
             .await?;
@@ -393,7 +393,7 @@ impl Store {
                     self.backend,
                     &mut tx,
                     EventStream::Run(id),
-                    &run_event("status", json!({"status": "cancelled"})),
+                    &run_event(EventKind::Status, json!({"status": "cancelled"})),
                     now,
                 )
                 .await?;
@@ -413,7 +413,7 @@ impl Store {
                         self.backend,
                         &mut tx,
                         EventStream::Run(id),
-                        &run_event("cancel_requested", json!({})),
+                        &run_event(EventKind::CancelRequested, json!({})),
                         now,
                     )
                     .await?;
@@ -447,7 +447,10 @@ impl Store {
                 self.backend,
                 &mut tx,
                 EventStream::Run(id),
-                &run_event("status", json!({"status": "queued", "reason": reason})),
+                &run_event(
+                    EventKind::Status,
+                    json!({"status": "queued", "reason": reason}),
+                ),
                 now,
             )
             .await?;

@@ -10,10 +10,56 @@ use crate::batch::{Arg, Batch};
 use crate::events::{self, Event, EventStream, NewEvent};
 use crate::{JobId, JsonText, Page, PageRequest, Result, SessionId, Store, StoreError, Timestamp};
 use crate::{parse_id, parse_json, parse_json_opt};
+use hpom::Stage;
 use serde_json::Value;
 use sqlx::AnyConnection;
 use sqlx::FromRow as _;
 use sqlx::Row as _;
+
+/// A session's status: who acts next.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SessionStatus {
+    /// Waiting for an operator's action.
+    WaitingOperator,
+    /// An automatic stage runs or waits for a worker: work for the claim loop.
+    Running,
+    /// In a terminal stage (accepted, cancelled, failed).
+    Finished,
+}
+
+impl SessionStatus {
+    /// Every status.
+    pub const ALL: [SessionStatus; 3] = [
+        SessionStatus::WaitingOperator,
+        SessionStatus::Running,
+        SessionStatus::Finished,
+    ];
+
+    /// The stored (and API) name.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            SessionStatus::WaitingOperator => "waiting_operator",
+            SessionStatus::Running => "running",
+            SessionStatus::Finished => "finished",
+        }
+    }
+}
+
+impl std::fmt::Display for SessionStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for SessionStatus {
+    type Err = StoreError;
+    fn from_str(s: &str) -> Result<Self> {
+        SessionStatus::ALL
+            .into_iter()
+            .find(|st| st.as_str() == s)
+            .ok_or_else(|| StoreError::Corrupt(format!("unknown session status {s:?}")))
+    }
+}
 
 /// A session to create.
 #[derive(Clone, Debug, PartialEq)]
@@ -21,9 +67,9 @@ pub struct NewSession {
     /// The job it runs.
     pub job: JobId,
     /// The initial stage.
-    pub stage: String,
+    pub stage: Stage,
     /// The initial status.
-    pub status: String,
+    pub status: SessionStatus,
     /// The state machine's initial state, as JSON text, without its iterand.
     pub state: String,
     /// The state's iterand, as JSON text (`None`: null). It is stored apart from the rest of
@@ -44,9 +90,9 @@ pub struct Session {
     /// The job it runs.
     pub job: JobId,
     /// The state machine's stage.
-    pub stage: String,
-    /// Its status within the stage (waiting for the operator, working, ...).
-    pub status: String,
+    pub stage: Stage,
+    /// Its status within the stage.
+    pub status: SessionStatus,
     /// How many transitions were committed (0 at creation).
     pub revision: i64,
     /// The current iteration's number (0 before the first).
@@ -74,9 +120,9 @@ pub struct SessionSummary {
     /// The job it runs.
     pub job: JobId,
     /// The state machine's stage.
-    pub stage: String,
+    pub stage: Stage,
     /// Its status within the stage.
-    pub status: String,
+    pub status: SessionStatus,
     /// How many transitions were committed.
     pub revision: i64,
     /// The current iteration's number.
@@ -154,9 +200,9 @@ pub struct Transition {
     /// The revision the transition was computed from.
     pub expected_revision: i64,
     /// The new stage.
-    pub stage: String,
+    pub stage: Stage,
     /// The new status.
-    pub status: String,
+    pub status: SessionStatus,
     /// The new iteration number.
     pub iteration: i64,
     /// The new state without its iterand, as JSON text (its writer serialises it once,
@@ -311,8 +357,9 @@ impl SummaryRow {
             job: parse_id("job", &self.job_id)?,
             summary: JsonText::parse("session summary", self.summary)?,
             last_error: parse_json_opt("session error", self.last_error.as_deref())?,
-            stage: self.stage,
-            status: self.status,
+            stage: Stage::from_name(&self.stage)
+                .ok_or_else(|| StoreError::Corrupt(format!("unknown stage {:?}", self.stage)))?,
+            status: self.status.parse()?,
             revision: self.revision,
             iteration: self.iteration,
             created_at: Timestamp(self.created_at),
@@ -419,8 +466,8 @@ fn cas_args(
         .as_ref()
         .map(|l| crate::claims::until(now, l.duration));
     vec![
-        t.stage.clone().into(),
-        t.status.clone().into(),
+        t.stage.name().to_string().into(),
+        t.status.as_str().to_string().into(),
         t.iteration.into(),
         summary.into(),
         last_error.into(),
@@ -535,7 +582,7 @@ fn postgres_transition(
         .iter()
         .enumerate()
         .map(|(k, e)| {
-            let kind = next(&mut args, e.kind.clone().into());
+            let kind = next(&mut args, e.kind.as_str().to_string().into());
             let data = next(&mut args, e.data.to_string().into());
             format!("({}, {kind}, {data})", k + 1)
         })
@@ -619,8 +666,8 @@ impl Store {
              SELECT $1, id, $2, $3, 0, 0, $4, $5, $6 FROM jobs WHERE id = $7",
         )
         .bind(id.to_string())
-        .bind(&new.stage)
-        .bind(&new.status)
+        .bind(new.stage.name())
+        .bind(new.status.as_str())
         .bind(summary)
         .bind(now.0)
         .bind(now.0)
@@ -780,7 +827,7 @@ impl Store {
                 events::insert_sql(stream),
                 vec![
                     id.clone().into(),
-                    e.kind.clone().into(),
+                    e.kind.as_str().to_string().into(),
                     e.data.to_string().into(),
                     now.0.into(),
                 ],

@@ -82,8 +82,8 @@ mod tests {
         SessionSummary {
             id,
             job: JobId::new(),
-            stage: "solving".into(),
-            status: "running".into(),
+            stage: crate::Stage::Solving,
+            status: crate::SessionStatus::Running,
             revision,
             iteration: 1,
             summary: JsonText::from_value(&serde_json::json!({"r": revision})),

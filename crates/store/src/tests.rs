@@ -46,8 +46,8 @@ async fn job(store: &Store) -> Job {
 fn new_session(job: &Job) -> NewSession {
     NewSession {
         job: job.id,
-        stage: "s".into(),
-        status: "s".into(),
+        stage: Stage::OperationPlanning,
+        status: SessionStatus::WaitingOperator,
         state: json!({}).to_string(),
         iterand: None,
         summary: json!({}),
@@ -105,7 +105,7 @@ async fn the_log_is_checkpointed_and_restarted_while_writes_go_on() {
         store
             .append_event(
                 EventStream::Run(run.id),
-                NewEvent::new("x", json!({"i": i, "pad": pad})),
+                NewEvent::new(EventKind::Progress, json!({"i": i, "pad": pad})),
             )
             .await
             .unwrap();
@@ -229,13 +229,13 @@ async fn transitions_on(store: Store) {
     let (s, evs) = store
         .create_session(NewSession {
             job: j.id,
-            stage: "operation_planning".into(),
-            status: "waiting_for_operator".into(),
+            stage: Stage::OperationPlanning,
+            status: SessionStatus::WaitingOperator,
             state: json!({"ops": []}).to_string(),
             iterand: None,
             summary: json!({"ops": 0}),
             events: vec![NewEvent::new(
-                "stage",
+                EventKind::Stage,
                 json!({"stage": "operation_planning"}),
             )],
         })
@@ -246,8 +246,8 @@ async fn transitions_on(store: Store) {
     let t = Transition {
         session: s.id,
         expected_revision: 0,
-        stage: "coarse_sequence".into(),
-        status: "working".into(),
+        stage: Stage::CoarseBehaviors,
+        status: SessionStatus::Running,
         iteration: 1,
         state: json!({"ops": [1]}).to_string(),
         iterand: None,
@@ -259,15 +259,15 @@ async fn transitions_on(store: Store) {
             ..Default::default()
         }],
         events: vec![
-            NewEvent::new("stage", json!({"stage": "coarse_sequence"})),
-            NewEvent::new("report", json!({})),
+            NewEvent::new(EventKind::Stage, json!({"stage": "coarse_sequence"})),
+            NewEvent::new(EventKind::ReportReady, json!({})),
         ],
         execution: vec![],
         lease: None,
     };
     let (s1, evs) = store.commit_transition(t.clone()).await.unwrap();
     assert_eq!(s1.revision, 1);
-    assert_eq!(s1.stage, "coarse_sequence");
+    assert_eq!(s1.stage, Stage::CoarseBehaviors);
     let sum = store.get_session_summary(s.id).await.unwrap();
     assert_eq!(sum, s1);
     assert_eq!(sum.summary.to_value(), json!({"ops": 1}));
@@ -357,7 +357,7 @@ async fn transitions_on(store: Store) {
                 ..Default::default()
             },
         ],
-        events: vec![NewEvent::new("stage", json!({"n": 4}))],
+        events: vec![NewEvent::new(EventKind::Stage, json!({"n": 4}))],
         execution: vec![],
         ..t2.clone()
     };
@@ -413,8 +413,8 @@ fn t2_for(id: SessionId) -> Transition {
     Transition {
         session: id,
         expected_revision: 0,
-        stage: "s".into(),
-        status: "s".into(),
+        stage: Stage::OperationPlanning,
+        status: SessionStatus::WaitingOperator,
         iteration: 0,
         state: json!({}).to_string(),
         iterand: None,
@@ -538,10 +538,10 @@ async fn run_lifecycle_on(store: Store) {
     assert_eq!(
         kinds,
         vec![
-            (1, "status".into(), Some("queued".into())),
-            (2, "status".into(), Some("running".into())),
-            (3, "progress".into(), None),
-            (4, "status".into(), Some("solved".into())),
+            (1, EventKind::Status, Some("queued".into())),
+            (2, EventKind::Status, Some("running".into())),
+            (3, EventKind::Progress, None),
+            (4, EventKind::Status, Some("solved".into())),
         ]
     );
     // Finished runs stay finished.
@@ -708,7 +708,7 @@ async fn claim_order_on(store: Store) {
     }
     // Waiting since 10, 20, 30, 40: the second's lease has lapsed, the third's is held.
     for (k, id) in ids.iter().enumerate() {
-        sqlx::query("UPDATE sessions SET status = 'working', updated_at = $1 WHERE id = $2")
+        sqlx::query("UPDATE sessions SET status = 'running', updated_at = $1 WHERE id = $2")
             .bind(10 * (k as i64 + 1))
             .bind(id.to_string())
             .execute(&store.pool)
@@ -723,7 +723,11 @@ async fn claim_order_on(store: Store) {
     lease(ids[1], 1).execute(&store.pool).await.unwrap();
     lease(ids[2], i64::MAX).execute(&store.pool).await.unwrap();
     let mut taken = Vec::new();
-    while let Some((id, _)) = store.claim_session("working", "a", LEASE).await.unwrap() {
+    while let Some((id, _)) = store
+        .claim_session(SessionStatus::Running, "a", LEASE)
+        .await
+        .unwrap()
+    {
         taken.push(id);
         assert!(taken.len() <= 3, "claimed {taken:?}");
     }
@@ -735,8 +739,8 @@ async fn session_claims_on(store: Store) {
     let (s, _) = store
         .create_session(NewSession {
             job: j.id,
-            stage: "solving".into(),
-            status: "working".into(),
+            stage: Stage::Solving,
+            status: SessionStatus::Running,
             state: json!({"n": 0}).to_string(),
             iterand: None,
             summary: json!({}),
@@ -746,18 +750,21 @@ async fn session_claims_on(store: Store) {
         .unwrap();
     assert!(
         store
-            .claim_session("other", "a", LEASE)
+            .claim_session(SessionStatus::Finished, "a", LEASE)
             .await
             .unwrap()
             .is_none()
     );
     assert_eq!(
-        store.claim_session("working", "a", LEASE).await.unwrap(),
+        store
+            .claim_session(SessionStatus::Running, "a", LEASE)
+            .await
+            .unwrap(),
         Some((s.id, 0))
     );
     assert!(
         store
-            .claim_session("working", "b", LEASE)
+            .claim_session(SessionStatus::Running, "b", LEASE)
             .await
             .unwrap()
             .is_none()
@@ -766,23 +773,29 @@ async fn session_claims_on(store: Store) {
     assert!(!store.renew_session(s.id, "b", 0, LEASE).await.unwrap());
     // A commit (anyone's) moves the session on and frees the lease.
     let mut t = t2_for(s.id);
-    t.status = "working".into();
+    t.status = SessionStatus::Running;
     store.commit_transition(t).await.unwrap();
     assert!(!store.renew_session(s.id, "a", 0, LEASE).await.unwrap());
     assert_eq!(
-        store.claim_session("working", "b", LEASE).await.unwrap(),
+        store
+            .claim_session(SessionStatus::Running, "b", LEASE)
+            .await
+            .unwrap(),
         Some((s.id, 1))
     );
     store.release_session(s.id, "b").await.unwrap();
     assert_eq!(
-        store.claim_session("working", "c", LEASE).await.unwrap(),
+        store
+            .claim_session(SessionStatus::Running, "c", LEASE)
+            .await
+            .unwrap(),
         Some((s.id, 1))
     );
     // A commit that keeps the lease (its worker goes on with the next stage): nobody else
     // claims the session, and the holder renews it at the new revision.
     let mut t = t2_for(s.id);
     t.expected_revision = 1;
-    t.status = "working".into();
+    t.status = SessionStatus::Running;
     t.lease = Some(Lease {
         owner: "c".into(),
         duration: LEASE,
@@ -790,7 +803,7 @@ async fn session_claims_on(store: Store) {
     store.commit_transition(t).await.unwrap();
     assert!(
         store
-            .claim_session("working", "d", LEASE)
+            .claim_session(SessionStatus::Running, "d", LEASE)
             .await
             .unwrap()
             .is_none()
@@ -799,7 +812,7 @@ async fn session_claims_on(store: Store) {
     // Kept for no time at all, the lease has run out at once: the stage is free again.
     let mut t = t2_for(s.id);
     t.expected_revision = 2;
-    t.status = "working".into();
+    t.status = SessionStatus::Running;
     t.lease = Some(Lease {
         owner: "c".into(),
         duration: Duration::ZERO,
@@ -807,7 +820,10 @@ async fn session_claims_on(store: Store) {
     store.commit_transition(t).await.unwrap();
     tokio::time::sleep(Duration::from_millis(5)).await;
     assert_eq!(
-        store.claim_session("working", "d", LEASE).await.unwrap(),
+        store
+            .claim_session(SessionStatus::Running, "d", LEASE)
+            .await
+            .unwrap(),
         Some((s.id, 3))
     );
 }
@@ -826,7 +842,7 @@ async fn event_numbers_on(store: Store) {
         tasks.push(tokio::spawn(async move {
             s.append_event(
                 EventStream::Run(run.id),
-                NewEvent::new("x", json!({"i": i})),
+                NewEvent::new(EventKind::Progress, json!({"i": i})),
             )
             .await
             .unwrap()
@@ -849,7 +865,7 @@ async fn event_numbers_on(store: Store) {
         store
             .append_event(
                 EventStream::Run(RunId::new()),
-                NewEvent::new("x", json!({}))
+                NewEvent::new(EventKind::Progress, json!({}))
             )
             .await,
         Err(StoreError::Constraint(_))
@@ -1095,8 +1111,8 @@ async fn stale_revision_on(store: Store) {
     let (s, _) = store
         .create_session(NewSession {
             job: j.id,
-            stage: "operation_planning".into(),
-            status: "waiting_operator".into(),
+            stage: Stage::OperationPlanning,
+            status: SessionStatus::WaitingOperator,
             state: json!({"n": 0}).to_string(),
             iterand: None,
             summary: json!({}),
@@ -1135,8 +1151,8 @@ async fn cached_session_rows_are_the_stored_rows() {
         let (s, _) = store
             .create_session(NewSession {
                 job: j.id,
-                stage: "operation_planning".into(),
-                status: "waiting_operator".into(),
+                stage: Stage::OperationPlanning,
+                status: SessionStatus::WaitingOperator,
                 state: json!({"n": n}).to_string(),
                 iterand: None,
                 summary: json!({"n": n}),
@@ -1233,7 +1249,7 @@ mod postgres {
             Backend::Postgres,
             &mut other,
             stream,
-            &NewEvent::new("planner_progress", json!({})),
+            &NewEvent::new(EventKind::PlannerProgress, json!({})),
             Timestamp::now(),
         )
         .await
@@ -1242,8 +1258,8 @@ mod postgres {
         let t = Transition {
             session: s.id,
             expected_revision: 0,
-            stage: "b".into(),
-            status: "b".into(),
+            stage: Stage::OperationPlanning,
+            status: SessionStatus::WaitingOperator,
             iteration: 1,
             state: json!({"n": 1}).to_string(),
             iterand: None,
@@ -1255,8 +1271,8 @@ mod postgres {
                 ..Default::default()
             }],
             events: vec![
-                NewEvent::new("stage", json!({})),
-                NewEvent::new("report", json!({})),
+                NewEvent::new(EventKind::Stage, json!({})),
+                NewEvent::new(EventKind::ReportReady, json!({})),
             ],
             execution: vec![],
             lease: None,
@@ -1281,7 +1297,7 @@ mod postgres {
                 .iter()
                 .map(|e| (e.seq, e.kind.as_str()))
                 .collect::<Vec<_>>(),
-            [(1, "planner_progress"), (2, "stage"), (3, "report")]
+            [(1, "planner_progress"), (2, "stage"), (3, "report_ready")]
         );
         let it = store.get_iteration(s.id, 1).await.unwrap();
         assert!(it.artifacts.coarse_plan.is_some());

@@ -5,8 +5,7 @@
 
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath};
-use crate::planning::PlanLimits;
-use crate::sessions::{RUNNING, stage_name};
+use crate::limits::PlanLimits;
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
@@ -16,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::time::Duration;
 use store::SessionId;
+use store::SessionStatus;
 use utoipa::ToSchema;
 
 /// A comparison to run, based on the session's revision the operator saw.
@@ -117,17 +117,17 @@ pub async fn compare(
     if !matches!(
         machine.stage,
         Stage::OperationPlanning | Stage::AwaitingRevision
-    ) || stored.status == RUNNING
+    ) || stored.status == SessionStatus::Running
         || machine.running
     {
         return Err(ApiError::Conflict {
             code: "compare_not_allowed",
             message: format!(
                 "options are compared at operation_planning or awaiting_revision, not at {} ({})",
-                stage_name(machine.stage),
+                machine.stage.name(),
                 stored.status
             ),
-            details: json!({"stage": stage_name(machine.stage), "status": stored.status}),
+            details: json!({"stage": machine.stage.name(), "status": stored.status.as_str()}),
         });
     }
     let job = state.store.get_job(stored.job).await?;

@@ -7,17 +7,14 @@
 
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath};
-use crate::sessions::{refused, transition_write};
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
 use axum::http::StatusCode;
-use hpom::execution::{ReportedPosition, Signoff, Telemetry};
-use hpom::session::TransitionError;
-use hpom::{Event, Stage};
+use hpom::execution::{ReportedPosition, Telemetry};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
-use store::{ExecutionKind, SessionId, Timestamp};
+use store::{ExecutionKind, SessionId};
 use utoipa::ToSchema;
 
 /// Longest name a sign-off may carry.
@@ -161,32 +158,6 @@ fn reconciliation_view(v: Value) -> Result<ReconciliationView, ApiError> {
         .map_err(|e| ApiError::Internal(format!("a stored reconciliation does not read: {e}")))
 }
 
-/// The stored session at the revision the request was based on, with its machine state;
-/// a stale revision is 409, a session not accepted is 409 `not_allowed_in_<stage>`.
-async fn accepted_at(
-    state: &AppState,
-    id: SessionId,
-    revision: i64,
-    event: &str,
-) -> Result<(store::SessionSummary, std::sync::Arc<hpom::Session>), ApiError> {
-    let (stored, machine) = state.sessions.current(id).await?;
-    if stored.revision != revision {
-        return Err(store::StoreError::StaleRevision {
-            expected: revision,
-            current: stored.revision,
-        }
-        .into());
-    }
-    if machine.stage != Stage::Accepted || machine.running {
-        return Err(refused(&TransitionError {
-            stage: machine.stage,
-            event: event.into(),
-            reason: "only an accepted session takes this".into(),
-        }));
-    }
-    Ok((stored, machine))
-}
-
 /// Signs the accepted command sequence off: records the SHA-256 of the exact bytes
 /// `commands.csv` serves for the current iteration, who signed and when. Any later plan
 /// (a revision, a round from telemetry) is unsigned until signed again.
@@ -215,27 +186,7 @@ pub async fn signoff(
             format!("the signer's name must have 1 to {MAX_SIGNER} characters"),
         ));
     }
-    let (stored, machine) = accepted_at(&state, id, req.revision, "sign_off").await?;
-    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
-    let served = super::sessions::served(&loaded, id, &machine);
-    let signoff = Signoff {
-        iteration: machine.history.len() as u32,
-        sha256: served.sequence.sha256.clone(),
-        by,
-        signed_at: super::time(Timestamp::now()),
-        revision: stored.revision + 1,
-    };
-    let (mut next, effects) = hpom::transition(
-        &loaded.compiled,
-        &machine,
-        Event::SignOff {
-            signoff: signoff.clone(),
-        },
-    )
-    .map_err(|e| refused(&e))?;
-    let t = transition_write(id, stored.revision, Some(&machine), &mut next, &effects)?;
-    let (s, _) = state.store.commit_transition(t).await?;
-    state.sessions.after_commit(id, s.revision, next, &effects);
+    let (s, signoff) = state.sessions.sign_off(id, req.revision, by).await?;
     Ok((
         StatusCode::CREATED,
         Json(SignoffView {
@@ -272,41 +223,15 @@ pub async fn telemetry(
     ApiJson(req): ApiJson<TelemetryRequest>,
 ) -> Result<(StatusCode, Json<TelemetryAccepted>), ApiError> {
     let report = req.report()?;
-    let (stored, machine) = accepted_at(&state, id, req.revision, "telemetry").await?;
-    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
-    let (t, next, effects, rec) = {
-        let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
-        let registry = hpom::Registry::builtin();
-        let ctx = hpom::expand::Ctx {
-            lib: &loaded.compiled,
-            job: &hjob,
-            registry: &registry,
-        };
-        let event = hpom::run::telemetry_event(&ctx, &machine, &report).map_err(|e| match e {
-            hpom::run::RunError::Telemetry(t) => {
-                ApiError::invalid_field("invalid_telemetry", &t.field, t.message)
-            }
-            hpom::run::RunError::Transition(t) => refused(&t),
-            other => ApiError::Internal(other.to_string()),
-        })?;
-        let (mut next, effects) =
-            hpom::transition(&loaded.compiled, &machine, event).map_err(|e| refused(&e))?;
-        let rec = next
-            .reconciliations
-            .last()
-            .and_then(|r| serde_json::to_value(r).ok())
-            .ok_or_else(|| ApiError::Internal("the reconciliation was not recorded".into()))?;
-        let t = transition_write(id, stored.revision, Some(&machine), &mut next, &effects)?;
-        (t, next, effects, rec)
-    };
-    let stage = next.stage;
-    let (s, _) = state.store.commit_transition(t).await?;
-    state.sessions.after_commit(id, s.revision, next, &effects);
+    let (s, stage, rec) = state
+        .sessions
+        .report_telemetry(id, req.revision, report)
+        .await?;
     Ok((
         StatusCode::ACCEPTED,
         Json(TelemetryAccepted {
             revision: s.revision,
-            stage: crate::sessions::stage_name(stage),
+            stage: stage.name().to_string(),
             reconciliation: reconciliation_view(rec)?,
         }),
     ))

@@ -8,7 +8,7 @@ use super::libraries::issues_error;
 use super::{PageInfo, PageQuery, time};
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
-use crate::planning::PlanLimits;
+use crate::limits::PlanLimits;
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;

@@ -3,6 +3,7 @@
 pub mod compare;
 pub mod console;
 pub mod diff;
+pub mod events;
 pub mod execution;
 pub mod health;
 pub mod jobs;
@@ -25,7 +26,7 @@ pub const DEFAULT_PAGE: u32 = 50;
 
 /// A time as RFC 3339 UTC with milliseconds (`2026-12-12T10:00:00.123Z`).
 pub fn time(ts: Timestamp) -> String {
-    humantime::format_rfc3339_millis(ts.to_system_time()).to_string()
+    crate::sessions::iso_millis(ts)
 }
 
 /// The query of a paginated list.

@@ -4,11 +4,12 @@
 //! queues a planning run (202); the worker pool ([`crate::planning`]) solves it. `GET` shows
 //! its status, progress and result; `DELETE` cancels it; `GET .../events` streams its events.
 
+use super::events::{resume_point, sse};
 use super::{PageInfo, PageQuery, time};
 use crate::error::{ApiError, Problem};
-use crate::events::{resume_point, sse};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
-use crate::planning::{PlanLimits, QueueFull};
+use crate::limits::PlanLimits;
+use crate::planning::QueueFull;
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
@@ -336,7 +337,7 @@ pub struct EventsQuery {
         EventsQuery,
     ),
     responses(
-        (status = 200, description = "The events (each with id, event and data)", content_type = "text/event-stream", body = crate::events::ServerSentEvent),
+        (status = 200, description = "The events (each with id, event and data)", content_type = "text/event-stream", body = crate::api::events::ServerSentEvent),
         (status = 400, description = "Bad id or Last-Event-ID", body = Problem),
         (status = 404, description = "No such run", body = Problem),
     ),

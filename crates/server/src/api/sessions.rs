@@ -1,13 +1,11 @@
 //! `/api/v1/sessions`: HITL sessions of a job, their operator actions, iterations, artifacts,
 //! the accepted command sequence and the event stream. See [`crate::sessions`].
 
+use super::events::{resume_point, sse};
 use super::time;
 use crate::error::{ApiError, Problem};
-use crate::events::{resume_point, sse};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
-use crate::sessions::{
-    RUNNING, WAITING, off_thread, refused, stage_name, status_of, transition_write,
-};
+use crate::sessions::AcceptedCommands;
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
@@ -16,8 +14,8 @@ use axum::response::{IntoResponse, Response};
 use hpom::expand::BehaviorEdit;
 use hpom::{Event, Stage};
 use serde::{Deserialize, Serialize};
-use serde_json::{Value, json};
-use store::{EventStream, JobId, NewEvent, NewSession, SessionId};
+use serde_json::Value;
+use store::{EventStream, JobId, SessionId, SessionStatus};
 use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
@@ -67,19 +65,19 @@ pub struct SessionView {
 /// the summary's text again).
 fn waiting_for(
     stage: Stage,
-    status: &str,
+    status: SessionStatus,
     has_fine_plan: impl FnOnce() -> bool,
 ) -> Option<WaitingFor> {
     let actions: &[&str] = match (stage, status) {
-        (_, RUNNING) => &["cancel"],
-        (Stage::OperationPlanning, WAITING) => &[
+        (_, SessionStatus::Running) => &["cancel"],
+        (Stage::OperationPlanning, SessionStatus::WaitingOperator) => &[
             "choose_option",
             "set_parameter",
             "set_operations",
             "proceed",
             "cancel",
         ],
-        (Stage::CoarseBehaviors, WAITING) => &[
+        (Stage::CoarseBehaviors, SessionStatus::WaitingOperator) => &[
             "reorder",
             "set_behavior_parameter",
             "set_branch",
@@ -87,12 +85,14 @@ fn waiting_for(
             "cancel",
         ],
         // Accepting needs a fine plan (a problem found infeasible has none).
-        (Stage::AwaitingRevision, WAITING) if has_fine_plan() => &["revise", "accept", "cancel"],
-        (Stage::AwaitingRevision, WAITING) => &["revise", "cancel"],
+        (Stage::AwaitingRevision, SessionStatus::WaitingOperator) if has_fine_plan() => {
+            &["revise", "accept", "cancel"]
+        }
+        (Stage::AwaitingRevision, SessionStatus::WaitingOperator) => &["revise", "cancel"],
         _ => return None,
     };
     Some(WaitingFor {
-        kind: if status == RUNNING {
+        kind: if status == SessionStatus::Running {
             "worker"
         } else {
             "operator"
@@ -109,17 +109,14 @@ fn view(s: store::SessionSummary, full: Option<Value>) -> SessionView {
         #[serde(default)]
         has_fine_plan: bool,
     }
-    let stage: Option<Stage> = serde_json::from_value(Value::String(s.stage.clone())).ok();
     SessionView {
         id: s.id.0,
         job_id: s.job.0,
-        waiting_for: stage.and_then(|st| {
-            waiting_for(st, &s.status, || {
-                s.summary.read::<Flags>().is_ok_and(|f| f.has_fine_plan)
-            })
+        waiting_for: waiting_for(s.stage, s.status, || {
+            s.summary.read::<Flags>().is_ok_and(|f| f.has_fine_plan)
         }),
-        stage: s.stage,
-        status: s.status,
+        stage: s.stage.name().to_string(),
+        status: s.status.as_str().to_string(),
         revision: s.revision,
         iteration: s.iteration,
         last_error: s.last_error,
@@ -244,35 +241,6 @@ fn hpom_value(value: Value) -> Result<hpom::value::Value, ApiError> {
         .map_err(|e| ApiError::invalid_field("invalid_body", "/event/value", e.to_string()))
 }
 
-/// Stage-1 edits are checked against the job's scenario as a whole (waypoints named by
-/// position parameters exist), with the pointers of the scenario check under `/event`.
-fn check_operations(
-    loaded: &crate::sessions::Loaded,
-    next: &hpom::Session,
-) -> Result<(), ApiError> {
-    let mut sc = loaded.scenario.clone();
-    sc.operations = next
-        .operations
-        .operations
-        .iter()
-        .map(|op| hpom::scenario::PlannedOperation {
-            operation: op.operation.clone(),
-            option: Some(op.option.clone()),
-            params: op.params.clone(),
-        })
-        .collect();
-    hpom::check::check_scenario(&sc, &loaded.compiled.library).map_err(|issues| {
-        ApiError::Unprocessable {
-            code: "invalid_operations",
-            message: format!("the operations do not fit the job's scenario: {issues}"),
-            details: json!({ "errors": issues.0.iter().map(|i| json!({
-                "path": format!("/event{}", i.pointer),
-                "message": i.message,
-            })).collect::<Vec<_>>() }),
-        }
-    })
-}
-
 fn to_event(a: Action) -> Result<Event, ApiError> {
     Ok(match a {
         Action::Proceed => Event::Proceed,
@@ -317,49 +285,7 @@ fn to_event(a: Action) -> Result<Event, ApiError> {
 }
 
 async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiError> {
-    let job = match state.store.get_job(job_id).await {
-        Ok(j) => j,
-        Err(store::StoreError::NotFound { .. }) => {
-            return Err(ApiError::NotFound(format!("no job {job_id}")));
-        }
-        Err(e) => return Err(e.into()),
-    };
-    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
-    let (machine, new) = off_thread(move || {
-        let (mut machine, effects) = hpom::Session::new(&loaded.compiled, &loaded.scenario)
-            .map_err(|e| ApiError::Unprocessable {
-                code: "invalid_scenario",
-                message: format!("stage 1 refuses the job's scenario: {e}"),
-                details: Value::Null,
-            })?;
-        let st = crate::persist::stored_state(&mut machine, None)?;
-        let new = NewSession {
-            job: job_id,
-            stage: stage_name(machine.stage),
-            status: status_of(&machine).into(),
-            summary: st.summary,
-            state: st.text,
-            iterand: st.iterand,
-            events: vec![NewEvent {
-                kind: "stage".into(),
-                data: json!({
-                    "stage": stage_name(machine.stage),
-                    "status": status_of(&machine),
-                    "revision": 0,
-                    "iteration": 0,
-                    "effects": serde_json::to_value(&effects).unwrap_or(Value::Null),
-                }),
-            }],
-        };
-        Ok((machine, new))
-    })
-    .await?;
-    let (s, _) = state.store.create_session(new).await?;
-    state
-        .sessions
-        .machines
-        .put(s.id, s.revision, std::sync::Arc::new(machine));
-    state.hub.notify(EventStream::Session(s.id));
+    let s = state.sessions.create(job_id).await?;
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/sessions/{}", s.id)) {
         headers.insert(header::LOCATION, v);
@@ -501,39 +427,7 @@ pub async fn act(
     ApiJson(req): ApiJson<ActionRequest>,
 ) -> Result<Json<SessionView>, ApiError> {
     let event = to_event(req.event)?;
-    let is_cancel = matches!(event, Event::Cancel);
-    let (stored, machine) = state.sessions.current(id).await?;
-    if stored.revision != req.revision {
-        return Err(store::StoreError::StaleRevision {
-            expected: req.revision,
-            current: stored.revision,
-        }
-        .into());
-    }
-    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
-    let revision = stored.revision;
-    // The transition, the scenario check and the state's JSON off the async workers.
-    let (t, next, effects) = off_thread(move || {
-        let stage1_edit = matches!(
-            event,
-            Event::SetOperations { .. }
-                | Event::SetOperationParam { .. }
-                | Event::ChooseOption { .. }
-        );
-        let (mut next, effects) =
-            hpom::transition(&loaded.compiled, &machine, event).map_err(|e| refused(&e))?;
-        if stage1_edit {
-            check_operations(&loaded, &next)?;
-        }
-        let t = transition_write(id, revision, Some(&machine), &mut next, &effects)?;
-        Ok((t, next, effects))
-    })
-    .await?;
-    let (s, _) = state.store.commit_transition(t).await?;
-    if is_cancel {
-        state.sessions.cancel(id);
-    }
-    state.sessions.after_commit(id, s.revision, next, &effects);
+    let s = state.sessions.act(id, req.revision, event).await?;
     Ok(Json(view(s, None)))
 }
 
@@ -811,23 +705,18 @@ pub struct Served {
     pub csv: String,
 }
 
-/// The command sequence of an accepted machine state, as served.
-pub fn served(loaded: &crate::sessions::Loaded, id: SessionId, machine: &hpom::Session) -> Served {
-    let hjob = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
-    let out = hpom::output(&hjob, machine);
-    let rows = hpom::run::commands(&out);
-    let csv = hpom::run::commands_csv(&rows);
-    let sha256 = hpom::run::sha256_hex(csv.as_bytes());
-    let signoff = machine.signoff(&sha256).cloned();
+/// The command sequence as served, from the accepted commands of session `id`.
+pub fn served(id: SessionId, c: AcceptedCommands) -> Served {
     Served {
         sequence: CommandSequence {
             session: id.0,
-            iteration: machine.history.len() as i64,
-            signed: signoff.is_some(),
-            signed_by: signoff.as_ref().map(|s| s.by.clone()),
-            signed_at: signoff.as_ref().map(|s| s.signed_at.clone()),
-            sha256,
-            commands: rows
+            iteration: c.iteration,
+            signed: c.signoff.is_some(),
+            signed_by: c.signoff.as_ref().map(|s| s.by.clone()),
+            signed_at: c.signoff.as_ref().map(|s| s.signed_at.clone()),
+            sha256: c.sha256,
+            commands: c
+                .rows
                 .into_iter()
                 .map(|c| Command {
                     seq: c.seq,
@@ -840,21 +729,12 @@ pub fn served(loaded: &crate::sessions::Loaded, id: SessionId, machine: &hpom::S
                 })
                 .collect(),
         },
-        csv,
+        csv: c.csv,
     }
 }
 
 async fn commands_of(state: &AppState, id: SessionId) -> Result<Served, ApiError> {
-    let (stored, machine) = state.sessions.current(id).await?;
-    if machine.stage != Stage::Accepted || machine.running || machine.fine.is_none() {
-        return Err(ApiError::Conflict {
-            code: "not_accepted",
-            message: format!("the session is in stage {}, not accepted", stored.stage),
-            details: json!({"stage": stored.stage}),
-        });
-    }
-    let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
-    off_thread(move || Ok(served(&loaded, id, &machine))).await
+    Ok(served(id, state.sessions.commands(id).await?))
 }
 
 fn hash_header(sha256: &str) -> HeaderMap {
@@ -922,7 +802,7 @@ pub struct EventsQuery {
     params(("id" = Uuid, Path, description = "The session's id"), EventsQuery,
         ("last-event-id" = Option<u64>, Header, description = "Resume after this event", minimum = 0)),
     responses(
-        (status = 200, description = "The events (each with id, event and data)", content_type = "text/event-stream", body = crate::events::ServerSentEvent),
+        (status = 200, description = "The events (each with id, event and data)", content_type = "text/event-stream", body = crate::api::events::ServerSentEvent),
         (status = 400, description = "Bad Last-Event-ID", body = Problem),
         (status = 404, description = "No such session", body = Problem),
     ),

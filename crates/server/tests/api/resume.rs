@@ -268,7 +268,7 @@ async fn kill_9_with_a_session_in_an_automatic_stage_then_a_restart_finishes_it(
         let store = store::Store::connect(&db).await.unwrap();
         let s = store.get_session(id.parse().unwrap()).await.unwrap();
         assert_eq!(
-            (s.stage.as_str(), s.status.as_str(), s.revision),
+            (s.stage.name(), s.status.as_str(), s.revision),
             ("coarse_behaviors", "running", 1),
             "killed with the stage pending"
         );
@@ -341,7 +341,7 @@ async fn kill_9_while_a_session_solves_then_a_restart_finishes_it() {
         let store = store::Store::connect(&db).await.unwrap();
         let s = store.get_session(id.parse().unwrap()).await.unwrap();
         assert_eq!(
-            (s.stage.as_str(), s.status.as_str()),
+            (s.stage.name(), s.status.as_str()),
             ("solving", "running"),
             "killed mid-solve"
         );
@@ -412,7 +412,7 @@ async fn kill_9_after_telemetry_then_a_restart_finishes_the_replanning() {
         let store = store::Store::connect(&db).await.unwrap();
         let s = store.get_session(id.parse().unwrap()).await.unwrap();
         assert_eq!(
-            (s.stage.as_str(), s.status.as_str()),
+            (s.stage.name(), s.status.as_str()),
             ("instruction_expansion", "running"),
             "killed with the round pending"
         );

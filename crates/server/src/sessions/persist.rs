@@ -45,7 +45,7 @@
 //! (compare-and-swap on `revision`), so a cached state at the session's current revision
 //! is the stored one.
 
-use crate::error::ApiError;
+use crate::fault::ServiceError;
 use hpom::Stage;
 use serde_json::{Map, Value, json};
 use std::collections::{HashMap, VecDeque};
@@ -169,8 +169,9 @@ pub const HEAVY: [&str; 5] = ["history", "coarse", "fine", "problem", "iterand"]
 pub fn stored_state(
     machine: &mut hpom::Session,
     prev: Option<&hpom::Session>,
-) -> Result<StoredState, ApiError> {
-    let to_json = |e: serde_json::Error| ApiError::Internal(format!("session state to JSON: {e}"));
+) -> Result<StoredState, ServiceError> {
+    let to_json =
+        |e: serde_json::Error| ServiceError::Internal(format!("session state to JSON: {e}"));
     let history: Vec<Value> = machine
         .history
         .iter()
@@ -193,7 +194,7 @@ pub fn stored_state(
         machine.fine,
     ) = kept;
     let Value::Object(mut light) = light.map_err(to_json)? else {
-        return Err(ApiError::Internal(
+        return Err(ServiceError::Internal(
             "a session state serialises to a non-object".into(),
         ));
     };
@@ -296,14 +297,14 @@ pub fn slim_numbers(state: &Value) -> Vec<i64> {
 }
 
 /// The error of a stored state that names an artifact its iteration row does not hold.
-fn missing(n: i64, what: &str) -> ApiError {
-    ApiError::Internal(format!(
+fn missing(n: i64, what: &str) -> ServiceError {
+    ServiceError::Internal(format!(
         "a stored session state names iteration {n}, whose {what} is not stored"
     ))
 }
 
 /// A row's artifact that a stored state names (`what` for the error when it is not there).
-fn artifact(n: i64, v: &Option<store::JsonText>, what: &str) -> Result<Value, ApiError> {
+fn artifact(n: i64, v: &Option<store::JsonText>, what: &str) -> Result<Value, ServiceError> {
     v.as_ref()
         .map(store::JsonText::to_value)
         .ok_or_else(|| missing(n, what))
@@ -311,7 +312,7 @@ fn artifact(n: i64, v: &Option<store::JsonText>, what: &str) -> Result<Value, Ap
 
 /// Problem files as [`hpom::construct::ProblemFiles`] serialises them: the row's four PDDL
 /// texts and the stored action map.
-fn problem_of(n: i64, row: &store::IterationWrite, actions: &Value) -> Result<Value, ApiError> {
+fn problem_of(n: i64, row: &store::IterationWrite, actions: &Value) -> Result<Value, ServiceError> {
     let mut p = Map::new();
     p.insert("actions".into(), actions.clone());
     for (key, text, what) in [
@@ -333,7 +334,7 @@ fn problem_of(n: i64, row: &store::IterationWrite, actions: &Value) -> Result<Va
 /// Fills the slim history records and the plan references of a stored state from the
 /// session's iteration rows (`rows`: at least those [`slim_numbers`] names), giving the
 /// state as [`hpom::Session`] serialises it.
-pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ApiError> {
+pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ServiceError> {
     let row = |n: i64| {
         rows.iter()
             .find(|r| r.number == n)
@@ -401,9 +402,9 @@ pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ApiError> 
 }
 
 /// Reads a whole machine state (slim records rehydrated) into the machine's type.
-pub fn read_machine(state: Value) -> Result<hpom::Session, ApiError> {
+pub fn read_machine(state: Value) -> Result<hpom::Session, ServiceError> {
     serde_json::from_value(state)
-        .map_err(|e| ApiError::Internal(format!("a stored session state does not read: {e}")))
+        .map_err(|e| ServiceError::Internal(format!("a stored session state does not read: {e}")))
 }
 
 /// How many sessions' machine states [`Machines`] keeps.
@@ -530,9 +531,8 @@ mod tests {
                 hpom::Event::Proceed
             };
             let (mut next, eff) = hpom::transition(&compiled, &machine, event).unwrap();
-            let t =
-                crate::sessions::transition_write(id, revision, Some(&machine), &mut next, &eff)
-                    .unwrap();
+            let t = super::super::transition_write(id, revision, Some(&machine), &mut next, &eff)
+                .unwrap();
             for w in t.iterations {
                 let at = match rows.iter().position(|r| r.number == w.number) {
                     Some(at) => at,

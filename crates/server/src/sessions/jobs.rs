@@ -1,0 +1,115 @@
+//! The compiled jobs of sessions: a job's library and scenario, checked again when read
+//! and kept (both are immutable once stored).
+
+use crate::fault::ServiceError;
+use serde_json::Value;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+use store::{JobId, Store};
+
+/// A library and scenario the core has checked, ready for transitions and stages.
+pub struct Loaded {
+    /// The compiled library.
+    pub compiled: hpom::Compiled,
+    /// The scenario.
+    pub scenario: hpom::Scenario,
+}
+
+/// How many jobs' compiled libraries and scenarios [`JobCache`] keeps.
+const JOB_CACHE_SIZE: usize = 256;
+
+/// Compiled libraries and scenarios by job. Both are immutable once stored, so a job's
+/// compilation is good for every transition of its sessions; without the cache each
+/// transition parsed and checked the library again (about a seventh of a session's work).
+#[derive(Default)]
+pub struct JobCache {
+    map: Mutex<Cached>,
+    /// What the stored documents are read with ([`crate::Config::stored_document_limits`]).
+    limits: hpom::check::Limits,
+}
+
+/// The entries, and their keys oldest first.
+#[derive(Default)]
+struct Cached {
+    map: HashMap<JobId, (Arc<Loaded>, Arc<store::Job>)>,
+    order: std::collections::VecDeque<JobId>,
+}
+
+impl JobCache {
+    /// An empty cache that reads documents within `limits`.
+    pub fn new(limits: hpom::check::Limits) -> Self {
+        JobCache {
+            map: Mutex::default(),
+            limits,
+        }
+    }
+
+    /// The compiled job, from the cache, or read (its library) and compiled now and kept
+    /// (the oldest entry goes when the cache is full).
+    pub async fn get(&self, store: &Store, job: &store::Job) -> Result<Arc<Loaded>, ServiceError> {
+        if let Some((l, _)) = self.cached(job.id) {
+            return Ok(l);
+        }
+        let library = store.get_library(job.library).await?;
+        let loaded = Arc::new(load_with(&library.body, &job.scenario, &self.limits)?);
+        if let Ok(mut m) = self.map.lock() {
+            let c = &mut *m;
+            let entry = (loaded.clone(), Arc::new(job.clone()));
+            if c.map.insert(job.id, entry).is_none() {
+                c.order.push_back(job.id);
+            }
+            while c.order.len() > JOB_CACHE_SIZE {
+                if let Some(old) = c.order.pop_front() {
+                    c.map.remove(&old);
+                }
+            }
+        }
+        Ok(loaded)
+    }
+
+    /// The compiled job and the job itself by id: from the cache without reading the job
+    /// (jobs are immutable too), or as [`JobCache::get`].
+    pub async fn by_id(
+        &self,
+        store: &Store,
+        id: JobId,
+    ) -> Result<(Arc<Loaded>, Arc<store::Job>), ServiceError> {
+        if let Some(hit) = self.cached(id) {
+            return Ok(hit);
+        }
+        let job = Arc::new(store.get_job(id).await?);
+        Ok((self.get(store, &job).await?, job))
+    }
+
+    fn cached(&self, id: JobId) -> Option<(Arc<Loaded>, Arc<store::Job>)> {
+        self.map.lock().ok()?.map.get(&id).cloned()
+    }
+}
+
+/// Checks a stored library and scenario again (they were checked when stored), within the
+/// default limits.
+pub fn load(library: &Value, scenario: &Value) -> Result<Loaded, ServiceError> {
+    load_with(library, scenario, &hpom::check::Limits::DEFAULT)
+}
+
+/// Checks a stored library and scenario again within `limits`.
+pub fn load_with(
+    library: &Value,
+    scenario: &Value,
+    limits: &hpom::check::Limits,
+) -> Result<Loaded, ServiceError> {
+    let (compiled, scenario) = hpom::load_with(
+        &library.to_string(),
+        &scenario.to_string(),
+        &hpom::Registry::builtin(),
+        limits,
+    )
+    .map_err(|e| ServiceError::Internal(format!("a stored job does not load: {e}")))?;
+    Ok(Loaded { compiled, scenario })
+}
+
+/// Reads a stored machine state that has no slim history records (one with a history still
+/// empty, or rehydrated by [`super::persist::rehydrate`]).
+pub fn read_state(state: &Value) -> Result<hpom::Session, ServiceError> {
+    super::persist::read_machine(state.clone())
+}

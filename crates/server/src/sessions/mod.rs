@@ -1,0 +1,188 @@
+//! HITL sessions: the HPOM state machine ([`hpom::transition`]) persisted one transition at
+//! a time, and the workers that run its automatic stages.
+//!
+//! A transition is computed from the session's machine state at its current revision
+//! ([`SessionRunner::current`]: kept in memory from this server's last commit, else read,
+//! rehydrated and parsed) and written with [`store::Store::commit_transition`]: the new row,
+//! the iteration artifacts and the session's events in one transaction, compare-and-swap on
+//! `revision`. The state is stored once ([`crate::persist`]): its history records point to
+//! the iteration rows that the same transactions wrote.
+//!
+//! Threads: the transition, the state's JSON and the rehydration of a read state run on
+//! blocking threads ([`off_thread`], or the stage's own), never on the async workers that
+//! answer requests; a stage gives its solver permit back as soon as its work is done, before
+//! its commit waits for the database.
+//!
+//! Automatic stages ([`hpom::Effect::RunStage`]): a session whose status is `running` is work
+//! for the claim loop ([`crate::work`]), which shares the planning pool's permits. Whichever
+//! server claims it (with a lease) re-reads the session (it must still be at the claimed
+//! revision), runs [`hpom::run_stage`] on a solver thread under an observer that stops at
+//! the job's time limit, the scenario's expansion budget, a cancellation or the server's
+//! shutdown, feeds the resulting event through [`hpom::transition`] and commits (compare and
+//! swap on the revision). When the new state asks for another automatic stage, the commit
+//! keeps the lease and the same worker goes on with that stage once it has a permit again
+//! (renewing the lease while it waits); otherwise the commit frees the lease. So the five
+//! automatic stages of a round cost one claim, not five (a claim is a write, a wake-up of
+//! the claim loop, and under load a pass that finds nothing). While the stage runs the lease is
+//! renewed every heartbeat; a renewal that fails (the session moved on: an operator
+//! cancelled or revised it on any server) stops the stage. A stop at shutdown commits
+//! nothing: the lease is given up and the stage runs again, on this server's next start or on
+//! another server.
+//!
+//! Iteration numbers are global to the session: the n-th record of the machine's history is
+//! iteration n, the one in progress is `history.len() + 1`, so a revision never overwrites
+//! the artifacts of an earlier iteration.
+
+mod actions;
+mod jobs;
+pub mod persist;
+mod stages;
+mod write;
+
+pub use actions::{AcceptedCommands, accepted_commands, iso_millis};
+pub use jobs::{JobCache, Loaded, load, load_with, read_state};
+pub use write::transition_write;
+
+use crate::claims::Claims;
+use crate::events::EventHub;
+use crate::fault::ServiceError;
+use hpom::{Effect, Stage};
+use serde_json::Value;
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use store::{EventStream, SessionId, SessionStatus, Store};
+use tokio_util::sync::CancellationToken;
+
+/// The store status of a machine state.
+pub fn status_of(s: &hpom::Session) -> SessionStatus {
+    if s.stage.is_terminal() {
+        SessionStatus::Finished
+    } else if s.running {
+        SessionStatus::Running
+    } else {
+        SessionStatus::WaitingOperator
+    }
+}
+
+/// The session-global number of the iteration in progress or last finished.
+pub fn iteration_of(s: &hpom::Session) -> i64 {
+    let done = s.history.len() as i64;
+    let in_progress = s.running
+        && matches!(
+            s.stage,
+            Stage::ProblemConstruction | Stage::Solving | Stage::ConsistencyAnalysis
+        );
+    if in_progress { done + 1 } else { done }
+}
+
+/// Runs the automatic stages of sessions on the planning pool.
+pub struct SessionRunner {
+    store: Store,
+    hub: EventHub,
+    shutdown: CancellationToken,
+    cancels: Mutex<HashMap<SessionId, Arc<AtomicBool>>>,
+    claims: Claims,
+    /// Compiled jobs, shared with the handlers.
+    pub jobs: JobCache,
+    /// The machine states of the revisions last committed, shared with the handlers.
+    pub machines: persist::Machines,
+    /// The outside planners a job's `planner` / `portfolio` limits may name (stage 6).
+    pub planners: Arc<portfolio::PlannersFile>,
+    /// The nice value of the threads that run stages ([`crate::solver_thread`]).
+    pub solver_nice: i32,
+}
+
+/// Runs CPU work (a transition, (de)serialising a machine state) on a blocking thread, off
+/// the async workers that answer requests.
+pub async fn off_thread<T: Send + 'static>(
+    f: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
+) -> Result<T, ServiceError> {
+    tokio::task::spawn_blocking(f)
+        .await
+        .map_err(|e| ServiceError::Internal(format!("a blocking task failed: {e}")))?
+}
+
+impl SessionRunner {
+    /// A runner whose stages the claim loop starts, holding leases with `claims`.
+    pub fn new(store: Store, hub: EventHub, shutdown: CancellationToken, claims: Claims) -> Self {
+        SessionRunner {
+            store,
+            hub,
+            shutdown,
+            claims,
+            cancels: Mutex::new(HashMap::new()),
+            jobs: JobCache::default(),
+            machines: persist::Machines::default(),
+            planners: Arc::default(),
+            solver_nice: crate::solver_thread::DEFAULT_NICE,
+        }
+    }
+
+    /// The session (without its stored state) and its whole machine state at its current
+    /// revision: the state from [`persist::Machines`] when this server has it at
+    /// that revision, else read, rehydrated and parsed (on a blocking thread) and kept.
+    pub async fn current(
+        &self,
+        id: SessionId,
+    ) -> Result<(store::SessionSummary, Arc<hpom::Session>), ServiceError> {
+        let head = self.store.get_session_summary(id).await?;
+        if let Some(m) = self.machines.get(id, head.revision) {
+            return Ok((head, m));
+        }
+        let (stored, state) = self.whole_state(id).await?;
+        let machine = Arc::new(off_thread(move || persist::read_machine(state)).await?);
+        self.machines
+            .put(stored.id, stored.revision, machine.clone());
+        Ok((stored.into(), machine))
+    }
+
+    /// The stored session and its whole machine state as JSON (slim history records
+    /// rehydrated from the iteration rows), as [`hpom::Session`] serialises it.
+    pub async fn whole_state(
+        &self,
+        id: SessionId,
+    ) -> Result<(store::Session, Value), ServiceError> {
+        let mut stored = self.store.get_session(id).await?;
+        let mut state = std::mem::take(&mut stored.state);
+        // The iterand is stored apart (`persist::stored_state`).
+        if let Value::Object(m) = &mut state {
+            m.insert("iterand".into(), std::mem::take(&mut stored.iterand));
+        }
+        if !persist::slim_numbers(&state).is_empty() {
+            let rows = self.store.list_iterations(id).await?;
+            state = off_thread(move || {
+                persist::rehydrate(&mut state, &rows)?;
+                Ok(state)
+            })
+            .await?;
+        }
+        Ok((stored, state))
+    }
+
+    /// Acts on the effects of a committed transition (now at `revision`, with the machine
+    /// state `machine`, kept for the next transition): wakes its event streams, and the
+    /// claim loop when the new state asks for an automatic stage.
+    pub fn after_commit(
+        &self,
+        id: SessionId,
+        revision: i64,
+        machine: hpom::Session,
+        effects: &[Effect],
+    ) {
+        self.machines.put(id, revision, Arc::new(machine));
+        self.hub.notify(EventStream::Session(id));
+        if effects.iter().any(|e| matches!(e, Effect::RunStage { .. })) {
+            self.claims.wake.notify_one();
+        }
+    }
+
+    /// Asks the running stage of a session to stop (its result will then be stale).
+    pub fn cancel(&self, id: SessionId) {
+        if let Ok(map) = self.cancels.lock()
+            && let Some(flag) = map.get(&id)
+        {
+            flag.store(true, Ordering::SeqCst);
+        }
+    }
+}
