@@ -88,6 +88,7 @@
 
 pub mod api;
 pub mod auth;
+pub mod catalog;
 pub mod claims;
 pub mod compare_runs;
 pub mod config;

@@ -5,17 +5,13 @@
 
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath};
-use crate::limits::PlanLimits;
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
 use hpom::Stage;
 use hpom::compare::Row;
 use serde::{Deserialize, Serialize};
-use serde_json::json;
-use std::time::Duration;
 use store::SessionId;
-use store::SessionStatus;
 use utoipa::ToSchema;
 
 /// A comparison to run, based on the session's revision the operator saw.
@@ -106,76 +102,10 @@ pub async fn compare(
     ApiPath(id): ApiPath<SessionId>,
     ApiJson(req): ApiJson<CompareRequest>,
 ) -> Result<Json<CompareResponse>, ApiError> {
-    let (stored, machine) = state.sessions.current(id).await?;
-    if stored.revision != req.revision {
-        return Err(store::StoreError::StaleRevision {
-            expected: req.revision,
-            current: stored.revision,
-        }
-        .into());
-    }
-    if !matches!(
-        machine.stage,
-        Stage::OperationPlanning | Stage::AwaitingRevision
-    ) || stored.status == SessionStatus::Running
-        || machine.running
-    {
-        return Err(ApiError::Conflict {
-            code: "compare_not_allowed",
-            message: format!(
-                "options are compared at operation_planning or awaiting_revision, not at {} ({})",
-                machine.stage.name(),
-                stored.status
-            ),
-            details: json!({"stage": machine.stage.name(), "status": stored.status.as_str()}),
-        });
-    }
-    let job = state.store.get_job(stored.job).await?;
-    let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
-    let loaded = state.sessions.jobs.get(&state.store, &job).await?;
-    // The session's operations as they are now, in the job's scenario.
-    let mut scenario = loaded.scenario.clone();
-    scenario.operations = machine
-        .operations
-        .operations
-        .iter()
-        .map(|op| hpom::scenario::PlannedOperation {
-            operation: op.operation.clone(),
-            option: Some(op.option.clone()),
-            params: op.params.clone(),
-        })
-        .collect();
-    let limit = Duration::from_secs_f64(limits.timeout_seconds.clamp(0.001, 3600.0));
-    let rows = tokio::task::spawn_blocking(move || {
-        let registry = hpom::Registry::builtin();
-        let cases = hpom::compare::cases(&loaded.compiled, &scenario).map_err(|e| {
-            ApiError::Unprocessable {
-                code: "invalid_operations",
-                message: format!("stage 1 refuses the session's operations: {e}"),
-                details: serde_json::Value::Null,
-            }
-        })?;
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        Ok::<_, ApiError>(crate::compare_runs::run_cases(
-            &loaded.compiled,
-            &registry,
-            &cases,
-            limit,
-            threads,
-        ))
-    })
-    .await
-    .map_err(|e| ApiError::Internal(format!("the comparison did not finish: {e}")))??;
-    let rows: Vec<CompareRow> = rows.into_iter().map(CompareRow::from).collect();
-    let value = serde_json::to_value(&rows)
-        .map_err(|e| ApiError::Internal(format!("comparison rows to JSON: {e}")))?;
-    state
-        .store
-        .add_comparison(id, stored.revision, &value)
-        .await?;
+    let rows = state.sessions.compare_options(id, req.revision).await?;
     Ok(Json(CompareResponse {
         rows,
-        revision: stored.revision,
+        revision: req.revision,
     }))
 }
 

@@ -4,7 +4,6 @@
 //! forecasts, map, operations, settings), checked by the HPOM core against the library
 //! version the job names; faults come back as a 422 with JSON pointers under `/scenario`.
 
-use super::libraries::issues_error;
 use super::{PageInfo, PageQuery, time};
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
@@ -15,7 +14,7 @@ use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use store::{Job, JobId, JobSummary, NewJob, StoreError};
+use store::{Job, JobId, JobSummary};
 use utoipa::ToSchema;
 use uuid::Uuid;
 
@@ -162,65 +161,22 @@ pub async fn create(
             "must be at most 200 characters, without NUL",
         ));
     }
-    req.limits.check("/limits", state.config.max_plan_seconds)?;
-    req.limits
-        .check_planners("/limits", &state.config.planners)?;
-    let lib = match state
-        .store
-        .find_library(&req.library.name, &req.library.version)
-        .await
-    {
-        Ok(lib) => lib,
-        Err(StoreError::NotFound { .. }) => {
-            return Err(ApiError::invalid_field(
-                "unknown_library",
-                "/library",
-                format!(
-                    "no library {} version {} is stored",
-                    req.library.name, req.library.version
-                ),
-            ));
-        }
-        Err(e) => return Err(e.into()),
-    };
-    check_scenario(
-        &lib.body,
-        &req.scenario,
-        &state.config.stored_document_limits(),
-        &state.config.document_limits,
-    )?;
-    let limits = serde_json::to_value(&req.limits)
-        .map_err(|e| ApiError::Internal(format!("limits to JSON: {e}")))?;
-    let job = state
-        .store
-        .create_job(NewJob {
-            library: lib.id,
+    let job = crate::catalog::create_job(
+        &state.store,
+        &state.config,
+        crate::catalog::JobInput {
+            library: (req.library.name, req.library.version),
             name: req.name,
             scenario: req.scenario,
-            limits,
-        })
-        .await?;
+            limits: req.limits,
+        },
+    )
+    .await?;
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/jobs/{}", job.id)) {
         headers.insert(header::LOCATION, v);
     }
     Ok((StatusCode::CREATED, headers, Json(view(&state, job).await?)))
-}
-
-/// Checks a scenario within `limits` against a stored library (read within `stored`) with
-/// the HPOM core.
-pub fn check_scenario(
-    library: &Value,
-    scenario: &Value,
-    stored: &hpom::check::Limits,
-    limits: &hpom::check::Limits,
-) -> Result<(), ApiError> {
-    let compiled = crate::api::libraries::compile_library(library, stored)
-        .map_err(|e| ApiError::Internal(format!("a stored library does not check: {e}")))?;
-    let sc = hpom::check::parse_scenario_with(&scenario.to_string(), limits)
-        .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))?;
-    hpom::check_scenario(&sc, &compiled.library)
-        .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))
 }
 
 /// Lists jobs, newest first.

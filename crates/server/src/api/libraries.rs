@@ -14,7 +14,7 @@ use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use store::{Created, Library, LibraryId, LibrarySummary, NewLibrary};
+use store::{Created, Library, LibraryId, LibrarySummary};
 use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
@@ -103,76 +103,6 @@ pub struct CreateLibraryQuery {
     pub version: Option<String>,
 }
 
-/// Turns the HPOM core's faults into a 422 with every JSON pointer, under `prefix`.
-pub fn issues_error(code: &'static str, prefix: &str, issues: &hpom::Issues) -> ApiError {
-    let errors: Vec<Value> = issues
-        .0
-        .iter()
-        .map(
-            |i| serde_json::json!({"path": format!("{prefix}{}", i.pointer), "message": i.message}),
-        )
-        .collect();
-    let first = issues
-        .0
-        .first()
-        .map(|i| format!("{prefix}{}: {}", i.pointer, i.message))
-        .unwrap_or_default();
-    ApiError::Unprocessable {
-        code,
-        message: format!("{} fault(s); first: {first}", issues.0.len()),
-        details: serde_json::json!({ "errors": errors }),
-    }
-}
-
-/// Checks a library document with the HPOM core within `limits` (every fault, with its
-/// JSON pointer; a limit exceeded is named, e.g. `max_instructions`) and returns the
-/// compiled library.
-pub fn compile_library(
-    body: &Value,
-    limits: &hpom::check::Limits,
-) -> Result<hpom::Compiled, ApiError> {
-    let text = body.to_string();
-    let lib = hpom::check::parse_library_with(&text, limits)
-        .map_err(|i| issues_error("invalid_library", "", &i))?;
-    hpom::check::check_library_with(&lib, &hpom::Registry::builtin(), limits)
-        .map_err(|i| issues_error("invalid_library", "", &i))
-}
-
-/// Checks a library document within `limits` and returns its name and the version to store
-/// it under.
-pub fn check_document(
-    body: &Value,
-    version: Option<&str>,
-    limits: &hpom::check::Limits,
-) -> Result<(String, String), ApiError> {
-    if !body.is_object() {
-        return Err(ApiError::invalid_field(
-            "invalid_library",
-            "",
-            "a library is a JSON object",
-        ));
-    }
-    let compiled = compile_library(body, limits)?;
-    let name = compiled.library.name.clone();
-    // NUL: PostgreSQL text cannot hold it, so neither backend takes it.
-    if name.trim().is_empty() || name.chars().count() > 200 || name.contains('\0') {
-        return Err(ApiError::invalid_field(
-            "invalid_library",
-            "/name",
-            "must be a non-empty string of at most 200 characters, without NUL",
-        ));
-    }
-    let version = version.unwrap_or("1").to_string();
-    if version.trim().is_empty() || version.chars().count() > 100 || version.contains('\0') {
-        return Err(ApiError::invalid_field(
-            "invalid_query",
-            "?version",
-            "must be a non-empty string of at most 100 characters, without NUL",
-        ));
-    }
-    Ok((name, version))
-}
-
 /// Stores a library version. The same name, version and document again is a no-op (200);
 /// the same name and version with another document is refused (409): versions are immutable.
 #[utoipa::path(post, path = "/api/v1/libraries", operation_id = "create_library", tag = "libraries",
@@ -193,16 +123,13 @@ pub async fn create(
     ApiQuery(q): ApiQuery<CreateLibraryQuery>,
     ApiJson(body): ApiJson<Value>,
 ) -> Result<Response, ApiError> {
-    let (name, version) =
-        check_document(&body, q.version.as_deref(), &state.config.document_limits)?;
-    let created = state
-        .store
-        .create_library(NewLibrary {
-            name,
-            version,
-            body,
-        })
-        .await?;
+    let created = crate::catalog::store_library(
+        &state.store,
+        &state.config.document_limits,
+        body,
+        q.version.as_deref(),
+    )
+    .await?;
     Ok(match created {
         Created::New(lib) => {
             let mut headers = HeaderMap::new();

@@ -34,6 +34,7 @@
 //! the artifacts of an earlier iteration.
 
 mod actions;
+mod compare;
 mod jobs;
 pub mod persist;
 mod stages;
