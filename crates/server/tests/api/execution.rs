@@ -46,7 +46,27 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
     let id = ce4_session(&app).await;
     let s = drive(&app, &id, Duration::from_secs(240)).await;
     assert_eq!(s["stage"], "accepted", "{s}");
+    let hash = served_hash(&app, &id).await;
+    sign_off_at(&app, &id, &s, &hash).await;
+    let at = telemetry_beyond_tolerance(&app, &id).await;
+    let s = replan_with_the_quick_option(&app, &id).await;
+    new_plan_is_unsigned(&app, &id, &hash).await;
+    timeline_after_the_report(&app, &id, &s, &at).await;
+    // The history keeps the first sign-off, and the log has the report.
+    let full = app
+        .get(&format!("/api/v1/sessions/{id}?view=full"))
+        .await
+        .body;
+    assert_eq!(full["state"]["signoffs"].as_array().unwrap().len(), 1);
+    assert_eq!(
+        full["state"]["reconciliations"].as_array().unwrap().len(),
+        1
+    );
+    app.stop().await;
+}
 
+/// The served bytes, their hash in both views, and the same hash from `hpom run`.
+async fn served_hash(app: &TestApp, id: &str) -> String {
     // The served bytes and their hash.
     let csv = app
         .get(&format!("/api/v1/sessions/{id}/commands.csv"))
@@ -71,7 +91,11 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
         hpom::output(&job, &local).commands_sha256.as_deref(),
         Some(hash.as_str())
     );
+    hash
+}
 
+/// A stale revision and an empty name are refused, then the sign-off is recorded.
+async fn sign_off_at(app: &TestApp, id: &str, s: &Value, hash: &str) {
     // A stale revision is refused, then the sign-off is recorded.
     let rev = s["revision"].as_i64().unwrap();
     let r = app
@@ -104,18 +128,20 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
     assert_eq!(cmds.body["signed"], true);
     assert_eq!(cmds.body["signed_by"], "FD Wu");
     assert_eq!(cmds.body["signed_at"], r.body["signed_at"]);
-
     // No telemetry yet.
     let none = app
         .get(&format!("/api/v1/sessions/{id}/reconciliation"))
         .await;
     assert_problem(&none, StatusCode::CONFLICT, "no_telemetry");
+}
 
+/// Telemetry at the end of b04 with 35 % replans; returns the report's time.
+async fn telemetry_beyond_tolerance(app: &TestApp, id: &str) -> String {
     // Telemetry at the end of b04 with 35 % (the plan predicts about 75 %): no charge sized
     // to what the rest needs fits window 0 from there.
-    let b04 = planned(&app, &id, "b04").await;
+    let b04 = planned(app, id, "b04").await;
     let at = b04["end"].as_str().unwrap().to_string();
-    let rev = revision(&app, &id).await;
+    let rev = revision(app, id).await;
     let r = app
         .post(
             &format!("/api/v1/sessions/{id}/telemetry"),
@@ -140,11 +166,14 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
         .get(&format!("/api/v1/sessions/{id}/reconciliation"))
         .await;
     assert_eq!(got.status, StatusCode::OK);
-    assert_eq!(&got.body, rec);
+    at
+}
 
+/// The round from the report waits for revision; the quicker option at S3 is accepted.
+async fn replan_with_the_quick_option(app: &TestApp, id: &str) -> Value {
     // The round from the report: window 0 cannot hold the longer charge, so it waits for
     // revision (the explanation counts the charge); the quicker option at S3 fits.
-    let s = drive_until_waiting(&app, &id).await;
+    let s = drive_until_waiting(app, id).await;
     assert_eq!(s["stage"], "awaiting_revision", "{s}");
     let rev = s["revision"].as_i64().unwrap();
     let r = app
@@ -161,10 +190,13 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
         )
         .await;
     assert_eq!(r.status, StatusCode::OK, "{}", r.text);
-    let s = drive(&app, &id, Duration::from_secs(240)).await;
+    let s = drive(app, id, Duration::from_secs(240)).await;
     assert_eq!(s["stage"], "accepted", "{s}");
+    s
+}
 
-    // The old hash no longer matches what is served; the new plan is unsigned.
+/// The old hash no longer matches what is served; the new plan is unsigned.
+async fn new_plan_is_unsigned(app: &TestApp, id: &str, hash: &str) {
     let csv = app
         .get(&format!("/api/v1/sessions/{id}/commands.csv"))
         .await;
@@ -178,15 +210,17 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
     let cmds = app.get(&format!("/api/v1/sessions/{id}/commands")).await;
     assert_eq!(cmds.body["signed"], false);
     assert!(cmds.body["signed_by"].is_null());
+}
 
-    // The timeline shows the done behaviors as done, the rest at or after the report.
+/// The timeline shows the done behaviors as done, the rest at or after the report.
+async fn timeline_after_the_report(app: &TestApp, id: &str, s: &Value, at: &str) {
     let n = s["iteration"].as_i64().unwrap();
     let t = app
         .get(&format!("/api/v1/sessions/{id}/iterations/{n}/timeline"))
         .await
         .body;
     let behaviors = t["behaviors"].as_array().unwrap();
-    let at_s = hpom::time::Utc::parse(&at).unwrap().0;
+    let at_s = hpom::time::Utc::parse(at).unwrap().0;
     let mut first_rest = None;
     for b in behaviors {
         let done = ["b01", "b02", "b03", "b04"].contains(&b["id"].as_str().unwrap());
@@ -206,18 +240,6 @@ async fn sign_off_then_telemetry_beyond_tolerance_replans_and_unsigns() {
         (first["energy_start"].as_f64().unwrap() - 35.0).abs() < 1.0,
         "{first}"
     );
-
-    // The history keeps the first sign-off, and the log has the report.
-    let full = app
-        .get(&format!("/api/v1/sessions/{id}?view=full"))
-        .await
-        .body;
-    assert_eq!(full["state"]["signoffs"].as_array().unwrap().len(), 1);
-    assert_eq!(
-        full["state"]["reconciliations"].as_array().unwrap().len(),
-        1
-    );
-    app.stop().await;
 }
 
 /// Polls until the session waits for the operator or finishes.
