@@ -16,6 +16,7 @@
 use crate::claims::Claims;
 use crate::config::Config;
 use crate::events::EventHub;
+use crate::fault::ServiceError;
 use crate::limits::PlanLimits;
 use planner::search::{Progress, Stop};
 use planner::{Observer, SolveError, SolveOptions, Solved};
@@ -53,17 +54,6 @@ pub struct Planner {
     running: Mutex<HashMap<RunId, Arc<AtomicBool>>>,
     tracker: TaskTracker,
     claims: Claims,
-}
-
-/// The queue cannot take another run now.
-#[derive(Debug, thiserror::Error)]
-pub enum QueueFull {
-    /// Too many runs wait.
-    #[error("the planning queue is full ({0} runs waiting); try again later")]
-    Full(i64),
-    /// The queue cannot be read.
-    #[error(transparent)]
-    Store(#[from] store::StoreError),
 }
 
 impl Planner {
@@ -104,13 +94,57 @@ impl Planner {
     }
 
     /// Whether another run may be queued: fewer than `max_queued` wait, on every server.
-    pub async fn has_room(&self) -> Result<(), QueueFull> {
+    pub async fn has_room(&self) -> Result<(), ServiceError> {
         let waiting = self.store.queued_runs().await?;
         if waiting >= i64::try_from(self.config.max_queued).unwrap_or(i64::MAX) {
-            Err(QueueFull::Full(waiting))
+            Err(ServiceError::QueueFull(waiting))
         } else {
             Ok(())
         }
+    }
+
+    /// Queues a planning run of `domain` and `problem` within `limits`, once the limits fit
+    /// the server's, the texts parse and check (faults as `file:line:column`) and the queue
+    /// has room; the claim loop takes it from there.
+    pub async fn submit(
+        &self,
+        domain: String,
+        problem: String,
+        limits: PlanLimits,
+    ) -> Result<PlanningRun, ServiceError> {
+        limits.check("/limits", self.config.max_plan_seconds)?;
+        limits.check_planners("/limits", &self.config.planners)?;
+        // Stored as text, which on PostgreSQL cannot hold NUL: refused on both backends.
+        for (pointer, text) in [("/domain", &domain), ("/problem", &problem)] {
+            if text.contains('\0') {
+                return Err(ServiceError::invalid_field(
+                    "invalid_pddl",
+                    pointer,
+                    "contains a NUL character",
+                ));
+            }
+        }
+        self.has_room().await?;
+        let (domain, problem) = crate::sessions::off_thread(move || {
+            let parsed = crate::pddl_input::domain(&domain)?;
+            crate::pddl_input::problem(&parsed, &problem)?;
+            Ok((domain, problem))
+        })
+        .await?;
+        let limits = serde_json::to_value(&limits)
+            .map_err(|e| ServiceError::Internal(format!("limits to JSON: {e}")))?;
+        let run = self
+            .store
+            .create_run(store::NewRun {
+                domain,
+                problem,
+                limits,
+                session: None,
+            })
+            .await?;
+        self.hub.notify(EventStream::Run(run.id));
+        self.wake();
+        Ok(run)
     }
 
     /// How many runs wait for a solver (on every server sharing the database), and how many

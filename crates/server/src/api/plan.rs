@@ -9,7 +9,6 @@ use super::{PageInfo, PageQuery, time};
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::limits::PlanLimits;
-use crate::planning::QueueFull;
 use crate::state::AppState;
 use axum::Json;
 use axum::extract::State;
@@ -17,7 +16,7 @@ use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
-use store::{CancelOutcome, EventStream, NewRun, PlanningRun, RunId, RunStatus, RunSummary};
+use store::{CancelOutcome, EventStream, PlanningRun, RunId, RunStatus, RunSummary};
 use utoipa::{IntoParams, ToSchema};
 use uuid::Uuid;
 
@@ -200,50 +199,11 @@ pub async fn create(
     State(state): State<AppState>,
     ApiJson(req): ApiJson<PlanRequest>,
 ) -> Result<Response, ApiError> {
-    req.limits.check("/limits", state.config.max_plan_seconds)?;
-    req.limits
-        .check_planners("/limits", &state.config.planners)?;
-    // Stored as text, which on PostgreSQL cannot hold NUL: refused on both backends.
-    for (pointer, text) in [("/domain", &req.domain), ("/problem", &req.problem)] {
-        if text.contains('\0') {
-            return Err(ApiError::invalid_field(
-                "invalid_pddl",
-                pointer,
-                "contains a NUL character",
-            ));
-        }
-    }
-    match state.planner.has_room().await {
-        Ok(()) => {}
-        Err(QueueFull::Store(e)) => return Err(e.into()),
-        Err(e @ QueueFull::Full(_)) => {
-            return Err(ApiError::Unavailable {
-                code: "queue_full",
-                message: e.to_string(),
-            });
-        }
-    }
-    let req = tokio::task::spawn_blocking(move || -> Result<PlanRequest, ApiError> {
-        let domain = crate::pddl_input::domain(&req.domain)?;
-        crate::pddl_input::problem(&domain, &req.problem)?;
-        Ok(req)
-    })
-    .await
-    .map_err(|e| ApiError::Internal(format!("PDDL check failed: {e}")))??;
-    let limits = serde_json::to_value(&req.limits)
-        .map_err(|e| ApiError::Internal(format!("limits to JSON: {e}")))?;
     let run = state
-        .store
-        .create_run(NewRun {
-            domain: req.domain,
-            problem: req.problem,
-            limits,
-            session: None,
-        })
+        .planner
+        .submit(req.domain, req.problem, req.limits)
         .await?;
     let id = run.id;
-    state.hub.notify(EventStream::Run(id));
-    state.planner.wake();
     let mut headers = HeaderMap::new();
     if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/plan/{id}")) {
         headers.insert(header::LOCATION, v);
