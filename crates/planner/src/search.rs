@@ -2,27 +2,14 @@
 //!
 //! A state holds the true facts, the numeric values, the running durative actions with their
 //! end times, the index of the next timed initial literal, and the time of the last
-//! happening. From a state the search may
+//! happening. From a state the search may *start* a durative action (or apply an
+//! instantaneous one) at the next free instant, one tick (ε = 1 ms) after the last happening
+//! and at least ε before the next scheduled event, or *advance* to the next event. Every
+//! happening is kept ε apart, so every plan found is valid under VAL's semantics; actions
+//! start only at decision epochs. Lazy greedy best-first search on [`crate::relaxed`], anytime
+//! after the first plan (pruned by the best makespan).
 //!
-//! - *start* a durative action (or apply an instantaneous one) at the next free instant, one
-//!   tick (ε = 1 ms) after the last happening and at least ε before the next scheduled event;
-//! - *advance* to the next event: the earliest end of a running action or the next timed
-//!   literal.
-//!
-//! This is the decision-epoch model of Sapa and Temporal Fast Downward (Do & Kambhampati
-//! 2003; Eyerich et al. 2009), chosen over POPF's partial-order/STN search for a first engine
-//! because every state has concrete times: timed literals, deadlines and numeric effects at
-//! either end are plain state updates, and every plan it finds is valid by construction under
-//! VAL's semantics when happenings are kept ε apart — which the engine does for *all*
-//! happenings (interfering or not), and which `schedule` then tightens. Its known limit is the
-//! one Cushing et al. (2007) describe: actions start only at decision epochs (ε after a
-//! happening), so plans that need a start at some other instant are missed.
-//!
-//! Search: lazy greedy best-first with two queues, all successors and helpful ones, popped in
-//! turn (Richter & Helmert 2009), on the relaxed-plan heuristic of [`crate::relaxed`].
-//! Duplicates are states with the same facts, values, running actions (with their remaining
-//! times) and pending literals; of two, the earlier one is kept. After the first plan the
-//! search goes on (anytime), pruning every state not earlier than the best plan's makespan.
+//! Design: docs/design/planner-search.md
 
 use crate::relaxed::{Estimate, Relaxation, Scratch};
 use crate::task::{

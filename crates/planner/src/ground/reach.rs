@@ -1,37 +1,14 @@
 //! Lifted relaxed reachability: which ground atoms and ground actions a delete-relaxed
 //! execution can reach, found without building any unreachable ground action.
 //!
-//! This is the semi-naive evaluation of Helmert's (2009) Datalog program, specialised to
-//! action schemas. Each schema gives rules (see below). Atoms are processed from a queue.
-//! When an atom of a fluent predicate is taken, every rule with a join atom of that predicate
-//! is joined with the atom as pivot. The pivot binds some parameters; the remaining join atoms
-//! are then matched against the atoms already processed. The next one matched is always the
-//! one with the fewest candidates under the current binding (the most constrained), looked up
-//! in an index by predicate, argument position and object. Parameters no join atom binds are
-//! enumerated over their type. Cheap tests (equality, negative static atoms, comparisons of
-//! static values) prune a partial binding as soon as their variables are bound.
+//! A semi-naive evaluation of Helmert's (2009) Datalog program, specialised to action
+//! schemas: a *full* rule per schema (its bindings are the ground actions, its head the end
+//! effects) and, for a durative schema whose start adds atoms, a *start* rule (head: the
+//! start effects) — the snap-action relaxation, so required-concurrency plans are kept.
+//! Conditions a join cannot express are evaluated on complete bindings with three-valued
+//! relaxed semantics (true, false for now, false forever).
 //!
-//! Every rule joins static atoms of any timing and the defined values of the static functions
-//! the action cannot do without (its duration, the amounts of its unconditional numeric
-//! effects, top-level comparisons). On top of that:
-//!
-//! - The *full* rule of a schema joins the positive atoms of the top-level conjunction of
-//!   every condition. Its bindings are the ground actions; its head is the end effects (for
-//!   an instantaneous action, its effects).
-//! - A durative schema whose start adds atoms also has a *start* rule. It joins the at-start
-//!   condition, plus the over-all atoms of predicates no start effect adds, which must hold
-//!   before the start (see `lifted::plan_rules`). It binds only the parameters that condition
-//!   and the start effects use, and its head is the start effects.
-//!
-//! This is the snap-action relaxation of a temporal relaxed planning graph. An over-all or
-//! at-end condition can be established by the action's own start, or by actions started while
-//! it runs. Requiring it before the start would lose required-concurrency plans.
-
-//! Everything else (disjunctions, quantifiers, conditional effects) is evaluated on a
-//! complete binding with three-valued relaxed semantics: true, false for now (a positive
-//! fluent atom not reached yet), or false forever (static facts, equality, undefined static
-//! values). Bindings false for now wait in a pending list that is revisited whenever the
-//! queue runs dry.
+//! Design: docs/design/grounding.md
 
 use super::hash::{FxHashMap, FxHashSet};
 use super::lifted::{
