@@ -6,58 +6,12 @@
 //! not in the past; the problem names its domain. All faults are returned, each at its place
 //! and saying what was expected and what was found.
 //!
-//! # What VAL reads and we read too
+//! Repetitions VAL accepts (a type declared again with another parent, an object listed with
+//! two types, a numeric initial value given twice) are read as VAL reads them and reported as
+//! *warnings* ([`Report::warnings`]); with `strict` ([`check_domain_report`], `hpom pddl
+//! check --strict`) they are errors. [`crate::Objects`] keeps every type of an object.
 //!
-//! Two repetitions are read the way VAL (KCL-Planning/VAL) reads them, because later IPC
-//! temporal domains and problems rely on them and VAL, LPG-td and Kairos accept them. They
-//! are *warnings* by default ([`Report::warnings`]), errors with `strict`
-//! ([`check_domain_report`], `hpom pddl check --strict`):
-//!
-//! - **A type declared again** (`rover - vehicle` … `rover - agent`): the type gets both
-//!   parents, i.e. multiple inheritance. VAL's parser looks type names up with
-//!   `symbol_ref` ("in order to support multiple declarations of a type symbol - this is
-//!   required for multiple inheritance", `pddl+.y`), and `typed_symbol_list::set_types`
-//!   turns the second parent into a list of both, from which `TypeHierarchy` makes one
-//!   edge per parent. Neither declaration wins; the last does not replace the first.
-//! - **An object or constant listed twice with two types** (also a problem object that
-//!   repeats a domain constant with another type): one object that is a member of both
-//!   types, usable wherever either is expected. VAL logs "Re-declaration of symbol in same
-//!   scope" but goes on, and records the types as a list that `TypeChecker::subType` reads
-//!   as a conjunction for constants (its comment: "c is of both types t1 and t2, so can be
-//!   substituted for any variable of either type"). [`crate::Objects`] keeps every type.
-//!
-//! - **A numeric initial value given twice** (`(= (f) 1)` … `(= (f) 2)`, IPC 2006
-//!   pathways-metric-time, 13 of 30 problems): the last counts. VAL's `State::setNew`
-//!   assigns the initial values in file order into one table; our validator and planner
-//!   do the same.
-//! - **A type glued to its hyphen** (`?g -goods`, IPC 2006 tpp-metric-time): read as
-//!   `?g - goods`, since VAL's lexer makes `-` a token of its own. This one is found by the
-//!   parser ([`crate::parse_domain_warned`]).
-//!
-//! # The survey behind these choices
-//!
-//! Every domain with durative actions in `potassco/pddl-instances` (IPC 2002–2014: 100
-//! domain folders, 2,794 problems; 91 files of that collection could not be had) was run
-//! through `hpom pddl check`, with and without `--strict`. Strict, 2,421 problems check;
-//! reading what VAL reads, 2,584. The 163 gained, by leniency:
-//!
-//! | leniency | files that need it |
-//! |---|---|
-//! | type declared again (`area - object` … `area - surface`) | storage-time 2006 (30), storage 2011 (20) and 2014 (20) |
-//! | object listed with two types (`kiln0 - kiln8`, `kiln0 - kiln20`) | temporal-machine-shop 2011 (20/20) and 2014 (20/20) |
-//! | initial value given twice | pathways-metric-time 2006 (13 of 30) |
-//! | type glued to its hyphen (`?g -goods`) | tpp-metric-time 2006 (40, through its domain) |
-//!
-//! What still fails is not a leniency: PDDL 3 preferences and constraints (the
-//! `*-preferences-complex` and `*-constraints` sets, 208 problems, refused as
-//! `unsupported`), and satellite-time-windows p31 of IPC 2004 (both variants), which uses
-//! an undeclared predicate `senty_image` that VAL refuses too ("Type problem in problem
-//! specification"). The IPC 2002–2008 sets in `../shared/benchmarks` need none of these.
-//!
-//! A repetition with the same parent or type is harmless and also only a warning. The
-//! readings are checked against VAL's `Validate` by the files in `tests/pddl/lenient/`
-//! (see `crates/cli/tests/cli.rs`): a plan that uses the object or type in both roles is
-//! valid for VAL and for `hpom validate`.
+//! Design: docs/design/pddl-leniency.md (the readings, their VAL sources, the IPC survey)
 
 use crate::ast::*;
 use crate::span::{Diagnostic, Span};
