@@ -2,20 +2,11 @@
 //! windows and TT&C brackets, the energy floor and each behavior's threshold.
 //!
 //! This module decides whether an operator is told "consistent", so it shares no logic with
-//! what it checks: it does not read the windows the expansion bound ([`PlannedBehavior::window`]),
-//! the PDDL encoding, or the planner's verdict. It reads the library's constraints and the
-//! operator's behaviors itself, applies the bracket rule on its own, and walks every
-//! instruction's energy from the behavior's start.
+//! what it checks: it does not read the windows the expansion bound, the PDDL encoding, or
+//! the planner's verdict. It reads the library's constraints
+//! ([`crate::model::Constraints`]) and the operator's behaviors itself.
 //!
-//! The rule it holds the plan to (the library language, [`crate::model::Constraints`]):
-//! - a behavior whose `window` constraint names window k, or that the operator placed after
-//!   the TT&C entry (`bracket: open`) of window k and before its exit (`bracket: close`) or
-//!   the next entry, starts at or after window k's start and ends at or before its end;
-//! - any other behavior that needs the link (`comm_window`) lies inside some window;
-//! - the behaviors the operator planned come in the operator's order;
-//! - the charge never falls below the rover's floor, inside behaviors and while the rover
-//!   idles between them (walked with the power model), and a behavior with a threshold
-//!   (`min_energy_at_start`) starts with at least that much.
+//! Design: docs/design/consistency.md (the rule it holds the plan to)
 
 use crate::consistency::{ReportItem, Severity};
 use crate::expand::{BehaviorInstance, Ctx, PlannedBehavior};

@@ -1,45 +1,15 @@
 //! Validation of libraries and scenarios: every fault at once, each at a JSON pointer.
 //!
-//! A library is checked as a whole: names are unique; every reference (instruction,
-//! sequence, behavior, operation, option, procedure and its output, work mode) resolves;
-//! sequences do not nest in a cycle; branch points are typed and their defaults fit; every
-//! name an expression reads is defined where it is evaluated (behavior parameters, branch
-//! variables, item arguments, earlier instruction parameters, the rover state); option
-//! bindings name a branch point of one of the option's behaviors and fit its type; option
-//! parameters name behavior parameters and read only operation parameters. A scenario is
-//! checked against its library.
+//! A library is checked as a whole (names unique, every reference resolves, no cycles of
+//! sequences, branch points typed, every name an expression reads defined where it is
+//! evaluated); a scenario is checked against its library. The result of a clean check is a
+//! [`Compiled`] library: the document plus every expression parsed once.
 //!
-//! The result of a clean check is a [`Compiled`] library: the document plus every expression
-//! parsed once.
+//! Sizes are bounded by [`Limits`] (counts per document, expression sizes, sequence depth,
+//! expanded items), each limit named in its fault with its value; [`parse_library`] and
+//! [`check_library`] use the defaults, the `_with` forms take others.
 //!
-//! # Sizes are bounded
-//!
-//! A library or scenario comes from whoever sends one, so nothing built from it may grow
-//! without a bound, and no walk over it may use stack in proportion to its size (a stack
-//! overflow aborts the process; nothing can catch it). [`Limits`] bounds, each limit named
-//! in its fault, with its value and the JSON pointer of what is over it:
-//!
-//! - JSON nesting: serde_json's own recursion limit (128 levels) applies to every document
-//!   read here ([`parse_library`], [`parse_scenario`] read from text with its default
-//!   deserializer), so branch points, values and `const`s nest at most that deep.
-//! - Counts per document, checked right after reading (before any walk): instructions,
-//!   sequences, behaviors, operations, sequence items (nested branch items included) and a
-//!   scenario's operations.
-//! - Every expression string, at parse: bytes, terms and nesting ([`crate::expr::ExprLimits`];
-//!   the parsed form is a flat arena walked iteratively, see [`crate::expr`]).
-//! - Sequence nesting (sub-sequences and branch points, as stage 3 resolves them):
-//!   `max_sequence_depth`, the same 64 that [`crate::expand`] enforces, so every recursive
-//!   walk over sequences is at most that deep.
-//! - The work of expanding behaviors' sequences during the check (a sequence that uses
-//!   another twice, 40 levels deep, is 2^40 items): `max_expanded_items` visits in all.
-//!
-//! The defaults are generous for real libraries (the CE-4 library has 15 instructions, 9
-//! sequences and expressions of at most 95 bytes); [`parse_library`] and [`check_library`]
-//! use them, the `_with` forms take others. `hpom run` uses the defaults; the service takes
-//! its limits from `hpom serve` (`--max-instructions`, `--max-expression-bytes`, ...) for the
-//! documents it is sent, and reads the documents it stored again (every job and session
-//! does) within limits no stricter than the defaults, so that lowering a limit does not
-//! strand what was stored before.
+//! Design: docs/design/input-limits.md
 
 use crate::expr::{Expr, ExprError, ExprLimits};
 use crate::model::*;

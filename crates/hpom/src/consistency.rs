@@ -2,18 +2,12 @@
 //! changed what the instructions compute, and whether the fine plan still meets every
 //! constraint; then the next iteration's coarse plan, made of the fine values.
 //!
-//! Compared per behavior (duration, net energy) and per instruction (duration, energy, each
-//! parameter), with the library's tolerances: durations `max(duration_s, duration_rel ·
-//! coarse)`, energies `energy` points, angles `angle_deg`, other numbers `numeric_rel`
-//! relative, and a parameter's own `tolerance` when it has one. Re-checked on the fine plan:
-//! no behavior overlaps the next, releases and deadlines hold, durations stay within their
-//! bounds; and, by code that shares nothing with the planner's encoding ([`crate::audit`]),
-//! the operator's order, the windows and TT&C brackets, the energy floor and thresholds.
+//! Differences are judged with the library's tolerances; the order, windows, brackets and
+//! energy are re-checked by [`crate::audit`]. Severity: `info`, `warning` (beyond tolerance;
+//! the next iteration re-plans with the fine value), `error` (a constraint the fine plan
+//! breaks); each item says whether re-planning can fix it (`fixable`).
 //!
-//! Severity: `info` (a difference within tolerance worth showing: none are reported by
-//! default), `warning` (beyond tolerance; the next iteration re-plans with the fine value),
-//! `error` (a constraint the fine plan breaks). Each item says whether re-planning can fix it
-//! (`fixable`); what it cannot fix goes to the operator.
+//! Design: docs/design/consistency.md
 
 use crate::expand::{
     BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, EPSILON, PlannedBehavior,

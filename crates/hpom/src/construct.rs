@@ -2,55 +2,15 @@
 //! temporal domain and problem, in two forms.
 //!
 //! Each behavior instance is one durative action (`b03_blind_move`), so every instance keeps
-//! its own computed numbers and the plan maps back by name. The rules:
+//! its own computed numbers and the plan maps back by name. Windows become timed initial
+//! literals (a behavior bound to window k holds its own `(in_window_k)`), ordering becomes
+//! `done_*` propositions, releases, deadlines and pins become timed literals, energy is the
+//! fluent `(energy)` in percent, and insertable behaviors (charge) are free actions, one per
+//! slot. The *extended* form names procedures (`(:processes ...)`); the *standard* form has
+//! the numbers filled in and is what the planner and the validator read. Both pass
+//! `pddl::check_domain` and `pddl::check_problem`.
 //!
-//! - **Windows → timed initial literals.** Window `[a, b]` (`b` the instant the link is
-//!   lost) becomes `(at a (communication_accessible))` and
-//!   `(at b (not (communication_accessible)))` — the paper's `[66, 188] → 189` is the same
-//!   rule for a forecast given in inclusive whole seconds, whose loss of signal is 189 —
-//!   and, for each window k that a behavior is bound to, the same pair for its own fact
-//!   `(in_window_k)`. Times are seconds from the scenario's start, to the millisecond; a
-//!   window open at the start is an initial fact. A behavior bound to window k (its
-//!   `window` constraint or its TT&C bracket, [`crate::expand::bind_windows`]) holds
-//!   `(in_window_k)` at start, over all and at end, so no plan can move it into another
-//!   window; other behaviors that need the link hold `(communication_accessible)` (any
-//!   window; overlapping forecasts are merged). As the closing literal is its own
-//!   happening, work ends at least one ε before it, never after.
-//! - **Ordering → `done_*` propositions.** Each behavior needs `(done_X)` of its predecessor
-//!   in the operator's order and of the behaviors its `after`/`before` constraints name;
-//!   it adds its own at its end. `(todo_X)`, true initially and deleted at the start, lets
-//!   each instance run once. One `(idle)` token makes the rover do one behavior at a time.
-//! - **Release and deadline → timed literals.** `(at r−ε (released_X))` gates the start
-//!   (so it may start at `r`, not before); `(open_X)`, deleted at `d + 0.001`, must hold at
-//!   the end.
-//! - **Pins.** A behavior the loop settled in an earlier iteration
-//!   ([`crate::consistency::feed_back`]) starts exactly where it did: `(released_X)` at
-//!   `s − ε` and `(unstarted_X)`, deleted at `s + ε`, needed at its start. It is history
-//!   for the problem: stage 7 re-checked its energy on the fine plan, so it has no energy
-//!   condition, and it leaves the charge the fine plan computed (`assign`), idle time
-//!   before it included, which the problem's energy would otherwise not count.
-//! - **Executed behaviors** (a planning round from telemetry,
-//!   [`crate::execution`]) are history: no action, their `(done_X)` true initially. The
-//!   problem starts from the reported state (energy, waypoint), and `(resumed)`, set by a
-//!   timed literal one ε before the report's time, is needed at the start of every action,
-//!   so nothing is planned in the past.
-//! - **Position.** `(rover_at w)` must hold over all of a behavior that stands at `w`; a
-//!   behavior that moves deletes the old one at its start and adds the new one at its end.
-//! - **Energy** is the numeric fluent `(energy)` in percent. A behavior needs at its start
-//!   its own threshold and enough to stay above the floor through its largest drop; its net
-//!   change, with what the rover draws while it waits before the next behavior
-//!   ([`PlannedBehavior::idle_drain`]), is one effect at its end.
-//! - **Insertable behaviors** (charge) are free actions without an instance: the planner may
-//!   use them any number of times, one action per slot in which one can start
-//!   ([`crate::expand::insertion_slots`]: where the Sun allows a charge), gated by the slot's
-//!   timed literal. A charge to a target `assign`s the target and lasts
-//!   `60 + (target − energy) · k` seconds, `k` the slot's seconds per point.
-//!
-//! The *extended* form names procedures instead of numbers (`:duration (= ?duration
-//! blind_move_duration)`, `(increase (energy) blind_move_energy)`, declared in
-//! `(:processes ...)`), as the paper writes it; the *standard* form has the numbers filled in
-//! and is what the planner and the validator read. Both pass `pddl::check_domain` and
-//! `pddl::check_problem`.
+//! Design: docs/design/problem-construction.md
 
 use crate::expand::{
     CoarsePlan, Ctx, EPSILON, MIN_INSERTED_DURATION, PlannedBehavior, SimState, StageError,

@@ -1,17 +1,11 @@
 //! What changed between two iterations of a session, and why.
 //!
 //! The comparison covers the two fine plans: behaviors added or removed, and per behavior the
-//! start, the duration and the net energy when they moved by more than ε (1 ms, 0.001 %). Each
-//! change carries a `cause`, a sentence built from what the loop already records:
-//! - A behavior inserted by the planner is explained by the behavior after it, whose charge
-//!   need it meets.
-//! - A duration or energy change names the instruction that changed most and says where its
-//!   value came from: recomputed at the behavior's planned start, or the fine value of the
-//!   earlier iteration fed back as the coarse value.
-//! - A start that moved names what the behavior now waits for: its predecessor (and how that
-//!   one changed), its window's opening, its release, or its pin.
-//!
+//! start, the duration and the net energy when they moved by more than ε (1 ms, 0.001 %).
+//! Each change carries a `cause`, a sentence built from what the loop already records.
 //! Pure: the input is two iteration records and the job; times are printed in UTC.
+//!
+//! Design: docs/design/hitl-session.md (what each cause names)
 
 use crate::expand::{PlannedBehavior, usable_span};
 use crate::procedure::Job;

@@ -5,22 +5,11 @@
 //! Pure, like the rest of the crate: the caller parses the report, computes the hash of the
 //! bytes it serves, and passes the results to the state machine
 //! ([`crate::session::Event::SignOff`], [`crate::session::Event::Telemetry`]).
+//! [`reconcile`] compares the report with the fine plan's prediction, each finding with the
+//! library's tolerance; [`replan_input`] keeps the completed behaviors as history and
+//! computes the others again from the reported state.
 //!
-//! **Reconciliation** ([`reconcile`]) compares the report with what the accepted fine plan
-//! predicts: the rover's state at the report's time (charge, position, heading) and, for
-//! each behavior newly reported done, its planned end against the report's time; and a
-//! behavior the plan had finished well before the report but that is not reported done is
-//! behind schedule. Each finding carries the library's tolerance
-//! ([`crate::model::TelemetryTolerances`]); one beyond it and the rest of the day is
-//! planned again.
-//!
-//! **The new round** ([`replan_input`], stage 4 of that round) keeps the completed behaviors
-//! as history ([`PlannedBehavior::executed`]: no PDDL action, the fine plan copies them) and
-//! computes the others again, in the operator's order, from the reported state at the
-//! report's time — the sub-planners (sun, path, power) run again from there. Charges the
-//! planner inserted after the report are dropped: the planner inserts what the reported
-//! charge needs. Stages 5–7 then run as usual; stage 7 re-checks the history and the
-//! report's time on its own ([`crate::audit::audit_execution`]).
+//! Design: docs/design/hitl-session.md (the execution loop)
 
 use crate::expand::{
     BehaviorInstance, BehaviorSequence, Brackets, CoarsePlan, Ctx, PlannedBehavior, SimState,

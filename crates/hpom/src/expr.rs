@@ -15,30 +15,10 @@
 //! `cos` (degrees), `len`, plus whatever the [`Scope`] provides (the job's
 //! `window_start(i)` / `window_end(i)`, in seconds from the plan's origin). Numbers are
 //! `f64`; `+` also joins text. Evaluation never panics: every fault is an [`ExprError`].
+//! Sizes are bounded at parse ([`ExprLimits`], at most [`MAX_NESTING`]), and the tree is a
+//! flat arena walked iteratively, so no input can overflow the stack.
 //!
-//! # Bounded by construction
-//!
-//! An expression is text from a library document, that is from whoever sends one, so no
-//! walk over it may use stack in proportion to its size. `1 + 1 + … + 1` is a left-leaning
-//! tree as deep as it is long; walked recursively, 200,000 terms overflow the stack, and a
-//! stack overflow aborts the process (no layer can catch it). Hence:
-//!
-//! - **Sizes are bounded at parse** by [`ExprLimits`]: the text's length in bytes
-//!   (`max_expression_bytes`, checked before anything else), the number of terms
-//!   (`max_expression_terms`: every literal, name, call and operator is one term) and the
-//!   nesting depth (`max_expression_depth`: parentheses, call arguments and unary operators;
-//!   never more than [`MAX_NESTING`], whatever is configured). A text over a limit is refused
-//!   with [`ExprError::Limit`], which names the limit and its value.
-//! - **The tree is flat.** An [`Expr`] is an arena: a `Vec` of nodes whose children are
-//!   indices, children before parents, the root last. Dropping, cloning, comparing and
-//!   debug-printing it are loops over a `Vec`, never recursion, whatever its shape.
-//! - **Every walk is iterative.** [`Expr::eval`] runs an explicit task stack (with the
-//!   short-circuits of `&&`, `||` and `if`), [`Expr::names`] scans the nodes, and
-//!   [`fmt::Display`] prints with an explicit stack (fewest parentheses, so a flat chain
-//!   prints flat and reads back to the same tree).
-//! - **The only recursion is the parser's**, one descent per nesting level, and nesting is
-//!   bounded by `max_expression_depth` (at most [`MAX_NESTING`]): a long flat chain is a
-//!   loop in the parser.
+//! Design: docs/design/input-limits.md
 
 use crate::value::Value;
 use std::collections::BTreeSet;

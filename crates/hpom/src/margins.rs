@@ -2,51 +2,14 @@
 //! scheduled, still keeps its windows and the energy floor when the real instructions do
 //! not take exactly what was computed (issue 13).
 //!
-//! # The model
+//! Each instruction's duration and energy change are the computed ones times `1 + s·u`, `u`
+//! triangular on `[−1, 1]`, `s` its declared spread ([`crate::model::Uncertainty`], default
+//! the library's tolerances) times [`MarginsOptions::spread`]. The PRNG is
+//! [`rand_chacha::ChaCha8Rng`] from `seed_from_u64(seed)`: one seed, one result. With spread
+//! 0 the simulation is the fine plan, so an accepted plan has `p_success` exactly 1. Pure: no
+//! I/O, no clock, no threads.
 //!
-//! - **Uncertainty, per instruction, declared in the library.** Each virtual instruction may
-//!   carry `"uncertainty": {"duration_rel": s_d, "energy_rel": s_e}`
-//!   ([`crate::model::Uncertainty`]); a spread it does not give defaults to the library's
-//!   tolerances: `duration_rel` to `tolerances.duration_rel` (the relative duration
-//!   difference stage 7 still accepts), `energy_rel` to `tolerances.numeric_rel` (the
-//!   tolerance of other numbers, relative; `tolerances.energy` is absolute, in percentage
-//!   points, and says nothing relative). [`MarginsOptions::spread`] scales every spread
-//!   (`0` means none, `1` the library's figures).
-//! - **Distribution.** The real duration is the computed one times `1 + s·u`, the real
-//!   energy change the computed one times `1 + s·v`, with `u`, `v` independent and
-//!   triangular on `[−1, 1]` (mode 0: the sum of two uniforms minus one), `s` the scaled
-//!   spread. Bounded, symmetric, most likely at the computed value; a duration never goes
-//!   below zero (clamped for spreads above 1).
-//! - **PRNG.** [`rand_chacha::ChaCha8Rng`] seeded with `seed_from_u64(seed)` (the rand
-//!   project's portable, documented generator: the same seed gives the same stream on every
-//!   platform and release of that crate); a uniform is the top 53 bits of a `u64` times
-//!   2⁻⁵³. Samples are drawn in plan order, instruction by instruction, duration then
-//!   energy, so one seed gives one result.
-//! - **Execution as scheduled.** Behaviors run in the fine plan's start order. Each starts
-//!   at its planned start, or when its predecessor really ends if that is later (keeping
-//!   the planned separation from it, at most one ε = 1 ms: `start = max(planned start,
-//!   predecessor's end + min(ε, planned gap))`); its instructions run back to back.
-//! - **Energy.** The charge starts at the first behavior's planned `energy_start`; each
-//!   instruction adds its (varied) energy change, capped at the rover's `energy_max`;
-//!   between two behaviors it changes by what the plan has it change there (the next
-//!   behavior's planned `energy_start` minus the previous one's planned `energy_end`) — an
-//!   approximation: a delayed start does not change the idle charge, and instructions whose
-//!   duration depends on the charge (charging to a target) keep their computed duration
-//!   times their multiplier.
-//! - **Findings, per behavior and sample.** A *window miss*: a behavior bound to window k
-//!   ([`crate::expand::PlannedBehavior::window`]) ends after that window's end (the loss of
-//!   signal), or an unbound one that needs the link (`comm_window`) does not lie inside one
-//!   window. An *energy-floor hit*: the charge is below the rover's `energy_floor` at the
-//!   behavior's start or at the end of any of its instructions. Both compare with the same
-//!   slack as stage 7's audit (1 µs, 10⁻⁶ percentage points), so with spread 0 the
-//!   simulation is the fine plan and an accepted plan has `p_success` exactly 1.
-//! - **Slack**, seconds: for a behavior bound to a window, or one that needs the link, the
-//!   end of its window (the one the plan has it in) minus its real end; otherwise the next
-//!   behavior's planned start minus its real end; `null` for a last behavior that needs
-//!   neither. Reported as the 5th, 50th and 95th percentiles (nearest rank).
-//!
-//! Pure and cheap: no I/O, no clock, no threads; 10,000 samples of the CE-4 plan take about
-//! 25 ms in a release build (`cargo bench -p hpom --bench margins`).
+//! Design: docs/design/margins.md (the model, findings and slack)
 
 use crate::expand::EPSILON;
 use crate::model::Library;

@@ -4,51 +4,12 @@
 //! The session is in one [`Stage`]: the seven of SPEC §4, then `awaiting_revision`,
 //! `accepted`, `cancelled` or `failed`. Stages 1 and 2 wait for the operator (edits, then
 //! [`Event::Proceed`]); stages 3–7 are automatic: the transition that enters one returns
-//! [`Effect::RunStage`], a worker calls [`run_stage`] (which calls that stage's one named
-//! function) and feeds its result back as [`Event::StageCompleted`] (or
-//! [`Event::StageFailed`]). The service persists exactly the session each transition returns
-//! and acts on its effects; `hpom run` does the same in a loop, answering every wait with
-//! `Proceed`.
+//! [`Effect::RunStage`], a worker calls [`run_stage`] and feeds its result back as
+//! [`Event::StageCompleted`] (or [`Event::StageFailed`]). A refusal of the model ends a stage
+//! waiting for revision with a finding; only faults of hpom itself (`FaultKind::System`) fail
+//! the session. The transition table is [`TRANSITIONS`], and a test walks it.
 //!
-//! | from | event | to |
-//! |---|---|---|
-//! | operation_planning | choose_option, set_operation_param, set_operations | operation_planning |
-//! | operation_planning | proceed | coarse_behaviors (runs) |
-//! | coarse_behaviors | stage_completed(behaviors) | coarse_behaviors (waits) |
-//! | coarse_behaviors | reorder, adjust_behavior | coarse_behaviors (waits) |
-//! | coarse_behaviors | proceed | instruction_generation (runs) |
-//! | instruction_generation | stage_completed(sequences) | instruction_expansion (runs) |
-//! | instruction_expansion | stage_completed(coarse) | problem_construction (runs) |
-//! | problem_construction | stage_completed(problem) | solving (runs) |
-//! | coarse_behaviors … consistency_analysis | stage_completed(infeasible or refused) | awaiting_revision |
-//! | solving | stage_completed(planned) | consistency_analysis (runs) |
-//! | consistency_analysis | stage_completed(consistent) | accepted |
-//! | consistency_analysis | stage_completed(fixable, iteration < max) | problem_construction (runs, next iteration) |
-//! | consistency_analysis | stage_completed(otherwise) | awaiting_revision |
-//! | awaiting_revision | revise(operation_planning \| coarse_behaviors) | that stage (waits) |
-//! | awaiting_revision | accept (a fine plan exists) | accepted |
-//! | accepted | sign_off | accepted (signed) |
-//! | accepted | telemetry(within tolerance) | accepted |
-//! | accepted | telemetry(beyond tolerance) | instruction_expansion (runs, from the reported state) |
-//! | any but terminal | cancel | cancelled |
-//! | any running stage | stage_failed (a fault of hpom itself) | failed |
-//!
-//! A stage whose function the model refuses (a procedure that cannot compute at the time and
-//! place the operator or the planner chose, a precondition, an edit that does not apply:
-//! [`crate::expand::FaultKind::Refused`] or `Unavailable`) completes with that finding
-//! ([`crate::explain::refusal`]) and waits for revision; only faults of hpom itself
-//! (`FaultKind::System`) fail the session, so every reasonable request ends accepted or
-//! waiting for revision with a reason.
-//!
-//! After acceptance the day goes on ([`crate::execution`]): a sign-off records the hash of
-//! the command sequence of the current iteration; a telemetry report is reconciled with the
-//! fine plan, and beyond tolerance starts a new planning round from the reported state
-//! (stage 4 from there, then 5–7 as usual, ending accepted or awaiting revision, with a new
-//! iteration whose commands are unsigned). A revision after that keeps the behaviors done
-//! first and unchanged (checked when stage 2 proceeds), and stage 4 again plans only the
-//! rest, from the reported state.
-//!
-//! The same table is [`TRANSITIONS`], and a test walks it.
+//! Design: docs/design/hitl-session.md (the table, execution after acceptance)
 
 use crate::check::Compiled;
 use crate::consistency::{ConsistencyReport, consistency_analysis_with, feed_back};

@@ -1,23 +1,14 @@
 //! External computation procedures (sub-planners, SPEC §3): the trait, the registry, the
 //! built-ins, and the adapter point for procedures served outside the process.
 //!
-//! Every call receives the *detailed behavior state* ([`ProcedureRequest`]: the instruction's
-//! start time, rover position, heading, attitude, work mode and energy, the behavior's
-//! parameters and branch settings, and the call's named inputs) and returns named values
-//! ([`Outputs`]: a duration, an energy change, control parameters, a path). Job data that is
-//! the same for every call (site, map, rover model, forecasts) comes as [`Job`].
+//! Every call receives the *detailed behavior state* ([`ProcedureRequest`]) and returns named
+//! values ([`Outputs`]); job data the same for every call comes as [`Job`].
+//! [`Procedure::call`] is synchronous (expansion is pure and CPU-bound); a
+//! [`RemoteProcedure`] goes through a caller-supplied [`Transport`], and its failures are
+//! typed ([`ProcedureError::Timeout`], [`ProcedureError::Transport`],
+//! [`ProcedureError::Failed`]) and name the procedure.
 //!
-//! # Out-of-process procedures
-//!
-//! [`Procedure::call`] is synchronous on purpose: the expansion that calls it is a pure,
-//! CPU-bound function which the service runs on a blocking worker thread, never on the async
-//! runtime. A procedure served over HTTP is a [`RemoteProcedure`]: it serialises the request
-//! as JSON, hands it to a [`Transport`] with the registry's timeout, and reads the outputs
-//! back. The transport is the only place with I/O, and it is supplied by the caller (the
-//! service implements it with its HTTP client, blocking on the call from the worker thread,
-//! or with `Handle::block_on`). Failures are typed ([`ProcedureError::Timeout`],
-//! [`ProcedureError::Transport`], [`ProcedureError::Failed`]) and name the procedure, so the
-//! session can report which sub-planner failed for which behavior.
+//! Design: docs/design/expansion-and-procedures.md
 
 pub mod path;
 pub mod power;

@@ -1,36 +1,13 @@
 //! The sun at the landing site: an analytic model of the selenographic subsolar point, or a
 //! forecast table given with the job, interpolated.
 //!
-//! # Model
+//! The model follows Meeus, *Astronomical Algorithms* (ch. 25, 47, 53); times are UTC turned
+//! into TT with the leap-second table ([`Utc::tt_jd`]). Against JPL's DE421 the test
+//! `sun_model_matches_de421` holds elevation, azimuth and the subsolar point below 0.04°.
+//! Azimuths are degrees from north through east (`azimuth_south_deg` gives the paper's
+//! convention).
 //!
-//! After J. Meeus, *Astronomical Algorithms* (2nd ed., 1998):
-//!
-//! - the Sun's geometric longitude and distance (ch. 25, low accuracy, ≈ 0.01°);
-//! - the Moon's mean elements `F`, `Ω`, `D`, `M`, `M′` (ch. 47) and its geocentric longitude,
-//!   latitude and distance from the main periodic terms of ch. 47 (they enter only through
-//!   the 0.15° parallax between the Earth and the Moon as seen from the Sun, so a truncated
-//!   series costs nothing measurable);
-//! - the heliocentric direction of the Moon `λ_H = λ☉ + 180° + (Δ/R)·cos β·sin(λ☉ − λ)`,
-//!   `β_H = (Δ/R)·β`, turned into the Sun's selenographic longitude and latitude with
-//!   Cassini's laws (inclination `I = 1.54242°`) and the physical librations ρ, σ, τ
-//!   (ch. 53, "selenographic position of the Sun");
-//! - the Sun's elevation and azimuth at the site from the subsolar point by spherical
-//!   trigonometry (the Sun's parallax across the Moon's radius, 0.0007°, is ignored).
-//!
-//! Times are UTC turned into TT with the leap-second table ([`Utc::tt_jd`]).
-//!
-//! # Error
-//!
-//! Checked against JPL's DE421 ephemeris with its numerically integrated lunar librations
-//! (`tests/data/sun_de421.csv`, 325 instants from 2019 to 2024, generated once by
-//! `tests/data/sun_de421.py` with the PyPI packages `de421` and `jplephem`; mean-Earth frame):
-//! the largest differences are 0.027° in elevation, 0.017° in azimuth and 0.027° in the
-//! subsolar point. The test `sun_model_matches_de421` holds all three below 0.04°. (That is
-//! about 3 minutes of the Sun's motion in the lunar sky; the site's coordinates, ±0.01°, and
-//! the unmodelled terrain horizon matter more.)
-//!
-//! Azimuths are degrees from north through east (the paper's Table 1 appears to count from
-//! south, positive toward east; the output `azimuth_south_deg` gives that convention).
+//! Design: docs/design/expansion-and-procedures.md (the model and its measured error)
 
 use super::{Job, Outputs, Procedure, ProcedureError, ProcedureRequest, outputs};
 use crate::time::Utc;
