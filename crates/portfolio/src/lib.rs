@@ -1,30 +1,14 @@
 //! Outside planners and portfolios: `hpom plan --planner NAME`, `--portfolio A,B`, and the
 //! `planner` / `portfolio` limits of the service's planning runs.
 //!
-//! # How it works, and why
+//! Planners are described by a file (`planners.toml`, [`config`]; the example is
+//! `config/planners.toml`) and run as child processes in their own process group, in a fresh
+//! folder, killed with the group at the limit or on cancellation. Nothing unvalidated
+//! leaves: every plan is parsed and checked with crate `validate`, and a malformed or invalid
+//! plan is that planner's fault ([`Verdict`]). The best validated plan wins (by the metric,
+//! else by makespan; ties to the member listed first).
 //!
-//! - **A file of planners** (`planners.toml`, [`config`]): each entry names a program and
-//!   its arguments with placeholders, where its plans appear (standard output, or files
-//!   matching a pattern) and what its exit codes mean. This is the shape planner
-//!   portfolios and IPC harnesses use (a command line per planner, the plan in a file), and
-//!   it needs no code per planner. The checked-in example is `config/planners.toml`.
-//! - **Child processes in their own process group** with the input written to a fresh
-//!   folder per run. At the limit, or on cancellation, the whole group is killed with
-//!   SIGKILL, so wrappers (a Python launcher, a shell script) cannot leave their planner
-//!   running. `{timeout}` gives the planner a little less than the limit so that a
-//!   well-behaved one stops by itself and writes its last plan.
-//! - **Nothing unvalidated leaves**: every plan text is parsed with our plan reader and
-//!   checked with our validator (crate `validate`, VAL's semantics at 0.001). A plan that
-//!   does not parse is *malformed*, one that parses but fails is *invalid* with the
-//!   validator's reason; both are that planner's fault ([`Verdict`]), never passed on. An
-//!   anytime planner's plans (several files) are each checked; the best valid one counts.
-//! - **The best validated plan wins**: by the problem's metric when it has one (in its
-//!   direction), else by makespan; ties go to the member listed first. Members run at
-//!   once, each on its own thread (and process); hpom's own planner (`hpom`) runs in
-//!   process with the same limit and cancellation.
-//! - Exit codes: a listed code's meaning is believed only as far as the files show — a
-//!   "solved" exit without a plan is malformed output, an unlisted code or a signal is a
-//!   crash (with the code and the end of its standard error).
+//! Design: docs/design/portfolio.md
 
 pub mod config;
 mod run;

@@ -1,14 +1,12 @@
 //! Server-sent event streams over the stored events, resumable with `Last-Event-ID`.
 //!
-//! The database is the source of truth: a stream reads the stored events after the client's
-//! last id, sends them, and when it has caught up waits for a wake-up from the [`EventHub`]
-//! (an in-process broadcast of "stream X has new events") before reading again; on
-//! PostgreSQL, where other servers append events this one hears nothing of, it also reads
-//! again every poll interval (`hpom serve --poll-ms`, 250 ms by default). A client that
-//! reconnects with `Last-Event-ID: N` therefore gets exactly the events after `N`, whether
-//! they were appended before, during or after its absence, and a restart of the server loses
-//! none of them. The same function serves planning runs and sessions; a stream ends when
-//! its run or session is finished and every event has been sent.
+//! The database is the source of truth: a stream sends the stored events after the client's
+//! last id, then waits for a wake-up from the [`EventHub`] (and, on PostgreSQL, reads again
+//! every `--poll-ms`). A client that reconnects with `Last-Event-ID: N` gets exactly the
+//! events after `N`, and a restart of the server loses none. A stream ends when its run or
+//! session is finished and every event has been sent.
+//!
+//! Design: docs/design/server.md (event streams)
 
 use crate::error::ApiError;
 use crate::state::AppState;

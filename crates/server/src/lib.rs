@@ -1,90 +1,19 @@
 //! The hpom HTTP service (`hpom serve`): the REST API under `/api/v1`, server-sent event
-//! streams, and the worker pool that runs planning off the request path.
+//! streams, the browser operator console, and the workers that run planning and the
+//! automatic stages of sessions off the request path.
 //!
-//! ```text
-//! cli (hpom serve) ─► server::serve ─► server::app(state) ─► handlers (api::*)
-//!                                            │                    │
-//!                                            │                    ├─► store (SQLite)
-//!                                            │                    └─► planning (workers) ─► planner, validate, pddl
-//!                                            └─► layers: request id, trace, panic → 500 JSON,
-//!                                                error normalizer, timeout, body limit, auth
-//! ```
+//! [`app`] is the one router, shared by [`serve`] and the tests. Contract: every error
+//! response is `{code, message, details}` ([`error::Problem`]) and bad input never gets a
+//! 5xx; one policy function ([`auth::required_role`]) decides the role each route needs
+//! (viewer < operator < admin), and without keys [`config::Config::check`] refuses a
+//! non-loopback address. Sessions are the HPOM state machine ([`hpom::transition`])
+//! persisted one transition at a time ([`sessions`]), compare-and-swap on `revision`;
+//! planning runs and automatic stages are durable work claimed from the database with
+//! leases ([`work`]); events are stored, then streamed ([`events::sse`]), so a client that
+//! reconnects misses nothing.
 //!
-//! # What is here
-//!
-//! - [`app`]: the one router, shared by [`serve`] and the tests.
-//! - `GET /healthz`, `GET /readyz` (the database answers), `GET /` and `/console/{file}`: the
-//!   browser operator console ([`api::console`]; plain HTML, CSS and ES modules embedded in
-//!   the binary, no build step, nothing fetched from outside).
-//! - `/api/v1/libraries` (create, list, get), `/api/v1/jobs` (create, list, get),
-//!   `/api/v1/plan` (queue, list, get, cancel, events), `POST /api/v1/validate`.
-//! - `/api/v1/jobs/{id}/sessions`, `/api/v1/sessions[/{id}[/actions|/iterations[/{n}[/{artifact}]]
-//!   |/commands[.csv]|/events]]`: HITL sessions over the HPOM state machine ([`sessions`]);
-//!   `/api/v1/sessions/{id}/iterations/{n}/timeline`: an iteration's plan in time
-//!   ([`api::timeline`]); `/api/v1/sessions/{id}/iterations/{n}/diff?against=m`: what changed
-//!   since an earlier iteration, with causes ([`api::diff`]).
-//! - `/api/v1/sessions/{id}/iterations/{n}/margins`: the Monte-Carlo margins of its fine plan
-//!   ([`api::margins`]).
-//! - `GET /sessions/{id}`: the console's page again, opening that session (a deep link).
-//! - `/api/v1/openapi.json` and `/api/v1/docs/` (Swagger UI, vendored: works offline).
-//!
-//! # Choices
-//!
-//! - **One error shape.** Every error response is `{code, message, details}`
-//!   ([`error::Problem`]) from one enum ([`error::ApiError`]). The extractors of [`extract`]
-//!   map malformed JSON to 400, content that does not fit to 422 with the JSON pointer, bad
-//!   ids to 400, oversize bodies to 413; a last layer rewrites any other non-JSON error
-//!   response (the router's 405, a timeout's 408) to the same shape; a panic becomes a JSON
-//!   500. Bad input never gets a 5xx.
-//! - **Auth.** Bearer API keys with roles viewer < operator < admin, from configuration; one
-//!   policy function ([`auth::required_role`]) decides what each route needs. Without keys
-//!   authentication is off and [`config::Config::check`] refuses a non-loopback address.
-//! - **Planning runs are durable jobs.** `POST /api/v1/plan` checks the PDDL (faults keep
-//!   `file:line:column`), stores a run and queues it; [`planning::Planner`] solves it under a
-//!   semaphore of `--solvers` permits (one per core by default; more runs wait, up to
-//!   `--max-queued`, then 503) on threads of their own at a lower OS priority
-//!   ([`solver_thread`], `--solver-nice`), stores progress about once a
-//!   second, honours cancellation within a few hundred expansions, and at start-up queues
-//!   again what a crashed process left `running`.
-//! - **Events are stored, then streamed.** Every change of a run appends a numbered event;
-//!   the SSE endpoint ([`events::sse`]) reads from the database after `Last-Event-ID` and
-//!   waits on an in-process wake-up ([`events::EventHub`]), so a reconnecting client misses
-//!   nothing, even across a restart of the server.
-//! - **Graceful shutdown.** On SIGTERM or SIGINT the server stops accepting, ends event
-//!   streams, lets open requests finish, interrupts solves (they return to the queue and
-//!   resume at the next start) and closes the database, all within `--shutdown-grace`.
-//!
-//! # How sessions and the HPOM state machine plug in
-//!
-//! The HPOM core (crate `hpom`) provides the session state machine as a pure function
-//! `(state, event) -> (state, effects)`; [`sessions`] persists it:
-//!
-//! 1. **Routes** in [`api::sessions`]: `POST /api/v1/jobs/{id}/sessions` (or
-//!    `POST /api/v1/sessions` with `job_id`), `GET /api/v1/jobs/{id}/sessions` (newest first),
-//!    `GET /api/v1/sessions/{id}`,
-//!    `POST /api/v1/sessions/{id}/actions` (`{revision, event}`),
-//!    `GET /api/v1/sessions/{id}/iterations[/{n}[/{artifact}]]`,
-//!    `GET /api/v1/sessions/{id}/commands[.csv]` and `GET /api/v1/sessions/{id}/events`.
-//!    The policy in [`auth::required_role`] gives session actions to operators.
-//! 2. **A transition** is: load the session's machine state ([`sessions::SessionRunner::current`];
-//!    stored once, [`persist`]), turn the request
-//!    into a machine event, call [`hpom::transition`], and write what it returns with
-//!    [`store::Store::commit_transition`]: new stage, status, state, iteration artifacts and
-//!    events in one transaction, compare-and-swap on `revision` (`409 stale_revision` with
-//!    the current revision); an event the machine refuses is a 409 whose code names the
-//!    stage (`not_allowed_in_<stage>`).
-//! 3. **Effects**: `RunStage` leaves the session `running`, which makes it work for the claim
-//!    loop of any server on the database ([`work`]); the server that claims it runs
-//!    [`hpom::run_stage`] in [`sessions::SessionRunner`] on a blocking thread under an
-//!    observer (the job's time limit, the scenario's expansion budget, cancel, shutdown),
-//!    renewing its lease, feeds the event back through the machine and commits.
-//! 4. **Events**: `stage` on every transition, `planner_progress` about once a second while
-//!    a stage function runs, `report_ready` per finished iteration; served by [`events::sse`]
-//!    with `EventStream::Session`.
-//! 5. **Resume**: a stage interrupted by shutdown commits nothing and gives its lease up; one
-//!    whose server died keeps it until it runs out. Either way the session is still `running`
-//!    at its last committed state, and the next claim (this server's next start: a SQLite
-//!    server frees every lease at start; or another server) runs the stage again.
+//! Design: docs/design/server.md (routes, choices, how sessions plug in); the API reference
+//! is docs/api.md and `api/openapi.yaml`.
 
 pub mod api;
 pub mod auth;

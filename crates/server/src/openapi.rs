@@ -4,26 +4,13 @@
 //! when it is not current (run the tests with `HPOM_UPDATE_OPENAPI=1` to rewrite it). The
 //! served `/api/v1/openapi.json` is the description for the running configuration.
 //!
-//! The document is the contract an outside fuzzer (Schemathesis, `crates/server/tests/api/
-//! schemathesis.rs`) holds the server to: every status the server can answer is documented,
-//! and every request the document allows is one the server takes (or refuses for a reason the
-//! document cannot state, listed in `tests/schemathesis/schemathesis.toml`). What each
-//! operation does not have to write itself, because it follows from its shape, is added here:
+//! The document is the contract Schemathesis holds the server to: every status the server
+//! can answer is documented (the `401`/`403`, `400`/`413`/`415` answers every secured or
+//! body-taking operation shares are added here, see [`auth::authenticate`]), and links join
+//! each operation that returns a resource ([`PRODUCERS`]) to those under it and those whose
+//! body names it ([`REFERENCES`]).
 //!
-//! - a secured operation (`security(("bearer" = []))`) answers `401` (no valid key, with
-//!   `WWW-Authenticate: Bearer`) and `403` (the key's role is too low): [`auth::authenticate`]
-//!   runs before every handler;
-//! - an operation with a request body answers `400` (malformed JSON), `413` (over the body
-//!   limit) and `415` (not JSON): [`crate::extract::ApiJson`];
-//! - an operation with parameters answers `400` (a path parameter or a query that does not
-//!   parse, a bad `Last-Event-ID`): [`crate::extract::ApiPath`], [`crate::extract::ApiQuery`];
-//! - links (for stateful testing and for clients): every operation that returns a resource
-//!   (see [`PRODUCERS`]) links to every operation under that resource's path with an `{id}`
-//!   parameter, passing the id (and the session's `revision` to bodies that take one, its
-//!   `iteration` as `{n}`), and to every operation whose body names it (see [`REFERENCES`]);
-//! - the HPOM library and scenario documents have the JSON Schemas of the HPOM core
-//!   (`hpom.Library`, `hpom.Scenario`), and the planning time limit's maximum is the
-//!   configured `--max-plan-seconds`.
+//! Design: docs/design/server.md (the OpenAPI document as the contract)
 //!
 //! [`auth::authenticate`]: crate::auth::authenticate
 

@@ -1,49 +1,14 @@
 //! How a session's machine state is stored: once.
 //!
-//! An [`hpom::Session`] keeps every finished iteration in `history`, each record with its
-//! coarse plan, PDDL files, fine plan and consistency report. The `iterations` table holds
-//! exactly those artifacts (written by the transition that records the iteration, in the
-//! same transaction), so the stored state does not repeat them: each history record is
-//! stored **slim**, as its number, its infeasibility (which has no column), the PDDL
-//! action map (idem, small) and which of the optional artifacts it has:
+//! The `iterations` table holds every finished iteration's artifacts, so the stored state
+//! does not repeat them: each history record is stored **slim** (its number, its
+//! infeasibility, the PDDL action map, which artifacts it has) and the current plans as
+//! references `{"$iteration": n}` when an iteration row holds them; the iterand is a column
+//! of its own. [`rehydrate`] fills the slim records back from the rows, [`stored_state`]
+//! gives the text to store, and [`Machines`] keeps the state of each server's last committed
+//! revision (a revision names one state for ever).
 //!
-//! ```json
-//! {"iteration": 2, "infeasibility": null,
-//!  "artifacts": {"problem_actions": {"a_b01": ...} | null, "fine": true, "report": true}}
-//! ```
-//!
-//! and is **rehydrated** from row `iteration` of the session's iterations when the whole
-//! state is read ([`rehydrate`]). Before this (migration `0005_slim_history`), the history
-//! was stored twice and made most of the state's 216 KB, parsed and written again on every
-//! transition.
-//!
-//! The current plans (`coarse`, `problem`, `fine`) are stored the same way whenever an
-//! iteration row holds them: the row of the iteration in progress (which the same
-//! transaction writes, `in_progress`) or of a history record equal to them (after stage 7
-//! the state keeps the last iteration's plans). Such a plan is stored as a reference,
-//! `{"$iteration": n}` (the problem with its action map: `{"$iteration": n, "actions":
-//! {...}}`), and a plan no row holds is stored whole. Without this, the plans (about 75 KB of
-//! the CE-4 state's 90) were written again by every transition of stages 5 to 7, beside the
-//! rows that hold them.
-//!
-//! The rows a slim record points to never change after it is written: a transition writes
-//! the rows of the records it adds and the row of the iteration in progress (number
-//! `history.len() + 1`), never an earlier one. So reading the session row and then its
-//! iteration rows needs no common snapshot.
-//!
-//! A record stored whole (a row written before migration 0005 whose artifacts did not match
-//! its iteration row, so the migration kept it) is read as it is: [`rehydrate`] only fills
-//! slim records.
-//!
-//! The iterand (the behaviors and sequences the iteration plans, about 11 of a CE-4 state's
-//! 16 KB) is stored apart, in its own column (migration `0010_iterand_apart`), and only by
-//! the transitions that change it (two of a CE-4 session's eleven): [`stored_state`] leaves
-//! it out of the state's text, and the whole state read back gets it again.
-//!
-//! The fast path does not read the state at all: [`Machines`] keeps the machine state of
-//! the last revision each server committed, and a revision names one state for ever
-//! (compare-and-swap on `revision`), so a cached state at the session's current revision
-//! is the stored one.
+//! Design: docs/design/storage.md (a session's machine state, stored once)
 
 use crate::error::ApiError;
 use hpom::Stage;

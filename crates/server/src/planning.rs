@@ -1,17 +1,13 @@
 //! Planning runs: the bounded worker pool that solves them off the request path.
 //!
-//! A run is a row of the store (the durable queue, shared by every server on the database).
-//! The claim loop ([`crate::work`]) takes the oldest queued run when one of `solvers` permits
-//! is free, with a lease; `Planner::solve` solves it on a solver thread of its own, at a
-//! lower priority ([`crate::solver_thread`]), renews the lease every heartbeat, and writes
-//! the outcome. Progress goes from the solver thread through a channel to the task, which stores it about once a second as a `progress` event; improved
-//! plans become `plan_found` events.
+//! A run is a row of the store (the durable queue, shared by every server on the database),
+//! claimed by [`crate::work`] when one of `solvers` permits is free and solved on a solver
+//! thread ([`crate::solver_thread`]) under a lease renewed every heartbeat. Progress is stored
+//! about once a second (`progress` events), improved plans as `plan_found`. A cancellation
+//! is recorded in the store, so it reaches the server solving the run; at shutdown the run
+//! goes back to the queue.
 //!
-//! Cancellation: a client's request is recorded in the store (so it survives a crash and
-//! reaches the server solving the run, which sees it at its next heartbeat) and, when this
-//! server solves the run, sets its flag at once; the planner's observer sees the flag within
-//! a few hundred expansions. At shutdown the observer stops every solve and the run is put
-//! back in the queue, for this server's next start or another server.
+//! Design: docs/design/server.md (planning runs)
 
 use crate::config::Config;
 use crate::events::EventHub;

@@ -2,36 +2,16 @@
 //! a time, and the workers that run its automatic stages.
 //!
 //! A transition is computed from the session's machine state at its current revision
-//! ([`SessionRunner::current`]: kept in memory from this server's last commit, else read,
-//! rehydrated and parsed) and written with [`store::Store::commit_transition`]: the new row,
-//! the iteration artifacts and the session's events in one transaction, compare-and-swap on
-//! `revision`. The state is stored once ([`crate::persist`]): its history records point to
-//! the iteration rows that the same transactions wrote.
+//! ([`SessionRunner::current`]) and written with [`store::Store::commit_transition`] in one
+//! transaction, compare-and-swap on `revision`; the state is stored once
+//! ([`crate::persist`]). Transitions and JSON work run on blocking threads
+//! ([`off_thread`]), never on the async workers. Automatic stages
+//! ([`hpom::Effect::RunStage`]) are claimed by the loop of [`crate::work`] with a lease, which
+//! the worker keeps through a round's later automatic stages; a failed renewal stops the
+//! stage, and a stop at shutdown commits nothing. Iteration numbers are global to the
+//! session, so a revision never overwrites an earlier iteration's artifacts.
 //!
-//! Threads: the transition, the state's JSON and the rehydration of a read state run on
-//! blocking threads ([`off_thread`], or the stage's own), never on the async workers that
-//! answer requests; a stage gives its solver permit back as soon as its work is done, before
-//! its commit waits for the database.
-//!
-//! Automatic stages ([`hpom::Effect::RunStage`]): a session whose status is `running` is work
-//! for the claim loop ([`crate::work`]), which shares the planning pool's permits. Whichever
-//! server claims it (with a lease) re-reads the session (it must still be at the claimed
-//! revision), runs [`hpom::run_stage`] on a solver thread under an observer that stops at
-//! the job's time limit, the scenario's expansion budget, a cancellation or the server's
-//! shutdown, feeds the resulting event through [`hpom::transition`] and commits (compare and
-//! swap on the revision). When the new state asks for another automatic stage, the commit
-//! keeps the lease and the same worker goes on with that stage once it has a permit again
-//! (renewing the lease while it waits); otherwise the commit frees the lease. So the five
-//! automatic stages of a round cost one claim, not five (a claim is a write, a wake-up of
-//! the claim loop, and under load a pass that finds nothing). While the stage runs the lease is
-//! renewed every heartbeat; a renewal that fails (the session moved on: an operator
-//! cancelled or revised it on any server) stops the stage. A stop at shutdown commits
-//! nothing: the lease is given up and the stage runs again, on this server's next start or on
-//! another server.
-//!
-//! Iteration numbers are global to the session: the n-th record of the machine's history is
-//! iteration n, the one in progress is `history.len() + 1`, so a revision never overwrites
-//! the artifacts of an earlier iteration.
+//! Design: docs/design/server.md (sessions persisted one transition at a time)
 
 use crate::error::ApiError;
 use crate::events::EventHub;

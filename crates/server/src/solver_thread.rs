@@ -1,28 +1,14 @@
 //! Solver threads: the planner's work (a planning run, a session's automatic stage) runs on
-//! a thread of its own at a lower OS scheduling priority than the rest of the server.
+//! a thread of its own at a lower OS scheduling priority than the rest of the server
+//! (`hpom serve --solver-nice`, 10 by default), so request handling preempts it.
 //!
-//! Why: the server runs as many solvers as there are cores, and a solve uses its core to the
-//! end of its time limit. At the same priority, the scheduler shares each core between a
-//! solver and the threads that answer requests (and, on one machine, the database's own
-//! processes), so a GET waits behind a search for whole time slices: that was most of the
-//! GET p99 under load. At nice 10 a solver thread has about a tenth of the weight of a
-//! nice-0 thread, so request handling preempts it as soon as it wakes, while the solvers
-//! still get every cycle nobody else wants: the throughput of solving is the same on an
-//! otherwise idle machine.
+//! The threads (`hpom-solver`) are kept for the next piece of work at the same nice value
+//! (a priority can be lowered but, without privileges, not raised again); work never waits
+//! for a thread, and one idle for [`IDLE_EXIT`] ends. The planner's own worker threads and
+//! the outside planners it starts inherit the priority. On Linux the nice value is per
+//! thread; elsewhere the work runs at the normal priority.
 //!
-//! The threads (`hpom-solver`) are kept for the next piece of work at the same nice value:
-//! a thread's priority can be lowered but, without privileges, not raised again, so the
-//! shared blocking pool's threads must not be lowered, and these are not given back to it.
-//! Work never waits for a thread: with none idle at its nice value a new one starts. A
-//! thread idle for [`IDLE_EXIT`] ends. Reuse matters under load: a session's automatic
-//! stage costs a few milliseconds, and a fresh thread for each one cost its start, the page
-//! faults of a fresh stack and a fresh allocator heap, and frees of its results from other
-//! threads (together about a tenth of the server's CPU in the load benchmark). The
-//! planner's own worker threads (`--threads`) and the outside planners it starts inherit
-//! the priority.
-//!
-//! On Linux, the nice value is per thread (`setpriority(PRIO_PROCESS, tid, n)`, through
-//! rustix's safe wrappers); elsewhere the work runs at the normal priority.
+//! Design: docs/design/server.md (solver threads: why, and what reuse saved)
 
 use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicU64, Ordering};

@@ -1,25 +1,15 @@
 //! Claiming automatic work: the loop that gives this server's solver permits to planning
 //! runs and session stages taken from the database.
 //!
-//! The database is the queue. A submitted run or a session entering an automatic stage is a
-//! row; every server runs one claim loop, which holds a solver permit, claims one piece of
-//! work with a lease ([`store::Store::claim_run`], [`store::Store::claim_session`]: `SELECT
-//! ... FOR UPDATE SKIP LOCKED` on PostgreSQL), and hands both to a task. The task renews the
-//! lease every [`Claims::heartbeat`] while it works; a renewal that fails (the lease ran out
-//! and another server took the work, the session moved on, a client cancelled the run) stops
-//! it. A server that dies stops renewing, and another server's loop takes the work once the
-//! lease runs out.
+//! The database is the queue. Every server runs one claim loop, which holds a solver permit,
+//! claims one piece of work with a lease ([`store::Store::claim_run`],
+//! [`store::Store::claim_session`]), and hands both to a task that renews the lease every
+//! [`Claims::heartbeat`]; a failed renewal stops it, and a dead server's work is taken up
+//! once its lease runs out. Local work wakes the loop at once ([`Claims::wake`]); other
+//! servers' work is found by polling every [`Claims::poll`]. Runs and sessions take turns at
+//! the head of the loop.
 //!
-//! Waking: work queued on this server wakes its loop at once ([`Claims::wake`]). Work queued
-//! on another server sharing a PostgreSQL database is found by polling every
-//! [`Claims::poll`] (250 ms by default): plain polling of two indexed queries rather than
-//! `LISTEN/NOTIFY`, because sqlx's backend-neutral driver has no listener and a poll also
-//! finds the lapsed leases, which no notification announces. A SQLite file has one server, so
-//! its loop polls only as a safety net.
-//!
-//! Runs and sessions take turns at the head of the loop, so neither starves the other. A
-//! session is claimed once per round: its worker keeps the lease through the round's later
-//! automatic stages ([`crate::sessions`]), queueing for a permit like any other work.
+//! Design: docs/design/server.md (claiming automatic work)
 
 use crate::planning::Planner;
 use crate::sessions::{RUNNING, SessionRunner};

@@ -1,14 +1,9 @@
-//! The writes of one SQLite transaction sent together.
+//! The writes of one SQLite transaction sent together: one text of several statements, their
+//! `$n` placeholders renumbered after those before them, the arguments bound in order.
+//! On PostgreSQL a whole transition is one statement of data-modifying CTEs
+//! (`sessions::postgres_transition`), whose arguments are these too.
 //!
-//! A transition writes several rows (the state, its iteration artifacts, its events). On
-//! SQLite each statement sent through sqlx is a round trip to the connection's own thread
-//! (two thread wake-ups), and under load those hops, not SQLite's work, were most of a
-//! commit's cost and of the time the file's write lock was held. SQLite runs a text of
-//! several statements in one call, so a batch is one such text: the statements' `$n`
-//! placeholders renumbered after those before them, the arguments bound in order.
-//! PostgreSQL's protocol prepares one statement at a time; there a whole transition is one
-//! statement of data-modifying CTEs (`sessions::postgres_transition`), whose arguments are
-//! these too.
+//! Design: docs/design/storage.md (one call per SQLite transaction)
 
 use crate::Result;
 use sqlx::{AnyConnection, Row};

@@ -1,20 +1,13 @@
 //! Claiming automatic work when several servers share one database.
 //!
-//! Two kinds of work: planning runs (`status = 'queued'`) and sessions in an automatic stage
-//! (their status is the caller's, e.g. `running`). A server takes one with a **lease**: its
-//! owner id and a time (`lease_until`, unix ms) until which no other server takes it. It
-//! renews the lease while it works ([`Store::renew_run`], [`Store::renew_session`]); a lease
-//! past its time is free, so the work of a server that died (`kill -9`, a lost machine) is
-//! taken up by another one once the lease runs out.
+//! Planning runs (`status = 'queued'`) and sessions in an automatic stage are taken with a
+//! **lease**: an owner id and `lease_until` (unix ms), renewed while the work goes on
+//! ([`Store::renew_run`], [`Store::renew_session`]); a lease past its time is free. A claim is
+//! one transaction (`SELECT ... FOR UPDATE SKIP LOCKED` on PostgreSQL, `BEGIN IMMEDIATE` on
+//! SQLite). A lease guards against doing the work twice at once; that a session never
+//! advances twice from one revision is the compare-and-swap of [`Store::commit_transition`].
 //!
-//! The claim is one transaction: find the oldest free row, take it, write the lease. On
-//! PostgreSQL the find is `SELECT ... FOR UPDATE SKIP LOCKED`, so servers claiming at once
-//! take different rows without waiting on each other (and PostgreSQL re-checks the row's
-//! condition after the lock, so a row another server just took is skipped); on SQLite the
-//! transaction holds the file's write lock from its start (`BEGIN IMMEDIATE`), which
-//! serialises claims. What a lease guards against is doing the work twice at once; that a
-//! session never advances twice from one revision is the revision compare-and-swap of
-//! [`Store::commit_transition`], which holds whoever holds a lease.
+//! Design: docs/design/storage.md (claims and leases)
 
 use crate::events::{self, EventStream, NewEvent};
 use crate::{Backend, Result, RunId, SessionId, Store, Timestamp, parse_id, runs};

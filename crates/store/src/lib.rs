@@ -1,106 +1,18 @@
 //! The hpom service's storage: SQLite or PostgreSQL through sqlx, behind typed methods. No
 //! SQL is written anywhere else in the workspace.
 //!
-//! What it stores (schema in the top-level `migrations/sqlite/` and `migrations/postgres/`,
-//! applied by [`Store::connect`]):
+//! It stores libraries (a `(name, version)` pair is immutable once stored), jobs, sessions
+//! (the HITL machine's persisted state), iterations (the artifacts of each HITL iteration),
+//! planning runs (a durable queue claimed with leases: [`Store::claim_run`],
+//! [`Store::claim_session`]) and events (numbered 1, 2, 3... per stream, gap-free, so an SSE
+//! stream resumes from `Last-Event-ID`). The schema is in the top-level `migrations/sqlite/`
+//! and `migrations/postgres/`, applied by [`Store::connect`]. A transition is written by
+//! [`Store::commit_transition`] atomically and only if the caller's `revision` is still
+//! current. Content is JSON text the store does not interpret; every read parses it again
+//! ([`JsonText`]; a fault is [`StoreError::Corrupt`] naming the column).
 //!
-//! - **libraries**: HPOM domain libraries as JSON documents; a `(name, version)` pair is
-//!   immutable once stored (a trigger refuses updates; storing the same pair again with the
-//!   same body is a no-op, with another body a [`StoreError::LibraryVersionExists`]);
-//! - **jobs**: a scenario (JSON) over one library version, with planner limits (JSON);
-//! - **sessions**: the persisted state of a job's HITL state machine (`stage`, `status`,
-//!   `revision`, iteration number, the machine's state as JSON, last error). A transition is
-//!   written by [`Store::commit_transition`] in one transaction with its iteration artifacts
-//!   and events, and only if the caller's `revision` is still current;
-//! - **iterations**: per session and number, the artifacts of one HITL iteration (coarse plan,
-//!   domain and problem in the extended and the standard form, planner output, fine plan,
-//!   consistency report);
-//! - **planning runs**: one solve of a PDDL domain and problem, with limits, status, progress
-//!   and result; a durable queue shared by every server on the database, claimed with leases
-//!   ([`Store::claim_run`]; sessions in automatic stages likewise, [`Store::claim_session`]);
-//! - **events**: per stream (a session or a planning run), numbered 1, 2, 3... so that a
-//!   server-sent event stream resumes from `Last-Event-ID`.
-//!
-//! # Choices
-//!
-//! - **Two backends, one set of queries, through sqlx's `Any` driver.** SQLite is the embedded
-//!   default (one file, one server); PostgreSQL lets any number of servers share the work
-//!   ([`Location`]: a `postgres://` URL). The alternative, a trait with one implementation
-//!   per backend, would have doubled ~70 queries that are the same text on both, and every
-//!   later change with them. What differs is small and named in one place each: the
-//!   migrations (DDL differs: STRICT tables and `json_valid` against BIGINT, identity columns
-//!   and casts to json), how a write transaction starts (`Store::write_tx`: `BEGIN
-//!   IMMEDIATE` on SQLite), the row locks PostgreSQL needs where SQLite's single writer
-//!   already serialises (event numbering, `FOR UPDATE SKIP LOCKED` claims). The queries use
-//!   `$1` placeholders (both engines read them) and the common subset of SQL (`ON CONFLICT
-//!   ... DO UPDATE`, `RETURNING`, `COALESCE`). The cost of `Any` is a copy of each row into
-//!   its neutral values, small beside the JSON the rows hold.
-//! - **Concurrent starts are safe**: sqlx takes PostgreSQL's advisory lock around the
-//!   migrations, so servers starting at once apply each migration once.
-//! - **Runtime queries** (`query_as` + `bind`), never the compile-time `query!` macros, which
-//!   need a database or an offline cache at build time. Every query is a `&'static str`.
-//! - **One file, WAL, foreign keys on, `synchronous = NORMAL`**: a process crash (`kill -9`)
-//!   loses nothing committed; a power cut may lose the last transactions since the previous
-//!   WAL sync (the usual WAL trade-off, for far fewer fsyncs). The store takes the WAL's
-//!   checkpoints itself, off the commit path (the `checkpoint` module): in a commit they held
-//!   every writer waiting. A 5 s busy timeout. Write transactions that read first start with
-//!   `BEGIN IMMEDIATE`, so two writers never deadlock on a lock upgrade.
-//! - **On SQLite, write transactions run on a pool of one connection** beside the pool that
-//!   reads: SQLite has one writer at a time anyway, and writers that queue for that
-//!   connection wait in order and without sleeping, where writers racing for the lock waited
-//!   in SQLite's busy handler (sleeps of 1 to 100 ms) holding connections that reads needed.
-//! - **On PostgreSQL, write transactions run on a pool of two connections** (configurable,
-//!   [`Pools::writers`]) beside the pool that reads: with writes on the shared pool of 16,
-//!   under the load benchmark's 100 concurrent sessions as many backends ran commits at once
-//!   on two cores, contending for the CPU and the session rows, and a `GET`'s read waited
-//!   behind them (p99 26–33 ms); with two writers per server the p99 was 4.6–11 ms and the
-//!   sessions finished sooner (1.5–1.9 s against 1.8–1.9 s); with one, the p99 was 3–4 ms
-//!   but the sessions took 1.9–2.4 s.
-//! - **A transition's writes after its compare-and-swap go in one call**: on SQLite one
-//!   multi-statement batch (the `batch` module) to the connection's thread instead of one call per
-//!   row (each call is two thread wake-ups; under load the hops, not SQLite, were most of a
-//!   commit and of the time the write lock was held). A commit on SQLite is four calls:
-//!   begin, the compare-and-swap, the rest, commit.
-//! - **On PostgreSQL, whose protocol prepares one statement at a time, a whole transition is
-//!   one statement** of data-modifying CTEs outside any explicit transaction (`sessions.rs`,
-//!   `postgres_transition`): the compare-and-swap first, and every write taking its rows
-//!   from the compare-and-swap's, so that a stale revision writes nothing. One round trip
-//!   where there were first one per row, then four (begin, compare-and-swap, the rest,
-//!   commit), and the session's row lock is held for one statement. The four-call commit had
-//!   cut the load benchmark's statements by 22 % at the same execution time; the single
-//!   statement then cut PostgreSQL's CPU for 200 sessions by 8–19 % and the server's by
-//!   8–20 % (3 pairs). Its one snapshot is taken before it waits for the row lock, so an
-//!   event appended meanwhile by the lock's holder can take its events' numbers: the
-//!   statement then fails on the stream's unique numbering without writing, and runs again.
-//!   A plpgsql function doing the whole transition in one call was tried and dropped (its
-//!   execution took half as long again).
-//! - **A store that is its file's only writer answers session reads from its own commits**
-//!   ([`Store::with_summary_cache`]; the server takes the file's lock first): a poll then
-//!   costs no hand-off to SQLite's connection thread, which was most of a poll's cost.
-//!   PostgreSQL stores never cache (several servers write there).
-//! - **A session's machine state is a row of its own** (`session_states`), written in the
-//!   transaction of each transition: the session's row, which every poll and claim reads and
-//!   every lease rewrites, stays small (SQLite reads a large value's overflow pages to reach
-//!   any column stored after it). Its iterand, which few transitions change, is a column of
-//!   that row written only when a transition gives it ([`Transition::iterand`]).
-//! - **Ids are UUIDv7** (time-ordered): lists are newest first and paginate by keyset on the
-//!   id. Times are unix milliseconds ([`Timestamp`]).
-//! - **Content is JSON text** (checked with `json_valid` in the schema) until the HPOM core
-//!   defines its types; the store neither knows nor checks what is inside. Every read parses
-//!   it again ([`JsonText`]; a fault is [`StoreError::Corrupt`] naming the column). On
-//!   PostgreSQL an iteration's JSON columns are checked only there: PostgreSQL evaluates all
-//!   of a row's CHECK constraints on every update of it, and re-parsing an iteration's 50 KB
-//!   of JSON at each of its upserts was 0.25 ms of their 0.28 ms (migration 0004).
-//! - **Event numbers** are assigned inside the inserting statement (`MAX(seq) + 1` for the
-//!   stream), so they are gap-free and increasing per stream whatever the concurrency; on
-//!   PostgreSQL the transaction first locks the stream owner's row (a transition's
-//!   compare-and-swap update has locked it already), so that two servers never compute the
-//!   same number.
-//! - Tests open real temporary database files through [`Store::open`] rather than
-//!   `#[sqlx::test]`: that exercises the same connection settings and migrations as the
-//!   server, and `#[sqlx::test]` would leave its databases in a `target/` folder inside the
-//!   crate. With `HPOM_TEST_POSTGRES` set they also run on a new PostgreSQL database each
-//!   ([`testing`]).
+//! Design: docs/design/storage.md (two backends through `Any`, pools, WAL, one-statement
+//! transitions, caches, and the measurements behind them)
 
 mod batch;
 mod checkpoint;

@@ -1,16 +1,11 @@
-//! Connections kept out of their pool between uses on the hottest paths.
+//! Connections kept out of their pool between uses on the hottest paths (a session row's
+//! reads and writes), so that sqlx's ping on return is not paid at every use.
 //!
-//! sqlx pings a connection every time it goes back to its pool (to flush what a dropped
-//! query may have left, such as a rollback): one more round trip per use, and on PostgreSQL
-//! one more wake-up of its backend process. A session's row is what every poll and every
-//! `GET` of a session reads (about 1,500 reads a second under the load benchmark), and what
-//! every transition, claim and lease renewal writes, so the connections of those reads and
-//! writes are kept here, ready, instead of being handed back. Only a use that succeeded puts
-//! its connection back (a committed transaction leaves nothing to flush), so a connection
-//! that saw an error goes back to the pool, which pings it and closes it when broken; one
-//! left idle here for [`crate::PING_IF_IDLE_FOR`] goes back too, and the pool checks it
-//! before its next use. At most half of a pool is kept, so that the store's other uses of
-//! the pool always find a connection.
+//! Only a use that succeeded puts its connection back; one that saw an error goes back to the
+//! pool, and one idle here for [`crate::PING_IF_IDLE_FOR`] goes back too. At most half of a
+//! pool is kept.
+//!
+//! Design: docs/design/storage.md (connections kept out of the pool)
 
 use crate::Result;
 use sqlx::pool::PoolConnection;

@@ -1,16 +1,11 @@
-//! The sessions' rows as last written, kept by a store that is its database's only writer.
+//! The sessions' rows as last written, kept by a store that is its database's only writer
+//! ([`crate::Store::with_summary_cache`]: the one server of a SQLite file), which answers
+//! session reads from memory.
 //!
-//! A poll of a session (`GET /api/v1/sessions/{id}`, the claim loop's re-read before a
-//! stage) read its row through SQLite's connection thread: two thread hand-offs per read,
-//! which under load cost more than everything else a poll does. A store that every write
-//! of a session row goes through ([`crate::Store::with_summary_cache`]: the one server of a
-//! SQLite file) knows each row as its last commit left it, so it answers from memory.
+//! Invariants: an entry is put only after its transaction committed; a newer revision always
+//! wins; lease columns are not part of a summary. PostgreSQL stores never cache.
 //!
-//! Rules that keep the cache equal to the table: an entry is put only after its
-//! transaction committed; a newer revision always wins (a read that raced with a commit
-//! never puts an older row back); lease columns are not part of a summary, so claims and
-//! renewals leave it alone. PostgreSQL is shared by several servers, so its stores never
-//! cache.
+//! Design: docs/design/storage.md (the session summary cache)
 
 use crate::SessionId;
 use crate::sessions::SessionSummary;
