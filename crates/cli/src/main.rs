@@ -2,7 +2,9 @@
 //!
 //! Each subcommand reads its files, hands the text to the pure crates and maps their results
 //! to output and exit codes. Exit codes are part of the interface: 0 success, 1 a negative
-//! verdict (plan invalid), 2 bad input, each fault printed as `file:line:column: message`.
+//! verdict (plan invalid, awaiting revision), 2 bad input, each fault printed as
+//! `file:line:column: message`; 3 a limit reached without a plan (`hpom plan`), 4 a fault
+//! of hpom itself. Every subcommand's: docs/cli.md
 
 /// `print!` to stdout that ends the process quietly when stdout is closed (`hpom validate
 /// ... | head`), with exit 141 as a shell reports SIGPIPE, where `print!` would panic.

@@ -9,6 +9,11 @@
 //! 0 the simulation is the fine plan, so an accepted plan has `p_success` exactly 1. Pure: no
 //! I/O, no clock, no threads.
 //!
+//! Per behavior and sample: a *window miss* (it ends after its window's loss of signal, or
+//! one that needs the link leaves every window), an *energy-floor hit*, and the *slack*
+//! (to its window's end if it is bound or needs the link, else to the next planned start;
+//! `null` for a last behavior that needs neither).
+//!
 //! Design: docs/design/margins.md (the model, findings and slack)
 
 use crate::expand::EPSILON;

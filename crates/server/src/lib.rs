@@ -10,7 +10,8 @@
 //! persisted one transition at a time ([`sessions`]), compare-and-swap on `revision`;
 //! planning runs and automatic stages are durable work claimed from the database with
 //! leases ([`work`]); events are stored, then streamed ([`events::sse`]), so a client that
-//! reconnects misses nothing.
+//! reconnects misses nothing. The layers, outside in: request id, trace, panic → 500 JSON,
+//! error normalizer, timeout, body limit, auth.
 //!
 //! Design: docs/design/server.md (routes, choices, how sessions plug in); the API reference
 //! is docs/api.md and `api/openapi.yaml`.
