@@ -197,7 +197,7 @@ pub(crate) async fn append(
 
 impl Store {
     /// Appends an event to a stream whose owner exists
-    /// ([`StoreError::Constraint`](crate::StoreError::Constraint) otherwise).
+    /// ([`StoreError::Constraint`] otherwise).
     #[tracing::instrument(skip_all, fields(%stream, kind = %event.kind))]
     pub async fn append_event(&self, stream: EventStream, event: NewEvent) -> Result<Event> {
         let mut tx = self.write_tx().await?;

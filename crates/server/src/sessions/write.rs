@@ -45,7 +45,7 @@ fn iteration_write(
 }
 
 /// The store write of one transition from `prev` (at `revision`) to `next`. The state is
-/// stored once ([`crate::persist`]): the history records this transition adds go to their
+/// stored once ([`super::persist`]): the history records this transition adds go to their
 /// iteration rows, in the same transaction as the slim state that points to them. (`next`
 /// is `&mut` only to set its history aside while the rest is serialised; it is returned as
 /// it came.)
