@@ -17,10 +17,10 @@
 //!   idles between them (walked with the power model), and a behavior with a threshold
 //!   (`min_energy_at_start`) starts with at least that much.
 
-use crate::consistency::{ReportItem, Severity};
 use crate::expand::{BehaviorInstance, Ctx, PlannedBehavior};
 use crate::expr::{Expr, Scope};
 use crate::model::Bracket;
+use crate::report::{ReportItem, Severity};
 use crate::solve::FinePlan;
 use crate::value::Value;
 use std::collections::BTreeMap;

@@ -186,7 +186,7 @@ pub fn explanation(session: &Session) -> String {
         return format!("a stage failed: {f}");
     }
     if let Some(report) = &session.report {
-        use crate::consistency::Severity;
+        use crate::report::Severity;
         for item in report
             .items
             .iter()

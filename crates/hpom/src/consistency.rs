@@ -15,6 +15,8 @@
 //! `error` (a constraint the fine plan breaks). Each item says whether re-planning can fix it
 //! (`fixable`); what it cannot fix goes to the operator.
 
+pub use crate::report::{ReportItem, Severity};
+
 use crate::expand::{
     BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, EPSILON, PlannedBehavior,
 };
@@ -23,57 +25,6 @@ use crate::time::human_duration;
 use crate::value::{ParamType, Value};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-
-/// How serious a finding is.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Severity {
-    /// For information.
-    Info,
-    /// Beyond tolerance; re-planning with the fine value resolves it.
-    Warning,
-    /// A constraint the fine plan breaks.
-    Error,
-}
-
-/// One finding of the analysis.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ReportItem {
-    /// How serious.
-    pub severity: Severity,
-    /// The behavior instance.
-    pub behavior_id: String,
-    /// Its kind.
-    pub behavior: String,
-    /// The instruction, by name, if the finding is about one.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub instruction: Option<String>,
-    /// Its position in the behavior's flat instruction list.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub instruction_index: Option<usize>,
-    /// `duration`, `energy`, a parameter's name, or the constraint (`window`, `overlap`,
-    /// `energy_floor`, `energy_threshold`, `release`, `deadline`, `min_duration`,
-    /// `max_duration`).
-    pub field: String,
-    /// The coarse value.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub coarse: Option<Value>,
-    /// The fine value.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub fine: Option<Value>,
-    /// Fine minus coarse, for numbers.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub delta: Option<f64>,
-    /// The tolerance applied.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<f64>,
-    /// What was found.
-    pub message: String,
-    /// What to do, in operator terms.
-    pub suggestion: String,
-    /// Whether re-planning with the fine values can resolve it.
-    pub fixable: bool,
-}
 
 /// Stage 7's result.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -60,6 +60,9 @@ use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
+// Kept here as well: it was stage 5's before it moved to the module that owns the behavior.
+pub use crate::expand::energy_needed;
+
 /// What a PDDL action stands for.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", content = "of", rename_all = "snake_case")]
@@ -120,12 +123,6 @@ fn num(x: f64) -> String {
 /// Rounds up to the millisecond (a duration or threshold never gets shorter or lower).
 fn ceil_ms(x: f64) -> f64 {
     (x * 1000.0 - 1e-6).ceil() / 1000.0
-}
-
-/// The charge (percent) a behavior needs at its start ([`PlannedBehavior::energy_needed`]
-/// with the rover's floor).
-pub fn energy_needed(ctx: &Ctx, b: &PlannedBehavior) -> f64 {
-    b.energy_needed(ctx.job.rover.energy_floor)
 }
 
 struct Names {

@@ -368,6 +368,12 @@ impl PlannedBehavior {
     }
 }
 
+/// The charge (percent) a behavior needs at its start ([`PlannedBehavior::energy_needed`]
+/// with the rover's floor).
+pub fn energy_needed(ctx: &Ctx, b: &PlannedBehavior) -> f64 {
+    b.energy_needed(ctx.job.rover.energy_floor)
+}
+
 /// The rover's simulated state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimState {
@@ -1590,8 +1596,7 @@ pub fn instruction_expansion_from(
             planned.window = window;
             planned.idle_energy = before.energy - state.energy;
         }
-        if short.is_none() && before.energy < crate::construct::energy_needed(ctx, &planned) - 1e-9
-        {
+        if short.is_none() && before.energy < energy_needed(ctx, &planned) - 1e-9 {
             short = Some(before.clone());
         }
         if before.energy < lowest.energy {
@@ -1605,10 +1610,7 @@ pub fn instruction_expansion_from(
     let last = behaviors.last().map_or(initial.time, PlannedBehavior::end);
     let windows_end = ctx.job.windows.iter().map(|w| w.1).fold(last, f64::max);
     let span = (initial.time, windows_end.max(last) + SLOT_HORIZON_MARGIN);
-    let needs: Vec<f64> = behaviors
-        .iter()
-        .map(|b| crate::construct::energy_needed(ctx, b))
-        .collect();
+    let needs: Vec<f64> = behaviors.iter().map(|b| energy_needed(ctx, b)).collect();
     let insertable = insertable_estimates(ctx, short.as_ref().unwrap_or(&lowest), span, &needs);
     Ok(CoarsePlan {
         behaviors,

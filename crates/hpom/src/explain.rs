@@ -3,11 +3,10 @@
 //! conditions that are cheap to test and easy to explain), and used to explain a planner
 //! that finds no plan.
 
-use crate::construct::energy_needed;
 use crate::expand::{
     BehaviorSequence, CoarsePlan, Ctx, EPSILON, FaultKind, OperationPlan, PlannedBehavior,
-    PlannedOp, StageError, earliest_in_window, expand_behavior, option_behaviors, resolve_behavior,
-    usable_span,
+    PlannedOp, StageError, earliest_in_window, energy_needed, expand_behavior, option_behaviors,
+    resolve_behavior, usable_span,
 };
 use crate::time::human_duration;
 use serde::{Deserialize, Serialize};

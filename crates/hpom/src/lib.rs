@@ -75,6 +75,7 @@ pub mod expr;
 pub mod margins;
 pub mod model;
 pub mod procedure;
+pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod session;

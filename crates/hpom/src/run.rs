@@ -5,10 +5,10 @@
 use crate::check::{
     Compiled, Issues, Limits, check_library_with, parse_library_with, parse_scenario_with,
 };
-use crate::consistency::ReportItem;
 use crate::expand::{Ctx, StageError, initial_state, job_of};
 use crate::explain::Infeasibility;
 use crate::procedure::{Job, Registry};
+use crate::report::ReportItem;
 use crate::scenario::Scenario;
 use crate::session::{
     Effect, Event, Session, Stage, StageContext, TransitionError, run_stage, transition,
