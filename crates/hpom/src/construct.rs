@@ -53,12 +53,17 @@
 //! `pddl::check_problem`.
 
 use crate::expand::{
-    CoarsePlan, Ctx, EPSILON, MIN_INSERTED_DURATION, PlannedBehavior, SimState, StageError,
-    round_ms,
+    CoarsePlan, Ctx, EPSILON, InsertSlot, Insertable, MIN_INSERTED_DURATION, PlannedBehavior,
+    SimState, StageError, round_ms,
+};
+use pddl::{
+    ActionDef, ArithOp, AssignOp, Atom, CompOp, Condition, Domain, DurCondition, DurEffect,
+    DurationConstraint, DurativeAction, Effect, FluentRef, InitElement, Instant, Literal, Metric,
+    Name, NumExpr, Optimization, Problem, Requirement, RequirementDecl, Signature, Span, Term,
+    Timing, Type, Typed,
 };
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
-use std::fmt::Write as _;
 
 // Kept here as well: it was stage 5's before it moved to the module that owns the behavior.
 pub use crate::expand::energy_needed;
@@ -145,35 +150,627 @@ impl Names {
 }
 
 /// Stage 5 — automatic problem construction: both forms of domain and problem from the
-/// coarse plan, checked with `pddl::check_*`.
+/// coarse plan, built as `pddl::ast` trees, printed, and checked with `pddl::check_*`.
 pub fn problem_construction(
     ctx: &Ctx,
     coarse: &CoarsePlan,
     initial: &SimState,
     problem_name: &str,
 ) -> Result<ProblemFiles, StageError> {
-    let names = Names::new(ctx);
-    let domain_name = pddl_name(&ctx.lib.library.name);
-    let lib = &ctx.lib.library;
-    let mut preds: Vec<String> = vec![
-        "(idle)".into(),
-        "(communication_accessible)".into(),
-        "(rover_at ?w - waypoint)".into(),
-    ];
-    let mut init: Vec<String> = vec!["(idle)".into()];
-    let mut tils: Vec<(f64, String)> = Vec::new();
-    let mut goal = Vec::new();
-    let mut std_actions = String::new();
-    let mut ext_actions = String::new();
-    let mut processes: BTreeSet<String> = BTreeSet::new();
-    let mut actions = BTreeMap::new();
-    let action_name = |b: &PlannedBehavior| pddl_name(&format!("{}_{}", b.id, b.behavior));
-    // The windows some behavior is bound to: each gets its own fact.
-    let mut bound: BTreeSet<usize> = BTreeSet::new();
+    let mut c = Construction::new(ctx, coarse, initial);
+    c.resumption();
+    for (i, b) in coarse.behaviors.iter().enumerate() {
+        c.behavior(i, b);
+    }
+    for ins in &coarse.insertable {
+        c.insertable(ins);
+    }
+    c.windows();
+    c.initial_state();
+    c.finish(problem_name)
+}
 
-    // Ordering beyond the chain: the library's after/before constraints.
-    let n = coarse.behaviors.len();
-    let mut extra: Vec<BTreeSet<String>> = vec![BTreeSet::new(); n];
+/// What stage 5 gathers, phase by phase, before it writes the two forms: the domain's
+/// predicates and processes, each form's actions, and the problem's facts and goal (the
+/// problem is the same in both forms).
+struct Construction<'a> {
+    ctx: &'a Ctx<'a>,
+    coarse: &'a CoarsePlan,
+    initial: &'a SimState,
+    names: Names,
+    /// The reported time of a planning round from telemetry; `None` from the day's start.
+    resume: Option<f64>,
+    /// Per behavior, the ids its library's `after`/`before` constraints order it after.
+    extra: Vec<BTreeSet<String>>,
+    /// The windows some behavior is bound to: each gets its own fact.
+    bound: BTreeSet<usize>,
+    predicates: Vec<Signature>,
+    init: Vec<InitElement>,
+    /// Timed initial literals, sorted by time when the problem is written.
+    tils: Vec<(f64, Literal)>,
+    goal: Vec<Condition>,
+    standard: Vec<ActionDef>,
+    extended: Vec<ActionDef>,
+    processes: BTreeSet<String>,
+    actions: BTreeMap<String, ActionRole>,
+}
+
+/// One durative action's conditions and effects, shared by both forms until its duration
+/// and energy effect, which differ, are added ([`Construction::push_action`]).
+#[derive(Default)]
+struct Parts {
+    condition: Vec<DurCondition>,
+    effect: Vec<DurEffect>,
+}
+
+impl Parts {
+    fn need(&mut self, timing: Timing, c: Condition) {
+        self.condition
+            .push(DurCondition::Timed(timing, c, Span::default()));
+    }
+
+    /// `fact` at start, over all and at end.
+    fn hold(&mut self, fact: &Atom) {
+        for t in [Timing::AtStart, Timing::OverAll, Timing::AtEnd] {
+            self.need(t, holds(fact));
+        }
+    }
+
+    fn add(&mut self, at: Instant, e: Effect) {
+        self.effect.push(DurEffect::Timed(at, e, Span::default()));
+    }
+
+    /// The `(idle)` token: taken at the start, given back at the end.
+    fn occupy(&mut self) {
+        self.need(Timing::AtStart, holds(&fact("idle")));
+        self.add(
+            Instant::Start,
+            Effect::Delete(fact("idle"), Span::default()),
+        );
+        self.add(Instant::End, Effect::Add(fact("idle")));
+    }
+}
+
+/// A PDDL action's energy effect in each form: the standard one with the number, the
+/// extended one naming its procedure.
+type EnergyEffects = (Option<Effect>, Option<Effect>);
+
+/// One free action of an insertable behavior: its slot's fact and the level it charges to.
+struct InsertVariant {
+    name: String,
+    role: ActionRole,
+    fact: Option<Atom>,
+    duration: NumExpr,
+    level: Option<f64>,
+}
+
+impl<'a> Construction<'a> {
+    fn new(ctx: &'a Ctx<'a>, coarse: &'a CoarsePlan, initial: &'a SimState) -> Self {
+        Construction {
+            ctx,
+            coarse,
+            initial,
+            names: Names::new(ctx),
+            resume: None,
+            extra: ordering_constraints(ctx, coarse),
+            bound: BTreeSet::new(),
+            predicates: vec![
+                signature("idle"),
+                signature("communication_accessible"),
+                Signature {
+                    name: Name::new("rover_at"),
+                    parameters: vec![Typed {
+                        name: Name::new("w"),
+                        ty: Type::Name(Name::new("waypoint")),
+                    }],
+                },
+            ],
+            init: vec![InitElement::Atom(fact("idle"))],
+            tils: Vec::new(),
+            goal: Vec::new(),
+            standard: Vec::new(),
+            extended: Vec::new(),
+            processes: BTreeSet::new(),
+            actions: BTreeMap::new(),
+        }
+    }
+
+    /// A planning round from telemetry starts at the reported time: nothing the planner
+    /// places (a behavior or an inserted charge) may start before it, as that is the past.
+    fn resumption(&mut self) {
+        self.resume = (self.initial.time > 0.0).then(|| round_ms(self.initial.time));
+        if let Some(r) = self.resume {
+            self.declare("resumed");
+            if r - EPSILON > 0.0 {
+                self.at(r - EPSILON, true, fact("resumed"));
+            } else {
+                self.init.push(InitElement::Atom(fact("resumed")));
+            }
+        }
+    }
+
+    /// One behavior instance: its bookkeeping facts and its durative action in both forms.
+    fn behavior(&mut self, i: usize, b: &PlannedBehavior) {
+        let id = pddl_name(&b.id);
+        if b.executed {
+            // History: done, so what comes after it may start; no action to plan.
+            self.declare(&format!("done_{id}"));
+            self.init
+                .push(InitElement::Atom(fact(&format!("done_{id}"))));
+            return;
+        }
+        let name = pddl_name(&format!("{}_{}", b.id, b.behavior));
+        self.actions
+            .insert(name.clone(), ActionRole::Behavior(b.id.clone()));
+        let parts = self.instance_parts(i, b, &id);
+        let (standard, extended) = self.energy_effects(i, b);
+        let kind = pddl_name(&b.behavior);
+        self.processes.insert(format!("{kind}_duration"));
+        if extended.is_some() {
+            self.processes.insert(format!("{kind}_energy"));
+        }
+        let duration = number(ceil_ms(b.duration.max(0.001)));
+        let procedure = NumExpr::Procedure(Name::new(format!("{kind}_duration")));
+        self.push_action(&name, &parts, (duration, standard), (procedure, extended));
+    }
+
+    /// The conditions and effects of an instance's action, in the order the rules give
+    /// them: run once, in order, in its window, within its release and deadline, where it
+    /// stands, with the charge it needs.
+    fn instance_parts(&mut self, i: usize, b: &PlannedBehavior, id: &str) -> Parts {
+        let (todo, done) = (format!("todo_{id}"), format!("done_{id}"));
+        self.declare(&todo);
+        self.declare(&done);
+        self.init.push(InitElement::Atom(fact(&todo)));
+        self.goal.push(holds(&fact(&done)));
+        let mut parts = Parts::default();
+        parts.need(Timing::AtStart, holds(&fact("idle")));
+        parts.need(Timing::AtStart, holds(&fact(&todo)));
+        parts.add(
+            Instant::Start,
+            Effect::Delete(fact("idle"), Span::default()),
+        );
+        parts.add(Instant::Start, Effect::Delete(fact(&todo), Span::default()));
+        parts.add(Instant::End, Effect::Add(fact("idle")));
+        parts.add(Instant::End, Effect::Add(fact(&done)));
+        if self.resume.is_some() {
+            parts.need(Timing::AtStart, holds(&fact("resumed")));
+        }
+        self.ordering(i, &mut parts);
+        self.link(b, &mut parts);
+        self.time_gates(b, id, &mut parts);
+        self.position(b, &mut parts);
+        let need = energy_needed(self.ctx, b);
+        if need > 0.0 && b.pinned.is_none() {
+            parts.need(Timing::AtStart, energy_at_least(ceil_ms(need)));
+        }
+        parts
+    }
+
+    /// Ordering: the predecessor in the operator's order, and the constraints.
+    fn ordering(&mut self, i: usize, parts: &mut Parts) {
+        let mut needs = std::mem::take(&mut self.extra[i]);
+        if i > 0 {
+            needs.insert(pddl_name(&self.coarse.behaviors[i - 1].id));
+        }
+        for n in &needs {
+            parts.need(Timing::AtStart, holds(&fact(&format!("done_{n}"))));
+        }
+    }
+
+    /// The link a behavior needs: its own window's fact if it is bound to one, else any
+    /// window's.
+    fn link(&mut self, b: &PlannedBehavior, parts: &mut Parts) {
+        let link = match b.window {
+            Some(k) => {
+                self.bound.insert(k);
+                Some(fact(&format!("in_window_{k}")))
+            }
+            None => b.comm_window.then(|| fact("communication_accessible")),
+        };
+        if let Some(f) = link {
+            parts.hold(&f);
+        }
+    }
+
+    /// Release, pin and deadline, each a timed literal and a condition on it.
+    fn time_gates(&mut self, b: &PlannedBehavior, id: &str, parts: &mut Parts) {
+        // The literal comes one ε before the earliest start, as the start that reads it is
+        // a happening of its own.
+        let release = b.pinned.or(b.release).map(|r| round_ms(r) - EPSILON);
+        if let Some(r) = release.filter(|r| *r > 0.0) {
+            let released = format!("released_{id}");
+            self.declare(&released);
+            self.at(r, true, fact(&released));
+            parts.need(Timing::AtStart, holds(&fact(&released)));
+        }
+        if let Some(p) = b.pinned {
+            let unstarted = format!("unstarted_{id}");
+            self.declare(&unstarted);
+            self.init.push(InitElement::Atom(fact(&unstarted)));
+            self.at(round_ms(p) + EPSILON, false, fact(&unstarted));
+            parts.need(Timing::AtStart, holds(&fact(&unstarted)));
+        }
+        if let Some(d) = b.deadline {
+            let open = format!("open_{id}");
+            self.declare(&open);
+            let close = round_ms(d + 0.001);
+            if close > 0.0 {
+                self.init.push(InitElement::Atom(fact(&open)));
+                self.at(close, false, fact(&open));
+            }
+            parts.need(Timing::AtEnd, holds(&fact(&open)));
+        }
+    }
+
+    /// Where the behavior stands, or where it moves from and to.
+    fn position(&self, b: &PlannedBehavior, parts: &mut Parts) {
+        // A move may start off the waypoints (a planning round from a reported position
+        // between them) and still arrive at one, which what follows it needs.
+        let waypoint = |w: &Option<String>| w.as_ref().and_then(|w| self.names.waypoints.get(w));
+        let (before, after) = (waypoint(&b.position_before), waypoint(&b.position_after));
+        if b.position_before.is_some() && b.position_before == b.position_after {
+            if let Some(w) = before {
+                parts.need(Timing::AtStart, holds(&rover_at(w)));
+                parts.need(Timing::OverAll, holds(&rover_at(w)));
+            }
+            return;
+        }
+        if let Some(w) = before {
+            parts.need(Timing::AtStart, holds(&rover_at(w)));
+            parts.add(Instant::Start, Effect::Delete(rover_at(w), Span::default()));
+        }
+        if let Some(w) = after {
+            parts.add(Instant::End, Effect::Add(rover_at(w)));
+        }
+    }
+
+    /// An instance's energy effect at its end, in each form.
+    fn energy_effects(&self, i: usize, b: &PlannedBehavior) -> EnergyEffects {
+        // The idle before the next behavior is this one's too: the charge it draws
+        // while the rover waits (for a window, a release) comes with this end, so that the
+        // next start, its threshold and any charge in between see it.
+        let idle_after = self
+            .coarse
+            .behaviors
+            .get(i + 1)
+            .map_or(0.0, PlannedBehavior::idle_drain);
+        let max = self.ctx.job.rover.energy_max;
+        let delta = round_ms(b.energy_delta() + idle_after);
+        let procedure = format!("{}_energy", pddl_name(&b.behavior));
+        // A charge to a target, pinned as an instance in a later iteration, still charges to
+        // its target: the rover's charge before it includes idle time the PDDL does not
+        // count, so a fixed increase would leave the problem short of what the plan had.
+        // Its own end charge: a sized charge's target is its own, not the default.
+        let target = self
+            .coarse
+            .insertable
+            .iter()
+            .find(|i| i.behavior == b.behavior)
+            .and_then(|i| i.target)
+            .filter(|_| b.energy_delta() > 0.0)
+            .map(|_| b.energy_end);
+        if b.pinned.is_some() {
+            both(assign_energy((b.energy_end + idle_after).clamp(0.0, max)))
+        } else if let Some(t) = target {
+            both(assign_energy((t + idle_after).clamp(0.0, max)))
+        } else {
+            change_energy(delta, &procedure)
+        }
+    }
+
+    /// An insertable behavior: one free action per slot and level.
+    fn insertable(&mut self, ins: &Insertable) {
+        let Some(est) = &ins.estimate else { return };
+        for v in self.insert_variants(ins, est) {
+            self.insert_action(est, v);
+        }
+    }
+
+    /// The actions of an insertable behavior, with their slot facts declared.
+    fn insert_variants(&mut self, ins: &Insertable, est: &PlannedBehavior) -> Vec<InsertVariant> {
+        let base = pddl_name(&ins.behavior);
+        // One action per slot in which it can be inserted, gated by the slot's own fact and
+        // lasting the slot's longest duration; without slots (a plan stored before them),
+        // one action anywhere with the estimate's duration.
+        let slots: Vec<(String, Option<Atom>, Option<&InsertSlot>)> = match &ins.slots {
+            None => vec![(base, None, None)],
+            Some(slots) => slots
+                .iter()
+                .enumerate()
+                .map(|(k, slot)| {
+                    let an = if slots.len() == 1 {
+                        base.clone()
+                    } else {
+                        format!("{base}_s{k}")
+                    };
+                    (an.clone(), Some(self.slot_fact(&an, slot)), Some(slot))
+                })
+                .collect(),
+        };
+        // A sized charge: one action per level the planner may charge to (`charge_s3_to85`).
+        let levels: Vec<Option<f64>> = match ins.target {
+            Some(_) if !ins.levels.is_empty() => ins.levels.iter().map(|l| Some(*l)).collect(),
+            t => vec![t],
+        };
+        let sized = levels.len() > 1;
+        let each = slots.iter().flat_map(|(an, fact, slot)| {
+            levels.iter().map(move |&level| {
+                let (name, role) = match level {
+                    Some(target) if sized => (
+                        format!("{an}_to{}", num(target).replace('.', "_")),
+                        ActionRole::Sized {
+                            behavior: ins.behavior.clone(),
+                            target,
+                        },
+                    ),
+                    _ => (an.clone(), ActionRole::Insert(ins.behavior.clone())),
+                };
+                InsertVariant {
+                    name,
+                    role,
+                    fact: fact.clone(),
+                    duration: insert_duration(est, *slot, level),
+                    level,
+                }
+            })
+        });
+        each.collect()
+    }
+
+    /// A slot's own fact, true from one ε before the slot opens to one ε after it closes.
+    fn slot_fact(&mut self, action: &str, slot: &InsertSlot) -> Atom {
+        let name = format!("slot_{action}");
+        self.declare(&name);
+        let open = round_ms(slot.from) - EPSILON;
+        if open > self.resume.unwrap_or(0.0) {
+            self.at(open, true, fact(&name));
+        } else {
+            self.init.push(InitElement::Atom(fact(&name)));
+        }
+        self.at(round_ms(slot.to) + EPSILON, false, fact(&name));
+        fact(&name)
+    }
+
+    /// One free action of an insertable behavior, in both forms.
+    fn insert_action(&mut self, est: &PlannedBehavior, v: InsertVariant) {
+        let an = v.name;
+        self.actions.insert(an.clone(), v.role);
+        let mut parts = Parts::default();
+        parts.occupy();
+        if let Some(f) = &v.fact {
+            parts.need(Timing::AtStart, holds(f));
+            // The slot was found from the floor up (`insertion_slots`): a charge from
+            // less is not known to reach its target before the Sun fails it.
+            if v.level.is_some() {
+                let from = self.ctx.job.rover.energy_floor.min(est.state_before.energy);
+                parts.need(Timing::AtStart, energy_at_least(from));
+            }
+        }
+        if self.resume.is_some() {
+            parts.need(Timing::AtStart, holds(&fact("resumed")));
+        }
+        if est.comm_window {
+            parts.hold(&fact("communication_accessible"));
+        }
+        let (standard, extended) = match v.level {
+            Some(t) => {
+                parts.need(Timing::AtStart, energy_compare(CompOp::Lt, t));
+                both(assign_energy(t))
+            }
+            None => {
+                let d = round_ms(est.energy_delta());
+                if d != 0.0 {
+                    self.processes.insert(format!("{an}_energy"));
+                }
+                change_energy(d, &format!("{an}_energy"))
+            }
+        };
+        self.processes.insert(format!("{an}_duration"));
+        let procedure = NumExpr::Procedure(Name::new(format!("{an}_duration")));
+        self.push_action(&an, &parts, (v.duration, standard), (procedure, extended));
+    }
+
+    /// Windows: the link (merged where forecasts overlap), and each bound window's own fact.
+    fn windows(&mut self) {
+        let mut link: Vec<(f64, f64)> = Vec::new();
+        for &(a, b) in &self.ctx.job.windows {
+            let (a, b) = (round_ms(a), round_ms(b));
+            match link.last_mut() {
+                Some(last) if a <= last.1 => last.1 = last.1.max(b),
+                _ => link.push((a, b)),
+            }
+        }
+        let mut spans: Vec<(String, (f64, f64))> = link
+            .into_iter()
+            .map(|w| ("communication_accessible".to_string(), w))
+            .collect();
+        for k in self.bound.clone() {
+            if let Some(&(a, b)) = self.ctx.job.windows.get(k) {
+                self.declare(&format!("in_window_{k}"));
+                spans.push((format!("in_window_{k}"), (round_ms(a), round_ms(b))));
+            }
+        }
+        for (name, (open, close)) in spans {
+            if close <= 0.0 {
+                continue;
+            }
+            if open <= 0.0 {
+                self.init.push(InitElement::Atom(fact(&name)));
+            } else {
+                self.at(open, true, fact(&name));
+            }
+            self.at(close, false, fact(&name));
+        }
+    }
+
+    /// Where the rover starts and with what charge.
+    fn initial_state(&mut self) {
+        if let Some(w) = self
+            .initial
+            .waypoint
+            .as_ref()
+            .and_then(|w| self.names.waypoints.get(w))
+        {
+            self.init.push(InitElement::Atom(rover_at(w)));
+        }
+        // The idle before the first behavior planned (from the round's start, or after the
+        // behaviors done) has no behavior before it to carry it: the initial charge does.
+        let first_idle = self
+            .coarse
+            .behaviors
+            .iter()
+            .find(|b| !b.executed)
+            .map_or(0.0, PlannedBehavior::idle_drain);
+        let energy0 = (self.initial.energy + first_idle).clamp(0.0, self.ctx.job.rover.energy_max);
+        self.init.push(InitElement::Value(
+            energy(),
+            round_ms(energy0),
+            Span::default(),
+        ));
+    }
+
+    /// Both forms as trees, printed; the trees checked as the parser would check the text.
+    fn finish(mut self, problem_name: &str) -> Result<ProblemFiles, StageError> {
+        self.tils.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let domain_name = Name::new(pddl_name(&self.ctx.lib.library.name));
+        let mut init = std::mem::take(&mut self.init);
+        init.extend(
+            self.tils
+                .drain(..)
+                .map(|(t, l)| InitElement::Timed(round_ms(t), l, Span::default())),
+        );
+        let problem = Problem {
+            name: Name::new(pddl_name(problem_name)),
+            domain: domain_name.clone(),
+            requirements: Vec::new(),
+            objects: Vec::new(),
+            init,
+            goal: Condition::And(std::mem::take(&mut self.goal), Span::default()),
+            metric: Some(Metric {
+                optimization: Optimization::Minimize,
+                expr: NumExpr::TotalTime(Span::default()),
+                span: Span::default(),
+            }),
+        };
+        let (standard, extended) = (
+            std::mem::take(&mut self.standard),
+            std::mem::take(&mut self.extended),
+        );
+        let standard = self.domain(&domain_name, standard, false);
+        let extended = self.domain(&domain_name, extended, true);
+        let problem_text = pddl::print_problem(&problem);
+        let files = ProblemFiles {
+            standard_domain: pddl::print_domain(&standard),
+            standard_problem: problem_text.clone(),
+            extended_domain: pddl::print_domain(&extended),
+            extended_problem: problem_text,
+            actions: self.actions,
+        };
+        check_pair(
+            "extended",
+            &extended,
+            &problem,
+            &files.extended_domain,
+            &files.extended_problem,
+        )?;
+        check_pair(
+            "standard",
+            &standard,
+            &problem,
+            &files.standard_domain,
+            &files.standard_problem,
+        )?;
+        // The printer's promise, parse(print(x)) == x, is what lets stage 6 read the text.
+        debug_assert!(pddl::parse_domain(&files.standard_domain).is_ok_and(|d| d == standard));
+        debug_assert!(pddl::parse_domain(&files.extended_domain).is_ok_and(|d| d == extended));
+        debug_assert!(pddl::parse_problem(&files.standard_problem).is_ok_and(|p| p == problem));
+        Ok(files)
+    }
+
+    /// The domain of one form (`extended`: procedures by name, declared in `:processes`).
+    fn domain(&self, name: &Name, actions: Vec<ActionDef>, extended: bool) -> Domain {
+        let waypoint = || Type::Name(Name::new("waypoint"));
+        Domain {
+            name: name.clone(),
+            requirements: [
+                Requirement::Typing,
+                Requirement::DurativeActions,
+                Requirement::Fluents,
+                Requirement::TimedInitialLiterals,
+            ]
+            .map(|requirement| RequirementDecl {
+                requirement,
+                span: Span::default(),
+            })
+            .to_vec(),
+            types: vec![Typed {
+                name: Name::new("waypoint"),
+                ty: Type::object(),
+            }],
+            constants: (self.names.waypoints.values())
+                .map(|w| Typed {
+                    name: Name::new(w.as_str()),
+                    ty: waypoint(),
+                })
+                .collect(),
+            predicates: self.predicates.clone(),
+            functions: vec![signature("energy")],
+            processes: if extended {
+                self.processes.iter().map(Name::new).collect()
+            } else {
+                Vec::new()
+            },
+            actions,
+        }
+    }
+
+    /// The action in both forms: the same conditions and effects, each form with its own
+    /// duration and energy effect.
+    fn push_action(
+        &mut self,
+        name: &str,
+        parts: &Parts,
+        standard: (NumExpr, Option<Effect>),
+        extended: (NumExpr, Option<Effect>),
+    ) {
+        let action = |(duration, energy): (NumExpr, Option<Effect>)| {
+            let mut effect = parts.effect.clone();
+            effect.extend(energy.map(|e| DurEffect::Timed(Instant::End, e, Span::default())));
+            ActionDef::Durative(DurativeAction {
+                name: Name::new(name),
+                parameters: Vec::new(),
+                duration: vec![DurationConstraint {
+                    op: CompOp::Eq,
+                    value: duration,
+                    timing: None,
+                    span: Span::default(),
+                }],
+                condition: DurCondition::And(parts.condition.clone(), Span::default()),
+                effect: DurEffect::And(effect, Span::default()),
+                span: Span::default(),
+            })
+        };
+        self.standard.push(action(standard));
+        self.extended.push(action(extended));
+    }
+
+    /// Declares a proposition of the domain.
+    fn declare(&mut self, name: &str) {
+        self.predicates.push(signature(name));
+    }
+
+    /// A timed initial literal: `fact` becomes true (`positive`) or false at `t`.
+    fn at(&mut self, t: f64, positive: bool, atom: Atom) {
+        self.tils.push((t, Literal { positive, atom }));
+    }
+}
+
+/// Ordering beyond the chain: the library's after/before constraints, as the ids each
+/// behavior must follow.
+fn ordering_constraints(ctx: &Ctx, coarse: &CoarsePlan) -> Vec<BTreeSet<String>> {
+    let lib = &ctx.lib.library;
+    let mut extra: Vec<BTreeSet<String>> = vec![BTreeSet::new(); coarse.behaviors.len()];
     for (i, b) in coarse.behaviors.iter().enumerate() {
         let Some(kind) = lib.behavior(&b.behavior) else {
             continue;
@@ -192,403 +789,111 @@ pub fn problem_construction(
             }
         }
     }
-    // A planning round from telemetry starts at the reported time: nothing the planner
-    // places (a behavior or an inserted charge) may start before it, as that is the past.
-    let resume = (initial.time > 0.0).then(|| round_ms(initial.time));
-    if let Some(r) = resume {
-        preds.push("(resumed)".into());
-        if r - EPSILON > 0.0 {
-            tils.push((r - EPSILON, "(resumed)".into()));
-        } else {
-            init.push("(resumed)".into());
-        }
-    }
-    for (i, b) in coarse.behaviors.iter().enumerate() {
-        let id = pddl_name(&b.id);
-        if b.executed {
-            // History: done, so what comes after it may start; no action to plan.
-            preds.push(format!("(done_{id})"));
-            init.push(format!("(done_{id})"));
-            continue;
-        }
-        let an = action_name(b);
-        actions.insert(an.clone(), ActionRole::Behavior(b.id.clone()));
-        preds.push(format!("(todo_{id})"));
-        preds.push(format!("(done_{id})"));
-        init.push(format!("(todo_{id})"));
-        goal.push(format!("(done_{id})"));
-        let mut cond: Vec<String> = vec![
-            "(at start (idle))".into(),
-            format!("(at start (todo_{id}))"),
-        ];
-        let mut eff: Vec<String> = vec![
-            "(at start (not (idle)))".into(),
-            format!("(at start (not (todo_{id})))"),
-            "(at end (idle))".into(),
-            format!("(at end (done_{id}))"),
-        ];
-        if resume.is_some() {
-            cond.push("(at start (resumed))".into());
-        }
-        // Ordering: the predecessor in the operator's order, and the constraints.
-        let mut needs = std::mem::take(&mut extra[i]);
-        if i > 0 {
-            needs.insert(pddl_name(&coarse.behaviors[i - 1].id));
-        }
-        for n in &needs {
-            cond.push(format!("(at start (done_{n}))"));
-        }
-        let link = match b.window {
-            Some(k) => {
-                bound.insert(k);
-                Some(format!("(in_window_{k})"))
-            }
-            None => b
-                .comm_window
-                .then(|| "(communication_accessible)".to_string()),
-        };
-        if let Some(fact) = link {
-            for t in ["at start", "over all", "at end"] {
-                cond.push(format!("({t} {fact})"));
-            }
-        }
-        // The literal comes one ε before the earliest start, as the start that reads it is
-        // a happening of its own.
-        let release = b.pinned.or(b.release).map(|r| round_ms(r) - EPSILON);
-        if let Some(r) = release.filter(|r| *r > 0.0) {
-            preds.push(format!("(released_{id})"));
-            tils.push((r, format!("(released_{id})")));
-            cond.push(format!("(at start (released_{id}))"));
-        }
-        if let Some(p) = b.pinned {
-            preds.push(format!("(unstarted_{id})"));
-            init.push(format!("(unstarted_{id})"));
-            tils.push((round_ms(p) + EPSILON, format!("(not (unstarted_{id}))")));
-            cond.push(format!("(at start (unstarted_{id}))"));
-        }
-        if let Some(d) = b.deadline {
-            preds.push(format!("(open_{id})"));
-            let close = round_ms(d + 0.001);
-            if close > 0.0 {
-                init.push(format!("(open_{id})"));
-                tils.push((close, format!("(not (open_{id}))")));
-            }
-            cond.push(format!("(at end (open_{id}))"));
-        }
-        // A move may start off the waypoints (a planning round from a reported position
-        // between them) and still arrive at one, which what follows it needs.
-        let pb = b
-            .position_before
-            .as_ref()
-            .and_then(|w| names.waypoints.get(w));
-        let pa = b
-            .position_after
-            .as_ref()
-            .and_then(|w| names.waypoints.get(w));
-        if b.position_before.is_some() && b.position_before == b.position_after {
-            if let Some(w) = pb {
-                cond.push(format!("(at start (rover_at {w}))"));
-                cond.push(format!("(over all (rover_at {w}))"));
-            }
-        } else {
-            if let Some(wb) = pb {
-                cond.push(format!("(at start (rover_at {wb}))"));
-                eff.push(format!("(at start (not (rover_at {wb})))"));
-            }
-            if let Some(wa) = pa {
-                eff.push(format!("(at end (rover_at {wa}))"));
-            }
-        }
-        let need = energy_needed(ctx, b);
-        if need > 0.0 && b.pinned.is_none() {
-            cond.push(format!("(at start (>= (energy) {}))", num(ceil_ms(need))));
-        }
-        // The idle before the next behavior is this one's too: the charge it draws
-        // while the rover waits (for a window, a release) comes with this end, so that the
-        // next start, its threshold and any charge in between see it.
-        let idle_after = coarse
-            .behaviors
-            .get(i + 1)
-            .map_or(0.0, PlannedBehavior::idle_drain);
-        let max = ctx.job.rover.energy_max;
-        let delta = round_ms(b.energy_delta() + idle_after);
-        let kind = pddl_name(&b.behavior);
-        // A charge to a target, pinned as an instance in a later iteration, still charges to
-        // its target: the rover's charge before it includes idle time the PDDL does not
-        // count, so a fixed increase would leave the problem short of what the plan had.
-        // Its own end charge: a sized charge's target is its own, not the default.
-        let target = coarse
-            .insertable
-            .iter()
-            .find(|i| i.behavior == b.behavior)
-            .and_then(|i| i.target)
-            .filter(|_| b.energy_delta() > 0.0)
-            .map(|_| b.energy_end);
-        let (std_eff, ext_eff) = if b.pinned.is_some() {
-            let e = (b.energy_end + idle_after).clamp(0.0, max);
-            let a = format!("(at end (assign (energy) {}))", num(e));
-            (Some(a.clone()), Some(a))
-        } else if let Some(t) = target {
-            let a = format!(
-                "(at end (assign (energy) {}))",
-                num((t + idle_after).clamp(0.0, max))
-            );
-            (Some(a.clone()), Some(a))
-        } else if delta < 0.0 {
-            (
-                Some(format!("(at end (decrease (energy) {}))", num(-delta))),
-                Some(format!("(at end (increase (energy) {kind}_energy))")),
-            )
-        } else if delta > 0.0 {
-            (
-                Some(format!("(at end (increase (energy) {}))", num(delta))),
-                Some(format!("(at end (increase (energy) {kind}_energy))")),
-            )
-        } else {
-            (None, None)
-        };
-        let duration = ceil_ms(b.duration.max(0.001));
-        processes.insert(format!("{kind}_duration"));
-        if ext_eff.is_some() {
-            processes.insert(format!("{kind}_energy"));
-        }
-        let render = |dur: &str, extra: &Option<String>| {
-            let mut e = eff.clone();
-            if let Some(x) = extra {
-                e.push(x.clone());
-            }
-            action_text(&an, dur, &cond, &e)
-        };
-        std_actions.push_str(&render(&num(duration), &std_eff));
-        ext_actions.push_str(&render(&format!("{kind}_duration"), &ext_eff));
-    }
-    for ins in &coarse.insertable {
-        let Some(est) = &ins.estimate else { continue };
-        let base = pddl_name(&ins.behavior);
-        // One action per slot in which it can be inserted, gated by the slot's own fact and
-        // lasting the slot's longest duration; without slots (a plan stored before them),
-        // one action anywhere with the estimate's duration.
-        let slots: Vec<(String, Option<String>, Option<&crate::expand::InsertSlot>)> =
-            match &ins.slots {
-                None => vec![(base.clone(), None, None)],
-                Some(slots) => slots
-                    .iter()
-                    .enumerate()
-                    .map(|(k, slot)| {
-                        let an = if slots.len() == 1 {
-                            base.clone()
-                        } else {
-                            format!("{base}_s{k}")
-                        };
-                        let fact = format!("(slot_{an})");
-                        preds.push(fact.clone());
-                        let open = round_ms(slot.from) - EPSILON;
-                        if open > resume.unwrap_or(0.0) {
-                            tils.push((open, fact.clone()));
-                        } else {
-                            init.push(fact.clone());
-                        }
-                        tils.push((round_ms(slot.to) + EPSILON, format!("(not {fact})")));
-                        (an, Some(fact), Some(slot))
-                    })
-                    .collect(),
-            };
-        // A sized charge: one action per level the planner may charge to (`charge_s3_to85`).
-        let levels: Vec<Option<f64>> = match ins.target {
-            Some(_) if !ins.levels.is_empty() => ins.levels.iter().map(|l| Some(*l)).collect(),
-            t => vec![t],
-        };
-        let sized = levels.len() > 1;
-        let each = slots.iter().flat_map(|(an, fact, slot)| {
-            levels.iter().map(move |level| {
-                let name = match level {
-                    Some(l) if sized => format!("{an}_to{}", num(*l).replace('.', "_")),
-                    _ => an.clone(),
-                };
-                // A charge lasts what its deficit needs at the slot's rate.
-                let duration = match (level, slot.and_then(|s| s.per_percent)) {
-                    (Some(t), Some(k)) => format!(
-                        "(+ {} (* (- {} (energy)) {}))",
-                        num(MIN_INSERTED_DURATION),
-                        num(*t),
-                        pddl::print::format_number((k * 1e6).ceil() / 1e6)
-                    ),
-                    _ => num(ceil_ms(slot.map_or(est.duration, |s| s.duration))),
-                };
-                (name, fact.clone(), duration, *level)
-            })
-        });
-        let each: Vec<(String, Option<String>, String, Option<f64>)> = each.collect();
-        for (an, fact, duration, level) in each {
-            let role = match level {
-                Some(target) if sized => ActionRole::Sized {
-                    behavior: ins.behavior.clone(),
-                    target,
-                },
-                _ => ActionRole::Insert(ins.behavior.clone()),
-            };
-            actions.insert(an.clone(), role);
-            let mut cond = vec!["(at start (idle))".to_string()];
-            if let Some(f) = &fact {
-                cond.push(format!("(at start {f})"));
-                // The slot was found from the floor up (`insertion_slots`): a charge from
-                // less is not known to reach its target before the Sun fails it.
-                if level.is_some() {
-                    let from = ctx.job.rover.energy_floor.min(est.state_before.energy);
-                    cond.push(format!("(at start (>= (energy) {}))", num(from)));
-                }
-            }
-            if resume.is_some() {
-                cond.push("(at start (resumed))".into());
-            }
-            let eff = vec![
-                "(at start (not (idle)))".to_string(),
-                "(at end (idle))".to_string(),
-            ];
-            if est.comm_window {
-                for t in ["at start", "over all", "at end"] {
-                    cond.push(format!("({t} (communication_accessible))"));
-                }
-            }
-            let (std_e, ext_e) = match level {
-                Some(t) => {
-                    cond.push(format!("(at start (< (energy) {}))", num(t)));
-                    let a = format!("(at end (assign (energy) {}))", num(t));
-                    (Some(a.clone()), Some(a))
-                }
-                None => {
-                    let d = round_ms(est.energy_delta());
-                    if d == 0.0 {
-                        (None, None)
-                    } else {
-                        processes.insert(format!("{an}_energy"));
-                        (
-                            Some(if d < 0.0 {
-                                format!("(at end (decrease (energy) {}))", num(-d))
-                            } else {
-                                format!("(at end (increase (energy) {}))", num(d))
-                            }),
-                            Some(format!("(at end (increase (energy) {an}_energy))")),
-                        )
-                    }
-                }
-            };
-            processes.insert(format!("{an}_duration"));
-            let with = |x: &Option<String>| {
-                let mut e = eff.clone();
-                if let Some(x) = x {
-                    e.push(x.clone());
-                }
-                e
-            };
-            std_actions.push_str(&action_text(&an, &duration, &cond, &with(&std_e)));
-            ext_actions.push_str(&action_text(
-                &an,
-                &format!("{an}_duration"),
-                &cond,
-                &with(&ext_e),
-            ));
-        }
-    }
-    // Windows: the link (merged where forecasts overlap), and each bound window's own fact.
-    let mut link: Vec<(f64, f64)> = Vec::new();
-    for &(a, b) in &ctx.job.windows {
-        let (a, b) = (round_ms(a), round_ms(b));
-        match link.last_mut() {
-            Some(last) if a <= last.1 => last.1 = last.1.max(b),
-            _ => link.push((a, b)),
-        }
-    }
-    let spans = link
-        .into_iter()
-        .map(|w| ("(communication_accessible)".to_string(), w))
-        .chain(bound.iter().filter_map(|&k| {
-            let &(a, b) = ctx.job.windows.get(k)?;
-            preds.push(format!("(in_window_{k})"));
-            Some((format!("(in_window_{k})"), (round_ms(a), round_ms(b))))
-        }))
-        .collect::<Vec<_>>();
-    for (fact, (open, close)) in spans {
-        if close <= 0.0 {
-            continue;
-        }
-        if open <= 0.0 {
-            init.push(fact.clone());
-        } else {
-            tils.push((open, fact.clone()));
-        }
-        tils.push((close, format!("(not {fact})")));
-    }
-    if let Some(w) = initial
-        .waypoint
-        .as_ref()
-        .and_then(|w| names.waypoints.get(w))
-    {
-        init.push(format!("(rover_at {w})"));
-    }
-    // The idle before the first behavior planned (from the round's start, or after the
-    // behaviors done) has no behavior before it to carry it: the initial charge does.
-    let first_idle = coarse
-        .behaviors
-        .iter()
-        .find(|b| !b.executed)
-        .map_or(0.0, PlannedBehavior::idle_drain);
-    let energy0 = (initial.energy + first_idle).clamp(0.0, ctx.job.rover.energy_max);
-    init.push(format!("(= (energy) {})", num(energy0)));
-    tils.sort_by(|x, y| x.0.total_cmp(&y.0));
-
-    let objects: Vec<&str> = names.waypoints.values().map(String::as_str).collect();
-    let header = |ext: bool| {
-        let mut d = String::new();
-        let _ = writeln!(d, "(define (domain {domain_name})");
-        let _ = writeln!(
-            d,
-            "  (:requirements :typing :durative-actions :fluents :timed-initial-literals)"
-        );
-        let _ = writeln!(d, "  (:types waypoint)");
-        if !objects.is_empty() {
-            let _ = writeln!(d, "  (:constants {} - waypoint)", objects.join(" "));
-        }
-        let _ = writeln!(d, "  (:predicates\n    {})", preds.join("\n    "));
-        let _ = writeln!(d, "  (:functions (energy))");
-        if ext {
-            let ps: Vec<&str> = processes.iter().map(String::as_str).collect();
-            let _ = writeln!(d, "  (:processes {})", ps.join(" "));
-        }
-        d
-    };
-    let standard_domain = format!("{}{std_actions})\n", header(false));
-    let extended_domain = format!("{}{ext_actions})\n", header(true));
-    let mut problem = String::new();
-    let _ = writeln!(problem, "(define (problem {})", pddl_name(problem_name));
-    let _ = writeln!(problem, "  (:domain {domain_name})");
-    let _ = writeln!(problem, "  (:init");
-    for f in &init {
-        let _ = writeln!(problem, "    {f}");
-    }
-    for (t, lit) in &tils {
-        let _ = writeln!(problem, "    (at {} {lit})", num(*t));
-    }
-    let _ = writeln!(problem, "  )");
-    let _ = writeln!(problem, "  (:goal (and {}))", goal.join(" "));
-    let _ = writeln!(problem, "  (:metric minimize (total-time)))");
-    let files = ProblemFiles {
-        standard_domain,
-        standard_problem: problem.clone(),
-        extended_domain,
-        extended_problem: problem,
-        actions,
-    };
-    verify(&files)?;
-    Ok(files)
+    extra
 }
 
-fn action_text(name: &str, duration: &str, cond: &[String], eff: &[String]) -> String {
-    format!(
-        "  (:durative-action {name}\n    :parameters ()\n    :duration (= ?duration {duration})\n    :condition (and {})\n    :effect (and {}))\n",
-        cond.join("\n      "),
-        eff.join("\n      ")
-    )
+/// How long an inserted action lasts: what a charge's deficit needs at its slot's rate, or
+/// the slot's (the estimate's) duration.
+fn insert_duration(
+    est: &PlannedBehavior,
+    slot: Option<&InsertSlot>,
+    level: Option<f64>,
+) -> NumExpr {
+    match (level, slot.and_then(|s| s.per_percent)) {
+        (Some(t), Some(k)) => {
+            let op = |o, args| NumExpr::Op(o, args, Span::default());
+            let deficit = op(ArithOp::Sub, vec![number(t), NumExpr::Fluent(energy())]);
+            // Per-percent rates keep six decimals, rounded up: a charge never gets shorter.
+            let rate = NumExpr::Number((k * 1e6).ceil() / 1e6, Span::default());
+            op(
+                ArithOp::Add,
+                vec![
+                    number(MIN_INSERTED_DURATION),
+                    op(ArithOp::Mul, vec![deficit, rate]),
+                ],
+            )
+        }
+        _ => number(ceil_ms(slot.map_or(est.duration, |s| s.duration))),
+    }
+}
+
+/// A proposition without arguments, as declared.
+fn signature(name: &str) -> Signature {
+    Signature {
+        name: Name::new(name),
+        parameters: Vec::new(),
+    }
+}
+
+/// A proposition without arguments.
+fn fact(name: &str) -> Atom {
+    Atom {
+        predicate: Name::new(name),
+        args: Vec::new(),
+        span: Span::default(),
+    }
+}
+
+/// `(rover_at w)`.
+fn rover_at(w: &str) -> Atom {
+    Atom {
+        predicate: Name::new("rover_at"),
+        args: vec![Term::Const(Name::new(w))],
+        span: Span::default(),
+    }
+}
+
+fn holds(atom: &Atom) -> Condition {
+    Condition::Atom(atom.clone())
+}
+
+/// A number as PDDL gets it: to the millisecond.
+fn number(x: f64) -> NumExpr {
+    NumExpr::Number(round_ms(x), Span::default())
+}
+
+/// `(energy)`, the rover's charge in percent.
+fn energy() -> FluentRef {
+    FluentRef {
+        function: Name::new("energy"),
+        args: Vec::new(),
+        span: Span::default(),
+    }
+}
+
+/// `(op (energy) x)`.
+fn energy_compare(op: CompOp, x: f64) -> Condition {
+    Condition::Compare(op, NumExpr::Fluent(energy()), number(x), Span::default())
+}
+
+/// `(>= (energy) x)`.
+fn energy_at_least(x: f64) -> Condition {
+    energy_compare(CompOp::Ge, x)
+}
+
+/// `(assign (energy) x)`.
+fn assign_energy(x: f64) -> Effect {
+    Effect::Numeric(AssignOp::Assign, energy(), number(x), Span::default())
+}
+
+/// The same effect in both forms.
+fn both(e: Effect) -> EnergyEffects {
+    (Some(e.clone()), Some(e))
+}
+
+/// A net change of `delta`: by the number in the standard form, by the procedure in the
+/// extended one (the procedure's value carries the sign); none for no change.
+fn change_energy(delta: f64, procedure: &str) -> EnergyEffects {
+    let numeric = |op, x| Effect::Numeric(op, energy(), x, Span::default());
+    let standard = if delta < 0.0 {
+        numeric(AssignOp::Decrease, number(-delta))
+    } else if delta > 0.0 {
+        numeric(AssignOp::Increase, number(delta))
+    } else {
+        return (None, None);
+    };
+    let extended = numeric(AssignOp::Increase, NumExpr::Procedure(Name::new(procedure)));
+    (Some(standard), Some(extended))
 }
 
 /// Parses and checks both forms; any fault is an hpom bug, reported, never ignored. Returns
@@ -617,21 +922,34 @@ fn parse_checked(
     let problem = pddl::parse_problem(p).map_err(|e| {
         StageError::Pddl(format!("{which} problem: {}", e.render("problem.pddl", p)))
     })?;
+    check_pair(which, &domain, &problem, d, p)?;
+    Ok((domain, problem))
+}
+
+/// Checks one form's domain and problem, each fault rendered against the text its span
+/// points into (`d`, `p`: the printed domain and problem).
+fn check_pair(
+    which: &str,
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    d: &str,
+    p: &str,
+) -> Result<(), StageError> {
     // Each fault rendered against the text its span points into (a problem's faults were
     // rendered against the domain's text, at the wrong line).
-    if let Some(f) = pddl::check_domain(&domain).first() {
+    if let Some(f) = pddl::check_domain(domain).first() {
         return Err(StageError::Pddl(format!(
             "{which}: {}",
             f.render("domain.pddl", d)
         )));
     }
-    if let Some(f) = pddl::check_problem(&domain, &problem).first() {
+    if let Some(f) = pddl::check_problem(domain, problem).first() {
         return Err(StageError::Pddl(format!(
             "{which}: {}",
             f.render("problem.pddl", p)
         )));
     }
-    Ok((domain, problem))
+    Ok(())
 }
 
 #[cfg(test)]
