@@ -26,7 +26,9 @@ use crate::expand::{
     BehaviorInstance, BehaviorSequence, Brackets, CoarsePlan, Ctx, PlannedBehavior, SimState,
     StageError, instruction_expansion_from, resolve_behavior,
 };
-use crate::solve::{FinePlan, Iterand};
+use crate::model::TelemetryTolerances;
+use crate::procedure::Job;
+use crate::solve::{FineBehavior, FinePlan, Iterand};
 use crate::time::{Utc, human_duration};
 use crate::value::Point;
 use serde::{Deserialize, Serialize};
@@ -244,8 +246,64 @@ pub fn reconcile(
     report: &Telemetry,
 ) -> Result<(Reconciliation, Option<Execution>), TelemetryError> {
     let job = ctx.job;
-    let tol = &ctx.lib.library.tolerances.telemetry;
-    let iso = |t: f64| job.origin.plus(t).to_iso();
+    let at = report_time(job, previous, report)?;
+    check_state(job, report)?;
+    let (actual_point, actual_waypoint) = reported_position(job, &report.position)?;
+    // The plan in time order, and how much of it the report says is done.
+    let mut order: Vec<&FineBehavior> = fine.behaviors.iter().collect();
+    order.sort_by(|a, b| a.planned.start.total_cmp(&b.planned.start));
+    let done = completed_prefix(&order, iteration, report)?;
+    let mut findings = Findings {
+        tolerances: &ctx.lib.library.tolerances.telemetry,
+        origin: job.origin,
+        at,
+        items: Vec::new(),
+    };
+    findings.state(predicted_at(ctx, fine, at), report, actual_point);
+    findings.fresh(&order[..done]);
+    findings.behind(&order[done..]);
+    let findings = findings.items;
+    let beyond = findings.iter().any(|f| f.beyond_tolerance);
+    let remaining = order[done..].iter().any(|f| !f.instance.inserted);
+    let replanned = beyond && remaining;
+    let execution = replanned.then(|| {
+        let state = resumed_state(
+            job,
+            &order,
+            done,
+            report,
+            at,
+            (actual_point, actual_waypoint),
+        );
+        Execution {
+            at,
+            state,
+            completed: report.completed.clone(),
+            executed: history(&order[..done], at),
+            instances: order[..done].iter().map(|f| f.instance.clone()).collect(),
+        }
+    });
+    Ok((
+        Reconciliation {
+            at: job.origin.plus(at).to_iso(),
+            completed: report.completed.clone(),
+            findings,
+            replanned,
+            iteration,
+            new_iteration: None,
+            telemetry: report.clone(),
+        },
+        execution,
+    ))
+}
+
+/// The report's time, in seconds from the session's start: not before it, nor before the
+/// previous report.
+fn report_time(
+    job: &Job,
+    previous: Option<&Execution>,
+    report: &Telemetry,
+) -> Result<f64, TelemetryError> {
     let at = report.at.since(job.origin);
     if !at.is_finite() || at < 0.0 {
         return Err(refuse(
@@ -265,10 +323,15 @@ pub fn reconcile(
             format!(
                 "{} is before the previous report's time {}",
                 report.at.to_iso(),
-                iso(p.at)
+                job.origin.plus(p.at).to_iso()
             ),
         ));
     }
+    Ok(at)
+}
+
+/// The reported charge and heading are numbers the rover can have.
+fn check_state(job: &Job, report: &Telemetry) -> Result<(), TelemetryError> {
     let max = job.rover.energy_max;
     if !report.energy.is_finite() || report.energy < 0.0 || report.energy > max {
         return Err(refuse(
@@ -281,15 +344,21 @@ pub fn reconcile(
     {
         return Err(refuse("/heading_deg", "must be a finite number of degrees"));
     }
-    let (actual_point, actual_waypoint) = match &report.position {
+    Ok(())
+}
+
+/// Where the rover is, and the waypoint it is at, if any.
+fn reported_position(
+    job: &Job,
+    position: &ReportedPosition,
+) -> Result<(Point, Option<String>), TelemetryError> {
+    match position {
         ReportedPosition::Waypoint(name) => match job.map.waypoint(name) {
-            Some(w) => (w.point(), Some(w.name.clone())),
-            None => {
-                return Err(refuse(
-                    "/position",
-                    format!("the job's map has no waypoint '{name}'"),
-                ));
-            }
+            Some(w) => Ok((w.point(), Some(w.name.clone()))),
+            None => Err(refuse(
+                "/position",
+                format!("the job's map has no waypoint '{name}'"),
+            )),
         },
         ReportedPosition::Point { x, y } => {
             if !x.is_finite() || !y.is_finite() {
@@ -303,12 +372,18 @@ pub fn reconcile(
                 .iter()
                 .find(|w| w.point().distance(p) <= 0.01)
                 .map(|w| w.name.clone());
-            (p, w)
+            Ok((p, w))
         }
-    };
-    // The plan in time order, and where each reported behavior is in it.
-    let mut order: Vec<&crate::solve::FineBehavior> = fine.behaviors.iter().collect();
-    order.sort_by(|a, b| a.planned.start.total_cmp(&b.planned.start));
+    }
+}
+
+/// How many behaviors of the plan (in time order) the report says are done: its list must
+/// be a prefix of the plan, in order, without repeats, including what earlier reports said.
+fn completed_prefix(
+    order: &[&FineBehavior],
+    iteration: u32,
+    report: &Telemetry,
+) -> Result<usize, TelemetryError> {
     let index: BTreeMap<&str, usize> = order
         .iter()
         .enumerate()
@@ -362,183 +437,204 @@ pub fn reconcile(
             ),
         ));
     }
+    Ok(done)
+}
 
-    // Findings: the state at the report's time.
-    let (e, p, h) = predicted_at(ctx, fine, at);
-    let mut findings = Vec::new();
-    let mut add = |item: &str,
-                   field: &str,
-                   predicted: Json,
-                   actual: Json,
-                   delta: f64,
-                   tolerance: f64,
-                   what: String| {
-        let beyond = delta.abs() > tolerance + 1e-9;
-        findings.push(Finding {
-            item: item.into(),
-            field: field.into(),
-            predicted,
-            actual,
-            delta,
-            tolerance,
+/// The findings of one report, as they are gathered: the state at the report's time, then
+/// each behavior's end.
+struct Findings<'a> {
+    tolerances: &'a TelemetryTolerances,
+    origin: Utc,
+    /// The report's time, seconds from the origin.
+    at: f64,
+    items: Vec<Finding>,
+}
+
+/// One finding before its verdict: what was compared, and how far apart.
+struct Comparison<'a> {
+    item: &'a str,
+    field: &'a str,
+    predicted: Json,
+    actual: Json,
+    delta: f64,
+    tolerance: f64,
+}
+
+impl Findings<'_> {
+    fn iso(&self, t: f64) -> String {
+        self.origin.plus(t).to_iso()
+    }
+
+    fn add(&mut self, c: Comparison, what: String) {
+        let beyond = c.delta.abs() > c.tolerance + 1e-9;
+        self.items.push(Finding {
+            item: c.item.into(),
+            field: c.field.into(),
+            predicted: c.predicted,
+            actual: c.actual,
+            delta: c.delta,
+            tolerance: c.tolerance,
             beyond_tolerance: beyond,
             message: format!(
                 "{what}: {} tolerance",
                 if beyond { "beyond" } else { "within" }
             ),
         });
-    };
-    let round = |x: f64| (x * 1000.0).round() / 1000.0;
-    add(
-        "state",
-        "energy",
-        json!(round(e)),
-        json!(report.energy),
-        report.energy - e,
-        tol.energy,
-        format!(
-            "the charge at {} is {:.1} %, the plan predicted {:.1} % ({:+.1} points)",
-            iso(at),
-            report.energy,
-            e,
-            report.energy - e
-        ),
-    );
-    let dist = p.distance(actual_point);
-    add(
-        "state",
-        "position",
-        json!({"x": round(p.x), "y": round(p.y)}),
-        json!({"x": actual_point.x, "y": actual_point.y}),
-        dist,
-        tol.position_m,
-        format!(
-            "the rover is {dist:.2} m from where the plan put it at {}",
-            iso(at)
-        ),
-    );
-    if let Some(rh) = report.heading_deg {
-        let d = angle_diff(h, rh);
-        add(
-            "state",
-            "heading",
-            json!(round(h)),
-            json!(rh),
-            d,
-            tol.heading_deg,
-            format!("the heading is {rh:.1}°, the plan predicted {h:.1}° ({d:+.1}°)"),
-        );
     }
-    // Each behavior newly done: its planned end against the report's time (the report
-    // comes at the end of the last one; the others ended by then).
-    let fresh: Vec<&crate::solve::FineBehavior> = order[..done]
-        .iter()
-        .filter(|f| !f.planned.executed)
-        .copied()
-        .collect();
-    for (k, f) in fresh.iter().enumerate() {
-        let b = &f.planned;
-        let is_last = k + 1 == fresh.len();
-        let delta = if is_last {
-            at - b.end()
-        } else {
-            (at - b.end()).min(0.0)
+
+    /// The rover's charge, position and heading against what the plan predicted
+    /// (`predicted`: [`predicted_at`] the report's time).
+    fn state(&mut self, predicted: (f64, Point, f64), report: &Telemetry, actual: Point) {
+        let (e, p, h) = predicted;
+        let round = |x: f64| (x * 1000.0).round() / 1000.0;
+        let at = self.iso(self.at);
+        let comparison = Comparison {
+            item: "state",
+            field: "energy",
+            predicted: json!(round(e)),
+            actual: json!(report.energy),
+            delta: report.energy - e,
+            tolerance: self.tolerances.energy,
         };
-        add(
-            &b.id,
-            "end",
-            json!(iso(b.end())),
-            json!(iso(at)),
-            delta,
-            tol.time_s,
-            if is_last {
+        self.add(
+            comparison,
+            format!(
+                "the charge at {at} is {:.1} %, the plan predicted {e:.1} % ({:+.1} points)",
+                report.energy,
+                report.energy - e
+            ),
+        );
+        let dist = p.distance(actual);
+        let comparison = Comparison {
+            item: "state",
+            field: "position",
+            predicted: json!({"x": round(p.x), "y": round(p.y)}),
+            actual: json!({"x": actual.x, "y": actual.y}),
+            delta: dist,
+            tolerance: self.tolerances.position_m,
+        };
+        self.add(
+            comparison,
+            format!("the rover is {dist:.2} m from where the plan put it at {at}"),
+        );
+        if let Some(rh) = report.heading_deg {
+            let d = angle_diff(h, rh);
+            let comparison = Comparison {
+                item: "state",
+                field: "heading",
+                predicted: json!(round(h)),
+                actual: json!(rh),
+                delta: d,
+                tolerance: self.tolerances.heading_deg,
+            };
+            self.add(
+                comparison,
+                format!("the heading is {rh:.1}°, the plan predicted {h:.1}° ({d:+.1}°)"),
+            );
+        }
+    }
+
+    /// Each behavior newly done: its planned end against the report's time (the report
+    /// comes at the end of the last one; the others ended by then).
+    fn fresh(&mut self, done: &[&FineBehavior]) {
+        let fresh: Vec<&FineBehavior> = done
+            .iter()
+            .filter(|f| !f.planned.executed)
+            .copied()
+            .collect();
+        for (k, f) in fresh.iter().enumerate() {
+            let b = &f.planned;
+            let is_last = k + 1 == fresh.len();
+            let delta = if is_last {
+                self.at - b.end()
+            } else {
+                (self.at - b.end()).min(0.0)
+            };
+            let (end, at) = (self.iso(b.end()), self.iso(self.at));
+            let what = if is_last {
                 format!(
-                    "{} '{}' was planned to end at {}, reported done at {} ({})",
+                    "{} '{}' was planned to end at {end}, reported done at {at} ({})",
                     b.id,
                     b.behavior,
-                    iso(b.end()),
-                    iso(at),
                     signed_duration(delta)
                 )
             } else {
                 format!(
-                    "{} '{}' was planned to end at {} and was done by {}",
-                    b.id,
-                    b.behavior,
-                    iso(b.end()),
-                    iso(at)
+                    "{} '{}' was planned to end at {end} and was done by {at}",
+                    b.id, b.behavior
                 )
-            },
-        );
-    }
-    // Behind schedule: planned to be over by the report's time, not reported done.
-    for f in order[done..].iter().filter(|f| f.planned.end() < at) {
-        let b = &f.planned;
-        add(
-            &b.id,
-            "end",
-            json!(iso(b.end())),
-            Json::Null,
-            at - b.end(),
-            tol.time_s,
-            format!(
-                "{} '{}' was planned to end at {}, but is not reported done at {}",
-                b.id,
-                b.behavior,
-                iso(b.end()),
-                iso(at)
-            ),
-        );
-    }
-    let beyond = findings.iter().any(|f| f.beyond_tolerance);
-    let remaining = order[done..].iter().any(|f| !f.instance.inserted);
-    let replanned = beyond && remaining;
-    let execution = replanned.then(|| {
-        // The rest of the rover's state as the plan had it when the report came.
-        let base = order
-            .get(done)
-            .map(|f| f.planned.state_before.clone())
-            .or_else(|| order.last().map(|f| f.planned.state_before.clone()))
-            .unwrap_or_else(|| SimState {
-                time: at,
-                position: actual_point,
-                waypoint: None,
-                heading: 0.0,
-                roll: 0.0,
-                pitch: 0.0,
-                work_mode: job.rover.idle_mode.clone(),
-                energy: report.energy,
-            });
-        let state = SimState {
-            time: at,
-            position: actual_point,
-            waypoint: actual_waypoint.clone(),
-            heading: report
-                .heading_deg
-                .map_or(base.heading, |h| h.rem_euclid(360.0)),
-            energy: report.energy,
-            ..base
-        };
-        Execution {
-            at,
-            state,
-            completed: report.completed.clone(),
-            executed: history(&order[..done], at),
-            instances: order[..done].iter().map(|f| f.instance.clone()).collect(),
+            };
+            let comparison = Comparison {
+                item: &b.id,
+                field: "end",
+                predicted: json!(end),
+                actual: json!(at),
+                delta,
+                tolerance: self.tolerances.time_s,
+            };
+            self.add(comparison, what);
         }
-    });
-    Ok((
-        Reconciliation {
-            at: iso(at),
-            completed: report.completed.clone(),
-            findings,
-            replanned,
-            iteration,
-            new_iteration: None,
-            telemetry: report.clone(),
-        },
-        execution,
-    ))
+    }
+
+    /// Behind schedule: planned to be over by the report's time, not reported done.
+    fn behind(&mut self, rest: &[&FineBehavior]) {
+        let at = self.at;
+        for f in rest.iter().filter(|f| f.planned.end() < at) {
+            let b = &f.planned;
+            let (end, at) = (self.iso(b.end()), self.iso(self.at));
+            let comparison = Comparison {
+                item: &b.id,
+                field: "end",
+                predicted: json!(end),
+                actual: Json::Null,
+                delta: self.at - b.end(),
+                tolerance: self.tolerances.time_s,
+            };
+            self.add(
+                comparison,
+                format!(
+                    "{} '{}' was planned to end at {end}, but is not reported done at {at}",
+                    b.id, b.behavior
+                ),
+            );
+        }
+    }
+}
+
+/// The state a replan starts from: the reported charge, place and heading, and the rest of
+/// the rover's state as the plan had it when the report came.
+fn resumed_state(
+    job: &Job,
+    order: &[&FineBehavior],
+    done: usize,
+    report: &Telemetry,
+    at: f64,
+    (point, waypoint): (Point, Option<String>),
+) -> SimState {
+    let base = order
+        .get(done)
+        .map(|f| f.planned.state_before.clone())
+        .or_else(|| order.last().map(|f| f.planned.state_before.clone()))
+        .unwrap_or_else(|| SimState {
+            time: at,
+            position: point,
+            waypoint: None,
+            heading: 0.0,
+            roll: 0.0,
+            pitch: 0.0,
+            work_mode: job.rover.idle_mode.clone(),
+            energy: report.energy,
+        });
+    SimState {
+        time: at,
+        position: point,
+        waypoint,
+        heading: report
+            .heading_deg
+            .map_or(base.heading, |h| h.rem_euclid(360.0)),
+        energy: report.energy,
+        ..base
+    }
 }
 
 fn signed_duration(d: f64) -> String {
@@ -552,7 +648,7 @@ fn signed_duration(d: f64) -> String {
 /// The completed behaviors as history: marked executed and pinned, and moved earlier where
 /// the plan had them end after the report's time (they were done by then), so nothing of
 /// the past overlaps what is planned from `at`.
-fn history(done: &[&crate::solve::FineBehavior], at: f64) -> Vec<PlannedBehavior> {
+fn history(done: &[&FineBehavior], at: f64) -> Vec<PlannedBehavior> {
     let mut out: Vec<PlannedBehavior> = done.iter().map(|f| f.planned.clone()).collect();
     let mut limit = at;
     for b in out.iter_mut().rev() {
