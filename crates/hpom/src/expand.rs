@@ -1052,248 +1052,28 @@ pub fn expand_behavior(
     state: &mut SimState,
     previous: Option<&PlannedBehavior>,
 ) -> Result<PlannedBehavior, StageError> {
-    let lib = ctx.lib;
-    let kind = lib
-        .library
-        .behavior(&inst.behavior)
-        .ok_or_else(|| StageError::Behavior {
-            behavior_id: inst.id.clone(),
-            behavior: inst.behavior.clone(),
-            message: "no such behavior in the library".into(),
-        })?;
-    let bfail = |message: String| StageError::Behavior {
-        behavior_id: inst.id.clone(),
-        behavior: inst.behavior.clone(),
-        message,
-    };
-    let empty = BTreeMap::new();
-    let base_scope = MapScope {
-        layers: vec![&inst.branches, &inst.params],
-        extra: Some((state, ctx.job)),
-    };
-    // Preconditions.
-    if let Some(text) = &kind.preconditions.position {
-        let want = eval(lib, text, &base_scope).map_err(&bfail)?;
-        let here = base_scope.get("position");
-        if here.as_ref() != Some(&want) {
-            return Err(StageError::Position {
-                behavior_id: inst.id.clone(),
-                behavior: inst.behavior.clone(),
-                want: want.to_string(),
-                here: here.map_or("?".into(), |h| h.to_string()),
-            });
-        }
-    }
-    if !kind.preconditions.work_mode.is_empty()
-        && !kind.preconditions.work_mode.contains(&state.work_mode)
-    {
-        return Err(bfail(format!(
-            "needs work mode {}, but the rover is in '{}'",
-            kind.preconditions.work_mode.join(" or "),
-            state.work_mode
-        )));
-    }
-    drop(base_scope);
+    let x = Expansion::new(ctx, inst)?;
+    x.preconditions(state)?;
     let state_before = state.clone();
-    let start = state.time;
-    let energy_start = state.energy;
+    let (start, energy_start) = (state.time, state.energy);
     let position_before = state.waypoint.clone();
     let mut min_energy = state.energy;
-    let flat = flatten(&seq.items);
-    let mut instructions = Vec::with_capacity(flat.len());
+    let mut instructions = Vec::new();
     let mut all_params: BTreeMap<String, Value> = BTreeMap::new();
-    for (k, (name, args)) in flat.iter().enumerate() {
-        let ins = lib
-            .library
-            .instruction(name)
-            .ok_or_else(|| bfail(format!("no instruction '{name}'")))?;
+    for (k, (name, args)) in flatten(&seq.items).into_iter().enumerate() {
         let prev = previous
             .and_then(|p| p.instructions.get(k))
             .filter(|p| p.name == *name);
-        let ins_start = state.time;
-        let cfail = |field: &str, fault: ValueFault| StageError::Compute {
-            behavior_id: inst.id.clone(),
-            behavior: inst.behavior.clone(),
-            instruction: name.to_string(),
-            field: field.to_string(),
-            message: fault.message,
-            procedure: fault.procedure,
-            unavailable: fault.unavailable,
-            at: Some(ins_start),
-        };
-        let mut locals: BTreeMap<String, Value> = BTreeMap::new();
-        let mut dynamic = Vec::new();
-        let mut cache: HashMap<String, Outputs> = HashMap::new();
-        for p in &ins.params {
-            let reuse = prev
-                .filter(|_| !p.value.is_dynamic())
-                .and_then(|pp| pp.params.get(&p.name));
-            let v = match reuse {
-                Some(v) => v.clone(),
-                None => {
-                    let v =
-                        source_value(ctx, inst, name, &p.value, &locals, args, state, &mut cache)
-                            .map_err(|m| cfail(&format!("params/{}", p.name), m))?;
-                    p.ty.admit(&v, &p.values)
-                        .map_err(|m| cfail(&format!("params/{}", p.name), m.into()))?
-                }
-            };
-            if p.value.is_dynamic() {
-                dynamic.push(p.name.clone());
-            }
-            locals.insert(p.name.clone(), v);
-        }
-        let duration = match prev.filter(|_| !ins.duration.is_dynamic()) {
-            Some(pp) => pp.duration,
-            None => source_value(
-                ctx,
-                inst,
-                name,
-                &ins.duration,
-                &locals,
-                args,
-                state,
-                &mut cache,
-            )
-            .map_err(|m| cfail("duration", m))?
-            .as_f64()
-            .filter(|d| d.is_finite() && *d >= 0.0)
-            .ok_or_else(|| {
-                cfail(
-                    "duration",
-                    "must be a number of seconds ≥ 0".to_string().into(),
-                )
-            })?,
-        };
-        if ins.duration.is_dynamic() {
-            dynamic.push("duration".into());
-        }
-        locals.insert("duration".into(), Value::Float(duration));
-        let energy = match (&ins.energy, prev) {
-            (None, _) => 0.0,
-            (Some(src), Some(pp)) if !src.is_dynamic() => pp.energy,
-            (Some(src), _) => source_value(ctx, inst, name, src, &locals, args, state, &mut cache)
-                .map_err(|m| cfail("energy", m))?
-                .as_f64()
-                .filter(|e| e.is_finite())
-                .ok_or_else(|| cfail("energy", "must be a number (percent)".to_string().into()))?,
-        };
-        if ins.energy.as_ref().is_some_and(ValueSource::is_dynamic) {
-            dynamic.push("energy".into());
-        }
-        // State changes at the end of the instruction.
-        let sets: Vec<(&str, Value)> = {
-            let scope = MapScope {
-                layers: vec![&locals, args, &inst.branches, &inst.params],
-                extra: Some((state, ctx.job)),
-            };
-            let mut v = Vec::new();
-            for (field, text) in [
-                ("position", &ins.sets.position),
-                ("heading", &ins.sets.heading),
-                ("work_mode", &ins.sets.work_mode),
-            ] {
-                if let Some(t) = text {
-                    v.push((
-                        field,
-                        eval(lib, t, &scope)
-                            .map_err(|m| cfail(&format!("sets/{field}"), m.into()))?,
-                    ));
-                }
-            }
-            v
-        };
-        state.time += duration;
-        state.energy = (state.energy + energy).min(ctx.job.rover.energy_max);
+        let planned = x.instruction(name, args, prev, state)?;
         min_energy = min_energy.min(state.energy);
-        for (field, v) in sets {
-            apply_set(ctx.job, state, field, v)
-                .map_err(|m| cfail(&format!("sets/{field}"), m.into()))?;
-        }
-        for (k2, v) in &locals {
-            if k2 != "duration" {
-                all_params.insert(k2.clone(), v.clone());
-            }
-        }
-        locals.remove("duration");
-        instructions.push(PlannedInstruction {
-            name: name.to_string(),
-            kind: ins.kind,
-            start: ins_start,
-            duration,
-            energy,
-            params: locals,
-            dynamic,
-        });
+        all_params.extend(planned.params.iter().map(|(k, v)| (k.clone(), v.clone())));
+        instructions.push(planned);
     }
-    // Effects.
-    {
-        let scope = MapScope {
-            layers: vec![&inst.branches, &inst.params],
-            extra: Some((state, ctx.job)),
-        };
-        let pos = match &kind.effects.position {
-            Some(text) => Some(eval(lib, text, &scope).map_err(&bfail)?),
-            None => None,
-        };
-        drop(scope);
-        if let Some(p) = pos {
-            apply_set(ctx.job, state, "position", p).map_err(&bfail)?;
-        }
-        if let Some(m) = &kind.effects.work_mode {
-            state.work_mode = m.clone();
-        }
-    }
+    x.effects(state)?;
     let duration = state.time - start;
-    let mut cvars = BTreeMap::new();
-    cvars.insert("duration".to_string(), Value::Float(duration));
-    let scope = MapScope {
-        layers: vec![&cvars, &inst.branches, &inst.params],
-        extra: Some((state, ctx.job)),
-    };
-    let c = &kind.constraints;
-    let opt = |t: &Option<String>| -> Result<Option<f64>, StageError> {
-        t.as_ref()
-            .map(|t| eval_f64(lib, t, &scope).map_err(&bfail))
-            .transpose()
-    };
-    let release = opt(&c.release)?;
-    let deadline = opt(&c.deadline)?;
-    let min_duration = opt(&c.min_duration)?;
-    let max_duration = opt(&c.max_duration)?;
-    let min_energy_at_start = opt(&c.min_energy_at_start)?;
-    let window = match opt(&c.window)? {
-        None => None,
-        Some(k) if k.fract() == 0.0 && k >= 0.0 && (k as usize) < ctx.job.windows.len() => {
-            Some(k as usize)
-        }
-        Some(k) => {
-            return Err(bfail(format!(
-                "constraints/window: window {k} does not exist (the job has {} communication window(s), numbered from 0)",
-                ctx.job.windows.len()
-            )));
-        }
-    };
-    drop(scope);
-    let note = match &kind.note {
-        None => String::new(),
-        Some(text) => {
-            let mut vars = all_params;
-            vars.insert("energy_start".into(), Value::Float(energy_start));
-            vars.insert("energy_end".into(), Value::Float(state.energy));
-            vars.insert("start".into(), Value::Float(start));
-            vars.insert("end".into(), Value::Float(state.time));
-            vars.insert("duration".into(), Value::Float(duration));
-            let scope = MapScope {
-                layers: vec![&vars, &inst.branches, &inst.params, &empty],
-                extra: Some((state, ctx.job)),
-            };
-            match eval(lib, text, &scope) {
-                Ok(v) => v.to_string(),
-                Err(m) => format!("(note: {m})"),
-            }
-        }
-    };
+    let bounds = x.constraints(state, duration)?;
+    let note = x.note(all_params, state, start, energy_start);
+    let c = &x.kind.constraints;
     Ok(PlannedBehavior {
         id: inst.id.clone(),
         behavior: inst.behavior.clone(),
@@ -1305,12 +1085,12 @@ pub fn expand_behavior(
         position_before,
         position_after: state.waypoint.clone(),
         comm_window: c.comm_window,
-        release,
-        deadline,
-        min_duration,
-        max_duration,
-        min_energy_at_start,
-        window,
+        release: bounds.release,
+        deadline: bounds.deadline,
+        min_duration: bounds.min_duration,
+        max_duration: bounds.max_duration,
+        min_energy_at_start: bounds.min_energy_at_start,
+        window: bounds.window,
         bracket: c.bracket,
         pinned: None,
         executed: false,
@@ -1319,6 +1099,288 @@ pub fn expand_behavior(
         state_before,
         idle_energy: 0.0,
     })
+}
+
+/// One behavior instance being computed ([`expand_behavior`]): its kind in the library and
+/// what its faults name.
+struct Expansion<'a> {
+    ctx: &'a Ctx<'a>,
+    inst: &'a BehaviorInstance,
+    kind: &'a Behavior,
+}
+
+/// A behavior's constraints, evaluated at its end.
+struct Bounds {
+    release: Option<f64>,
+    deadline: Option<f64>,
+    min_duration: Option<f64>,
+    max_duration: Option<f64>,
+    min_energy_at_start: Option<f64>,
+    window: Option<usize>,
+}
+
+impl<'a> Expansion<'a> {
+    fn new(ctx: &'a Ctx<'a>, inst: &'a BehaviorInstance) -> Result<Self, StageError> {
+        let kind =
+            ctx.lib
+                .library
+                .behavior(&inst.behavior)
+                .ok_or_else(|| StageError::Behavior {
+                    behavior_id: inst.id.clone(),
+                    behavior: inst.behavior.clone(),
+                    message: "no such behavior in the library".into(),
+                })?;
+        Ok(Expansion { ctx, inst, kind })
+    }
+
+    fn fail(&self, message: String) -> StageError {
+        StageError::Behavior {
+            behavior_id: self.inst.id.clone(),
+            behavior: self.inst.behavior.clone(),
+            message,
+        }
+    }
+
+    /// The behavior's parameters and branches over the rover's state.
+    fn scope<'s>(&'s self, state: &'s SimState) -> MapScope<'s> {
+        MapScope {
+            layers: vec![&self.inst.branches, &self.inst.params],
+            extra: Some((state, self.ctx.job)),
+        }
+    }
+
+    /// The rover is where the behavior starts, in a work mode it accepts.
+    fn preconditions(&self, state: &SimState) -> Result<(), StageError> {
+        let pre = &self.kind.preconditions;
+        if let Some(text) = &pre.position {
+            let scope = self.scope(state);
+            let want = eval(self.ctx.lib, text, &scope).map_err(|m| self.fail(m))?;
+            let here = scope.get("position");
+            if here.as_ref() != Some(&want) {
+                return Err(StageError::Position {
+                    behavior_id: self.inst.id.clone(),
+                    behavior: self.inst.behavior.clone(),
+                    want: want.to_string(),
+                    here: here.map_or("?".into(), |h| h.to_string()),
+                });
+            }
+        }
+        if !pre.work_mode.is_empty() && !pre.work_mode.contains(&state.work_mode) {
+            return Err(self.fail(format!(
+                "needs work mode {}, but the rover is in '{}'",
+                pre.work_mode.join(" or "),
+                state.work_mode
+            )));
+        }
+        Ok(())
+    }
+
+    /// One instruction: its parameters, duration and energy (static ones taken from
+    /// `prev`, the same instruction computed before), and the state it leaves.
+    fn instruction(
+        &self,
+        name: &str,
+        args: &BTreeMap<String, Value>,
+        prev: Option<&PlannedInstruction>,
+        state: &mut SimState,
+    ) -> Result<PlannedInstruction, StageError> {
+        let ins = (self.ctx.lib.library.instruction(name))
+            .ok_or_else(|| self.fail(format!("no instruction '{name}'")))?;
+        let start = state.time;
+        let fault = |field: &str, fault: ValueFault| StageError::Compute {
+            behavior_id: self.inst.id.clone(),
+            behavior: self.inst.behavior.clone(),
+            instruction: name.to_string(),
+            field: field.to_string(),
+            message: fault.message,
+            procedure: fault.procedure,
+            unavailable: fault.unavailable,
+            at: Some(start),
+        };
+        let mut src = Source {
+            ctx: self.ctx,
+            inst: self.inst,
+            instruction: name,
+            args,
+            state: &*state,
+            cache: HashMap::new(),
+        };
+        let mut locals: BTreeMap<String, Value> = BTreeMap::new();
+        let mut dynamic = Vec::new();
+        for p in &ins.params {
+            let field = format!("params/{}", p.name);
+            let reuse = prev
+                .filter(|_| !p.value.is_dynamic())
+                .and_then(|pp| pp.params.get(&p.name));
+            let v = match reuse {
+                Some(v) => v.clone(),
+                None => {
+                    let v = src.value(&p.value, &locals).map_err(|m| fault(&field, m))?;
+                    (p.ty.admit(&v, &p.values)).map_err(|m| fault(&field, m.into()))?
+                }
+            };
+            if p.value.is_dynamic() {
+                dynamic.push(p.name.clone());
+            }
+            locals.insert(p.name.clone(), v);
+        }
+        let duration = match prev.filter(|_| !ins.duration.is_dynamic()) {
+            Some(pp) => pp.duration,
+            None => (src.value(&ins.duration, &locals))
+                .map_err(|m| fault("duration", m))?
+                .as_f64()
+                .filter(|d| d.is_finite() && *d >= 0.0)
+                .ok_or_else(|| {
+                    fault(
+                        "duration",
+                        "must be a number of seconds ≥ 0".to_string().into(),
+                    )
+                })?,
+        };
+        if ins.duration.is_dynamic() {
+            dynamic.push("duration".into());
+        }
+        locals.insert("duration".into(), Value::Float(duration));
+        let energy = match (&ins.energy, prev) {
+            (None, _) => 0.0,
+            (Some(s), Some(pp)) if !s.is_dynamic() => pp.energy,
+            (Some(s), _) => (src.value(s, &locals))
+                .map_err(|m| fault("energy", m))?
+                .as_f64()
+                .filter(|e| e.is_finite())
+                .ok_or_else(|| fault("energy", "must be a number (percent)".to_string().into()))?,
+        };
+        if ins.energy.as_ref().is_some_and(ValueSource::is_dynamic) {
+            dynamic.push("energy".into());
+        }
+        let sets = self
+            .sets(ins, &locals, args, state)
+            .map_err(|(f, m)| fault(&f, m))?;
+        // State changes at the end of the instruction.
+        state.time += duration;
+        state.energy = (state.energy + energy).min(self.ctx.job.rover.energy_max);
+        for (field, v) in sets {
+            apply_set(self.ctx.job, state, field, v)
+                .map_err(|m| fault(&format!("sets/{field}"), m.into()))?;
+        }
+        locals.remove("duration");
+        Ok(PlannedInstruction {
+            name: name.to_string(),
+            kind: ins.kind,
+            start,
+            duration,
+            energy,
+            params: locals,
+            dynamic,
+        })
+    }
+
+    /// What an instruction sets at its end, evaluated at its start (with its own values);
+    /// a fault names its field.
+    fn sets(
+        &self,
+        ins: &VirtualInstruction,
+        locals: &BTreeMap<String, Value>,
+        args: &BTreeMap<String, Value>,
+        state: &SimState,
+    ) -> Result<Vec<(&'static str, Value)>, (String, ValueFault)> {
+        let scope = MapScope {
+            layers: vec![locals, args, &self.inst.branches, &self.inst.params],
+            extra: Some((state, self.ctx.job)),
+        };
+        let mut v = Vec::new();
+        for (field, text) in [
+            ("position", &ins.sets.position),
+            ("heading", &ins.sets.heading),
+            ("work_mode", &ins.sets.work_mode),
+        ] {
+            if let Some(t) = text {
+                let value = eval(self.ctx.lib, t, &scope)
+                    .map_err(|m| (format!("sets/{field}"), m.into()))?;
+                v.push((field, value));
+            }
+        }
+        Ok(v)
+    }
+
+    /// The behavior's own effects at its end: where it leaves the rover, in what mode.
+    fn effects(&self, state: &mut SimState) -> Result<(), StageError> {
+        let pos = match &self.kind.effects.position {
+            Some(text) => {
+                Some(eval(self.ctx.lib, text, &self.scope(state)).map_err(|m| self.fail(m))?)
+            }
+            None => None,
+        };
+        if let Some(p) = pos {
+            apply_set(self.ctx.job, state, "position", p).map_err(|m| self.fail(m))?;
+        }
+        if let Some(m) = &self.kind.effects.work_mode {
+            state.work_mode = m.clone();
+        }
+        Ok(())
+    }
+
+    /// The constraints, evaluated with the behavior's `duration` at its end.
+    fn constraints(&self, state: &SimState, duration: f64) -> Result<Bounds, StageError> {
+        let mut cvars = BTreeMap::new();
+        cvars.insert("duration".to_string(), Value::Float(duration));
+        let scope = MapScope {
+            layers: vec![&cvars, &self.inst.branches, &self.inst.params],
+            extra: Some((state, self.ctx.job)),
+        };
+        let c = &self.kind.constraints;
+        let opt = |t: &Option<String>| -> Result<Option<f64>, StageError> {
+            t.as_ref()
+                .map(|t| eval_f64(self.ctx.lib, t, &scope).map_err(|m| self.fail(m)))
+                .transpose()
+        };
+        let windows = self.ctx.job.windows.len();
+        let window = match opt(&c.window)? {
+            None => None,
+            Some(k) if k.fract() == 0.0 && k >= 0.0 && (k as usize) < windows => Some(k as usize),
+            Some(k) => {
+                return Err(self.fail(format!(
+                    "constraints/window: window {k} does not exist (the job has {windows} communication window(s), numbered from 0)",
+                )));
+            }
+        };
+        Ok(Bounds {
+            release: opt(&c.release)?,
+            deadline: opt(&c.deadline)?,
+            min_duration: opt(&c.min_duration)?,
+            max_duration: opt(&c.max_duration)?,
+            min_energy_at_start: opt(&c.min_energy_at_start)?,
+            window,
+        })
+    }
+
+    /// The behavior's note, with its parameters and its start and end; a fault in it is
+    /// shown in the note rather than refusing the behavior.
+    fn note(
+        &self,
+        mut vars: BTreeMap<String, Value>,
+        state: &SimState,
+        start: f64,
+        energy_start: f64,
+    ) -> String {
+        let Some(text) = &self.kind.note else {
+            return String::new();
+        };
+        vars.insert("energy_start".into(), Value::Float(energy_start));
+        vars.insert("energy_end".into(), Value::Float(state.energy));
+        vars.insert("start".into(), Value::Float(start));
+        vars.insert("end".into(), Value::Float(state.time));
+        vars.insert("duration".into(), Value::Float(state.time - start));
+        let empty = BTreeMap::new();
+        let scope = MapScope {
+            layers: vec![&vars, &self.inst.branches, &self.inst.params, &empty],
+            extra: Some((state, self.ctx.job)),
+        };
+        match eval(self.ctx.lib, text, &scope) {
+            Ok(v) => v.to_string(),
+            Err(m) => format!("(note: {m})"),
+        }
+    }
 }
 
 fn apply_set(job: &Job, state: &mut SimState, field: &str, v: Value) -> Result<(), String> {
@@ -1358,69 +1420,80 @@ fn apply_set(job: &Job, state: &mut SimState, field: &str, v: Value) -> Result<(
     Ok(())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn source_value(
-    ctx: &Ctx,
-    inst: &BehaviorInstance,
-    instruction: &str,
-    src: &ValueSource,
-    locals: &BTreeMap<String, Value>,
-    args: &BTreeMap<String, Value>,
-    state: &SimState,
-    cache: &mut HashMap<String, Outputs>,
-) -> Result<Value, ValueFault> {
-    let scope = MapScope {
-        layers: vec![locals, args, &inst.branches, &inst.params],
-        extra: Some((state, ctx.job)),
-    };
-    match src {
-        ValueSource::Number(x) => Ok(Value::Float(*x)),
-        ValueSource::Text(t) => Ok(eval(ctx.lib, t, &scope)?),
-        ValueSource::Expr(e) => Ok(eval(ctx.lib, &e.expr, &scope)?),
-        ValueSource::Const(c) => Ok(
-            Value::from_json(&c.value).ok_or_else(|| format!("'{}' is not a value", c.value))?
-        ),
-        ValueSource::Procedure(p) => {
-            let mut inputs = BTreeMap::new();
-            for (k, text) in &p.inputs {
-                inputs.insert(k.clone(), eval(ctx.lib, text, &scope)?);
+/// What an instruction's values are computed from: the behavior instance, the instruction
+/// and its arguments, the rover's state at its start, and the procedure outputs already
+/// computed for it (by procedure and inputs: one call serves every value that asks).
+struct Source<'a> {
+    ctx: &'a Ctx<'a>,
+    inst: &'a BehaviorInstance,
+    instruction: &'a str,
+    args: &'a BTreeMap<String, Value>,
+    state: &'a SimState,
+    cache: HashMap<String, Outputs>,
+}
+
+impl Source<'_> {
+    /// One value of the instruction, with its values so far (`locals`) in scope.
+    fn value(
+        &mut self,
+        src: &ValueSource,
+        locals: &BTreeMap<String, Value>,
+    ) -> Result<Value, ValueFault> {
+        let (ctx, inst, instruction, args, state) =
+            (self.ctx, self.inst, self.instruction, self.args, self.state);
+        let cache = &mut self.cache;
+        let scope = MapScope {
+            layers: vec![locals, args, &inst.branches, &inst.params],
+            extra: Some((state, ctx.job)),
+        };
+        match src {
+            ValueSource::Number(x) => Ok(Value::Float(*x)),
+            ValueSource::Text(t) => Ok(eval(ctx.lib, t, &scope)?),
+            ValueSource::Expr(e) => Ok(eval(ctx.lib, &e.expr, &scope)?),
+            ValueSource::Const(c) => Ok(Value::from_json(&c.value)
+                .ok_or_else(|| format!("'{}' is not a value", c.value))?),
+            ValueSource::Procedure(p) => {
+                let mut inputs = BTreeMap::new();
+                for (k, text) in &p.inputs {
+                    inputs.insert(k.clone(), eval(ctx.lib, text, &scope)?);
+                }
+                let key = format!(
+                    "{}{}",
+                    p.procedure,
+                    serde_json::to_string(&inputs).unwrap_or_default()
+                );
+                if !cache.contains_key(&key) {
+                    let req = ProcedureRequest {
+                        procedure: p.procedure.clone(),
+                        behavior_id: inst.id.clone(),
+                        behavior: inst.behavior.clone(),
+                        instruction: instruction.to_string(),
+                        state: snapshot(ctx.job, state),
+                        params: inst.params.clone(),
+                        branches: inst.branches.clone(),
+                        inputs,
+                    };
+                    let out = ctx.registry.call(ctx.job, &req).map_err(|e| ValueFault {
+                        message: e.to_string(),
+                        procedure: Some(p.procedure.clone()),
+                        unavailable: matches!(
+                            e,
+                            crate::procedure::ProcedureError::Timeout { .. }
+                                | crate::procedure::ProcedureError::Transport { .. }
+                        ),
+                    })?;
+                    cache.insert(key.clone(), out);
+                }
+                cache
+                    .get(&key)
+                    .and_then(|o| o.get(&p.output))
+                    .cloned()
+                    .ok_or_else(|| ValueFault {
+                        message: format!("procedure '{}' returned no '{}'", p.procedure, p.output),
+                        procedure: Some(p.procedure.clone()),
+                        unavailable: false,
+                    })
             }
-            let key = format!(
-                "{}{}",
-                p.procedure,
-                serde_json::to_string(&inputs).unwrap_or_default()
-            );
-            if !cache.contains_key(&key) {
-                let req = ProcedureRequest {
-                    procedure: p.procedure.clone(),
-                    behavior_id: inst.id.clone(),
-                    behavior: inst.behavior.clone(),
-                    instruction: instruction.to_string(),
-                    state: snapshot(ctx.job, state),
-                    params: inst.params.clone(),
-                    branches: inst.branches.clone(),
-                    inputs,
-                };
-                let out = ctx.registry.call(ctx.job, &req).map_err(|e| ValueFault {
-                    message: e.to_string(),
-                    procedure: Some(p.procedure.clone()),
-                    unavailable: matches!(
-                        e,
-                        crate::procedure::ProcedureError::Timeout { .. }
-                            | crate::procedure::ProcedureError::Transport { .. }
-                    ),
-                })?;
-                cache.insert(key.clone(), out);
-            }
-            cache
-                .get(&key)
-                .and_then(|o| o.get(&p.output))
-                .cloned()
-                .ok_or_else(|| ValueFault {
-                    message: format!("procedure '{}' returned no '{}'", p.procedure, p.output),
-                    procedure: Some(p.procedure.clone()),
-                    unavailable: false,
-                })
         }
     }
 }
