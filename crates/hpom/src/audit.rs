@@ -98,16 +98,35 @@ fn finding(
 /// operator's order (stage 2's sequence, or the fed-back one of a later iteration; behaviors
 /// the planner inserted are skipped there and checked only for the link and energy).
 pub fn audit(ctx: &Ctx, planned: &[BehaviorInstance], fine: &FinePlan) -> Vec<ReportItem> {
-    let job = ctx.job;
-    let iso = |t: f64| job.origin.plus(t).to_iso();
     let mut items = Vec::new();
+    let bound = bracket_windows(ctx, planned, fine, &mut items);
+    items.extend(operator_order(planned, fine));
+    for fb in &fine.behaviors {
+        let b = &fb.planned;
+        // Bound to a window the job does not have: nothing more to check of it here.
+        let Some(link) = link_findings(ctx, bound.get(b.id.as_str()).copied(), b) else {
+            continue;
+        };
+        items.extend(link);
+        items.extend(energy_findings(ctx, b));
+    }
+    items.extend(idle_intervals(ctx, fine));
+    items
+}
+
+/// The bracket rule, walked in the operator's order: the window each behavior belongs to
+/// (its own, or the TT&C zone it lies in). Faults of the rule go to `items`.
+fn bracket_windows<'p>(
+    ctx: &Ctx,
+    planned: &'p [BehaviorInstance],
+    fine: &FinePlan,
+    items: &mut Vec<ReportItem>,
+) -> BTreeMap<&'p str, usize> {
     let by_id: BTreeMap<&str, &PlannedBehavior> = fine
         .behaviors
         .iter()
         .map(|f| (f.planned.id.as_str(), &f.planned))
         .collect();
-
-    // The bracket rule, walked in the operator's order.
     let mut zone: Option<usize> = None;
     let mut bound: BTreeMap<&str, usize> = BTreeMap::new();
     for inst in planned.iter().filter(|i| !i.inserted) {
@@ -161,7 +180,11 @@ pub fn audit(ctx: &Ctx, planned: &[BehaviorInstance], fine: &FinePlan) -> Vec<Re
             bound.insert(inst.id.as_str(), k);
         }
     }
-    // The operator's order.
+    bound
+}
+
+/// The operator's behaviors run in the operator's order.
+fn operator_order(planned: &[BehaviorInstance], fine: &FinePlan) -> Option<ReportItem> {
     let want: Vec<&str> = planned
         .iter()
         .filter(|i| !i.inserted)
@@ -175,138 +198,146 @@ pub fn audit(ctx: &Ctx, planned: &[BehaviorInstance], fine: &FinePlan) -> Vec<Re
         .collect();
     got.sort_by(|x, y| x.start.total_cmp(&y.start));
     let got_ids: Vec<&str> = got.iter().map(|b| b.id.as_str()).collect();
-    if got_ids != want
-        && let Some(b) = got
-            .iter()
-            .zip(&want)
-            .find(|(b, w)| b.id != **w)
-            .map(|(b, _)| *b)
-            .or_else(|| got.first().copied())
+    if got_ids == want {
+        return None;
+    }
+    let b = got
+        .iter()
+        .zip(&want)
+        .find(|(b, w)| b.id != **w)
+        .map(|(b, _)| *b)
+        .or_else(|| got.first().copied())?;
+    Some(finding(
+        b,
+        "order",
+        None,
+        Some(b.start),
+        format!(
+            "the fine plan runs the operator's behaviors in the order {} instead of {}",
+            got_ids.join(", "),
+            want.join(", ")
+        ),
+        "report this plan: the planner must keep the operator's order",
+        false,
+    ))
+}
+
+/// A behavior lies inside the window it is bound to (`bound`), or, if it needs the link,
+/// inside some window. `None` if it is bound to a window the job does not have.
+fn link_findings(ctx: &Ctx, bound: Option<usize>, b: &PlannedBehavior) -> Option<Vec<ReportItem>> {
+    let job = ctx.job;
+    let iso = |t: f64| job.origin.plus(t).to_iso();
+    let needs_link =
+        (ctx.lib.library.behavior(&b.behavior)).is_some_and(|k| k.constraints.comm_window);
+    let mut items = Vec::new();
+    match bound {
+        Some(k) => {
+            let &(a, e) = job.windows.get(k)?;
+            if b.start < a - TIME_SLACK {
+                items.push(finding(
+                    b,
+                    "window",
+                    Some(a),
+                    Some(b.start),
+                    format!(
+                        "{} '{}' belongs to window {k} ({} to {}) but starts at {}, before the window opens",
+                        b.id, b.behavior, iso(a), iso(e), iso(b.start)
+                    ),
+                    "re-plan (automatic)",
+                    true,
+                ));
+            }
+            if b.end() > e + TIME_SLACK {
+                items.push(finding(
+                    b,
+                    "window",
+                    Some(e),
+                    Some(b.end()),
+                    format!(
+                        "{} '{}' belongs to window {k} ({} to {}) but ends at {}, {:.3} s after the link is lost",
+                        b.id, b.behavior, iso(a), iso(e), iso(b.end()), b.end() - e
+                    ),
+                    "re-plan with the fine duration (automatic); if it persists, move work to a later window or choose a quicker option",
+                    true,
+                ));
+            }
+        }
+        None if needs_link => {
+            let inside = job
+                .windows
+                .iter()
+                .any(|&(a, e)| b.start >= a - TIME_SLACK && b.end() <= e + TIME_SLACK);
+            if !inside {
+                items.push(finding(
+                    b,
+                    "window",
+                    None,
+                    Some(b.end()),
+                    format!(
+                        "{} '{}' needs the link from {} to {}, which is not inside one window",
+                        b.id,
+                        b.behavior,
+                        iso(b.start),
+                        iso(b.end())
+                    ),
+                    "re-plan with the fine duration (automatic); if it persists, choose a shorter option",
+                    true,
+                ));
+            }
+        }
+        None => {}
+    }
+    Some(items)
+}
+
+/// Energy: every instruction's change from the behavior's start stays above the floor, and
+/// the behavior starts with its threshold.
+fn energy_findings(ctx: &Ctx, b: &PlannedBehavior) -> Vec<ReportItem> {
+    let iso = |t: f64| ctx.job.origin.plus(t).to_iso();
+    let mut items = Vec::new();
+    let floor = ctx.lib.library.rover.energy_floor;
+    let max = ctx.lib.library.rover.energy_max;
+    let mut e = b.energy_start;
+    let mut low = (e, b.start);
+    for ins in &b.instructions {
+        e = (e + ins.energy).min(max);
+        if e < low.0 {
+            low = (e, ins.start + ins.duration);
+        }
+    }
+    if low.0 < floor - ENERGY_SLACK {
+        items.push(finding(
+            b,
+            "energy_floor",
+            Some(floor),
+            Some(low.0),
+            format!(
+                "the charge falls to {:.2} % at {} during {} '{}', below the floor of {floor:.1} %",
+                low.0,
+                iso(low.1),
+                b.id,
+                b.behavior
+            ),
+            "re-plan with the fine energy (a charge before it, automatic); if it persists, choose options that consume less",
+            true,
+        ));
+    }
+    if let Some(t) = b.min_energy_at_start
+        && b.energy_start < t - ENERGY_SLACK
     {
         items.push(finding(
             b,
-            "order",
-            None,
-            Some(b.start),
+            "energy_threshold",
+            Some(t),
+            Some(b.energy_start),
             format!(
-                "the fine plan runs the operator's behaviors in the order {} instead of {}",
-                got_ids.join(", "),
-                want.join(", ")
+                "{} '{}' starts with {:.2} % but needs {t:.1} %",
+                b.id, b.behavior, b.energy_start
             ),
-            "report this plan: the planner must keep the operator's order",
-            false,
+            "re-plan with the fine energy (a charge before it, automatic)",
+            true,
         ));
     }
-    for fb in &fine.behaviors {
-        let b = &fb.planned;
-        let kind = ctx.lib.library.behavior(&b.behavior);
-        let needs_link = kind.is_some_and(|k| k.constraints.comm_window);
-        // Windows.
-        match bound.get(b.id.as_str()) {
-            Some(&k) => {
-                let Some(&(a, e)) = job.windows.get(k) else {
-                    continue;
-                };
-                if b.start < a - TIME_SLACK {
-                    items.push(finding(
-                        b,
-                        "window",
-                        Some(a),
-                        Some(b.start),
-                        format!(
-                            "{} '{}' belongs to window {k} ({} to {}) but starts at {}, before the window opens",
-                            b.id, b.behavior, iso(a), iso(e), iso(b.start)
-                        ),
-                        "re-plan (automatic)",
-                        true,
-                    ));
-                }
-                if b.end() > e + TIME_SLACK {
-                    items.push(finding(
-                        b,
-                        "window",
-                        Some(e),
-                        Some(b.end()),
-                        format!(
-                            "{} '{}' belongs to window {k} ({} to {}) but ends at {}, {:.3} s after the link is lost",
-                            b.id, b.behavior, iso(a), iso(e), iso(b.end()), b.end() - e
-                        ),
-                        "re-plan with the fine duration (automatic); if it persists, move work to a later window or choose a quicker option",
-                        true,
-                    ));
-                }
-            }
-            None if needs_link => {
-                let inside = job
-                    .windows
-                    .iter()
-                    .any(|&(a, e)| b.start >= a - TIME_SLACK && b.end() <= e + TIME_SLACK);
-                if !inside {
-                    items.push(finding(
-                        b,
-                        "window",
-                        None,
-                        Some(b.end()),
-                        format!(
-                            "{} '{}' needs the link from {} to {}, which is not inside one window",
-                            b.id,
-                            b.behavior,
-                            iso(b.start),
-                            iso(b.end())
-                        ),
-                        "re-plan with the fine duration (automatic); if it persists, choose a shorter option",
-                        true,
-                    ));
-                }
-            }
-            None => {}
-        }
-        // Energy: every instruction's change from the behavior's start.
-        let floor = ctx.lib.library.rover.energy_floor;
-        let max = ctx.lib.library.rover.energy_max;
-        let mut e = b.energy_start;
-        let mut low = (e, b.start);
-        for ins in &b.instructions {
-            e = (e + ins.energy).min(max);
-            if e < low.0 {
-                low = (e, ins.start + ins.duration);
-            }
-        }
-        if low.0 < floor - ENERGY_SLACK {
-            items.push(finding(
-                b,
-                "energy_floor",
-                Some(floor),
-                Some(low.0),
-                format!(
-                    "the charge falls to {:.2} % at {} during {} '{}', below the floor of {floor:.1} %",
-                    low.0,
-                    iso(low.1),
-                    b.id,
-                    b.behavior
-                ),
-                "re-plan with the fine energy (a charge before it, automatic); if it persists, choose options that consume less",
-                true,
-            ));
-        }
-        if let Some(t) = b.min_energy_at_start
-            && b.energy_start < t - ENERGY_SLACK
-        {
-            items.push(finding(
-                b,
-                "energy_threshold",
-                Some(t),
-                Some(b.energy_start),
-                format!(
-                    "{} '{}' starts with {:.2} % but needs {t:.1} %",
-                    b.id, b.behavior, b.energy_start
-                ),
-                "re-plan with the fine energy (a charge before it, automatic)",
-                true,
-            ));
-        }
-    }
-    items.extend(idle_intervals(ctx, fine));
     items
 }
 
