@@ -145,8 +145,6 @@ pub fn consistency_analysis_with(
     fine: &FinePlan,
     execution: Option<&crate::execution::Execution>,
 ) -> ConsistencyReport {
-    let lib = &ctx.lib.library;
-    let tol = &lib.tolerances;
     let mut cmp = Cmp { items: Vec::new() };
     let by_id: BTreeMap<&str, &PlannedBehavior> = coarse
         .behaviors
@@ -173,154 +171,9 @@ pub fn consistency_analysis_with(
             "s",
         );
         if let Some(c) = c {
-            cmp.number(
-                f,
-                None,
-                "energy",
-                c.energy_delta(),
-                f.energy_delta(),
-                tol.energy,
-                " %",
-            );
-            for (i, (ci, fi)) in c.instructions.iter().zip(&f.instructions).enumerate() {
-                if ci.name != fi.name {
-                    continue;
-                }
-                let at = Some((i, fi.name.as_str()));
-                cmp.number(
-                    f,
-                    at,
-                    "duration",
-                    ci.duration,
-                    fi.duration,
-                    duration_tol(ctx, ci.duration),
-                    "s",
-                );
-                cmp.number(f, at, "energy", ci.energy, fi.energy, tol.energy, " %");
-                let defs = lib.instruction(&fi.name);
-                for (name, fv) in &fi.params {
-                    let Some(cv) = ci.params.get(name) else {
-                        continue;
-                    };
-                    let def = defs.and_then(|d| d.params.iter().find(|p| &p.name == name));
-                    let ty = def.map_or(ParamType::Float, |d| d.ty);
-                    match (cv.as_f64(), fv.as_f64()) {
-                        (Some(a), Some(b)) => {
-                            let t = def.and_then(|d| d.tolerance).unwrap_or(match ty {
-                                ParamType::Angle => tol.angle_deg,
-                                ParamType::Duration => duration_tol(ctx, a),
-                                _ => tol.numeric_rel * a.abs().max(1e-9),
-                            });
-                            let (a, b) = if ty == ParamType::Angle {
-                                (a, a + ((b - a + 540.0).rem_euclid(360.0) - 180.0))
-                            } else {
-                                (a, b)
-                            };
-                            let unit = if ty == ParamType::Angle { "°" } else { "" };
-                            cmp.number(f, at, name, a, b, t, unit);
-                        }
-                        _ if cv != fv => cmp.items.push(ReportItem {
-                            severity: Severity::Warning,
-                            behavior_id: f.id.clone(),
-                            behavior: f.behavior.clone(),
-                            instruction: Some(fi.name.clone()),
-                            instruction_index: Some(i),
-                            field: name.clone(),
-                            coarse: Some(cv.clone()),
-                            fine: Some(fv.clone()),
-                            delta: None,
-                            tolerance: None,
-                            message: format!(
-                                "{name} of instruction '{}' in {} changes from '{cv}' to '{fv}'",
-                                fi.name, f.id
-                            ),
-                            suggestion: "re-plan with the fine value (automatic)".into(),
-                            fixable: true,
-                        }),
-                        _ => {}
-                    }
-                }
-            }
+            cmp.estimate(ctx, c, f);
         }
-        // Constraints re-checked on the fine plan.
-        if let Some(next) = fine.behaviors.get(k + 1) {
-            let over = f.end() - next.planned.start;
-            if over > 0.0005 {
-                cmp.error(
-                    f,
-                    "overlap",
-                    Some(Value::Float(next.planned.start)),
-                    Some(Value::Float(f.end())),
-                    format!(
-                        "{} '{}' now ends at {}, {} after {} starts",
-                        f.id,
-                        f.behavior,
-                        ctx.job.origin.plus(f.end()).to_iso(),
-                        human_duration(over),
-                        next.planned.id
-                    ),
-                    "re-plan with the fine duration (automatic)".into(),
-                    true,
-                );
-            }
-        }
-        if let Some(r) = f.release
-            && f.start < r - 1e-6
-        {
-            cmp.error(
-                f,
-                "release",
-                Some(Value::Float(r)),
-                Some(Value::Float(f.start)),
-                format!(
-                    "{} starts before its release {}",
-                    f.id,
-                    ctx.job.origin.plus(r).to_iso()
-                ),
-                "re-plan (automatic)".into(),
-                true,
-            );
-        }
-        if let Some(d) = f.deadline
-            && f.end() > d + 0.001
-        {
-            cmp.error(f, "deadline", Some(Value::Float(d)), Some(Value::Float(f.end())),
-                    format!("{} ends at {}, after its deadline {}", f.id,
-                        ctx.job.origin.plus(f.end()).to_iso(), ctx.job.origin.plus(d).to_iso()),
-                    "re-plan with the fine duration; if it persists, move the deadline or shorten the behavior".into(), true);
-        }
-        if let Some(m) = f.max_duration.filter(|m| f.duration > m + 1e-6) {
-            cmp.error(
-                f,
-                "max_duration",
-                Some(Value::Float(m)),
-                Some(Value::Float(f.duration)),
-                format!(
-                    "{} takes {} at its planned time, more than its maximum {}",
-                    f.id,
-                    human_duration(f.duration),
-                    human_duration(m)
-                ),
-                "choose another option or move the behavior".into(),
-                false,
-            );
-        }
-        if let Some(m) = f.min_duration.filter(|m| f.duration < m - 1e-6) {
-            cmp.error(
-                f,
-                "min_duration",
-                Some(Value::Float(m)),
-                Some(Value::Float(f.duration)),
-                format!(
-                    "{} takes {} at its planned time, less than its minimum {}",
-                    f.id,
-                    human_duration(f.duration),
-                    human_duration(m)
-                ),
-                "choose another option or move the behavior".into(),
-                false,
-            );
-        }
+        cmp.constraints(ctx, f, fine.behaviors.get(k + 1).map(|n| &n.planned));
     }
     let mut items = cmp.items;
     items.extend(crate::audit::audit(ctx, planned, fine));
@@ -337,6 +190,165 @@ pub fn consistency_analysis_with(
         consistent,
         fixable,
         note: fine.unpinned.then(|| UNPINNED_NOTE.to_string()),
+    }
+}
+
+impl Cmp {
+    /// The fine behavior against the coarse estimate `c`: its energy, and each instruction's
+    /// duration, energy and parameters.
+    fn estimate(&mut self, ctx: &Ctx, c: &PlannedBehavior, f: &PlannedBehavior) {
+        let lib = &ctx.lib.library;
+        let tol = &lib.tolerances;
+        self.number(
+            f,
+            None,
+            "energy",
+            c.energy_delta(),
+            f.energy_delta(),
+            tol.energy,
+            " %",
+        );
+        for (i, (ci, fi)) in c.instructions.iter().zip(&f.instructions).enumerate() {
+            if ci.name != fi.name {
+                continue;
+            }
+            let at = Some((i, fi.name.as_str()));
+            self.number(
+                f,
+                at,
+                "duration",
+                ci.duration,
+                fi.duration,
+                duration_tol(ctx, ci.duration),
+                "s",
+            );
+            self.number(f, at, "energy", ci.energy, fi.energy, tol.energy, " %");
+            let defs = lib.instruction(&fi.name);
+            for (name, fv) in &fi.params {
+                let Some(cv) = ci.params.get(name) else {
+                    continue;
+                };
+                let def = defs.and_then(|d| d.params.iter().find(|p| &p.name == name));
+                let ty = def.map_or(ParamType::Float, |d| d.ty);
+                match (cv.as_f64(), fv.as_f64()) {
+                    (Some(a), Some(b)) => {
+                        let t = def.and_then(|d| d.tolerance).unwrap_or(match ty {
+                            ParamType::Angle => tol.angle_deg,
+                            ParamType::Duration => duration_tol(ctx, a),
+                            _ => tol.numeric_rel * a.abs().max(1e-9),
+                        });
+                        let (a, b) = if ty == ParamType::Angle {
+                            (a, a + ((b - a + 540.0).rem_euclid(360.0) - 180.0))
+                        } else {
+                            (a, b)
+                        };
+                        let unit = if ty == ParamType::Angle { "°" } else { "" };
+                        self.number(f, at, name, a, b, t, unit);
+                    }
+                    _ if cv != fv => self.items.push(ReportItem {
+                        severity: Severity::Warning,
+                        behavior_id: f.id.clone(),
+                        behavior: f.behavior.clone(),
+                        instruction: Some(fi.name.clone()),
+                        instruction_index: Some(i),
+                        field: name.clone(),
+                        coarse: Some(cv.clone()),
+                        fine: Some(fv.clone()),
+                        delta: None,
+                        tolerance: None,
+                        message: format!(
+                            "{name} of instruction '{}' in {} changes from '{cv}' to '{fv}'",
+                            fi.name, f.id
+                        ),
+                        suggestion: "re-plan with the fine value (automatic)".into(),
+                        fixable: true,
+                    }),
+                    _ => {}
+                }
+            }
+        }
+    }
+
+    /// Constraints re-checked on the fine plan (`next`: the behavior after `f`).
+    fn constraints(&mut self, ctx: &Ctx, f: &PlannedBehavior, next: Option<&PlannedBehavior>) {
+        if let Some(next) = next {
+            let over = f.end() - next.start;
+            if over > 0.0005 {
+                self.error(
+                    f,
+                    "overlap",
+                    Some(Value::Float(next.start)),
+                    Some(Value::Float(f.end())),
+                    format!(
+                        "{} '{}' now ends at {}, {} after {} starts",
+                        f.id,
+                        f.behavior,
+                        ctx.job.origin.plus(f.end()).to_iso(),
+                        human_duration(over),
+                        next.id
+                    ),
+                    "re-plan with the fine duration (automatic)".into(),
+                    true,
+                );
+            }
+        }
+        if let Some(r) = f.release
+            && f.start < r - 1e-6
+        {
+            self.error(
+                f,
+                "release",
+                Some(Value::Float(r)),
+                Some(Value::Float(f.start)),
+                format!(
+                    "{} starts before its release {}",
+                    f.id,
+                    ctx.job.origin.plus(r).to_iso()
+                ),
+                "re-plan (automatic)".into(),
+                true,
+            );
+        }
+        if let Some(d) = f.deadline
+            && f.end() > d + 0.001
+        {
+            self.error(f, "deadline", Some(Value::Float(d)), Some(Value::Float(f.end())),
+                format!("{} ends at {}, after its deadline {}", f.id,
+                    ctx.job.origin.plus(f.end()).to_iso(), ctx.job.origin.plus(d).to_iso()),
+                "re-plan with the fine duration; if it persists, move the deadline or shorten the behavior".into(), true);
+        }
+        if let Some(m) = f.max_duration.filter(|m| f.duration > m + 1e-6) {
+            self.error(
+                f,
+                "max_duration",
+                Some(Value::Float(m)),
+                Some(Value::Float(f.duration)),
+                format!(
+                    "{} takes {} at its planned time, more than its maximum {}",
+                    f.id,
+                    human_duration(f.duration),
+                    human_duration(m)
+                ),
+                "choose another option or move the behavior".into(),
+                false,
+            );
+        }
+        if let Some(m) = f.min_duration.filter(|m| f.duration < m - 1e-6) {
+            self.error(
+                f,
+                "min_duration",
+                Some(Value::Float(m)),
+                Some(Value::Float(f.duration)),
+                format!(
+                    "{} takes {} at its planned time, less than its minimum {}",
+                    f.id,
+                    human_duration(f.duration),
+                    human_duration(m)
+                ),
+                "choose another option or move the behavior".into(),
+                false,
+            );
+        }
     }
 }
 
