@@ -279,164 +279,149 @@ pub fn window_overflow(
     coarse: &CoarsePlan,
     charges: Option<f64>,
 ) -> Vec<Reason> {
-    struct Over {
-        behaviors: Vec<usize>,
-        by: f64,
-        end: f64,
-    }
-    let job = ctx.job;
-    let rover = &job.rover;
     let charge = coarse
         .insertable
         .iter()
         .find_map(|i| Some((i.estimate.as_ref()?.duration, i.target?)));
-    let mut energy = charges;
-    let mut inserted = 0usize;
-    let mut over: Vec<(usize, Over)> = Vec::new();
-    let mut t = 0.0f64;
-    let mut last_window: Option<usize> = None;
-    for (i, b) in coarse.behaviors.iter().enumerate() {
-        if let (Some(e), Some((d, target))) = (energy.as_mut(), charge) {
-            let need = energy_needed(ctx, b);
-            if *e < need - 1e-9 && target + 1e-9 >= need && b.pinned.is_none() {
-                t += d + EPSILON;
-                *e = target;
-                inserted += 1;
-            }
-            *e = (*e + b.energy_delta()).clamp(0.0, rover.energy_max);
-        }
-        // Each window on its own: an overflow of the window before does not push this one.
-        if let (Some(k), Some(prev)) = (b.window, last_window)
-            && k != prev
-            && let Some((_, hi)) = usable_span(job, prev)
-        {
-            t = t.min(hi + EPSILON);
-        }
-        let mut s = t.max(b.release.unwrap_or(0.0)).max(b.pinned.unwrap_or(0.0));
-        match b.window {
-            Some(k) => {
-                if let Some((lo, _)) = usable_span(job, k) {
-                    s = s.max(lo);
+    let o = Overflow {
+        ctx,
+        plan,
+        seq,
+        coarse,
+    };
+    let (over, inserted) = o.earliest_chain(charges, charge);
+    let assumed = match (charges, inserted) {
+        (None, _) => "even with no waiting and no charge".to_string(),
+        (Some(_), 0) => "even with no waiting".to_string(),
+        (Some(_), n) => format!(
+            "with the {n} charge{} the energy needs (about {} each) and no other waiting",
+            if n == 1 { "" } else { "s" },
+            human_duration(charge.map_or(0.0, |c| c.0))
+        ),
+    };
+    over.into_iter()
+        .filter_map(|(k, over)| o.reason(k, &over, &assumed))
+        .collect()
+}
+
+/// The work placed in one window past its usable end.
+struct Over {
+    /// The behaviors (indices in the coarse plan) that end past it.
+    behaviors: Vec<usize>,
+    /// By how much the last of them ends past it, seconds.
+    by: f64,
+    /// When the last of them ends.
+    end: f64,
+}
+
+/// What [`window_overflow`] reads: the operations, the sequence that maps behaviors to
+/// them, and the coarse plan.
+struct Overflow<'a> {
+    ctx: &'a Ctx<'a>,
+    plan: &'a OperationPlan,
+    seq: &'a BehaviorSequence,
+    coarse: &'a CoarsePlan,
+}
+
+impl Overflow<'_> {
+    /// The chain at its earliest (no waiting; with `charges`, a charge of `charge`'s length
+    /// wherever the energy would not meet a need): the windows it overflows, and how many
+    /// charges it counted.
+    fn earliest_chain(
+        &self,
+        charges: Option<f64>,
+        charge: Option<(f64, f64)>,
+    ) -> (Vec<(usize, Over)>, usize) {
+        let job = self.ctx.job;
+        let mut energy = charges;
+        let mut inserted = 0usize;
+        let mut over: Vec<(usize, Over)> = Vec::new();
+        let mut t = 0.0f64;
+        let mut last_window: Option<usize> = None;
+        for (i, b) in self.coarse.behaviors.iter().enumerate() {
+            if let (Some(e), Some((d, target))) = (energy.as_mut(), charge) {
+                let need = energy_needed(self.ctx, b);
+                if *e < need - 1e-9 && target + 1e-9 >= need && b.pinned.is_none() {
+                    t += d + EPSILON;
+                    *e = target;
+                    inserted += 1;
                 }
-                last_window = Some(k);
+                *e = (*e + b.energy_delta()).clamp(0.0, job.rover.energy_max);
             }
-            None if b.comm_window => {
-                if let Some(x) = earliest_in_window(job, s, b.duration, None) {
-                    s = x;
+            // Each window on its own: an overflow of the window before does not push this one.
+            if let (Some(k), Some(prev)) = (b.window, last_window)
+                && k != prev
+                && let Some((_, hi)) = usable_span(job, prev)
+            {
+                t = t.min(hi + EPSILON);
+            }
+            let mut s = t.max(b.release.unwrap_or(0.0)).max(b.pinned.unwrap_or(0.0));
+            match b.window {
+                Some(k) => {
+                    if let Some((lo, _)) = usable_span(job, k) {
+                        s = s.max(lo);
+                    }
+                    last_window = Some(k);
+                }
+                None if b.comm_window => {
+                    if let Some(x) = earliest_in_window(job, s, b.duration, None) {
+                        s = x;
+                    }
+                }
+                None => {}
+            }
+            let e = s + b.duration;
+            if let Some(k) = b.window
+                && let Some((_, hi)) = usable_span(job, k)
+                && e > hi + 1e-6
+            {
+                match over.iter_mut().find(|(w, _)| *w == k) {
+                    Some((_, o)) => {
+                        o.behaviors.push(i);
+                        o.by = o.by.max(e - hi);
+                        o.end = o.end.max(e);
+                    }
+                    None => over.push((
+                        k,
+                        Over {
+                            behaviors: vec![i],
+                            by: e - hi,
+                            end: e,
+                        },
+                    )),
                 }
             }
-            None => {}
+            t = e + EPSILON;
         }
-        let e = s + b.duration;
-        if let Some(k) = b.window
-            && let Some((_, hi)) = usable_span(job, k)
-            && e > hi + 1e-6
-        {
-            match over.iter_mut().find(|(w, _)| *w == k) {
-                Some((_, o)) => {
-                    o.behaviors.push(i);
-                    o.by = o.by.max(e - hi);
-                    o.end = o.end.max(e);
-                }
-                None => over.push((
-                    k,
-                    Over {
-                        behaviors: vec![i],
-                        by: e - hi,
-                        end: e,
-                    },
-                )),
-            }
-        }
-        t = e + EPSILON;
+        (over, inserted)
     }
-    let op_of = |i: usize| op_of_id(seq, &coarse.behaviors.get(i)?.id);
-    let mut reasons = Vec::new();
-    for (k, o) in over {
-        let Some(w) = window_ref(ctx, k) else {
-            continue;
-        };
-        // The operations in the bracket (not its entry or exit), in order, with their time.
-        let mut in_zone: Vec<(usize, f64)> = Vec::new();
-        for (i, b) in coarse.behaviors.iter().enumerate() {
-            if b.window != Some(k) || b.bracket.is_some() {
-                continue;
-            }
-            if let Some(op) = op_of(i) {
-                match in_zone.last_mut() {
-                    Some(last) if last.0 == op => last.1 += b.duration,
-                    _ => in_zone.push((op, b.duration)),
-                }
-            }
-        }
-        let mut overflowing: Vec<usize> = o.behaviors.iter().filter_map(|&i| op_of(i)).collect();
+
+    fn op_of(&self, i: usize) -> Option<usize> {
+        op_of_id(self.seq, &self.coarse.behaviors.get(i)?.id)
+    }
+
+    /// Why window `k` cannot hold its work, and what the operator could change.
+    fn reason(&self, k: usize, o: &Over, assumed: &str) -> Option<Reason> {
+        let w = window_ref(self.ctx, k)?;
+        let in_zone = self.zone(k);
+        let mut overflowing: Vec<usize> =
+            o.behaviors.iter().filter_map(|&i| self.op_of(i)).collect();
         overflowing.dedup();
-        let listed: Vec<String> = overflowing.iter().map(|&k| op_label(plan, k)).collect();
-        let mut suggestions = Vec::new();
-        // Move the last operations of the zone to the next window.
-        let mut moved = Vec::new();
-        let mut freed = 0.0;
-        for &(op, d) in in_zone.iter().rev() {
-            moved.insert(0, op);
-            freed += d;
-            if freed + 1e-6 >= o.by {
-                break;
-            }
-        }
-        if freed + 1e-6 >= o.by && !moved.is_empty() {
-            let next = coarse
-                .behaviors
-                .iter()
-                .enumerate()
-                .find(|(_, b)| {
-                    b.bracket == Some(crate::model::Bracket::Open) && b.window == Some(k + 1)
-                })
-                .and_then(|(i, _)| op_of(i));
-            let target = match next {
-                Some(n) => format!(
-                    "after the TT&C entry of window {} (operation {})",
-                    k + 1,
-                    op_label(plan, n)
-                ),
-                None if k + 1 < job.windows.len() => format!(
-                    "into window {} (after a TT&C entry of window {})",
-                    k + 1,
-                    k + 1
-                ),
-                None => "to a later plan (the forecast has no later window)".into(),
-            };
-            suggestions.push(format!(
-                "move operation{} {} {target}",
-                if moved.len() > 1 { "s" } else { "" },
-                op_ranges(&moved)
-            ));
-        }
-        // A quicker option, or dropping one operation.
-        for &(op, d) in in_zone.iter().rev() {
-            let Some(first) = coarse
-                .behaviors
-                .iter()
-                .position(|b| b.window == Some(k) && op_of_id(seq, &b.id) == Some(op))
-            else {
-                continue;
-            };
-            let state = &coarse.behaviors[first].state_before;
-            let mut alts = alternatives(ctx, plan, op, state);
-            alts.sort_by(|a, b| a.total.total_cmp(&b.total));
-            if let Some(a) = alts.first().filter(|a| d - a.total + 1e-6 >= o.by) {
-                suggestions.push(format!(
-                    "choose option '{}' for operation {} (saves {})",
-                    a.option,
-                    op_label(plan, op),
-                    human_duration(d - a.total)
-                ));
-                break;
-            }
-        }
+        let listed: Vec<String> = overflowing
+            .iter()
+            .map(|&k| op_label(self.plan, k))
+            .collect();
+        let mut suggestions: Vec<String> = [
+            self.move_to_next(k, o.by, &in_zone),
+            self.quicker_option(k, o.by, &in_zone),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
         if let Some(&(op, d)) = in_zone.iter().rev().find(|(_, d)| d + 1e-6 >= o.by) {
             suggestions.push(format!(
                 "drop operation {} ({})",
-                op_label(plan, op),
+                op_label(self.plan, op),
                 human_duration(d)
             ));
         }
@@ -448,18 +433,9 @@ pub fn window_overflow(
         let ids: Vec<String> = o
             .behaviors
             .iter()
-            .filter_map(|&i| coarse.behaviors.get(i).map(|b| b.id.clone()))
+            .filter_map(|&i| self.coarse.behaviors.get(i).map(|b| b.id.clone()))
             .collect();
-        let assumed = match (charges, inserted) {
-            (None, _) => "even with no waiting and no charge".to_string(),
-            (Some(_), 0) => "even with no waiting".to_string(),
-            (Some(_), n) => format!(
-                "with the {n} charge{} the energy needs (about {} each) and no other waiting",
-                if n == 1 { "" } else { "s" },
-                human_duration(charge.map_or(0.0, |c| c.0))
-            ),
-        };
-        reasons.push(Reason {
+        Some(Reason {
             kind: FindingKind::Infeasible,
             refusal: None,
             constraint: ConstraintKind::Window,
@@ -468,16 +444,99 @@ pub fn window_overflow(
                 "the work placed in window {k} ({} to {}) does not fit: {assumed} it ends at {}, {} after the window closes; operations past the end: {}",
                 w.start,
                 w.end,
-                job.origin.plus(o.end).to_iso(),
+                self.ctx.job.origin.plus(o.end).to_iso(),
                 human_duration(o.by),
                 listed.join(", ")
             ),
             window: Some(w),
             energy: None,
             suggestion: suggestions.join("; or "),
-        });
+        })
     }
-    reasons
+
+    /// The operations in window `k`'s bracket (not its entry or exit), in order, with their
+    /// time.
+    fn zone(&self, k: usize) -> Vec<(usize, f64)> {
+        let mut in_zone: Vec<(usize, f64)> = Vec::new();
+        for (i, b) in self.coarse.behaviors.iter().enumerate() {
+            if b.window != Some(k) || b.bracket.is_some() {
+                continue;
+            }
+            if let Some(op) = self.op_of(i) {
+                match in_zone.last_mut() {
+                    Some(last) if last.0 == op => last.1 += b.duration,
+                    _ => in_zone.push((op, b.duration)),
+                }
+            }
+        }
+        in_zone
+    }
+
+    /// Move the last operations of the zone, enough to free `by` seconds, to the next window.
+    fn move_to_next(&self, k: usize, by: f64, in_zone: &[(usize, f64)]) -> Option<String> {
+        let mut moved = Vec::new();
+        let mut freed = 0.0;
+        for &(op, d) in in_zone.iter().rev() {
+            moved.insert(0, op);
+            freed += d;
+            if freed + 1e-6 >= by {
+                break;
+            }
+        }
+        if freed + 1e-6 < by || moved.is_empty() {
+            return None;
+        }
+        let next = (self.coarse.behaviors.iter().enumerate())
+            .find(|(_, b)| {
+                b.bracket == Some(crate::model::Bracket::Open) && b.window == Some(k + 1)
+            })
+            .and_then(|(i, _)| self.op_of(i));
+        let target = match next {
+            Some(n) => format!(
+                "after the TT&C entry of window {} (operation {})",
+                k + 1,
+                op_label(self.plan, n)
+            ),
+            None if k + 1 < self.ctx.job.windows.len() => format!(
+                "into window {} (after a TT&C entry of window {})",
+                k + 1,
+                k + 1
+            ),
+            None => "to a later plan (the forecast has no later window)".into(),
+        };
+        Some(format!(
+            "move operation{} {} {target}",
+            if moved.len() > 1 { "s" } else { "" },
+            op_ranges(&moved)
+        ))
+    }
+
+    /// A quicker option for one operation of the zone (the last that has one) that saves
+    /// `by` seconds.
+    fn quicker_option(&self, k: usize, by: f64, in_zone: &[(usize, f64)]) -> Option<String> {
+        for &(op, d) in in_zone.iter().rev() {
+            let Some(first) = self
+                .coarse
+                .behaviors
+                .iter()
+                .position(|b| b.window == Some(k) && op_of_id(self.seq, &b.id) == Some(op))
+            else {
+                continue;
+            };
+            let state = &self.coarse.behaviors[first].state_before;
+            let mut alts = alternatives(self.ctx, self.plan, op, state);
+            alts.sort_by(|a, b| a.total.total_cmp(&b.total));
+            if let Some(a) = alts.first().filter(|a| d - a.total + 1e-6 >= by) {
+                return Some(format!(
+                    "choose option '{}' for operation {} (saves {})",
+                    a.option,
+                    op_label(self.plan, op),
+                    human_duration(d - a.total)
+                ));
+            }
+        }
+        None
+    }
 }
 
 fn op_of_id(seq: &BehaviorSequence, id: &str) -> Option<usize> {
@@ -495,112 +554,10 @@ pub fn precheck(
     initial_energy: f64,
 ) -> Option<Infeasibility> {
     let mut reasons = Vec::new();
-    let rover = &ctx.job.rover;
     for (i, b) in coarse.behaviors.iter().enumerate() {
-        let label = format!("{} '{}'", b.id, b.behavior);
-        if b.comm_window || b.window.is_some() {
-            let from = b.release.unwrap_or(0.0).max(0.0);
-            let best = longest_window(ctx, from, b.window);
-            let room = best.map_or(0.0, |(_, l)| l);
-            if b.duration > room + 1e-6 {
-                let inst = &seq.behaviors[i];
-                let alts = fitting_options(ctx, plan, coarse, i, seq, room);
-                let op_label = inst.operation_index.map_or(String::new(), |k| {
-                    format!(
-                        " of operation {} '{}' (option '{}')",
-                        k + 1,
-                        inst.operation,
-                        inst.option
-                    )
-                });
-                let suggestion = match alts.first() {
-                    Some((name, d)) => format!(
-                        "choose option '{name}' for operation {} '{}': its link-needing work takes {}, which fits",
-                        inst.operation_index.map_or(0, |k| k + 1),
-                        inst.operation,
-                        human_duration(*d)
-                    ),
-                    None if b.window.is_some() => "shorten the behavior (fewer shots, a higher downlink rate) or plan it in a longer window".into(),
-                    None => "shorten the behavior (fewer shots, a higher downlink rate) or split it across windows".into(),
-                };
-                let which = match b.window {
-                    Some(k) => format!("window {k}"),
-                    None => "the longest window".into(),
-                };
-                reasons.push(Reason {
-                    kind: FindingKind::Infeasible,
-                    refusal: None,
-                    constraint: ConstraintKind::Window,
-                    behaviors: vec![b.id.clone()],
-                    message: format!(
-                        "behavior {label}{op_label} needs the link for {}, but {which}{} offers {}",
-                        human_duration(b.duration),
-                        if from > 0.0 { " after its release" } else { "" },
-                        human_duration(room.max(0.0))
-                    ),
-                    window: best.and_then(|(k, _)| window_ref(ctx, k)),
-                    energy: None,
-                    suggestion,
-                });
-            }
-        }
-        let need = energy_needed(ctx, b);
-        if need > rover.energy_max + 1e-9 {
-            reasons.push(Reason {
-                kind: FindingKind::Infeasible,
-                refusal: None,
-                constraint: ConstraintKind::Energy,
-                behaviors: vec![b.id.clone()],
-                message: format!(
-                    "behavior {label} needs {need:.1} % at its start (it draws {:.1} % and must stay above the floor of {:.1} %{}), more than a full battery ({:.1} %)",
-                    b.max_drop,
-                    rover.energy_floor,
-                    b.min_energy_at_start.map_or(String::new(), |t| format!("; its own threshold is {t:.1} %")),
-                    rover.energy_max
-                ),
-                window: None,
-                energy: Some(EnergyBudget { needed: need, available: rover.energy_max, floor: rover.energy_floor }),
-                suggestion: format!("split {} or choose an option that consumes less", b.id),
-            });
-        }
-        if let (Some(lo), true) = (
-            b.min_duration,
-            b.min_duration.is_some_and(|m| b.duration < m - 1e-6),
-        ) {
-            reasons.push(Reason {
-                kind: FindingKind::Infeasible,
-                refusal: None,
-                constraint: ConstraintKind::Duration,
-                behaviors: vec![b.id.clone()],
-                message: format!(
-                    "behavior {label} takes {} but must last at least {}",
-                    human_duration(b.duration),
-                    human_duration(lo)
-                ),
-                window: None,
-                energy: None,
-                suggestion: "change its branch settings or parameters".into(),
-            });
-        }
-        if let (Some(hi), true) = (
-            b.max_duration,
-            b.max_duration.is_some_and(|m| b.duration > m + 1e-6),
-        ) {
-            reasons.push(Reason {
-                kind: FindingKind::Infeasible,
-                refusal: None,
-                constraint: ConstraintKind::Duration,
-                behaviors: vec![b.id.clone()],
-                message: format!(
-                    "behavior {label} takes {} but may last at most {}",
-                    human_duration(b.duration),
-                    human_duration(hi)
-                ),
-                window: None,
-                energy: None,
-                suggestion: "choose an option with fewer instructions".into(),
-            });
-        }
+        reasons.extend(link_room(ctx, plan, seq, coarse, i));
+        reasons.extend(energy_need(ctx, b));
+        reasons.extend(duration_bounds(b));
     }
     // The operator's TT&C brackets, then whether each window holds the work bound to it.
     for f in &coarse.bracket_faults {
@@ -621,7 +578,140 @@ pub fn precheck(
     {
         reasons.extend(window_overflow(ctx, plan, seq, coarse, None));
     }
-    // Deadlines in the best case: the chain back to back from the origin.
+    reasons.extend(best_case_deadlines(ctx, coarse));
+    reasons.extend(energy_budget(ctx, seq, coarse, initial_energy));
+    if reasons.is_empty() {
+        return None;
+    }
+    Some(no_plan_can_exist(reasons))
+}
+
+/// A link-needing behavior (coarse behavior `i`) fits the longest window open after its
+/// release, or its own window.
+fn link_room(
+    ctx: &Ctx,
+    plan: &OperationPlan,
+    seq: &BehaviorSequence,
+    coarse: &CoarsePlan,
+    i: usize,
+) -> Option<Reason> {
+    let b = &coarse.behaviors[i];
+    if !b.comm_window && b.window.is_none() {
+        return None;
+    }
+    let from = b.release.unwrap_or(0.0).max(0.0);
+    let best = longest_window(ctx, from, b.window);
+    let room = best.map_or(0.0, |(_, l)| l);
+    if b.duration <= room + 1e-6 {
+        return None;
+    }
+    let inst = &seq.behaviors[i];
+    let alts = fitting_options(ctx, plan, coarse, i, seq, room);
+    let op_label = inst.operation_index.map_or(String::new(), |k| {
+        format!(
+            " of operation {} '{}' (option '{}')",
+            k + 1,
+            inst.operation,
+            inst.option
+        )
+    });
+    let suggestion = match alts.first() {
+        Some((name, d)) => format!(
+            "choose option '{name}' for operation {} '{}': its link-needing work takes {}, which fits",
+            inst.operation_index.map_or(0, |k| k + 1),
+            inst.operation,
+            human_duration(*d)
+        ),
+        None if b.window.is_some() => "shorten the behavior (fewer shots, a higher downlink rate) or plan it in a longer window".into(),
+        None => "shorten the behavior (fewer shots, a higher downlink rate) or split it across windows".into(),
+    };
+    let which = match b.window {
+        Some(k) => format!("window {k}"),
+        None => "the longest window".into(),
+    };
+    Some(Reason {
+        kind: FindingKind::Infeasible,
+        refusal: None,
+        constraint: ConstraintKind::Window,
+        behaviors: vec![b.id.clone()],
+        message: format!(
+            "behavior {} '{}'{op_label} needs the link for {}, but {which}{} offers {}",
+            b.id,
+            b.behavior,
+            human_duration(b.duration),
+            if from > 0.0 { " after its release" } else { "" },
+            human_duration(room.max(0.0))
+        ),
+        window: best.and_then(|(k, _)| window_ref(ctx, k)),
+        energy: None,
+        suggestion,
+    })
+}
+
+/// A behavior's energy need fits a full battery.
+fn energy_need(ctx: &Ctx, b: &PlannedBehavior) -> Option<Reason> {
+    let rover = &ctx.job.rover;
+    let need = energy_needed(ctx, b);
+    (need > rover.energy_max + 1e-9).then(|| Reason {
+        kind: FindingKind::Infeasible,
+        refusal: None,
+        constraint: ConstraintKind::Energy,
+        behaviors: vec![b.id.clone()],
+        message: format!(
+            "behavior {} '{}' needs {need:.1} % at its start (it draws {:.1} % and must stay above the floor of {:.1} %{}), more than a full battery ({:.1} %)",
+            b.id,
+            b.behavior,
+            b.max_drop,
+            rover.energy_floor,
+            b.min_energy_at_start.map_or(String::new(), |t| format!("; its own threshold is {t:.1} %")),
+            rover.energy_max
+        ),
+        window: None,
+        energy: Some(EnergyBudget { needed: need, available: rover.energy_max, floor: rover.energy_floor }),
+        suggestion: format!("split {} or choose an option that consumes less", b.id),
+    })
+}
+
+/// A behavior's duration is within its own bounds.
+fn duration_bounds(b: &PlannedBehavior) -> Vec<Reason> {
+    let label = format!("{} '{}'", b.id, b.behavior);
+    let reason = |message: String, suggestion: &str| Reason {
+        kind: FindingKind::Infeasible,
+        refusal: None,
+        constraint: ConstraintKind::Duration,
+        behaviors: vec![b.id.clone()],
+        message,
+        window: None,
+        energy: None,
+        suggestion: suggestion.into(),
+    };
+    let mut reasons = Vec::new();
+    if let Some(lo) = b.min_duration.filter(|m| b.duration < m - 1e-6) {
+        reasons.push(reason(
+            format!(
+                "behavior {label} takes {} but must last at least {}",
+                human_duration(b.duration),
+                human_duration(lo)
+            ),
+            "change its branch settings or parameters",
+        ));
+    }
+    if let Some(hi) = b.max_duration.filter(|m| b.duration > m + 1e-6) {
+        reasons.push(reason(
+            format!(
+                "behavior {label} takes {} but may last at most {}",
+                human_duration(b.duration),
+                human_duration(hi)
+            ),
+            "choose an option with fewer instructions",
+        ));
+    }
+    reasons
+}
+
+/// Deadlines in the best case: the chain back to back from the origin.
+fn best_case_deadlines(ctx: &Ctx, coarse: &CoarsePlan) -> Vec<Reason> {
+    let mut reasons = Vec::new();
     let mut t = 0.0f64;
     for b in &coarse.behaviors {
         t = t.max(b.release.unwrap_or(0.0)) + b.duration;
@@ -629,27 +719,28 @@ pub fn precheck(
             && t > d + 0.001
         {
             reasons.push(Reason {
-                    kind: FindingKind::Infeasible,
-                    refusal: None,
-                    constraint: ConstraintKind::Deadline,
-                    behaviors: vec![b.id.clone()],
-                    message: format!(
-                        "behavior {} '{}' cannot end before {} even with no waiting, after its deadline {}",
-                        b.id,
-                        b.behavior,
-                        ctx.job.origin.plus(t).to_iso(),
-                        ctx.job.origin.plus(d).to_iso()
-                    ),
-                    window: None,
-                    energy: None,
-                    suggestion: "move the deadline or plan fewer behaviors before it".into(),
-                });
+                kind: FindingKind::Infeasible,
+                refusal: None,
+                constraint: ConstraintKind::Deadline,
+                behaviors: vec![b.id.clone()],
+                message: format!(
+                    "behavior {} '{}' cannot end before {} even with no waiting, after its deadline {}",
+                    b.id,
+                    b.behavior,
+                    ctx.job.origin.plus(t).to_iso(),
+                    ctx.job.origin.plus(d).to_iso()
+                ),
+                window: None,
+                energy: None,
+                suggestion: "move the deadline or plan fewer behaviors before it".into(),
+            });
         }
     }
-    reasons.extend(energy_budget(ctx, seq, coarse, initial_energy));
-    if reasons.is_empty() {
-        return None;
-    }
+    reasons
+}
+
+/// The precheck's verdict: its reasons under a summary of their kinds.
+fn no_plan_can_exist(reasons: Vec<Reason>) -> Infeasibility {
     let mut heads: Vec<&str> = Vec::new();
     for r in &reasons {
         let h = match r.constraint {
@@ -672,7 +763,7 @@ pub fn precheck(
         reasons.len(),
         if reasons.len() == 1 { "" } else { "s" }
     );
-    Some(Infeasibility { summary, reasons })
+    Infeasibility { summary, reasons }
 }
 
 /// The energy budget of the operator's chain, with a charge wherever one can be inserted:
