@@ -48,7 +48,7 @@
 //! Pure and cheap: no I/O, no clock, no threads; 10,000 samples of the CE-4 plan take about
 //! 25 ms in a release build (`cargo bench -p hpom --bench margins`).
 
-use crate::expand::EPSILON;
+use crate::expand::{EPSILON, PlannedBehavior};
 use crate::model::Library;
 use crate::procedure::Job;
 use crate::solve::FinePlan;
@@ -206,6 +206,43 @@ pub fn margins(
     if !(options.spread.is_finite() && options.spread >= 0.0) {
         return Err(MarginsError::Spread(options.spread));
     }
+    let mut order: Vec<usize> = (0..fine.behaviors.len()).collect();
+    order.sort_by(|&a, &b| {
+        fine.behaviors[a]
+            .planned
+            .start
+            .total_cmp(&fine.behaviors[b].planned.start)
+    });
+    let (behs, ins) = prepare(library, job, fine, &order, options.spread);
+    let mut tally = Tally::new(&behs, options.samples);
+    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+    for _ in 0..options.samples {
+        tally.sample(job, &behs, &ins, &mut rng);
+    }
+    let samples = f64::from(options.samples);
+    let behaviors = order
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| tally.margin(k, &fine.behaviors[i].planned, samples))
+        .collect();
+    Ok(Margins {
+        samples: options.samples,
+        seed: options.seed,
+        spread: options.spread,
+        p_success: f64::from(tally.successes) / samples,
+        behaviors,
+    })
+}
+
+/// The plan's behaviors in time order (`order`), each with its link check and the
+/// instructions it draws from, with their spreads scaled by `spread`.
+fn prepare(
+    library: &Library,
+    job: &Job,
+    fine: &FinePlan,
+    order: &[usize],
+    spread: f64,
+) -> (Vec<Beh>, Vec<Ins>) {
     let tol = &library.tolerances;
     let spreads: HashMap<&str, (f64, f64)> = library
         .instructions
@@ -221,13 +258,6 @@ pub fn margins(
             )
         })
         .collect();
-    let mut order: Vec<usize> = (0..fine.behaviors.len()).collect();
-    order.sort_by(|&a, &b| {
-        fine.behaviors[a]
-            .planned
-            .start
-            .total_cmp(&fine.behaviors[b].planned.start)
-    });
     let window_of = |start: f64, end: f64| {
         job.windows
             .iter()
@@ -247,8 +277,8 @@ pub fn margins(
             ins.push(Ins {
                 duration: pi.duration,
                 energy: pi.energy,
-                s_duration: sd * options.spread,
-                s_energy: se * options.spread,
+                s_duration: sd * spread,
+                s_energy: se * spread,
             });
         }
         let bound = p.window.and_then(|w| job.windows.get(w)).map(|&(_, e)| e);
@@ -280,24 +310,41 @@ pub fn margins(
             slack_to,
         });
     }
-    let n = behs.len();
-    let floor = job.rover.energy_floor - ENERGY_SLACK;
-    let max = job.rover.energy_max;
-    let mut misses = vec![0u32; n];
-    let mut lows = vec![0u32; n];
-    let mut slacks: Vec<Vec<f64>> = behs
-        .iter()
-        .map(|b| {
-            if b.slack_to.is_some() {
-                Vec::with_capacity(options.samples as usize)
-            } else {
-                Vec::new()
-            }
-        })
-        .collect();
-    let mut successes = 0u32;
-    let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
-    for _ in 0..options.samples {
+    (behs, ins)
+}
+
+/// What the samples found, per behavior (in time order) and overall.
+struct Tally {
+    misses: Vec<u32>,
+    lows: Vec<u32>,
+    slacks: Vec<Vec<f64>>,
+    successes: u32,
+}
+
+impl Tally {
+    fn new(behs: &[Beh], samples: u32) -> Self {
+        let n = behs.len();
+        Tally {
+            misses: vec![0u32; n],
+            lows: vec![0u32; n],
+            slacks: behs
+                .iter()
+                .map(|b| {
+                    if b.slack_to.is_some() {
+                        Vec::with_capacity(samples as usize)
+                    } else {
+                        Vec::new()
+                    }
+                })
+                .collect(),
+            successes: 0,
+        }
+    }
+
+    /// One run of the chain with every instruction's duration and energy drawn.
+    fn sample(&mut self, job: &Job, behs: &[Beh], ins: &[Ins], rng: &mut ChaCha8Rng) {
+        let floor = job.rover.energy_floor - ENERGY_SLACK;
+        let max = job.rover.energy_max;
         let mut ok = true;
         let mut end = f64::NEG_INFINITY;
         let mut energy = 0.0;
@@ -312,8 +359,8 @@ pub fn margins(
             let mut low = energy < floor;
             let mut t = start;
             for i in &ins[b.ins.clone()] {
-                let md = 1.0 + i.s_duration * triangular(&mut rng);
-                let me = 1.0 + i.s_energy * triangular(&mut rng);
+                let md = 1.0 + i.s_duration * triangular(rng);
+                let me = 1.0 + i.s_energy * triangular(rng);
                 t += (i.duration * md).max(0.0);
                 energy = (energy + i.energy * me).min(max);
                 low |= energy < floor;
@@ -328,45 +375,34 @@ pub fn margins(
                     .any(|&(a, e)| start >= a - TIME_SLACK && t <= e + TIME_SLACK),
             };
             if let Some(to) = b.slack_to {
-                slacks[k].push(to - t);
+                self.slacks[k].push(to - t);
             }
-            misses[k] += u32::from(miss);
-            lows[k] += u32::from(low);
+            self.misses[k] += u32::from(miss);
+            self.lows[k] += u32::from(low);
             ok &= !(miss || low);
         }
-        successes += u32::from(ok);
+        self.successes += u32::from(ok);
     }
-    let samples = f64::from(options.samples);
-    let behaviors = order
-        .iter()
-        .enumerate()
-        .map(|(k, &i)| {
-            let p = &fine.behaviors[i].planned;
-            let s = &mut slacks[k];
-            let slack_s = (!s.is_empty()).then(|| {
-                s.sort_by(f64::total_cmp);
-                Quantiles {
-                    p5: round3(percentile(s, 0.05)),
-                    p50: round3(percentile(s, 0.50)),
-                    p95: round3(percentile(s, 0.95)),
-                }
-            });
-            BehaviorMargin {
-                id: p.id.clone(),
-                behavior: p.behavior.clone(),
-                p_window_miss: f64::from(misses[k]) / samples,
-                p_energy_floor: f64::from(lows[k]) / samples,
-                slack_s,
+
+    /// The margin of the `k`th behavior in time order, `p`.
+    fn margin(&mut self, k: usize, p: &PlannedBehavior, samples: f64) -> BehaviorMargin {
+        let s = &mut self.slacks[k];
+        let slack_s = (!s.is_empty()).then(|| {
+            s.sort_by(f64::total_cmp);
+            Quantiles {
+                p5: round3(percentile(s, 0.05)),
+                p50: round3(percentile(s, 0.50)),
+                p95: round3(percentile(s, 0.95)),
             }
-        })
-        .collect();
-    Ok(Margins {
-        samples: options.samples,
-        seed: options.seed,
-        spread: options.spread,
-        p_success: f64::from(successes) / samples,
-        behaviors,
-    })
+        });
+        BehaviorMargin {
+            id: p.id.clone(),
+            behavior: p.behavior.clone(),
+            p_window_miss: f64::from(self.misses[k]) / samples,
+            p_energy_floor: f64::from(self.lows[k]) / samples,
+            slack_s,
+        }
+    }
 }
 
 /// A table: one row per behavior, then `p_success`.
