@@ -164,56 +164,163 @@ pub fn solving(
                 .map_or_else(|| "rejected".into(), |f| f.to_string())
         )));
     }
-    // Map back.
-    let mut steps: Vec<(f64, f64, &ActionRole)> = Vec::new();
-    for s in &best.plan.steps {
+    let steps = plan_steps(&best.plan, files)?;
+    let mut replay = Replay::new(ctx, iterand, coarse, initial);
+    for k in 0..steps.len() {
+        if let Some(refused) = replay.step(plan, &steps, k)? {
+            return Ok(SolveOutcome::Infeasible(refused));
+        }
+    }
+    Ok(SolveOutcome::Planned(FinePlan {
+        behaviors: replay.out,
+        plan: best.plan.to_string(),
+        validated: report.valid,
+        makespan: report.makespan,
+        unpinned: false,
+    }))
+}
+
+/// One step of the planner's plan: its start, its duration, and what its action stands for.
+type Step<'f> = (f64, f64, &'f ActionRole);
+
+/// The plan's steps in time order, mapped back to what their actions stand for.
+fn plan_steps<'f>(plan: &pddl::Plan, files: &'f ProblemFiles) -> Result<Vec<Step<'f>>, StageError> {
+    let mut steps: Vec<Step<'f>> = Vec::new();
+    for s in &plan.steps {
         let role = files.actions.get(s.action.as_str()).ok_or_else(|| {
             StageError::Planner(format!("the plan uses unknown action '{}'", s.action))
         })?;
         steps.push((s.time.unwrap_or(0.0), s.duration.unwrap_or(0.0), role));
     }
     steps.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let by_id: BTreeMap<&str, usize> = iterand
-        .behaviors
-        .behaviors
-        .iter()
-        .enumerate()
-        .map(|(i, b)| (b.id.as_str(), i))
-        .collect();
-    let mut inserted = iterand
-        .behaviors
-        .behaviors
-        .iter()
-        .filter(|b| b.inserted)
-        .count();
-    let width = 2usize.max(iterand.behaviors.behaviors.len().to_string().len());
-    let mut state = initial.clone();
-    // Executed behaviors (a round from telemetry) are history: the PDDL has no action for
-    // them, and the fine plan keeps them as they were; the planner's plan follows them,
-    // from the reported state `initial`.
-    let mut out: Vec<FineBehavior> = coarse
-        .behaviors
-        .iter()
-        .zip(&iterand.behaviors.behaviors)
-        .filter(|(p, _)| p.executed)
-        .map(|(p, inst)| FineBehavior {
-            instance: inst.clone(),
-            planned: p.clone(),
-            scheduled_duration: p.duration,
-        })
-        .collect();
-    out.reserve(steps.len());
-    for (k, &(start, dur, role)) in steps.iter().enumerate() {
-        let (instance, sequence, previous) = match role {
+    Ok(steps)
+}
+
+/// The fine plan being computed step by step: each behavior's instructions again at the
+/// time the planner placed it, from the state the steps before it left.
+struct Replay<'a> {
+    ctx: &'a Ctx<'a>,
+    iterand: &'a Iterand,
+    coarse: &'a CoarsePlan,
+    /// Instance id → its index in the iterand's sequence.
+    by_id: BTreeMap<&'a str, usize>,
+    /// How many inserted behaviors there are so far (they are numbered `c01`, `c02`, ...).
+    inserted: usize,
+    /// The digits of an inserted behavior's number.
+    width: usize,
+    state: SimState,
+    out: Vec<FineBehavior>,
+}
+
+impl<'a> Replay<'a> {
+    fn new(
+        ctx: &'a Ctx<'a>,
+        iterand: &'a Iterand,
+        coarse: &'a CoarsePlan,
+        initial: &SimState,
+    ) -> Self {
+        let behaviors = &iterand.behaviors.behaviors;
+        // Executed behaviors (a round from telemetry) are history: the PDDL has no action for
+        // them, and the fine plan keeps them as they were; the planner's plan follows them,
+        // from the reported state `initial`.
+        let out: Vec<FineBehavior> = coarse
+            .behaviors
+            .iter()
+            .zip(behaviors)
+            .filter(|(p, _)| p.executed)
+            .map(|(p, inst)| FineBehavior {
+                instance: inst.clone(),
+                planned: p.clone(),
+                scheduled_duration: p.duration,
+            })
+            .collect();
+        Replay {
+            ctx,
+            iterand,
+            coarse,
+            by_id: (behaviors.iter().enumerate())
+                .map(|(i, b)| (b.id.as_str(), i))
+                .collect(),
+            inserted: behaviors.iter().filter(|b| b.inserted).count(),
+            width: 2usize.max(behaviors.len().to_string().len()),
+            state: initial.clone(),
+            out,
+        }
+    }
+
+    /// Step `k` of `steps`: its behavior computed where the planner placed it, or the
+    /// model's refusal of it (a finding for the operator).
+    fn step(
+        &mut self,
+        plan: &OperationPlan,
+        steps: &[Step],
+        k: usize,
+    ) -> Result<Option<Infeasibility>, StageError> {
+        let (start, dur, role) = steps[k];
+        let (instance, sequence, previous) = self.instance(role)?;
+        let (ctx, state) = (self.ctx, &mut self.state);
+        let idle_from = state.energy;
+        let computed = if start > state.time {
+            idle_until(ctx, state, start).map_err(|m| StageError::Behavior {
+                behavior_id: instance.id.clone(),
+                behavior: instance.behavior.clone(),
+                message: m,
+            })
+        } else {
+            state.time = start;
+            Ok(())
+        }
+        .and_then(|()| expand_behavior(ctx, &instance, &sequence, state, previous));
+        let mut planned = match computed {
+            Ok(p) => p,
+            // The model refuses what the planner chose (a charge where the Sun gives no
+            // power): a finding for the operator, naming the behavior the step came before.
+            Err(e) if e.kind() != FaultKind::System => {
+                let before = steps[k + 1..].iter().find_map(|(_, _, r)| match r {
+                    ActionRole::Behavior(id) => Some(id.as_str()),
+                    ActionRole::Insert(_) | ActionRole::Sized { .. } => None,
+                });
+                let behaviors = Some(&self.iterand.behaviors);
+                return Ok(Some(refusal(ctx, plan, behaviors, &e, 6, before)));
+            }
+            Err(e) => return Err(e),
+        };
+        planned.idle_energy = planned.energy_start - idle_from;
+        // The window the operator's brackets bound it to (stage 4) stays its window.
+        if let ActionRole::Behavior(_) = role {
+            planned.window = previous.map_or(planned.window, |p| p.window);
+        }
+        self.out.push(FineBehavior {
+            instance,
+            planned,
+            scheduled_duration: dur,
+        });
+        Ok(None)
+    }
+
+    /// The instance a step stands for, its sequence, and what it was computed as before.
+    fn instance(
+        &mut self,
+        role: &ActionRole,
+    ) -> Result<
+        (
+            BehaviorInstance,
+            InstanceSequence,
+            Option<&'a PlannedBehavior>,
+        ),
+        StageError,
+    > {
+        let (ctx, iterand, coarse) = (self.ctx, self.iterand, self.coarse);
+        match role {
             ActionRole::Behavior(id) => {
-                let k = *by_id.get(id.as_str()).ok_or_else(|| {
+                let k = *self.by_id.get(id.as_str()).ok_or_else(|| {
                     StageError::Planner(format!("the plan names unknown behavior '{id}'"))
                 })?;
-                (
+                Ok((
                     iterand.behaviors.behaviors[k].clone(),
                     iterand.sequences[k].clone(),
                     coarse.behaviors.get(k),
-                )
+                ))
             }
             ActionRole::Insert(kind) | ActionRole::Sized { behavior: kind, .. } => {
                 let ins = coarse
@@ -221,9 +328,9 @@ pub fn solving(
                     .iter()
                     .find(|i| &i.behavior == kind)
                     .ok_or_else(|| StageError::Planner(format!("no insertable '{kind}'")))?;
-                inserted += 1;
+                self.inserted += 1;
                 let mut inst = ins.instance.clone();
-                inst.id = format!("c{inserted:0width$}");
+                inst.id = format!("c{:0width$}", self.inserted, width = self.width);
                 // A sized charge takes the value the planner chose, and every value is
                 // computed again from it (the estimate's were for the default).
                 let mut previous = ins.estimate.as_ref();
@@ -239,57 +346,8 @@ pub fn solving(
                     previous = None;
                 }
                 let seq = resolve_behavior(ctx.lib, &inst)?;
-                (inst, seq, previous)
+                Ok((inst, seq, previous))
             }
-        };
-        let idle_from = state.energy;
-        let computed = if start > state.time {
-            idle_until(ctx, &mut state, start).map_err(|m| StageError::Behavior {
-                behavior_id: instance.id.clone(),
-                behavior: instance.behavior.clone(),
-                message: m,
-            })
-        } else {
-            state.time = start;
-            Ok(())
         }
-        .and_then(|()| expand_behavior(ctx, &instance, &sequence, &mut state, previous));
-        let mut planned = match computed {
-            Ok(p) => p,
-            // The model refuses what the planner chose (a charge where the Sun gives no
-            // power): a finding for the operator, naming the behavior the step came before.
-            Err(e) if e.kind() != FaultKind::System => {
-                let before = steps[k + 1..].iter().find_map(|(_, _, r)| match r {
-                    ActionRole::Behavior(id) => Some(id.as_str()),
-                    ActionRole::Insert(_) | ActionRole::Sized { .. } => None,
-                });
-                return Ok(SolveOutcome::Infeasible(refusal(
-                    ctx,
-                    plan,
-                    Some(&iterand.behaviors),
-                    &e,
-                    6,
-                    before,
-                )));
-            }
-            Err(e) => return Err(e),
-        };
-        planned.idle_energy = planned.energy_start - idle_from;
-        // The window the operator's brackets bound it to (stage 4) stays its window.
-        if let ActionRole::Behavior(_) = role {
-            planned.window = previous.map_or(planned.window, |p| p.window);
-        }
-        out.push(FineBehavior {
-            instance,
-            planned,
-            scheduled_duration: dur,
-        });
     }
-    Ok(SolveOutcome::Planned(FinePlan {
-        behaviors: out,
-        plan: best.plan.to_string(),
-        validated: report.valid,
-        makespan: report.makespan,
-        unpinned: false,
-    }))
 }
