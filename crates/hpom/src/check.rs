@@ -44,7 +44,7 @@
 use crate::expr::{Expr, ExprError, ExprLimits};
 use crate::model::*;
 use crate::procedure::Registry;
-use crate::scenario::Scenario;
+use crate::scenario::{PlannedOperation, Scenario};
 use crate::value::{ParamType, Value};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
@@ -342,7 +342,7 @@ struct Checker<'a> {
     depth: usize,
 }
 
-impl Checker<'_> {
+impl<'a> Checker<'a> {
     fn issue(&mut self, pointer: impl Into<String>, message: impl Into<String>) {
         let pointer = pointer.into();
         let message = message.into();
@@ -766,6 +766,21 @@ impl Checker<'_> {
     }
 
     fn library(&mut self) {
+        self.library_header();
+        self.rover();
+        self.unique_names();
+        self.instructions_and_sequences();
+        let lib = self.lib;
+        for (i, b) in lib.behaviors.iter().enumerate() {
+            self.behavior(i, b);
+        }
+        for (i, op) in lib.operations.iter().enumerate() {
+            self.operation(i, op);
+        }
+    }
+
+    /// The format and version this hpom reads.
+    fn library_header(&mut self) {
         let lib = self.lib;
         if lib.format != LIBRARY_FORMAT {
             self.issue(
@@ -782,7 +797,11 @@ impl Checker<'_> {
                 ),
             );
         }
-        self.rover();
+    }
+
+    /// Instructions, sequences, behaviors and operations each named once.
+    fn unique_names(&mut self) {
+        let lib = self.lib;
         self.unique(
             "/instructions",
             lib.instructions.iter().map(|x| x.name.as_str()),
@@ -803,6 +822,12 @@ impl Checker<'_> {
             lib.operations.iter().map(|x| x.name.as_str()),
             "operation",
         );
+    }
+
+    /// Each instruction; each sequence on its own: cycles and references even when no
+    /// behavior uses it.
+    fn instructions_and_sequences(&mut self) {
+        let lib = self.lib;
         for (i, ins) in lib.instructions.iter().enumerate() {
             self.unique(
                 &format!("/instructions/{i}/params"),
@@ -811,142 +836,181 @@ impl Checker<'_> {
             );
             self.instruction(i, ins, None);
         }
-        // Sequences on their own: cycles and references even when no behavior uses them.
         for (i, s) in lib.sequences.iter().enumerate() {
             let mut stack = vec![s.name.clone()];
             self.depth = 1;
             self.walk_structure(&s.items, &format!("/sequences/{i}/items"), &mut stack);
         }
-        let modes: BTreeSet<&String> = lib.rover.modes.keys().collect();
-        for (i, b) in lib.behaviors.iter().enumerate() {
-            let base = format!("/behaviors/{i}");
-            self.param_decls(&format!("{base}/params"), &b.params);
-            let params: BTreeSet<String> = b.params.iter().map(|p| p.name.clone()).collect();
-            let mut branches = BTreeMap::new();
-            let mut ins_names = BTreeSet::new();
-            match lib.sequences.iter().position(|s| s.name == b.sequence) {
-                None => self.issue(
-                    format!("{base}/sequence"),
-                    format!("no sequence '{}'", b.sequence),
-                ),
-                Some(idx) => {
-                    let whose = format!("behavior '{}'", b.name);
-                    let mut vis = params.clone();
-                    // Branch variables are visible everywhere in the behavior.
-                    let mut pre = BTreeMap::new();
-                    self.collect_branches(&lib.sequences[idx].items, &mut pre, &mut Vec::new());
-                    vis.extend(pre.keys().cloned());
-                    let mut stack = vec![b.sequence.clone()];
-                    self.depth = 1;
-                    self.walk(
-                        &lib.sequences[idx].items,
-                        &format!("/sequences/{idx}/items"),
-                        &vis,
-                        &mut stack,
-                        &mut branches,
-                        &whose,
-                        &mut ins_names,
-                    );
-                }
-            }
-            let branch_names: BTreeSet<String> = branches.keys().cloned().collect();
-            let whose = format!("behavior '{}'", b.name);
-            for (field, v) in [
-                ("preconditions/position", &b.preconditions.position),
-                ("effects/position", &b.effects.position),
-            ] {
-                if let Some(t) = v {
-                    self.expr_in(&format!("{base}/{field}"), t, &params, &whose);
-                }
-            }
-            for (k, m) in b.preconditions.work_mode.iter().enumerate() {
-                if !modes.contains(m) {
-                    self.issue(
-                        format!("{base}/preconditions/work_mode/{k}"),
-                        format!("the rover model has no work mode '{m}'"),
-                    );
-                }
-            }
-            if let Some(m) = &b.effects.work_mode
-                && !modes.contains(m)
-            {
-                self.issue(
-                    format!("{base}/effects/work_mode"),
-                    format!("the rover model has no work mode '{m}'"),
-                );
-            }
-            let mut cvis: BTreeSet<String> = params.union(&branch_names).cloned().collect();
-            cvis.insert("duration".into());
-            let c = &b.constraints;
-            for (field, v) in [
-                ("release", &c.release),
-                ("deadline", &c.deadline),
-                ("min_duration", &c.min_duration),
-                ("max_duration", &c.max_duration),
-                ("min_energy_at_start", &c.min_energy_at_start),
-                ("window", &c.window),
-            ] {
-                if let Some(t) = v {
-                    self.expr_in(&format!("{base}/constraints/{field}"), t, &cvis, &whose);
-                }
-            }
-            if c.bracket.is_some() && c.window.is_none() {
-                self.issue(
-                    format!("{base}/constraints/bracket"),
-                    "a TT&C bracket needs the window it opens or closes (constraints/window)",
-                );
-            }
-            if c.bracket.is_some() && b.insertable {
-                self.issue(
-                    format!("{base}/constraints/bracket"),
-                    "a behavior the planner may insert cannot open or close a TT&C bracket",
-                );
-            }
-            for (field, list) in [("after", &c.after), ("before", &c.before)] {
-                for (k, other) in list.iter().enumerate() {
-                    if lib.behavior(other).is_none() {
-                        self.issue(
-                            format!("{base}/constraints/{field}/{k}"),
-                            format!("no behavior '{other}'"),
-                        );
-                    }
-                }
-            }
-            if let Some(n) = &b.note {
-                let mut nvis = cvis.clone();
-                nvis.extend(ins_names.iter().cloned());
-                nvis.extend(["energy_start", "energy_end", "start", "end"].map(String::from));
-                nvis.extend(STATE_NAMES.iter().map(|s| s.to_string()));
-                self.expr_in(&format!("{base}/note"), n, &nvis, &whose);
-            }
-            if let Some(sz) = &b.sized {
-                let numeric = b.params.iter().any(|p| {
-                    p.name == sz.param
-                        && p.default.as_ref().is_some_and(serde_json::Value::is_number)
-                });
-                if !b.insertable || !numeric {
-                    self.issue(
-                        format!("{base}/sized/param"),
-                        "only an insertable behavior is sized, by one of its parameters with a numeric default",
-                    );
-                }
-                if !(sz.margin.is_finite() && sz.margin >= 0.0) || sz.levels == 0 || sz.levels > 16
-                {
-                    self.issue(
-                        format!("{base}/sized"),
-                        "margin must be a number ≥ 0 and levels between 1 and 16",
-                    );
-                }
-            }
-            if b.insertable && b.params.iter().any(|p| p.default.is_none()) {
-                self.issue(
-                    format!("{base}/insertable"),
-                    "a behavior the planner may insert needs a default for every parameter",
+    }
+
+    /// One behavior: its parameters, its sequence walked with what it may read, its states,
+    /// constraints, note and sizing.
+    fn behavior(&mut self, i: usize, b: &Behavior) {
+        let base = format!("/behaviors/{i}");
+        self.param_decls(&format!("{base}/params"), &b.params);
+        let params: BTreeSet<String> = b.params.iter().map(|p| p.name.clone()).collect();
+        let (branches, ins_names) = self.behavior_sequence(&base, b, &params);
+        let whose = format!("behavior '{}'", b.name);
+        self.behavior_states(&base, b, &params, &whose);
+        let mut cvis: BTreeSet<String> = params.union(&branches).cloned().collect();
+        cvis.insert("duration".into());
+        self.behavior_constraints(&base, b, &cvis, &whose);
+        if let Some(n) = &b.note {
+            let mut nvis = cvis.clone();
+            nvis.extend(ins_names.iter().cloned());
+            nvis.extend(["energy_start", "energy_end", "start", "end"].map(String::from));
+            nvis.extend(STATE_NAMES.iter().map(|s| s.to_string()));
+            self.expr_in(&format!("{base}/note"), n, &nvis, &whose);
+        }
+        self.behavior_sizing(&base, b);
+    }
+
+    /// Walks a behavior's sequence with its parameters and branch variables visible:
+    /// returns its branch variables and the names of its instructions.
+    fn behavior_sequence(
+        &mut self,
+        base: &str,
+        b: &Behavior,
+        params: &BTreeSet<String>,
+    ) -> (BTreeSet<String>, BTreeSet<String>) {
+        let lib = self.lib;
+        let mut branches = BTreeMap::new();
+        let mut ins_names = BTreeSet::new();
+        match lib.sequences.iter().position(|s| s.name == b.sequence) {
+            None => self.issue(
+                format!("{base}/sequence"),
+                format!("no sequence '{}'", b.sequence),
+            ),
+            Some(idx) => {
+                let whose = format!("behavior '{}'", b.name);
+                let mut vis = params.clone();
+                // Branch variables are visible everywhere in the behavior.
+                let mut pre = BTreeMap::new();
+                self.collect_branches(&lib.sequences[idx].items, &mut pre, &mut Vec::new());
+                vis.extend(pre.keys().cloned());
+                let mut stack = vec![b.sequence.clone()];
+                self.depth = 1;
+                self.walk(
+                    &lib.sequences[idx].items,
+                    &format!("/sequences/{idx}/items"),
+                    &vis,
+                    &mut stack,
+                    &mut branches,
+                    &whose,
+                    &mut ins_names,
                 );
             }
         }
-        for (i, op) in lib.operations.iter().enumerate() {
-            self.operation(i, op);
+        (branches.keys().cloned().collect(), ins_names)
+    }
+
+    /// The positions a behavior needs and leaves, and work modes of the rover model.
+    fn behavior_states(
+        &mut self,
+        base: &str,
+        b: &Behavior,
+        params: &BTreeSet<String>,
+        whose: &str,
+    ) {
+        let modes: BTreeSet<&String> = self.lib.rover.modes.keys().collect();
+        for (field, v) in [
+            ("preconditions/position", &b.preconditions.position),
+            ("effects/position", &b.effects.position),
+        ] {
+            if let Some(t) = v {
+                self.expr_in(&format!("{base}/{field}"), t, params, whose);
+            }
+        }
+        for (k, m) in b.preconditions.work_mode.iter().enumerate() {
+            if !modes.contains(m) {
+                self.issue(
+                    format!("{base}/preconditions/work_mode/{k}"),
+                    format!("the rover model has no work mode '{m}'"),
+                );
+            }
+        }
+        if let Some(m) = &b.effects.work_mode
+            && !modes.contains(m)
+        {
+            self.issue(
+                format!("{base}/effects/work_mode"),
+                format!("the rover model has no work mode '{m}'"),
+            );
+        }
+    }
+
+    /// Constraints: expressions over what is visible at the behavior's end (`cvis`), a
+    /// bracket with its window, and orderings that name behaviors of the library.
+    fn behavior_constraints(
+        &mut self,
+        base: &str,
+        b: &Behavior,
+        cvis: &BTreeSet<String>,
+        whose: &str,
+    ) {
+        let lib = self.lib;
+        let c = &b.constraints;
+        for (field, v) in [
+            ("release", &c.release),
+            ("deadline", &c.deadline),
+            ("min_duration", &c.min_duration),
+            ("max_duration", &c.max_duration),
+            ("min_energy_at_start", &c.min_energy_at_start),
+            ("window", &c.window),
+        ] {
+            if let Some(t) = v {
+                self.expr_in(&format!("{base}/constraints/{field}"), t, cvis, whose);
+            }
+        }
+        if c.bracket.is_some() && c.window.is_none() {
+            self.issue(
+                format!("{base}/constraints/bracket"),
+                "a TT&C bracket needs the window it opens or closes (constraints/window)",
+            );
+        }
+        if c.bracket.is_some() && b.insertable {
+            self.issue(
+                format!("{base}/constraints/bracket"),
+                "a behavior the planner may insert cannot open or close a TT&C bracket",
+            );
+        }
+        for (field, list) in [("after", &c.after), ("before", &c.before)] {
+            for (k, other) in list.iter().enumerate() {
+                if lib.behavior(other).is_none() {
+                    self.issue(
+                        format!("{base}/constraints/{field}/{k}"),
+                        format!("no behavior '{other}'"),
+                    );
+                }
+            }
+        }
+    }
+
+    /// A sized behavior is insertable, sized by a numeric parameter; an insertable one has
+    /// a default for every parameter.
+    fn behavior_sizing(&mut self, base: &str, b: &Behavior) {
+        if let Some(sz) = &b.sized {
+            let numeric = b.params.iter().any(|p| {
+                p.name == sz.param && p.default.as_ref().is_some_and(serde_json::Value::is_number)
+            });
+            if !b.insertable || !numeric {
+                self.issue(
+                    format!("{base}/sized/param"),
+                    "only an insertable behavior is sized, by one of its parameters with a numeric default",
+                );
+            }
+            if !(sz.margin.is_finite() && sz.margin >= 0.0) || sz.levels == 0 || sz.levels > 16 {
+                self.issue(
+                    format!("{base}/sized"),
+                    "margin must be a number ≥ 0 and levels between 1 and 16",
+                );
+            }
+        }
+        if b.insertable && b.params.iter().any(|p| p.default.is_none()) {
+            self.issue(
+                format!("{base}/insertable"),
+                "a behavior the planner may insert needs a default for every parameter",
+            );
         }
     }
 
@@ -1029,6 +1093,25 @@ impl Checker<'_> {
 
     fn operation(&mut self, i: usize, op: &Operation) {
         let base = format!("/operations/{i}");
+        self.operation_header(&base, op);
+        let op_params: BTreeSet<String> = op.params.iter().map(|p| p.name.clone()).collect();
+        let mut points = HashMap::new();
+        let whose = format!("operation '{}'", op.name);
+        for (j, opt) in op.options.iter().enumerate() {
+            let obase = format!("{base}/options/{j}");
+            if opt.behaviors.is_empty() {
+                self.issue(
+                    format!("{obase}/behaviors"),
+                    "an option needs at least one behavior",
+                );
+            }
+            let kinds = self.option_behaviors(&obase, opt, &op_params, &whose);
+            self.option_bindings(&obase, opt, &kinds, &mut points);
+        }
+    }
+
+    /// An operation's parameters, its options named once, its default option and order.
+    fn operation_header(&mut self, base: &str, op: &Operation) {
         let lib = self.lib;
         self.param_decls(&format!("{base}/params"), &op.params);
         self.unique(
@@ -1059,103 +1142,115 @@ impl Checker<'_> {
                 );
             }
         }
-        let op_params: BTreeSet<String> = op.params.iter().map(|p| p.name.clone()).collect();
-        let mut points: HashMap<&str, BTreeMap<String, BranchPoint>> = HashMap::new();
-        let whose = format!("operation '{}'", op.name);
-        for (j, opt) in op.options.iter().enumerate() {
-            let obase = format!("{base}/options/{j}");
-            if opt.behaviors.is_empty() {
+    }
+
+    /// An option's behaviors: of the library, with the parameters they have and need (over
+    /// the operation's, `op_params`). Returns their kinds.
+    fn option_behaviors(
+        &mut self,
+        obase: &str,
+        opt: &OperationOption,
+        op_params: &BTreeSet<String>,
+        whose: &str,
+    ) -> Vec<&'a Behavior> {
+        let lib = self.lib;
+        let mut kinds: Vec<&Behavior> = Vec::new();
+        for (k, ob) in opt.behaviors.iter().enumerate() {
+            let bbase = format!("{obase}/behaviors/{k}");
+            let Some(b) = lib.behavior(&ob.behavior) else {
                 self.issue(
-                    format!("{obase}/behaviors"),
-                    "an option needs at least one behavior",
+                    format!("{bbase}/behavior"),
+                    format!("no behavior '{}'", ob.behavior),
                 );
-            }
-            let mut kinds: Vec<&Behavior> = Vec::new();
-            for (k, ob) in opt.behaviors.iter().enumerate() {
-                let bbase = format!("{obase}/behaviors/{k}");
-                let Some(b) = lib.behavior(&ob.behavior) else {
-                    self.issue(
-                        format!("{bbase}/behavior"),
-                        format!("no behavior '{}'", ob.behavior),
-                    );
-                    continue;
-                };
-                kinds.push(b);
-                for (name, text) in &ob.params {
-                    let at = format!("{bbase}/params/{}", escape(name));
-                    if !b.params.iter().any(|p| &p.name == name) {
-                        self.issue(
-                            at.clone(),
-                            format!("behavior '{}' has no parameter '{name}'", b.name),
-                        );
-                    }
-                    self.expr_in(&at, text, &op_params, &whose);
-                }
-                for p in &b.params {
-                    if p.default.is_none() && !ob.params.contains_key(&p.name) {
-                        self.issue(
-                            format!("{bbase}/params"),
-                            format!(
-                                "behavior '{}' needs parameter '{}' (it has no default)",
-                                b.name, p.name
-                            ),
-                        );
-                    }
-                }
-            }
-            for (key, value) in &opt.bindings {
-                let at = format!("{obase}/bindings/{}", escape(key));
-                let (only, var) = match key.split_once('.') {
-                    Some((b, v)) => (Some(b), v),
-                    None => (None, key.as_str()),
-                };
-                let targets: Vec<&Behavior> = kinds
-                    .iter()
-                    .copied()
-                    .filter(|b| only.is_none_or(|o| o == b.name))
-                    .collect();
-                if let Some(o) = only
-                    && targets.is_empty()
-                {
+                continue;
+            };
+            kinds.push(b);
+            for (name, text) in &ob.params {
+                let at = format!("{bbase}/params/{}", escape(name));
+                if !b.params.iter().any(|p| &p.name == name) {
                     self.issue(
                         at.clone(),
-                        format!("option '{}' has no behavior '{o}'", opt.name),
+                        format!("behavior '{}' has no parameter '{name}'", b.name),
                     );
-                    continue;
                 }
-                let mut found = false;
-                for b in &targets {
-                    // Once per behavior, not once per binding.
-                    let pts = points.entry(b.name.as_str()).or_insert_with(|| {
-                        let mut pts = BTreeMap::new();
-                        if let Some(seq) = lib.sequence(&b.sequence) {
-                            collect_branch_points(lib, &seq.items, &mut pts, &mut Vec::new());
-                        }
-                        pts
-                    });
-                    if let Some(bp) = pts.get(var) {
-                        found = true;
-                        if let Err(m) = branch_value(bp, value) {
-                            self.issue(
-                                at.clone(),
-                                format!("branch point '{var}' of behavior '{}': {m}", b.name),
-                            );
-                        }
+                self.expr_in(&at, text, op_params, whose);
+            }
+            for p in &b.params {
+                if p.default.is_none() && !ob.params.contains_key(&p.name) {
+                    self.issue(
+                        format!("{bbase}/params"),
+                        format!(
+                            "behavior '{}' needs parameter '{}' (it has no default)",
+                            b.name, p.name
+                        ),
+                    );
+                }
+            }
+        }
+        kinds
+    }
+
+    /// An option's bindings: each names a branch point of its behaviors (`kinds`) and a
+    /// value it admits. `points` keeps each behavior's branch points, collected once.
+    fn option_bindings(
+        &mut self,
+        obase: &str,
+        opt: &OperationOption,
+        kinds: &[&'a Behavior],
+        points: &mut HashMap<&'a str, BTreeMap<String, BranchPoint>>,
+    ) {
+        let lib = self.lib;
+        for (key, value) in &opt.bindings {
+            let at = format!("{obase}/bindings/{}", escape(key));
+            let (only, var) = match key.split_once('.') {
+                Some((b, v)) => (Some(b), v),
+                None => (None, key.as_str()),
+            };
+            let targets: Vec<&Behavior> = kinds
+                .iter()
+                .copied()
+                .filter(|b| only.is_none_or(|o| o == b.name))
+                .collect();
+            if let Some(o) = only
+                && targets.is_empty()
+            {
+                self.issue(
+                    at.clone(),
+                    format!("option '{}' has no behavior '{o}'", opt.name),
+                );
+                continue;
+            }
+            let mut found = false;
+            for b in &targets {
+                // Once per behavior, not once per binding.
+                let pts = points.entry(b.name.as_str()).or_insert_with(|| {
+                    let mut pts = BTreeMap::new();
+                    if let Some(seq) = lib.sequence(&b.sequence) {
+                        collect_branch_points(lib, &seq.items, &mut pts, &mut Vec::new());
+                    }
+                    pts
+                });
+                if let Some(bp) = pts.get(var) {
+                    found = true;
+                    if let Err(m) = branch_value(bp, value) {
+                        self.issue(
+                            at.clone(),
+                            format!("branch point '{var}' of behavior '{}': {m}", b.name),
+                        );
                     }
                 }
-                if !found {
-                    let names: Vec<String> =
-                        targets.iter().map(|b| format!("'{}'", b.name)).collect();
-                    let msg = if names.len() == 1 {
-                        format!("behavior {} has no branch point '{var}'", names[0])
-                    } else {
-                        format!(
-                            "none of the behaviors {} has a branch point '{var}'",
-                            names.join(", ")
-                        )
-                    };
-                    self.issue(at, msg);
-                }
+            }
+            if !found {
+                let names: Vec<String> = targets.iter().map(|b| format!("'{}'", b.name)).collect();
+                let msg = if names.len() == 1 {
+                    format!("behavior {} has no branch point '{var}'", names[0])
+                } else {
+                    format!(
+                        "none of the behaviors {} has a branch point '{var}'",
+                        names.join(", ")
+                    )
+                };
+                self.issue(at, msg);
             }
         }
     }
@@ -1353,156 +1448,199 @@ pub fn check_library_with(
 
 /// Checks a scenario against a (checked) library: every fault at once.
 pub fn check_scenario(sc: &Scenario, lib: &Library) -> Result<(), Issues> {
-    let mut issues = Vec::new();
-    let mut issue = |p: String, m: String| {
-        issues.push(Issue {
-            pointer: p,
-            message: m,
-        })
+    let mut c = ScenarioCheck {
+        sc,
+        lib,
+        names: BTreeSet::new(),
+        issues: Vec::new(),
     };
-    if sc.format != crate::scenario::SCENARIO_FORMAT {
-        issue(
-            "/format".into(),
-            format!(
-                "expected '{}', found '{}'",
-                crate::scenario::SCENARIO_FORMAT,
-                sc.format
-            ),
-        );
+    c.header();
+    c.map();
+    c.rover();
+    c.forecasts();
+    c.settings();
+    for (i, po) in sc.operations.iter().enumerate() {
+        c.operation(i, po);
     }
-    if sc.version != crate::scenario::SCENARIO_VERSION {
-        issue(
-            "/version".into(),
-            format!(
-                "this hpom reads version {}, found {}",
-                crate::scenario::SCENARIO_VERSION,
-                sc.version
-            ),
-        );
+    if c.issues.is_empty() {
+        Ok(())
+    } else {
+        Err(Issues(c.issues))
     }
-    if !(-180.0..=360.0).contains(&sc.site.longitude_deg) {
-        issue(
-            "/site/longitude_deg".into(),
-            "must lie in [-180, 360]".into(),
-        );
+}
+
+/// A scenario being checked ([`check_scenario`]): what the later checks need of the earlier
+/// ones (the waypoint names), and every issue found, in the order of the document.
+struct ScenarioCheck<'a> {
+    sc: &'a Scenario,
+    lib: &'a Library,
+    names: BTreeSet<&'a str>,
+    issues: Vec<Issue>,
+}
+
+impl ScenarioCheck<'_> {
+    fn issue(&mut self, pointer: impl Into<String>, message: impl Into<String>) {
+        self.issues.push(Issue {
+            pointer: pointer.into(),
+            message: message.into(),
+        });
     }
-    if !(-90.0..=90.0).contains(&sc.site.latitude_deg) {
-        issue("/site/latitude_deg".into(), "must lie in [-90, 90]".into());
-    }
-    let mut names = BTreeSet::new();
-    for (i, w) in sc.map.waypoints.iter().enumerate() {
-        if !names.insert(w.name.as_str()) {
-            issue(
-                format!("/map/waypoints/{i}/name"),
-                format!("duplicate waypoint '{}'", w.name),
-            );
-        }
-        if !(w.x.is_finite() && w.y.is_finite()) {
-            issue(
-                format!("/map/waypoints/{i}"),
-                "coordinates must be finite".into(),
-            );
-        }
-    }
-    for (i, e) in sc.map.edges.iter().enumerate() {
-        for (f, n) in [("from", &e.from), ("to", &e.to)] {
-            if !names.contains(n.as_str()) {
-                issue(format!("/map/edges/{i}/{f}"), format!("no waypoint '{n}'"));
-            }
-        }
-        if !(e.cost > 0.0 && e.cost.is_finite()) {
-            issue(format!("/map/edges/{i}/cost"), "must be positive".into());
-        }
-    }
-    if let Some(g) = &sc.map.grid {
-        if g.width == 0 || g.height == 0 || g.width.saturating_mul(g.height) > 4_000_000 {
-            issue(
-                "/map/grid".into(),
-                "the grid needs 1 to 4 000 000 cells".into(),
-            );
-        }
-        if !g.elevation.is_empty() && g.elevation.len() != g.width.saturating_mul(g.height) {
-            issue(
-                "/map/grid/elevation".into(),
+
+    /// The format and version this hpom reads, and a site on the Moon's globe.
+    fn header(&mut self) {
+        let sc = self.sc;
+        if sc.format != crate::scenario::SCENARIO_FORMAT {
+            self.issue(
+                "/format",
                 format!(
-                    "expected {} values, found {}",
-                    g.width * g.height,
-                    g.elevation.len()
+                    "expected '{}', found '{}'",
+                    crate::scenario::SCENARIO_FORMAT,
+                    sc.format
                 ),
             );
         }
-        if !(g.cell_m > 0.0 && g.cell_m.is_finite()) {
-            issue("/map/grid/cell_m".into(), "must be positive".into());
-        }
-    }
-    if !names.contains(sc.rover.position.as_str()) {
-        issue(
-            "/rover/position".into(),
-            format!("no waypoint '{}'", sc.rover.position),
-        );
-    }
-    if !lib.rover.modes.contains_key(&sc.rover.work_mode) {
-        issue(
-            "/rover/work_mode".into(),
-            format!("the rover model has no work mode '{}'", sc.rover.work_mode),
-        );
-    }
-    if !(0.0..=lib.rover.energy_max).contains(&sc.rover.energy) {
-        issue(
-            "/rover/energy".into(),
-            format!("must lie in [0, {}]", lib.rover.energy_max),
-        );
-    }
-    let mut last_end = f64::NEG_INFINITY;
-    for (i, w) in sc.forecasts.communication.iter().enumerate() {
-        if w.end.0 <= w.start.0 {
-            issue(
-                format!("/forecasts/communication/{i}"),
-                "a window must end after it starts".into(),
+        if sc.version != crate::scenario::SCENARIO_VERSION {
+            self.issue(
+                "/version",
+                format!(
+                    "this hpom reads version {}, found {}",
+                    crate::scenario::SCENARIO_VERSION,
+                    sc.version
+                ),
             );
         }
-        if w.start.0 <= last_end {
-            issue(
-                format!("/forecasts/communication/{i}/start"),
-                "windows must be in time order and not overlap".into(),
-            );
+        if !(-180.0..=360.0).contains(&sc.site.longitude_deg) {
+            self.issue("/site/longitude_deg", "must lie in [-180, 360]");
         }
-        last_end = w.end.0;
-    }
-    for (i, pair) in sc.forecasts.sun.windows(2).enumerate() {
-        if pair[1].time.0 <= pair[0].time.0 {
-            issue(
-                format!("/forecasts/sun/{}", i + 1),
-                "sun samples must be in time order".into(),
-            );
+        if !(-90.0..=90.0).contains(&sc.site.latitude_deg) {
+            self.issue("/site/latitude_deg", "must lie in [-90, 90]");
         }
     }
-    if sc.settings.max_iterations == 0 {
-        issue(
-            "/settings/max_iterations".into(),
-            "must be at least 1".into(),
-        );
+
+    /// Waypoints named once and placed, edges between them, and a grid of a sane size.
+    fn map(&mut self) {
+        let map = &self.sc.map;
+        for (i, w) in map.waypoints.iter().enumerate() {
+            if !self.names.insert(w.name.as_str()) {
+                self.issue(
+                    format!("/map/waypoints/{i}/name"),
+                    format!("duplicate waypoint '{}'", w.name),
+                );
+            }
+            if !(w.x.is_finite() && w.y.is_finite()) {
+                self.issue(format!("/map/waypoints/{i}"), "coordinates must be finite");
+            }
+        }
+        for (i, e) in map.edges.iter().enumerate() {
+            for (f, n) in [("from", &e.from), ("to", &e.to)] {
+                if !self.names.contains(n.as_str()) {
+                    self.issue(format!("/map/edges/{i}/{f}"), format!("no waypoint '{n}'"));
+                }
+            }
+            if !(e.cost > 0.0 && e.cost.is_finite()) {
+                self.issue(format!("/map/edges/{i}/cost"), "must be positive");
+            }
+        }
+        if let Some(g) = &map.grid {
+            if g.width == 0 || g.height == 0 || g.width.saturating_mul(g.height) > 4_000_000 {
+                self.issue("/map/grid", "the grid needs 1 to 4 000 000 cells");
+            }
+            if !g.elevation.is_empty() && g.elevation.len() != g.width.saturating_mul(g.height) {
+                self.issue(
+                    "/map/grid/elevation",
+                    format!(
+                        "expected {} values, found {}",
+                        g.width * g.height,
+                        g.elevation.len()
+                    ),
+                );
+            }
+            if !(g.cell_m > 0.0 && g.cell_m.is_finite()) {
+                self.issue("/map/grid/cell_m", "must be positive");
+            }
+        }
     }
-    if sc.operations.is_empty() {
-        issue(
-            "/operations".into(),
-            "nothing to plan: the scenario lists no operations".into(),
-        );
+
+    /// The rover starts at a waypoint, in a work mode of its model, with a possible charge.
+    fn rover(&mut self) {
+        let (rover, model) = (&self.sc.rover, &self.lib.rover);
+        if !self.names.contains(rover.position.as_str()) {
+            self.issue(
+                "/rover/position",
+                format!("no waypoint '{}'", rover.position),
+            );
+        }
+        if !model.modes.contains_key(&rover.work_mode) {
+            self.issue(
+                "/rover/work_mode",
+                format!("the rover model has no work mode '{}'", rover.work_mode),
+            );
+        }
+        if !(0.0..=model.energy_max).contains(&rover.energy) {
+            self.issue(
+                "/rover/energy",
+                format!("must lie in [0, {}]", model.energy_max),
+            );
+        }
     }
-    for (i, po) in sc.operations.iter().enumerate() {
+
+    /// Windows and Sun samples in time order; windows that do not overlap.
+    fn forecasts(&mut self) {
+        let forecasts = &self.sc.forecasts;
+        let mut last_end = f64::NEG_INFINITY;
+        for (i, w) in forecasts.communication.iter().enumerate() {
+            if w.end.0 <= w.start.0 {
+                self.issue(
+                    format!("/forecasts/communication/{i}"),
+                    "a window must end after it starts",
+                );
+            }
+            if w.start.0 <= last_end {
+                self.issue(
+                    format!("/forecasts/communication/{i}/start"),
+                    "windows must be in time order and not overlap",
+                );
+            }
+            last_end = w.end.0;
+        }
+        for (i, pair) in forecasts.sun.windows(2).enumerate() {
+            if pair[1].time.0 <= pair[0].time.0 {
+                self.issue(
+                    format!("/forecasts/sun/{}", i + 1),
+                    "sun samples must be in time order",
+                );
+            }
+        }
+    }
+
+    /// At least one iteration, and something to plan.
+    fn settings(&mut self) {
+        if self.sc.settings.max_iterations == 0 {
+            self.issue("/settings/max_iterations", "must be at least 1");
+        }
+        if self.sc.operations.is_empty() {
+            self.issue(
+                "/operations",
+                "nothing to plan: the scenario lists no operations",
+            );
+        }
+    }
+
+    /// One planned operation: of the library, with one of its options and its parameters.
+    fn operation(&mut self, i: usize, po: &PlannedOperation) {
         let base = format!("/operations/{i}");
-        let Some(op) = lib.operation(&po.operation) else {
-            issue(
+        let Some(op) = self.lib.operation(&po.operation) else {
+            self.issue(
                 format!("{base}/operation"),
                 format!("the library has no operation '{}'", po.operation),
             );
-            continue;
+            return;
         };
         if let Some(o) = &po.option
             && !op.options.iter().any(|x| &x.name == o)
         {
             let opts: Vec<&str> = op.options.iter().map(|x| x.name.as_str()).collect();
-            issue(
+            self.issue(
                 format!("{base}/option"),
                 format!(
                     "operation '{}' has no option '{o}' (it has: {})",
@@ -1512,38 +1650,31 @@ pub fn check_scenario(sc: &Scenario, lib: &Library) -> Result<(), Issues> {
             );
         }
         for (k, v) in &po.params {
+            let pointer = format!("{base}/params/{}", escape(k));
             match op.params.iter().find(|p| &p.name == k) {
-                None => issue(
-                    format!("{base}/params/{}", escape(k)),
+                None => self.issue(
+                    pointer,
                     format!("operation '{}' has no parameter '{k}'", op.name),
                 ),
                 Some(p) => {
                     if let Err(m) = p.ty.admit(v, &p.values) {
-                        issue(format!("{base}/params/{}", escape(k)), m);
+                        self.issue(pointer, m);
                     } else if p.ty == ParamType::Position
                         && let Value::Str(s) = v
-                        && !names.contains(s.as_str())
+                        && !self.names.contains(s.as_str())
                     {
-                        issue(
-                            format!("{base}/params/{}", escape(k)),
-                            format!("no waypoint '{s}'"),
-                        );
+                        self.issue(pointer, format!("no waypoint '{s}'"));
                     }
                 }
             }
         }
         for p in &op.params {
             if p.default.is_none() && !po.params.contains_key(&p.name) {
-                issue(
+                self.issue(
                     format!("{base}/params"),
                     format!("operation '{}' needs parameter '{}'", op.name, p.name),
                 );
             }
         }
-    }
-    if issues.is_empty() {
-        Ok(())
-    } else {
-        Err(Issues(issues))
     }
 }
