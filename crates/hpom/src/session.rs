@@ -520,144 +520,74 @@ pub fn transition(
     session: &Session,
     event: Event,
 ) -> Result<(Session, Vec<Effect>), TransitionError> {
-    let name = event_name(&event);
-    let reject = |reason: &str| TransitionError {
+    let reject = Reject {
         stage: session.stage,
-        event: name.to_string(),
-        reason: reason.to_string(),
+        event: event_name(&event),
     };
-    let mut s = session.clone();
     // Accepted is where the execution loop runs: sign-offs and telemetry.
     if session.stage == Stage::Accepted && !session.running {
         match event {
-            Event::SignOff { signoff } => {
-                if s.fine.is_none() {
-                    return Err(reject("there is no fine plan to sign"));
-                }
-                if signoff.iteration as usize != s.history.len() {
-                    return Err(reject("the sign-off is not for the current iteration"));
-                }
-                s.signoffs.push(signoff);
-                return Ok((s, vec![]));
-            }
+            Event::SignOff { signoff } => return sign_off(session, signoff, &reject),
             Event::Telemetry {
                 reconciliation,
                 execution,
-            } => {
-                if s.fine.is_none() {
-                    return Err(reject("there is no fine plan to reconcile with"));
-                }
-                let mut rec = *reconciliation;
-                let Some(e) = execution else {
-                    rec.new_iteration = None;
-                    s.reconciliations.push(rec);
-                    return Ok((s, vec![]));
-                };
-                rec.new_iteration = Some(s.history.len() as u32 + 1);
-                s.reconciliations.push(rec);
-                s.execution = Some(*e);
-                // The round plans the operator's behaviors again (`iterand`, the accepted
-                // round's); the old fine plan is history now, kept in `history`.
-                s.fine = None;
-                s.problem = None;
-                s.report = None;
-                s.infeasibility = None;
-                return Ok(s.run(Stage::InstructionExpansion));
-            }
+            } => return telemetry(session, *reconciliation, execution, &reject),
             _ => {}
         }
     }
     if session.stage.is_terminal() {
-        return Err(reject("the session has ended"));
+        return Err(reject.because("the session has ended"));
     }
+    let mut s = session.clone();
+    let waiting = |stage: Stage| session.stage == stage && !session.running;
     match event {
-        Event::Cancel => {
-            s.stage = Stage::Cancelled;
-            s.running = false;
-            Ok((
-                s,
-                vec![Effect::Finished {
-                    stage: Stage::Cancelled,
-                }],
-            ))
-        }
+        Event::Cancel => Ok(s.end(Stage::Cancelled)),
         Event::StageFailed { stage, error } => {
             if !session.running || stage != session.stage {
-                return Err(reject("no such stage is running"));
+                return Err(reject.because("no such stage is running"));
             }
-            s.stage = Stage::Failed;
-            s.running = false;
             s.failure = Some(error);
-            Ok((
-                s,
-                vec![Effect::Finished {
-                    stage: Stage::Failed,
-                }],
-            ))
+            Ok(s.end(Stage::Failed))
         }
         // Every stage-1 edit is a new list of operations, checked as a whole by the one
         // function that also checks the scenario's list.
         Event::ChooseOption { .. }
         | Event::SetOperationParam { .. }
         | Event::SetOperations { .. }
-            if session.stage == Stage::OperationPlanning && !session.running =>
+            if waiting(Stage::OperationPlanning) =>
         {
-            let planned = edited_operations(&s.operations, event).map_err(&reject)?;
-            s.operations = plan_operations(lib, &planned).map_err(|e| reject(&e.to_string()))?;
+            let planned = edited_operations(&s.operations, event).map_err(|m| reject.because(m))?;
+            s.operations =
+                plan_operations(lib, &planned).map_err(|e| reject.because(&e.to_string()))?;
             s.clear_from_stage2();
             Ok(s.wait(Stage::OperationPlanning))
         }
-        Event::Proceed if session.stage == Stage::OperationPlanning && !session.running => {
+        Event::Proceed if waiting(Stage::OperationPlanning) => {
             s.clear_from_stage2();
             Ok(s.run(Stage::CoarseBehaviors))
         }
-        Event::Reorder { ref order }
-            if session.stage == Stage::CoarseBehaviors && !session.running =>
-        {
-            s.edit_behaviors(|seq| reorder(lib, seq, order))
-                .map_err(|m| reject(&m))
-        }
+        Event::Reorder { ref order } if waiting(Stage::CoarseBehaviors) => s
+            .edit_behaviors(|seq| reorder(lib, seq, order))
+            .map_err(|m| reject.because(&m)),
         Event::AdjustBehavior {
             ref behavior,
             ref edit,
-        } if session.stage == Stage::CoarseBehaviors && !session.running => s
+        } if waiting(Stage::CoarseBehaviors) => s
             .edit_behaviors(|seq| adjust_behavior(lib, seq, behavior, edit))
-            .map_err(|m| reject(&m)),
-        Event::Proceed
-            if session.stage == Stage::CoarseBehaviors
-                && !session.running
-                && session.behaviors.is_some() =>
-        {
-            // What the rover has done is history: a revision keeps it first, unchanged.
-            if let (Some(e), Some(b)) = (&session.execution, &session.behaviors) {
-                crate::execution::check_history(&b.behaviors, e)
-                    .map_err(|m| reject(&m.to_string()))?;
-            }
-            s.clear_from_stage3();
-            Ok(s.run(Stage::InstructionGeneration))
+            .map_err(|m| reject.because(&m)),
+        Event::Proceed if waiting(Stage::CoarseBehaviors) && session.behaviors.is_some() => {
+            proceed_to_instructions(s, &reject)
         }
         Event::StageCompleted { stage, output } => {
             if !session.running || stage != session.stage {
-                return Err(reject("no such stage is running"));
+                return Err(reject.because("no such stage is running"));
             }
-            completed(s, *output).map_err(|m| reject(&m))
+            completed(s, *output).map_err(|m| reject.because(&m))
         }
-        Event::Revise { to } if session.stage == Stage::AwaitingRevision => match to {
-            Stage::OperationPlanning => {
-                s.clear_from_stage2();
-                Ok(s.wait(Stage::OperationPlanning))
-            }
-            Stage::CoarseBehaviors if s.behaviors.is_some() => {
-                s.clear_from_stage3();
-                Ok(s.wait(Stage::CoarseBehaviors))
-            }
-            _ => Err(reject(
-                "revise goes back to operation_planning or coarse_behaviors",
-            )),
-        },
+        Event::Revise { to } if session.stage == Stage::AwaitingRevision => revise(s, to, &reject),
         Event::Accept if session.stage == Stage::AwaitingRevision => {
             if s.fine.is_none() {
-                return Err(reject("there is no fine plan to accept"));
+                return Err(reject.because("there is no fine plan to accept"));
             }
             s.stage = Stage::Accepted;
             Ok((
@@ -667,7 +597,111 @@ pub fn transition(
                 }],
             ))
         }
-        _ => Err(reject("")),
+        _ => Err(reject.because("")),
+    }
+}
+
+/// What a refused event is refused as: the session's stage and the event's name.
+struct Reject {
+    stage: Stage,
+    event: &'static str,
+}
+
+impl Reject {
+    fn because(&self, reason: &str) -> TransitionError {
+        TransitionError {
+            stage: self.stage,
+            event: self.event.to_string(),
+            reason: reason.to_string(),
+        }
+    }
+}
+
+impl Session {
+    /// The session ends at `stage` (cancelled or failed).
+    fn end(mut self, stage: Stage) -> (Session, Vec<Effect>) {
+        self.stage = stage;
+        self.running = false;
+        (self, vec![Effect::Finished { stage }])
+    }
+}
+
+/// An accepted plan's sign-off, for the current iteration.
+fn sign_off(
+    session: &Session,
+    signoff: Signoff,
+    reject: &Reject,
+) -> Result<(Session, Vec<Effect>), TransitionError> {
+    if session.fine.is_none() {
+        return Err(reject.because("there is no fine plan to sign"));
+    }
+    if signoff.iteration as usize != session.history.len() {
+        return Err(reject.because("the sign-off is not for the current iteration"));
+    }
+    let mut s = session.clone();
+    s.signoffs.push(signoff);
+    Ok((s, vec![]))
+}
+
+/// A telemetry report reconciled with the accepted plan: kept, and, beyond tolerance
+/// (`execution`), a new planning round from the reported state.
+fn telemetry(
+    session: &Session,
+    mut rec: Reconciliation,
+    execution: Option<Box<Execution>>,
+    reject: &Reject,
+) -> Result<(Session, Vec<Effect>), TransitionError> {
+    if session.fine.is_none() {
+        return Err(reject.because("there is no fine plan to reconcile with"));
+    }
+    let mut s = session.clone();
+    let Some(e) = execution else {
+        rec.new_iteration = None;
+        s.reconciliations.push(rec);
+        return Ok((s, vec![]));
+    };
+    rec.new_iteration = Some(s.history.len() as u32 + 1);
+    s.reconciliations.push(rec);
+    s.execution = Some(*e);
+    // The round plans the operator's behaviors again (`iterand`, the accepted
+    // round's); the old fine plan is history now, kept in `history`.
+    s.fine = None;
+    s.problem = None;
+    s.report = None;
+    s.infeasibility = None;
+    Ok(s.run(Stage::InstructionExpansion))
+}
+
+/// The operator's behaviors go on to stage 3.
+fn proceed_to_instructions(
+    mut s: Session,
+    reject: &Reject,
+) -> Result<(Session, Vec<Effect>), TransitionError> {
+    // What the rover has done is history: a revision keeps it first, unchanged.
+    if let (Some(e), Some(b)) = (&s.execution, &s.behaviors) {
+        crate::execution::check_history(&b.behaviors, e)
+            .map_err(|m| reject.because(&m.to_string()))?;
+    }
+    s.clear_from_stage3();
+    Ok(s.run(Stage::InstructionGeneration))
+}
+
+/// Back to stage 1 or 2 to revise.
+fn revise(
+    mut s: Session,
+    to: Stage,
+    reject: &Reject,
+) -> Result<(Session, Vec<Effect>), TransitionError> {
+    match to {
+        Stage::OperationPlanning => {
+            s.clear_from_stage2();
+            Ok(s.wait(Stage::OperationPlanning))
+        }
+        Stage::CoarseBehaviors if s.behaviors.is_some() => {
+            s.clear_from_stage3();
+            Ok(s.wait(Stage::CoarseBehaviors))
+        }
+        _ => Err(reject.because("revise goes back to operation_planning or coarse_behaviors")),
     }
 }
 
@@ -891,112 +925,7 @@ pub fn run_stage(
     observer: &mut dyn planner::Observer,
 ) -> Event {
     let stage = session.stage;
-    // A round from telemetry plans from the reported state, not the scenario's start.
-    let initial = session.execution.as_ref().map_or(&sc.initial, |e| &e.state);
-    let result: Result<StageOutput, StageError> = (|| match stage {
-        Stage::InstructionExpansion if session.execution.is_some() => {
-            let it = session
-                .iterand
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no behaviors to re-plan".into()))?;
-            let e = session
-                .execution
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no execution".into()))?;
-            replan_input(&sc.ctx, &it.behaviors.behaviors, e)
-                .map(|r| StageOutput::Replan(Box::new(r)))
-        }
-        Stage::CoarseBehaviors => {
-            coarse_behaviors(sc.ctx.lib, &session.operations).map(StageOutput::Behaviors)
-        }
-        Stage::InstructionGeneration => {
-            let b = session
-                .behaviors
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no behaviors".into()))?;
-            instruction_generation(sc.ctx.lib, b)
-                .map(|sequences| StageOutput::Sequences { sequences })
-        }
-        Stage::InstructionExpansion => {
-            let it = session
-                .iterand
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no sequences".into()))?;
-            instruction_expansion(&sc.ctx, initial, &it.behaviors, &it.sequences)
-                .map(StageOutput::Coarse)
-        }
-        Stage::ProblemConstruction => {
-            let it = session
-                .iterand
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no sequences".into()))?;
-            let coarse = session
-                .coarse
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no coarse plan".into()))?;
-            // The precheck's budgets count from the scenario's start; a round from telemetry
-            // leaves the question to the planner (whose failure is explained all the same).
-            if session.execution.is_none()
-                && let Some(inf) = precheck(
-                    &sc.ctx,
-                    &session.operations,
-                    &it.behaviors,
-                    coarse,
-                    initial.energy,
-                )
-            {
-                return Ok(StageOutput::Infeasible(inf));
-            }
-            let name = format!("{}-iteration-{}", sc.name, session.iteration);
-            problem_construction(&sc.ctx, coarse, initial, &name).map(StageOutput::Problem)
-        }
-        Stage::Solving => {
-            let it = session
-                .iterand
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no sequences".into()))?;
-            let coarse = session
-                .coarse
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no coarse plan".into()))?;
-            let files = session
-                .problem
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no problem".into()))?;
-            solve_stage(sc, session, it, coarse, files, initial, observer)
-        }
-        Stage::ConsistencyAnalysis => {
-            let coarse = session
-                .coarse
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no coarse plan".into()))?;
-            let fine = session
-                .fine
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no fine plan".into()))?;
-            let it = session
-                .iterand
-                .as_ref()
-                .ok_or_else(|| StageError::Internal("no sequences".into()))?;
-            let report = consistency_analysis_with(
-                &sc.ctx,
-                &it.behaviors.behaviors,
-                coarse,
-                fine,
-                session.execution.as_ref(),
-            );
-            let next = if report.consistent {
-                None
-            } else {
-                Some(Box::new(feed_back(&sc.ctx, fine, coarse, &report)?))
-            };
-            Ok(StageOutput::Analysis { report, next })
-        }
-        other => Err(StageError::Internal(format!(
-            "stage {other:?} has no function to run"
-        ))),
-    })();
-    match result {
+    match stage_output(sc, session, observer) {
         Ok(output) => Event::StageCompleted {
             stage,
             output: Box::new(output),
@@ -1016,4 +945,98 @@ pub fn run_stage(
         },
         Err(error) => Event::StageFailed { stage, error },
     }
+}
+
+/// What an earlier stage left in the session, which this stage needs (`what` names it in
+/// the internal fault if it is missing).
+fn needed<'s, T>(x: &'s Option<T>, what: &str) -> Result<&'s T, StageError> {
+    x.as_ref()
+        .ok_or_else(|| StageError::Internal(format!("no {what}")))
+}
+
+/// The session's current stage, run.
+fn stage_output(
+    sc: &StageContext,
+    session: &Session,
+    observer: &mut dyn planner::Observer,
+) -> Result<StageOutput, StageError> {
+    // A round from telemetry plans from the reported state, not the scenario's start.
+    let initial = session.execution.as_ref().map_or(&sc.initial, |e| &e.state);
+    match session.stage {
+        Stage::InstructionExpansion if session.execution.is_some() => {
+            let it = needed(&session.iterand, "behaviors to re-plan")?;
+            let e = needed(&session.execution, "execution")?;
+            replan_input(&sc.ctx, &it.behaviors.behaviors, e)
+                .map(|r| StageOutput::Replan(Box::new(r)))
+        }
+        Stage::CoarseBehaviors => {
+            coarse_behaviors(sc.ctx.lib, &session.operations).map(StageOutput::Behaviors)
+        }
+        Stage::InstructionGeneration => {
+            let b = needed(&session.behaviors, "behaviors")?;
+            instruction_generation(sc.ctx.lib, b)
+                .map(|sequences| StageOutput::Sequences { sequences })
+        }
+        Stage::InstructionExpansion => {
+            let it = needed(&session.iterand, "sequences")?;
+            instruction_expansion(&sc.ctx, initial, &it.behaviors, &it.sequences)
+                .map(StageOutput::Coarse)
+        }
+        Stage::ProblemConstruction => problem_stage(sc, session, initial),
+        Stage::Solving => {
+            let it = needed(&session.iterand, "sequences")?;
+            let coarse = needed(&session.coarse, "coarse plan")?;
+            let files = needed(&session.problem, "problem")?;
+            solve_stage(sc, session, it, coarse, files, initial, observer)
+        }
+        Stage::ConsistencyAnalysis => analysis_stage(sc, session),
+        other => Err(StageError::Internal(format!(
+            "stage {other:?} has no function to run"
+        ))),
+    }
+}
+
+/// Stage 5, after the precheck of a round from the scenario's start.
+fn problem_stage(
+    sc: &StageContext,
+    session: &Session,
+    initial: &SimState,
+) -> Result<StageOutput, StageError> {
+    let it = needed(&session.iterand, "sequences")?;
+    let coarse = needed(&session.coarse, "coarse plan")?;
+    // The precheck's budgets count from the scenario's start; a round from telemetry
+    // leaves the question to the planner (whose failure is explained all the same).
+    if session.execution.is_none()
+        && let Some(inf) = precheck(
+            &sc.ctx,
+            &session.operations,
+            &it.behaviors,
+            coarse,
+            initial.energy,
+        )
+    {
+        return Ok(StageOutput::Infeasible(inf));
+    }
+    let name = format!("{}-iteration-{}", sc.name, session.iteration);
+    problem_construction(&sc.ctx, coarse, initial, &name).map(StageOutput::Problem)
+}
+
+/// Stage 7, and what it feeds back when the plans differ.
+fn analysis_stage(sc: &StageContext, session: &Session) -> Result<StageOutput, StageError> {
+    let coarse = needed(&session.coarse, "coarse plan")?;
+    let fine = needed(&session.fine, "fine plan")?;
+    let it = needed(&session.iterand, "sequences")?;
+    let report = consistency_analysis_with(
+        &sc.ctx,
+        &it.behaviors.behaviors,
+        coarse,
+        fine,
+        session.execution.as_ref(),
+    );
+    let next = if report.consistent {
+        None
+    } else {
+        Some(Box::new(feed_back(&sc.ctx, fine, coarse, &report)?))
+    };
+    Ok(StageOutput::Analysis { report, next })
 }
