@@ -82,8 +82,16 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
     let t = report(at, sc.start, &["b01", "b02", "b03", "b04"], 50.0);
     let next = apply(&lib, &sc, &s, &t);
     let job = hpom::expand::job_of(&lib.library, &sc);
+    check_low_charge_report(&next, before);
+    check_replanned_round(&next, &s, before, &old_hash, at);
+    let next = revised_if_infeasible(&lib, &sc, next);
+    let charge = check_accepted_replan(&job, &next, &s, &old_hash, at);
+    check_later_reports(&lib, &sc, &job, &next, at, &charge);
+}
 
-    // The report: the charge is beyond tolerance (the plan predicts about 75 %).
+/// The report after b04: the charge is beyond tolerance (the plan predicts about 75 %), so
+/// a new round is planned.
+fn check_low_charge_report(next: &Session, before: usize) {
     let rec = next.reconciliations.last().unwrap();
     let energy = rec
         .findings
@@ -96,14 +104,16 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
     assert!(rec.replanned);
     assert_eq!(rec.iteration as usize, before);
     assert_eq!(rec.new_iteration, Some(before as u32 + 1));
+}
 
-    // The new round plans from the report: history first, as it was; everything else at or
-    // after the report's time, from the reported charge, with the old sign-off not holding.
+/// The new round plans from the report: history first, as it was; everything else at or
+/// after the report's time, from the reported charge, with the old sign-off not holding.
+fn check_replanned_round(next: &Session, s: &Session, before: usize, old_hash: &str, at: f64) {
     assert!(next.history.len() > before);
-    assert!(next.signoff(&old_hash).is_none());
+    assert!(next.signoff(old_hash).is_none());
     assert_eq!(next.signoffs.len(), 1);
     let round = &next.history[before];
-    check_round(&round.coarse, &s, at);
+    check_round(&round.coarse, s, at);
     // Its PDDL starts from the report: the reported charge, nothing before the report's
     // time, no action for the behaviors done.
     let problem = round.problem.as_ref().unwrap();
@@ -112,11 +122,14 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
     assert!(problem.standard_problem.contains("    (done_b04)"));
     assert!(!problem.standard_domain.contains("b04_perceive"));
     assert!(problem.standard_domain.contains("b05_blind_move"));
-    // Charging 50 → 100 % takes about 1h40m, 50 minutes more than the plan's charge, and
-    // window 0 had 40 minutes to spare: no plan can exist, the operator is told why (with
-    // the charge counted). Choosing the quicker option the explanation suggests for the
-    // perception at S3 (operation 6, not done yet) gives a plan.
-    let next = if next.stage == Stage::AwaitingRevision {
+}
+
+/// Charging 50 → 100 % takes about 1h40m, 50 minutes more than the plan's charge, and
+/// window 0 had 40 minutes to spare: no plan can exist, the operator is told why (with
+/// the charge counted). Choosing the quicker option the explanation suggests for the
+/// perception at S3 (operation 6, not done yet) gives a plan.
+fn revised_if_infeasible(lib: &Compiled, sc: &Scenario, next: Session) -> Session {
+    if next.stage == Stage::AwaitingRevision {
         let inf = next.infeasibility.as_ref().unwrap();
         eprintln!("{}", inf.summary);
         assert!(
@@ -125,7 +138,7 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
         );
         let mut budget = hpom::solve::ExpansionBudget::new(sc.settings.planner_expansions);
         let (revised, _) = hpom::transition(
-            &lib,
+            lib,
             &next,
             Event::Revise {
                 to: Stage::OperationPlanning,
@@ -133,7 +146,7 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
         )
         .unwrap();
         let (chosen, _) = hpom::transition(
-            &lib,
+            lib,
             &revised,
             Event::ChooseOption {
                 operation: 5,
@@ -142,8 +155,8 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
         )
         .unwrap();
         hpom::run::continue_with(
-            &lib,
-            &sc,
+            lib,
+            sc,
             &Registry::builtin(),
             &chosen,
             Event::Proceed,
@@ -152,8 +165,19 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
         .unwrap()
     } else {
         next
-    };
-    let out = hpom::output(&job, &next);
+    }
+}
+
+/// The accepted replan: a new plan to sign, history kept, the rest after the report and
+/// from its charge, a charge first. Returns that charge.
+fn check_accepted_replan(
+    job: &hpom::procedure::Job,
+    next: &Session,
+    s: &Session,
+    old_hash: &str,
+    at: f64,
+) -> hpom::expand::PlannedBehavior {
+    let out = hpom::output(job, next);
     eprintln!("{}", hpom::render_table(&out));
     assert_eq!(
         next.stage,
@@ -168,9 +192,9 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
 
     let fine = next.fine.as_ref().unwrap();
     for id in ["b01", "b02", "b03", "b04"] {
-        let b = behavior(&next, id);
+        let b = behavior(next, id);
         assert!(b.executed, "{id}");
-        assert_eq!(b.start, behavior(&s, id).start, "{id}");
+        assert_eq!(b.start, behavior(s, id).start, "{id}");
     }
     let rest: Vec<_> = fine
         .behaviors
@@ -202,26 +226,35 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
             .all(|r| !["b01", "b02", "b03", "b04"].contains(&r.behavior_id.as_str()))
     );
     assert_eq!(out.behaviors.iter().filter(|b| b.done).count(), 4);
+    rest[0].planned.clone()
+}
 
-    // A later report is checked against the history: what was done stays done, and time
-    // does not go back; the next behavior done, within tolerance, leaves the plan.
+/// A later report is checked against the history: what was done stays done, and time does
+/// not go back; the next behavior done, within tolerance, leaves the plan.
+fn check_later_reports(
+    lib: &Compiled,
+    sc: &Scenario,
+    job: &hpom::procedure::Job,
+    next: &Session,
+    at: f64,
+    charge: &hpom::expand::PlannedBehavior,
+) {
     let registry = Registry::builtin();
     let ctx = hpom::expand::Ctx {
-        lib: &lib,
-        job: &job,
+        lib,
+        job,
         registry: &registry,
     };
     let forgetful = report(at + 60.0, sc.start, &["b01", "b02"], 50.0);
-    match hpom::run::telemetry_event(&ctx, &next, &forgetful) {
+    match hpom::run::telemetry_event(&ctx, next, &forgetful) {
         Err(hpom::run::RunError::Telemetry(e)) => assert_eq!(e.field, "/completed", "{e}"),
         other => panic!("{other:?}"),
     }
     let back = report(at - 60.0, sc.start, &["b01", "b02", "b03", "b04"], 50.0);
-    match hpom::run::telemetry_event(&ctx, &next, &back) {
+    match hpom::run::telemetry_event(&ctx, next, &back) {
         Err(hpom::run::RunError::Telemetry(e)) => assert_eq!(e.field, "/at", "{e}"),
         other => panic!("{other:?}"),
     }
-    let charge = rest[0].planned.clone();
     let mut t = report(
         charge.end(),
         sc.start,
@@ -229,7 +262,7 @@ fn ce4_low_charge_after_b04_replans_from_the_reported_state() {
         charge.energy_end,
     );
     t.position = ReportedPosition::Waypoint("S2".into());
-    let later = apply(&lib, &sc, &next, &t);
+    let later = apply(lib, sc, next, &t);
     let rec = later.reconciliations.last().unwrap();
     assert!(!rec.replanned, "{:?}", rec.findings);
     // Only the newly done behavior is compared for its end.

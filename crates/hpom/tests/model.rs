@@ -376,28 +376,42 @@ fn revision_and_cancellation() {
 
 #[test]
 fn operators_replace_operations_and_adjust_behaviors() {
-    use hpom::expand::BehaviorEdit;
-    use hpom::scenario::PlannedOperation;
-    use hpom::value::Value;
     let lib = compile(&library_json()).unwrap();
     let sc = hpom::parse_scenario(&scenario_json().to_string()).unwrap();
     let (s, _) = hpom::Session::new(&lib, &sc).unwrap();
-    let op = |name: &str, option: Option<&str>, site: Option<&str>| PlannedOperation {
+    let s1 = shorter_day(&lib, &s);
+    // Stage 2: adjust one behavior's branch point and parameter, then check it sticks.
+    let s2 = coarse_behaviors_of(&lib, &sc, &s1);
+    adjust_perception(&lib, &s2);
+}
+
+/// An operation of the scenario to plan: `option` and the `site` parameter if given.
+fn planned(
+    name: &str,
+    option: Option<&str>,
+    site: Option<&str>,
+) -> hpom::scenario::PlannedOperation {
+    hpom::scenario::PlannedOperation {
         operation: name.into(),
         option: option.map(str::to_string),
         params: site
-            .map(|s| [("site".to_string(), Value::Str(s.into()))].into())
+            .map(|s| [("site".to_string(), hpom::value::Value::Str(s.into()))].into())
             .unwrap_or_default(),
-    };
-    // Stage 1: a shorter day — enter, perceive at S1, exit.
+    }
+}
+
+/// Stage 1: a shorter day — enter, perceive at S1, exit — with defaults filled in; faults
+/// of a new list are named with the operation's position.
+fn shorter_day(lib: &Compiled, s: &hpom::Session) -> hpom::Session {
+    let op = planned;
     let ops = vec![
         op("ttc_entry", None, None),
         op("perception_at", Some("standard"), Some("S1")),
         op("ttc_exit", None, None),
     ];
     let (s1, eff) = transition(
-        &lib,
-        &s,
+        lib,
+        s,
         Event::SetOperations {
             operations: ops.clone(),
         },
@@ -443,28 +457,40 @@ fn operators_replace_operations_and_adjust_behaviors() {
             "needs parameter 'site'",
         ),
     ] {
-        let e = transition(&lib, &s, Event::SetOperations { operations: bad }).unwrap_err();
+        let e = transition(lib, s, Event::SetOperations { operations: bad }).unwrap_err();
         assert!(e.to_string().contains(needle), "{e}");
     }
-    // Stage 2: adjust one behavior's branch point and parameter, then check it sticks.
+    s1
+}
+
+/// The session of `s1` (stage 1 done) run through stage 2.
+fn coarse_behaviors_of(lib: &Compiled, sc: &hpom::Scenario, s1: &hpom::Session) -> hpom::Session {
     let mut budget = hpom::solve::ExpansionBudget::new(200_000);
     let registry = Registry::builtin();
-    let job = expand::job_of(&lib.library, &sc);
+    let job = expand::job_of(&lib.library, sc);
     let stage_ctx = hpom::StageContext {
         ctx: expand::Ctx {
-            lib: &lib,
+            lib,
             job: &job,
             registry: &registry,
         },
-        initial: expand::initial_state(&job, &sc),
+        initial: expand::initial_state(&job, sc),
         name: sc.name.clone(),
         solve_options: planner::SolveOptions::default(),
         solver: None,
     };
-    let (running, _) = transition(&lib, &s1, Event::Proceed).unwrap();
+    let (running, _) = transition(lib, s1, Event::Proceed).unwrap();
     let done = hpom::run_stage(&stage_ctx, &running, &mut budget);
-    let (s2, _) = transition(&lib, &running, done).unwrap();
+    let (s2, _) = transition(lib, &running, done).unwrap();
     assert_eq!(s2.stage, Stage::CoarseBehaviors);
+    s2
+}
+
+/// One behavior's branch point set (and refused when out of range or unknown), and an
+/// edit of a behavior that does not exist refused.
+fn adjust_perception(lib: &Compiled, s2: &hpom::Session) {
+    use hpom::expand::BehaviorEdit;
+    use hpom::value::Value;
     let perceive = s2
         .behaviors
         .as_ref()
@@ -481,28 +507,28 @@ fn operators_replace_operations_and_adjust_behaviors() {
             value,
         },
     };
-    let (s3, _) = transition(&lib, &s2, set_branch("trial_shots", Value::Int(3))).unwrap();
+    let (s3, _) = transition(lib, s2, set_branch("trial_shots", Value::Int(3))).unwrap();
     let b3 = &s3.behaviors.as_ref().unwrap().behaviors;
     let p3 = b3.iter().find(|b| b.id == perceive.id).unwrap();
     assert_eq!(p3.branches["trial_shots"], Value::Int(3));
     assert_eq!(
-        names(&lib, p3)
+        names(lib, p3)
             .iter()
             .filter(|n| n.ends_with(":trial"))
             .count(),
         3
     );
-    let e = transition(&lib, &s2, set_branch("trial_shots", Value::Int(-1))).unwrap_err();
+    let e = transition(lib, s2, set_branch("trial_shots", Value::Int(-1))).unwrap_err();
     assert!(e.to_string().contains("trial_shots"), "{e}");
-    let e = transition(&lib, &s2, set_branch("no_such_point", Value::Bool(true))).unwrap_err();
+    let e = transition(lib, s2, set_branch("no_such_point", Value::Bool(true))).unwrap_err();
     assert!(
         e.to_string().contains("no branch point 'no_such_point'"),
         "{e}"
     );
     let param = perceive.params.keys().next().unwrap().clone();
     let e = transition(
-        &lib,
-        &s2,
+        lib,
+        s2,
         Event::AdjustBehavior {
             behavior: "b99".into(),
             edit: BehaviorEdit::Param {

@@ -50,6 +50,20 @@ pub fn rule_breaks(library: &Json, scenario: &Json, out: &hpom::RunOutput) -> Ve
             )
         })
         .collect();
+    let (mut breaks, ops) = behavior_breaks(library, &windows, out);
+    breaks.extend(idle_breaks(library, out));
+    breaks.extend(order_breaks(scenario, &ops));
+    breaks
+}
+
+/// Each behavior: above the floor and its threshold, inside its window (its own, or the
+/// TT&C zone it lies in) or some window if it needs the link. Returns what breaks, and
+/// the operator's behavior kinds in plan order.
+fn behavior_breaks(
+    library: &Json,
+    windows: &[(f64, f64)],
+    out: &hpom::RunOutput,
+) -> (Vec<String>, Vec<String>) {
     let kind = |name: &str| -> Json {
         library["behaviors"]
             .as_array()
@@ -122,8 +136,13 @@ pub fn rule_breaks(library: &Json, scenario: &Json, out: &hpom::RunOutput) -> Ve
             None => {}
         }
     }
-    // Idle between behaviors: the charge may change only as fast as the wings at full Sun
-    // can fill it or the idle mode can drain it (the floor at both ends is checked above).
+    (breaks, ops)
+}
+
+/// Idle between behaviors: the charge may change only as fast as the wings at full Sun
+/// can fill it or the idle mode can drain it (the floor at both ends is checked above).
+fn idle_breaks(library: &Json, out: &hpom::RunOutput) -> Vec<String> {
+    let mut breaks = Vec::new();
     let rover = &library["rover"];
     let battery = rover["battery_wh"].as_f64().unwrap();
     let wings: f64 = rover["wings"]
@@ -152,7 +171,11 @@ pub fn rule_breaks(library: &Json, scenario: &Json, out: &hpom::RunOutput) -> Ve
             ));
         }
     }
-    // The operator's order: each operation's behavior kind, in the scenario's order.
+    breaks
+}
+
+/// The operator's order: each operation's behavior kind, in the scenario's order.
+fn order_breaks(scenario: &Json, ops: &[String]) -> Option<String> {
     let op_kind = |op: &str| match op {
         "ttc_entry" => "enter_ttc",
         "ttc_exit" => "exit_ttc",
@@ -167,10 +190,7 @@ pub fn rule_breaks(library: &Json, scenario: &Json, out: &hpom::RunOutput) -> Ve
         .iter()
         .map(|o| op_kind(o["operation"].as_str().unwrap()))
         .collect();
-    if ops != want {
-        breaks.push(format!("order {ops:?}, not the operator's {want:?}"));
-    }
-    breaks
+    (ops != want).then(|| format!("order {ops:?}, not the operator's {want:?}"))
 }
 
 pub fn validates_every_iteration(session: &hpom::Session) {
