@@ -16,7 +16,7 @@
 use crate::expand::{PlannedBehavior, usable_span};
 use crate::procedure::Job;
 use crate::session::IterationRecord;
-use crate::solve::FinePlan;
+use crate::solve::{FineBehavior, FinePlan};
 use crate::time::human_duration;
 use serde::{Deserialize, Serialize};
 use serde_json::Value as Json;
@@ -112,156 +112,200 @@ fn provenance(
 
 /// The changes between two iterations' fine plans.
 pub fn diff(job: &Job, from: &IterationRecord, to: &IterationRecord) -> IterationDiff {
-    let mut changes = Vec::new();
     let (Some(fa), Some(fb)) = (&from.fine, &to.fine) else {
-        let state = |r: &IterationRecord| match (&r.fine, &r.infeasibility) {
-            (Some(f), _) => Json::String(format!("{} behaviors", f.behaviors.len())),
-            (None, Some(i)) => Json::String(i.summary.clone()),
-            (None, None) => Json::Null,
-        };
-        let cause = match (&from.fine, &to.infeasibility) {
-            (Some(_), Some(i)) => format!("iteration {} has no plan: {}", to.iteration, i.summary),
-            (None, _) => format!(
-                "iteration {} had no plan; iteration {} planned again",
-                from.iteration, to.iteration
-            ),
-            _ => format!("iteration {} has no plan", to.iteration),
-        };
-        if state(from) != state(to) {
-            changes.push(Change {
-                item: "plan".into(),
-                field: "fine_plan".into(),
-                from: state(from),
-                to: state(to),
-                cause,
-            });
-        }
         return IterationDiff {
             from: from.iteration,
             to: to.iteration,
-            changes,
+            changes: plan_presence(from, to).into_iter().collect(),
         };
     };
-    let before: BTreeMap<&str, &PlannedBehavior> = fa
-        .behaviors
-        .iter()
-        .map(|f| (f.planned.id.as_str(), &f.planned))
-        .collect();
-    let scheduled: BTreeMap<&str, f64> = fa
-        .behaviors
-        .iter()
-        .map(|f| (f.planned.id.as_str(), f.scheduled_duration))
-        .collect();
+    let d = Diffing {
+        job,
+        from,
+        to,
+        before: (fa.behaviors.iter())
+            .map(|f| (f.planned.id.as_str(), &f.planned))
+            .collect(),
+        scheduled: (fa.behaviors.iter())
+            .map(|f| (f.planned.id.as_str(), f.scheduled_duration))
+            .collect(),
+    };
+    let mut changes = Vec::new();
     coarse_changes(job, from, to, &mut changes);
-    let after_ids: Vec<&str> = fb.behaviors.iter().map(|f| f.planned.id.as_str()).collect();
     for (k, fbh) in fb.behaviors.iter().enumerate() {
         let b = &fbh.planned;
-        let prev = k.checked_sub(1).map(|j| &fb.behaviors[j].planned);
-        let Some(a) = before.get(b.id.as_str()) else {
+        let Some(a) = d.before.get(b.id.as_str()) else {
             changes.push(added(job, fb, k));
             continue;
         };
-        // Duration.
-        if (b.duration - a.duration).abs() > TIME_EPS {
-            let what = match main_instruction(a, b, false) {
-                Some((name, u, v)) => format!(
-                    "instruction '{name}' takes {} instead of {}",
-                    human_duration(v),
-                    human_duration(u)
-                ),
-                None => "its instructions were recomputed".into(),
-            };
-            let moved = if (b.start - a.start).abs() > TIME_EPS {
-                format!(
-                    " (it starts {} {})",
-                    human_duration((b.start - a.start).abs()),
-                    if b.start > a.start {
-                        "later"
-                    } else {
-                        "earlier"
-                    }
-                )
-            } else {
-                String::new()
-            };
-            changes.push(Change {
-                item: b.id.clone(),
-                field: "duration".into(),
-                from: num(a.duration),
-                to: num(b.duration),
-                cause: format!(
-                    "{} '{}' {} → {}: {what}{moved}; {}",
-                    b.id,
-                    b.behavior,
-                    human_duration(a.duration),
-                    human_duration(b.duration),
-                    provenance(job, from.iteration, to, b, |x| x.duration, a)
-                ),
-            });
-        }
-        // Net energy.
-        let (ea, eb) = (a.energy_delta(), b.energy_delta());
-        if (eb - ea).abs() > ENERGY_EPS {
-            let what = match main_instruction(a, b, true) {
-                Some((name, u, v)) => format!(
-                    "instruction '{name}' changes the charge by {v:+.3} % instead of {u:+.3} %"
-                ),
-                None if (b.duration - a.duration).abs() > TIME_EPS => "its duration changed".into(),
-                None => "its start charge changed what it can take".into(),
-            };
-            changes.push(Change {
-                item: b.id.clone(),
-                field: "energy".into(),
-                from: num(ea),
-                to: num(eb),
-                cause: format!(
-                    "{} net energy {ea:+.3} % → {eb:+.3} %: {what}; {}",
-                    b.id,
-                    provenance(job, from.iteration, to, b, PlannedBehavior::energy_delta, a)
-                ),
-            });
-        }
-        // Start.
-        if (b.start - a.start).abs() > TIME_EPS {
-            let by = b.start - a.start;
-            let when = if by > 0.0 { "later" } else { "earlier" };
-            let reason = start_reason(job, &before, &scheduled, prev, b, to);
-            changes.push(Change {
-                item: b.id.clone(),
-                field: "start".into(),
-                from: Json::String(job.origin.plus(a.start).to_iso()),
-                to: Json::String(job.origin.plus(b.start).to_iso()),
-                cause: format!(
-                    "{} starts {} {when}: {reason}",
-                    b.id,
-                    human_duration(by.abs())
-                ),
-            });
-        }
+        let prev = k.checked_sub(1).map(|j| &fb.behaviors[j].planned);
+        changes.extend(d.duration(a, b));
+        changes.extend(d.energy(a, b));
+        changes.extend(d.start(a, b, prev));
     }
-    for f in &fa.behaviors {
-        let a = &f.planned;
-        if !after_ids.contains(&a.id.as_str()) {
-            changes.push(Change {
-                item: a.id.clone(),
-                field: "behavior".into(),
-                from: Json::String(format!("{} '{}'", a.id, a.behavior)),
-                to: Json::Null,
-                cause: if f.instance.inserted {
-                    format!(
-                        "the planner no longer inserts {} '{}': with the values of iteration {} the charge suffices without it",
-                        a.id, a.behavior, from.iteration
-                    )
-                } else {
-                    format!("{} is not in iteration {}'s behaviors (a revision removed it)", a.id, to.iteration)
-                },
-            });
-        }
+    let after_ids: Vec<&str> = fb.behaviors.iter().map(|f| f.planned.id.as_str()).collect();
+    for f in fa
+        .behaviors
+        .iter()
+        .filter(|f| !after_ids.contains(&f.planned.id.as_str()))
+    {
+        changes.push(d.removed(f));
     }
     IterationDiff {
         from: from.iteration,
         to: to.iteration,
         changes,
+    }
+}
+
+/// A move in time by `by` seconds: `1h 5m later`, `30s earlier`.
+fn shift(by: f64) -> String {
+    let when = if by > 0.0 { "later" } else { "earlier" };
+    format!("{} {when}", human_duration(by.abs()))
+}
+
+/// Whether there is a fine plan: the one change when either iteration has none.
+fn plan_presence(from: &IterationRecord, to: &IterationRecord) -> Option<Change> {
+    let state = |r: &IterationRecord| match (&r.fine, &r.infeasibility) {
+        (Some(f), _) => Json::String(format!("{} behaviors", f.behaviors.len())),
+        (None, Some(i)) => Json::String(i.summary.clone()),
+        (None, None) => Json::Null,
+    };
+    let cause = match (&from.fine, &to.infeasibility) {
+        (Some(_), Some(i)) => format!("iteration {} has no plan: {}", to.iteration, i.summary),
+        (None, _) => format!(
+            "iteration {} had no plan; iteration {} planned again",
+            from.iteration, to.iteration
+        ),
+        _ => format!("iteration {} has no plan", to.iteration),
+    };
+    (state(from) != state(to)).then(|| Change {
+        item: "plan".into(),
+        field: "fine_plan".into(),
+        from: state(from),
+        to: state(to),
+        cause,
+    })
+}
+
+/// Two iterations with fine plans being compared: the earlier one's behaviors by id.
+struct Diffing<'a> {
+    job: &'a Job,
+    from: &'a IterationRecord,
+    to: &'a IterationRecord,
+    before: BTreeMap<&'a str, &'a PlannedBehavior>,
+    /// The earlier plan's durations as the planner scheduled them, by id.
+    scheduled: BTreeMap<&'a str, f64>,
+}
+
+impl Diffing<'_> {
+    /// Behavior `a` of the earlier plan takes another time as `b`.
+    fn duration(&self, a: &PlannedBehavior, b: &PlannedBehavior) -> Option<Change> {
+        if (b.duration - a.duration).abs() <= TIME_EPS {
+            return None;
+        }
+        let what = match main_instruction(a, b, false) {
+            Some((name, u, v)) => format!(
+                "instruction '{name}' takes {} instead of {}",
+                human_duration(v),
+                human_duration(u)
+            ),
+            None => "its instructions were recomputed".into(),
+        };
+        let moved = if (b.start - a.start).abs() > TIME_EPS {
+            format!(" (it starts {})", shift(b.start - a.start))
+        } else {
+            String::new()
+        };
+        Some(Change {
+            item: b.id.clone(),
+            field: "duration".into(),
+            from: num(a.duration),
+            to: num(b.duration),
+            cause: format!(
+                "{} '{}' {} → {}: {what}{moved}; {}",
+                b.id,
+                b.behavior,
+                human_duration(a.duration),
+                human_duration(b.duration),
+                provenance(self.job, self.from.iteration, self.to, b, |x| x.duration, a)
+            ),
+        })
+    }
+
+    /// Its net energy changed.
+    fn energy(&self, a: &PlannedBehavior, b: &PlannedBehavior) -> Option<Change> {
+        let (ea, eb) = (a.energy_delta(), b.energy_delta());
+        if (eb - ea).abs() <= ENERGY_EPS {
+            return None;
+        }
+        let what = match main_instruction(a, b, true) {
+            Some((name, u, v)) => {
+                format!("instruction '{name}' changes the charge by {v:+.3} % instead of {u:+.3} %")
+            }
+            None if (b.duration - a.duration).abs() > TIME_EPS => "its duration changed".into(),
+            None => "its start charge changed what it can take".into(),
+        };
+        let whence = provenance(
+            self.job,
+            self.from.iteration,
+            self.to,
+            b,
+            PlannedBehavior::energy_delta,
+            a,
+        );
+        Some(Change {
+            item: b.id.clone(),
+            field: "energy".into(),
+            from: num(ea),
+            to: num(eb),
+            cause: format!(
+                "{} net energy {ea:+.3} % → {eb:+.3} %: {what}; {whence}",
+                b.id
+            ),
+        })
+    }
+
+    /// It starts at another time (`prev`: the behavior before it in the later plan).
+    fn start(
+        &self,
+        a: &PlannedBehavior,
+        b: &PlannedBehavior,
+        prev: Option<&PlannedBehavior>,
+    ) -> Option<Change> {
+        if (b.start - a.start).abs() <= TIME_EPS {
+            return None;
+        }
+        let reason = start_reason(self.job, &self.before, &self.scheduled, prev, b, self.to);
+        Some(Change {
+            item: b.id.clone(),
+            field: "start".into(),
+            from: Json::String(self.job.origin.plus(a.start).to_iso()),
+            to: Json::String(self.job.origin.plus(b.start).to_iso()),
+            cause: format!("{} starts {}: {reason}", b.id, shift(b.start - a.start)),
+        })
+    }
+
+    /// A behavior of the earlier plan the later one does not have.
+    fn removed(&self, f: &FineBehavior) -> Change {
+        let a = &f.planned;
+        Change {
+            item: a.id.clone(),
+            field: "behavior".into(),
+            from: Json::String(format!("{} '{}'", a.id, a.behavior)),
+            to: Json::Null,
+            cause: if f.instance.inserted {
+                format!(
+                    "the planner no longer inserts {} '{}': with the values of iteration {} the charge suffices without it",
+                    a.id, a.behavior, self.from.iteration
+                )
+            } else {
+                format!(
+                    "{} is not in iteration {}'s behaviors (a revision removed it)",
+                    a.id, self.to.iteration
+                )
+            },
+        }
     }
 }
 
@@ -325,15 +369,7 @@ fn start_reason(
             Some(q) if (p.end() - q.end()).abs() > TIME_EPS => {
                 let mut parts = Vec::new();
                 if (p.start - q.start).abs() > TIME_EPS {
-                    parts.push(format!(
-                        "starts {} {}",
-                        human_duration((p.start - q.start).abs()),
-                        if p.start > q.start {
-                            "later"
-                        } else {
-                            "earlier"
-                        }
-                    ));
+                    parts.push(format!("starts {}", shift(p.start - q.start)));
                 }
                 if (p.duration - q.duration).abs() > TIME_EPS {
                     parts.push(format!(
@@ -397,115 +433,141 @@ fn coarse_changes(job: &Job, from: &IterationRecord, to: &IterationRecord, out: 
         .iter()
         .map(|b| (b.id.as_str(), b))
         .collect();
-    let fine_before: BTreeMap<&str, &PlannedBehavior> = from
-        .fine
-        .iter()
-        .flat_map(|f| {
-            f.behaviors
-                .iter()
-                .map(|b| (b.planned.id.as_str(), &b.planned))
-        })
-        .collect();
+    let fed = FedBack {
+        iteration: from.iteration,
+        fine: (from.fine.iter())
+            .flat_map(|f| {
+                f.behaviors
+                    .iter()
+                    .map(|b| (b.planned.id.as_str(), &b.planned))
+            })
+            .collect(),
+    };
     for c in &to.coarse.behaviors {
-        let fed = |v: f64, f: &dyn Fn(&PlannedBehavior) -> f64| {
-            fine_before
-                .get(c.id.as_str())
-                .is_some_and(|fb| (f(fb) - v).abs() <= 1e-6)
-        };
-        let origin = |v: f64, f: &dyn Fn(&PlannedBehavior) -> f64| {
-            if fed(v, f) {
-                format!(
-                    "the fine value of iteration {} (computed at its planned start) fed back",
-                    from.iteration
-                )
-            } else {
-                "recomputed for this iteration".to_string()
-            }
-        };
         match earlier.get(c.id.as_str()) {
-            None => {
-                if fine_before.contains_key(c.id.as_str()) {
-                    out.push(Change {
-                        item: c.id.clone(),
-                        field: "coarse_behavior".into(),
-                        from: Json::Null,
-                        to: Json::String(format!("{} '{}'", c.id, c.behavior)),
-                        cause: format!(
-                            "{} was inserted by the planner in iteration {} and is now planned as an instance where it was put, with its fine values",
-                            c.id, from.iteration
-                        ),
-                    });
-                }
-            }
-            Some(e) => {
-                if (c.duration - e.duration).abs() > TIME_EPS {
-                    out.push(Change {
-                        item: c.id.clone(),
-                        field: "coarse_duration".into(),
-                        from: num(e.duration),
-                        to: num(c.duration),
-                        cause: format!(
-                            "{} is planned with {} instead of {}: {}",
-                            c.id,
-                            human_duration(c.duration),
-                            human_duration(e.duration),
-                            origin(c.duration, &|b| b.duration)
-                        ),
-                    });
-                }
-                if (c.energy_delta() - e.energy_delta()).abs() > ENERGY_EPS {
-                    out.push(Change {
-                        item: c.id.clone(),
-                        field: "coarse_energy".into(),
-                        from: num(e.energy_delta()),
-                        to: num(c.energy_delta()),
-                        cause: format!(
-                            "{} is planned with a net {:+.3} % instead of {:+.3} %: {}",
-                            c.id,
-                            c.energy_delta(),
-                            e.energy_delta(),
-                            origin(c.energy_delta(), &PlannedBehavior::energy_delta)
-                        ),
-                    });
-                }
-                if let (Some(p), None) = (c.pinned, e.pinned) {
-                    out.push(Change {
-                        item: c.id.clone(),
-                        field: "pinned".into(),
-                        from: Json::Null,
-                        to: Json::String(job.origin.plus(p).to_iso()),
-                        cause: format!(
-                            "{} settled in iteration {}: no error finding and every behavior before it settled, so it keeps its start and values",
-                            c.id, from.iteration
-                        ),
-                    });
-                }
-            }
+            None => out.extend(fed.instance_of_inserted(c)),
+            Some(e) => out.extend(fed.changes(job, c, e)),
         }
     }
-    let count = |r: &IterationRecord| r.report.as_ref().map(|r| r.items.len());
-    if let (Some(a), Some(b)) = (count(from), count(to))
-        && a != b
-    {
-        let consistent = to.report.as_ref().is_some_and(|r| r.consistent);
-        out.push(Change {
-            item: "report".into(),
-            field: "findings".into(),
-            from: serde_json::json!(a),
-            to: serde_json::json!(b),
-            cause: if consistent {
-                format!(
-                    "planned with the fine values of iteration {} and its settled behaviors pinned, the fine plan now agrees with the values it was planned with",
-                    from.iteration
-                )
-            } else {
-                format!(
-                    "planned with the fine values of iteration {}, {b} finding(s) remain: the behaviors that moved were recomputed at their new times",
-                    from.iteration
-                )
-            },
-        });
+    out.extend(findings_change(from, to));
+}
+
+/// The earlier iteration's fine plan, whose values the later coarse plan may have been
+/// given (fed back), by id.
+struct FedBack<'a> {
+    iteration: u32,
+    fine: BTreeMap<&'a str, &'a PlannedBehavior>,
+}
+
+impl FedBack<'_> {
+    /// Where the coarse value `v` (of `c`, read by `f`) comes from.
+    fn origin(&self, c: &PlannedBehavior, v: f64, f: &dyn Fn(&PlannedBehavior) -> f64) -> String {
+        let fed = (self.fine.get(c.id.as_str())).is_some_and(|fb| (f(fb) - v).abs() <= 1e-6);
+        if fed {
+            format!(
+                "the fine value of iteration {} (computed at its planned start) fed back",
+                self.iteration
+            )
+        } else {
+            "recomputed for this iteration".to_string()
+        }
     }
+
+    /// A coarse behavior the earlier coarse plan did not have: an inserted one, now an
+    /// instance.
+    fn instance_of_inserted(&self, c: &PlannedBehavior) -> Option<Change> {
+        if !self.fine.contains_key(c.id.as_str()) {
+            return None;
+        }
+        Some(Change {
+            item: c.id.clone(),
+            field: "coarse_behavior".into(),
+            from: Json::Null,
+            to: Json::String(format!("{} '{}'", c.id, c.behavior)),
+            cause: format!(
+                "{} was inserted by the planner in iteration {} and is now planned as an instance where it was put, with its fine values",
+                c.id, self.iteration
+            ),
+        })
+    }
+
+    /// A behavior both coarse plans have (`e` the earlier, `c` the later): its duration,
+    /// energy and pin.
+    fn changes(&self, job: &Job, c: &PlannedBehavior, e: &PlannedBehavior) -> Vec<Change> {
+        let mut out = Vec::new();
+        if (c.duration - e.duration).abs() > TIME_EPS {
+            out.push(Change {
+                item: c.id.clone(),
+                field: "coarse_duration".into(),
+                from: num(e.duration),
+                to: num(c.duration),
+                cause: format!(
+                    "{} is planned with {} instead of {}: {}",
+                    c.id,
+                    human_duration(c.duration),
+                    human_duration(e.duration),
+                    self.origin(c, c.duration, &|b| b.duration)
+                ),
+            });
+        }
+        if (c.energy_delta() - e.energy_delta()).abs() > ENERGY_EPS {
+            out.push(Change {
+                item: c.id.clone(),
+                field: "coarse_energy".into(),
+                from: num(e.energy_delta()),
+                to: num(c.energy_delta()),
+                cause: format!(
+                    "{} is planned with a net {:+.3} % instead of {:+.3} %: {}",
+                    c.id,
+                    c.energy_delta(),
+                    e.energy_delta(),
+                    self.origin(c, c.energy_delta(), &PlannedBehavior::energy_delta)
+                ),
+            });
+        }
+        if let (Some(p), None) = (c.pinned, e.pinned) {
+            out.push(Change {
+                item: c.id.clone(),
+                field: "pinned".into(),
+                from: Json::Null,
+                to: Json::String(job.origin.plus(p).to_iso()),
+                cause: format!(
+                    "{} settled in iteration {}: no error finding and every behavior before it settled, so it keeps its start and values",
+                    c.id, self.iteration
+                ),
+            });
+        }
+        out
+    }
+}
+
+/// The number of findings changed.
+fn findings_change(from: &IterationRecord, to: &IterationRecord) -> Option<Change> {
+    let count = |r: &IterationRecord| r.report.as_ref().map(|r| r.items.len());
+    let (Some(a), Some(b)) = (count(from), count(to)) else {
+        return None;
+    };
+    if a == b {
+        return None;
+    }
+    let consistent = to.report.as_ref().is_some_and(|r| r.consistent);
+    Some(Change {
+        item: "report".into(),
+        field: "findings".into(),
+        from: serde_json::json!(a),
+        to: serde_json::json!(b),
+        cause: if consistent {
+            format!(
+                "planned with the fine values of iteration {} and its settled behaviors pinned, the fine plan now agrees with the values it was planned with",
+                from.iteration
+            )
+        } else {
+            format!(
+                "planned with the fine values of iteration {}, {b} finding(s) remain: the behaviors that moved were recomputed at their new times",
+                from.iteration
+            )
+        },
+    })
 }
 
 /// The diffs between consecutive iterations of a session's history.
