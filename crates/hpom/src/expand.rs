@@ -833,19 +833,26 @@ pub fn instruction_generation(
         .collect()
 }
 
+/// The kind of behavior `inst` is an instance of, from the library.
+fn behavior_kind<'l>(
+    lib: &'l Compiled,
+    inst: &BehaviorInstance,
+) -> Result<&'l Behavior, StageError> {
+    lib.library
+        .behavior(&inst.behavior)
+        .ok_or_else(|| StageError::Behavior {
+            behavior_id: inst.id.clone(),
+            behavior: inst.behavior.clone(),
+            message: "no such behavior in the library".into(),
+        })
+}
+
 /// Stage 3 for one behavior.
 pub fn resolve_behavior(
     lib: &Compiled,
     b: &BehaviorInstance,
 ) -> Result<InstanceSequence, StageError> {
-    let kind = lib
-        .library
-        .behavior(&b.behavior)
-        .ok_or_else(|| StageError::Behavior {
-            behavior_id: b.id.clone(),
-            behavior: b.behavior.clone(),
-            message: "no such behavior in the library".into(),
-        })?;
+    let kind = behavior_kind(lib, b)?;
     let seq = lib
         .library
         .sequence(&kind.sequence)
@@ -1121,15 +1128,7 @@ struct Bounds {
 
 impl<'a> Expansion<'a> {
     fn new(ctx: &'a Ctx<'a>, inst: &'a BehaviorInstance) -> Result<Self, StageError> {
-        let kind =
-            ctx.lib
-                .library
-                .behavior(&inst.behavior)
-                .ok_or_else(|| StageError::Behavior {
-                    behavior_id: inst.id.clone(),
-                    behavior: inst.behavior.clone(),
-                    message: "no such behavior in the library".into(),
-                })?;
+        let kind = behavior_kind(ctx.lib, inst)?;
         Ok(Expansion { ctx, inst, kind })
     }
 
@@ -1205,54 +1204,12 @@ impl<'a> Expansion<'a> {
             state: &*state,
             cache: HashMap::new(),
         };
-        let mut locals: BTreeMap<String, Value> = BTreeMap::new();
-        let mut dynamic = Vec::new();
-        for p in &ins.params {
-            let field = format!("params/{}", p.name);
-            let reuse = prev
-                .filter(|_| !p.value.is_dynamic())
-                .and_then(|pp| pp.params.get(&p.name));
-            let v = match reuse {
-                Some(v) => v.clone(),
-                None => {
-                    let v = src.value(&p.value, &locals).map_err(|m| fault(&field, m))?;
-                    (p.ty.admit(&v, &p.values)).map_err(|m| fault(&field, m.into()))?
-                }
-            };
-            if p.value.is_dynamic() {
-                dynamic.push(p.name.clone());
-            }
-            locals.insert(p.name.clone(), v);
-        }
-        let duration = match prev.filter(|_| !ins.duration.is_dynamic()) {
-            Some(pp) => pp.duration,
-            None => (src.value(&ins.duration, &locals))
-                .map_err(|m| fault("duration", m))?
-                .as_f64()
-                .filter(|d| d.is_finite() && *d >= 0.0)
-                .ok_or_else(|| {
-                    fault(
-                        "duration",
-                        "must be a number of seconds ≥ 0".to_string().into(),
-                    )
-                })?,
-        };
-        if ins.duration.is_dynamic() {
-            dynamic.push("duration".into());
-        }
-        locals.insert("duration".into(), Value::Float(duration));
-        let energy = match (&ins.energy, prev) {
-            (None, _) => 0.0,
-            (Some(s), Some(pp)) if !s.is_dynamic() => pp.energy,
-            (Some(s), _) => (src.value(s, &locals))
-                .map_err(|m| fault("energy", m))?
-                .as_f64()
-                .filter(|e| e.is_finite())
-                .ok_or_else(|| fault("energy", "must be a number (percent)".to_string().into()))?,
-        };
-        if ins.energy.as_ref().is_some_and(ValueSource::is_dynamic) {
-            dynamic.push("energy".into());
-        }
+        let Values {
+            mut locals,
+            dynamic,
+            duration,
+            energy,
+        } = values(ins, prev, &mut src).map_err(|(f, m)| fault(&f, m))?;
         let sets = self
             .sets(ins, &locals, args, state)
             .map_err(|(f, m)| fault(&f, m))?;
@@ -1418,6 +1375,81 @@ fn apply_set(job: &Job, state: &mut SimState, field: &str, v: Value) -> Result<(
         (f, v) => return Err(format!("cannot set {f} to '{v}'")),
     }
     Ok(())
+}
+
+/// An instruction's values: its parameters (with `duration` among them while the others
+/// are computed), which of them are dynamic, its duration and its energy.
+struct Values {
+    locals: BTreeMap<String, Value>,
+    dynamic: Vec<String>,
+    duration: f64,
+    energy: f64,
+}
+
+/// An instruction's values, static ones taken from `prev` (the same instruction computed
+/// before); a fault names its field.
+fn values(
+    ins: &VirtualInstruction,
+    prev: Option<&PlannedInstruction>,
+    src: &mut Source,
+) -> Result<Values, (String, ValueFault)> {
+    let mut locals: BTreeMap<String, Value> = BTreeMap::new();
+    let mut dynamic = Vec::new();
+    for p in &ins.params {
+        let field = format!("params/{}", p.name);
+        let reuse = prev
+            .filter(|_| !p.value.is_dynamic())
+            .and_then(|pp| pp.params.get(&p.name));
+        let v = match reuse {
+            Some(v) => v.clone(),
+            None => {
+                let v = src
+                    .value(&p.value, &locals)
+                    .map_err(|m| (field.clone(), m))?;
+                (p.ty.admit(&v, &p.values)).map_err(|m| (field.clone(), m.into()))?
+            }
+        };
+        if p.value.is_dynamic() {
+            dynamic.push(p.name.clone());
+        }
+        locals.insert(p.name.clone(), v);
+    }
+    let duration = match prev.filter(|_| !ins.duration.is_dynamic()) {
+        Some(pp) => pp.duration,
+        None => (src.value(&ins.duration, &locals))
+            .map_err(|m| ("duration".to_string(), m))?
+            .as_f64()
+            .filter(|d| d.is_finite() && *d >= 0.0)
+            .ok_or_else(|| {
+                let m = "must be a number of seconds ≥ 0".to_string();
+                ("duration".to_string(), m.into())
+            })?,
+    };
+    if ins.duration.is_dynamic() {
+        dynamic.push("duration".into());
+    }
+    locals.insert("duration".into(), Value::Float(duration));
+    let energy = match (&ins.energy, prev) {
+        (None, _) => 0.0,
+        (Some(s), Some(pp)) if !s.is_dynamic() => pp.energy,
+        (Some(s), _) => (src.value(s, &locals))
+            .map_err(|m| ("energy".to_string(), m))?
+            .as_f64()
+            .filter(|e| e.is_finite())
+            .ok_or_else(|| {
+                let m = "must be a number (percent)".to_string();
+                ("energy".to_string(), m.into())
+            })?,
+    };
+    if ins.energy.as_ref().is_some_and(ValueSource::is_dynamic) {
+        dynamic.push("energy".into());
+    }
+    Ok(Values {
+        locals,
+        dynamic,
+        duration,
+        energy,
+    })
 }
 
 /// What an instruction's values are computed from: the behavior instance, the instruction
