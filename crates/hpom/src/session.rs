@@ -799,40 +799,7 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
             Ok(s.run(Stage::ConsistencyAnalysis))
         }
         (Stage::ConsistencyAnalysis, StageOutput::Analysis { report, next }) => {
-            let consistent = report.consistent;
-            let fixable = report.fixable;
-            s.report = Some(report);
-            let rec = s.record();
-            if consistent {
-                s.stage = Stage::Accepted;
-                s.running = false;
-                return Ok((
-                    s,
-                    vec![
-                        rec,
-                        Effect::Finished {
-                            stage: Stage::Accepted,
-                        },
-                    ],
-                ));
-            }
-            match next {
-                Some(n) if fixable && s.iteration < s.max_iterations => {
-                    let (iterand, coarse) = *n;
-                    s.iterand = Some(Arc::new(iterand));
-                    s.coarse = Some(Arc::new(coarse));
-                    s.problem = None;
-                    s.iteration += 1;
-                    let (s, mut eff) = s.run(Stage::ProblemConstruction);
-                    eff.insert(0, rec);
-                    Ok((s, eff))
-                }
-                _ => {
-                    let (s, mut eff) = s.wait(Stage::AwaitingRevision);
-                    eff.insert(0, rec);
-                    Ok((s, eff))
-                }
-            }
+            Ok(analysed(s, report, next))
         }
         (stage, out) => Err(format!(
             "stage {stage:?} cannot take output {}",
@@ -841,6 +808,49 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
                 .and_then(|v| v.get("output").and_then(|o| o.as_str()).map(String::from))
                 .unwrap_or_default()
         )),
+    }
+}
+
+/// Stage 7's report taken: accepted when consistent, else the next iteration when the loop
+/// can fix what it found, else the operator's turn.
+fn analysed(
+    mut s: Session,
+    report: ConsistencyReport,
+    next: Option<Box<(Iterand, CoarsePlan)>>,
+) -> (Session, Vec<Effect>) {
+    let consistent = report.consistent;
+    let fixable = report.fixable;
+    s.report = Some(report);
+    let rec = s.record();
+    if consistent {
+        s.stage = Stage::Accepted;
+        s.running = false;
+        return (
+            s,
+            vec![
+                rec,
+                Effect::Finished {
+                    stage: Stage::Accepted,
+                },
+            ],
+        );
+    }
+    match next {
+        Some(n) if fixable && s.iteration < s.max_iterations => {
+            let (iterand, coarse) = *n;
+            s.iterand = Some(Arc::new(iterand));
+            s.coarse = Some(Arc::new(coarse));
+            s.problem = None;
+            s.iteration += 1;
+            let (s, mut eff) = s.run(Stage::ProblemConstruction);
+            eff.insert(0, rec);
+            (s, eff)
+        }
+        _ => {
+            let (s, mut eff) = s.wait(Stage::AwaitingRevision);
+            eff.insert(0, rec);
+            (s, eff)
+        }
     }
 }
 
