@@ -861,16 +861,13 @@ pub fn resolve_behavior(
             behavior: b.behavior.clone(),
             message: format!("no sequence '{}'", kind.sequence),
         })?;
-    let mut depth = 0;
-    let mut budget = MAX_RESOLVED_ITEMS;
-    let items = resolve_items(
+    let mut resolver = Resolver {
         lib,
         b,
-        &seq.items,
-        &BTreeMap::new(),
-        &mut depth,
-        &mut budget,
-    )?;
+        depth: 0,
+        budget: MAX_RESOLVED_ITEMS,
+    };
+    let items = resolver.items(&seq.items, &BTreeMap::new())?;
     Ok(InstanceSequence {
         behavior_id: b.id.clone(),
         items,
@@ -881,118 +878,139 @@ pub fn resolve_behavior(
 /// 10,000 inside another is 10^8 items, which would exhaust memory, not merely time).
 pub const MAX_RESOLVED_ITEMS: usize = 1_000_000;
 
-fn resolve_items(
-    lib: &Compiled,
-    b: &BehaviorInstance,
-    items: &[SequenceItem],
-    args: &BTreeMap<String, Value>,
-    depth: &mut usize,
-    budget: &mut usize,
-) -> Result<Vec<ResolvedItem>, StageError> {
-    let fail = |message: String| StageError::Behavior {
-        behavior_id: b.id.clone(),
-        behavior: b.behavior.clone(),
-        message,
-    };
-    *depth += 1;
-    if *depth > 64 {
-        return Err(fail("sequences nest more than 64 deep".into()));
-    }
-    let eval_args =
-        |given: &BTreeMap<String, String>| -> Result<BTreeMap<String, Value>, StageError> {
-            let scope = MapScope {
-                layers: vec![args, &b.branches, &b.params],
-                extra: None,
-            };
-            let mut out = args.clone();
-            for (k, text) in given {
-                out.insert(k.clone(), eval(lib, text, &scope).map_err(&fail)?);
-            }
-            Ok(out)
-        };
-    let mut out = Vec::new();
-    for item in items {
-        *budget = budget.checked_sub(1).ok_or_else(|| {
-            fail(format!(
-                "the sequence resolves to more than {MAX_RESOLVED_ITEMS} items"
-            ))
-        })?;
-        match item {
-            SequenceItem::Instruction(ii) => out.push(ResolvedItem::Instruction {
-                name: ii.instruction.clone(),
-                args: eval_args(&ii.args)?,
-            }),
-            SequenceItem::Sequence(si) => {
-                let seq = lib
-                    .library
-                    .sequence(&si.sequence)
-                    .ok_or_else(|| fail(format!("no sequence '{}'", si.sequence)))?;
-                let inner = eval_args(&si.args)?;
-                out.push(ResolvedItem::Sequence {
-                    name: si.sequence.clone(),
-                    items: resolve_items(lib, b, &seq.items, &inner, depth, budget)?,
-                });
-            }
-            SequenceItem::Branch(br) => {
-                let bp = &br.branch;
-                let value = b
-                    .branches
-                    .get(&bp.name)
-                    .cloned()
-                    .map_or_else(|| branch_value(bp, &bp.default), Ok)
-                    .map_err(|m| fail(format!("branch point '{}': {m}", bp.name)))?;
-                match bp.kind {
-                    BranchKind::Repeat => {
-                        let n = value
-                            .as_f64()
-                            .filter(|n| *n >= 0.0 && n.fract() == 0.0 && *n <= 10_000.0)
-                            .ok_or_else(|| {
-                                fail(format!(
-                                    "repeat '{}' needs a count 0..10000, found {value}",
-                                    bp.name
-                                ))
-                            })? as u32;
-                        let mut iterations = Vec::with_capacity(n as usize);
-                        for k in 0..n {
-                            let mut a = args.clone();
-                            a.insert("iteration".into(), Value::Int(i64::from(k)));
-                            iterations.push(resolve_items(lib, b, &bp.items, &a, depth, budget)?);
-                        }
-                        out.push(ResolvedItem::Repeat {
-                            name: bp.name.clone(),
-                            count: n,
-                            iterations,
-                        });
-                    }
-                    BranchKind::Choice => {
-                        let key = choice_key(&value.to_json());
-                        let items = bp.variants.get(&key).ok_or_else(|| {
-                            fail(format!("choice '{}' has no variant '{key}'", bp.name))
-                        })?;
-                        out.push(ResolvedItem::Choice {
-                            name: bp.name.clone(),
-                            value,
-                            items: resolve_items(lib, b, items, args, depth, budget)?,
-                        });
-                    }
-                    BranchKind::Optional => {
-                        let included = value.as_bool().unwrap_or(false);
-                        out.push(ResolvedItem::Optional {
-                            name: bp.name.clone(),
-                            included,
-                            items: if included {
-                                resolve_items(lib, b, &bp.items, args, depth, budget)?
-                            } else {
-                                Vec::new()
-                            },
-                        });
-                    }
-                }
-            }
+/// One behavior's sequence being resolved ([`resolve_behavior`]): how deep the walk is in
+/// nested sequences and branch points, and how many more items it may resolve to.
+struct Resolver<'a> {
+    lib: &'a Compiled,
+    b: &'a BehaviorInstance,
+    depth: usize,
+    budget: usize,
+}
+
+impl Resolver<'_> {
+    fn fail(&self, message: String) -> StageError {
+        StageError::Behavior {
+            behavior_id: self.b.id.clone(),
+            behavior: self.b.behavior.clone(),
+            message,
         }
     }
-    *depth -= 1;
-    Ok(out)
+
+    /// `items` with `args` (the enclosing sequence's arguments) in scope.
+    fn items(
+        &mut self,
+        items: &[SequenceItem],
+        args: &BTreeMap<String, Value>,
+    ) -> Result<Vec<ResolvedItem>, StageError> {
+        self.depth += 1;
+        if self.depth > 64 {
+            return Err(self.fail("sequences nest more than 64 deep".into()));
+        }
+        let mut out = Vec::new();
+        for item in items {
+            self.budget = self.budget.checked_sub(1).ok_or_else(|| {
+                self.fail(format!(
+                    "the sequence resolves to more than {MAX_RESOLVED_ITEMS} items"
+                ))
+            })?;
+            out.push(match item {
+                SequenceItem::Instruction(ii) => ResolvedItem::Instruction {
+                    name: ii.instruction.clone(),
+                    args: self.args(args, &ii.args)?,
+                },
+                SequenceItem::Sequence(si) => {
+                    let seq = (self.lib.library.sequence(&si.sequence))
+                        .ok_or_else(|| self.fail(format!("no sequence '{}'", si.sequence)))?;
+                    let inner = self.args(args, &si.args)?;
+                    ResolvedItem::Sequence {
+                        name: si.sequence.clone(),
+                        items: self.items(&seq.items, &inner)?,
+                    }
+                }
+                SequenceItem::Branch(br) => self.branch(&br.branch, args)?,
+            });
+        }
+        self.depth -= 1;
+        Ok(out)
+    }
+
+    /// The arguments an item is given (`given`, expressions), over the enclosing ones.
+    fn args(
+        &self,
+        args: &BTreeMap<String, Value>,
+        given: &BTreeMap<String, String>,
+    ) -> Result<BTreeMap<String, Value>, StageError> {
+        let b = self.b;
+        let scope = MapScope {
+            layers: vec![args, &b.branches, &b.params],
+            extra: None,
+        };
+        let mut out = args.clone();
+        for (k, text) in given {
+            let v = eval(self.lib, text, &scope).map_err(|m| self.fail(m))?;
+            out.insert(k.clone(), v);
+        }
+        Ok(out)
+    }
+
+    /// A branch point, resolved with the instance's value for it (or its default).
+    fn branch(
+        &mut self,
+        bp: &BranchPoint,
+        args: &BTreeMap<String, Value>,
+    ) -> Result<ResolvedItem, StageError> {
+        let value = (self.b.branches.get(&bp.name))
+            .cloned()
+            .map_or_else(|| branch_value(bp, &bp.default), Ok)
+            .map_err(|m| self.fail(format!("branch point '{}': {m}", bp.name)))?;
+        Ok(match bp.kind {
+            BranchKind::Repeat => {
+                let n = value
+                    .as_f64()
+                    .filter(|n| *n >= 0.0 && n.fract() == 0.0 && *n <= 10_000.0)
+                    .ok_or_else(|| {
+                        self.fail(format!(
+                            "repeat '{}' needs a count 0..10000, found {value}",
+                            bp.name
+                        ))
+                    })? as u32;
+                let mut iterations = Vec::with_capacity(n as usize);
+                for k in 0..n {
+                    let mut a = args.clone();
+                    a.insert("iteration".into(), Value::Int(i64::from(k)));
+                    iterations.push(self.items(&bp.items, &a)?);
+                }
+                ResolvedItem::Repeat {
+                    name: bp.name.clone(),
+                    count: n,
+                    iterations,
+                }
+            }
+            BranchKind::Choice => {
+                let key = choice_key(&value.to_json());
+                let items = bp.variants.get(&key).ok_or_else(|| {
+                    self.fail(format!("choice '{}' has no variant '{key}'", bp.name))
+                })?;
+                ResolvedItem::Choice {
+                    name: bp.name.clone(),
+                    value,
+                    items: self.items(items, args)?,
+                }
+            }
+            BranchKind::Optional => {
+                let included = value.as_bool().unwrap_or(false);
+                ResolvedItem::Optional {
+                    name: bp.name.clone(),
+                    included,
+                    items: if included {
+                        self.items(&bp.items, args)?
+                    } else {
+                        Vec::new()
+                    },
+                }
+            }
+        })
+    }
 }
 
 /// The instructions of a resolved sequence, flattened in order, with their arguments.
