@@ -328,6 +328,16 @@ fn parse_json<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, Issues> {
     })
 }
 
+/// One behavior's sequence being walked ([`Checker::walk`]): whose it is (for messages),
+/// the sequences entered, the branch points met (with where), and the names its
+/// instructions read.
+struct BehaviorWalk<'w> {
+    whose: &'w str,
+    stack: Vec<String>,
+    branches: BTreeMap<String, (BranchPoint, String)>,
+    instruction_names: BTreeSet<String>,
+}
+
 struct Checker<'a> {
     lib: &'a Library,
     registry: &'a Registry,
@@ -577,17 +587,13 @@ impl<'a> Checker<'a> {
     }
 
     /// Walks a sequence for one behavior: references, cycles, branch points, and the names
-    /// each instruction reads.
-    #[allow(clippy::too_many_arguments)]
+    /// each instruction reads (`visible`: the names in scope at `base`).
     fn walk(
         &mut self,
         items: &[SequenceItem],
         base: &str,
         visible: &BTreeSet<String>,
-        stack: &mut Vec<String>,
-        branches: &mut BTreeMap<String, (BranchPoint, String)>,
-        whose: &str,
-        instruction_names: &mut BTreeSet<String>,
+        w: &mut BehaviorWalk,
     ) {
         for (k, item) in items.iter().enumerate() {
             let at = format!("{base}/{k}");
@@ -596,11 +602,7 @@ impl<'a> Checker<'a> {
             }
             match item {
                 SequenceItem::Instruction(ii) => {
-                    let mut vis = visible.clone();
-                    for (name, text) in &ii.args {
-                        self.expr_in(&format!("{at}/args/{}", escape(name)), text, visible, whose);
-                        vis.insert(name.clone());
-                    }
+                    let vis = self.item_args(&at, &ii.args, visible, w.whose);
                     match self
                         .lib
                         .instructions
@@ -613,84 +615,83 @@ impl<'a> Checker<'a> {
                         ),
                         Some(idx) => {
                             let ins = &self.lib.instructions[idx];
-                            instruction_names.extend(ins.params.iter().map(|p| p.name.clone()));
-                            self.instruction(idx, ins, Some((&vis, whose)));
+                            (w.instruction_names).extend(ins.params.iter().map(|p| p.name.clone()));
+                            self.instruction(idx, ins, Some((&vis, w.whose)));
                         }
                     }
                 }
                 SequenceItem::Sequence(si) => {
-                    let mut vis = visible.clone();
-                    for (name, text) in &si.args {
-                        self.expr_in(&format!("{at}/args/{}", escape(name)), text, visible, whose);
-                        vis.insert(name.clone());
-                    }
-                    if let Some(idx) = self.nested_sequence(&at, &si.sequence, stack)
+                    let vis = self.item_args(&at, &si.args, visible, w.whose);
+                    if let Some(idx) = self.nested_sequence(&at, &si.sequence, &w.stack)
                         && self.enter(&at)
                     {
-                        stack.push(si.sequence.clone());
+                        w.stack.push(si.sequence.clone());
                         let items = &self.lib.sequences[idx].items;
-                        self.walk(
-                            items,
-                            &format!("/sequences/{idx}/items"),
-                            &vis,
-                            stack,
-                            branches,
-                            whose,
-                            instruction_names,
-                        );
-                        stack.pop();
+                        self.walk(items, &format!("/sequences/{idx}/items"), &vis, w);
+                        w.stack.pop();
                         self.leave();
                     }
                 }
                 SequenceItem::Branch(b) => {
-                    let bp = &b.branch;
-                    let bat = format!("{at}/branch");
-                    self.branch_point(&bat, bp);
-                    if let Some((prev, prev_at)) = branches.get(&bp.name) {
-                        if prev.kind != bp.kind || prev.ty != bp.ty || prev.default != bp.default {
-                            self.issue(
-                                format!("{bat}/name"),
-                                format!(
-                                    "branch point '{}' is declared differently at {prev_at}",
-                                    bp.name
-                                ),
-                            );
-                        }
-                    } else {
-                        branches.insert(bp.name.clone(), (bp.clone(), bat.clone()));
-                    }
-                    let mut vis = visible.clone();
-                    vis.insert(bp.name.clone());
-                    if bp.kind == BranchKind::Repeat {
-                        vis.insert("iteration".into());
-                    }
-                    if !self.enter(&bat) {
-                        continue;
-                    }
-                    self.walk(
-                        &bp.items,
-                        &format!("{bat}/items"),
-                        &vis,
-                        stack,
-                        branches,
-                        whose,
-                        instruction_names,
-                    );
-                    for (v, items) in &bp.variants {
-                        self.walk(
-                            items,
-                            &format!("{bat}/variants/{}", escape(v)),
-                            &vis,
-                            stack,
-                            branches,
-                            whose,
-                            instruction_names,
-                        );
-                    }
-                    self.leave();
+                    self.walk_branch(&format!("{at}/branch"), &b.branch, visible, w)
                 }
             }
         }
+    }
+
+    /// An item's arguments, each an expression over `visible`: returns what is visible
+    /// inside the item (its arguments too).
+    fn item_args(
+        &mut self,
+        at: &str,
+        args: &BTreeMap<String, String>,
+        visible: &BTreeSet<String>,
+        whose: &str,
+    ) -> BTreeSet<String> {
+        let mut vis = visible.clone();
+        for (name, text) in args {
+            self.expr_in(&format!("{at}/args/{}", escape(name)), text, visible, whose);
+            vis.insert(name.clone());
+        }
+        vis
+    }
+
+    /// A branch point at `bat`: declared as its other uses are, and its items and variants
+    /// walked with its variable (and a repeat's `iteration`) visible.
+    fn walk_branch(
+        &mut self,
+        bat: &str,
+        bp: &BranchPoint,
+        visible: &BTreeSet<String>,
+        w: &mut BehaviorWalk,
+    ) {
+        self.branch_point(bat, bp);
+        if let Some((prev, prev_at)) = w.branches.get(&bp.name) {
+            if prev.kind != bp.kind || prev.ty != bp.ty || prev.default != bp.default {
+                self.issue(
+                    format!("{bat}/name"),
+                    format!(
+                        "branch point '{}' is declared differently at {prev_at}",
+                        bp.name
+                    ),
+                );
+            }
+        } else {
+            (w.branches).insert(bp.name.clone(), (bp.clone(), bat.to_string()));
+        }
+        let mut vis = visible.clone();
+        vis.insert(bp.name.clone());
+        if bp.kind == BranchKind::Repeat {
+            vis.insert("iteration".into());
+        }
+        if !self.enter(bat) {
+            return;
+        }
+        self.walk(&bp.items, &format!("{bat}/items"), &vis, w);
+        for (v, items) in &bp.variants {
+            self.walk(items, &format!("{bat}/variants/{}", escape(v)), &vis, w);
+        }
+        self.leave();
     }
 
     fn branch_point(&mut self, at: &str, bp: &BranchPoint) {
@@ -874,8 +875,6 @@ impl<'a> Checker<'a> {
         params: &BTreeSet<String>,
     ) -> (BTreeSet<String>, BTreeSet<String>) {
         let lib = self.lib;
-        let mut branches = BTreeMap::new();
-        let mut ins_names = BTreeSet::new();
         match lib.sequences.iter().position(|s| s.name == b.sequence) {
             None => self.issue(
                 format!("{base}/sequence"),
@@ -888,20 +887,19 @@ impl<'a> Checker<'a> {
                 let mut pre = BTreeMap::new();
                 self.collect_branches(&lib.sequences[idx].items, &mut pre, &mut Vec::new());
                 vis.extend(pre.keys().cloned());
-                let mut stack = vec![b.sequence.clone()];
+                let mut w = BehaviorWalk {
+                    whose: &whose,
+                    stack: vec![b.sequence.clone()],
+                    branches: BTreeMap::new(),
+                    instruction_names: BTreeSet::new(),
+                };
                 self.depth = 1;
-                self.walk(
-                    &lib.sequences[idx].items,
-                    &format!("/sequences/{idx}/items"),
-                    &vis,
-                    &mut stack,
-                    &mut branches,
-                    &whose,
-                    &mut ins_names,
-                );
+                let items = &lib.sequences[idx].items;
+                self.walk(items, &format!("/sequences/{idx}/items"), &vis, &mut w);
+                return (w.branches.into_keys().collect(), w.instruction_names);
             }
         }
-        (branches.keys().cloned().collect(), ins_names)
+        (BTreeSet::new(), BTreeSet::new())
     }
 
     /// The positions a behavior needs and leaves, and work modes of the rover model.
