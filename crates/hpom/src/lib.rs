@@ -25,6 +25,7 @@ pub mod expr;
 pub mod margins;
 pub mod model;
 pub mod procedure;
+pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod session;
