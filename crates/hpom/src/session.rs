@@ -98,6 +98,51 @@ pub enum Stage {
 }
 
 impl Stage {
+    /// Every stage: the seven of SPEC §4 in order, then the states that are not numbered.
+    pub const ALL: [Stage; 11] = [
+        Stage::OperationPlanning,
+        Stage::CoarseBehaviors,
+        Stage::InstructionGeneration,
+        Stage::InstructionExpansion,
+        Stage::ProblemConstruction,
+        Stage::Solving,
+        Stage::ConsistencyAnalysis,
+        Stage::AwaitingRevision,
+        Stage::Accepted,
+        Stage::Cancelled,
+        Stage::Failed,
+    ];
+
+    /// The stage's name for people, as SPEC §4 has it (`Operation planning`).
+    pub fn label(self) -> &'static str {
+        match self {
+            Stage::OperationPlanning => "Operation planning",
+            Stage::CoarseBehaviors => "Coarse behavior sequence",
+            Stage::InstructionGeneration => "Multi-branch instruction generation",
+            Stage::InstructionExpansion => "Virtual instruction expansion",
+            Stage::ProblemConstruction => "Problem construction",
+            Stage::Solving => "Solving",
+            Stage::ConsistencyAnalysis => "Consistency analysis",
+            Stage::AwaitingRevision => "Awaiting revision",
+            Stage::Accepted => "Accepted",
+            Stage::Cancelled => "Cancelled",
+            Stage::Failed => "Failed",
+        }
+    }
+
+    /// Whether the stage runs by itself (stages 3–7: a worker runs it and the next one
+    /// follows), rather than waiting for the operator or having ended.
+    pub fn is_automatic(self) -> bool {
+        matches!(
+            self,
+            Stage::InstructionGeneration
+                | Stage::InstructionExpansion
+                | Stage::ProblemConstruction
+                | Stage::Solving
+                | Stage::ConsistencyAnalysis
+        )
+    }
+
     /// Whether nothing follows.
     pub fn is_terminal(self) -> bool {
         matches!(self, Stage::Accepted | Stage::Cancelled | Stage::Failed)

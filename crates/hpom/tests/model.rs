@@ -514,3 +514,32 @@ fn operators_replace_operations_and_adjust_behaviors() {
     .unwrap_err();
     assert!(e.to_string().contains("no behavior 'b99'"), "{e}");
 }
+
+#[test]
+fn every_stage_is_listed_once_with_its_number_label_and_kind() {
+    let names: Vec<String> = Stage::ALL
+        .iter()
+        .map(|s| {
+            serde_json::to_value(s)
+                .unwrap()
+                .as_str()
+                .unwrap()
+                .to_string()
+        })
+        .collect();
+    // Once each, the seven numbered in order, then the others.
+    for (i, st) in Stage::ALL.iter().enumerate() {
+        assert_eq!(Stage::ALL.iter().filter(|s| *s == st).count(), 1, "{st:?}");
+        let number = st.number().map(usize::from);
+        assert_eq!(number, (i < 7).then_some(i + 1), "{st:?}");
+        assert!(!st.label().is_empty(), "{st:?}");
+        assert_eq!(st.is_automatic(), (3..=7).contains(&(i + 1)), "{st:?}");
+    }
+    // Every stage the transition table names is one of them.
+    for (from, _, to) in TRANSITIONS {
+        for name in [from, to] {
+            assert!(*name == "*" || names.iter().any(|n| n == name), "{name}");
+        }
+    }
+    assert_eq!(Stage::OperationPlanning.label(), "Operation planning");
+}
