@@ -1407,6 +1407,40 @@ components:
       - p50
       - p95
       type: object
+    StageInfo:
+      description: One stage.
+      properties:
+        id:
+          description: The `stage` of a session (`operation_planning`).
+          type: string
+        kind:
+          $ref: '#/components/schemas/StageKind'
+          description: '`operator` or `automatic`.'
+        label:
+          description: Its name for people (`Operation planning`).
+          type: string
+        number:
+          description: |-
+            Its number in SPEC §4 (1 to 7), or null for `awaiting_revision`, `accepted`,
+            `cancelled` and `failed`.
+          format: int32
+          maximum: 7
+          minimum: 1
+          type:
+          - integer
+          - 'null'
+      required:
+      - id
+      - number
+      - label
+      - kind
+      type: object
+    StageKind:
+      description: Who moves a session on from a stage.
+      enum:
+      - operator
+      - automatic
+      type: string
     TelemetryAccepted:
       description: |-
         The answer to a telemetry report: its reconciliation, and whether a new planning round
@@ -5076,6 +5110,29 @@ paths:
         session's workers, ending accepted or awaiting revision). A report that does not fit
         (an unknown behavior, a time before the session's start, a list out of plan order, ...)
         changes nothing: 422 naming the field.
+      tags:
+      - sessions
+  /api/v1/stages:
+    get:
+      operationId: list_stages
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                items:
+                  $ref: '#/components/schemas/StageInfo'
+                type: array
+          description: Every stage, the seven numbered ones first
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+      security:
+      - bearer: []
+      summary: |-
+        Every stage: the seven of SPEC §4 in order, then `awaiting_revision`, `accepted`,
+        `cancelled` and `failed`.
       tags:
       - sessions
   /api/v1/validate:

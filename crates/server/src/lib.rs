@@ -143,6 +143,7 @@ pub fn app(state: AppState) -> Router {
         .route("/plan/{id}", get(api::plan::get).delete(api::plan::cancel))
         .route("/plan/{id}/events", get(api::plan::events))
         .route("/validate", axum::routing::post(api::validate::validate))
+        .route("/stages", get(api::stages::list))
         .route(
             "/jobs/{id}/sessions",
             get(api::sessions::list_for_job).post(api::sessions::create_for_job),

@@ -82,6 +82,7 @@ use utoipa::{Modify, OpenApi};
         api::sessions::commands,
         api::sessions::commands_csv,
         api::sessions::events,
+        api::stages::list,
     ),
     components(schemas(Problem, PlanLimits)),
     modifiers(&Bearer),

@@ -10,6 +10,7 @@ pub mod libraries;
 pub mod margins;
 pub mod plan;
 pub mod sessions;
+pub mod stages;
 pub mod timeline;
 pub mod validate;
 

@@ -27,6 +27,7 @@ mod resume;
 mod schemathesis;
 mod sessions;
 mod sse;
+mod stages;
 mod stored_once;
 mod timeline;
 mod validate;

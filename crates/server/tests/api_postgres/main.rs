@@ -52,6 +52,8 @@ mod servers;
 mod sessions;
 #[path = "../api/sse.rs"]
 mod sse;
+#[path = "../api/stages.rs"]
+mod stages;
 #[path = "../api/timeline.rs"]
 mod timeline;
 #[path = "../api/validate.rs"]
