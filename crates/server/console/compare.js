@@ -38,16 +38,23 @@ async function runCompare(view, error) {
 /** Picks a row: `choose_option` (0-based operation) with the shown revision. */
 async function choose(view, row) {
   const what = `Option ${row.option} of operation ${row.operation} (from the comparison)`;
-  if (view.session.stage === 'awaiting_revision') {
+  const actions = view.session.waiting_for?.actions ?? [];
+  if (!actions.includes('choose_option')) {
+    // Awaiting revision: back to stage 1 first, where options are chosen.
+    if (!actions.includes('revise')) return;
     await view.act({ type: 'revise', to: 'operation_planning' }, 'Revise from stage 1');
-    if (view.session.stage !== 'operation_planning') return;
+    if (!(view.session.waiting_for?.actions ?? []).includes('choose_option')) return;
   }
   await view.act({ type: 'choose_option', operation: row.operation - 1, option: row.option }, what);
 }
 
-/** The "Compare options" section of the panel, or null where it does not apply. */
+/**
+ * The "Compare options" section of the panel, or null where it does not apply: where the
+ * session allows choosing an option, or revising back to stage 1 to choose one.
+ */
 export function compareSection(view, s) {
-  if (s.status === 'running' || !['operation_planning', 'awaiting_revision'].includes(s.stage)) return null;
+  const actions = s.waiting_for?.actions ?? [];
+  if (!actions.includes('choose_option') && !actions.includes('revise')) return null;
   const error = h('div', { class: 'action-error', 'aria-live': 'assertive' });
   if (view.comparisonError) {
     showProblem(error, view.comparisonError);

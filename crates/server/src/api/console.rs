@@ -61,6 +61,19 @@ const ASSETS: &[Asset] = &[
     asset!("session.js", JS),
     asset!("timeline.js", JS),
     asset!("margins.js", JS),
+    asset!("actions.js", JS),
+    asset!("artifacts.js", JS),
+    asset!("behaviors.js", JS),
+    asset!("commands.js", JS),
+    asset!("diff.js", JS),
+    asset!("events.js", JS),
+    asset!("forms.js", JS),
+    asset!("iterations.js", JS),
+    asset!("operations.js", JS),
+    asset!("report.js", JS),
+    asset!("signoff.js", JS),
+    asset!("stages.js", JS),
+    asset!("stepper.js", JS),
 ];
 
 /// What the console may load: only its own files and the API (blob URLs for downloads).
