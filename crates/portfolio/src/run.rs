@@ -179,6 +179,7 @@ fn kill_group(pid: u32) {
     }
 }
 
+/// Runs one prepared planner to its end (or its kill) and judges what it left.
 pub(crate) fn run(p: Prepared<'_>, task: &Task<'_>, limits: &Limits, start: Instant) -> Member {
     let mut member = Member {
         name: p.spec.name.clone(),
@@ -193,25 +194,55 @@ pub(crate) fn run(p: Prepared<'_>, task: &Task<'_>, limits: &Limits, start: Inst
         m.elapsed_seconds = start.elapsed().as_secs_f64();
         m
     };
-    if let Some(e) = p.setup_error {
-        return finish(
-            member,
-            Verdict::Crashed {
+    let ran = match start_and_wait(&p, limits, start) {
+        Ok(ran) => ran,
+        Err(reason) => {
+            let verdict = Verdict::Crashed {
                 exit_code: None,
-                reason: e,
-            },
-        );
+                reason,
+            };
+            return finish(member, verdict);
+        }
+    };
+    if ran.cancelled {
+        return finish(member, Verdict::Cancelled);
+    }
+    let code = ran.status.and_then(|s| s.code());
+    member.exit_code = code;
+    let texts = plan_texts(&p, &ran.stdout);
+    match judge_plans(&mut member, &p, task, &texts) {
+        Some(verdict) => finish(member, verdict),
+        None if ran.killed => finish(member, Verdict::Timeout),
+        None => {
+            let verdict = exit_verdict(p.spec, ran.status, &ran.stderr);
+            finish(member, verdict)
+        }
+    }
+}
+
+/// What became of the planner's process.
+struct Ran {
+    /// How it ended (`None`: its status could not be read).
+    status: Option<std::process::ExitStatus>,
+    /// Killed at the time limit.
+    killed: bool,
+    /// Killed because the run was cancelled.
+    cancelled: bool,
+    /// What it wrote (at most [`KEEP`] bytes of each).
+    stdout: Vec<u8>,
+    stderr: Vec<u8>,
+}
+
+/// Starts the planner in its own process group, waits for it up to the time limit (or the
+/// cancel), kills the group, and collects its output; `Err` says why it did not start.
+fn start_and_wait(p: &Prepared<'_>, limits: &Limits, start: Instant) -> Result<Ran, String> {
+    if let Some(e) = &p.setup_error {
+        return Err(e.clone());
     }
     let Some((program, args)) = p.argv.split_first() else {
-        return finish(
-            member,
-            Verdict::Crashed {
-                exit_code: None,
-                reason: "empty command".into(),
-            },
-        );
+        return Err("empty command".into());
     };
-    let child = Command::new(program)
+    let mut child = Command::new(program)
         .args(args)
         .current_dir(&p.dir)
         .stdin(Stdio::null())
@@ -219,19 +250,8 @@ pub(crate) fn run(p: Prepared<'_>, task: &Task<'_>, limits: &Limits, start: Inst
         .stderr(Stdio::piped())
         // Its own process group, so that a kill reaches whatever it starts.
         .process_group(0)
-        .spawn();
-    let mut child = match child {
-        Ok(c) => c,
-        Err(e) => {
-            return finish(
-                member,
-                Verdict::Crashed {
-                    exit_code: None,
-                    reason: format!("cannot start '{program}': {e}"),
-                },
-            );
-        }
-    };
+        .spawn()
+        .map_err(|e| format!("cannot start '{program}': {e}"))?;
     let pid = child.id();
     let out = child.stdout.take().map(reader);
     let err = child.stderr.take().map(reader);
@@ -256,17 +276,20 @@ pub(crate) fn run(p: Prepared<'_>, task: &Task<'_>, limits: &Limits, start: Inst
     };
     // Whatever it left running in its group goes too.
     kill_group(pid);
-    let stdout = collected(out);
-    let stderr = collected(err);
-    if cancelled {
-        return finish(member, Verdict::Cancelled);
-    }
-    let code = status.and_then(|s| s.code());
-    member.exit_code = code;
-    // Every plan it left, in order.
-    let texts: Vec<(String, String)> = match p.spec.plan {
+    Ok(Ran {
+        status,
+        killed,
+        cancelled,
+        stdout: collected(out),
+        stderr: collected(err),
+    })
+}
+
+/// Every plan the planner left, in order, with where it came from.
+fn plan_texts(p: &Prepared<'_>, stdout: &[u8]) -> Vec<(String, String)> {
+    match p.spec.plan {
         PlanSource::Stdout => {
-            let t = String::from_utf8_lossy(&stdout).into_owned();
+            let t = String::from_utf8_lossy(stdout).into_owned();
             if t.trim().is_empty() {
                 Vec::new()
             } else {
@@ -282,11 +305,22 @@ pub(crate) fn run(p: Prepared<'_>, task: &Task<'_>, limits: &Limits, start: Inst
                 (!t.trim().is_empty()).then_some((name, t))
             })
             .collect(),
-    };
+    }
+}
+
+/// Checks every plan text: the best valid one is the member's plan (`Valid`, with the
+/// others' faults in `rejected`); without one, the first fault, or `None` when there was no
+/// plan at all.
+fn judge_plans(
+    member: &mut Member,
+    p: &Prepared<'_>,
+    task: &Task<'_>,
+    texts: &[(String, String)],
+) -> Option<Verdict> {
     let maximize = crate::maximize(task.problem);
     let mut best: Option<(pddl::Plan, f64, f64)> = None;
     let mut first_fault: Option<Verdict> = None;
-    for (name, text) in &texts {
+    for (name, text) in texts {
         let Some(text) = apply_quirks(text, &p.spec.quirks) else {
             continue;
         };
@@ -309,23 +343,28 @@ pub(crate) fn run(p: Prepared<'_>, task: &Task<'_>, limits: &Limits, start: Inst
     }
     if let Some((plan, value, makespan)) = best {
         member.plan = Some(plan);
-        return finish(member, Verdict::Valid { value, makespan });
+        return Some(Verdict::Valid { value, makespan });
     }
     member.rejected.clear();
-    if let Some(v) = first_fault {
-        return finish(member, v);
-    }
-    if killed {
-        return finish(member, Verdict::Timeout);
-    }
-    let verdict = match (code, code.and_then(|c| p.spec.meaning(c))) {
+    first_fault
+}
+
+/// The verdict on a planner that left no plan and was not killed: what its exit code means
+/// in the planners file, else a crash with the tail of its standard error.
+fn exit_verdict(
+    spec: &PlannerSpec,
+    status: Option<std::process::ExitStatus>,
+    stderr: &[u8],
+) -> Verdict {
+    let code = status.and_then(|s| s.code());
+    match (code, code.and_then(|c| spec.meaning(c))) {
         (_, Some(ExitMeaning::Solved)) => Verdict::Malformed {
             reason: format!(
                 "exit code {} says solved, but it left no plan ({})",
                 code.unwrap_or_default(),
-                match p.spec.plan {
+                match spec.plan {
                     PlanSource::Stdout => "standard output is empty".to_string(),
-                    PlanSource::Files => format!("no file '{}'", p.spec.plan_files),
+                    PlanSource::Files => format!("no file '{}'", spec.plan_files),
                 }
             ),
         },
@@ -339,21 +378,20 @@ pub(crate) fn run(p: Prepared<'_>, task: &Task<'_>, limits: &Limits, start: Inst
             ),
         },
         (_, Some(ExitMeaning::NoPlan)) => Verdict::NoPlan {
-            reason: format!("exit code {}: {}", code.unwrap_or_default(), tail(&stderr)),
+            reason: format!("exit code {}: {}", code.unwrap_or_default(), tail(stderr)),
         },
         (Some(c), _) => Verdict::Crashed {
             exit_code: Some(c),
-            reason: tail(&stderr),
+            reason: tail(stderr),
         },
         (None, _) => Verdict::Crashed {
             exit_code: None,
             reason: match status.and_then(|s| s.signal()) {
-                Some(sig) => format!("killed by signal {sig}; {}", tail(&stderr)),
+                Some(sig) => format!("killed by signal {sig}; {}", tail(stderr)),
                 None => "its exit status could not be read".into(),
             },
         },
-    };
-    finish(member, verdict)
+    }
 }
 
 #[cfg(test)]
