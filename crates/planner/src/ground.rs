@@ -17,10 +17,12 @@ mod lifted;
 mod reach;
 mod simplify;
 
-use crate::task::{GroundStats, Metric, Task, TaskIndex, Til};
-use build::{AtomSt, Builder, Knowledge, NumSt, Renumber, simplify_rounds};
-use lifted::{UNBOUND, World, compile_goal, compile_metric, compile_schema, plan_all};
-use reach::Reach;
+use crate::task::{Expr, Formula, GroundStats, Metric, Optimization, Task, TaskIndex, Til};
+use build::{AtomSt, Builder, GAction, Knowledge, NumSt, Renumber, simplify_rounds};
+use lifted::{
+    LExpr, LFormula, Schema, UNBOUND, World, compile_goal, compile_metric, compile_schema, plan_all,
+};
+use reach::{Atoms, Instance, Reach};
 use simplify::split;
 
 /// Bounds on the size of the ground task, so that a problem too big to ground fails fast
@@ -169,6 +171,44 @@ pub fn ground(
     problem: &pddl::Problem,
     limits: &GroundLimits,
 ) -> Result<Task, GroundError> {
+    let lifted = compile(domain, problem)?;
+    let mut stats = GroundStats {
+        objects: lifted.world.objects.len(),
+        schemas: lifted.schemas.len(),
+        ..GroundStats::default()
+    };
+    let explored = explore(&lifted, limits, &mut stats)?;
+    let is_static = explored.is_static.clone();
+    let mut built = build(&lifted, explored)?;
+    let mut k = knowledge(&lifted.world, &built.b, &is_static);
+    let fluent_before = k.atom.iter().filter(|s| **s == AtomSt::Fluent).count();
+    let (rounds, dropped_in_rounds) = simplify_rounds(&mut built.actions, &mut k);
+    let dropped_at_build = built.dropped;
+    let kept = built.actions.len();
+    let (mut task, dropped_at_emit) = emit(domain, problem, &lifted, built, &k)?;
+    task.stats = GroundStats {
+        reachable_actions: kept + dropped_at_build + dropped_in_rounds,
+        pruned_actions: dropped_at_build + dropped_in_rounds + dropped_at_emit,
+        folded_atoms: fluent_before.saturating_sub(task.facts.len()),
+        folded_nums: k.num.iter().filter(|s| **s != NumSt::Fluent).count(),
+        rounds,
+        ..stats
+    };
+    Ok(task)
+}
+
+/// Stage 1's result: the schemas, the goal and the metric in lifted form over the world.
+struct Lifted {
+    world: World,
+    schemas: Vec<Schema>,
+    goal: LFormula,
+    /// The goal's quantified variables (their slots).
+    goal_slots: usize,
+    metric: Option<(Optimization, LExpr)>,
+}
+
+/// Stage 1: compiles each schema (with its join plan), the goal and the metric.
+fn compile(domain: &pddl::Domain, problem: &pddl::Problem) -> Result<Lifted, GroundError> {
     let mut world = World::new(domain, problem)?;
     let mut schemas = domain
         .actions
@@ -182,39 +222,97 @@ pub fn ground(
         Some(m) => Some((m.optimization, compile_metric(&mut world, &m.expr)?)),
         None => None,
     };
-    let world = world;
+    Ok(Lifted {
+        world,
+        schemas,
+        goal,
+        goal_slots: goal_slots.len(),
+        metric,
+    })
+}
 
-    let mut reach = Reach::new(&world, &schemas, *limits);
+/// Stage 2's result: the atoms reached (and which are static) and the accepted bindings,
+/// in schema and argument order.
+struct Explored {
+    atoms: Atoms,
+    is_static: Vec<bool>,
+    reached: Vec<bool>,
+    instances: Vec<Instance>,
+}
+
+/// Stage 2: the lifted delete-relaxed exploration; counts what it reached in `stats`.
+fn explore(
+    lifted: &Lifted,
+    limits: &GroundLimits,
+    stats: &mut GroundStats,
+) -> Result<Explored, GroundError> {
+    let mut reach = Reach::new(&lifted.world, &lifted.schemas, *limits);
     reach.run()?;
-    let reachable_atoms = reach.reached_count();
+    stats.reachable_atoms = reach.reached_count();
     let (atoms, is_static, reached, mut instances) = reach.into_parts();
-    let bindings = instances.len();
+    stats.bindings = instances.len();
     instances.retain(|i| i.accepted);
     instances.sort_unstable_by(|a, b| (a.schema, &a.args).cmp(&(b.schema, &b.args)));
-    let static_atoms = is_static.iter().filter(|s| **s).count();
+    stats.static_atoms = is_static.iter().filter(|s| **s).count();
+    Ok(Explored {
+        atoms,
+        is_static,
+        reached,
+        instances,
+    })
+}
 
-    let mut b = Builder::new(&world, atoms, is_static.clone(), reached);
+/// Stage 3's ground actions, goal and metric, before the simplification rounds.
+struct Built<'w> {
+    b: Builder<'w>,
+    actions: Vec<GAction>,
+    /// Bindings that gave no action (a statically false condition, an undefined value).
+    dropped: usize,
+    goal: Formula,
+    metric: Option<(Optimization, Expr)>,
+}
+
+/// Stage 3, first part: instantiates every accepted binding, the goal and the metric with
+/// static facts and values folded in.
+fn build(lifted: &Lifted, explored: Explored) -> Result<Built<'_>, GroundError> {
+    let Explored {
+        atoms,
+        is_static,
+        reached,
+        instances,
+    } = explored;
+    let mut b = Builder::new(&lifted.world, atoms, is_static, reached);
     let mut actions = Vec::with_capacity(instances.len());
     for inst in &instances {
-        if let Some(s) = schemas.get(inst.schema as usize)
+        if let Some(s) = lifted.schemas.get(inst.schema as usize)
             && let Some(a) = b.action(inst.schema, s, &inst.args)
         {
             actions.push(a);
         }
     }
-    let dropped_at_build = instances.len() - actions.len();
+    let dropped = instances.len() - actions.len();
     drop(instances);
-    let mut genv = vec![UNBOUND; goal_slots.len()];
-    let goal = b.formula(&goal, &mut genv);
-    let metric = match metric {
+    let mut genv = vec![UNBOUND; lifted.goal_slots];
+    let goal = b.formula(&lifted.goal, &mut genv);
+    let metric = match &lifted.metric {
         Some((optimization, e)) => Some((
-            optimization,
-            b.expr(&e, &[]).ok_or(GroundError::UndefinedMetric)?,
+            *optimization,
+            b.expr(e, &[]).ok_or(GroundError::UndefinedMetric)?,
         )),
         None => None,
     };
+    Ok(Built {
+        b,
+        actions,
+        dropped,
+        goal,
+        metric,
+    })
+}
 
-    // What is known of each atom and numeric variable before the rounds.
+/// What is known of each atom and numeric variable before the rounds: static atoms are
+/// true, reached ones fluent, the rest false; the initial state and the TILs.
+fn knowledge(world: &World, b: &Builder<'_>, is_static: &[bool]) -> Knowledge {
     let n_atoms = b.atoms.len();
     let mut atom = vec![AtomSt::False; n_atoms];
     for (i, st) in atom.iter_mut().enumerate() {
@@ -235,27 +333,36 @@ pub fn ground(
         .iter()
         .filter_map(|t| Some((t.time, b.atoms.get(&t.key)?, t.positive)))
         .collect();
-    let mut k = Knowledge {
+    Knowledge {
         atom,
         num: vec![NumSt::Fluent; b.nums.len()],
         init,
         tils,
         num_init: b.num_init.clone(),
-    };
-    let fluent_before = k.atom.iter().filter(|s| **s == AtomSt::Fluent).count();
-    let (rounds, dropped_in_rounds) = simplify_rounds(&mut actions, &mut k);
+    }
+}
 
-    let ren = Renumber::new(&world, &b.atoms, &b.nums, &k);
-    let kept = actions.len();
-    let mut out_actions = Vec::with_capacity(kept);
-    let mut dropped_at_emit = 0;
-    for a in actions {
-        match schemas
+/// Stage 3, last part: numbers what is left and writes the task (without its stats), with
+/// the number of actions that turned out inapplicable here.
+fn emit(
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    lifted: &Lifted,
+    built: Built<'_>,
+    k: &Knowledge,
+) -> Result<(Task, usize), GroundError> {
+    let world = &lifted.world;
+    let ren = Renumber::new(world, &built.b.atoms, &built.b.nums, k);
+    let mut out_actions = Vec::with_capacity(built.actions.len());
+    let mut dropped = 0;
+    for a in built.actions {
+        match lifted
+            .schemas
             .get(a.schema as usize)
-            .and_then(|s| ren.action(&a, &world, s, &k))
+            .and_then(|s| ren.action(&a, world, s, k))
         {
             Some(x) => out_actions.push(x),
-            None => dropped_at_emit += 1,
+            None => dropped += 1,
         }
     }
     let mut task_tils: Vec<Til> = k
@@ -289,29 +396,16 @@ pub fn ground(
                 .unwrap_or(f64::NAN)
         })
         .collect();
-    let goal = split(ren.formula(&goal, &k));
-    let metric = match metric {
+    let goal = split(ren.formula(&built.goal, k));
+    let metric = match built.metric {
         Some((optimization, e)) => Some(Metric {
             optimization,
-            expr: ren.expr(&e, &k).ok_or(GroundError::UndefinedMetric)?,
+            expr: ren.expr(&e, k).ok_or(GroundError::UndefinedMetric)?,
         }),
         None => None,
     };
-    let folded_nums = k.num.iter().filter(|s| **s != NumSt::Fluent).count();
-    let stats = GroundStats {
-        objects: world.objects.len(),
-        schemas: schemas.len(),
-        static_atoms,
-        bindings,
-        reachable_atoms,
-        reachable_actions: kept + dropped_at_build + dropped_in_rounds,
-        pruned_actions: dropped_at_build + dropped_in_rounds + dropped_at_emit,
-        folded_atoms: fluent_before.saturating_sub(ren.facts.len()),
-        folded_nums,
-        rounds,
-    };
     let index = TaskIndex::new(&out_actions, ren.facts.len(), ren.nums.len());
-    Ok(Task {
+    let task = Task {
         domain: domain.name.text.clone(),
         problem: problem.name.text.clone(),
         facts: ren.facts,
@@ -323,6 +417,7 @@ pub fn ground(
         goal,
         metric,
         index,
-        stats,
-    })
+        stats: GroundStats::default(),
+    };
+    Ok((task, dropped))
 }
