@@ -1074,101 +1074,19 @@ fn make_rule(
 /// start (simultaneous events may not read each other's effects). So it held, or was
 /// derivable, before the start.
 fn plan_rules(world: &World, s: &mut Schema, start_added: &HashSet<u32>) {
-    let n_params = s.params.len();
-    let mut full_join: Vec<JoinAtom> = Vec::new();
-    let mut start_join: Vec<JoinAtom> = Vec::new();
-    let mut static_join: Vec<JoinAtom> = Vec::new();
-    let mut invariant_join: Vec<JoinAtom> = Vec::new();
-    let mut checks: Vec<Check> = Vec::new();
-    let mut start_body = false;
-    let mut full_body = false;
-    let mut amounts: Vec<&LExpr> = s.duration.iter().map(|(_, e, _)| e).collect();
-    for e in &s.effects {
-        unconditional_amounts(e, &mut amounts);
-    }
-    for (timing, f) in s.cond.iter().enumerate() {
-        let mut items = Vec::new();
-        top_level(f, &mut items);
-        for item in items {
-            match item {
-                LFormula::Atom {
-                    pred,
-                    args,
-                    positive: true,
-                } => {
-                    let fluent = world.preds.get(*pred as usize).is_some_and(|p| p.fluent);
-                    let j = JoinAtom {
-                        rel: *pred,
-                        args: args.clone(),
-                        fluent,
-                    };
-                    if !fluent {
-                        static_join.push(j.clone());
-                    } else if timing == 0 {
-                        start_join.push(j.clone());
-                    } else if timing == 1 && !start_added.contains(pred) {
-                        invariant_join.push(j.clone());
-                    }
-                    full_join.push(j);
-                }
-                LFormula::Atom {
-                    pred,
-                    args,
-                    positive: false,
-                } => {
-                    let fluent = world.preds.get(*pred as usize).is_some_and(|p| p.fluent);
-                    if !fluent {
-                        let mut slots = Vec::new();
-                        term_slots(args, &mut slots);
-                        checks.push(Check {
-                            formula: item.clone(),
-                            slots,
-                        });
-                    }
-                }
-                LFormula::Eq { a, b, .. } => {
-                    let mut slots = Vec::new();
-                    term_slots(&[*a, *b], &mut slots);
-                    checks.push(Check {
-                        formula: item.clone(),
-                        slots,
-                    });
-                }
-                LFormula::Cmp(_, a, b) => {
-                    amounts.push(a);
-                    amounts.push(b);
-                    let mut slots = Vec::new();
-                    expr_slots(a, &mut slots);
-                    expr_slots(b, &mut slots);
-                    checks.push(Check {
-                        formula: item.clone(),
-                        slots,
-                    });
-                }
-                LFormula::False => checks.push(Check {
-                    formula: LFormula::False,
-                    slots: Vec::new(),
-                }),
-                _ => {
-                    full_body = true;
-                    if timing == 0 {
-                        start_body = true;
-                    }
-                }
-            }
-        }
-    }
-    for e in amounts {
-        required_static_funcs(world, e, n_params, &mut static_join);
-    }
-    for c in &mut checks {
-        c.slots.sort_unstable();
-        c.slots.dedup();
-    }
-    let n_slots = s.slot_domains.len();
-    let all_params: Vec<Slot> = (0..n_params).collect();
+    let RuleParts {
+        full_join,
+        start_join,
+        static_join,
+        invariant_join,
+        checks,
+        start_body,
+        full_body,
+    } = RuleParts::of(world, s, start_added);
     let mut join = full_join;
     join.extend(static_join.iter().cloned());
+    let all_params: Vec<Slot> = (0..s.params.len()).collect();
+    let n_slots = s.slot_domains.len();
     let mut rules = vec![make_rule(
         RuleKind::Full,
         join,
@@ -1178,36 +1096,181 @@ fn plan_rules(world: &World, s: &mut Schema, start_added: &HashSet<u32>) {
         n_slots,
     )];
     if s.durative && has_adds(&s.effects[0]) {
-        // The start needs only its own variables: those of its condition and its effects.
-        let mut vars = Vec::new();
-        start_join
-            .iter()
-            .for_each(|j| term_slots(&j.args, &mut vars));
-        formula_slots(&s.cond[0], &mut vars);
-        effect_slots(&s.effects[0], &mut vars);
-        vars.retain(|v| *v < n_params);
-        vars.sort_unstable();
-        vars.dedup();
-        // Static atoms and invariants that held before the start (see above), within those
-        // variables, narrow it soundly.
-        let mut join = start_join;
-        join.extend(
-            static_join
-                .iter()
-                .chain(&invariant_join)
-                .filter(|j| join_slots(j).iter().all(|v| vars.contains(v)))
-                .cloned(),
-        );
-        rules.push(make_rule(
-            RuleKind::Start,
-            join,
+        let start = start_rule(
+            s,
+            start_join,
+            &static_join,
+            &invariant_join,
             &checks,
-            vars,
             start_body,
-            n_slots,
-        ));
+        );
+        rules.push(start);
     }
     s.rules = rules;
+}
+
+/// A schema's conditions sorted for its rules: the positive atoms each rule joins, the
+/// checks, and whether a rule's body has more (see [`plan_rules`]).
+#[derive(Default)]
+struct RuleParts {
+    /// Every positive fluent atom (the full rule).
+    full_join: Vec<JoinAtom>,
+    /// The positive fluent atoms at start.
+    start_join: Vec<JoinAtom>,
+    /// The positive static atoms, and the tables of the static functions the amounts need.
+    static_join: Vec<JoinAtom>,
+    /// The positive fluent atoms over all that no durative action's start adds.
+    invariant_join: Vec<JoinAtom>,
+    /// Equalities, negative static atoms and comparisons, each with its slots.
+    checks: Vec<Check>,
+    /// The at-start condition has parts beyond atoms and checks.
+    start_body: bool,
+    /// Some condition has parts beyond atoms and checks.
+    full_body: bool,
+}
+
+impl RuleParts {
+    /// Sorts every top-level item of `s`'s conditions.
+    fn of(world: &World, s: &Schema, start_added: &HashSet<u32>) -> RuleParts {
+        let mut parts = RuleParts::default();
+        let mut amounts: Vec<&LExpr> = s.duration.iter().map(|(_, e, _)| e).collect();
+        for e in &s.effects {
+            unconditional_amounts(e, &mut amounts);
+        }
+        for (timing, f) in s.cond.iter().enumerate() {
+            let mut items = Vec::new();
+            top_level(f, &mut items);
+            for item in items {
+                parts.add(world, item, timing, start_added, &mut amounts);
+            }
+        }
+        for e in amounts {
+            required_static_funcs(world, e, s.params.len(), &mut parts.static_join);
+        }
+        for c in &mut parts.checks {
+            c.slots.sort_unstable();
+            c.slots.dedup();
+        }
+        parts
+    }
+
+    /// One item of the condition at `timing` (0 at start, 1 over all, 2 at end); the sides
+    /// of a comparison go to `amounts`.
+    fn add<'f>(
+        &mut self,
+        world: &World,
+        item: &'f LFormula,
+        timing: usize,
+        start_added: &HashSet<u32>,
+        amounts: &mut Vec<&'f LExpr>,
+    ) {
+        match item {
+            LFormula::Atom {
+                pred,
+                args,
+                positive: true,
+            } => {
+                let fluent = world.preds.get(*pred as usize).is_some_and(|p| p.fluent);
+                let j = JoinAtom {
+                    rel: *pred,
+                    args: args.clone(),
+                    fluent,
+                };
+                if !fluent {
+                    self.static_join.push(j.clone());
+                } else if timing == 0 {
+                    self.start_join.push(j.clone());
+                } else if timing == 1 && !start_added.contains(pred) {
+                    self.invariant_join.push(j.clone());
+                }
+                self.full_join.push(j);
+            }
+            LFormula::Atom {
+                pred,
+                args,
+                positive: false,
+            } => {
+                let fluent = world.preds.get(*pred as usize).is_some_and(|p| p.fluent);
+                if !fluent {
+                    let mut slots = Vec::new();
+                    term_slots(args, &mut slots);
+                    self.checks.push(Check {
+                        formula: item.clone(),
+                        slots,
+                    });
+                }
+            }
+            LFormula::Eq { a, b, .. } => {
+                let mut slots = Vec::new();
+                term_slots(&[*a, *b], &mut slots);
+                self.checks.push(Check {
+                    formula: item.clone(),
+                    slots,
+                });
+            }
+            LFormula::Cmp(_, a, b) => {
+                amounts.push(a);
+                amounts.push(b);
+                let mut slots = Vec::new();
+                expr_slots(a, &mut slots);
+                expr_slots(b, &mut slots);
+                self.checks.push(Check {
+                    formula: item.clone(),
+                    slots,
+                });
+            }
+            LFormula::False => self.checks.push(Check {
+                formula: LFormula::False,
+                slots: Vec::new(),
+            }),
+            _ => {
+                self.full_body = true;
+                if timing == 0 {
+                    self.start_body = true;
+                }
+            }
+        }
+    }
+}
+
+/// The start rule of durative schema `s`: it binds only the start's own variables (those of
+/// its condition and its effects), joined over its atoms at start, narrowed by the static
+/// atoms and invariants within those variables that held before the start (see
+/// [`plan_rules`]).
+fn start_rule(
+    s: &Schema,
+    start_join: Vec<JoinAtom>,
+    static_join: &[JoinAtom],
+    invariant_join: &[JoinAtom],
+    checks: &[Check],
+    start_body: bool,
+) -> Rule {
+    let n_params = s.params.len();
+    let mut vars = Vec::new();
+    start_join
+        .iter()
+        .for_each(|j| term_slots(&j.args, &mut vars));
+    formula_slots(&s.cond[0], &mut vars);
+    effect_slots(&s.effects[0], &mut vars);
+    vars.retain(|v| *v < n_params);
+    vars.sort_unstable();
+    vars.dedup();
+    let mut join = start_join;
+    join.extend(
+        static_join
+            .iter()
+            .chain(invariant_join)
+            .filter(|j| join_slots(j).iter().all(|v| vars.contains(v)))
+            .cloned(),
+    );
+    make_rule(
+        RuleKind::Start,
+        join,
+        checks,
+        vars,
+        start_body,
+        s.slot_domains.len(),
+    )
 }
 
 /// The goal, compiled (its quantified variables get slots from 0).
