@@ -26,8 +26,8 @@
 
 use crate::relaxed::{Estimate, Relaxation, Scratch};
 use crate::task::{
-    Action, ActionId, ActionKind, Condition, Effects, FactId, FactSet, Formula, NumEffect, Task,
-    TimedCondition,
+    Action, ActionId, ActionKind, Condition, Durative, Effects, FactId, FactSet, Formula,
+    Instantaneous, NumEffect, Task, TimedCondition,
 };
 use crate::temporal::{TemporalRelaxation, TemporalScratch};
 use std::cmp::Reverse;
@@ -485,127 +485,179 @@ impl<'a> Engine<'a> {
             }
             return;
         }
-        let next = self.next_event(s);
         let first = Self::first_free_tick(s);
-        let latest = next - TICK;
+        let latest = self.next_event(s) - TICK;
+        for i in self.candidates(s) {
+            let id = ActionId(i);
+            match &self.task.actions[i as usize].kind {
+                ActionKind::Instant(inst) => self.push_instant(s, id, inst, first, latest, out),
+                ActionKind::Durative(d) => self.push_start(s, id, d, first, latest, out),
+            }
+        }
+        if let Some(n) = self.advance(s) {
+            out.push((Op::Advance, n));
+        }
+    }
+
+    /// The actions that may apply in `s`: those without a positive precondition and those
+    /// a fact of `s` triggers, in the task's order (it decides tie-breaking).
+    #[inline]
+    fn candidates(&self, s: &State) -> Vec<u32> {
         let mut candidates: Vec<u32> = self.always.clone();
         for f in s.facts.iter() {
             if let Some(list) = self.triggers.get(f.index()) {
                 candidates.extend_from_slice(list);
             }
         }
-        // Action order decides tie-breaking; keep it the task's, for determinism.
         candidates.sort_unstable();
-        for i in candidates {
-            let id = ActionId(i);
-            let action = &self.task.actions[i as usize];
-            match &action.kind {
-                ActionKind::Instant(inst) => {
-                    let t = time_of(first);
-                    if t > latest + 1e-9 || !inst.precondition.holds_in(&s.facts, &s.nums, None) {
-                        continue;
-                    }
-                    let mut n = s.clone();
-                    if !apply_effects(&inst.effects, at_start, s, None, &mut n) {
-                        continue;
-                    }
-                    n.last = Some(t);
-                    if self.invariants_hold(&n) {
-                        out.push((
-                            Op::Instant {
-                                action: id,
-                                tick: first,
-                            },
-                            n,
-                        ));
-                    }
-                }
-                ActionKind::Durative(d) => {
-                    if !d.at_start.pos.iter().all(|f| s.facts.contains(*f)) {
-                        continue;
-                    }
-                    if s.running.iter().any(|r| r.action == id) {
-                        continue;
-                    }
-                    let Some(dur) = self.choose_duration(s, id) else {
-                        continue;
-                    };
-                    if !d.at_start.holds_in(&s.facts, &s.nums, Some(dur)) {
-                        continue;
-                    }
-                    if dur == 0.0 {
-                        // Start and end form one happening: both conditions in the state
-                        // before it, then both effects (VAL's `Happening::applyTo`).
-                        let t = time_of(first);
-                        if t > latest + 1e-9 || !d.at_end.holds_in(&s.facts, &s.nums, Some(0.0)) {
-                            continue;
-                        }
-                        let mut n = s.clone();
-                        if !apply_effects(&d.start, at_start, s, Some(0.0), &mut n)
-                            || !apply_effects(&d.end, at_end, s, Some(0.0), &mut n)
-                        {
-                            continue;
-                        }
-                        n.last = Some(t);
-                        if self.invariants_hold(&n) {
-                            out.push((
-                                Op::Start {
-                                    action: id,
-                                    tick: first,
-                                    duration: 0.0,
-                                },
-                                n,
-                            ));
-                        }
-                        continue;
-                    }
-                    let mut tick = first;
-                    let mut placed = false;
-                    for _ in 0..8 {
-                        let t = time_of(tick);
-                        if t > latest + 1e-9 {
-                            break;
-                        }
-                        match self.collides(s, t + dur, id) {
-                            Some(e) => tick = tick_at_or_after(e + TICK - dur).max(tick + 1),
-                            None => {
-                                placed = true;
-                                break;
-                            }
-                        }
-                    }
-                    if !placed {
-                        continue;
-                    }
-                    let t = time_of(tick);
-                    let mut n = s.clone();
-                    if !apply_effects(&d.start, at_start, s, Some(dur), &mut n) {
-                        continue;
-                    }
-                    n.last = Some(t);
-                    let run = Running {
-                        action: id,
-                        end: t + dur,
-                        duration: dur,
-                    };
-                    let pos = n.running.partition_point(|r| r.end <= run.end);
-                    n.running.insert(pos, run);
-                    if self.invariants_hold(&n) {
-                        out.push((
-                            Op::Start {
-                                action: id,
-                                tick,
-                                duration: dur,
-                            },
-                            n,
-                        ));
-                    }
-                }
+        candidates
+    }
+
+    /// Instant action `id` at tick `first`, if that is before `latest` and it applies.
+    #[inline]
+    fn push_instant(
+        &self,
+        s: &State,
+        id: ActionId,
+        inst: &Instantaneous,
+        first: i64,
+        latest: f64,
+        out: &mut Vec<(Op, State)>,
+    ) {
+        let t = time_of(first);
+        if t > latest + 1e-9 || !inst.precondition.holds_in(&s.facts, &s.nums, None) {
+            return;
+        }
+        let mut n = s.clone();
+        if !apply_effects(&inst.effects, at_start, s, None, &mut n) {
+            return;
+        }
+        n.last = Some(t);
+        if self.invariants_hold(&n) {
+            out.push((
+                Op::Instant {
+                    action: id,
+                    tick: first,
+                },
+                n,
+            ));
+        }
+    }
+
+    /// The start of durative action `id`, at the first tick from `first` whose end collides
+    /// with no other end or timed literal (a zero duration is one happening instead).
+    #[inline]
+    fn push_start(
+        &self,
+        s: &State,
+        id: ActionId,
+        d: &Durative,
+        first: i64,
+        latest: f64,
+        out: &mut Vec<(Op, State)>,
+    ) {
+        if !d.at_start.pos.iter().all(|f| s.facts.contains(*f)) {
+            return;
+        }
+        if s.running.iter().any(|r| r.action == id) {
+            return;
+        }
+        let Some(dur) = self.choose_duration(s, id) else {
+            return;
+        };
+        if !d.at_start.holds_in(&s.facts, &s.nums, Some(dur)) {
+            return;
+        }
+        if dur == 0.0 {
+            self.push_happening(s, id, d, first, latest, out);
+            return;
+        }
+        let Some(tick) = self.start_tick(s, id, dur, first, latest) else {
+            return;
+        };
+        let t = time_of(tick);
+        let mut n = s.clone();
+        if !apply_effects(&d.start, at_start, s, Some(dur), &mut n) {
+            return;
+        }
+        n.last = Some(t);
+        let run = Running {
+            action: id,
+            end: t + dur,
+            duration: dur,
+        };
+        let pos = n.running.partition_point(|r| r.end <= run.end);
+        n.running.insert(pos, run);
+        if self.invariants_hold(&n) {
+            out.push((
+                Op::Start {
+                    action: id,
+                    tick,
+                    duration: dur,
+                },
+                n,
+            ));
+        }
+    }
+
+    /// A zero-duration action at tick `first`: start and end form one happening, both
+    /// conditions in the state before it, then both effects (VAL's `Happening::applyTo`).
+    #[inline]
+    fn push_happening(
+        &self,
+        s: &State,
+        id: ActionId,
+        d: &Durative,
+        first: i64,
+        latest: f64,
+        out: &mut Vec<(Op, State)>,
+    ) {
+        let t = time_of(first);
+        if t > latest + 1e-9 || !d.at_end.holds_in(&s.facts, &s.nums, Some(0.0)) {
+            return;
+        }
+        let mut n = s.clone();
+        if !apply_effects(&d.start, at_start, s, Some(0.0), &mut n)
+            || !apply_effects(&d.end, at_end, s, Some(0.0), &mut n)
+        {
+            return;
+        }
+        n.last = Some(t);
+        if self.invariants_hold(&n) {
+            out.push((
+                Op::Start {
+                    action: id,
+                    tick: first,
+                    duration: 0.0,
+                },
+                n,
+            ));
+        }
+    }
+
+    /// The first tick from `first`, up to `latest` and within 8 tries, at which action `id`
+    /// of duration `dur` would end apart from every running end and timed literal.
+    #[inline]
+    fn start_tick(
+        &self,
+        s: &State,
+        id: ActionId,
+        dur: f64,
+        first: i64,
+        latest: f64,
+    ) -> Option<i64> {
+        let mut tick = first;
+        for _ in 0..8 {
+            let t = time_of(tick);
+            if t > latest + 1e-9 {
+                return None;
+            }
+            match self.collides(s, t + dur, id) {
+                Some(e) => tick = tick_at_or_after(e + TICK - dur).max(tick + 1),
+                None => return Some(tick),
             }
         }
-        if let Some(n) = self.advance(s) {
-            out.push((Op::Advance, n));
-        }
+        None
     }
 
     /// The state after the next event (an action's end or the next timed literals).
