@@ -199,8 +199,38 @@ impl<'a> Validator<'a> {
 
     /// Validates `plan`; see the crate documentation for the semantics.
     pub fn validate(&mut self, plan: &Plan) -> Report {
-        let domain = self.domain;
-        // Each step's time and grounding (grounded at the first plan that has the step).
+        let steps = match self.ground_steps(plan) {
+            Ok(steps) => steps,
+            Err(f) => return invalid(f, 0, 0.0),
+        };
+        let (g, problem) = (&mut self.g, self.problem);
+        let parts = match self.parts.get_or_insert_with(|| ground_problem(g, problem)) {
+            Ok(p) => &*p,
+            Err(f) => return invalid(f.clone(), 0, 0.0),
+        };
+        let (events, runs, spanning) = schedule(&steps, parts);
+        // VAL's step count (plan steps plus TILs): `total-time` outside durative domains and
+        // the value of a plan without a metric.
+        let step_count = (plan.steps.len() + parts.tils.len()) as f64;
+        let tables = &self.g.tables;
+        let mut state = initial_state(tables, parts);
+        if !self.domain.has_requirement(Requirement::DurativeActions) {
+            state.total_time_override = Some(step_count);
+        }
+        let mut sim = Sim {
+            tables,
+            events,
+            runs,
+            spanning,
+            state,
+            tolerance: self.options.tolerance,
+        };
+        sim.execute(&parts.goal, parts.metric.as_ref(), step_count)
+    }
+
+    /// Each step's time, duration and grounding (grounded at the first plan that has the
+    /// step), or the failure of the first step that cannot be grounded.
+    fn ground_steps(&mut self, plan: &Plan) -> Result<Vec<(f64, f64, Arc<Grounded>)>, Failure> {
         let mut steps = Vec::with_capacity(plan.steps.len());
         // VAL times untimed steps 1, 2, 3, ... (`planBuilder::defaultTime`).
         let mut default_time = 1.0;
@@ -232,120 +262,107 @@ impl<'a> Validator<'a> {
             };
             match grounded {
                 Ok(g) => steps.push((time, step.duration.unwrap_or(0.0), g)),
-                Err(kind) => {
-                    let f = failure(time, Some(i), Some(step_name(step)), kind);
-                    return invalid(f, 0, 0.0);
-                }
+                Err(kind) => return Err(failure(time, Some(i), Some(step_name(step)), kind)),
             }
         }
-        let (g, problem) = (&mut self.g, self.problem);
-        let parts = match self.parts.get_or_insert_with(|| ground_problem(g, problem)) {
-            Ok(p) => &*p,
-            Err(f) => return invalid(f.clone(), 0, 0.0),
-        };
+        Ok(steps)
+    }
+}
 
-        let mut events = Vec::with_capacity(2 * steps.len() + parts.tils.len());
-        let mut runs = Vec::new();
-        let mut spanning = Vec::new();
-        for (i, (time, d, grounded)) in steps.iter().enumerate() {
-            let (time, name) = (*time, grounded.name.as_str());
-            match &grounded.ground {
-                Ground::Instant { pre, effects } => events.push(Event {
-                    time,
-                    kind: EventKind::Action,
-                    step: Some(i),
-                    name,
-                    pre: Some(pre),
-                    durs: &[],
-                    duration: 0.0,
-                    effects,
-                    run: None,
-                }),
-                Ground::Durative(gd) => {
-                    // A durative step's grounding needs its duration: it is in the key.
-                    let d = *d;
-                    let r = runs.len();
-                    let first = spanning.len();
-                    spanning.extend(gd.spanning.iter().map(|when| Spanning {
-                        when,
-                        status: true,
-                        run: r,
-                    }));
-                    runs.push(Run {
-                        step: i,
-                        name,
-                        inv: gd.inv.as_ref(),
-                        spanning: first..spanning.len(),
-                    });
-                    events.push(Event {
-                        time,
-                        kind: EventKind::Start,
-                        step: Some(i),
-                        name,
-                        pre: gd.start_pre.as_ref(),
-                        durs: &gd.start_durs,
-                        duration: d,
-                        effects: &gd.start_effects,
-                        run: Some(r),
-                    });
-                    events.push(Event {
-                        time: time + d,
-                        kind: EventKind::End,
-                        step: Some(i),
-                        name,
-                        pre: gd.end_pre.as_ref(),
-                        durs: &gd.end_durs,
-                        duration: d,
-                        effects: &gd.end_effects,
-                        run: Some(r),
-                    });
-                }
-            }
-        }
-        // Timed initial literals become actions of their own, after the plan's steps
-        // (`getTimedInitialLiteralActions`, Validate/main.cpp).
-        for (t, effects, name) in &parts.tils {
-            events.push(Event {
-                time: *t,
-                kind: EventKind::TimedLiteral,
-                step: None,
+/// The events of the plan's steps (an instant step's one, a durative step's start and end,
+/// with its run and the conditions that span it), then the timed initial literals.
+fn schedule<'g>(
+    steps: &'g [(f64, f64, Arc<Grounded>)],
+    parts: &'g ProblemParts,
+) -> (Vec<Event<'g>>, Vec<Run<'g>>, Vec<Spanning<'g>>) {
+    let mut events = Vec::with_capacity(2 * steps.len() + parts.tils.len());
+    let mut runs = Vec::new();
+    let mut spanning = Vec::new();
+    for (i, (time, d, grounded)) in steps.iter().enumerate() {
+        let (time, name) = (*time, grounded.name.as_str());
+        match &grounded.ground {
+            Ground::Instant { pre, effects } => events.push(Event {
+                time,
+                kind: EventKind::Action,
+                step: Some(i),
                 name,
-                pre: None,
+                pre: Some(pre),
                 durs: &[],
                 duration: 0.0,
                 effects,
                 run: None,
-            });
-        }
-
-        // The initial state.
-        let tables = &self.g.tables;
-        let mut state = State::new(tables.atom_count(), tables.fluent_count());
-        for &a in &parts.init_atoms {
-            state.set(a, true);
-        }
-        for &(f, v) in &parts.init_values {
-            if let Some(slot) = state.values.get_mut(f as usize) {
-                *slot = Some(v);
+            }),
+            Ground::Durative(gd) => {
+                // A durative step's grounding needs its duration: it is in the key.
+                let d = *d;
+                let r = runs.len();
+                let first = spanning.len();
+                spanning.extend(gd.spanning.iter().map(|when| Spanning {
+                    when,
+                    status: true,
+                    run: r,
+                }));
+                runs.push(Run {
+                    step: i,
+                    name,
+                    inv: gd.inv.as_ref(),
+                    spanning: first..spanning.len(),
+                });
+                events.push(Event {
+                    time,
+                    kind: EventKind::Start,
+                    step: Some(i),
+                    name,
+                    pre: gd.start_pre.as_ref(),
+                    durs: &gd.start_durs,
+                    duration: d,
+                    effects: &gd.start_effects,
+                    run: Some(r),
+                });
+                events.push(Event {
+                    time: time + d,
+                    kind: EventKind::End,
+                    step: Some(i),
+                    name,
+                    pre: gd.end_pre.as_ref(),
+                    durs: &gd.end_durs,
+                    duration: d,
+                    effects: &gd.end_effects,
+                    run: Some(r),
+                });
             }
         }
-        // VAL's step count (plan steps plus TILs): `total-time` outside durative domains and
-        // the value of a plan without a metric.
-        let step_count = (plan.steps.len() + parts.tils.len()) as f64;
-        if !domain.has_requirement(Requirement::DurativeActions) {
-            state.total_time_override = Some(step_count);
-        }
-
-        let mut sim = Sim {
-            tables,
-            events,
-            runs,
-            spanning,
-            state,
-            tolerance: self.options.tolerance,
-        };
-        sim.execute(&parts.goal, parts.metric.as_ref(), step_count)
     }
+    // Timed initial literals become actions of their own, after the plan's steps
+    // (`getTimedInitialLiteralActions`, Validate/main.cpp).
+    for (t, effects, name) in &parts.tils {
+        events.push(Event {
+            time: *t,
+            kind: EventKind::TimedLiteral,
+            step: None,
+            name,
+            pre: None,
+            durs: &[],
+            duration: 0.0,
+            effects,
+            run: None,
+        });
+    }
+    (events, runs, spanning)
+}
+
+/// The initial state: the problem's initial atoms and values.
+fn initial_state(tables: &Tables, parts: &ProblemParts) -> State {
+    let mut state = State::new(tables.atom_count(), tables.fluent_count());
+    for &a in &parts.init_atoms {
+        state.set(a, true);
+    }
+    for &(f, v) in &parts.init_values {
+        if let Some(slot) = state.values.get_mut(f as usize) {
+            *slot = Some(v);
+        }
+    }
+    state
 }
 
 /// Grounds one plan step of action `def` (none: the domain has no such action), checking
