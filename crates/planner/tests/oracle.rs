@@ -13,8 +13,8 @@
 //! the hand-written domains of `tests/ground.rs` style below.
 
 use pddl::{
-    ActionDef, ArithOp, AssignOp, CompOp, Condition, DurCondition, DurEffect, Effect, InitElement,
-    Instant, NumExpr, Objects, Problem, Term, Timing, Type, TypeTree,
+    ActionDef, ArithOp, AssignOp, CompOp, Condition, DurCondition, DurEffect, DurationConstraint,
+    Effect, InitElement, Instant, NumExpr, Objects, Problem, Term, Timing, Type, TypeTree,
 };
 use planner::{ActionKind, ConditionalEffect, Effects, FactId, GroundLimits, Task, ground};
 use std::collections::{HashMap, HashSet};
@@ -512,108 +512,13 @@ fn oracle(w: &World, cap: usize) -> Option<(HashSet<String>, HashSet<Key>)> {
     }
     let mut started = vec![false; cands.len()];
     let mut accepted = vec![false; cands.len()];
-    let no_state = State {
-        atom: &|_| false,
-        num: &|k| w.values.get(k).copied(),
-        duration: None,
-    };
     loop {
         let before = (reached.len(), accepted.iter().filter(|a| **a).count());
         // Effects are walked again each pass: their conditions may have become reachable.
         for (ci, (i, args)) in cands.iter().enumerate() {
             let def = &w.domain.actions[*i];
-            let mut env = env_of(def, args);
             let snapshot = reached.clone();
-            let rel = |w: &World, c: &Condition, env: &mut Env| w.relaxed(c, true, env, &snapshot);
-            let mut changes = Changes::default();
-            match def {
-                ActionDef::Instant(a) => {
-                    if accepted[ci] || rel(w, &a.precondition, &mut env) {
-                        accepted[ci] = true;
-                        let mut ok = |w: &World, c: &Condition, env: &mut Env| {
-                            w.relaxed(c, true, env, &snapshot)
-                        };
-                        w.effect(&a.effect, &mut env, &no_state, &mut ok, &mut changes);
-                    }
-                }
-                ActionDef::Durative(a) => {
-                    // Durations reading undefined static values, or none possible.
-                    let mut lo = 0.0f64;
-                    let mut hi = f64::INFINITY;
-                    let mut possible = true;
-                    for d in &a.duration {
-                        if w.reads_fluent(&d.value) {
-                            if !w.static_defined(&d.value, &env) {
-                                possible = false;
-                            }
-                            continue;
-                        }
-                        match w.num(&d.value, &env, &no_state) {
-                            None => possible = false,
-                            Some(v) => match d.op {
-                                CompOp::Eq => {
-                                    lo = lo.max(v);
-                                    hi = hi.min(v);
-                                }
-                                CompOp::Ge | CompOp::Gt => lo = lo.max(v),
-                                CompOp::Le | CompOp::Lt => hi = hi.min(v),
-                            },
-                        }
-                    }
-                    if !possible || lo > hi {
-                        continue;
-                    }
-                    let mut relax = |w: &World, c: &Condition, env: &mut Env| {
-                        w.relaxed(c, true, env, &snapshot)
-                    };
-                    if started[ci]
-                        || w.dur_holds(&a.condition, Timing::AtStart, &mut env, &mut relax)
-                    {
-                        started[ci] = true;
-                        let mut ok = |w: &World, c: &DurCondition, env: &mut Env| {
-                            [Timing::AtStart, Timing::OverAll, Timing::AtEnd]
-                                .iter()
-                                .all(|t| {
-                                    w.dur_holds(c, *t, env, &mut |w, c, env| {
-                                        w.relaxed(c, true, env, &snapshot)
-                                    })
-                                })
-                        };
-                        w.dur_effect(
-                            &a.effect,
-                            Instant::Start,
-                            &mut env,
-                            &no_state,
-                            &mut ok,
-                            &mut changes,
-                        );
-                    }
-                    if accepted[ci]
-                        || (started[ci]
-                            && w.dur_holds(&a.condition, Timing::OverAll, &mut env, &mut relax)
-                            && w.dur_holds(&a.condition, Timing::AtEnd, &mut env, &mut relax))
-                    {
-                        accepted[ci] = true;
-                        let mut ok = |w: &World, c: &DurCondition, env: &mut Env| {
-                            [Timing::AtStart, Timing::OverAll, Timing::AtEnd]
-                                .iter()
-                                .all(|t| {
-                                    w.dur_holds(c, *t, env, &mut |w, c, env| {
-                                        w.relaxed(c, true, env, &snapshot)
-                                    })
-                                })
-                        };
-                        w.dur_effect(
-                            &a.effect,
-                            Instant::End,
-                            &mut env,
-                            &no_state,
-                            &mut ok,
-                            &mut changes,
-                        );
-                    }
-                }
-            }
+            let changes = relax(w, def, args, &snapshot, &mut started[ci], &mut accepted[ci]);
             reached.extend(changes.add);
         }
         if (reached.len(), accepted.iter().filter(|a| **a).count()) == before {
@@ -624,17 +529,124 @@ fn oracle(w: &World, cap: usize) -> Option<(HashSet<String>, HashSet<Key>)> {
         .iter()
         .zip(&accepted)
         .filter(|(_, a)| **a)
-        .map(|((i, args), _)| {
-            let mut s = format!("({}", w.domain.actions[*i].name());
-            for a in args {
-                s.push(' ');
-                s.push_str(a);
-            }
-            s.push(')');
-            s
-        })
+        .map(|((i, args), _)| step_name(w, *i, args))
         .collect();
     Some((steps, reached))
+}
+
+/// `(action args)` of action `i` of the domain.
+fn step_name(w: &World, i: usize, args: &[String]) -> String {
+    let mut s = format!("({}", w.domain.actions[i].name());
+    for a in args {
+        s.push(' ');
+        s.push_str(a);
+    }
+    s.push(')');
+    s
+}
+
+/// One pass of the relaxed exploration over one candidate: whether it starts and is
+/// accepted (once so, always so), and the effects it then has in `snapshot`.
+fn relax(
+    w: &World,
+    def: &ActionDef,
+    args: &[String],
+    snapshot: &HashSet<Key>,
+    started: &mut bool,
+    accepted: &mut bool,
+) -> Changes {
+    let mut env = env_of(def, args);
+    let no_state = State {
+        atom: &|_| false,
+        num: &|k| w.values.get(k).copied(),
+        duration: None,
+    };
+    let mut changes = Changes::default();
+    match def {
+        ActionDef::Instant(a) => {
+            if *accepted || w.relaxed(&a.precondition, true, &mut env, snapshot) {
+                *accepted = true;
+                let mut ok =
+                    |w: &World, c: &Condition, env: &mut Env| w.relaxed(c, true, env, snapshot);
+                w.effect(&a.effect, &mut env, &no_state, &mut ok, &mut changes);
+            }
+        }
+        ActionDef::Durative(a) => {
+            if !duration_possible(w, &a.duration, &env, &no_state) {
+                return changes;
+            }
+            let mut relax =
+                |w: &World, c: &Condition, env: &mut Env| w.relaxed(c, true, env, snapshot);
+            let mut ok = |w: &World, c: &DurCondition, env: &mut Env| {
+                [Timing::AtStart, Timing::OverAll, Timing::AtEnd]
+                    .iter()
+                    .all(|t| {
+                        w.dur_holds(c, *t, env, &mut |w, c, env| {
+                            w.relaxed(c, true, env, snapshot)
+                        })
+                    })
+            };
+            if *started || w.dur_holds(&a.condition, Timing::AtStart, &mut env, &mut relax) {
+                *started = true;
+                w.dur_effect(
+                    &a.effect,
+                    Instant::Start,
+                    &mut env,
+                    &no_state,
+                    &mut ok,
+                    &mut changes,
+                );
+            }
+            if *accepted
+                || (*started
+                    && w.dur_holds(&a.condition, Timing::OverAll, &mut env, &mut relax)
+                    && w.dur_holds(&a.condition, Timing::AtEnd, &mut env, &mut relax))
+            {
+                *accepted = true;
+                w.dur_effect(
+                    &a.effect,
+                    Instant::End,
+                    &mut env,
+                    &no_state,
+                    &mut ok,
+                    &mut changes,
+                );
+            }
+        }
+    }
+    changes
+}
+
+/// Whether some duration meets the constraints: none reads an undefined static value, and
+/// the bounds of those that read no fluent leave room.
+fn duration_possible(
+    w: &World,
+    duration: &[DurationConstraint],
+    env: &Env,
+    no_state: &State,
+) -> bool {
+    let mut lo = 0.0f64;
+    let mut hi = f64::INFINITY;
+    for d in duration {
+        if w.reads_fluent(&d.value) {
+            if !w.static_defined(&d.value, env) {
+                return false;
+            }
+            continue;
+        }
+        match w.num(&d.value, env, no_state) {
+            None => return false,
+            Some(v) => match d.op {
+                CompOp::Eq => {
+                    lo = lo.max(v);
+                    hi = hi.min(v);
+                }
+                CompOp::Ge | CompOp::Gt => lo = lo.max(v),
+                CompOp::Le | CompOp::Lt => hi = hi.min(v),
+            },
+        }
+    }
+    lo <= hi
 }
 
 struct Rng(u64);
@@ -702,20 +714,63 @@ fn apply_ground(
 /// Compares every kept action with the syntax tree in random states.
 fn check_actions(w: &World, t: &Task, rounds: usize, seed: u64) -> Result<(), String> {
     let mut rng = Rng(seed | 1);
-    let fact_index: HashMap<Key, usize> = t
-        .facts
-        .iter()
-        .enumerate()
-        .map(|(i, f)| ((f.name.clone(), f.args.clone()), i))
-        .collect();
-    let num_index: HashMap<Key, usize> = t
-        .nums
-        .iter()
-        .enumerate()
-        .map(|(i, f)| ((f.name.clone(), f.args.clone()), i))
-        .collect();
+    let ix = Indexes::of(t);
     let step = (t.actions.len() / 400).max(1);
     for _ in 0..rounds {
+        let sample = Sample::random(&mut rng, t);
+        let atom = |k: &Key| match ix.fact.get(k) {
+            Some(i) => sample.facts[*i],
+            // Folded: true when it holds initially (only atoms never deleted are folded
+            // that way), false otherwise.
+            None => w.init.contains(k),
+        };
+        let num = |k: &Key| match ix.num.get(k) {
+            Some(i) => Some(sample.nums[*i]),
+            None => w.values.get(k).copied(),
+        };
+        let s = State {
+            atom: &atom,
+            num: &num,
+            duration: Some(sample.dur),
+        };
+        for a in t.actions.iter().step_by(step) {
+            check_action(w, t, a, &s, &ix, &sample)?;
+        }
+    }
+    Ok(())
+}
+
+/// Where each fact and numeric variable of the task is, by name and arguments.
+struct Indexes {
+    fact: HashMap<Key, usize>,
+    num: HashMap<Key, usize>,
+}
+
+impl Indexes {
+    fn of(t: &Task) -> Self {
+        let by_key = |atoms: &[planner::GroundAtom]| {
+            atoms
+                .iter()
+                .enumerate()
+                .map(|(i, f)| ((f.name.clone(), f.args.clone()), i))
+                .collect()
+        };
+        Indexes {
+            fact: by_key(&t.facts),
+            num: by_key(&t.nums),
+        }
+    }
+}
+
+/// A random state of the task's fluents, and the duration the actions are read with.
+struct Sample {
+    facts: Vec<bool>,
+    nums: Vec<f64>,
+    dur: f64,
+}
+
+impl Sample {
+    fn random(rng: &mut Rng, t: &Task) -> Self {
         let facts: Vec<bool> = (0..t.facts.len()).map(|_| rng.bool()).collect();
         let nums: Vec<f64> = (0..t.nums.len())
             .map(|i| {
@@ -727,124 +782,145 @@ fn check_actions(w: &World, t: &Task, rounds: usize, seed: u64) -> Result<(), St
                 }
             })
             .collect();
-        let atom = |k: &Key| match fact_index.get(k) {
-            Some(i) => facts[*i],
-            // Folded: true when it holds initially (only atoms never deleted are folded
-            // that way), false otherwise.
-            None => w.init.contains(k),
-        };
-        let num = |k: &Key| match num_index.get(k) {
-            Some(i) => Some(nums[*i]),
-            None => w.values.get(k).copied(),
-        };
-        let dur = Some(3.25);
-        let s = State {
-            atom: &atom,
-            num: &num,
-            duration: dur,
-        };
-        let holds = |f: FactId| facts[f.index()];
-        for a in t.actions.iter().step_by(step) {
-            let def = &w.domain.actions[a.schema];
-            let mut env = env_of(def, &a.args);
-            let mut exact = |w: &World, c: &Condition, env: &mut Env| w.holds(c, true, env, &s);
-            let (conds, ast_conds, effs): (
-                Vec<&planner::Condition>,
-                Vec<bool>,
-                Vec<(&Effects, Changes)>,
-            ) = match (&a.kind, def) {
-                (ActionKind::Instant(g), ActionDef::Instant(d)) => {
-                    let mut ch = Changes::default();
-                    w.effect(&d.effect, &mut env, &s, &mut exact, &mut ch);
-                    (
-                        vec![&g.precondition],
-                        vec![w.holds(&d.precondition, true, &mut env, &s)],
-                        vec![(&g.effects, ch)],
-                    )
-                }
-                (ActionKind::Durative(g), ActionDef::Durative(d)) => {
-                    let parts = [Timing::AtStart, Timing::OverAll, Timing::AtEnd]
-                        .map(|tm| w.dur_holds(&d.condition, tm, &mut env, &mut exact));
-                    let mut cond_ok = |w: &World, c: &DurCondition, env: &mut Env| {
-                        [Timing::AtStart, Timing::OverAll, Timing::AtEnd]
-                            .iter()
-                            .all(|tm| {
-                                w.dur_holds(c, *tm, env, &mut |w, c, env| w.holds(c, true, env, &s))
-                            })
-                    };
-                    let mut st = Changes::default();
-                    w.dur_effect(
-                        &d.effect,
-                        Instant::Start,
-                        &mut env,
-                        &s,
-                        &mut cond_ok,
-                        &mut st,
-                    );
-                    let mut en = Changes::default();
-                    w.dur_effect(&d.effect, Instant::End, &mut env, &s, &mut cond_ok, &mut en);
-                    (
-                        vec![&g.at_start, &g.over_all, &g.at_end],
-                        parts.to_vec(),
-                        vec![(&g.start, st), (&g.end, en)],
-                    )
-                }
-                _ => return Err(format!("{a}: kind differs from its schema")),
-            };
-            for (c, ast) in conds.iter().zip(&ast_conds) {
-                let ours = c.holds(&holds, &nums, dur);
-                if ours != *ast {
-                    return Err(format!(
-                        "{a}: condition {} is {ours}, the syntax tree says {ast}",
-                        t.condition_string(c)
-                    ));
-                }
-            }
-            for (g, ch) in effs {
-                let (ours, our_nums) = apply_ground(t, g, &facts, &nums, dur);
-                let mut theirs = facts.clone();
-                for k in &ch.del {
-                    if let Some(i) = fact_index.get(k) {
-                        theirs[*i] = false;
-                    }
-                }
-                for k in &ch.add {
-                    if let Some(i) = fact_index.get(k) {
-                        theirs[*i] = true;
-                    } else if !w.init.contains(k) {
-                        return Err(format!("{a}: adds {k:?}, folded to false"));
-                    }
-                }
-                if ours != theirs {
-                    let diff: Vec<String> = (0..ours.len())
-                        .filter(|i| ours[*i] != theirs[*i])
-                        .map(|i| format!("{} ours {} tree {}", t.facts[i], ours[i], theirs[i]))
-                        .collect();
-                    return Err(format!("{a}: successor differs: {diff:?}"));
-                }
-                let mut their_nums: Vec<Option<f64>> = nums.iter().map(|v| Some(*v)).collect();
-                for (op, k, amount) in &ch.num {
-                    let Some(i) = num_index.get(k) else {
-                        return Err(format!("{a}: changes {k:?}, which was folded"));
-                    };
-                    their_nums[*i] = match (their_nums[*i], amount) {
-                        (_, Some(x)) if *op == AssignOp::Assign => Some(*x),
-                        (Some(old), Some(x)) => Some(op.apply(old, *x)),
-                        _ => None,
-                    };
-                }
-                let same = our_nums.iter().zip(&their_nums).all(|(x, y)| match (x, y) {
-                    (Some(x), Some(y)) => (x - y).abs() <= 1e-9 * x.abs().max(1.0),
-                    (None, None) => true,
-                    _ => false,
-                });
-                if !same {
-                    return Err(format!(
-                        "{a}: numeric successor differs: {our_nums:?} vs {their_nums:?}"
-                    ));
-                }
-            }
+        Sample {
+            facts,
+            nums,
+            dur: 3.25,
         }
+    }
+}
+
+/// The conditions of a ground action, what the syntax tree says of each, and each of its
+/// effects with the changes the syntax tree makes.
+type Readings<'t> = (
+    Vec<&'t planner::Condition>,
+    Vec<bool>,
+    Vec<(&'t Effects, Changes)>,
+);
+
+/// Ground action `a` against its schema in state `s` (`sample`, as the task numbers it).
+fn check_action(
+    w: &World,
+    t: &Task,
+    a: &planner::Action,
+    s: &State,
+    ix: &Indexes,
+    sample: &Sample,
+) -> Result<(), String> {
+    let (conds, ast_conds, effs) = readings(w, a, s)?;
+    let holds = |f: FactId| sample.facts[f.index()];
+    for (c, ast) in conds.iter().zip(&ast_conds) {
+        let ours = c.holds(&holds, &sample.nums, Some(sample.dur));
+        if ours != *ast {
+            return Err(format!(
+                "{a}: condition {} is {ours}, the syntax tree says {ast}",
+                t.condition_string(c)
+            ));
+        }
+    }
+    for (g, ch) in effs {
+        check_effect(w, t, a, g, &ch, ix, sample)?;
+    }
+    Ok(())
+}
+
+/// Reads action `a`'s conditions and effects both ways (see [`Readings`]).
+fn readings<'t>(w: &World, a: &'t planner::Action, s: &State) -> Result<Readings<'t>, String> {
+    let def = &w.domain.actions[a.schema];
+    let mut env = env_of(def, &a.args);
+    let mut exact = |w: &World, c: &Condition, env: &mut Env| w.holds(c, true, env, s);
+    Ok(match (&a.kind, def) {
+        (ActionKind::Instant(g), ActionDef::Instant(d)) => {
+            let mut ch = Changes::default();
+            w.effect(&d.effect, &mut env, s, &mut exact, &mut ch);
+            (
+                vec![&g.precondition],
+                vec![w.holds(&d.precondition, true, &mut env, s)],
+                vec![(&g.effects, ch)],
+            )
+        }
+        (ActionKind::Durative(g), ActionDef::Durative(d)) => {
+            let parts = [Timing::AtStart, Timing::OverAll, Timing::AtEnd]
+                .map(|tm| w.dur_holds(&d.condition, tm, &mut env, &mut exact));
+            let mut cond_ok = |w: &World, c: &DurCondition, env: &mut Env| {
+                [Timing::AtStart, Timing::OverAll, Timing::AtEnd]
+                    .iter()
+                    .all(|tm| w.dur_holds(c, *tm, env, &mut |w, c, env| w.holds(c, true, env, s)))
+            };
+            let mut st = Changes::default();
+            w.dur_effect(
+                &d.effect,
+                Instant::Start,
+                &mut env,
+                s,
+                &mut cond_ok,
+                &mut st,
+            );
+            let mut en = Changes::default();
+            w.dur_effect(&d.effect, Instant::End, &mut env, s, &mut cond_ok, &mut en);
+            (
+                vec![&g.at_start, &g.over_all, &g.at_end],
+                parts.to_vec(),
+                vec![(&g.start, st), (&g.end, en)],
+            )
+        }
+        _ => return Err(format!("{a}: kind differs from its schema")),
+    })
+}
+
+/// Effect `g` of action `a` applied to `sample` gives the successor the syntax tree's
+/// changes `ch` give, facts and numbers.
+fn check_effect(
+    w: &World,
+    t: &Task,
+    a: &planner::Action,
+    g: &Effects,
+    ch: &Changes,
+    ix: &Indexes,
+    sample: &Sample,
+) -> Result<(), String> {
+    let (facts, nums) = (&sample.facts, &sample.nums);
+    let (ours, our_nums) = apply_ground(t, g, facts, nums, Some(sample.dur));
+    let mut theirs = facts.clone();
+    for k in &ch.del {
+        if let Some(i) = ix.fact.get(k) {
+            theirs[*i] = false;
+        }
+    }
+    for k in &ch.add {
+        if let Some(i) = ix.fact.get(k) {
+            theirs[*i] = true;
+        } else if !w.init.contains(k) {
+            return Err(format!("{a}: adds {k:?}, folded to false"));
+        }
+    }
+    if ours != theirs {
+        let diff: Vec<String> = (0..ours.len())
+            .filter(|i| ours[*i] != theirs[*i])
+            .map(|i| format!("{} ours {} tree {}", t.facts[i], ours[i], theirs[i]))
+            .collect();
+        return Err(format!("{a}: successor differs: {diff:?}"));
+    }
+    let mut their_nums: Vec<Option<f64>> = nums.iter().map(|v| Some(*v)).collect();
+    for (op, k, amount) in &ch.num {
+        let Some(i) = ix.num.get(k) else {
+            return Err(format!("{a}: changes {k:?}, which was folded"));
+        };
+        their_nums[*i] = match (their_nums[*i], amount) {
+            (_, Some(x)) if *op == AssignOp::Assign => Some(*x),
+            (Some(old), Some(x)) => Some(op.apply(old, *x)),
+            _ => None,
+        };
+    }
+    let same = our_nums.iter().zip(&their_nums).all(|(x, y)| match (x, y) {
+        (Some(x), Some(y)) => (x - y).abs() <= 1e-9 * x.abs().max(1.0),
+        (None, None) => true,
+        _ => false,
+    });
+    if !same {
+        return Err(format!(
+            "{a}: numeric successor differs: {our_nums:?} vs {their_nums:?}"
+        ));
     }
     Ok(())
 }
