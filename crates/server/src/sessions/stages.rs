@@ -184,81 +184,37 @@ impl SessionRunner {
             return Ok(None); // moved on: someone else acts on it
         }
         let (loaded, job) = self.jobs.by_id(&self.store, stored.job).await?;
-        let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
         let flag = Arc::new(AtomicBool::new(false));
         if let Ok(mut map) = self.cancels.lock() {
             map.insert(id, flag.clone());
         }
-        let flag_here = flag.clone();
-        let (tx, mut rx) = mpsc::unbounded_channel::<Value>();
-        let shutdown = self.shutdown.clone();
-        let planners = self.planners.clone();
-        let lease = store::Lease {
-            owner: self.claims.owner.to_string(),
-            duration: self.claims.lease,
+        let (tx, rx) = mpsc::unbounded_channel::<Value>();
+        let work = StageWork {
+            id,
+            revision,
+            session,
+            loaded,
+            limits: serde_json::from_value(job.limits.clone()).unwrap_or_default(),
+            planners: self.planners.clone(),
+            cancel: flag.clone(),
+            shutdown: self.shutdown.clone(),
+            progress: tx,
+            lease: store::Lease {
+                owner: self.claims.owner.to_string(),
+                duration: self.claims.lease,
+            },
         };
         // A thread of its own at the solvers' priority: the stage's search, then the
         // transition and its write (the state's JSON).
-        let work = crate::solver_thread::run(self.solver_nice, move || {
-            let outside = crate::outside::stage_solver(&limits, &planners);
-            let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
-            let mut options = planner::SolveOptions::default();
-            options.search.first_only = limits.first_only;
-            options.search.memory_limit =
-                usize::try_from(limits.memory_mib.saturating_mul(1 << 20)).unwrap_or(usize::MAX);
-            let registry = hpom::Registry::builtin();
-            let sc = hpom::StageContext {
-                ctx: hpom::expand::Ctx {
-                    lib: &loaded.compiled,
-                    job: &job,
-                    registry: &registry,
-                },
-                initial: hpom::expand::initial_state(&job, &loaded.scenario),
-                name: loaded.scenario.name.clone(),
-                solve_options: options,
-                solver: outside.as_ref().map(|s| s as &dyn hpom::solve::TaskSolver),
-            };
-            let limit = Duration::from_secs_f64(limits.timeout_seconds.max(0.001));
-            let mut observer = StageObserver {
-                deadline: Instant::now() + limit,
-                limit,
-                budget: hpom::solve::ExpansionBudget::new(
-                    loaded.scenario.settings.planner_expansions,
-                ),
-                cancel: flag,
-                shutdown,
-                progress: tx,
-                last_report: Instant::now(),
-            };
-            let event = hpom::run_stage(&sc, &session, &mut observer);
-            let (mut next, effects) = hpom::transition(&loaded.compiled, &session, event)?;
-            let mut t = transition_write(id, revision, Some(&session), &mut next, &effects)?;
-            t.lease = (status_of(&next) == SessionStatus::Running).then_some(lease);
-            Ok::<_, ServiceError>((t, next, effects))
-        });
-        let mut work = std::pin::pin!(work);
-        let mut beat = tokio::time::interval(self.claims.heartbeat);
-        beat.tick().await;
-        let joined = loop {
-            tokio::select! {
-                r = &mut work => break r,
-                _ = beat.tick() => {
-                    match self.store.renew_session(id, &self.claims.owner, revision, self.claims.lease).await {
-                        Ok(true) => {}
-                        // Moved on (any server) or the lease is lost: the result would be stale.
-                        Ok(false) => flag_here.store(true, Ordering::SeqCst),
-                        Err(e) => tracing::warn!(error = %e, "cannot renew the session's lease"),
-                    }
-                }
-                Some(p) = rx.recv() => {
-                    let _ = self.store.append_event(
-                        EventStream::Session(id),
-                        NewEvent { kind: EventKind::PlannerProgress, data: p },
-                    ).await;
-                    self.hub.notify(EventStream::Session(id));
-                }
-            }
-        };
+        let joined = self
+            .watch_stage(
+                id,
+                revision,
+                &flag,
+                rx,
+                crate::solver_thread::run(self.solver_nice, move || work.run()),
+            )
+            .await;
         // The stage's work is done: the solver permit goes to the next piece of work while
         // this one is committed (the lease still covers the session until the commit).
         drop(permit);
@@ -270,8 +226,52 @@ impl SessionRunner {
             self.store.release_session(id, &self.claims.owner).await?;
             return Ok(None);
         }
-        let (t, next, effects) =
-            joined.map_err(|e| ServiceError::Internal(format!("stage thread: {e}")))??;
+        let done = joined.map_err(|e| ServiceError::Internal(format!("stage thread: {e}")))??;
+        self.commit_stage(id, done).await
+    }
+
+    /// Waits for a stage's `work`, renewing the lease every heartbeat (a renewal that fails
+    /// sets `cancel`: the session moved on, the result would be stale) and storing its
+    /// progress as `planner_progress` events.
+    async fn watch_stage<T>(
+        &self,
+        id: SessionId,
+        revision: i64,
+        cancel: &AtomicBool,
+        mut progress: mpsc::UnboundedReceiver<Value>,
+        work: impl std::future::Future<Output = T>,
+    ) -> T {
+        let mut work = std::pin::pin!(work);
+        let mut beat = tokio::time::interval(self.claims.heartbeat);
+        beat.tick().await;
+        loop {
+            tokio::select! {
+                r = &mut work => return r,
+                _ = beat.tick() => {
+                    match self.store.renew_session(id, &self.claims.owner, revision, self.claims.lease).await {
+                        Ok(true) => {}
+                        Ok(false) => cancel.store(true, Ordering::SeqCst),
+                        Err(e) => tracing::warn!(error = %e, "cannot renew the session's lease"),
+                    }
+                }
+                Some(p) = progress.recv() => {
+                    let _ = self.store.append_event(
+                        EventStream::Session(id),
+                        NewEvent { kind: EventKind::PlannerProgress, data: p },
+                    ).await;
+                    self.hub.notify(EventStream::Session(id));
+                }
+            }
+        }
+    }
+
+    /// Commits a finished stage. `Some(revision)`: the write kept the lease for the next
+    /// automatic stage.
+    async fn commit_stage(
+        &self,
+        id: SessionId,
+        (t, next, effects): StageDone,
+    ) -> Result<Option<i64>, ServiceError> {
         let chained = t.lease.is_some();
         match self.store.commit_transition(t).await {
             Ok((s, _)) if chained => {
@@ -286,5 +286,74 @@ impl SessionRunner {
             Err(store::StoreError::StaleRevision { .. }) => Ok(None), // cancelled meanwhile
             Err(e) => Err(e.into()),
         }
+    }
+}
+
+/// A finished stage: its store write, the new machine state and its effects.
+type StageDone = (store::Transition, hpom::Session, Vec<hpom::Effect>);
+
+/// What one stage runs with on its solver thread.
+struct StageWork {
+    id: SessionId,
+    revision: i64,
+    session: Arc<hpom::Session>,
+    loaded: Arc<super::Loaded>,
+    limits: PlanLimits,
+    planners: Arc<portfolio::PlannersFile>,
+    cancel: Arc<AtomicBool>,
+    shutdown: CancellationToken,
+    progress: mpsc::UnboundedSender<Value>,
+    lease: store::Lease,
+}
+
+impl StageWork {
+    /// Runs the stage function under the job's limits, feeds its event through the machine
+    /// and makes the store write (keeping the lease when the next stage is automatic too).
+    fn run(self) -> Result<StageDone, ServiceError> {
+        let loaded = &self.loaded;
+        let outside = crate::outside::stage_solver(&self.limits, &self.planners);
+        let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
+        let registry = hpom::Registry::builtin();
+        let sc = hpom::StageContext {
+            ctx: hpom::expand::Ctx {
+                lib: &loaded.compiled,
+                job: &job,
+                registry: &registry,
+            },
+            initial: hpom::expand::initial_state(&job, &loaded.scenario),
+            name: loaded.scenario.name.clone(),
+            solve_options: self.solve_options(),
+            solver: outside.as_ref().map(|s| s as &dyn hpom::solve::TaskSolver),
+        };
+        let limit = Duration::from_secs_f64(self.limits.timeout_seconds.max(0.001));
+        let mut observer = StageObserver {
+            deadline: Instant::now() + limit,
+            limit,
+            budget: hpom::solve::ExpansionBudget::new(loaded.scenario.settings.planner_expansions),
+            cancel: self.cancel.clone(),
+            shutdown: self.shutdown.clone(),
+            progress: self.progress.clone(),
+            last_report: Instant::now(),
+        };
+        let event = hpom::run_stage(&sc, &self.session, &mut observer);
+        let (mut next, effects) = hpom::transition(&loaded.compiled, &self.session, event)?;
+        let mut t = transition_write(
+            self.id,
+            self.revision,
+            Some(&self.session),
+            &mut next,
+            &effects,
+        )?;
+        t.lease = (status_of(&next) == SessionStatus::Running).then_some(self.lease);
+        Ok((t, next, effects))
+    }
+
+    /// The planner's options from the job's limits.
+    fn solve_options(&self) -> planner::SolveOptions {
+        let mut options = planner::SolveOptions::default();
+        options.search.first_only = self.limits.first_only;
+        options.search.memory_limit =
+            usize::try_from(self.limits.memory_mib.saturating_mul(1 << 20)).unwrap_or(usize::MAX);
+        options
     }
 }
