@@ -257,17 +257,7 @@ fn first_state(loaded: &Loaded, job: JobId) -> Result<(hpom::Session, NewSession
 /// Stage-1 edits are checked against the job's scenario as a whole (waypoints named by
 /// position parameters exist), with the pointers of the scenario check under `/event`.
 fn check_operations(loaded: &Loaded, next: &hpom::Session) -> Result<(), ServiceError> {
-    let mut sc = loaded.scenario.clone();
-    sc.operations = next
-        .operations
-        .operations
-        .iter()
-        .map(|op| hpom::scenario::PlannedOperation {
-            operation: op.operation.clone(),
-            option: Some(op.option.clone()),
-            params: op.params.clone(),
-        })
-        .collect();
+    let sc = super::jobs::with_operations(&loaded.scenario, next);
     hpom::check::check_scenario(&sc, &loaded.compiled.library).map_err(|issues| {
         ServiceError::Invalid {
             code: "invalid_operations",

@@ -42,7 +42,7 @@ impl SessionRunner {
         let job = self.store.get_job(stored.job).await?;
         let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
         let loaded = self.jobs.get(&self.store, &job).await?;
-        let scenario = with_operations(&loaded.scenario, &machine);
+        let scenario = super::jobs::with_operations(&loaded.scenario, &machine);
         let limit = Duration::from_secs_f64(limits.timeout_seconds.clamp(0.001, 3600.0));
         let rows = super::off_thread(move || {
             let registry = hpom::Registry::builtin();
@@ -71,20 +71,4 @@ impl SessionRunner {
             .await?;
         Ok(rows)
     }
-}
-
-/// The job's scenario with the session's operations as they are now.
-fn with_operations(scenario: &hpom::Scenario, machine: &hpom::Session) -> hpom::Scenario {
-    let mut scenario = scenario.clone();
-    scenario.operations = machine
-        .operations
-        .operations
-        .iter()
-        .map(|op| hpom::scenario::PlannedOperation {
-            operation: op.operation.clone(),
-            option: Some(op.option.clone()),
-            params: op.params.clone(),
-        })
-        .collect();
-    scenario
 }

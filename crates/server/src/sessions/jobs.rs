@@ -113,3 +113,22 @@ pub fn load_with(
 pub fn read_state(state: &Value) -> Result<hpom::Session, ServiceError> {
     super::persist::read_machine(state.clone())
 }
+
+/// The job's scenario with the session's operations as they are now.
+pub(super) fn with_operations(
+    scenario: &hpom::Scenario,
+    machine: &hpom::Session,
+) -> hpom::Scenario {
+    let mut scenario = scenario.clone();
+    scenario.operations = machine
+        .operations
+        .operations
+        .iter()
+        .map(|op| hpom::scenario::PlannedOperation {
+            operation: op.operation.clone(),
+            option: Some(op.option.clone()),
+            params: op.params.clone(),
+        })
+        .collect();
+    scenario
+}
