@@ -46,10 +46,32 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
     let logs = || std::fs::read_to_string(&log).unwrap_or_default();
     let a = TestApp::remote(&base_a);
     let b = TestApp::remote(&base_b);
+    let sessions = sessions_on_both(&a, &b).await;
+    let watcher = follow(&base_b, &sessions[0]);
+    let (domain, problem) = holes();
+    cancel_through_the_other(&a, &b, &domain, &problem, &logs).await;
+    let runs = solve_and_step_on_both(&a, &b, &sessions, &domain, &problem).await;
+    wait_until_solving(&a, &logs).await;
+    kill_9(&mut first);
+    b_finishes_everything(&b, &sessions, &runs, &logs).await;
+    runs_were_solved_once_or_taken_up(&b, &runs).await;
+    sessions_have_one_transition_per_revision(&b, &sessions).await;
+    // B's client saw the whole walk of a session A's clients started.
+    let seen = watcher.await.unwrap();
+    assert!(
+        seen.iter()
+            .any(|e| e.1 == "stage" && e.2["stage"] == "accepted"),
+        "{seen:?}"
+    );
+    second.kill().ok();
+    let _ = second.wait();
+}
 
+/// Sessions created on both servers, over one job.
+async fn sessions_on_both(a: &TestApp, b: &TestApp) -> Vec<String> {
     // Sessions created on both servers, over one job.
     let limits = json!({"timeout_seconds": 60, "first_only": true});
-    let mut sessions = vec![session_for(&a, ce4_scenario(), limits.clone()).await];
+    let mut sessions = vec![session_for(a, ce4_scenario(), limits.clone()).await];
     let job = a
         .get(&format!("/api/v1/sessions/{}", sessions[0]))
         .await
@@ -58,40 +80,49 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
         .unwrap()
         .to_string();
     for i in 0..3 {
-        let at = if i % 2 == 0 { &b } else { &a };
+        let at = if i % 2 == 0 { b } else { a };
         let r = at
             .post(&format!("/api/v1/jobs/{job}/sessions"), &json!({}))
             .await;
         assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);
         sessions.push(r.body["id"].as_str().unwrap().to_string());
     }
-    // A client of B follows a session that A's clients drive.
-    let watched = sessions[0].clone();
-    let watcher = {
-        let b = TestApp::remote(&base_b);
-        tokio::spawn(async move {
-            let r = b
-                .client
-                .get(format!("{}/api/v1/sessions/{watched}/events", b.base))
-                .send()
-                .await
-                .unwrap();
-            read_events(r, Duration::from_secs(120), |_| false).await
-        })
-    };
+    sessions
+}
 
-    // A cancellation sent to the server that is not solving the run reaches the solver.
-    let (domain, problem) = holes();
+/// A client of B follows a session that A's clients drive.
+fn follow(base_b: &str, watched: &str) -> tokio::task::JoinHandle<Vec<(i64, String, Value)>> {
+    let b = TestApp::remote(base_b);
+    let watched = watched.to_string();
+    tokio::spawn(async move {
+        let r = b
+            .client
+            .get(format!("{}/api/v1/sessions/{watched}/events", b.base))
+            .send()
+            .await
+            .unwrap();
+        read_events(r, Duration::from_secs(120), |_| false).await
+    })
+}
+
+/// A cancellation sent to the server that is not solving the run reaches the solver.
+async fn cancel_through_the_other(
+    a: &TestApp,
+    b: &TestApp,
+    domain: &str,
+    problem: &str,
+    logs: &dyn Fn() -> String,
+) {
     let long = b
-        .submit(&domain, &problem, json!({"timeout_seconds": 60}))
+        .submit(domain, problem, json!({"timeout_seconds": 60}))
         .await;
     b.wait_run(&long, Duration::from_secs(30), |r| r["status"] == "running")
         .await;
     let start = Instant::now();
     let solver = loop {
-        match (running_here(&a).await, running_here(&b).await) {
-            (1, _) => break &a,
-            (_, 1) => break &b,
+        match (running_here(a).await, running_here(b).await) {
+            (1, _) => break a,
+            (_, 1) => break b,
             _ => assert!(
                 start.elapsed() < Duration::from_secs(10),
                 "nobody solves it"
@@ -99,31 +130,44 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
     };
-    let other = if std::ptr::eq(solver, &a) { &b } else { &a };
+    let other = if std::ptr::eq(solver, a) { b } else { a };
     let r = other.delete(&format!("/api/v1/plan/{long}")).await;
     assert_eq!(r.status, StatusCode::ACCEPTED, "{}", r.text);
     let run = other.wait_finished(&long, Duration::from_secs(10)).await;
     assert_eq!(run["status"], "cancelled", "{}", logs());
+}
 
+/// Three long solves, then the sessions' first steps through both servers at once.
+async fn solve_and_step_on_both(
+    a: &TestApp,
+    b: &TestApp,
+    sessions: &[String],
+    domain: &str,
+    problem: &str,
+) -> [String; 3] {
     // Three long solves, then the sessions' first steps through both servers at once. Which
     // server claims a run is a race (B, woken by its own submission, may take A's as well);
     // with two solvers each, B cannot take all three, so A solves one.
     let runs = [
-        a.submit(&domain, &problem, json!({"timeout_seconds": 6}))
+        a.submit(domain, problem, json!({"timeout_seconds": 6}))
             .await,
-        b.submit(&domain, &problem, json!({"timeout_seconds": 6}))
+        b.submit(domain, problem, json!({"timeout_seconds": 6}))
             .await,
-        a.submit(&domain, &problem, json!({"timeout_seconds": 6}))
+        a.submit(domain, problem, json!({"timeout_seconds": 6}))
             .await,
     ];
     for (i, id) in sessions.iter().enumerate() {
-        let at = if i % 2 == 0 { &a } else { &b };
+        let at = if i % 2 == 0 { a } else { b };
         // Another client (through the other server) may act on it too.
         let _ = step(at, id, true).await;
     }
-    // A dies while it solves.
+    runs
+}
+
+/// Waits until A solves a run (it is killed then).
+async fn wait_until_solving(a: &TestApp, logs: &dyn Fn() -> String) {
     let start = Instant::now();
-    while running_here(&a).await == 0 {
+    while running_here(a).await == 0 {
         assert!(
             start.elapsed() < Duration::from_secs(30),
             "A never solved: {}",
@@ -131,9 +175,15 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
         );
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
-    kill_9(&mut first);
+}
 
-    // B finishes everything: A's leases lapse (2 s) and B takes its work up.
+/// B finishes everything: A's leases lapse (2 s) and B takes its work up.
+async fn b_finishes_everything(
+    b: &TestApp,
+    sessions: &[String],
+    runs: &[String],
+    logs: &dyn Fn() -> String,
+) {
     let start = Instant::now();
     let mut open: Vec<&String> = sessions.iter().collect();
     while !open.is_empty() {
@@ -144,22 +194,24 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
         );
         let mut still = Vec::new();
         for id in open {
-            if step(&b, id, true).await.is_ok() {
+            if step(b, id, true).await.is_ok() {
                 still.push(id);
             }
         }
         open = still;
     }
-    for id in &runs {
+    for id in runs {
         b.wait_finished(id, Duration::from_secs(60)).await;
     }
+}
 
-    // Nothing lost, nothing twice.
+/// Nothing lost, nothing twice: each run solved once, or once more after the kill.
+async fn runs_were_solved_once_or_taken_up(b: &TestApp, runs: &[String]) {
     let mut retried = 0;
-    for id in &runs {
+    for id in runs {
         let run = b.get(&format!("/api/v1/plan/{id}")).await.body;
         assert_eq!(run["status"], "no_plan", "{run}");
-        let statuses: Vec<String> = all_events(&b, &format!("/api/v1/plan/{id}/events"))
+        let statuses: Vec<String> = all_events(b, &format!("/api/v1/plan/{id}/events"))
             .await
             .into_iter()
             .filter(|e| e.1 == "status")
@@ -175,10 +227,14 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
         assert_eq!(statuses, expected, "run {id}");
     }
     assert!(retried >= 1, "the killed server's solve was taken up again");
-    for id in &sessions {
+}
+
+/// Every session accepted, its events gap-free, each revision reached once.
+async fn sessions_have_one_transition_per_revision(b: &TestApp, sessions: &[String]) {
+    for id in sessions {
         let s = b.get(&format!("/api/v1/sessions/{id}")).await.body;
         assert_eq!(s["stage"], "accepted", "{s}");
-        let events = all_events(&b, &format!("/api/v1/sessions/{id}/events")).await;
+        let events = all_events(b, &format!("/api/v1/sessions/{id}/events")).await;
         let seqs: Vec<i64> = events.iter().map(|e| e.0).collect();
         assert_eq!(
             seqs,
@@ -203,13 +259,4 @@ async fn two_servers_share_the_work_and_one_survives_the_other() {
             "{revisions:?}"
         );
     }
-    // B's client saw the whole walk of a session A's clients started.
-    let seen = watcher.await.unwrap();
-    assert!(
-        seen.iter()
-            .any(|e| e.1 == "stage" && e.2["stage"] == "accepted"),
-        "{seen:?}"
-    );
-    second.kill().ok();
-    let _ = second.wait();
 }
