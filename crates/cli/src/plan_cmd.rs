@@ -139,12 +139,7 @@ pub fn run(args: PlanArgs) -> ExitCode {
     if names != [portfolio::OURS] {
         return run_portfolio(&args, &names, &domain, &problem);
     }
-    let mut options = SolveOptions {
-        threads: args.threads.unwrap_or_else(default_threads),
-        ..SolveOptions::default()
-    };
-    options.search.first_only = args.first;
-    options.search.memory_limit = args.memory.saturating_mul(1 << 20);
+    let options = solve_options(&args);
     // The user's limit is wall clock for the whole command. The search stops a little
     // before it; a watchdog prints the best plan at the limit itself if the planner has not
     // returned by then (one expansion can stall, e.g. a hash table doubling at millions of
@@ -174,9 +169,34 @@ pub fn run(args: PlanArgs) -> ExitCode {
         eprintln!("cannot start the planner thread: {e}");
         return ExitCode::from(4);
     }
+    match wait_for_the_planner(&rx, start, limit, &best) {
+        Ok(result) => report(result, &args, start, &peak),
+        Err(code) => code,
+    }
+}
+
+/// The planner's options from the command line.
+fn solve_options(args: &PlanArgs) -> SolveOptions {
+    let mut options = SolveOptions {
+        threads: args.threads.unwrap_or_else(default_threads),
+        ..SolveOptions::default()
+    };
+    options.search.first_only = args.first;
+    options.search.memory_limit = args.memory.saturating_mul(1 << 20);
+    options
+}
+
+/// What the planner returned by the limit. Past it, the best plan so far is printed and the
+/// process exits without waiting for the planner; a planner thread that died is exit 4.
+fn wait_for_the_planner(
+    rx: &mpsc::Receiver<Result<Solved, planner::SolveError>>,
+    start: Instant,
+    limit: Duration,
+    best: &Mutex<Option<(pddl::Plan, f64)>>,
+) -> Result<Result<Solved, planner::SolveError>, ExitCode> {
     let waited = limit.saturating_sub(start.elapsed());
-    let result = match rx.recv_timeout(waited) {
-        Ok(r) => r,
+    match rx.recv_timeout(waited) {
+        Ok(r) => Ok(r),
         Err(mpsc::RecvTimeoutError::Timeout) => {
             // The planner is still busy after the limit: print what it found and leave
             // without waiting for it.
@@ -203,9 +223,19 @@ pub fn run(args: PlanArgs) -> ExitCode {
         }
         Err(mpsc::RecvTimeoutError::Disconnected) => {
             eprintln!("the planner thread failed");
-            return ExitCode::from(4);
+            Err(ExitCode::from(4))
         }
-    };
+    }
+}
+
+/// Prints the planner's result (the plan on stdout, the summary on stderr) and its exit
+/// code.
+fn report(
+    result: Result<Solved, planner::SolveError>,
+    args: &PlanArgs,
+    start: Instant,
+    peak: &AtomicUsize,
+) -> ExitCode {
     match result {
         Ok(Solved::Plan { best, stopped }) => {
             out!("{}", best.plan);
