@@ -121,7 +121,7 @@ impl Planner {
             }
         }
         self.has_room().await?;
-        let (domain, problem) = crate::sessions::off_thread(move || {
+        let (domain, problem) = crate::solver_thread::off_thread(move || {
             let parsed = crate::pddl_input::domain(&domain)?;
             crate::pddl_input::problem(&parsed, &problem)?;
             Ok((domain, problem))

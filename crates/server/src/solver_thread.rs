@@ -8,8 +8,12 @@
 //! the outside planners it starts inherit the priority. On Linux the nice value is per
 //! thread; elsewhere the work runs at the normal priority.
 //!
+//! Shorter CPU work of a request (a transition, a state's JSON) runs on tokio's blocking
+//! threads instead ([`off_thread`]), never on the async workers.
+//!
 //! Design: docs/design/server.md (solver threads: why, and what reuse saved)
 
+use crate::fault::ServiceError;
 use std::panic::AssertUnwindSafe;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Mutex, mpsc};
@@ -155,6 +159,16 @@ fn lower_priority(nice: i32) {
             tracing::debug!(error = %e, "cannot lower the solver thread's priority");
         }
     }
+}
+
+/// Runs CPU work (a transition, (de)serialising a machine state) on a blocking thread, off
+/// the async workers that answer requests.
+pub async fn off_thread<T: Send + 'static>(
+    f: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
+) -> Result<T, ServiceError> {
+    tokio::task::spawn_blocking(f)
+        .await
+        .map_err(|e| ServiceError::Internal(format!("a blocking task failed: {e}")))?
 }
 
 #[cfg(test)]

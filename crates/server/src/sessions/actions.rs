@@ -3,8 +3,9 @@
 //! machine from the revision the client saw, committed compare-and-swap on that revision
 //! (a later revision is `stale_revision`), then acted on ([`SessionRunner::after_commit`]).
 
-use super::{Loaded, SessionRunner, off_thread, status_of, transition_write};
+use super::{Loaded, SessionRunner, status_of, transition_write};
 use crate::fault::ServiceError;
+use crate::solver_thread::off_thread;
 use hpom::execution::{Signoff, Telemetry};
 use hpom::{Effect, Event, Stage};
 use serde_json::{Value, json};
@@ -40,9 +41,8 @@ impl SessionRunner {
     /// Starts a session for job `job`, at stage 1 (operation planning, waiting for the
     /// operator). A scenario stage 1 refuses is `invalid_scenario`.
     pub async fn create(&self, job: JobId) -> Result<SessionSummary, ServiceError> {
-        let job = self.store.get_job(job).await?;
-        let loaded = self.jobs.get(&self.store, &job).await?;
-        let (machine, new) = off_thread(move || first_state(&loaded, job.id)).await?;
+        let (loaded, _) = self.jobs.by_id(&self.store, job).await?;
+        let (machine, new) = off_thread(move || first_state(&loaded, job)).await?;
         let (s, _) = self.store.create_session(new).await?;
         self.machines.put(s.id, s.revision, Arc::new(machine));
         self.hub.notify(EventStream::Session(s.id));

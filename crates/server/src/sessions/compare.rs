@@ -39,12 +39,11 @@ impl SessionRunner {
                 details: json!({"stage": machine.stage.name(), "status": stored.status.as_str()}),
             });
         }
-        let job = self.store.get_job(stored.job).await?;
+        let (loaded, job) = self.jobs.by_id(&self.store, stored.job).await?;
         let limits: PlanLimits = serde_json::from_value(job.limits.clone()).unwrap_or_default();
-        let loaded = self.jobs.get(&self.store, &job).await?;
         let scenario = super::jobs::with_operations(&loaded.scenario, &machine);
         let limit = Duration::from_secs_f64(limits.timeout_seconds.clamp(0.001, 3600.0));
-        let rows = super::off_thread(move || {
+        let rows = crate::solver_thread::off_thread(move || {
             let registry = hpom::Registry::builtin();
             let cases = hpom::compare::cases(&loaded.compiled, &scenario).map_err(|e| {
                 ServiceError::Invalid {

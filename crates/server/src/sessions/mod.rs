@@ -28,6 +28,7 @@ pub use write::transition_write;
 use crate::claims::Claims;
 use crate::events::EventHub;
 use crate::fault::ServiceError;
+use crate::solver_thread::off_thread;
 use hpom::{Effect, Stage};
 use serde_json::Value;
 use std::collections::HashMap;
@@ -73,16 +74,6 @@ pub struct SessionRunner {
     pub planners: Arc<portfolio::PlannersFile>,
     /// The nice value of the threads that run stages ([`crate::solver_thread`]).
     pub solver_nice: i32,
-}
-
-/// Runs CPU work (a transition, (de)serialising a machine state) on a blocking thread, off
-/// the async workers that answer requests.
-pub async fn off_thread<T: Send + 'static>(
-    f: impl FnOnce() -> Result<T, ServiceError> + Send + 'static,
-) -> Result<T, ServiceError> {
-    tokio::task::spawn_blocking(f)
-        .await
-        .map_err(|e| ServiceError::Internal(format!("a blocking task failed: {e}")))?
 }
 
 impl SessionRunner {

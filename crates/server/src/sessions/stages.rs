@@ -2,9 +2,10 @@
 //! thread under an observer (time limit, expansion budget, cancel, shutdown), its commit,
 //! and the chained stages after it under the same lease.
 
-use super::{SessionRunner, off_thread, status_of, transition_write};
+use super::{SessionRunner, status_of, transition_write};
 use crate::fault::ServiceError;
 use crate::limits::PlanLimits;
+use crate::solver_thread::off_thread;
 use planner::Observer;
 use planner::search::{Progress, Stop};
 use serde_json::{Value, json};

@@ -6,19 +6,9 @@ use serde_json::json;
 use server::config::{ApiKeys, ConfigError, Role};
 use server::serve::ServeError;
 
-const VIEWER: &str = "viewer-key-0123456789";
-const OPERATOR: &str = "operator-key-0123456789";
-const ADMIN: &str = "admin-key-0123456789";
-
 #[tokio::test]
 async fn roles_decide_what_a_key_may_do() {
-    let app = spawn_with(|c| {
-        c.keys = ApiKeys::none()
-            .with(VIEWER, Role::Viewer)
-            .with(OPERATOR, Role::Operator)
-            .with(ADMIN, Role::Admin);
-    })
-    .await;
+    let app = spawn_with_roles().await;
     let anon = app.with_key(None);
     let bad = app.with_key(Some("not-a-key-at-all-0000"));
     let viewer = app.with_key(Some(VIEWER));

@@ -6,12 +6,8 @@ use crate::helpers::*;
 use crate::sessions::{ce4_session, drive};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-use server::config::{ApiKeys, Role};
-use std::time::Duration;
 
-const VIEWER: &str = "viewer-key-0123456789";
-const OPERATOR: &str = "operator-key-0123456789";
-const ADMIN: &str = "admin-key-0123456789";
+use std::time::Duration;
 
 fn sha256_hex(bytes: &[u8]) -> String {
     hpom::run::sha256_hex(bytes)
@@ -257,13 +253,7 @@ async fn drive_until_waiting(app: &TestApp, id: &str) -> Value {
 
 #[tokio::test]
 async fn telemetry_within_tolerance_and_refused_reports_change_nothing() {
-    let app = spawn_with(|c| {
-        c.keys = ApiKeys::none()
-            .with(VIEWER, Role::Viewer)
-            .with(OPERATOR, Role::Operator)
-            .with(ADMIN, Role::Admin);
-    })
-    .await;
+    let app = spawn_with_roles().await;
     let op = app.with_key(Some(OPERATOR));
     let viewer = app.with_key(Some(VIEWER));
     let admin = app.with_key(Some(ADMIN));

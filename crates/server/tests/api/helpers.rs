@@ -95,6 +95,24 @@ pub async fn spawn_with(f: impl FnOnce(&mut Config)) -> TestApp {
     app
 }
 
+/// The viewer's key of [`spawn_with_roles`].
+pub const VIEWER: &str = "viewer-key-0123456789";
+/// The operator's key of [`spawn_with_roles`].
+pub const OPERATOR: &str = "operator-key-0123456789";
+/// The admin's key of [`spawn_with_roles`].
+pub const ADMIN: &str = "admin-key-0123456789";
+
+/// Starts a server whose API needs a key: one each for viewer, operator and admin.
+pub async fn spawn_with_roles() -> TestApp {
+    spawn_with(|c| {
+        c.keys = server::config::ApiKeys::none()
+            .with(VIEWER, server::config::Role::Viewer)
+            .with(OPERATOR, server::config::Role::Operator)
+            .with(ADMIN, server::config::Role::Admin);
+    })
+    .await
+}
+
 /// Starts a server on an existing (or new) database.
 pub async fn spawn_on(db: impl Into<store::Location>, f: impl FnOnce(&mut Config)) -> TestApp {
     let db: store::Location = db.into();

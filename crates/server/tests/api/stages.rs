@@ -3,7 +3,6 @@
 use crate::helpers::*;
 use reqwest::StatusCode;
 use serde_json::json;
-use server::config::{ApiKeys, Role};
 
 #[tokio::test]
 async fn the_stages_are_listed_in_order_with_numbers_labels_and_kinds() {
@@ -57,16 +56,7 @@ async fn the_stages_are_listed_in_order_with_numbers_labels_and_kinds() {
 
 #[tokio::test]
 async fn every_role_reads_the_stages() {
-    const VIEWER: &str = "viewer-key-0123456789";
-    const OPERATOR: &str = "operator-key-0123456789";
-    const ADMIN: &str = "admin-key-0123456789";
-    let app = spawn_with(|c| {
-        c.keys = ApiKeys::none()
-            .with(VIEWER, Role::Viewer)
-            .with(OPERATOR, Role::Operator)
-            .with(ADMIN, Role::Admin);
-    })
-    .await;
+    let app = spawn_with_roles().await;
     for key in [VIEWER, OPERATOR, ADMIN] {
         let r = app.with_key(Some(key)).get("/api/v1/stages").await;
         assert_eq!(r.status, StatusCode::OK, "{key}: {}", r.text);
