@@ -106,7 +106,7 @@ pub fn run(args: MarginsArgs) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let fine = match (session.stage, &session.fine) {
+    let fine = match (session.stage, session.round.fine()) {
         (Stage::Accepted, Some(fine)) => fine,
         (Stage::Failed, _) => {
             eprintln!(

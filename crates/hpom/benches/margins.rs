@@ -16,7 +16,7 @@ fn main() {
     let (lib, sc) = hpom::load(&lib_text, &sc_text, &registry).unwrap();
     let session = hpom::run_with_budget(&lib, &sc, &registry).unwrap();
     let job = hpom::expand::job_of(&lib.library, &sc);
-    let fine = session.fine.unwrap();
+    let fine = session.round.fine().unwrap().clone();
     let options = MarginsOptions::default();
     let mut best = f64::INFINITY;
     let mut p = 0.0;

@@ -116,7 +116,7 @@ fn main() {
         if let Some(f) = &s.failure {
             println!("{name}: failed: {f}");
         }
-        if let Some(r) = s.report.as_ref().filter(|r| !r.consistent) {
+        if let Some(r) = s.round.report().filter(|r| !r.consistent) {
             let mut hist = std::collections::BTreeMap::new();
             for item in &r.items {
                 *hist
@@ -139,7 +139,7 @@ fn main() {
         if let Some(i) = &s.infeasibility {
             println!("{name}: infeasible: {}", i.summary);
         }
-        let n = s.fine.as_ref().map_or(0, |f| f.behaviors.len());
+        let n = s.round.fine().map_or(0, |f| f.behaviors.len());
         let parts: Vec<String> = stage_times(&lib, &sc, &registry)
             .into_iter()
             .map(|(st, t)| format!("{st:?} {:.1} ms", t * 1e3))

@@ -140,7 +140,7 @@ pub fn failed_row(case: &Case, error: &RunError) -> Row {
 
 /// The row of a case from its finished session.
 pub fn row(case: &Case, session: &Session) -> Row {
-    let fine = session.fine.as_ref().filter(|f| !f.behaviors.is_empty());
+    let fine = session.round.fine().filter(|f| !f.behaviors.is_empty());
     let planned = || {
         fine.into_iter()
             .flat_map(|f| f.behaviors.iter().map(|b| &b.planned))
@@ -185,7 +185,7 @@ pub fn explanation(session: &Session) -> String {
     if let Some(f) = &session.failure {
         return format!("a stage failed: {f}");
     }
-    if let Some(report) = &session.report {
+    if let Some(report) = session.round.report() {
         use crate::report::Severity;
         for item in report
             .items
@@ -371,7 +371,7 @@ mod tests {
         let session = crate::run_with_budget(&lib, &sc, &reg).unwrap();
         let job = crate::expand::job_of(&lib.library, &sc);
         let out = crate::output(&job, &session);
-        let fine = session.fine.as_ref().unwrap();
+        let fine = session.round.fine().unwrap();
         let last = &fine.behaviors.last().unwrap().planned;
         for r in rows.iter().filter(|r| r.current) {
             assert_eq!(r.outcome, out.outcome);

@@ -41,7 +41,7 @@ pub use model::Library;
 pub use procedure::Registry;
 pub use run::{RunOutput, load, load_with, output, render_table, run, run_with_budget};
 pub use scenario::Scenario;
-pub use session::{Effect, Event, Session, Stage, StageContext, run_stage, transition};
+pub use session::{Effect, Event, Round, Session, Stage, StageContext, run_stage, transition};
 
 /// The JSON Schema of the domain library (checked in as `api/hpom-library.schema.json`).
 pub fn library_schema() -> serde_json::Value {

@@ -13,7 +13,7 @@ use crate::scenario::Scenario;
 use crate::session::{
     Effect, Event, Session, Stage, StageContext, TransitionError, run_stage, transition,
 };
-use crate::solve::ExpansionBudget;
+use crate::solve::{ExpansionBudget, FinePlan};
 use crate::time::Utc;
 use crate::value::Value;
 use serde::{Deserialize, Serialize};
@@ -165,7 +165,7 @@ pub fn telemetry_event(
     session: &Session,
     report: &crate::execution::Telemetry,
 ) -> Result<Event, RunError> {
-    let fine = session.fine.as_ref().ok_or_else(|| TransitionError {
+    let fine = session.round.fine().ok_or_else(|| TransitionError {
         stage: session.stage,
         event: "telemetry".into(),
         reason: "there is no fine plan to reconcile with".into(),
@@ -279,52 +279,56 @@ fn iso(job: &Job, t: f64) -> String {
     Utc(job.origin.0 + t).to_iso()
 }
 
-/// The printable result of a finished session.
-pub fn output(job: &Job, session: &Session) -> RunOutput {
+/// A fine plan's behaviors and instructions as the run output prints them.
+pub fn plan_lines(job: &Job, fine: Option<&FinePlan>) -> (Vec<OutBehavior>, Vec<OutInstruction>) {
     let mut behaviors = Vec::new();
     let mut instructions = Vec::new();
-    if let Some(fine) = &session.fine {
-        for fb in &fine.behaviors {
-            let p = &fb.planned;
-            let mut params = fb.instance.params.clone();
-            for (k, v) in &fb.instance.branches {
-                params.entry(k.clone()).or_insert_with(|| v.clone());
-            }
-            behaviors.push(OutBehavior {
-                id: p.id.clone(),
-                behavior: p.behavior.clone(),
-                start: iso(job, p.start),
-                end: iso(job, p.end()),
-                energy_start: round3(p.energy_start),
-                energy_end: round3(p.energy_end),
-                params,
-                inserted: fb.instance.inserted,
-                done: p.executed,
-                note: p.note.clone(),
+    for fb in fine.iter().flat_map(|f| &f.behaviors) {
+        let p = &fb.planned;
+        let mut params = fb.instance.params.clone();
+        for (k, v) in &fb.instance.branches {
+            params.entry(k.clone()).or_insert_with(|| v.clone());
+        }
+        behaviors.push(OutBehavior {
+            id: p.id.clone(),
+            behavior: p.behavior.clone(),
+            start: iso(job, p.start),
+            end: iso(job, p.end()),
+            energy_start: round3(p.energy_start),
+            energy_end: round3(p.energy_end),
+            params,
+            inserted: fb.instance.inserted,
+            done: p.executed,
+            note: p.note.clone(),
+        });
+        for i in &p.instructions {
+            instructions.push(OutInstruction {
+                behavior_id: p.id.clone(),
+                name: i.name.clone(),
+                start: iso(job, i.start),
+                end: iso(job, i.start + i.duration),
+                params: i.params.clone(),
             });
-            for i in &p.instructions {
-                instructions.push(OutInstruction {
-                    behavior_id: p.id.clone(),
-                    name: i.name.clone(),
-                    start: iso(job, i.start),
-                    end: iso(job, i.start + i.duration),
-                    params: i.params.clone(),
-                });
-            }
         }
     }
+    (behaviors, instructions)
+}
+
+/// The printable result of a finished session.
+pub fn output(job: &Job, session: &Session) -> RunOutput {
+    let (behaviors, instructions) = plan_lines(job, session.round.fine().map(|f| &**f));
     let mut out = RunOutput {
         iterations: session.iteration,
-        consistent: session.report.as_ref().is_some_and(|r| r.consistent),
+        consistent: session.round.report().is_some_and(|r| r.consistent),
         outcome: session.stage,
         behaviors,
         instructions,
         report: session
-            .report
-            .as_ref()
+            .round
+            .report()
             .map(|r| r.items.clone())
             .unwrap_or_default(),
-        report_note: session.report.as_ref().and_then(|r| r.note.clone()),
+        report_note: session.round.report().and_then(|r| r.note.clone()),
         infeasibility: session.infeasibility.clone(),
         failure: session.failure.as_ref().map(ToString::to_string),
         failure_kind: session.failure.as_ref().map(StageError::kind),
@@ -332,7 +336,7 @@ pub fn output(job: &Job, session: &Session) -> RunOutput {
         commands_sha256: None,
         reconciliation: session.reconciliations.last().cloned(),
     };
-    if session.stage == Stage::Accepted && session.fine.is_some() {
+    if session.stage == Stage::Accepted && session.round.fine().is_some() {
         out.commands_sha256 = Some(sha256_hex(commands_csv(&commands(&out)).as_bytes()));
     }
     out

@@ -118,7 +118,7 @@ fn a_telemetry_round_off_the_waypoints_waits_for_revision_and_a_move_there_is_ac
     )
     .unwrap();
     assert_eq!(done.stage, Stage::Accepted, "{:?}", done.infeasibility);
-    let fine = done.fine.as_ref().unwrap();
+    let fine = done.round.fine().unwrap();
     let first: Vec<(&str, bool)> = fine
         .behaviors
         .iter()
@@ -309,12 +309,13 @@ fn solving(
     let mut s = session.clone();
     s.stage = Stage::Solving;
     s.running = true;
-    if let Some(c) = coarse {
-        s.coarse = Some(std::sync::Arc::new(c));
-    }
-    s.problem = Some(std::sync::Arc::new(files));
-    s.fine = None;
-    s.report = None;
+    let r = &s.round;
+    s.round = hpom::Round::Problem {
+        behaviors: r.behaviors().unwrap().clone(),
+        iterand: r.iterand().unwrap().clone(),
+        coarse: coarse.map_or_else(|| r.coarse().unwrap().clone(), std::sync::Arc::new),
+        problem: std::sync::Arc::new(files),
+    };
     s
 }
 
@@ -329,7 +330,7 @@ fn a_blocking_pin_is_released_once_and_the_report_says_so() {
     let accepted = hpom::run_with_budget(&lib, &scn, &registry).unwrap();
     let job = hpom::expand::job_of(&lib.library, &scn);
     let stage_context = stage_context(&lib, &scn, &job, &registry);
-    let mut coarse = (**accepted.coarse.as_ref().unwrap()).clone();
+    let mut coarse = (**accepted.round.coarse().unwrap()).clone();
     coarse.behaviors[0].pinned = Some(job.windows[0].1 + 600.0);
     let files = hpom::construct::problem_construction(
         &stage_context.ctx,
@@ -343,10 +344,10 @@ fn a_blocking_pin_is_released_once_and_the_report_says_so() {
     let event = hpom::run_stage(&stage_context, &solving, &mut budget);
     let (analysing, _) = hpom::transition(&lib, &solving, event).unwrap();
     assert_eq!(analysing.stage, Stage::ConsistencyAnalysis);
-    let fine = analysing.fine.as_ref().unwrap();
+    let fine = analysing.round.fine().unwrap();
     assert!(fine.unpinned);
     assert!(
-        analysing.coarse.as_ref().unwrap().behaviors[0]
+        analysing.round.coarse().unwrap().behaviors[0]
             .pinned
             .is_none(),
         "the released coarse plan is the one planned"
@@ -381,7 +382,7 @@ fn the_low_telemetry_round_is_accepted_with_sized_charges() {
     let after =
         hpom::run::apply_telemetry(&lib, &scn, &registry, &accepted, &report, &mut budget).unwrap();
     assert_eq!(after.stage, Stage::Accepted, "{:?}", after.infeasibility);
-    let fine = after.fine.as_ref().unwrap();
+    let fine = after.round.fine().unwrap();
     let targets: Vec<f64> = fine
         .behaviors
         .iter()
@@ -460,7 +461,7 @@ fn only_a_fault_of_hpom_fails_a_session_and_it_says_so() {
     let accepted = hpom::run_with_budget(&lib, &scn, &registry).unwrap();
     let job = hpom::expand::job_of(&lib.library, &scn);
     let stage_context = stage_context(&lib, &scn, &job, &registry);
-    let mut files = (**accepted.problem.as_ref().unwrap()).clone();
+    let mut files = (**accepted.round.problem().unwrap()).clone();
     files.standard_domain = "(define (domain".into();
     let solving = solving(&accepted, None, files);
     let mut budget = ExpansionBudget::new(1000);
@@ -486,5 +487,5 @@ fn the_blocking_pin_scenario_is_accepted_with_the_pins_released() {
         out.report_note.as_deref(),
         Some(hpom::consistency::UNPINNED_NOTE)
     );
-    assert!(session.fine.as_ref().unwrap().unpinned);
+    assert!(session.round.fine().unwrap().unpinned);
 }

@@ -25,8 +25,8 @@ fn accepted(lib: &Compiled, sc: &Scenario) -> Session {
 }
 
 fn behavior<'a>(s: &'a Session, id: &str) -> &'a hpom::expand::PlannedBehavior {
-    &s.fine
-        .as_ref()
+    &s.round
+        .fine()
         .unwrap()
         .behaviors
         .iter()
@@ -190,7 +190,7 @@ fn check_accepted_replan(
     assert_ne!(new_hash, old_hash);
     assert!(next.signoff(&new_hash).is_none());
 
-    let fine = next.fine.as_ref().unwrap();
+    let fine = next.round.fine().unwrap();
     for id in ["b01", "b02", "b03", "b04"] {
         let b = behavior(next, id);
         assert!(b.executed, "{id}");
@@ -273,7 +273,7 @@ fn check_later_reports(
         .map(|f| f.item.as_str())
         .collect();
     assert_eq!(ends, [charge.id.as_str()]);
-    assert_eq!(later.fine, next.fine);
+    assert_eq!(later.round.fine(), next.round.fine());
 }
 
 /// The first coarse plan of a round from telemetry at `at` after b04.
@@ -306,7 +306,7 @@ fn ce4_telemetry_within_tolerance_leaves_the_plan() {
     let next = apply(&lib, &sc, &s, &t);
     assert_eq!(next.stage, Stage::Accepted);
     assert_eq!(next.history.len(), s.history.len());
-    assert_eq!(next.fine, s.fine);
+    assert_eq!(next.round.fine(), s.round.fine());
     let rec = next.reconciliations.last().unwrap();
     assert!(!rec.replanned);
     assert!(

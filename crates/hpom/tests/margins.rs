@@ -16,7 +16,7 @@ fn accepted(scenario: &str) -> (hpom::Compiled, hpom::procedure::Job, hpom::solv
     let session = hpom::run_with_budget(&lib, &sc, &registry).unwrap();
     assert_eq!(session.stage, Stage::Accepted, "{scenario}");
     let job = hpom::expand::job_of(&lib.library, &sc);
-    let fine = hpom::solve::FinePlan::clone(session.fine.as_ref().unwrap());
+    let fine = hpom::solve::FinePlan::clone(session.round.fine().unwrap());
     (lib, job, fine)
 }
 

@@ -285,9 +285,9 @@ fn the_session_walks_its_transition_table() {
             Effect::RunStage { .. } => hpom::run_stage(&stage_ctx, &s, &mut budget),
             Effect::AwaitOperator {
                 stage: Stage::CoarseBehaviors,
-            } if s.behaviors.is_some() => {
+            } if s.round.behaviors().is_some() => {
                 // A reorder that breaks `perceive after enter_ttc` is refused.
-                let b = s.behaviors.as_ref().unwrap();
+                let b = s.round.behaviors().unwrap();
                 let mut order: Vec<String> = b.behaviors.iter().map(|x| x.id.clone()).collect();
                 order.swap(0, 1);
                 assert!(transition(&lib, &s, Event::Reorder { order }).is_err());
@@ -332,7 +332,48 @@ fn the_session_walks_its_transition_table() {
     let back: hpom::Session = serde_json::from_str(&text).unwrap();
     assert_eq!(back.stage, s.stage);
     assert_eq!(back.history.len(), s.history.len());
-    assert_eq!(back.fine.unwrap().plan, s.fine.unwrap().plan);
+    assert_eq!(
+        back.round.fine().unwrap().plan,
+        s.round.fine().unwrap().plan
+    );
+}
+
+/// The stored form names each stage's result; reading it back takes them in stage order
+/// and as far as the stage holds: a fine plan left over from the last iteration while the
+/// next one constructs its problem is not the round's, and a stage without its input is
+/// refused with the stage named.
+#[test]
+fn a_stored_session_reads_back_as_far_as_its_stage_holds() {
+    let lib = compile(&library_json()).unwrap();
+    let sc = hpom::parse_scenario(&scenario_json().to_string()).unwrap();
+    let done = hpom::run_with_budget(&lib, &sc, &Registry::builtin()).unwrap();
+    assert_eq!(done.round.level(), 6, "accepted after stage 7");
+    let mut stored = serde_json::to_value(&done).unwrap();
+    for key in [
+        "behaviors",
+        "iterand",
+        "coarse",
+        "problem",
+        "fine",
+        "report",
+    ] {
+        assert!(!stored[key].is_null(), "{key} is stored by its name");
+    }
+
+    stored["stage"] = json!("problem_construction");
+    stored["running"] = json!(true);
+    stored["problem"] = serde_json::Value::Null;
+    let next: hpom::Session = serde_json::from_value(stored.clone()).unwrap();
+    assert_eq!(next.round.level(), 3);
+    assert!(next.round.fine().is_none() && next.round.report().is_none());
+    assert!(next.round_fits_stage());
+    // Written again, the left-over results are gone.
+    let again = serde_json::to_value(&next).unwrap();
+    assert!(again["fine"].is_null() && again["report"].is_null());
+
+    stored["stage"] = json!("solving");
+    let err = serde_json::from_value::<hpom::Session>(stored).unwrap_err();
+    assert!(err.to_string().contains("'solving'"), "{err}");
 }
 
 #[test]
@@ -363,7 +404,7 @@ fn revision_and_cancellation() {
             stage: Stage::OperationPlanning
         }]
     );
-    assert!(back.coarse.is_none() && back.behaviors.is_none());
+    assert!(back.round.coarse().is_none() && back.round.behaviors().is_none());
     let (c, eff) = transition(&lib, &back, Event::Cancel).unwrap();
     assert_eq!(c.stage, Stage::Cancelled);
     assert_eq!(
@@ -492,8 +533,8 @@ fn adjust_perception(lib: &Compiled, s2: &hpom::Session) {
     use hpom::expand::BehaviorEdit;
     use hpom::value::Value;
     let perceive = s2
-        .behaviors
-        .as_ref()
+        .round
+        .behaviors()
         .unwrap()
         .behaviors
         .iter()
@@ -508,7 +549,7 @@ fn adjust_perception(lib: &Compiled, s2: &hpom::Session) {
         },
     };
     let (s3, _) = transition(lib, s2, set_branch("trial_shots", Value::Int(3))).unwrap();
-    let b3 = &s3.behaviors.as_ref().unwrap().behaviors;
+    let b3 = &s3.round.behaviors().unwrap().behaviors;
     let p3 = b3.iter().find(|b| b.id == perceive.id).unwrap();
     assert_eq!(p3.branches["trial_shots"], Value::Int(3));
     assert_eq!(

@@ -169,9 +169,9 @@ fn stage_7_reports_a_fine_plan_that_breaks_the_rule() {
         job: &job,
         registry: &registry,
     };
-    let planned = &session.iterand.as_ref().unwrap().behaviors.behaviors;
-    let coarse = session.coarse.as_ref().unwrap();
-    let fine: &hpom::solve::FinePlan = session.fine.as_ref().unwrap();
+    let planned = &session.round.iterand().unwrap().behaviors.behaviors;
+    let coarse = session.round.coarse().unwrap();
+    let fine: &hpom::solve::FinePlan = session.round.fine().unwrap();
     let report = hpom::consistency::consistency_analysis(&ctx, planned, coarse, fine);
     assert!(report.consistent, "{:?}", report.items);
     let shifted = |id: &str, by: f64| {

@@ -400,10 +400,8 @@ pub async fn get(
             Ok(Json(view(state.store.get_session_summary(id).await?, None)))
         }
         SessionViewKind::Full => {
-            // The whole state, as stored before it was stored once: the history's records
-            // filled from the iteration rows.
-            let (s, full) = state.sessions.whole_state(id).await?;
-            Ok(Json(view(s.into(), Some(full))))
+            let (s, full) = state.sessions.full_state(id).await?;
+            Ok(Json(view(s, Some(full))))
         }
     }
 }

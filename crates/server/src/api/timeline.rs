@@ -144,7 +144,6 @@ fn round3(x: f64) -> f64 {
 pub fn timeline(
     job: &hpom::procedure::Job,
     scenario: &hpom::Scenario,
-    machine: &hpom::Session,
     fine: Option<FinePlan>,
     coarse: Option<&CoarsePlan>,
 ) -> Timeline {
@@ -166,11 +165,9 @@ pub fn timeline(
         })
         .unwrap_or_default();
     // The run output's behaviors exactly as `hpom run` prints them, from this fine plan.
-    let mut m = machine.clone();
-    m.fine = fine.map(Into::into);
-    let out = hpom::output(job, &m);
+    let (run_behaviors, run_instructions) = hpom::run::plan_lines(job, fine.as_ref());
     let mut instructions: HashMap<&str, Vec<TimelineInstruction>> = HashMap::new();
-    for i in &out.instructions {
+    for i in &run_instructions {
         instructions
             .entry(i.behavior_id.as_str())
             .or_default()
@@ -181,8 +178,7 @@ pub fn timeline(
                 params: serde_json::to_value(&i.params).unwrap_or(Value::Null),
             });
     }
-    let behaviors = out
-        .behaviors
+    let behaviors = run_behaviors
         .iter()
         .map(|b| TimelineBehavior {
             instructions: instructions.remove(b.id.as_str()).unwrap_or_default(),
@@ -192,7 +188,7 @@ pub fn timeline(
         .collect();
     let mut energy: BTreeMap<i64, f64> = BTreeMap::new();
     let mut thresholds = Vec::new();
-    if let Some(fine) = &m.fine {
+    if let Some(fine) = &fine {
         let ms = |t: f64| (t * 1000.0).round() as i64;
         for fb in &fine.behaviors {
             let p = &fb.planned;
@@ -255,7 +251,7 @@ pub async fn get(
     ApiPath((id, n)): ApiPath<(SessionId, i64)>,
 ) -> Result<Json<Timeline>, ApiError> {
     let it = state.store.get_iteration(id, n).await?;
-    let (stored, machine) = state.sessions.current(id).await?;
+    let stored = state.store.get_session_summary(id).await?;
     let (loaded, _) = state.sessions.jobs.by_id(&state.store, stored.job).await?;
     let fine: Option<FinePlan> = it
         .artifacts
@@ -275,7 +271,6 @@ pub async fn get(
     Ok(Json(timeline(
         &hjob,
         &loaded.scenario,
-        &machine,
         fine,
         coarse.as_ref(),
     )))

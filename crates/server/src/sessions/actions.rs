@@ -145,7 +145,7 @@ impl SessionRunner {
     /// The accepted command sequence of session `id` (`not_accepted` before acceptance).
     pub async fn commands(&self, id: SessionId) -> Result<AcceptedCommands, ServiceError> {
         let (stored, machine) = self.current(id).await?;
-        if machine.stage != Stage::Accepted || machine.running || machine.fine.is_none() {
+        if machine.stage != Stage::Accepted || machine.running || machine.round.fine().is_none() {
             return Err(ServiceError::Conflict {
                 code: "not_accepted",
                 message: format!(
@@ -211,10 +211,10 @@ fn compute(
     id: SessionId,
     revision: i64,
     machine: &hpom::Session,
-    mut next: hpom::Session,
+    next: hpom::Session,
     effects: Vec<Effect>,
 ) -> Result<Computed, ServiceError> {
-    let write = transition_write(id, revision, Some(machine), &mut next, &effects)?;
+    let write = transition_write(id, revision, Some(machine), &next, &effects)?;
     Ok(Computed {
         write,
         next,
@@ -224,7 +224,7 @@ fn compute(
 
 /// The machine's first state for a job and the session row that stores it.
 fn first_state(loaded: &Loaded, job: JobId) -> Result<(hpom::Session, NewSession), ServiceError> {
-    let (mut machine, effects) =
+    let (machine, effects) =
         hpom::Session::new(&loaded.compiled, &loaded.scenario).map_err(|e| {
             ServiceError::Invalid {
                 code: "invalid_scenario",
@@ -232,7 +232,7 @@ fn first_state(loaded: &Loaded, job: JobId) -> Result<(hpom::Session, NewSession
                 details: Value::Null,
             }
         })?;
-    let st = super::persist::stored_state(&mut machine, None)?;
+    let st = super::persist::stored_state(&machine, None)?;
     let new = NewSession {
         job,
         stage: machine.stage,

@@ -108,12 +108,6 @@ pub fn load_with(
     Ok(Loaded { compiled, scenario })
 }
 
-/// Reads a stored machine state that has no slim history records (one with a history still
-/// empty, or rehydrated by [`super::persist::rehydrate`]).
-pub fn read_state(state: &Value) -> Result<hpom::Session, ServiceError> {
-    super::persist::read_machine(state.clone())
-}
-
 /// The job's scenario with the session's operations as they are now.
 pub(super) fn with_operations(
     scenario: &hpom::Scenario,

@@ -22,7 +22,8 @@ mod stages;
 mod write;
 
 pub use actions::{AcceptedCommands, accepted_commands, iso_millis};
-pub use jobs::{JobCache, Loaded, load, load_with, read_state};
+pub use jobs::{JobCache, Loaded, load, load_with};
+pub use persist::read_machine;
 pub use write::transition_write;
 
 use crate::claims::Claims;
@@ -94,7 +95,7 @@ impl SessionRunner {
 
     /// The session (without its stored state) and its whole machine state at its current
     /// revision: the state from [`persist::Machines`] when this server has it at
-    /// that revision, else read, rehydrated and parsed (on a blocking thread) and kept.
+    /// that revision, else read ([`SessionRunner::stored_machine`]) and kept.
     pub async fn current(
         &self,
         id: SessionId,
@@ -103,34 +104,43 @@ impl SessionRunner {
         if let Some(m) = self.machines.get(id, head.revision) {
             return Ok((head, m));
         }
-        let (stored, state) = self.whole_state(id).await?;
-        let machine = Arc::new(off_thread(move || persist::read_machine(state)).await?);
+        let (stored, machine) = self.stored_machine(id).await?;
+        let machine = Arc::new(machine);
         self.machines
             .put(stored.id, stored.revision, machine.clone());
         Ok((stored.into(), machine))
     }
 
-    /// The stored session and its whole machine state as JSON (slim history records
-    /// rehydrated from the iteration rows), as [`hpom::Session`] serialises it.
-    pub async fn whole_state(
+    /// The session and its whole machine state as JSON (`?view=full`).
+    pub async fn full_state(
         &self,
         id: SessionId,
-    ) -> Result<(store::Session, Value), ServiceError> {
+    ) -> Result<(store::SessionSummary, Value), ServiceError> {
+        let (head, machine) = self.current(id).await?;
+        let full = off_thread(move || {
+            serde_json::to_value(&*machine)
+                .map_err(|e| ServiceError::Internal(format!("session state to JSON: {e}")))
+        })
+        .await?;
+        Ok((head, full))
+    }
+
+    /// The stored session and its machine state, read from the store: the state, its
+    /// iterand and the iteration rows it refers to, parsed on a blocking thread.
+    pub async fn stored_machine(
+        &self,
+        id: SessionId,
+    ) -> Result<(store::Session, hpom::Session), ServiceError> {
         let mut stored = self.store.get_session(id).await?;
-        let mut state = std::mem::take(&mut stored.state);
-        // The iterand is stored apart (`persist::stored_state`).
-        if let Value::Object(m) = &mut state {
-            m.insert("iterand".into(), std::mem::take(&mut stored.iterand));
-        }
-        if !persist::slim_numbers(&state).is_empty() {
-            let rows = self.store.list_iterations(id).await?;
-            state = off_thread(move || {
-                persist::rehydrate(&mut state, &rows)?;
-                Ok(state)
-            })
-            .await?;
-        }
-        Ok((stored, state))
+        let state = std::mem::take(&mut stored.state);
+        let iterand = std::mem::take(&mut stored.iterand);
+        let rows = if persist::slim_numbers(&state).is_empty() {
+            Vec::new()
+        } else {
+            self.store.list_iterations(id).await?
+        };
+        let machine = off_thread(move || persist::read_machine(state, iterand, &rows)).await?;
+        Ok((stored, machine))
     }
 
     /// Acts on the effects of a committed transition (now at `revision`, with the machine

@@ -4,7 +4,7 @@
 //! does not repeat them: each history record is stored **slim** (its number, its
 //! infeasibility, the PDDL action map, which artifacts it has) and the current plans as
 //! references `{"$iteration": n}` when an iteration row holds them; the iterand is a column
-//! of its own. [`rehydrate`] fills the slim records back from the rows, [`stored_state`]
+//! of its own. [`read_machine`] fills the slim records back from the rows, [`stored_state`]
 //! gives the text to store, and [`Machines`] keeps the state of each server's last committed
 //! revision (a revision names one state for ever).
 //!
@@ -12,10 +12,19 @@
 
 use crate::fault::ServiceError;
 use hpom::Stage;
-use serde_json::{Map, Value, json};
-use std::collections::{HashMap, VecDeque};
+use hpom::construct::{ActionRole, ProblemFiles};
+use hpom::expand::CoarsePlan;
+use hpom::explain::Infeasibility;
+use hpom::session::IterationRecord;
+use hpom::solve::{FinePlan, Iterand};
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+use std::collections::{BTreeMap, HashMap, VecDeque};
 use std::sync::{Arc, Mutex};
 use store::{Iteration, SessionId};
+
+/// A problem's PDDL action names and what each stands for.
+type Actions = BTreeMap<String, ActionRole>;
 
 /// The key of a slim record's artifact flags (a whole record has `coarse` instead).
 const ARTIFACTS: &str = "artifacts";
@@ -51,14 +60,14 @@ pub(crate) fn in_progress(s: &hpom::Session) -> Option<InProgress<'_>> {
         let problem = if s.stage == Stage::ProblemConstruction {
             None
         } else {
-            s.problem.as_ref()
+            s.round.problem()
         };
         let fine = if s.stage == Stage::ConsistencyAnalysis {
-            s.fine.as_ref()
+            s.round.fine()
         } else {
             None
         };
-        (s.history.len() as i64 + 1, s.coarse.as_ref(), problem, fine)
+        (s.history.len() as i64 + 1, s.round.coarse(), problem, fine)
     })
 }
 
@@ -69,8 +78,8 @@ fn rows_holding(m: &hpom::Session) -> [Option<i64>; 3] {
     fn find<T: PartialEq>(
         current: Option<&Arc<T>>,
         in_row: Option<(i64, Option<&Arc<T>>)>,
-        history: &[hpom::session::IterationRecord],
-        of: impl Fn(&hpom::session::IterationRecord) -> Option<&Arc<T>>,
+        history: &[IterationRecord],
+        of: impl Fn(&IterationRecord) -> Option<&Arc<T>>,
     ) -> Option<i64> {
         let current = current?;
         if let Some((n, Some(v))) = in_row
@@ -85,23 +94,144 @@ fn rows_holding(m: &hpom::Session) -> [Option<i64>; 3] {
             .map(|r| i64::from(r.iteration))
     }
     let row = in_progress(m);
+    let r = &m.round;
     [
-        find(
-            m.coarse.as_ref(),
-            row.map(|r| (r.0, r.1)),
-            &m.history,
-            |r| Some(&r.coarse),
-        ),
-        find(
-            m.problem.as_ref(),
-            row.map(|r| (r.0, r.2)),
-            &m.history,
-            |r| r.problem.as_ref(),
-        ),
-        find(m.fine.as_ref(), row.map(|r| (r.0, r.3)), &m.history, |r| {
+        find(r.coarse(), row.map(|r| (r.0, r.1)), &m.history, |r| {
+            Some(&r.coarse)
+        }),
+        find(r.problem(), row.map(|r| (r.0, r.2)), &m.history, |r| {
+            r.problem.as_ref()
+        }),
+        find(r.fine(), row.map(|r| (r.0, r.3)), &m.history, |r| {
             r.fine.as_ref()
         }),
     ]
+}
+
+/// A plan in a stored state: a reference to the iteration row that holds it, or the plan
+/// itself (or none).
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum StoredPlan<T> {
+    /// Held by iteration `iteration`'s row.
+    Row {
+        #[serde(rename = "$iteration")]
+        iteration: i64,
+    },
+    /// Stored here.
+    Whole(Option<T>),
+}
+
+impl<T> Default for StoredPlan<T> {
+    fn default() -> Self {
+        StoredPlan::Whole(None)
+    }
+}
+
+/// Problem files in a stored state: the row's PDDL texts with the action map (which the
+/// row does not hold), or the files themselves (or none).
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum StoredProblem<A, P> {
+    /// The texts held by iteration `iteration`'s row.
+    Row {
+        #[serde(rename = "$iteration")]
+        iteration: i64,
+        actions: A,
+    },
+    /// Stored here.
+    Whole(Option<P>),
+}
+
+impl<A, P> Default for StoredProblem<A, P> {
+    fn default() -> Self {
+        StoredProblem::Whole(None)
+    }
+}
+
+/// A history record as stored: what its iteration row does not hold (slim), or the whole
+/// record (as older servers stored it).
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+enum StoredRecord {
+    /// The row holds the plans and the report.
+    Slim {
+        iteration: u32,
+        infeasibility: Option<Infeasibility>,
+        artifacts: Artifacts,
+    },
+    /// Stored here.
+    Whole(Box<IterationRecord>),
+}
+
+/// Which of its row's artifacts a slim record has.
+#[derive(Serialize, Deserialize)]
+struct Artifacts {
+    /// The problem's action map (`None`: the iteration has no problem files).
+    problem_actions: Option<Actions>,
+    fine: bool,
+    report: bool,
+}
+
+/// The parts of a machine state that reading a session returns (its summary), borrowed:
+/// the state without [`HEAVY`].
+#[derive(Serialize)]
+struct Light<'a> {
+    stage: Stage,
+    running: bool,
+    iteration: u32,
+    max_iterations: u32,
+    operations: &'a hpom::expand::OperationPlan,
+    behaviors: Option<&'a hpom::expand::BehaviorSequence>,
+    report: Option<&'a hpom::consistency::ConsistencyReport>,
+    infeasibility: &'a Option<Infeasibility>,
+    failure: &'a Option<hpom::expand::StageError>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    execution: &'a Option<hpom::execution::Execution>,
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    signoffs: &'a [hpom::execution::Signoff],
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    reconciliations: &'a [hpom::execution::Reconciliation],
+}
+
+/// A machine state as written: the light part (already a tree: it is the summary too),
+/// then the heavy parts written straight from their types. The iterand is stored apart.
+#[derive(Serialize)]
+struct Written<'a> {
+    #[serde(flatten)]
+    light: &'a Map<String, Value>,
+    history: Vec<StoredRecord>,
+    coarse: StoredPlan<&'a Arc<CoarsePlan>>,
+    fine: StoredPlan<&'a Arc<FinePlan>>,
+    problem: StoredProblem<&'a Actions, &'a Arc<ProblemFiles>>,
+}
+
+/// A machine state as read (without its iterand, which is stored apart).
+#[derive(Deserialize)]
+struct Read {
+    stage: Stage,
+    running: bool,
+    iteration: u32,
+    max_iterations: u32,
+    operations: hpom::expand::OperationPlan,
+    behaviors: Option<hpom::expand::BehaviorSequence>,
+    report: Option<hpom::consistency::ConsistencyReport>,
+    infeasibility: Option<Infeasibility>,
+    failure: Option<hpom::expand::StageError>,
+    #[serde(default)]
+    execution: Option<hpom::execution::Execution>,
+    #[serde(default)]
+    signoffs: Vec<hpom::execution::Signoff>,
+    #[serde(default)]
+    reconciliations: Vec<hpom::execution::Reconciliation>,
+    #[serde(default)]
+    history: Vec<StoredRecord>,
+    #[serde(default)]
+    coarse: StoredPlan<Arc<CoarsePlan>>,
+    #[serde(default)]
+    fine: StoredPlan<Arc<FinePlan>>,
+    #[serde(default)]
+    problem: StoredProblem<Actions, Arc<ProblemFiles>>,
 }
 
 /// A machine state as stored ([`stored_state`]), and the operator's view of it.
@@ -121,88 +251,41 @@ pub struct StoredState {
 /// summary of older rows with the same rule, in SQL.)
 pub const HEAVY: [&str; 5] = ["history", "coarse", "fine", "problem", "iterand"];
 
-/// The machine state as stored, with its summary. The heavy parts are set aside while the
-/// light rest is serialised into a tree (which is the summary too), and are then written
-/// as text straight from their types: the plans are most of the state, and building them
-/// as a tree only to print and drop it was most of a transition's write. They are put back
-/// before this returns (`machine` is `&mut` only for that).
+/// The machine state as stored, with its summary: the plans that an iteration row holds
+/// are references to it, history records are slim.
 ///
 /// The iterand (the behaviors and sequences the iteration plans, two thirds of a CE-4
 /// state) is stored apart and only when it is not the one of `prev`, the state stored
 /// before (`None`: there is none): most transitions leave it as it was, and writing it again
 /// at each was most of what they wrote.
 pub fn stored_state(
-    machine: &mut hpom::Session,
+    machine: &hpom::Session,
     prev: Option<&hpom::Session>,
 ) -> Result<StoredState, ServiceError> {
     let to_json =
         |e: serde_json::Error| ServiceError::Internal(format!("session state to JSON: {e}"));
-    let history: Vec<Value> = machine
-        .history
-        .iter()
-        .map(slim_record)
-        .collect::<Result<_, _>>()
-        .map_err(to_json)?;
-    let kept = (
-        std::mem::take(&mut machine.history),
-        machine.iterand.take(),
-        machine.coarse.take(),
-        machine.problem.take(),
-        machine.fine.take(),
-    );
-    let light = serde_json::to_value(&*machine);
-    (
-        machine.history,
-        machine.iterand,
-        machine.coarse,
-        machine.problem,
-        machine.fine,
-    ) = kept;
-    let Value::Object(mut light) = light.map_err(to_json)? else {
+    let Value::Object(mut light) = serde_json::to_value(light(machine)).map_err(to_json)? else {
         return Err(ServiceError::Internal(
             "a session state serialises to a non-object".into(),
         ));
     };
-    for key in HEAVY {
-        light.remove(key);
-    }
-    let mut text = serde_json::to_string(&light).map_err(to_json)?;
-    text.pop(); // the closing brace; the heavy fields follow
-    // In the order of HEAVY, which names them for the summary.
     let [coarse_row, problem_row, fine_row] = rows_holding(machine);
-    let reference = |n: i64| Ok(json!({ ROW: n }).to_string());
-    let parts = [
-        ("history", serde_json::to_string(&history)),
-        (
-            "coarse",
-            coarse_row.map_or_else(|| serde_json::to_string(&machine.coarse), reference),
-        ),
-        (
-            "fine",
-            fine_row.map_or_else(|| serde_json::to_string(&machine.fine), reference),
-        ),
-        (
-            "problem",
-            match (problem_row, &machine.problem) {
-                (Some(n), Some(p)) => serde_json::to_value(&p.actions)
-                    .map(|actions| json!({ ROW: n, "actions": actions }).to_string()),
-                _ => serde_json::to_string(&machine.problem),
+    let r = &machine.round;
+    let written = Written {
+        light: &light,
+        history: machine.history.iter().map(slim_record).collect(),
+        coarse: stored_plan(coarse_row, r.coarse()),
+        fine: stored_plan(fine_row, r.fine()),
+        problem: match (problem_row, r.problem()) {
+            (Some(iteration), Some(p)) => StoredProblem::Row {
+                iteration,
+                actions: &p.actions,
             },
-        ),
-    ];
-    // The iterand, last in HEAVY, is stored apart.
-    debug_assert!(parts.iter().map(|p| p.0).eq(HEAVY[..4].iter().copied()));
-    for (key, part) in parts {
-        if text.len() > 1 {
-            text.push(',');
-        }
-        text.push('"');
-        text.push_str(key);
-        text.push_str("\":");
-        text.push_str(&part.map_err(to_json)?);
-    }
-    text.push('}');
-    let unchanged = prev.is_some_and(|p| match (&p.iterand, &machine.iterand) {
+            (_, p) => StoredProblem::Whole(p),
+        },
+    };
+    let text = serde_json::to_string(&written).map_err(to_json)?;
+    let unchanged = prev.is_some_and(|p| match (p.round.iterand(), r.iterand()) {
         (Some(a), Some(b)) => same(a, b),
         (None, None) => true,
         _ => false,
@@ -210,9 +293,9 @@ pub fn stored_state(
     let iterand = if unchanged {
         None
     } else {
-        Some(serde_json::to_string(&machine.iterand).map_err(to_json)?)
+        Some(serde_json::to_string(&r.iterand()).map_err(to_json)?)
     };
-    light.insert("has_fine_plan".into(), Value::Bool(machine.fine.is_some()));
+    light.insert("has_fine_plan".into(), Value::Bool(r.fine().is_some()));
     Ok(StoredState {
         text,
         iterand,
@@ -220,43 +303,63 @@ pub fn stored_state(
     })
 }
 
+/// The light part of a machine state.
+fn light(m: &hpom::Session) -> Light<'_> {
+    Light {
+        stage: m.stage,
+        running: m.running,
+        iteration: m.iteration,
+        max_iterations: m.max_iterations,
+        operations: &m.operations,
+        behaviors: m.round.behaviors(),
+        report: m.round.report(),
+        infeasibility: &m.infeasibility,
+        failure: &m.failure,
+        execution: &m.execution,
+        signoffs: &m.signoffs,
+        reconciliations: &m.reconciliations,
+    }
+}
+
+/// A plan as stored: a reference when `row` holds it.
+fn stored_plan<T>(row: Option<i64>, plan: Option<T>) -> StoredPlan<T> {
+    match (row, plan) {
+        (Some(iteration), Some(_)) => StoredPlan::Row { iteration },
+        (_, plan) => StoredPlan::Whole(plan),
+    }
+}
+
 /// A history record as stored: what the iteration row does not hold.
-fn slim_record(rec: &hpom::session::IterationRecord) -> Result<Value, serde_json::Error> {
-    Ok(json!({
-        "iteration": rec.iteration,
-        "infeasibility": serde_json::to_value(&rec.infeasibility)?,
-        ARTIFACTS: {
-            "problem_actions": match &rec.problem {
-                Some(p) => serde_json::to_value(&p.actions)?,
-                None => Value::Null,
-            },
-            "fine": rec.fine.is_some(),
-            "report": rec.report.is_some(),
+fn slim_record(rec: &IterationRecord) -> StoredRecord {
+    StoredRecord::Slim {
+        iteration: rec.iteration,
+        infeasibility: rec.infeasibility.clone(),
+        artifacts: Artifacts {
+            problem_actions: rec.problem.as_ref().map(|p| p.actions.clone()),
+            fine: rec.fine.is_some(),
+            report: rec.report.is_some(),
         },
-    }))
+    }
 }
 
-/// The iteration number a stored plan refers to, if it is a reference.
-fn reference(plan: &Value) -> Option<i64> {
-    plan.get(ROW)?.as_i64()
-}
-
-/// The iteration numbers a stored state's slim history records and plan references point
-/// to.
+/// The iteration numbers whose rows a stored state refers to (its slim history records and
+/// plan references): the rows [`read_machine`] needs.
 pub fn slim_numbers(state: &Value) -> Vec<i64> {
+    let reference = |v: &Value| v.get(ROW).and_then(Value::as_i64);
     let mut numbers: Vec<i64> = state["history"]
         .as_array()
         .map(|h| {
             h.iter()
-                .filter(|r| r.get(ARTIFACTS).is_some() && r.get("coarse").is_none())
+                .filter(|r| r.get(ARTIFACTS).is_some())
                 .filter_map(|r| r["iteration"].as_i64())
                 .collect()
         })
         .unwrap_or_default();
     numbers.extend(
         ["coarse", "problem", "fine"]
-            .iter()
-            .filter_map(|k| reference(&state[*k])),
+            .map(|k| reference(&state[k]))
+            .into_iter()
+            .flatten(),
     );
     numbers
 }
@@ -268,108 +371,131 @@ fn missing(n: i64, what: &str) -> ServiceError {
     ))
 }
 
-/// A row's artifact that a stored state names (`what` for the error when it is not there).
-fn artifact(n: i64, v: &Option<store::JsonText>, what: &str) -> Result<Value, ServiceError> {
-    v.as_ref()
-        .map(store::JsonText::to_value)
-        .ok_or_else(|| missing(n, what))
-}
+/// The rows a stored state refers to, by number.
+struct Rows<'a>(&'a [Iteration]);
 
-/// Problem files as [`hpom::construct::ProblemFiles`] serialises them: the row's four PDDL
-/// texts and the stored action map.
-fn problem_of(n: i64, row: &store::IterationWrite, actions: &Value) -> Result<Value, ServiceError> {
-    let mut p = Map::new();
-    p.insert("actions".into(), actions.clone());
-    for (key, text, what) in [
-        ("standard_domain", &row.domain_standard, "domain"),
-        ("standard_problem", &row.problem_standard, "problem"),
-        ("extended_domain", &row.domain_extended, "extended domain"),
-        (
-            "extended_problem",
-            &row.problem_extended,
-            "extended problem",
-        ),
-    ] {
-        let text = text.clone().ok_or_else(|| missing(n, what))?;
-        p.insert(key.into(), Value::String(text));
-    }
-    Ok(Value::Object(p))
-}
-
-/// Fills the slim history records and the plan references of a stored state from the
-/// session's iteration rows (`rows`: at least those [`slim_numbers`] names), giving the
-/// state as [`hpom::Session`] serialises it.
-pub fn rehydrate(state: &mut Value, rows: &[Iteration]) -> Result<(), ServiceError> {
-    let row = |n: i64| {
-        rows.iter()
+impl Rows<'_> {
+    fn row(&self, n: i64) -> Result<&store::IterationWrite, ServiceError> {
+        self.0
+            .iter()
             .find(|r| r.number == n)
             .map(|r| &r.artifacts)
             .ok_or_else(|| missing(n, "row"))
-    };
-    if let Some(history) = state.get_mut("history").and_then(Value::as_array_mut) {
-        for rec in history.iter_mut() {
-            let Some(m) = rec.as_object_mut() else {
-                continue;
-            };
-            if m.contains_key("coarse") {
-                continue; // stored whole
-            }
-            let Some(flags) = m.remove(ARTIFACTS) else {
-                continue;
-            };
-            let n = m.get("iteration").and_then(Value::as_i64).unwrap_or(0);
-            let row = row(n)?;
-            let coarse = artifact(n, &row.coarse_plan, "coarse plan")?;
-            let problem = match flags.get("problem_actions") {
-                Some(actions) if !actions.is_null() => problem_of(n, row, actions)?,
-                _ => Value::Null,
-            };
-            let optional = |flag: &str, v: &Option<store::JsonText>, what: &str| {
-                if flags.get(flag).and_then(Value::as_bool).unwrap_or(false) {
-                    artifact(n, v, what)
-                } else {
-                    Ok(Value::Null)
-                }
-            };
-            let fine = optional("fine", &row.fine_plan, "fine plan")?;
-            let report = optional("report", &row.report, "report")?;
-            m.insert("coarse".into(), coarse);
-            m.insert("problem".into(), problem);
-            m.insert("fine".into(), fine);
-            m.insert("report".into(), report);
+    }
+
+    /// A JSON artifact of row `n`, read as `T` (`what` names it in the error).
+    fn artifact<T: serde::de::DeserializeOwned>(
+        &self,
+        n: i64,
+        of: impl Fn(&store::IterationWrite) -> &Option<store::JsonText>,
+        what: &str,
+    ) -> Result<T, ServiceError> {
+        let text = of(self.row(n)?).as_ref().ok_or_else(|| missing(n, what))?;
+        text.read().map_err(|e| {
+            ServiceError::Internal(format!("iteration {n}'s stored {what} does not read: {e}"))
+        })
+    }
+
+    /// Row `n`'s problem files, with the action map the state kept.
+    fn problem(&self, n: i64, actions: Actions) -> Result<ProblemFiles, ServiceError> {
+        let row = self.row(n)?;
+        let text = |t: &Option<String>, what: &str| t.clone().ok_or_else(|| missing(n, what));
+        Ok(ProblemFiles {
+            standard_domain: text(&row.domain_standard, "domain")?,
+            standard_problem: text(&row.problem_standard, "problem")?,
+            extended_domain: text(&row.domain_extended, "extended domain")?,
+            extended_problem: text(&row.problem_extended, "extended problem")?,
+            actions,
+        })
+    }
+
+    fn plan<T: serde::de::DeserializeOwned>(
+        &self,
+        p: StoredPlan<Arc<T>>,
+        of: impl Fn(&store::IterationWrite) -> &Option<store::JsonText>,
+        what: &str,
+    ) -> Result<Option<Arc<T>>, ServiceError> {
+        match p {
+            StoredPlan::Whole(p) => Ok(p),
+            StoredPlan::Row { iteration } => self.artifact(iteration, of, what).map(Some),
         }
     }
-    let Some(m) = state.as_object_mut() else {
-        return Ok(());
-    };
-    for (key, what) in [
-        ("coarse", "coarse plan"),
-        ("problem", "problem"),
-        ("fine", "fine plan"),
-    ] {
-        let Some(slot) = m.get_mut(key) else {
-            continue;
+
+    fn record(&self, rec: StoredRecord) -> Result<IterationRecord, ServiceError> {
+        let (iteration, infeasibility, flags) = match rec {
+            StoredRecord::Whole(rec) => return Ok(*rec),
+            StoredRecord::Slim {
+                iteration,
+                infeasibility,
+                artifacts,
+            } => (iteration, infeasibility, artifacts),
         };
-        let Some(n) = reference(slot) else {
-            continue; // stored whole (or none)
+        let n = i64::from(iteration);
+        let problem = match flags.problem_actions {
+            Some(actions) => Some(Arc::new(self.problem(n, actions)?)),
+            None => None,
         };
-        let row = row(n)?;
-        *slot = match key {
-            "problem" => {
-                let actions = slot.get("actions").cloned().unwrap_or(Value::Null);
-                problem_of(n, row, &actions)?
-            }
-            "coarse" => artifact(n, &row.coarse_plan, what)?,
-            _ => artifact(n, &row.fine_plan, what)?,
-        };
+        let fine = flags
+            .fine
+            .then(|| self.artifact(n, |r| &r.fine_plan, "fine plan"))
+            .transpose()?;
+        let report = flags
+            .report
+            .then(|| self.artifact(n, |r| &r.report, "report"))
+            .transpose()?;
+        Ok(IterationRecord {
+            iteration,
+            coarse: self.artifact(n, |r| &r.coarse_plan, "coarse plan")?,
+            problem,
+            fine,
+            report,
+            infeasibility,
+        })
     }
-    Ok(())
 }
 
-/// Reads a whole machine state (slim records rehydrated) into the machine's type.
-pub fn read_machine(state: Value) -> Result<hpom::Session, ServiceError> {
-    serde_json::from_value(state)
-        .map_err(|e| ServiceError::Internal(format!("a stored session state does not read: {e}")))
+/// Reads a stored machine state (`state`, and `iterand`, stored apart) into the machine's
+/// type, its slim history records and plan references filled from the session's iteration
+/// rows (`rows`: at least those [`slim_numbers`] names).
+pub fn read_machine(
+    state: Value,
+    iterand: Value,
+    rows: &[Iteration],
+) -> Result<hpom::Session, ServiceError> {
+    let corrupt =
+        |e: String| ServiceError::Internal(format!("a stored session state does not read: {e}"));
+    let read: Read = serde_json::from_value(state).map_err(|e| corrupt(e.to_string()))?;
+    let iterand: Option<Arc<Iterand>> =
+        serde_json::from_value(iterand).map_err(|e| corrupt(format!("its iterand: {e}")))?;
+    let rows = Rows(rows);
+    let problem = match read.problem {
+        StoredProblem::Whole(p) => p,
+        StoredProblem::Row { iteration, actions } => {
+            Some(Arc::new(rows.problem(iteration, actions)?))
+        }
+    };
+    let parts = hpom::session::SessionParts {
+        stage: read.stage,
+        running: read.running,
+        iteration: read.iteration,
+        max_iterations: read.max_iterations,
+        operations: read.operations,
+        behaviors: read.behaviors,
+        iterand,
+        coarse: rows.plan(read.coarse, |r| &r.coarse_plan, "coarse plan")?,
+        problem,
+        fine: rows.plan(read.fine, |r| &r.fine_plan, "fine plan")?,
+        report: read.report,
+        infeasibility: read.infeasibility,
+        history: (read.history.into_iter())
+            .map(|r| rows.record(r))
+            .collect::<Result<_, _>>()?,
+        failure: read.failure,
+        execution: read.execution,
+        signoffs: read.signoffs,
+        reconciliations: read.reconciliations,
+    };
+    hpom::Session::try_from(parts).map_err(corrupt)
 }
 
 /// How many sessions' machine states [`Machines`] keeps.
@@ -477,7 +603,7 @@ mod tests {
         };
         let id = SessionId::new();
         let (mut machine, mut effects) = hpom::Session::new(&compiled, &scenario).unwrap();
-        let mut iterand = stored_state(&mut machine, None).unwrap().iterand.unwrap();
+        let mut iterand = stored_state(&machine, None).unwrap().iterand.unwrap();
         let (mut iterand_writes, mut transitions) = (0, 0);
         let mut rows: Vec<Iteration> = Vec::new();
         let mut references = 0;
@@ -495,9 +621,9 @@ mod tests {
             } else {
                 hpom::Event::Proceed
             };
-            let (mut next, eff) = hpom::transition(&compiled, &machine, event).unwrap();
-            let t = super::super::transition_write(id, revision, Some(&machine), &mut next, &eff)
-                .unwrap();
+            let (next, eff) = hpom::transition(&compiled, &machine, event).unwrap();
+            let t =
+                super::super::transition_write(id, revision, Some(&machine), &next, &eff).unwrap();
             for w in t.iterations {
                 let at = match rows.iter().position(|r| r.number == w.number) {
                     Some(at) => at,
@@ -530,27 +656,25 @@ mod tests {
                     report
                 );
             }
-            let mut stored: Value = serde_json::from_str(&t.state).unwrap();
+            let stored: Value = serde_json::from_str(&t.state).unwrap();
             assert!(stored.get("iterand").is_none(), "stored apart");
             transitions += 1;
             if let Some(text) = &t.iterand {
                 iterand.clone_from(text);
                 iterand_writes += 1;
             }
-            stored["iterand"] = serde_json::from_str(&iterand).unwrap();
             references += ["coarse", "problem", "fine"]
                 .iter()
-                .filter(|k| reference(&stored[**k]).is_some())
+                .filter(|k| stored[**k].get(ROW).is_some())
                 .count();
-            rehydrate(&mut stored, &rows).unwrap();
+            let back = read_machine(stored, serde_json::from_str(&iterand).unwrap(), &rows);
             assert_eq!(
-                stored,
-                serde_json::to_value(&next).unwrap(),
+                back.unwrap(),
+                next,
                 "revision {} ({:?})",
                 revision + 1,
                 next.stage
             );
-            assert_eq!(read_machine(stored).unwrap(), next);
             machine = next;
             effects = eff;
             revision += 1;
@@ -569,19 +693,16 @@ mod tests {
     #[test]
     fn stored_text_is_the_state_and_the_summary_its_light_part() {
         let (compiled, scenario) = ce4();
-        let (mut machine, _) = hpom::Session::new(&compiled, &scenario).unwrap();
+        let (machine, _) = hpom::Session::new(&compiled, &scenario).unwrap();
         let whole = serde_json::to_value(&machine).unwrap();
-        let stored = stored_state(&mut machine, None).unwrap();
+        let stored = stored_state(&machine, None).unwrap();
         let mut text: Value = serde_json::from_str(&stored.text).unwrap();
         assert!(text.get("iterand").is_none());
         text["iterand"] = serde_json::from_str(&stored.iterand.unwrap()).unwrap();
         assert_eq!(text, whole);
         // Stored after itself, it has its iterand stored already.
         let prev = machine.clone();
-        assert_eq!(
-            stored_state(&mut machine, Some(&prev)).unwrap().iterand,
-            None
-        );
+        assert_eq!(stored_state(&machine, Some(&prev)).unwrap().iterand, None);
         assert_eq!(serde_json::to_value(&machine).unwrap(), whole, "put back");
         let mut light = whole.as_object().unwrap().clone();
         for k in HEAVY {

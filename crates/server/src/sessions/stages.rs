@@ -151,8 +151,8 @@ impl SessionRunner {
                 stage: machine.stage,
                 error: hpom::expand::StageError::Internal(format!("the service failed: {why}")),
             };
-            let (mut next, effects) = hpom::transition(&loaded.compiled, &machine, event)?;
-            let t = transition_write(id, revision, Some(&machine), &mut next, &effects)?;
+            let (next, effects) = hpom::transition(&loaded.compiled, &machine, event)?;
+            let t = transition_write(id, revision, Some(&machine), &next, &effects)?;
             Ok((t, next))
         })
         .await?;
@@ -337,14 +337,8 @@ impl StageWork {
             last_report: Instant::now(),
         };
         let event = hpom::run_stage(&sc, &self.session, &mut observer);
-        let (mut next, effects) = hpom::transition(&loaded.compiled, &self.session, event)?;
-        let mut t = transition_write(
-            self.id,
-            self.revision,
-            Some(&self.session),
-            &mut next,
-            &effects,
-        )?;
+        let (next, effects) = hpom::transition(&loaded.compiled, &self.session, event)?;
+        let mut t = transition_write(self.id, self.revision, Some(&self.session), &next, &effects)?;
         t.lease = (status_of(&next) == SessionStatus::Running).then_some(self.lease);
         Ok((t, next, effects))
     }

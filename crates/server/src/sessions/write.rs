@@ -46,18 +46,15 @@ fn iteration_write(
 
 /// The store write of one transition from `prev` (at `revision`) to `next`. The state is
 /// stored once ([`super::persist`]): the history records this transition adds go to their
-/// iteration rows, in the same transaction as the slim state that points to them. (`next`
-/// is `&mut` only to set its history aside while the rest is serialised; it is returned as
-/// it came.)
+/// iteration rows, in the same transaction as the slim state that points to them.
 pub fn transition_write(
     id: SessionId,
     revision: i64,
     prev: Option<&hpom::Session>,
-    next: &mut hpom::Session,
+    next: &hpom::Session,
     effects: &[Effect],
 ) -> Result<Transition, ServiceError> {
     let stored = super::persist::stored_state(next, prev)?;
-    let next = &*next;
     let before = prev.and_then(super::persist::in_progress);
     let mut iterations = Vec::new();
     let known = prev.map_or(0, |p| p.history.len());

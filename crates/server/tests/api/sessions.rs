@@ -314,11 +314,11 @@ async fn sessions_in_an_automatic_stage_resume_after_a_restart() {
     let job = store.get_job(stored.job).await.unwrap();
     let lib = store.get_library(job.library).await.unwrap();
     let loaded = server::sessions::load(&lib.body, &job.scenario).unwrap();
-    let machine = server::sessions::read_state(&stored.state).unwrap();
-    let (mut next, effects) =
+    let machine =
+        server::sessions::read_machine(stored.state.clone(), stored.iterand.clone(), &[]).unwrap();
+    let (next, effects) =
         hpom::transition(&loaded.compiled, &machine, hpom::Event::Proceed).unwrap();
-    let t =
-        server::sessions::transition_write(sid, 0, Some(&machine), &mut next, &effects).unwrap();
+    let t = server::sessions::transition_write(sid, 0, Some(&machine), &next, &effects).unwrap();
     store.commit_transition(t).await.unwrap();
     store.close().await;
     let app = spawn_on(&db, |_| {}).await;

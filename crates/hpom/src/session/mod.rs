@@ -27,6 +27,9 @@ use crate::value::Value;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
+mod round;
+pub use round::{Round, SessionParts};
+
 /// Where a session is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -163,8 +166,9 @@ pub struct IterationRecord {
     pub infeasibility: Option<Infeasibility>,
 }
 
-/// A session's whole state (what the service persists).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// A session's whole state (what the service persists). Its JSON keeps one optional key
+/// per stage result, in stage order (see [`Round`]).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Session {
     /// Where it is.
     pub stage: Stage,
@@ -176,18 +180,8 @@ pub struct Session {
     pub max_iterations: u32,
     /// Stage 1's result.
     pub operations: OperationPlan,
-    /// Stage 2's result.
-    pub behaviors: Option<BehaviorSequence>,
-    /// Stage 3's result (then the fed-back behaviors of later iterations).
-    pub iterand: Option<Arc<Iterand>>,
-    /// Stage 4's result (then the fed-back coarse plan).
-    pub coarse: Option<Arc<CoarsePlan>>,
-    /// Stage 5's result.
-    pub problem: Option<Arc<ProblemFiles>>,
-    /// Stage 6's result.
-    pub fine: Option<Arc<FinePlan>>,
-    /// Stage 7's result.
-    pub report: Option<ConsistencyReport>,
+    /// What stages 2–7 of the current round made.
+    pub round: Round,
     /// Why there is no plan, when there is none.
     pub infeasibility: Option<Infeasibility>,
     /// Every iteration so far.
@@ -196,13 +190,10 @@ pub struct Session {
     pub failure: Option<StageError>,
     /// The state the current planning round started from, when it started from telemetry:
     /// the behaviors done are history ([`crate::execution`]).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub execution: Option<Execution>,
     /// Every sign-off, oldest first (a later plan never inherits one: see [`Session::signoff`]).
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub signoffs: Vec<Signoff>,
     /// Every telemetry reconciliation, oldest first.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub reconciliations: Vec<Reconciliation>,
 }
 
@@ -452,12 +443,7 @@ impl Session {
                 iteration: 0,
                 max_iterations: scenario.settings.max_iterations.max(1),
                 operations,
-                behaviors: None,
-                iterand: None,
-                coarse: None,
-                problem: None,
-                fine: None,
-                report: None,
+                round: Round::Operations,
                 infeasibility: None,
                 history: Vec::new(),
                 failure: None,
@@ -483,17 +469,15 @@ impl Session {
             .then_some(last)
     }
 
+    /// A new round from the operations: stage 2's behaviors are dropped too.
     fn clear_from_stage2(&mut self) {
-        self.behaviors = None;
+        self.round = Round::Operations;
         self.clear_from_stage3();
     }
 
+    /// A new round from the operator's behaviors (kept, if stage 2 has made them).
     fn clear_from_stage3(&mut self) {
-        self.iterand = None;
-        self.coarse = None;
-        self.problem = None;
-        self.fine = None;
-        self.report = None;
+        self.round = std::mem::replace(&mut self.round, Round::Operations).cut(1);
         self.infeasibility = None;
         self.iteration = 0;
     }
@@ -516,22 +500,23 @@ impl Session {
         mut self,
         f: impl FnOnce(&BehaviorSequence) -> Result<BehaviorSequence, StageError>,
     ) -> Result<(Session, Vec<Effect>), String> {
-        let seq = self.behaviors.as_ref().ok_or("no behaviors yet")?;
-        self.behaviors = Some(f(seq).map_err(|e| e.to_string())?);
+        let seq = self.round.behaviors().ok_or("no behaviors yet")?;
+        let behaviors = f(seq).map_err(|e| e.to_string())?;
+        self.round = Round::Behaviors { behaviors };
         self.clear_from_stage3();
         Ok(self.wait(Stage::CoarseBehaviors))
     }
 
     fn record(&mut self) -> Effect {
-        if let Some(coarse) = &self.coarse {
+        if let Some(coarse) = self.round.coarse() {
             // Numbered through the whole session (a revision or a round from telemetry
             // starts `iteration` again), as the service numbers stored iterations.
             self.history.push(IterationRecord {
                 iteration: self.history.len() as u32 + 1,
                 coarse: coarse.clone(),
-                problem: self.problem.clone(),
-                fine: self.fine.clone(),
-                report: self.report.clone(),
+                problem: self.round.problem().cloned(),
+                fine: self.round.fine().cloned(),
+                report: self.round.report().cloned(),
                 infeasibility: self.infeasibility.clone(),
             });
         }
@@ -544,6 +529,33 @@ impl Session {
 /// The pure transition function. Operator edits that need the library (choosing an option,
 /// reordering) are checked against `lib`.
 pub fn transition(
+    lib: &Compiled,
+    session: &Session,
+    event: Event,
+) -> Result<(Session, Vec<Effect>), TransitionError> {
+    let next = step(lib, session, event);
+    if let Ok((s, _)) = &next {
+        debug_assert!(
+            s.round_fits_stage(),
+            "round at level {} in {:?}",
+            s.round.level(),
+            s.stage
+        );
+    }
+    next
+}
+
+impl Session {
+    /// Whether the round holds what the stage can have ([`Round::level_bounds`]); every
+    /// transition keeps it so.
+    pub fn round_fits_stage(&self) -> bool {
+        let (least, most) = Round::level_bounds(self.stage, self.running);
+        (least..=most).contains(&self.round.level())
+    }
+}
+
+/// One transition, before its result is checked.
+fn step(
     lib: &Compiled,
     session: &Session,
     event: Event,
@@ -603,7 +615,9 @@ pub fn transition(
         } if waiting(Stage::CoarseBehaviors) => s
             .edit_behaviors(|seq| adjust_behavior(lib, seq, behavior, edit))
             .map_err(|m| reject.because(&m)),
-        Event::Proceed if waiting(Stage::CoarseBehaviors) && session.behaviors.is_some() => {
+        Event::Proceed
+            if waiting(Stage::CoarseBehaviors) && session.round.behaviors().is_some() =>
+        {
             proceed_to_instructions(s, &reject)
         }
         Event::StageCompleted { stage, output } => {
@@ -614,7 +628,7 @@ pub fn transition(
         }
         Event::Revise { to } if session.stage == Stage::AwaitingRevision => revise(s, to, &reject),
         Event::Accept if session.stage == Stage::AwaitingRevision => {
-            if s.fine.is_none() {
+            if s.round.fine().is_none() {
                 return Err(reject.because("there is no fine plan to accept"));
             }
             s.stage = Stage::Accepted;
@@ -660,7 +674,7 @@ fn sign_off(
     signoff: Signoff,
     reject: &Reject,
 ) -> Result<(Session, Vec<Effect>), TransitionError> {
-    if session.fine.is_none() {
+    if session.round.fine().is_none() {
         return Err(reject.because("there is no fine plan to sign"));
     }
     if signoff.iteration as usize != session.history.len() {
@@ -679,7 +693,7 @@ fn telemetry(
     execution: Option<Box<Execution>>,
     reject: &Reject,
 ) -> Result<(Session, Vec<Effect>), TransitionError> {
-    if session.fine.is_none() {
+    if session.round.fine().is_none() {
         return Err(reject.because("there is no fine plan to reconcile with"));
     }
     let mut s = session.clone();
@@ -691,11 +705,9 @@ fn telemetry(
     rec.new_iteration = Some(s.history.len() as u32 + 1);
     s.reconciliations.push(rec);
     s.execution = Some(*e);
-    // The round plans the operator's behaviors again (`iterand`, the accepted
-    // round's); the old fine plan is history now, kept in `history`.
-    s.fine = None;
-    s.problem = None;
-    s.report = None;
+    // The round plans the accepted round's behaviors again (its `iterand`); the old plans
+    // are history now, kept in `history`.
+    s.round = std::mem::replace(&mut s.round, Round::Operations).cut(2);
     s.infeasibility = None;
     Ok(s.run(Stage::InstructionExpansion))
 }
@@ -706,7 +718,7 @@ fn proceed_to_instructions(
     reject: &Reject,
 ) -> Result<(Session, Vec<Effect>), TransitionError> {
     // What the rover has done is history: a revision keeps it first, unchanged.
-    if let (Some(e), Some(b)) = (&s.execution, &s.behaviors) {
+    if let (Some(e), Some(b)) = (&s.execution, s.round.behaviors()) {
         crate::execution::check_history(&b.behaviors, e)
             .map_err(|m| reject.because(&m.to_string()))?;
     }
@@ -725,7 +737,7 @@ fn revise(
             s.clear_from_stage2();
             Ok(s.wait(Stage::OperationPlanning))
         }
-        Stage::CoarseBehaviors if s.behaviors.is_some() => {
+        Stage::CoarseBehaviors if s.round.behaviors().is_some() => {
             s.clear_from_stage3();
             Ok(s.wait(Stage::CoarseBehaviors))
         }
@@ -768,45 +780,48 @@ fn edited_operations(
     Ok(list)
 }
 
+/// A stage's output taken into the round: the round moves on by one stage, or ends waiting
+/// for revision with a finding.
 fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect>), String> {
+    let round = std::mem::replace(&mut s.round, Round::Operations);
+    let level = round.level();
+    let taken = |next: Option<Round>, what: &str| {
+        next.ok_or_else(|| {
+            format!(
+                "stage {:?} cannot take {what} on a round at level {level}",
+                s.stage
+            )
+        })
+    };
+    let replanning = s.execution.is_some();
     match (s.stage, output) {
-        (Stage::CoarseBehaviors, StageOutput::Behaviors(b)) => {
-            s.behaviors = Some(b);
+        (Stage::CoarseBehaviors, StageOutput::Behaviors(behaviors)) if level == 0 => {
+            s.round = Round::Behaviors { behaviors };
             Ok(s.wait(Stage::CoarseBehaviors))
         }
         (Stage::InstructionGeneration, StageOutput::Sequences { sequences }) => {
-            let behaviors = s.behaviors.clone().ok_or("no behaviors")?;
-            s.iterand = Some(Arc::new(Iterand {
-                behaviors,
-                sequences,
-            }));
+            s.round = taken(round.with_sequences(sequences), "sequences")?;
             Ok(s.run(Stage::InstructionExpansion))
         }
-        (Stage::InstructionExpansion, StageOutput::Coarse(c)) => {
-            s.coarse = Some(Arc::new(c));
+        (Stage::InstructionExpansion, StageOutput::Coarse(c)) if !replanning => {
+            s.round = taken(round.with_coarse(None, c), "a coarse plan")?;
             s.iteration = 1;
             Ok(s.run(Stage::ProblemConstruction))
         }
-        (Stage::InstructionExpansion, StageOutput::Replan(r)) if s.execution.is_some() => {
+        (Stage::InstructionExpansion, StageOutput::Replan(r)) if replanning => {
             let (iterand, coarse) = *r;
-            s.iterand = Some(Arc::new(iterand));
-            s.coarse = Some(Arc::new(coarse));
+            s.round = taken(round.with_coarse(Some(iterand), coarse), "a re-plan")?;
             s.iteration = 1;
             Ok(s.run(Stage::ProblemConstruction))
         }
         (Stage::ProblemConstruction, StageOutput::Problem(p)) => {
-            s.problem = Some(Arc::new(p));
+            s.round = taken(round.with_problem(p), "problem files")?;
             Ok(s.run(Stage::Solving))
         }
-        (
-            Stage::CoarseBehaviors
-            | Stage::InstructionGeneration
-            | Stage::InstructionExpansion
-            | Stage::ProblemConstruction
-            | Stage::Solving
-            | Stage::ConsistencyAnalysis,
-            StageOutput::Infeasible(i),
-        ) => {
+        (stage, StageOutput::Infeasible(i))
+            if stage.is_automatic() || stage == Stage::CoarseBehaviors =>
+        {
+            s.round = round;
             s.infeasibility = Some(i);
             let rec = s.record();
             let (s, mut eff) = s.wait(Stage::AwaitingRevision);
@@ -815,19 +830,19 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
         }
         (Stage::Solving, StageOutput::Unpinned(u)) => {
             let (coarse, problem, fine) = *u;
-            s.coarse = Some(Arc::new(coarse));
-            s.problem = Some(Arc::new(problem));
-            s.fine = Some(Arc::new(fine));
-            s.infeasibility = None;
+            s.round = taken(
+                round.with_fine(Some((coarse, problem)), fine),
+                "a fine plan",
+            )?;
             Ok(s.run(Stage::ConsistencyAnalysis))
         }
         (Stage::Solving, StageOutput::Fine(f)) => {
-            s.fine = Some(Arc::new(f));
-            s.infeasibility = None;
+            s.round = taken(round.with_fine(None, f), "a fine plan")?;
             Ok(s.run(Stage::ConsistencyAnalysis))
         }
         (Stage::ConsistencyAnalysis, StageOutput::Analysis { report, next }) => {
-            Ok(analysed(s, report, next))
+            s.round = taken(round.with_report(report), "a report")?;
+            Ok(analysed(s, next))
         }
         (stage, out) => Err(format!(
             "stage {stage:?} cannot take output {}",
@@ -839,16 +854,13 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
     }
 }
 
-/// Stage 7's report taken: accepted when consistent, else the next iteration when the loop
-/// can fix what it found, else the operator's turn.
-fn analysed(
-    mut s: Session,
-    report: ConsistencyReport,
-    next: Option<Box<(Iterand, CoarsePlan)>>,
-) -> (Session, Vec<Effect>) {
-    let consistent = report.consistent;
-    let fixable = report.fixable;
-    s.report = Some(report);
+/// Stage 7's report taken (the round is analysed): accepted when consistent, else the next
+/// iteration when the loop can fix what it found, else the operator's turn.
+fn analysed(mut s: Session, next: Option<Box<(Iterand, CoarsePlan)>>) -> (Session, Vec<Effect>) {
+    let (consistent, fixable) = s
+        .round
+        .report()
+        .map_or((false, false), |r| (r.consistent, r.fixable));
     let rec = s.record();
     if consistent {
         s.stage = Stage::Accepted;
@@ -866,9 +878,8 @@ fn analysed(
     match next {
         Some(n) if fixable && s.iteration < s.max_iterations => {
             let (iterand, coarse) = *n;
-            s.iterand = Some(Arc::new(iterand));
-            s.coarse = Some(Arc::new(coarse));
-            s.problem = None;
+            s.round =
+                std::mem::replace(&mut s.round, Round::Operations).next_iteration(iterand, coarse);
             s.iteration += 1;
             let (s, mut eff) = s.run(Stage::ProblemConstruction);
             eff.insert(0, rec);
@@ -975,7 +986,7 @@ pub fn run_stage(
             output: Box::new(StageOutput::Infeasible(refusal(
                 &sc.ctx,
                 &session.operations,
-                session.behaviors.as_ref(),
+                session.round.behaviors(),
                 &error,
                 stage.number().unwrap_or(0),
                 None,
@@ -985,14 +996,7 @@ pub fn run_stage(
     }
 }
 
-/// What an earlier stage left in the session, which this stage needs (`what` names it in
-/// the internal fault if it is missing).
-fn needed<'s, T>(x: &'s Option<T>, what: &str) -> Result<&'s T, StageError> {
-    x.as_ref()
-        .ok_or_else(|| StageError::Internal(format!("no {what}")))
-}
-
-/// The session's current stage, run.
+/// The session's current stage, run on the round's results it needs.
 fn stage_output(
     sc: &StageContext,
     session: &Session,
@@ -1000,36 +1004,52 @@ fn stage_output(
 ) -> Result<StageOutput, StageError> {
     // A round from telemetry plans from the reported state, not the scenario's start.
     let initial = session.execution.as_ref().map_or(&sc.initial, |e| &e.state);
-    match session.stage {
-        Stage::InstructionExpansion if session.execution.is_some() => {
-            let it = needed(&session.iterand, "behaviors to re-plan")?;
-            let e = needed(&session.execution, "execution")?;
-            replan_input(&sc.ctx, &it.behaviors.behaviors, e)
-                .map(|r| StageOutput::Replan(Box::new(r)))
-        }
-        Stage::CoarseBehaviors => {
+    match (session.stage, &session.round) {
+        (Stage::CoarseBehaviors, Round::Operations) => {
             coarse_behaviors(sc.ctx.lib, &session.operations).map(StageOutput::Behaviors)
         }
-        Stage::InstructionGeneration => {
-            let b = needed(&session.behaviors, "behaviors")?;
-            instruction_generation(sc.ctx.lib, b)
+        (Stage::InstructionGeneration, Round::Behaviors { behaviors }) => {
+            instruction_generation(sc.ctx.lib, behaviors)
                 .map(|sequences| StageOutput::Sequences { sequences })
         }
-        Stage::InstructionExpansion => {
-            let it = needed(&session.iterand, "sequences")?;
-            instruction_expansion(&sc.ctx, initial, &it.behaviors, &it.sequences)
-                .map(StageOutput::Coarse)
+        (Stage::InstructionExpansion, Round::Sequences { iterand, .. }) => {
+            match &session.execution {
+                Some(e) => replan_input(&sc.ctx, &iterand.behaviors.behaviors, e)
+                    .map(|r| StageOutput::Replan(Box::new(r))),
+                None => {
+                    instruction_expansion(&sc.ctx, initial, &iterand.behaviors, &iterand.sequences)
+                        .map(StageOutput::Coarse)
+                }
+            }
         }
-        Stage::ProblemConstruction => problem_stage(sc, session, initial),
-        Stage::Solving => {
-            let it = needed(&session.iterand, "sequences")?;
-            let coarse = needed(&session.coarse, "coarse plan")?;
-            let files = needed(&session.problem, "problem")?;
-            solve_stage(sc, session, it, coarse, files, initial, observer)
-        }
-        Stage::ConsistencyAnalysis => analysis_stage(sc, session),
-        other => Err(StageError::Internal(format!(
-            "stage {other:?} has no function to run"
+        (
+            Stage::ProblemConstruction,
+            Round::Coarse {
+                iterand, coarse, ..
+            },
+        ) => problem_stage(sc, session, iterand, coarse, initial),
+        (
+            Stage::Solving,
+            Round::Problem {
+                iterand,
+                coarse,
+                problem,
+                ..
+            },
+        ) => solve_stage(sc, session, iterand, coarse, problem, initial, observer),
+        (
+            Stage::ConsistencyAnalysis,
+            Round::Fine {
+                iterand,
+                coarse,
+                fine,
+                ..
+            },
+        ) => analysis_stage(sc, session, iterand, coarse, fine),
+        // The transitions never make another pair (`Round::level_bounds`).
+        (stage, round) => Err(StageError::Internal(format!(
+            "stage {stage:?} has no function to run on a round at level {}",
+            round.level()
         ))),
     }
 }
@@ -1038,10 +1058,10 @@ fn stage_output(
 fn problem_stage(
     sc: &StageContext,
     session: &Session,
+    it: &Iterand,
+    coarse: &CoarsePlan,
     initial: &SimState,
 ) -> Result<StageOutput, StageError> {
-    let it = needed(&session.iterand, "sequences")?;
-    let coarse = needed(&session.coarse, "coarse plan")?;
     // The precheck's budgets count from the scenario's start; a round from telemetry
     // leaves the question to the planner (whose failure is explained all the same).
     if session.execution.is_none()
@@ -1060,10 +1080,13 @@ fn problem_stage(
 }
 
 /// Stage 7, and what it feeds back when the plans differ.
-fn analysis_stage(sc: &StageContext, session: &Session) -> Result<StageOutput, StageError> {
-    let coarse = needed(&session.coarse, "coarse plan")?;
-    let fine = needed(&session.fine, "fine plan")?;
-    let it = needed(&session.iterand, "sequences")?;
+fn analysis_stage(
+    sc: &StageContext,
+    session: &Session,
+    it: &Iterand,
+    coarse: &CoarsePlan,
+    fine: &FinePlan,
+) -> Result<StageOutput, StageError> {
     let report = consistency_analysis_with(
         &sc.ctx,
         &it.behaviors.behaviors,
