@@ -89,11 +89,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cold.push(t2 - t1);
         warm.push(t3 - t2);
         summary = format!(
-            "{} points, {:.1} m (straight 500 m), climb {:.1} m, max slope {:.1}°",
+            "{} points, {:.1} m (straight 500 m), climb {:.1} m, max slope {:.1}°, {} expansions",
             path.points.len(),
             path.length_m,
             path.climb_m,
-            path.max_slope_deg
+            path.max_slope_deg,
+            path.expansions
         );
     }
     println!("terrain path bench: {N} × {N} DEM at {RES} m, start→goal 1000 cells, {RUNS} runs");

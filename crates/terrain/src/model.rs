@@ -154,6 +154,9 @@ pub struct Attitude {
     pub normal: [f64; 3],
 }
 
+/// The search packs cell indices in 31 bits.
+const MAX_CELLS: u64 = 1 << 31;
+
 /// Cache word: 0 = not evaluated, 1..=6 = [`Blocker::code`], else the cost factor's f32 bits.
 const UNKNOWN: u32 = 0;
 
@@ -216,13 +219,22 @@ fn disc_offsets(radius_m: f64, resolution: f64) -> Vec<(isize, isize)> {
 
 impl TerrainModel {
     /// A model of `dem` with an optional hazard mask (resampled onto the DEM grid by
-    /// nearest cell). Fails on limits that are not positive numbers.
+    /// nearest cell). Fails on limits that are not positive numbers, or a DEM of 2³¹ cells
+    /// or more.
     pub fn new(
         dem: Dem,
         hazards: Option<&HazardMask>,
         limits: RoverLimits,
     ) -> Result<Self, TerrainError> {
         check_limits(&limits)?;
+        let cells = dem.elevations().len() as u64;
+        if cells >= MAX_CELLS {
+            return Err(TerrainError::TooLarge {
+                width: dem.width() as u64,
+                height: dem.height() as u64,
+                max_cells: MAX_CELLS - 1,
+            });
+        }
         let res = dem.resolution();
         let disc = disc_offsets(limits.footprint_radius_m, res);
         let sum_dx2 = disc.iter().map(|&(dc, _)| (dc as f64 * res).powi(2)).sum();

@@ -29,6 +29,8 @@ pub struct TerrainPath {
     pub pitch_deg: [f64; 2],
     /// `[min, max]` roll over those cells (positive right side down).
     pub roll_deg: [f64; 2],
+    /// Cells the A* expanded (a measure of the search's work).
+    pub expansions: usize,
 }
 
 /// Elevation at a point, falling back to the containing cell (a path never leaves known
@@ -45,7 +47,11 @@ fn elevation(model: &TerrainModel, (x, y): (f64, f64)) -> f64 {
 }
 
 /// Measures a checked polyline: 3-D length, climb, slopes and attitudes.
-pub(crate) fn summarize(model: &TerrainModel, points: &[(f64, f64)]) -> TerrainPath {
+pub(crate) fn summarize(
+    model: &TerrainModel,
+    points: &[(f64, f64)],
+    expansions: usize,
+) -> TerrainPath {
     let mut path = TerrainPath {
         points: points
             .iter()
@@ -60,6 +66,7 @@ pub(crate) fn summarize(model: &TerrainModel, points: &[(f64, f64)]) -> TerrainP
         max_slope_deg: 0.0,
         pitch_deg: [f64::INFINITY, f64::NEG_INFINITY],
         roll_deg: [f64::INFINITY, f64::NEG_INFINITY],
+        expansions,
     };
     for pair in points.windows(2) {
         measure_profile(model, pair[0], pair[1], &mut path);

@@ -48,8 +48,8 @@ pub fn plan_path(
         endpoint_cell(model, start).map_err(|b| no_path(NoPathReason::StartBlocked(b)))?;
     let goal_cell =
         endpoint_cell(model, goal).map_err(|b| no_path(NoPathReason::GoalBlocked(b)))?;
-    let cells = match astar(model, start_cell, goal_cell, limits) {
-        Ok(cells) => cells,
+    let (cells, expansions) = match astar(model, start_cell, goal_cell, limits) {
+        Ok(found) => found,
         Err(failure) => return Err(explain_failure(model, goal, failure)),
     };
     let mut points: Vec<(f64, f64)> = cells.iter().map(|&c| model.dem().cell_center(c)).collect();
@@ -60,7 +60,7 @@ pub fn plan_path(
     points[0] = start;
     points[last] = goal;
     let points = string_pull(model, &points);
-    Ok(summarize(model, &points))
+    Ok(summarize(model, &points, expansions))
 }
 
 fn endpoint_cell(model: &TerrainModel, (x, y): (f64, f64)) -> Result<Cell, Blocker> {
@@ -127,14 +127,49 @@ impl PartialOrd for Open {
     }
 }
 
-/// Per-search arrays, zero-initialised (so untouched pages cost nothing).
+/// Per-search node words, zero-initialised (so pages the search never touches cost
+/// nothing): `g` as f32 bits in the high half; parent index + 1 in the low 31 bits (0 = not
+/// reached); bit 31 = closed.
 struct State {
     width: usize,
-    g: Vec<f32>,
-    /// Parent index + 1; 0 = not reached.
-    parent: Vec<u32>,
-    closed: Vec<bool>,
+    nodes: Vec<u64>,
     heap: BinaryHeap<Open>,
+}
+
+const CLOSED: u64 = 1 << 31;
+const PARENT: u64 = CLOSED - 1;
+
+impl State {
+    fn g(&self, idx: usize) -> f32 {
+        f32::from_bits((self.nodes[idx] >> 32) as u32)
+    }
+
+    fn set(&mut self, idx: usize, g: f32, parent: usize) {
+        self.nodes[idx] = (u64::from(g.to_bits()) << 32) | (parent as u64 + 1);
+    }
+
+    fn reached(&self, idx: usize) -> bool {
+        self.nodes[idx] & PARENT != 0
+    }
+
+    fn closed(&self, idx: usize) -> bool {
+        self.nodes[idx] & CLOSED != 0
+    }
+
+    fn parent(&self, idx: usize) -> usize {
+        (self.nodes[idx] & PARENT) as usize - 1
+    }
+
+    fn trace(&self, goal_idx: usize) -> Vec<Cell> {
+        let mut cells = vec![(goal_idx % self.width, goal_idx / self.width)];
+        let mut idx = goal_idx;
+        while self.parent(idx) != idx {
+            idx = self.parent(idx);
+            cells.push((idx % self.width, idx / self.width));
+        }
+        cells.reverse();
+        cells
+    }
 }
 
 const NEIGHBOURS: [(isize, isize); 8] = [
@@ -160,39 +195,36 @@ fn astar(
     start: Cell,
     goal: Cell,
     limits: &SearchLimits,
-) -> Result<Vec<Cell>, Failure> {
+) -> Result<(Vec<Cell>, usize), Failure> {
     let dem = model.dem();
     let (w, h, res) = (dem.width(), dem.height(), dem.resolution());
-    let n = w * h;
     let mut st = State {
         width: w,
-        g: vec![0.0; n],
-        parent: vec![0; n],
-        closed: vec![false; n],
+        nodes: vec![0; w * h],
         heap: BinaryHeap::new(),
     };
     let start_idx = start.1 * w + start.0;
-    st.parent[start_idx] = start_idx as u32 + 1;
+    st.set(start_idx, 0.0, start_idx);
     st.heap.push(Open {
         f: octile(start, goal, res),
         g: 0.0,
         idx: start_idx as u32,
     });
-    let mut nearest = (start, f64::INFINITY);
+    let mut nearest = (start, usize::MAX);
     let mut expansions = 0;
     while let Some(open) = st.heap.pop() {
         let idx = open.idx as usize;
-        if st.closed[idx] || open.g > st.g[idx] {
+        if st.closed(idx) || open.g > st.g(idx) {
             continue;
         }
-        st.closed[idx] = true;
+        st.nodes[idx] |= CLOSED;
         let cell = (idx % w, idx / w);
         if cell == goal {
-            return Ok(st.trace(idx));
+            return Ok((st.trace(idx), expansions));
         }
-        let d = (cell.0.abs_diff(goal.0) as f64).hypot(cell.1.abs_diff(goal.1) as f64);
-        if d < nearest.1 {
-            nearest = (cell, d);
+        let (dx, dy) = (cell.0.abs_diff(goal.0), cell.1.abs_diff(goal.1));
+        if dx * dx + dy * dy < nearest.1 {
+            nearest = (cell, dx * dx + dy * dy);
         }
         expansions += 1;
         if expansions > limits.max_expansions {
@@ -223,23 +255,21 @@ fn expand(
     let Ok(f_here) = model.cell_cost(cell) else {
         return;
     };
-    let g_here = st.g[idx];
-    let free = |c: isize, r: isize| {
-        c >= 0
-            && r >= 0
-            && (c as usize) < w
-            && (r as usize) < h
-            && model.cell_cost((c as usize, r as usize)).is_ok()
-    };
+    let g_here = st.g(idx);
+    let inside = |c: isize, r: isize| c >= 0 && r >= 0 && (c as usize) < w && (r as usize) < h;
+    let free =
+        |c: isize, r: isize| inside(c, r) && model.cell_cost((c as usize, r as usize)).is_ok();
     let (c0, r0) = (cell.0 as isize, cell.1 as isize);
+    let half_straight = (res * 0.5) as f32;
+    let half_diagonal = (res * std::f64::consts::FRAC_1_SQRT_2) as f32;
     for (dc, dr) in NEIGHBOURS {
         let (c, r) = (c0 + dc, r0 + dr);
-        if c < 0 || r < 0 || c as usize >= w || r as usize >= h {
+        if !inside(c, r) {
             continue;
         }
         let next = (c as usize, r as usize);
         let nidx = next.1 * w + next.0;
-        if st.closed[nidx] {
+        if st.closed(nidx) {
             continue;
         }
         let Ok(f_next) = model.cell_cost(next) else {
@@ -249,34 +279,20 @@ fn expand(
         if diagonal && !(free(c0 + dc, r0) && free(c0, r0 + dr)) {
             continue;
         }
-        let step = if diagonal {
-            res * std::f64::consts::SQRT_2
+        let half = if diagonal {
+            half_diagonal
         } else {
-            res
+            half_straight
         };
-        let g = g_here + (step * 0.5) as f32 * (f_here + f_next);
-        if st.parent[nidx] == 0 || g < st.g[nidx] {
-            st.g[nidx] = g;
-            st.parent[nidx] = idx as u32 + 1;
+        let g = g_here + half * (f_here + f_next);
+        if !st.reached(nidx) || g < st.g(nidx) {
+            st.set(nidx, g, idx);
             st.heap.push(Open {
                 f: g + octile(next, goal, res),
                 g,
                 idx: nidx as u32,
             });
         }
-    }
-}
-
-impl State {
-    fn trace(&self, goal_idx: usize) -> Vec<Cell> {
-        let mut cells = vec![(goal_idx % self.width, goal_idx / self.width)];
-        let mut idx = goal_idx;
-        while self.parent[idx] as usize != idx + 1 {
-            idx = self.parent[idx] as usize - 1;
-            cells.push((idx % self.width, idx / self.width));
-        }
-        cells.reverse();
-        cells
     }
 }
 
