@@ -254,3 +254,38 @@ fn same_cell_start_and_goal() {
     let path = plan_path(&m, (10.2, 10.2), (10.7, 10.6), &search()).unwrap();
     assert_eq!(path.points.len(), 2);
 }
+
+#[test]
+#[should_panic(expected = "path crosses bad ground")]
+fn checker_rejects_a_straight_line_through_the_steep_crater() {
+    let dem = crater(35.0);
+    let p = |x: f64| terrain::Point3 {
+        x,
+        y: 100.0,
+        z: 0.0,
+    };
+    let path = terrain::TerrainPath {
+        points: vec![p(20.0), p(180.0)],
+        length_m: 160.0,
+        climb_m: 0.0,
+        max_slope_deg: 0.0,
+        pitch_deg: [0.0, 0.0],
+        roll_deg: [0.0, 0.0],
+        expansions: 0,
+    };
+    Checker {
+        dem: &dem,
+        hazards: None,
+        limits: limits(20.0, 1.5),
+    }
+    .check(&path);
+}
+
+#[test]
+fn boulder_path_is_not_the_straight_line() {
+    let dem = dem_via_tiff(150, 150, 0.5, 0.0, 75.0, |_, _| 0.0);
+    let mask = boulders();
+    let m = model(dem, Some(&mask), limits(20.0, 0.75));
+    let path = plan_path(&m, (3.0, 37.0), (72.0, 30.0), &search()).unwrap();
+    assert!(path.points.len() > 3, "{} points", path.points.len());
+}
