@@ -39,3 +39,20 @@ pub fn positive_seconds(s: &str) -> Result<f64, String> {
         _ => Err(format!("must be a positive number of seconds, found {s}")),
     }
 }
+
+/// Reads the scenario's terrain rasters (`map.terrain`, files relative to `dir`, the
+/// scenario's folder) into its map, or says which one is wrong and why.
+pub fn attach_terrain(
+    compiled: &hpom::Compiled,
+    scenario: &mut hpom::Scenario,
+    dir: &Path,
+    scenario_name: &str,
+) -> Result<(), String> {
+    let mut read = |name: &str| {
+        let path = dir.join(name);
+        std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))
+    };
+    let limits = terrain::DecodeLimits::default();
+    hpom::terrain::attach(compiled, scenario, &mut read, &limits)
+        .map_err(|e| format!("{scenario_name}: {e}"))
+}

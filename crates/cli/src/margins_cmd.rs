@@ -90,15 +90,20 @@ pub fn run(args: MarginsArgs) -> ExitCode {
         }
     };
     let registry = hpom::Registry::builtin();
-    let (compiled, scenario) = match hpom::load(&library_src.text, &scenario_src.text, &registry) {
-        Ok(x) => x,
-        Err(issues) => {
-            for i in &issues.0 {
-                eprintln!("{} / {}: {i}", library_src.name, scenario_src.name);
+    let (compiled, mut scenario) =
+        match hpom::load(&library_src.text, &scenario_src.text, &registry) {
+            Ok(x) => x,
+            Err(issues) => {
+                for i in &issues.0 {
+                    eprintln!("{} / {}: {i}", library_src.name, scenario_src.name);
+                }
+                return ExitCode::from(2);
             }
-            return ExitCode::from(2);
-        }
-    };
+        };
+    if let Err(e) = input::attach_terrain(&compiled, &mut scenario, &dir, &scenario_src.name) {
+        eprintln!("{e}");
+        return ExitCode::from(2);
+    }
     let session = match hpom::run_with_budget(&compiled, &scenario, &registry) {
         Ok(s) => s,
         Err(e) => {

@@ -124,26 +124,31 @@ pub(crate) fn load_scenario(
         }
     };
     let registry = hpom::Registry::builtin();
-    let (compiled, scenario) = match hpom::load(&library_src.text, &scenario_src.text, &registry) {
-        Ok(x) => x,
-        Err(issues) => {
-            // Structural faults of either file, or semantic ones of the library, then the
-            // scenario's: say which file.
-            let lib_ok = hpom::parse_library(&library_src.text)
-                .ok()
-                .and_then(|l| hpom::check_library(&l, &registry).ok())
-                .is_some();
-            let file = if lib_ok {
-                &scenario_src.name
-            } else {
-                &library_src.name
-            };
-            for i in &issues.0 {
-                eprintln!("{file}: {i}");
+    let (compiled, mut scenario) =
+        match hpom::load(&library_src.text, &scenario_src.text, &registry) {
+            Ok(x) => x,
+            Err(issues) => {
+                // Structural faults of either file, or semantic ones of the library, then the
+                // scenario's: say which file.
+                let lib_ok = hpom::parse_library(&library_src.text)
+                    .ok()
+                    .and_then(|l| hpom::check_library(&l, &registry).ok())
+                    .is_some();
+                let file = if lib_ok {
+                    &scenario_src.name
+                } else {
+                    &library_src.name
+                };
+                for i in &issues.0 {
+                    eprintln!("{file}: {i}");
+                }
+                return None;
             }
-            return None;
-        }
-    };
+        };
+    if let Err(e) = input::attach_terrain(&compiled, &mut scenario, &dir, &scenario_src.name) {
+        eprintln!("{e}");
+        return None;
+    }
     Some((scenario_src.name, compiled, scenario, registry))
 }
 

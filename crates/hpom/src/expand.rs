@@ -423,10 +423,10 @@ pub fn job_of(lib: &Library, sc: &Scenario) -> Job {
     }
 }
 
-/// The rover's state at the origin.
+/// The rover's state at the origin (on a DEM, its attitude is the ground's under it).
 pub fn initial_state(job: &Job, sc: &Scenario) -> SimState {
     let wp = job.map.waypoint(&sc.rover.position);
-    SimState {
+    let mut s = SimState {
         time: 0.0,
         position: wp.map_or(Point { x: 0.0, y: 0.0 }, |w| w.point()),
         waypoint: wp.map(|w| w.name.clone()),
@@ -435,6 +435,20 @@ pub fn initial_state(job: &Job, sc: &Scenario) -> SimState {
         pitch: sc.rover.pitch_deg,
         work_mode: sc.rover.work_mode.clone(),
         energy: sc.rover.energy,
+    };
+    settle_attitude(job, &mut s);
+    s
+}
+
+/// On a DEM, the rover's pitch and roll are those of the ground under its footprint for
+/// its heading (elsewhere, what the scenario or telemetry said).
+fn settle_attitude(job: &Job, state: &mut SimState) {
+    let Some(model) = job.map.terrain_model() else {
+        return;
+    };
+    let p = state.position;
+    if let Some((pitch, roll)) = crate::terrain::attitude(model, p.x, p.y, state.heading) {
+        (state.pitch, state.roll) = (pitch, roll);
     }
 }
 
@@ -1234,9 +1248,15 @@ impl<'a> Expansion<'a> {
         // State changes at the end of the instruction.
         state.time += duration;
         state.energy = (state.energy + energy).min(self.ctx.job.rover.energy_max);
+        let moved = sets
+            .iter()
+            .any(|(f, _)| matches!(*f, "position" | "heading"));
         for (field, v) in sets {
             apply_set(self.ctx.job, state, field, v)
                 .map_err(|m| fault(&format!("sets/{field}"), m.into()))?;
+        }
+        if moved {
+            settle_attitude(self.ctx.job, state);
         }
         locals.remove("duration");
         Ok(PlannedInstruction {

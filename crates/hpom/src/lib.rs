@@ -30,6 +30,7 @@ pub mod run;
 pub mod scenario;
 pub mod session;
 pub mod solve;
+pub mod terrain;
 pub mod time;
 pub mod value;
 

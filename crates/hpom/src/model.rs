@@ -605,9 +605,20 @@ pub struct DriveModel {
     pub speed_m_s: f64,
     /// Turning rate in place, degrees per second.
     pub turn_rate_deg_s: f64,
-    /// Steepest traversable slope, degrees (grid maps).
+    /// Steepest traversable slope, degrees (grid and DEM maps).
     #[serde(default = "twenty")]
     pub max_slope_deg: f64,
+    /// Largest elevation step between neighbouring DEM cells, metres.
+    #[serde(default = "max_step")]
+    pub max_step_m: f64,
+    /// Radius of the rover's footprint, metres: slope and roughness are taken over it, and
+    /// hazards and unknown ground are kept this far away (DEM maps).
+    #[serde(default = "footprint")]
+    pub footprint_radius_m: f64,
+    /// Roughest traversable ground (RMS residual of the footprint's plane), metres; none:
+    /// no limit (DEM maps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_roughness_m: Option<f64>,
     /// Work mode while driving (its consumption applies).
     #[serde(default = "drive_mode")]
     pub mode: String,
@@ -615,6 +626,14 @@ pub struct DriveModel {
 
 fn twenty() -> f64 {
     20.0
+}
+
+fn max_step() -> f64 {
+    0.2
+}
+
+fn footprint() -> f64 {
+    0.75
 }
 
 fn drive_mode() -> String {

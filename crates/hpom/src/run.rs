@@ -217,6 +217,104 @@ pub struct OutBehavior {
     pub done: bool,
     /// The note.
     pub note: String,
+    /// Where a move drives (a behavior whose instructions have a path).
+    #[serde(flatten, default)]
+    pub path: Option<PathFacts>,
+}
+
+/// Where a move behavior drives: its path over the terrain and what the rover meets on it
+/// (over a DEM; on a graph or grid map the ground is taken as flat).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathFacts {
+    /// The path in the site frame, start and end included: straight segments checked cell
+    /// by cell over the DEM.
+    pub path: Vec<PathPoint>,
+    /// 3-D length, metres.
+    pub path_length_m: f64,
+    /// Sum of the elevation gains, metres.
+    pub climb_m: f64,
+    /// Steepest footprint slope along it, degrees.
+    pub max_slope_deg: f64,
+    /// `[min, max]` pitch along it, degrees (positive nose up).
+    pub pitch_deg: [f64; 2],
+    /// `[min, max]` roll along it, degrees (positive right side down).
+    pub roll_deg: [f64; 2],
+}
+
+/// A point of a path: metres east, north and up in the site frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathPoint {
+    /// East.
+    pub x: f64,
+    /// North.
+    pub y: f64,
+    /// Elevation (0 off a DEM).
+    pub z: f64,
+}
+
+/// The path a behavior's instructions drive, measured over the job's terrain.
+fn path_facts(job: &Job, instructions: &[crate::expand::PlannedInstruction]) -> Option<PathFacts> {
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    for i in instructions {
+        for v in i.params.values() {
+            let Value::List(items) = v else { continue };
+            let leg: Option<Vec<(f64, f64)>> = items
+                .iter()
+                .map(|p| match p {
+                    Value::Point(p) => Some((p.x, p.y)),
+                    _ => None,
+                })
+                .collect();
+            for q in leg.into_iter().flatten() {
+                if points.last() != Some(&q) {
+                    points.push(q);
+                }
+            }
+        }
+    }
+    if points.len() < 2 {
+        return None;
+    }
+    let r = |v: f64| round3(v);
+    Some(match job.map.terrain_model() {
+        Some(model) => {
+            let m = ::terrain::measure(model, &points);
+            PathFacts {
+                path: m
+                    .points
+                    .iter()
+                    .map(|p| PathPoint {
+                        x: r(p.x),
+                        y: r(p.y),
+                        z: r(p.z),
+                    })
+                    .collect(),
+                path_length_m: r(m.length_m),
+                climb_m: r(m.climb_m),
+                max_slope_deg: r(m.max_slope_deg),
+                pitch_deg: m.pitch_deg.map(r),
+                roll_deg: m.roll_deg.map(r),
+            }
+        }
+        None => PathFacts {
+            path: points
+                .iter()
+                .map(|&(x, y)| PathPoint {
+                    x: r(x),
+                    y: r(y),
+                    z: 0.0,
+                })
+                .collect(),
+            path_length_m: r(points
+                .windows(2)
+                .map(|w| (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1))
+                .sum()),
+            climb_m: 0.0,
+            max_slope_deg: 0.0,
+            pitch_deg: [0.0, 0.0],
+            roll_deg: [0.0, 0.0],
+        },
+    })
 }
 
 /// One instruction of the printed plan.
@@ -300,6 +398,7 @@ pub fn plan_lines(job: &Job, fine: Option<&FinePlan>) -> (Vec<OutBehavior>, Vec<
             inserted: fb.instance.inserted,
             done: p.executed,
             note: p.note.clone(),
+            path: path_facts(job, &p.instructions),
         });
         for i in &p.instructions {
             instructions.push(OutInstruction {

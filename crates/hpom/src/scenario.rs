@@ -110,7 +110,8 @@ pub struct SunSample {
     pub elevation_deg: f64,
 }
 
-/// The terrain: waypoints, and either traversable edges between them or a grid.
+/// The terrain: waypoints, and traversable edges between them, an inline grid, or the
+/// terrain team's DEM.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Map {
@@ -123,12 +124,56 @@ pub struct Map {
     /// A terrain grid; when given, paths are planned over it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub grid: Option<Grid>,
+    /// The terrain team's rasters; when given, paths are planned over the DEM.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub terrain: Option<TerrainRef>,
 }
 
 impl Map {
     /// The waypoint named `name`.
     pub fn waypoint(&self, name: &str) -> Option<&Waypoint> {
         self.waypoints.iter().find(|w| w.name == name)
+    }
+
+    /// The terrain model read from the map's rasters, once [`crate::terrain::attach`] has
+    /// read them.
+    pub fn terrain_model(&self) -> Option<&::terrain::TerrainModel> {
+        self.terrain.as_ref()?.loaded.as_ref().map(|l| &*l.0)
+    }
+}
+
+/// The terrain team's rasters: a digital elevation model and, optionally, a hazard mask.
+/// With the CLI each is a GeoTIFF file relative to the scenario; the service takes
+/// `terrain:ID`, a terrain stored with `POST /api/v1/terrains`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainRef {
+    /// The DEM: one band of float32 elevations in metres, georeferenced in the site frame
+    /// (ModelPixelScale and ModelTiepoint); its nodata value is unknown ground.
+    pub dem: String,
+    /// The hazard mask: one band, nonzero where the terrain team flagged a hazard.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hazards: Option<String>,
+    /// The rasters once read; not part of the document.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub loaded: Option<LoadedTerrain>,
+}
+
+/// A terrain model shared by every job of a scenario (equal when it is the same model).
+#[derive(Clone)]
+pub struct LoadedTerrain(pub std::sync::Arc<::terrain::TerrainModel>);
+
+impl PartialEq for LoadedTerrain {
+    fn eq(&self, other: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &other.0)
+    }
+}
+
+impl std::fmt::Debug for LoadedTerrain {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let dem = self.0.dem();
+        write!(f, "LoadedTerrain({}×{} cells)", dem.width(), dem.height())
     }
 }
 

@@ -34,7 +34,7 @@ pub use geotiff::{
 };
 pub use grid::{Bounds, Cell, Georef};
 pub use model::{Attitude, Blocker, CellTerrain, RoverLimits, TerrainModel};
-pub use path::{Point3, TerrainPath};
+pub use path::{Point3, TerrainPath, measure};
 pub use search::{SearchLimits, plan_path};
 
 /// Why [`plan_path`] found no path.

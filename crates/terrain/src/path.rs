@@ -29,6 +29,10 @@ pub struct TerrainPath {
     pub pitch_deg: [f64; 2],
     /// `[min, max]` roll over those cells (positive right side down).
     pub roll_deg: [f64; 2],
+    /// Mean pitch over those cells, degrees.
+    pub mean_pitch_deg: f64,
+    /// Mean roll over those cells, degrees.
+    pub mean_roll_deg: f64,
     /// Cells the A* expanded (a measure of the search's work).
     pub expansions: usize,
 }
@@ -44,6 +48,13 @@ fn elevation(model: &TerrainModel, (x, y): (f64, f64)) -> f64 {
                 .map(f64::from)
         })
         .unwrap_or(0.0)
+}
+
+/// Measures a polyline over the terrain (a path planned elsewhere, or again): its 3-D
+/// length, climb, slopes and attitudes, as [`crate::plan_path`] reports them. The segments
+/// are not checked against the limits.
+pub fn measure(model: &TerrainModel, points: &[(f64, f64)]) -> TerrainPath {
+    summarize(model, points, 0)
 }
 
 /// Measures a checked polyline: 3-D length, climb, slopes and attitudes.
@@ -66,15 +77,21 @@ pub(crate) fn summarize(
         max_slope_deg: 0.0,
         pitch_deg: [f64::INFINITY, f64::NEG_INFINITY],
         roll_deg: [f64::INFINITY, f64::NEG_INFINITY],
+        mean_pitch_deg: 0.0,
+        mean_roll_deg: 0.0,
         expansions,
     };
+    let mut cells = 0usize;
     for pair in points.windows(2) {
         measure_profile(model, pair[0], pair[1], &mut path);
-        measure_attitude(model, pair[0], pair[1], &mut path);
+        cells += measure_attitude(model, pair[0], pair[1], &mut path);
     }
-    if path.pitch_deg[0] > path.pitch_deg[1] {
+    if cells == 0 {
         path.pitch_deg = [0.0, 0.0];
         path.roll_deg = [0.0, 0.0];
+    } else {
+        path.mean_pitch_deg /= cells as f64;
+        path.mean_roll_deg /= cells as f64;
     }
     path
 }
@@ -95,8 +112,15 @@ fn measure_profile(model: &TerrainModel, a: (f64, f64), b: (f64, f64), path: &mu
     }
 }
 
-/// Folds the slope, pitch and roll of every cell the segment crosses into `path`.
-fn measure_attitude(model: &TerrainModel, a: (f64, f64), b: (f64, f64), path: &mut TerrainPath) {
+/// Folds the slope, pitch and roll of every cell the segment crosses into `path` (the means
+/// as sums); returns how many cells it folded.
+fn measure_attitude(
+    model: &TerrainModel,
+    a: (f64, f64),
+    b: (f64, f64),
+    path: &mut TerrainPath,
+) -> usize {
+    let mut cells = 0;
     let geo = model.dem().georef();
     let heading = (b.0 - a.0).atan2(b.1 - a.1);
     let _ = supercover::<()>(geo.to_grid(a.0, a.1), geo.to_grid(b.0, b.1), |(c, r), _| {
@@ -114,7 +138,11 @@ fn measure_attitude(model: &TerrainModel, a: (f64, f64), b: (f64, f64), path: &m
                 path.roll_deg[0].min(att.roll_deg),
                 path.roll_deg[1].max(att.roll_deg),
             ];
+            path.mean_pitch_deg += att.pitch_deg;
+            path.mean_roll_deg += att.roll_deg;
+            cells += 1;
         }
         Ok(())
     });
+    cells
 }

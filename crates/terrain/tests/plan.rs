@@ -271,6 +271,8 @@ fn checker_rejects_a_straight_line_through_the_steep_crater() {
         max_slope_deg: 0.0,
         pitch_deg: [0.0, 0.0],
         roll_deg: [0.0, 0.0],
+        mean_pitch_deg: 0.0,
+        mean_roll_deg: 0.0,
         expansions: 0,
     };
     Checker {

@@ -1,6 +1,9 @@
 //! The path planner: A* (Hart, Nilsson & Raphael 1968) over the job's terrain.
 //!
-//! Two kinds of map: a waypoint graph (traversable edges with a cost factor; with no edges
+//! With the terrain team's DEM (`map.terrain`), the path is the [`::terrain`] crate's: a
+//! search over the DEM for the rover's footprint and limits, with its 3-D length, climb,
+//! steepest slope and the rover's mean pitch and roll along it. Otherwise two kinds of map:
+//! a waypoint graph (traversable edges with a cost factor; with no edges
 //! and no grid, the straight line) searched with the Euclidean heuristic, or a grid with
 //! elevation and obstacle cells, 8-connected, where a step steeper than the rover's
 //! `max_slope_deg` is not traversable and a step costs its 3-D length; the octile distance is
@@ -25,8 +28,49 @@ pub const MAX_EXPANSIONS: usize = 2_000_000;
 pub struct PlannedPath {
     /// The points, start and goal included.
     pub points: Vec<Point>,
-    /// Its length, metres (3-D on a grid).
+    /// Its length, metres (3-D on a grid or a DEM).
     pub length_m: f64,
+    /// Sum of the elevation gains, metres (0 off a DEM).
+    pub climb_m: f64,
+    /// Steepest footprint slope along it, degrees (0 off a DEM).
+    pub max_slope_deg: f64,
+    /// The rover's mean pitch and roll along it, degrees (0 off a DEM).
+    pub mean_attitude_deg: (f64, f64),
+}
+
+impl PlannedPath {
+    /// A path over flat ground (graph and straight-line maps).
+    fn flat(points: Vec<Point>, length_m: f64) -> PlannedPath {
+        PlannedPath {
+            points,
+            length_m,
+            climb_m: 0.0,
+            max_slope_deg: 0.0,
+            mean_attitude_deg: (0.0, 0.0),
+        }
+    }
+}
+
+/// The path over a DEM between two points (`from_name`, `to_name` for the finding when
+/// there is none).
+pub fn plan_on_terrain(
+    model: &::terrain::TerrainModel,
+    from: Point,
+    to: Point,
+    names: (&str, &str),
+) -> Result<PlannedPath, String> {
+    let limits = ::terrain::SearchLimits {
+        max_expansions: MAX_EXPANSIONS,
+    };
+    let p = ::terrain::plan_path(model, (from.x, from.y), (to.x, to.y), &limits)
+        .map_err(|e| e.labelled(names.0, names.1).to_string())?;
+    Ok(PlannedPath {
+        points: p.points.iter().map(|q| Point { x: q.x, y: q.y }).collect(),
+        length_m: p.length_m,
+        climb_m: p.climb_m,
+        max_slope_deg: p.max_slope_deg,
+        mean_attitude_deg: (p.mean_pitch_deg, p.mean_roll_deg),
+    })
 }
 
 #[derive(PartialEq)]
@@ -107,10 +151,10 @@ pub fn plan_on_graph(map: &Map, from: &str, to: &str) -> Result<PlannedPath, Str
     let (s, t) = (idx(from)?, idx(to)?);
     let pts: Vec<Point> = map.waypoints.iter().map(|w| w.point()).collect();
     if map.edges.is_empty() {
-        return Ok(PlannedPath {
-            points: vec![pts[s], pts[t]],
-            length_m: pts[s].distance(pts[t]),
-        });
+        return Ok(PlannedPath::flat(
+            vec![pts[s], pts[t]],
+            pts[s].distance(pts[t]),
+        ));
     }
     let mut adj: Vec<Vec<(usize, f64)>> = vec![Vec::new(); pts.len()];
     let mut min_factor = f64::INFINITY;
@@ -134,7 +178,7 @@ pub fn plan_on_graph(map: &Map, from: &str, to: &str) -> Result<PlannedPath, Str
     };
     let points: Vec<Point> = nodes.iter().map(|&i| pts[i]).collect();
     let length_m = points.windows(2).map(|w| w[0].distance(w[1])).sum();
-    Ok(PlannedPath { points, length_m })
+    Ok(PlannedPath::flat(points, length_m))
 }
 
 /// Shortest traversable path over a grid between two points.
@@ -243,10 +287,7 @@ pub fn plan_on_grid(
         })
         .sum::<f64>()
         .max(from.distance(to).min(cm));
-    Ok(PlannedPath {
-        points: simple,
-        length_m,
-    })
+    Ok(PlannedPath::flat(simple, length_m))
 }
 
 /// Headings of the legs and the total turning (degrees), the first turn from `initial`.
@@ -266,8 +307,9 @@ pub fn headings_and_turns(points: &[Point], initial: f64) -> (Vec<f64>, f64) {
 }
 
 /// `path_planner`: plans from the rover's position to input `to` (a waypoint name or a
-/// point). Outputs `path`, `length_m`, `headings_deg`, `final_heading_deg`, `turn_deg`,
-/// `duration` (s) and `energy` (net percent in the drive mode).
+/// point). Outputs `path`, `length_m`, `climb_m`, `max_slope_deg`, `mean_pitch_deg`,
+/// `mean_roll_deg`, `headings_deg`, `final_heading_deg`, `turn_deg`, `duration` (s) and
+/// `energy` (net percent in the drive mode, with the wings at the path's mean attitude).
 pub struct PathPlanner;
 
 impl Procedure for PathPlanner {
@@ -279,6 +321,10 @@ impl Procedure for PathPlanner {
         [
             "path",
             "length_m",
+            "climb_m",
+            "max_slope_deg",
+            "mean_pitch_deg",
+            "mean_roll_deg",
             "headings_deg",
             "final_heading_deg",
             "turn_deg",
@@ -306,27 +352,16 @@ impl Procedure for PathPlanner {
             Value::Point(p) => (*p, None),
             v => return Err(bad(format!("expected a waypoint or a point, found '{v}'"))),
         };
-        let from = req.state.position;
-        let path = if let Some(grid) = &job.map.grid {
-            plan_on_grid(grid, from, to_point, job.rover.drive.max_slope_deg)
-        } else {
-            match (&req.state.waypoint, &to_name) {
-                (Some(a), Some(b)) => plan_on_graph(&job.map, a, b),
-                _ => Ok(PlannedPath {
-                    points: vec![from, to_point],
-                    length_m: from.distance(to_point),
-                }),
-            }
-        }
-        .map_err(|m| req.failed(m))?;
+        let path = plan(job, req, to_point, to_name.as_deref()).map_err(|m| req.failed(m))?;
         let (headings, turn) = headings_and_turns(&path.points, req.state.heading_deg);
         let d = &job.rover.drive;
         if d.speed_m_s <= 0.0 || d.turn_rate_deg_s <= 0.0 {
             return Err(req.failed("the drive model needs a positive speed and turn rate"));
         }
         let duration = path.length_m / d.speed_m_s + turn / d.turn_rate_deg_s;
-        let energy =
-            energy_balance(job, &req.state, &d.mode, duration).map_err(|m| req.failed(m))?;
+        let mut driving = req.state.clone();
+        (driving.pitch_deg, driving.roll_deg) = path.mean_attitude_deg;
+        let energy = energy_balance(job, &driving, &d.mode, duration).map_err(|m| req.failed(m))?;
         let final_heading = headings.last().copied().unwrap_or(req.state.heading_deg);
         Ok(outputs([
             (
@@ -334,6 +369,10 @@ impl Procedure for PathPlanner {
                 Value::List(path.points.into_iter().map(Value::Point).collect()),
             ),
             ("length_m", Value::Float(path.length_m)),
+            ("climb_m", Value::Float(path.climb_m)),
+            ("max_slope_deg", Value::Float(path.max_slope_deg)),
+            ("mean_pitch_deg", Value::Float(path.mean_attitude_deg.0)),
+            ("mean_roll_deg", Value::Float(path.mean_attitude_deg.1)),
             (
                 "headings_deg",
                 Value::List(headings.into_iter().map(Value::Float).collect()),
@@ -343,6 +382,33 @@ impl Procedure for PathPlanner {
             ("duration", Value::Float(duration)),
             ("energy", Value::Float(energy)),
         ]))
+    }
+}
+
+/// The path on the job's map: over the DEM, the grid, the waypoint graph, or straight.
+fn plan(
+    job: &Job,
+    req: &ProcedureRequest,
+    to: Point,
+    to_name: Option<&str>,
+) -> Result<PlannedPath, String> {
+    let from = req.state.position;
+    if let Some(model) = job.map.terrain_model() {
+        let label = |name: Option<&str>, p: Point| {
+            name.map_or_else(|| format!("({:.1}, {:.1})", p.x, p.y), String::from)
+        };
+        let names = (
+            label(req.state.waypoint.as_deref(), from),
+            label(to_name, to),
+        );
+        return plan_on_terrain(model, from, to, (&names.0, &names.1));
+    }
+    if let Some(grid) = &job.map.grid {
+        return plan_on_grid(grid, from, to, job.rover.drive.max_slope_deg);
+    }
+    match (&req.state.waypoint, to_name) {
+        (Some(a), Some(b)) => plan_on_graph(&job.map, a, b),
+        _ => Ok(PlannedPath::flat(vec![from, to], from.distance(to))),
     }
 }
 
@@ -385,6 +451,7 @@ mod tests {
                 edge("C", "D", 1.0),
             ],
             grid: None,
+            terrain: None,
         };
         // Diagonal costs 14.142 · 1.5 = 21.2 > 20 via B.
         let p = plan_on_graph(&map, "A", "C").unwrap();

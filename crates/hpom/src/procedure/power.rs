@@ -399,4 +399,29 @@ mod tests {
         let bad = request("consumption", &[("mode", Value::Str("warp".into()))]);
         assert!(Consumption.call(&j, &bad).is_err());
     }
+
+    /// On a DEM the rover stands as the ground lies: on a slope falling away from the Sun
+    /// (east) its flat wings lean west, and the same hour of work costs more charge.
+    #[test]
+    fn a_slope_facing_away_from_the_sun_costs_charge() {
+        let j = fixed_sun_job(30.0);
+        // Ground rising 15° to the east, so it faces west, away from the morning Sun.
+        let rise = 15f64.to_radians().tan();
+        let dem =
+            ::terrain::Dem::from_fn(40, 40, 0.25, -5.0, 5.0, |x, _| (rise * x) as f32).unwrap();
+        let model =
+            ::terrain::TerrainModel::new(dem, None, ::terrain::RoverLimits::default()).unwrap();
+        let (pitch, roll) = crate::terrain::attitude(&model, 0.0, 0.0, 0.0).unwrap();
+        // Heading north: the right (east) side is up.
+        assert!(
+            pitch.abs() < 1e-6 && (roll + 15.0).abs() < 0.1,
+            "{pitch} {roll}"
+        );
+        let flat = request("energy_balance", &[]).state;
+        let mut sloped = flat.clone();
+        (sloped.pitch_deg, sloped.roll_deg) = (pitch, roll);
+        let on_flat = energy_balance(&j, &flat, "idle", 3600.0).unwrap();
+        let on_slope = energy_balance(&j, &sloped, "idle", 3600.0).unwrap();
+        assert!(on_slope < on_flat - 1.0, "{on_slope} vs {on_flat}");
+    }
 }
