@@ -1567,6 +1567,12 @@ components:
             behavior:
               description: Behavior kind (`enter_ttc`, `perceive`, `charge`, ...).
               type: string
+            climb_m:
+              description: A move's sum of elevation gains, metres.
+              format: double
+              type:
+              - number
+              - 'null'
             done:
               description: 'The rover has done it (telemetry): history, not commanded again.'
               type: boolean
@@ -1587,12 +1593,49 @@ components:
             inserted:
               description: Inserted by the planner (a charge, ...).
               type: boolean
+            max_slope_deg:
+              description: A move's steepest footprint slope, degrees.
+              format: double
+              type:
+              - number
+              - 'null'
             note:
               description: The plan table's note.
               type: string
             params:
               description: Parameters and branch settings.
               type: object
+            path:
+              description: |-
+                A move's path in the site frame, metres (`{"x", "y", "z"}`, start and end included;
+                `z` from the DEM, 0 off one).
+              items:
+                type: object
+              type:
+              - array
+              - 'null'
+            path_length_m:
+              description: A move's 3-D length, metres.
+              format: double
+              type:
+              - number
+              - 'null'
+            pitch_deg:
+              description: A move's `[min, max]` pitch, degrees (positive nose up).
+              items:
+                format: double
+                type: number
+              type:
+              - array
+              - 'null'
+            roll_deg:
+              description: A move's `[min, max]` roll, degrees (positive right side down).
+              items:
+                format: double
+                type: number
+              type:
+              - array
+              - 'null'
             start:
               description: Start, ISO 8601 UTC with milliseconds.
               type: string
@@ -2004,9 +2047,29 @@ components:
       additionalProperties: false
       description: Driving figures for the path planner.
       properties:
+        footprint_radius_m:
+          default: 0.75
+          description: |-
+            Radius of the rover's footprint, metres: slope and roughness are taken over it, and
+            hazards and unknown ground are kept this far away (DEM maps).
+          format: double
+          type: number
+        max_roughness_m:
+          description: |-
+            Roughest traversable ground (RMS residual of the footprint's plane), metres; none:
+            no limit (DEM maps).
+          format: double
+          type:
+          - number
+          - 'null'
         max_slope_deg:
           default: 20.0
-          description: Steepest traversable slope, degrees (grid maps).
+          description: Steepest traversable slope, degrees (grid and DEM maps).
+          format: double
+          type: number
+        max_step_m:
+          default: 0.2
+          description: Largest elevation step between neighbouring DEM cells, metres.
           format: double
           type: number
         mode:
@@ -2278,7 +2341,9 @@ components:
       type: object
     hpom.Map:
       additionalProperties: false
-      description: 'The terrain: waypoints, and either traversable edges between them or a grid.'
+      description: |-
+        The terrain: waypoints, and traversable edges between them, an inline grid, or the
+        terrain team's DEM.
       properties:
         edges:
           description: |-
@@ -2292,6 +2357,11 @@ components:
           - $ref: '#/components/schemas/hpom.Grid'
           - type: 'null'
           description: A terrain grid; when given, paths are planned over it.
+        terrain:
+          anyOf:
+          - $ref: '#/components/schemas/hpom.TerrainRef'
+          - type: 'null'
+          description: The terrain team's rasters; when given, paths are planned over the DEM.
         waypoints:
           description: Named points of the local frame (x east, y north, metres).
           items:
@@ -2816,6 +2886,26 @@ components:
             plan (default 300).
           format: double
           type: number
+      type: object
+    hpom.TerrainRef:
+      additionalProperties: false
+      description: |-
+        The terrain team's rasters: a digital elevation model and, optionally, a hazard mask.
+        With the CLI each is a GeoTIFF file relative to the scenario; the service takes
+        `terrain:ID`, a terrain stored with `POST /api/v1/terrains`.
+      properties:
+        dem:
+          description: |-
+            The DEM: one band of float32 elevations in metres, georeferenced in the site frame
+            (ModelPixelScale and ModelTiepoint); its nodata value is unknown ground.
+          type: string
+        hazards:
+          description: 'The hazard mask: one band, nonzero where the terrain team flagged a hazard.'
+          type:
+          - string
+          - 'null'
+      required:
+      - dem
       type: object
     hpom.Tolerances:
       additionalProperties: false

@@ -78,6 +78,20 @@ pub struct RunBehavior {
     pub done: bool,
     /// The plan table's note.
     pub note: String,
+    /// A move's path in the site frame, metres (`{"x", "y", "z"}`, start and end included;
+    /// `z` from the DEM, 0 off one).
+    #[schema(value_type = Option<Vec<Object>>)]
+    pub path: Option<Value>,
+    /// A move's 3-D length, metres.
+    pub path_length_m: Option<f64>,
+    /// A move's sum of elevation gains, metres.
+    pub climb_m: Option<f64>,
+    /// A move's steepest footprint slope, degrees.
+    pub max_slope_deg: Option<f64>,
+    /// A move's `[min, max]` pitch, degrees (positive nose up).
+    pub pitch_deg: Option<[f64; 2]>,
+    /// A move's `[min, max]` roll, degrees (positive right side down).
+    pub roll_deg: Option<[f64; 2]>,
 }
 
 /// One behavior of the fine plan: the fields of `hpom run --format json` ([`RunBehavior`]),
