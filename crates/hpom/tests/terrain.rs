@@ -1,5 +1,5 @@
 //! Terrain in: CE-4 over a DEM of its own (written as GeoTIFF by this file, and kept in
-//! `tests/scenarios/ce4-yutu2/terrain/`), with a boulder on the straight line and a crater
+//! `tests/scenarios/ce4-terrain/`), with a boulder on the straight line and a crater
 //! beside it. The plan keeps Table 1's shape; every move carries its path with elevations,
 //! and the path keeps clear of the boulder; a target walled in by cliffs waits for revision
 //! with the finding that says so; a slope facing away from the Sun costs the rover charge.
@@ -10,7 +10,7 @@ mod common;
 
 use common::{dir, run_json};
 use hpom::{Registry, Stage};
-use serde_json::{Value as Json, json};
+use serde_json::Value as Json;
 use std::path::Path;
 
 /// The DEM's frame: 0.2 m cells over x −55..−15, y −12..10 (the CE-4 waypoints lie on
@@ -51,7 +51,7 @@ fn ce4_hazards() -> terrain::HazardMask {
 }
 
 fn terrain_dir() -> std::path::PathBuf {
-    dir().join("terrain")
+    dir().join("../ce4-terrain")
 }
 
 /// The committed rasters are the ones this code writes (`HPOM_REGENERATE=1` writes them).
@@ -75,11 +75,11 @@ fn the_ce4_rasters_are_the_ones_this_file_generates() {
 
 /// CE-4's scenario with the DEM and hazard mask as its map's terrain, and no edges.
 fn terrain_scenario() -> Json {
-    let mut sc: Json =
-        serde_json::from_str(&std::fs::read_to_string(dir().join("terrain.json")).unwrap())
-            .unwrap();
+    let sc: Json = serde_json::from_str(
+        &std::fs::read_to_string(terrain_dir().join("scenario.json")).unwrap(),
+    )
+    .unwrap();
     assert!(sc["map"].get("edges").is_none(), "a DEM needs no edges");
-    sc["library"] = json!("library.json");
     sc
 }
 
@@ -103,7 +103,7 @@ fn load_with_rasters(
 }
 
 fn from_disk(name: &str) -> Option<Vec<u8>> {
-    std::fs::read(dir().join(name)).ok()
+    std::fs::read(terrain_dir().join(name)).ok()
 }
 
 fn run(lib: &hpom::Compiled, sc: &hpom::Scenario) -> (hpom::RunOutput, hpom::Session) {

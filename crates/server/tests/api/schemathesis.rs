@@ -42,7 +42,13 @@ async fn schemathesis_finds_no_failure() {
     let examples = std::env::var("HPOM_SCHEMATHESIS_EXAMPLES").unwrap_or_else(|_| "20".into());
     let seed = std::env::var("HPOM_SCHEMATHESIS_SEED").unwrap_or_else(|_| "1".into());
 
-    let server = spawn_with(|c| c.keys = ApiKeys::none().with(ADMIN, Role::Admin)).await;
+    let server = spawn_with(|c| {
+        c.keys = ApiKeys::none().with(ADMIN, Role::Admin);
+        // As long as Schemathesis waits for the margins (schemathesis.toml): a loaded 2-core
+        // machine runs 100,000 samples on the debug build in tens of seconds.
+        c.request_timeout = std::time::Duration::from_secs(60);
+    })
+    .await;
     let app = server.with_key(Some(ADMIN));
 
     // What random data cannot make: an accepted session, one waiting at stage 1, a run.

@@ -65,9 +65,9 @@ async fn the_ce4_timeline_has_windows_behaviors_energy_and_coarse_spans() {
         behaviors.iter().any(|b| b["inserted"] == true),
         "a charge is inserted"
     );
-    let run_keys = keys(&run_behaviors[0]);
     for (b, rb) in behaviors.iter().zip(run_behaviors) {
-        let mut expected = run_keys.clone();
+        // A move carries its path's figures too; the run output's behavior has them alike.
+        let mut expected = keys(rb);
         expected.insert("instructions".into());
         // A fed-back coarse plan has the inserted behaviors of the iteration before too.
         if b["inserted"] == false || b.get("coarse").is_some() {
