@@ -748,6 +748,155 @@ impl<'a> Checker<'a> {
         for (i, op) in lib.operations.iter().enumerate() {
             self.operation(i, op);
         }
+        if let Some(d) = &lib.dictionary {
+            self.dictionary(d);
+        }
+    }
+
+    /// The command dictionary: every entry of an instruction of kind `command`, once;
+    /// each argument one of its parameters, of a type that can carry it, with a sound
+    /// range, values, decimal places and width; figures not negative.
+    fn dictionary(&mut self, d: &CommandDictionary) {
+        let lib = self.lib;
+        if !(d.lead_s >= 0.0 && d.lead_s.is_finite()) {
+            self.issue("/dictionary/lead_s", "must not be negative");
+        }
+        if d.max_package_bytes == Some(0) {
+            self.issue("/dictionary/max_package_bytes", "must be at least 1");
+        }
+        for (i, g) in d.ground_only.iter().enumerate() {
+            let at = format!("/dictionary/ground_only/{i}");
+            if lib.instruction(g).is_none() {
+                self.issue(at, format!("the library has no instruction '{g}'"));
+            } else if d.command(g).is_some() {
+                self.issue(
+                    at,
+                    format!("'{g}' is listed as ground-only and has a command"),
+                );
+            }
+        }
+        let mut seen = BTreeSet::new();
+        let mut stems = BTreeSet::new();
+        for (i, c) in d.commands.iter().enumerate() {
+            let base = format!("/dictionary/commands/{i}");
+            if !seen.insert(c.instruction.as_str()) {
+                self.issue(
+                    format!("{base}/instruction"),
+                    format!("a second command for instruction '{}'", c.instruction),
+                );
+            }
+            if c.stem.is_empty() || c.stem.chars().any(char::is_whitespace) {
+                self.issue(format!("{base}/stem"), "a stem is a non-empty word");
+            } else if !stems.insert(c.stem.as_str()) {
+                self.issue(
+                    format!("{base}/stem"),
+                    format!("duplicate stem '{}'", c.stem),
+                );
+            }
+            let Some(ins) = lib.instruction(&c.instruction) else {
+                self.issue(
+                    format!("{base}/instruction"),
+                    format!("the library has no instruction '{}'", c.instruction),
+                );
+                continue;
+            };
+            if ins.kind != InstructionKind::Command {
+                self.issue(
+                    format!("{base}/instruction"),
+                    format!(
+                        "'{}' is not of kind command, so it produces no rover command",
+                        c.instruction
+                    ),
+                );
+            }
+            self.command_args(&base, c, ins);
+        }
+    }
+
+    /// The arguments of one dictionary command against its instruction's parameters.
+    fn command_args(&mut self, base: &str, c: &CommandDef, ins: &VirtualInstruction) {
+        let mut names = BTreeSet::new();
+        for (k, a) in c.args.iter().enumerate() {
+            let at = format!("{base}/args/{k}");
+            if !names.insert(a.name.as_str()) {
+                self.issue(
+                    format!("{at}/name"),
+                    format!("duplicate argument '{}'", a.name),
+                );
+            }
+            let Some(p) = ins.params.iter().find(|p| p.name == a.name) else {
+                self.issue(
+                    format!("{at}/name"),
+                    format!(
+                        "instruction '{}' has no parameter '{}'",
+                        c.instruction, a.name
+                    ),
+                );
+                continue;
+            };
+            let carries = match a.ty {
+                ArgType::Float => p.ty.is_numeric(),
+                ArgType::Integer => matches!(p.ty, ParamType::Int),
+                ArgType::Enum => matches!(p.ty, ParamType::Enum | ParamType::String),
+                ArgType::Boolean => matches!(p.ty, ParamType::Bool),
+                ArgType::String => {
+                    matches!(
+                        p.ty,
+                        ParamType::String | ParamType::Enum | ParamType::Position
+                    )
+                }
+            };
+            if !carries {
+                self.issue(
+                    format!("{at}/type"),
+                    format!(
+                        "an argument of this type cannot carry parameter '{}'",
+                        a.name
+                    ),
+                );
+            }
+            let numeric = matches!(a.ty, ArgType::Float | ArgType::Integer);
+            match a.range {
+                Some(_) if !numeric => {
+                    self.issue(format!("{at}/range"), "only a float or integer has a range");
+                }
+                Some([lo, hi]) if !(lo.is_finite() && hi.is_finite() && lo <= hi) => {
+                    self.issue(
+                        format!("{at}/range"),
+                        "a range is [min, max], finite, min ≤ max",
+                    );
+                }
+                _ => {}
+            }
+            if a.ty == ArgType::Enum {
+                if a.values.is_empty() {
+                    self.issue(format!("{at}/values"), "an enum needs its values");
+                }
+                self.unique_values(&format!("{at}/values"), &a.values);
+            } else if !a.values.is_empty() {
+                self.issue(format!("{at}/values"), "only an enum has values");
+            }
+            if a.decimals.is_some() && a.ty != ArgType::Float {
+                self.issue(format!("{at}/decimals"), "only a float has decimal places");
+            } else if a.decimals.is_some_and(|d| d > MAX_DECIMALS) {
+                self.issue(
+                    format!("{at}/decimals"),
+                    format!("at most {MAX_DECIMALS} decimal places"),
+                );
+            }
+            if a.width.is_some() && a.ty != ArgType::String {
+                self.issue(format!("{at}/width"), "only a string has a width");
+            }
+        }
+    }
+
+    fn unique_values(&mut self, at: &str, values: &[String]) {
+        let mut seen = BTreeSet::new();
+        for (i, v) in values.iter().enumerate() {
+            if !seen.insert(v.as_str()) {
+                self.issue(format!("{at}/{i}"), format!("duplicate value '{v}'"));
+            }
+        }
     }
 
     /// The format and version this hpom reads.
@@ -1250,6 +1399,9 @@ impl<'a> Checker<'a> {
                 );
             }
         }
+        if r.uplink_bps.is_some_and(|b| !(b > 0.0 && b.is_finite())) {
+            self.issue("/rover/uplink_bps", "must be positive");
+        }
         if !(r.drive.speed_m_s > 0.0 && r.drive.speed_m_s.is_finite()) {
             self.issue("/rover/drive/speed_m_s", "must be positive");
         }
@@ -1570,6 +1722,19 @@ impl ScenarioCheck<'_> {
                 );
             }
             last_end = w.end.0;
+            match w.uplink_bps {
+                Some(b) if !(b > 0.0 && b.is_finite()) => self.issue(
+                    format!("/forecasts/communication/{i}/uplink_bps"),
+                    "must be positive",
+                ),
+                None if self.lib.dictionary.is_some() && self.lib.rover.uplink_bps.is_none() => {
+                    self.issue(
+                        format!("/forecasts/communication/{i}/uplink_bps"),
+                        "the library has a command dictionary but no rover.uplink_bps: give this window's uplink rate",
+                    );
+                }
+                _ => {}
+            }
         }
         for (i, pair) in forecasts.sun.windows(2).enumerate() {
             if pair[1].time.0 <= pair[0].time.0 {

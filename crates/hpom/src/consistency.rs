@@ -5,7 +5,9 @@
 //! Differences are judged with the library's tolerances; the order, windows, brackets and
 //! energy are re-checked by [`crate::audit`]. Severity: `info`, `warning` (beyond tolerance;
 //! the next iteration re-plans with the fine value), `error` (a constraint the fine plan
-//! breaks); each item says whether re-planning can fix it (`fixable`).
+//! breaks); each item says whether re-planning can fix it (`fixable`). With a command
+//! dictionary, every command is checked against it and the commands' uplink packing
+//! ([`crate::commanding`]): each fault is an error that re-planning cannot fix.
 //!
 //! Design: docs/design/consistency.md
 
@@ -173,6 +175,10 @@ pub fn consistency_analysis_with(
     items.extend(crate::audit::audit(ctx, planned, fine));
     if let Some(e) = execution {
         items.extend(crate::audit::audit_execution(ctx, e, fine));
+    }
+    if let Some(d) = &ctx.job.dictionary {
+        items.extend(crate::commanding::audit_dictionary(d, fine));
+        items.extend(crate::commanding::audit_uplink(ctx.job, fine));
     }
     let consistent = !items.iter().any(|i| i.severity >= Severity::Warning);
     let fixable = items

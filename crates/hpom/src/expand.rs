@@ -420,6 +420,13 @@ pub fn job_of(lib: &Library, sc: &Scenario) -> Job {
             .iter()
             .map(|w| (w.start.since(sc.start), w.end.since(sc.start)))
             .collect(),
+        uplink_bps: sc
+            .forecasts
+            .communication
+            .iter()
+            .map(|w| w.uplink_bps.or(lib.rover.uplink_bps).unwrap_or(0.0))
+            .collect(),
+        dictionary: lib.dictionary.clone(),
     }
 }
 

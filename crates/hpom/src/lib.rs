@@ -14,6 +14,7 @@
 
 pub mod audit;
 pub mod check;
+pub mod commanding;
 pub mod compare;
 pub mod consistency;
 pub mod construct;
@@ -28,10 +29,12 @@ pub mod procedure;
 pub mod report;
 pub mod run;
 pub mod scenario;
+pub mod seqjson;
 pub mod session;
 pub mod solve;
 pub mod terrain;
 pub mod time;
+pub mod uplink;
 pub mod value;
 
 pub use check::{

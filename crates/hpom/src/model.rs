@@ -52,6 +52,11 @@ pub struct Library {
     pub behaviors: Vec<Behavior>,
     /// Layer 1: multi-option operations.
     pub operations: Vec<Operation>,
+    /// The command dictionary: how each commanded instruction is encoded for uplink, and
+    /// how commands are packaged ([`crate::commanding`]). Absent: every instruction is a
+    /// row of `commands.csv` with its raw parameters, and nothing is packaged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dictionary: Option<CommandDictionary>,
 }
 
 impl Library {
@@ -570,6 +575,10 @@ pub struct RoverModel {
     pub idle_mode: String,
     /// Driving.
     pub drive: DriveModel,
+    /// Ground-to-rover uplink rate, bits per second, where the scenario's window gives
+    /// none (`forecasts.communication[k].uplink_bps`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uplink_bps: Option<f64>,
 }
 
 fn idle_mode() -> String {
@@ -729,3 +738,119 @@ impl Default for Tolerances {
         }
     }
 }
+
+/// The command dictionary of a rover type: for each commanded virtual instruction its stem
+/// and typed arguments, and the figures of uplink packaging (docs/design/commanding.md).
+///
+/// An instruction is *commanded* when its kind is `command` and it is not listed in
+/// `ground_only`; a `delay` or `computation` never is. A commanded instruction without an
+/// entry is a stage-7 finding wherever a plan uses it (not a library fault).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CommandDictionary {
+    /// Free text (where the figures come from).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// Instructions of kind `command` carried out by the ground (or a relay), producing no
+    /// rover command.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub ground_only: Vec<String>,
+    /// Bytes every uplink package adds to its commands (file header, checksum, framing).
+    #[serde(default)]
+    #[schemars(range(min = 0))]
+    pub package_overhead_bytes: u64,
+    /// Largest package, bytes with the overhead (absent: no limit but the window's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(min = 1))]
+    pub max_package_bytes: Option<u64>,
+    /// Seconds a package must be on board before its first command executes.
+    #[serde(default)]
+    #[schemars(range(min = 0.0))]
+    pub lead_s: f64,
+    /// The commands, one per commanded instruction.
+    pub commands: Vec<CommandDef>,
+}
+
+impl CommandDictionary {
+    /// The entry of instruction `name`.
+    pub fn command(&self, name: &str) -> Option<&CommandDef> {
+        self.commands.iter().find(|c| c.instruction == name)
+    }
+}
+
+/// One command of the dictionary: the stem a virtual instruction is uplinked as.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CommandDef {
+    /// The virtual instruction (of kind `command`).
+    pub instruction: String,
+    /// The command's stem in the flight dictionary (`YT2_DRV_MOVE`).
+    pub stem: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// Fixed size of the encoded command (opcode, time tag, length), bytes.
+    pub bytes: u64,
+    /// The arguments in encoding order, each one of the instruction's parameters.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub args: Vec<ArgDef>,
+}
+
+impl CommandDef {
+    /// The encoded size: the fixed part plus every argument.
+    pub fn size(&self) -> u64 {
+        self.args
+            .iter()
+            .fold(self.bytes, |n, a| n.saturating_add(a.bytes))
+    }
+}
+
+/// The type of a command argument.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ArgType {
+    /// A real number, rounded to `decimals`.
+    Float,
+    /// A whole number.
+    Integer,
+    /// One of `values`, sent by name (encoded as its index).
+    Enum,
+    /// `true` or `false`.
+    Boolean,
+    /// Text of at most `width` characters.
+    String,
+}
+
+/// One argument of a command.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ArgDef {
+    /// The instruction parameter it carries.
+    pub name: String,
+    /// Its type on board.
+    #[serde(rename = "type")]
+    pub ty: ArgType,
+    /// Unit, for people.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+    /// Float and integer: `[min, max]`, both included.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub range: Option<[f64; 2]>,
+    /// Enum: the members, in encoding order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub values: Vec<String>,
+    /// Float: decimal places it is encoded with (default 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schemars(range(max = 9))]
+    pub decimals: Option<u32>,
+    /// String: most characters.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub width: Option<u32>,
+    /// Encoded size, bytes.
+    pub bytes: u64,
+}
+
+/// Most decimal places a float argument may take.
+pub const MAX_DECIMALS: u32 = 9;
+/// Decimal places of a float argument that states none.
+pub const DEFAULT_DECIMALS: u32 = 3;

@@ -371,6 +371,17 @@ pub struct RunOutput {
     /// The last telemetry reconciliation, if a report came.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reconciliation: Option<crate::execution::Reconciliation>,
+    /// The command sequence ([`commands`]), when there is a fine plan.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub commands: Vec<CommandRow>,
+    /// The uplink packages of the commands (with a dictionary): on an accepted plan every
+    /// command is in exactly one.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub uplink: Vec<UplinkPackage>,
+    /// SHA-256 of the uplink manifest ([`uplink_csv`]: every package's window, times, size,
+    /// commands and hash) when the session is accepted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uplink_sha256: Option<String>,
 }
 
 fn iso(job: &Job, t: f64) -> String {
@@ -415,7 +426,8 @@ pub fn plan_lines(job: &Job, fine: Option<&FinePlan>) -> (Vec<OutBehavior>, Vec<
 
 /// The printable result of a finished session.
 pub fn output(job: &Job, session: &Session) -> RunOutput {
-    let (behaviors, instructions) = plan_lines(job, session.round.fine().map(|f| &**f));
+    let fine = session.round.fine().map(|f| &**f);
+    let (behaviors, instructions) = plan_lines(job, fine);
     let mut out = RunOutput {
         iterations: session.iteration,
         consistent: session.round.report().is_some_and(|r| r.consistent),
@@ -434,9 +446,20 @@ pub fn output(job: &Job, session: &Session) -> RunOutput {
         diffs: crate::diff::history_diffs(job, &session.history),
         commands_sha256: None,
         reconciliation: session.reconciliations.last().cloned(),
+        commands: Vec::new(),
+        uplink: Vec::new(),
+        uplink_sha256: None,
     };
-    if session.stage == Stage::Accepted && session.round.fine().is_some() {
-        out.commands_sha256 = Some(sha256_hex(commands_csv(&commands(&out)).as_bytes()));
+    if let Some(fine) = fine {
+        let (rows, packages) = command_plan(job, fine);
+        out.commands = rows;
+        out.uplink = packages;
+    }
+    if session.stage == Stage::Accepted && fine.is_some() {
+        out.commands_sha256 = Some(sha256_hex(commands_csv(&out.commands).as_bytes()));
+        if !out.uplink.is_empty() {
+            out.uplink_sha256 = Some(sha256_hex(uplink_csv(&out.uplink).as_bytes()));
+        }
     }
     out
 }
@@ -456,39 +479,203 @@ pub struct CommandRow {
     pub behavior: String,
     /// The instruction.
     pub name: String,
-    /// Its parameters.
+    /// Its parameters: with a dictionary, its arguments as encoded (floats rounded to their
+    /// decimal places, enums by name); without one, every computed parameter raw.
     pub params: BTreeMap<String, Value>,
+    /// The command's stem (with a dictionary).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stem: Option<String>,
+    /// The arguments in the dictionary's order, typed and encoded (with a dictionary).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub args: Vec<crate::commanding::CommandArg>,
+    /// Encoded size, bytes (with a dictionary).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bytes: Option<u64>,
+    /// The uplink package (1-based) that carries it, if it is packaged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub package: Option<usize>,
+    /// The window (0-based) that package is sent in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<usize>,
+    /// When it executes, seconds from the plan's origin (for packaging; not printed).
+    #[serde(skip)]
+    pub at: f64,
+}
+
+/// One uplink package of the accepted commands (SPEC §6: `uplink`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UplinkPackage {
+    /// 1-based, in time order.
+    pub package: usize,
+    /// The communication window it is sent in (0-based).
+    pub window: usize,
+    /// Uplink start, ISO 8601 UTC with milliseconds.
+    pub uplink_start: String,
+    /// Uplink end: its bytes over the window's rate after the start.
+    pub uplink_end: String,
+    /// Size with the per-package overhead, bytes.
+    pub bytes: u64,
+    /// The commands it carries, by `seq`.
+    pub commands: Vec<usize>,
+    /// SHA-256 of its commands as `commands.csv` writes them (the header and its rows).
+    pub sha256: String,
+    /// What the window can carry in all, bytes (its length times its rate).
+    pub window_capacity_bytes: u64,
+    /// The window's uplink rate, bits per second.
+    pub uplink_bps: f64,
 }
 
 /// The command sequence to uplink: the fine plan's instructions in time order, without
-/// those of behaviors the rover has done (history is not commanded again).
+/// those of behaviors the rover has done (history is not commanded again) and, with a
+/// dictionary, without ground-only ones; each encoded by the dictionary and placed in its
+/// uplink package.
 pub fn commands(out: &RunOutput) -> Vec<CommandRow> {
-    let kinds: BTreeMap<&str, (&str, bool)> = out
-        .behaviors
-        .iter()
-        .map(|b| (b.id.as_str(), (b.behavior.as_str(), b.done)))
-        .collect();
-    let mut list: Vec<&OutInstruction> = out
-        .instructions
-        .iter()
-        .filter(|i| !kinds.get(i.behavior_id.as_str()).is_some_and(|k| k.1))
-        .collect();
+    out.commands.clone()
+}
+
+/// The command rows of a fine plan and their uplink packages ([`crate::uplink::pack`]).
+/// Without a dictionary: every instruction, raw, and no packages.
+pub fn command_plan(job: &Job, fine: &FinePlan) -> (Vec<CommandRow>, Vec<UplinkPackage>) {
+    use crate::commanding::{Commanding, commanding, format_args};
+    let dict = job.dictionary.as_ref();
+    let mut rows = Vec::new();
+    for fb in fine.behaviors.iter().filter(|b| !b.planned.executed) {
+        let p = &fb.planned;
+        for i in &p.instructions {
+            let mut row = CommandRow {
+                seq: 0,
+                start: iso(job, i.start),
+                end: iso(job, i.start + i.duration),
+                behavior_id: p.id.clone(),
+                behavior: p.behavior.clone(),
+                name: i.name.clone(),
+                params: i.params.clone(),
+                stem: None,
+                args: Vec::new(),
+                bytes: None,
+                package: None,
+                window: None,
+                at: i.start,
+            };
+            match commanding(dict, &i.name, i.kind) {
+                Commanding::GroundOnly => continue,
+                Commanding::Raw | Commanding::Missing => {}
+                Commanding::Command(def) => {
+                    row.args = format_args(def, &i.params);
+                    row.params = row
+                        .args
+                        .iter()
+                        .map(|a| (a.name.clone(), a.value.clone()))
+                        .collect();
+                    row.stem = Some(def.stem.clone());
+                    row.bytes = Some(def.size());
+                }
+            }
+            rows.push(row);
+        }
+    }
     // Stable: instructions that start together keep the plan's order.
-    list.sort_by(|a, b| a.start.cmp(&b.start));
-    list.into_iter()
-        .enumerate()
-        .map(|(k, i)| CommandRow {
-            seq: k + 1,
-            start: i.start.clone(),
-            end: i.end.clone(),
-            behavior_id: i.behavior_id.clone(),
-            behavior: kinds
-                .get(i.behavior_id.as_str())
-                .map_or_else(String::new, |k| k.0.to_string()),
-            name: i.name.clone(),
-            params: i.params.clone(),
+    rows.sort_by(|a, b| a.start.cmp(&b.start));
+    for (k, r) in rows.iter_mut().enumerate() {
+        r.seq = k + 1;
+    }
+    let Some(dict) = dict else {
+        return (rows, Vec::new());
+    };
+    let (cmds, windows, rules) = uplink_inputs(job, dict, &rows);
+    let packing = crate::uplink::pack(&cmds, &windows, &rules);
+    let mut packages = Vec::with_capacity(packing.packages.len());
+    for (k, p) in packing.packages.iter().enumerate() {
+        for s in &p.commands {
+            if let Some(r) = rows.get_mut(s - 1) {
+                r.package = Some(k + 1);
+                r.window = Some(p.window);
+            }
+        }
+        let w = windows.get(p.window).copied();
+        packages.push(UplinkPackage {
+            package: k + 1,
+            window: p.window,
+            uplink_start: iso(job, p.start),
+            uplink_end: iso(job, p.end),
+            bytes: p.bytes,
+            commands: p.commands.clone(),
+            sha256: String::new(),
+            window_capacity_bytes: w.map_or(0, |w| ((w.end - w.start) * w.bps / 8.0) as u64),
+            uplink_bps: w.map_or(0.0, |w| w.bps),
+        });
+    }
+    // Hashed once every row knows its package, as commands.csv writes it.
+    for pkg in &mut packages {
+        let own: Vec<CommandRow> = pkg
+            .commands
+            .iter()
+            .filter_map(|s| rows.get(s - 1).cloned())
+            .collect();
+        pkg.sha256 = sha256_hex(commands_csv(&own).as_bytes());
+    }
+    (rows, packages)
+}
+
+/// What the packer is given for a command list: each dictionary command (its size), the
+/// job's windows with their rates, and the dictionary's rules. Rows without a size (a
+/// command the dictionary lacks) are not packaged; stage 7 reports them.
+pub fn uplink_inputs(
+    job: &Job,
+    dict: &crate::model::CommandDictionary,
+    rows: &[CommandRow],
+) -> (
+    Vec<crate::uplink::UplinkCommand>,
+    Vec<crate::uplink::UplinkWindow>,
+    crate::uplink::UplinkRules,
+) {
+    let cmds = rows
+        .iter()
+        .filter_map(|r| {
+            r.bytes.map(|bytes| crate::uplink::UplinkCommand {
+                seq: r.seq,
+                time: r.at,
+                bytes,
+            })
         })
-        .collect()
+        .collect();
+    let windows = job
+        .windows
+        .iter()
+        .enumerate()
+        .map(|(k, &(start, end))| crate::uplink::UplinkWindow {
+            start,
+            end,
+            bps: job.uplink_bps.get(k).copied().unwrap_or(0.0),
+        })
+        .collect();
+    let rules = crate::uplink::UplinkRules {
+        overhead: dict.package_overhead_bytes,
+        max_package: dict.max_package_bytes,
+        lead_s: dict.lead_s,
+    };
+    (cmds, windows, rules)
+}
+
+/// The uplink manifest, `package,window,uplink_start,uplink_end,bytes,commands,sha256`
+/// (commands as `seq` joined by spaces): what the whole day's uplink hash covers.
+pub fn uplink_csv(packages: &[UplinkPackage]) -> String {
+    let mut out = String::from("package,window,uplink_start,uplink_end,bytes,commands,sha256\n");
+    for p in packages {
+        let seqs: Vec<String> = p.commands.iter().map(ToString::to_string).collect();
+        let _ = writeln!(
+            out,
+            "{},{},{},{},{},{},{}",
+            p.package,
+            p.window,
+            p.uplink_start,
+            p.uplink_end,
+            p.bytes,
+            seqs.join(" "),
+            p.sha256
+        );
+    }
+    out
 }
 
 fn csv_field(s: &str) -> String {
@@ -499,13 +686,26 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-/// The command sequence as CSV, `seq,start,end,behavior_id,name,params` (params as JSON):
-/// exactly the bytes `GET /api/v1/sessions/{id}/commands.csv` serves and a sign-off hashes.
+/// The command sequence as CSV: exactly the bytes `GET /api/v1/sessions/{id}/commands.csv`
+/// serves and a sign-off hashes. Without a dictionary, `seq,start,end,behavior_id,name,params`
+/// (params as JSON, raw), as before; with one, `seq,start,end,behavior_id,name,params,stem,
+/// bytes,package,window` with `params` the encoded arguments in the dictionary's order, so
+/// the signed bytes cover every command's encoding and the package and window it is sent in.
 pub fn commands_csv(rows: &[CommandRow]) -> String {
-    let mut out = String::from("seq,start,end,behavior_id,name,params\n");
+    let extended = rows.iter().any(|r| r.stem.is_some() || r.package.is_some());
+    let mut out = String::from("seq,start,end,behavior_id,name,params");
+    out.push_str(if extended {
+        ",stem,bytes,package,window\n"
+    } else {
+        "\n"
+    });
     for c in rows {
-        let params = serde_json::to_string(&c.params).unwrap_or_default();
-        let _ = writeln!(
+        let params = if c.stem.is_some() {
+            crate::commanding::args_json(&c.args)
+        } else {
+            serde_json::to_string(&c.params).unwrap_or_default()
+        };
+        let _ = write!(
             out,
             "{},{},{},{},{},{}",
             c.seq,
@@ -515,6 +715,18 @@ pub fn commands_csv(rows: &[CommandRow]) -> String {
             csv_field(&c.name),
             csv_field(&params),
         );
+        if extended {
+            let opt = |x: Option<u64>| x.map(|v| v.to_string()).unwrap_or_default();
+            let _ = write!(
+                out,
+                ",{},{},{},{}",
+                csv_field(c.stem.as_deref().unwrap_or("")),
+                opt(c.bytes),
+                opt(c.package.map(|p| p as u64)),
+                opt(c.window.map(|w| w as u64)),
+            );
+        }
+        out.push('\n');
     }
     out
 }

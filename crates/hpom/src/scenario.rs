@@ -96,6 +96,10 @@ pub struct Window {
     pub start: Utc,
     /// Last instant with a link.
     pub end: Utc,
+    /// Ground-to-rover uplink rate in this window, bits per second (absent: the
+    /// library's `rover.uplink_bps`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uplink_bps: Option<f64>,
 }
 
 /// One row of a sun forecast.

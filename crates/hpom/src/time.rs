@@ -185,6 +185,23 @@ impl Utc {
         format!("{y:04}-{m:02}-{d:02}T{h:02}:{mi:02}:{s:02}.{ms:03}Z")
     }
 
+    /// `YYYY-DDDTHH:MM:SS.fff` (day of year, UTC, no zone letter), rounded to the
+    /// millisecond: the absolute time tags of AMMOS sequences (SeqJSON, SEQGEN).
+    pub fn to_doy(self) -> String {
+        if !self.0.is_finite() {
+            return "invalid-time".into();
+        }
+        let ms = (self.0 * 1000.0).round() as i64;
+        let days = ms.div_euclid(86_400_000);
+        let rem = ms.rem_euclid(86_400_000);
+        let (y, _, _) = civil_from_days(days);
+        let doy = days - days_from_civil(y, 1, 1) + 1;
+        let (h, rem) = (rem / 3_600_000, rem % 3_600_000);
+        let (mi, rem) = (rem / 60_000, rem % 60_000);
+        let (s, ms) = (rem / 1000, rem % 1000);
+        format!("{y:04}-{doy:03}T{h:02}:{mi:02}:{s:02}.{ms:03}")
+    }
+
     /// This instant plus `seconds`.
     pub fn plus(self, seconds: f64) -> Utc {
         Utc(self.0 + seconds)

@@ -40,6 +40,11 @@ pub struct Job {
     pub sun_forecast: Vec<SunSample>,
     /// Communication windows `[start, end]`, seconds from the origin.
     pub windows: Vec<(f64, f64)>,
+    /// Each window's uplink rate, bits per second (the scenario's, else the rover's; 0
+    /// when neither gives one).
+    pub uplink_bps: Vec<f64>,
+    /// The library's command dictionary, if it has one.
+    pub dictionary: Option<crate::model::CommandDictionary>,
 }
 
 /// The rover's state at the start of an instruction.
@@ -450,6 +455,7 @@ pub(crate) mod tests {
                     max_roughness_m: None,
                     mode: "drive".into(),
                 },
+                uplink_bps: None,
             },
             map: Map {
                 waypoints: vec![],
@@ -459,6 +465,8 @@ pub(crate) mod tests {
             },
             sun_forecast: vec![],
             windows: vec![(0.0, 1000.0)],
+            uplink_bps: vec![0.0],
+            dictionary: None,
         }
     }
 
