@@ -1,4 +1,4 @@
-//! `hpom run SCENARIO [--format table|json] [--timeout SECONDS] [--pddl-dir DIR]`: a whole HITL session
+//! `hpom run SCENARIO [--format table|json] [--timeout SECONDS] [--pddl-dir DIR] [--seqjson DIR]`: a whole HITL session
 //! without a person (SPEC §6).
 //!
 //! Reads the scenario and the library it names (relative to the scenario's folder), runs the
@@ -46,6 +46,29 @@ pub struct RunArgs {
     /// and print its reconciliation and the plan from it.
     #[arg(long, value_name = "FILE")]
     telemetry: Option<PathBuf>,
+    /// Write the accepted plan's uplink packages as NASA-AMMOS SeqJSON into this folder:
+    /// `package-K.seq.json` for each package and `day.seq.json` for the whole day.
+    #[arg(long, value_name = "DIR")]
+    seqjson: Option<PathBuf>,
+}
+
+/// Writes each uplink package, and the day, as SeqJSON under `dir`.
+fn write_seqjson(dir: &std::path::Path, name: &str, out: &hpom::RunOutput) -> std::io::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    let write = |file: String, v: &serde_json::Value| -> std::io::Result<()> {
+        let text = serde_json::to_string_pretty(v).map_err(std::io::Error::other)?;
+        std::fs::write(dir.join(file), text + "\n")
+    };
+    for p in &out.uplink {
+        write(
+            format!("package-{}.seq.json", p.package),
+            &hpom::seqjson::package_sequence(name, out, p),
+        )?;
+    }
+    write(
+        "day.seq.json".into(),
+        &hpom::seqjson::day_sequence(name, out),
+    )
 }
 
 /// Reads a telemetry report; `None` after saying why on stderr.
@@ -206,6 +229,14 @@ pub fn run(args: RunArgs) -> ExitCode {
     }
     let job = hpom::expand::job_of(&compiled.library, &scenario);
     let out = hpom::output(&job, &session);
+    if let Some(dir) = &args.seqjson {
+        if session.stage != Stage::Accepted {
+            eprintln!("{name}: the session was not accepted, so no SeqJSON was written");
+        } else if let Err(e) = write_seqjson(dir, &scenario.name, &out) {
+            eprintln!("{}: {e}", dir.display());
+            return ExitCode::from(2);
+        }
+    }
     match args.format {
         Format::Table => out!("{}", hpom::render_table(&out)),
         Format::Json => match serde_json::to_string_pretty(&out) {

@@ -505,3 +505,38 @@ fn a_closed_stdout_ends_quietly() {
         text(&out.stderr)
     );
 }
+
+#[test]
+fn run_writes_the_uplink_packages_as_seqjson() {
+    let dir = std::env::temp_dir().join(format!("hpom-seqjson-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = hpom(&[
+        "run",
+        "tests/scenarios/ce4-yutu2/scenario.json",
+        "--format",
+        "json",
+        "--seqjson",
+        dir.to_str().expect("utf-8 path"),
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");
+    let packages = v["uplink"].as_array().expect("uplink");
+    assert!(!packages.is_empty());
+    for p in packages {
+        let k = p["package"].as_u64().expect("package");
+        let file = dir.join(format!("package-{k}.seq.json"));
+        let seq: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&file).expect("package file"))
+                .expect("SeqJSON");
+        assert_eq!(seq["metadata"]["sha256"], p["sha256"]);
+        assert_eq!(
+            seq["steps"].as_array().map(Vec::len),
+            p["commands"].as_array().map(Vec::len)
+        );
+    }
+    let day: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("day.seq.json")).expect("day"))
+            .expect("SeqJSON");
+    assert_eq!(day["metadata"]["commands_sha256"], v["commands_sha256"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -3,7 +3,7 @@
 //!
 //! Contract: [`commanding`] says what an instruction becomes (a command of the dictionary,
 //! ground-only, a command the dictionary lacks, or — without a dictionary — a raw row as
-//! before); [`format_args`] encodes a command's arguments (floats rounded to their decimal
+//! before); [`format_args()`] encodes a command's arguments (floats rounded to their decimal
 //! places, enums by name) and never fails: a value that does not fit its argument is kept
 //! as it is, and stage 7's [`audit_dictionary`] reports it as an error finding before the
 //! plan can be accepted. The audit reads the fine plan and the dictionary itself and shares
@@ -147,7 +147,7 @@ pub fn args_json(args: &[CommandArg]) -> String {
 /// finding naming the behavior, the instruction and the argument, with the value and
 /// what the dictionary allows; re-planning cannot fix it (`fixable: false`).
 ///
-/// Written apart from [`format_args`] and [`commanding`]: it reads the dictionary and the
+/// Written apart from [`format_args()`] and [`commanding`]: it reads the dictionary and the
 /// fine plan itself.
 pub fn audit_dictionary(dictionary: &CommandDictionary, fine: &FinePlan) -> Vec<ReportItem> {
     let mut items = Vec::new();

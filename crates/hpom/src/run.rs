@@ -835,8 +835,46 @@ pub fn render_table(out: &RunOutput) -> String {
             );
         }
     }
+    render_uplink(&mut s, out);
     if let Some(h) = &out.commands_sha256 {
         let _ = writeln!(s, "commands sha256: {h}");
     }
     s
+}
+
+/// The uplink packages by window: each one's bytes, when it is sent, its commands.
+fn render_uplink(s: &mut String, out: &RunOutput) {
+    if out.outcome != Stage::Accepted || out.uplink.is_empty() {
+        return;
+    }
+    let _ = writeln!(s, "uplink: {} package(s)", out.uplink.len());
+    let mut window = None;
+    for p in &out.uplink {
+        if window != Some(p.window) {
+            window = Some(p.window);
+            let used: u64 = out
+                .uplink
+                .iter()
+                .filter(|q| q.window == p.window)
+                .map(|q| q.bytes)
+                .sum();
+            let _ = writeln!(
+                s,
+                "  window {}: {used} B of {} B ({} bit/s)",
+                p.window, p.window_capacity_bytes, p.uplink_bps
+            );
+        }
+        let (first, last) = (
+            p.commands.first().copied().unwrap_or(0),
+            p.commands.last().copied().unwrap_or(0),
+        );
+        let _ = writeln!(
+            s,
+            "    package {}: {} B, sent {} to {}, commands {first}-{last}, sha256 {}",
+            p.package, p.bytes, p.uplink_start, p.uplink_end, p.sha256
+        );
+    }
+    if let Some(h) = &out.uplink_sha256 {
+        let _ = writeln!(s, "uplink sha256: {h}");
+    }
 }

@@ -165,7 +165,7 @@ async fn ce4_session_runs_to_accepted() {
     assert_eq!(csv.status, StatusCode::OK);
     assert!(
         csv.text
-            .starts_with("seq,start,end,behavior_id,name,params\n")
+            .starts_with("seq,start,end,behavior_id,name,params,stem,bytes,package,window\n")
     );
     assert_eq!(csv.text.lines().count(), cmds.len() + 1);
     // Ended: every action is refused with the stage's code.
@@ -370,7 +370,7 @@ async fn the_curl_script_drives_ce4_to_accepted() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "script failed: {stdout}\n{stderr}");
     assert!(
-        stdout.starts_with("seq,start,end,behavior_id,name,params\n"),
+        stdout.starts_with("seq,start,end,behavior_id,name,params,stem,bytes,package,window\n"),
         "{stdout}"
     );
     // The session id is the last line, and that session was accepted.
