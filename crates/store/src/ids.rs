@@ -59,6 +59,10 @@ id_type!(
     /// The id of a planning run.
     RunId
 );
+id_type!(
+    /// The id of a stored terrain (a GeoTIFF DEM or hazard mask).
+    TerrainId
+);
 
 /// A point in time, in milliseconds since the Unix epoch (UTC).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]

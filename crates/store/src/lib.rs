@@ -1,7 +1,8 @@
 //! The hpom service's storage: SQLite or PostgreSQL through sqlx, behind typed methods. No
 //! SQL is written anywhere else in the workspace.
 //!
-//! It stores libraries (a `(name, version)` pair is immutable once stored), jobs, sessions
+//! It stores libraries (a `(name, version)` pair is immutable once stored), terrains
+//! (uploaded GeoTIFF rasters, one per kind and SHA-256, immutable), jobs, sessions
 //! (the HITL machine's persisted state), iterations (the artifacts of each HITL iteration),
 //! planning runs (a durable queue claimed with leases: [`Store::claim_run`],
 //! [`Store::claim_session`]) and events (numbered 1, 2, 3... per stream, gap-free, so an SSE
@@ -28,6 +29,7 @@ mod runs;
 mod sessions;
 mod stash;
 mod summaries;
+mod terrains;
 #[cfg(test)]
 mod tests;
 
@@ -36,7 +38,7 @@ pub use comparisons::Comparison;
 pub use events::{Event, EventKind, EventStream, NewEvent};
 pub use execution::{ExecutionKind, ExecutionRecord, ExecutionWrite};
 pub use hpom::Stage;
-pub use ids::{JobId, LibraryId, RunId, SessionId, Timestamp};
+pub use ids::{JobId, LibraryId, RunId, SessionId, TerrainId, Timestamp};
 pub use jobs::{Job, JobSummary, NewJob};
 pub use json::JsonText;
 pub use libraries::{Created, Library, LibrarySummary, NewLibrary};
@@ -45,6 +47,7 @@ pub use sessions::{
     Iteration, IterationWrite, NewSession, Session, SessionStatus, SessionSummary, Transition,
 };
 pub use summaries::DEFAULT_CAPACITY as SUMMARY_CACHE_CAPACITY;
+pub use terrains::{NewTerrain, Terrain, TerrainBounds, TerrainKind};
 
 use sqlx::AnyPool;
 use sqlx::ConnectOptions;

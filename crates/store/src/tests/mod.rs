@@ -13,6 +13,7 @@ mod open;
 mod postgres;
 mod runs;
 mod sessions;
+mod terrains;
 
 async fn fresh() -> (TempDir, Store) {
     let dir = tempfile::tempdir().unwrap();

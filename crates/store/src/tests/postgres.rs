@@ -7,6 +7,7 @@ use super::events::*;
 use super::open::*;
 use super::runs::*;
 use super::sessions::*;
+use super::terrains::*;
 use super::*;
 
 async fn store() -> Option<Store> {
@@ -43,6 +44,7 @@ on_postgres!(
     session_json_that_is_not_json_is_refused_or_reported => session_json_on,
     kept_read_connections_answer_and_let_the_store_close => kept_reads_on,
     a_transition_writes_the_iterand_only_when_it_gives_one => iterand_on,
+    terrains_are_stored_once_per_kind_and_hash => terrains_on,
 );
 
 /// A transition is one statement on PostgreSQL, whose snapshot is taken before it waits
