@@ -475,6 +475,58 @@ components:
       - to
       - changes
       type: object
+    ElevationView:
+      description: A terrain downsampled for drawing.
+      properties:
+        bounds:
+          $ref: '#/components/schemas/TerrainBoundsView'
+          description: |-
+            The area the cells cover: the terrain's west and north edges, and as far east and
+            south as whole cells reach (the last column and row may cover less of the terrain).
+        cell_m:
+          description: The side of a cell, metres (the terrain's cell size times the block size).
+          format: double
+          type: number
+        height:
+          description: Rows.
+          format: int64
+          minimum: 0
+          type: integer
+        max:
+          description: The greatest value, or null when no cell is known.
+          format: double
+          type:
+          - number
+          - 'null'
+        min:
+          description: The least value, or null when no cell is known.
+          format: double
+          type:
+          - number
+          - 'null'
+        values:
+          description: |-
+            `width × height` values, row-major from the north edge (row 0 north, column 0 west):
+            for a DEM the mean elevation (m) of each block's known cells, null when it has none;
+            for a hazard mask 1 when any cell of the block is a hazard, else 0.
+          items:
+            format: double
+            type:
+            - number
+            - 'null'
+          type: array
+        width:
+          description: Columns.
+          format: int64
+          minimum: 0
+          type: integer
+      required:
+      - width
+      - height
+      - cell_m
+      - bounds
+      - values
+      type: object
     EnergyPoint:
       description: The battery charge at an instant.
       properties:
@@ -567,6 +619,10 @@ components:
       - beyond_tolerance
       - message
       type: object
+    GeoTiff:
+      description: 'A GeoTIFF file''s bytes (for the document: a binary body).'
+      format: binary
+      type: string
     Health:
       description: The answer of `/healthz` and `/readyz`.
       properties:
@@ -1502,6 +1558,88 @@ components:
       - completed
       - energy
       - position
+      type: object
+    TerrainBoundsView:
+      description: The edges of a raster in the site frame (x east, y north), metres.
+      properties:
+        max_x:
+          description: The east edge.
+          format: double
+          type: number
+        max_y:
+          description: The north edge.
+          format: double
+          type: number
+        min_x:
+          description: The west edge.
+          format: double
+          type: number
+        min_y:
+          description: The south edge.
+          format: double
+          type: number
+      required:
+      - min_x
+      - min_y
+      - max_x
+      - max_y
+      type: object
+    TerrainKind:
+      description: What a terrain raster is.
+      enum:
+      - dem
+      - hazards
+      type: string
+    TerrainView:
+      description: 'A stored terrain: what decoding its GeoTIFF found.'
+      properties:
+        bounds:
+          $ref: '#/components/schemas/TerrainBoundsView'
+          description: Where the raster lies.
+        bytes:
+          description: How many bytes were uploaded.
+          format: int64
+          minimum: 0
+          type: integer
+        created_at:
+          description: When it was first stored.
+          type: string
+        height:
+          description: Rows.
+          format: int64
+          minimum: 1
+          type: integer
+        id:
+          description: Its id; a scenario names it as `terrain:ID`.
+          format: uuid
+          type: string
+        kind:
+          $ref: '#/components/schemas/TerrainKind'
+          description: DEM or hazard mask.
+        resolution_m:
+          description: Cell size, metres (square cells).
+          exclusiveMinimum: 0
+          format: double
+          type: number
+        sha256:
+          description: SHA-256 of the uploaded bytes, hex.
+          pattern: ^[0-9a-f]{64}$
+          type: string
+        width:
+          description: Columns.
+          format: int64
+          minimum: 1
+          type: integer
+      required:
+      - id
+      - kind
+      - width
+      - height
+      - resolution_m
+      - bounds
+      - sha256
+      - bytes
+      - created_at
       type: object
     Threshold:
       description: The charge a behavior needs at its start.
@@ -5135,6 +5273,186 @@ paths:
         `cancelled` and `failed`.
       tags:
       - sessions
+  /api/v1/terrains:
+    post:
+      operationId: create_terrain
+      parameters:
+      - description: 'What the GeoTIFF is: `dem` (the default) or `hazards`.'
+        in: query
+        name: kind
+        required: false
+        schema:
+          $ref: '#/components/schemas/TerrainKind'
+      requestBody:
+        content:
+          image/tiff:
+            schema:
+              $ref: '#/components/schemas/GeoTiff'
+        description: The GeoTIFF file, at most `--max-terrain-bytes` (64 MiB by default)
+        required: true
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainView'
+          description: These bytes were already stored as this kind
+          links:
+            get_terrain:
+              operationId: get_terrain
+              parameters:
+                path.id: $response.body#/id
+            get_terrain_elevation:
+              operationId: get_terrain_elevation
+              parameters:
+                path.id: $response.body#/id
+        '201':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainView'
+          description: Stored
+          headers:
+            location:
+              description: The terrain's URL
+              schema:
+                type: string
+          links:
+            get_terrain:
+              operationId: get_terrain
+              parameters:
+                path.id: $response.body#/id
+            get_terrain_elevation:
+              operationId: get_terrain_elevation
+              parameters:
+                path.id: $response.body#/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad query (code invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '413':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Body over `--max-terrain-bytes` (code payload_too_large, details.limit)
+        '415':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: 'Not `content-type: image/tiff` (code unsupported_media_type)'
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a readable single-band GeoTIFF of this kind, or more cells than `--max-terrain-cells` (code invalid_terrain, the decoder's reason in details.reason)
+      security:
+      - bearer: []
+      summary: |-
+        Stores a terrain: the body is a single-band GeoTIFF (a DEM of float32 or float64
+        elevations, or with `?kind=hazards` a mask whose nonzero cells are hazards), placed by
+        ModelPixelScale and ModelTiepoint or a ModelTransformation without rotation, square cells.
+        The same bytes of the same kind again are the stored terrain (200).
+      tags:
+      - terrains
+  /api/v1/terrains/{id}:
+    get:
+      operationId: get_terrain
+      parameters:
+      - description: The terrain's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainView'
+          description: The terrain
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such terrain
+      security:
+      - bearer: []
+      summary: One terrain's metadata.
+      tags:
+      - terrains
+  /api/v1/terrains/{id}/elevation:
+    get:
+      operationId: get_terrain_elevation
+      parameters:
+      - description: The terrain's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The longer side of the preview at most, in cells (1 to 1024, default 256).
+        in: query
+        name: max_side
+        required: false
+        schema:
+          format: int32
+          maximum: 1024
+          minimum: 1
+          type: integer
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ElevationView'
+          description: The downsampled grid
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id) or max_side out of range (invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such terrain
+      security:
+      - bearer: []
+      summary: |-
+        A terrain downsampled for the console's map: blocks of whole cells, the longer side at
+        most `max_side`; a DEM's mean elevations (null: unknown), a hazard mask's 0/1 (1: any
+        hazard in the block).
+      tags:
+      - terrains
   /api/v1/validate:
     post:
       operationId: validate_plan
@@ -5226,6 +5544,8 @@ tags:
   name: libraries
 - description: Scenarios to plan
   name: jobs
+- description: GeoTIFF DEMs and hazard masks that scenarios name as terrain:ID
+  name: terrains
 - description: 'HITL sessions: the HPOM state machine, iterations, artifacts, command sequences'
   name: sessions
 - description: Direct planning and validation of PDDL

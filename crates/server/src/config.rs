@@ -10,6 +10,13 @@ use std::time::Duration;
 /// The default body limit: 2 MiB.
 pub const DEFAULT_BODY_LIMIT: usize = 2 * 1024 * 1024;
 
+/// The default limit of a terrain upload's body (`--max-terrain-bytes`): 64 MiB.
+pub const DEFAULT_MAX_TERRAIN_BYTES: usize = 64 * 1024 * 1024;
+
+/// The default cap on a terrain raster's cells (`--max-terrain-cells`): 25 million, a
+/// 5000 × 5000 DEM (100 MB of float32 once decoded).
+pub const DEFAULT_MAX_TERRAIN_CELLS: u64 = 25_000_000;
+
 const SERVE_NOTES: &str = "\
 API keys: give each as ROLE:KEY, with the roles viewer (read, validate), operator (also plan,
 create jobs, act on sessions) and admin (also libraries); keys need at least 16 characters.
@@ -98,6 +105,14 @@ pub struct ServeArgs {
     /// running are put back in the queue and resume at the next start).
     #[arg(long, env = "HPOM_SHUTDOWN_GRACE", default_value_t = 10.0)]
     pub shutdown_grace: f64,
+    /// The largest GeoTIFF a terrain upload (`POST /api/v1/terrains`) may send, in bytes
+    /// (larger ones get 413); this route's own limit instead of `--body-limit`.
+    #[arg(long, env = "HPOM_MAX_TERRAIN_BYTES", default_value_t = DEFAULT_MAX_TERRAIN_BYTES)]
+    pub max_terrain_bytes: usize,
+    /// The most cells (width × height) an uploaded terrain raster may have (more: 422
+    /// invalid_terrain).
+    #[arg(long, env = "HPOM_MAX_TERRAIN_CELLS", default_value_t = DEFAULT_MAX_TERRAIN_CELLS)]
+    pub max_terrain_cells: u64,
     /// The size limits of the libraries and scenarios the service takes.
     #[command(flatten)]
     pub documents: DocumentLimitArgs,
@@ -365,6 +380,10 @@ pub struct Config {
     pub max_plan_seconds: f64,
     /// The largest request body, in bytes.
     pub body_limit: usize,
+    /// The largest body of a terrain upload, in bytes.
+    pub max_terrain_bytes: usize,
+    /// What a terrain upload's GeoTIFF may hold (its cells at most).
+    pub terrain_limits: terrain::DecodeLimits,
     /// How often a running solve reports progress.
     pub progress_interval: Duration,
     /// How long to wait at shutdown.
@@ -402,6 +421,10 @@ impl Config {
             max_queued: 256,
             max_plan_seconds: 600.0,
             body_limit: DEFAULT_BODY_LIMIT,
+            max_terrain_bytes: DEFAULT_MAX_TERRAIN_BYTES,
+            terrain_limits: terrain::DecodeLimits {
+                max_cells: DEFAULT_MAX_TERRAIN_CELLS,
+            },
             progress_interval: Duration::from_secs(1),
             shutdown_grace: Duration::from_secs(10),
             request_timeout: Duration::from_secs(30),
@@ -522,6 +545,20 @@ impl Config {
             ));
         }
         config.body_limit = args.body_limit;
+        if args.max_terrain_bytes < 1024 {
+            return Err(ConfigError::OutOfRange(
+                "--max-terrain-bytes must be at least 1024 bytes".into(),
+            ));
+        }
+        config.max_terrain_bytes = args.max_terrain_bytes;
+        if args.max_terrain_cells == 0 {
+            return Err(ConfigError::OutOfRange(
+                "--max-terrain-cells must be at least 1".into(),
+            ));
+        }
+        config.terrain_limits = terrain::DecodeLimits {
+            max_cells: args.max_terrain_cells,
+        };
         if !(args.shutdown_grace.is_finite() && args.shutdown_grace >= 0.0) {
             return Err(ConfigError::OutOfRange(
                 "--shutdown-grace must be a number of seconds".into(),
@@ -645,6 +682,26 @@ mod tests {
             ["--lease-seconds", "31"],
             ["--lease-seconds", "1"],
             ["--poll-ms", "20"],
+        ] {
+            assert!(
+                matches!(parse(&bad), Err(ConfigError::OutOfRange(m)) if m.contains(bad[0])),
+                "{bad:?}"
+            );
+        }
+    }
+
+    /// The terrain limits: defaults, flags, and their floors.
+    #[test]
+    fn terrain_limits_are_options() {
+        let c = parse(&[]).unwrap();
+        assert_eq!(c.max_terrain_bytes, 64 * 1024 * 1024);
+        assert_eq!(c.terrain_limits.max_cells, 25_000_000);
+        let c = parse(&["--max-terrain-bytes", "4096", "--max-terrain-cells", "100"]).unwrap();
+        assert_eq!(c.max_terrain_bytes, 4096);
+        assert_eq!(c.terrain_limits.max_cells, 100);
+        for bad in [
+            ["--max-terrain-bytes", "1000"],
+            ["--max-terrain-cells", "0"],
         ] {
             assert!(
                 matches!(parse(&bad), Err(ConfigError::OutOfRange(m)) if m.contains(bad[0])),

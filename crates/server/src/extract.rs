@@ -17,19 +17,54 @@ use serde_json::{Value, json};
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ApiJson<T>(pub T);
 
-fn is_json(req: &Request) -> bool {
+/// The request's media type without parameters, in lower case (`""` without one).
+fn media_type(req: &Request) -> String {
     let Some(ct) = req.headers().get(header::CONTENT_TYPE) else {
-        return false;
+        return String::new();
     };
-    let Ok(ct) = ct.to_str() else { return false };
-    let essence = ct
-        .split(';')
+    let Ok(ct) = ct.to_str() else {
+        return String::new();
+    };
+    ct.split(';')
         .next()
         .unwrap_or("")
         .trim()
-        .to_ascii_lowercase();
+        .to_ascii_lowercase()
+}
+
+fn is_json(req: &Request) -> bool {
+    let essence = media_type(req);
     essence == "application/json"
         || (essence.starts_with("application/") && essence.ends_with("+json"))
+}
+
+/// A GeoTIFF body: `content-type: image/tiff` (parameters allowed, e.g.
+/// `image/tiff; application=geotiff`), else `415 unsupported_media_type`; a body over the
+/// route's limit ([`BodyLimit`]) is `413`. The bytes are not looked at here.
+#[derive(Debug, Clone, Default)]
+pub struct TiffBody(pub Bytes);
+
+impl<S> FromRequest<S> for TiffBody
+where
+    S: Send + Sync,
+{
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        if media_type(&req) != "image/tiff" {
+            return Err(ApiError::UnsupportedMediaType(
+                "expected a GeoTIFF body with content type image/tiff".into(),
+            ));
+        }
+        let limit = req
+            .extensions()
+            .get::<BodyLimit>()
+            .map_or(crate::config::DEFAULT_BODY_LIMIT, |l| l.0);
+        Bytes::from_request(req, state)
+            .await
+            .map(TiffBody)
+            .map_err(|e| bytes_error(e, limit))
+    }
 }
 
 /// Turns a JSON path (`a.b[2]`) from serde_path_to_error into a JSON pointer (`/a/b/2`).

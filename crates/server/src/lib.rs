@@ -12,7 +12,7 @@
 //! leases ([`work`]); events are stored, then streamed ([`api::events::sse`]), so a client that
 //! reconnects misses nothing. The layers, outside in: request id, trace, panic → 500 JSON,
 //! error normalizer, timeout, body limit, auth. Handlers ([`api`]) extract, call one
-//! service function ([`sessions`], [`planning`], [`catalog`]) and map its
+//! service function ([`sessions`], [`planning`], [`catalog`], [`terrains`]) and map its
 //! [`fault::ServiceError`]; imports point from the handlers down to the services, never up.
 //!
 //! Design: docs/design/service-layer.md (the layers), docs/design/server.md (routes, choices, how sessions plug in); the API reference
@@ -37,6 +37,7 @@ pub mod serve;
 pub mod sessions;
 pub mod solver_thread;
 pub mod state;
+pub mod terrains;
 pub mod work;
 
 pub use config::{Config, ServeArgs};
@@ -66,7 +67,64 @@ pub const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 pub fn app(state: AppState) -> Router {
     let body_limit = state.config.body_limit;
     let timeout = state.config.request_timeout;
-    let v1 = Router::new()
+    let v1 = v1_routes(state.config.max_terrain_bytes);
+    Router::new()
+        .route("/", get(api::console::index))
+        .route("/sessions/{id}", get(api::console::index))
+        .route("/console/{file}", get(api::console::asset))
+        .route("/healthz", get(api::health::healthz))
+        .route("/readyz", get(api::health::readyz))
+        .nest("/api/v1", v1)
+        .merge(
+            SwaggerUi::new("/api/v1/docs")
+                .external_url_unchecked("/api/v1/openapi.json", openapi::document(&state.config)),
+        )
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(middleware::from_fn_with_state(
+            state.clone(),
+            auth::authenticate,
+        ))
+        .layer(
+            ServiceBuilder::new()
+                .layer(SetSensitiveRequestHeadersLayer::new([
+                    header::AUTHORIZATION,
+                ]))
+                .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
+                .layer(
+                    TraceLayer::new_for_http()
+                        .make_span_with(|req: &Request| {
+                            let id = req
+                                .headers()
+                                .get(REQUEST_ID)
+                                .and_then(|v| v.to_str().ok())
+                                .unwrap_or("-");
+                            tracing::info_span!(
+                                "request",
+                                request_id = %id,
+                                method = %req.method(),
+                                path = %req.uri().path(),
+                            )
+                        })
+                        .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
+                )
+                .layer(PropagateRequestIdLayer::new(REQUEST_ID))
+                .layer(CatchPanicLayer::custom(panic_response))
+                .layer(middleware::map_response(json_errors))
+                .layer(TimeoutLayer::with_status_code(
+                    StatusCode::REQUEST_TIMEOUT,
+                    timeout,
+                ))
+                .layer(DefaultBodyLimit::max(body_limit))
+                .layer(Extension(extract::BodyLimit(body_limit))),
+        )
+        .with_state(state)
+}
+
+/// The routes under `/api/v1`. A terrain upload has its own body limit (`terrain_limit`),
+/// which its extractor names in a 413.
+fn v1_routes(terrain_limit: usize) -> Router<AppState> {
+    Router::new()
         .route(
             "/libraries",
             get(api::libraries::list).post(api::libraries::create),
@@ -74,6 +132,16 @@ pub fn app(state: AppState) -> Router {
         .route("/libraries/{id}", get(api::libraries::get))
         .route("/jobs", get(api::jobs::list).post(api::jobs::create))
         .route("/jobs/{id}", get(api::jobs::get))
+        .route(
+            "/terrains",
+            axum::routing::post(api::terrains::create).layer::<_, std::convert::Infallible>(
+                ServiceBuilder::new()
+                    .layer(DefaultBodyLimit::max(terrain_limit))
+                    .layer(Extension(extract::BodyLimit(terrain_limit))),
+            ),
+        )
+        .route("/terrains/{id}", get(api::terrains::get))
+        .route("/terrains/{id}/elevation", get(api::terrains::elevation))
         .route("/plan", get(api::plan::list).post(api::plan::create))
         .route("/plan/{id}", get(api::plan::get).delete(api::plan::cancel))
         .route("/plan/{id}/events", get(api::plan::events))
@@ -128,58 +196,7 @@ pub fn app(state: AppState) -> Router {
             "/sessions/{id}/commands.csv",
             get(api::sessions::commands_csv),
         )
-        .route("/sessions/{id}/events", get(api::sessions::events));
-    Router::new()
-        .route("/", get(api::console::index))
-        .route("/sessions/{id}", get(api::console::index))
-        .route("/console/{file}", get(api::console::asset))
-        .route("/healthz", get(api::health::healthz))
-        .route("/readyz", get(api::health::readyz))
-        .nest("/api/v1", v1)
-        .merge(
-            SwaggerUi::new("/api/v1/docs")
-                .external_url_unchecked("/api/v1/openapi.json", openapi::document(&state.config)),
-        )
-        .fallback(not_found)
-        .method_not_allowed_fallback(method_not_allowed)
-        .layer(middleware::from_fn_with_state(
-            state.clone(),
-            auth::authenticate,
-        ))
-        .layer(
-            ServiceBuilder::new()
-                .layer(SetSensitiveRequestHeadersLayer::new([
-                    header::AUTHORIZATION,
-                ]))
-                .layer(SetRequestIdLayer::new(REQUEST_ID, MakeRequestUuid))
-                .layer(
-                    TraceLayer::new_for_http()
-                        .make_span_with(|req: &Request| {
-                            let id = req
-                                .headers()
-                                .get(REQUEST_ID)
-                                .and_then(|v| v.to_str().ok())
-                                .unwrap_or("-");
-                            tracing::info_span!(
-                                "request",
-                                request_id = %id,
-                                method = %req.method(),
-                                path = %req.uri().path(),
-                            )
-                        })
-                        .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
-                )
-                .layer(PropagateRequestIdLayer::new(REQUEST_ID))
-                .layer(CatchPanicLayer::custom(panic_response))
-                .layer(middleware::map_response(json_errors))
-                .layer(TimeoutLayer::with_status_code(
-                    StatusCode::REQUEST_TIMEOUT,
-                    timeout,
-                ))
-                .layer(DefaultBodyLimit::max(body_limit))
-                .layer(Extension(extract::BodyLimit(body_limit))),
-        )
-        .with_state(state)
+        .route("/sessions/{id}/events", get(api::sessions::events))
 }
 
 async fn not_found(req: Request) -> ApiError {

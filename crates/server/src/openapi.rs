@@ -44,6 +44,9 @@ use utoipa::{Modify, OpenApi};
         api::jobs::create,
         api::jobs::list,
         api::jobs::get,
+        api::terrains::create,
+        api::terrains::get,
+        api::terrains::elevation,
         api::plan::create,
         api::plan::list,
         api::plan::get,
@@ -77,6 +80,7 @@ use utoipa::{Modify, OpenApi};
         (name = "health", description = "Liveness and readiness"),
         (name = "libraries", description = "HPOM domain libraries (immutable versions)"),
         (name = "jobs", description = "Scenarios to plan"),
+        (name = "terrains", description = "GeoTIFF DEMs and hazard masks that scenarios name as terrain:ID"),
         (name = "sessions", description = "HITL sessions: the HPOM state machine, iterations, artifacts, command sequences"),
         (name = "planning", description = "Direct planning and validation of PDDL"),
     )
@@ -184,6 +188,7 @@ const fn session(
 
 const LIBRARY_PATH: &str = "/api/v1/libraries/{id}";
 const JOB_PATH: &str = "/api/v1/jobs/{id}";
+const TERRAIN_PATH: &str = "/api/v1/terrains/{id}";
 const RUN_PATH: &str = "/api/v1/plan/{id}";
 const SESSION_PATH: &str = "/api/v1/sessions/{id}";
 
@@ -196,6 +201,8 @@ pub const PRODUCERS: &[Producer] = &[
     producer("list_libraries", "200", LIBRARY_PATH, "/items/0/id"),
     producer("create_job", "201", JOB_PATH, "/id"),
     producer("list_jobs", "200", JOB_PATH, "/items/0/id"),
+    producer("create_terrain", "201", TERRAIN_PATH, "/id"),
+    producer("create_terrain", "200", TERRAIN_PATH, "/id"),
     producer("create_planning_run", "202", RUN_PATH, "/id"),
     producer("list_planning_runs", "200", RUN_PATH, "/items/0/id"),
     session("create_session", "201", "", false),

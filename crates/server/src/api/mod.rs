@@ -12,6 +12,7 @@ pub mod margins;
 pub mod plan;
 pub mod sessions;
 pub mod stages;
+pub mod terrains;
 pub mod timeline;
 pub mod validate;
 

@@ -29,5 +29,6 @@ mod sessions;
 mod sse;
 mod stages;
 mod stored_once;
+mod terrains;
 mod timeline;
 mod validate;

@@ -16,7 +16,8 @@
 //! the data. Reports (JUnit) and Schemathesis' cache go to `target/tmp/schemathesis/`. The
 //! only configuration beyond the command line is
 //! `tests/schemathesis/schemathesis.toml`, which says why a few operations may also answer
-//! 422 to schema-valid data.
+//! 422 to schema-valid data, and `tests/schemathesis/hooks.py`, which sends `image/tiff`
+//! bodies (a terrain upload) as raw bytes.
 
 use crate::helpers::*;
 use crate::sessions::{ce4_session, drive};
@@ -75,6 +76,7 @@ async fn schemathesis_finds_no_failure() {
     let report = root().join("target/tmp/schemathesis");
     let report_dir = report.display().to_string();
     let config = root().join("tests/schemathesis/schemathesis.toml");
+    let hooks = root().join("tests/schemathesis/hooks.py");
     let url = format!("{}/api/v1/openapi.json", server.base);
     let args: Vec<String> = vec![
         "--no-color".into(),
@@ -108,6 +110,7 @@ async fn schemathesis_finds_no_failure() {
     let out = tokio::task::spawn_blocking(move || {
         Command::new(program)
             .args(&args)
+            .env("SCHEMATHESIS_HOOKS", hooks)
             .current_dir(&report)
             .output()
     })
