@@ -3397,7 +3397,7 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a scenario the HPOM core refuses (invalid_scenario, every fault's JSON pointer in details.errors)
+          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a `map.terrain` raster that is no stored terrain (unknown_terrain), a scenario the HPOM core refuses or whose rasters do not fit it (invalid_scenario, every fault's JSON pointer in details.errors)
       security:
       - bearer: []
       summary: Creates a job.

@@ -59,12 +59,14 @@ pub async fn create_job(
         }
         Err(e) => return Err(e.into()),
     };
-    check_scenario(
+    let (compiled, scenario) = check_scenario(
         &lib.body,
         &input.scenario,
         &config.stored_document_limits(),
         &config.document_limits,
     )?;
+    // The rasters it names must be stored terrains that fit its map.
+    crate::terrains::attach_stored(store, config.terrain_limits, compiled, scenario).await?;
     let limits = serde_json::to_value(&input.limits)
         .map_err(|e| ServiceError::Internal(format!("limits to JSON: {e}")))?;
     Ok(store
@@ -148,17 +150,19 @@ pub fn check_document(
 }
 
 /// Checks a scenario within `limits` against a stored library (read within `stored`) with
-/// the HPOM core.
+/// the HPOM core; returns the compiled library and the scenario (its rasters not read:
+/// [`crate::terrains::attach_stored`]).
 pub fn check_scenario(
     library: &Value,
     scenario: &Value,
     stored: &hpom::check::Limits,
     limits: &hpom::check::Limits,
-) -> Result<(), ServiceError> {
+) -> Result<(hpom::Compiled, hpom::Scenario), ServiceError> {
     let compiled = compile_library(library, stored)
         .map_err(|e| ServiceError::Internal(format!("a stored library does not check: {e}")))?;
     let sc = hpom::check::parse_scenario_with(&scenario.to_string(), limits)
         .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))?;
     hpom::check_scenario(&sc, &compiled.library)
-        .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))
+        .map_err(|i| issues_error("invalid_scenario", "/scenario", &i))?;
+    Ok((compiled, sc))
 }

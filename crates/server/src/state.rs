@@ -45,7 +45,15 @@ impl AppState {
         ));
         let mut sessions =
             SessionRunner::new(store.clone(), hub.clone(), shutdown.clone(), claims.clone());
-        sessions.jobs = JobCache::new(config.stored_document_limits());
+        sessions.jobs = JobCache::new(
+            config.stored_document_limits(),
+            terrain::DecodeLimits {
+                max_cells: config
+                    .terrain_limits
+                    .max_cells
+                    .max(crate::config::DEFAULT_MAX_TERRAIN_CELLS),
+            },
+        );
         sessions.planners = config.planners.clone();
         sessions.solver_nice = config.solver_nice;
         let sessions = Arc::new(sessions);

@@ -9,7 +9,10 @@ use crate::fault::ServiceError;
 use crate::solver_thread::off_thread;
 use axum::body::Bytes;
 use serde_json::json;
-use store::{Created, NewTerrain, Store, Terrain, TerrainBounds, TerrainId, TerrainKind};
+use std::collections::HashMap;
+use store::{
+    Created, NewTerrain, Store, StoreError, Terrain, TerrainBounds, TerrainId, TerrainKind,
+};
 use terrain::{DecodeLimits, Dem, Georef, HazardMask, TerrainError};
 
 /// The largest side of an elevation preview ([`elevation`]).
@@ -215,6 +218,119 @@ pub async fn elevation(
             ServiceError::Internal(format!("stored terrain {id} does not decode: {e}"))
         })?;
         Ok(preview(&raster, max_side))
+    })
+    .await
+}
+
+/// How a scenario names a stored terrain: `terrain:` and its id.
+pub const REFERENCE_PREFIX: &str = "terrain:";
+
+/// The rasters a scenario's map names: the field's JSON pointer under `/scenario`, the kind
+/// it must be, the name.
+fn named(scenario: &hpom::Scenario) -> Vec<(&'static str, TerrainKind, String)> {
+    let Some(t) = &scenario.map.terrain else {
+        return Vec::new();
+    };
+    let mut out = vec![("/scenario/map/terrain/dem", TerrainKind::Dem, t.dem.clone())];
+    if let Some(h) = &t.hazards {
+        out.push((
+            "/scenario/map/terrain/hazards",
+            TerrainKind::Hazards,
+            h.clone(),
+        ));
+    }
+    out
+}
+
+/// The bytes of the stored terrain `name` names at `pointer`, which must be of `kind`; and
+/// its cells.
+async fn read_named(
+    store: &Store,
+    pointer: &str,
+    kind: TerrainKind,
+    name: &str,
+) -> Result<(Vec<u8>, u64), ServiceError> {
+    let form = || {
+        ServiceError::invalid_field(
+            "invalid_scenario",
+            pointer,
+            format!(
+                "'{name}' is not {REFERENCE_PREFIX}ID, the id of a terrain stored with POST \
+                 /api/v1/terrains"
+            ),
+        )
+    };
+    let id: TerrainId = name
+        .strip_prefix(REFERENCE_PREFIX)
+        .ok_or_else(form)?
+        .parse()
+        .map_err(|_| form())?;
+    let meta = match store.get_terrain(id).await {
+        Ok(t) => t,
+        Err(StoreError::NotFound { .. }) => {
+            return Err(ServiceError::invalid_field(
+                "unknown_terrain",
+                pointer,
+                format!("no terrain {id} is stored"),
+            ));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    if meta.kind != kind {
+        return Err(ServiceError::invalid_field(
+            "invalid_scenario",
+            pointer,
+            format!("terrain {id} is a {} raster, not a {kind} one", meta.kind),
+        ));
+    }
+    let cells = meta.width.saturating_mul(meta.height);
+    Ok((store.get_terrain_bytes(id).await?, cells))
+}
+
+/// Reads the stored terrains a scenario's map names (`map.terrain.dem` and `hazards`) and
+/// attaches them to it with [`hpom::terrain::attach`] (on a blocking thread), within
+/// `limits` or the terrains' own size, whichever is more. Each name must be `terrain:ID` of
+/// a stored terrain of its kind: otherwise `invalid_scenario` (another form, or a terrain of
+/// the other kind) or `unknown_terrain` (none stored), naming the field under `/scenario`;
+/// what `attach` refuses (a waypoint off the DEM, ...) is `invalid_scenario` at its pointer.
+/// A scenario without `map.terrain` comes back as it is.
+pub async fn attach_stored(
+    store: &Store,
+    limits: DecodeLimits,
+    compiled: hpom::Compiled,
+    mut scenario: hpom::Scenario,
+) -> Result<(hpom::Compiled, hpom::Scenario), ServiceError> {
+    let named = named(&scenario);
+    if named.is_empty() {
+        return Ok((compiled, scenario));
+    }
+    let mut rasters: HashMap<String, Vec<u8>> = HashMap::new();
+    let mut max_cells = limits.max_cells;
+    for (pointer, kind, name) in named {
+        let (bytes, cells) = read_named(store, pointer, kind, &name).await?;
+        max_cells = max_cells.max(cells);
+        rasters.insert(name, bytes);
+    }
+    off_thread(move || {
+        let mut read = |name: &str| {
+            rasters
+                .remove(name)
+                .ok_or_else(|| format!("'{name}' was read already"))
+        };
+        hpom::terrain::attach(
+            &compiled,
+            &mut scenario,
+            &mut read,
+            &DecodeLimits { max_cells },
+        )
+        .map_err(|e| {
+            ServiceError::invalid_field(
+                "invalid_scenario",
+                format!("/scenario{}", e.pointer),
+                format!("'{}': {}", e.name, e.message),
+            )
+        })?;
+        Ok((compiled, scenario))
     })
     .await
 }

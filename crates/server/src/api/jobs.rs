@@ -137,7 +137,7 @@ async fn view(state: &AppState, job: Job) -> Result<JobView, ApiError> {
         (status = 400, description = "Malformed JSON", body = Problem),
         (status = 413, description = "Body over the limit", body = Problem),
         (status = 415, description = "Not JSON", body = Problem),
-        (status = 422, description = "Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a scenario the HPOM core refuses (invalid_scenario, every fault's JSON pointer in details.errors)", body = Problem),
+        (status = 422, description = "Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a `map.terrain` raster that is no stored terrain (unknown_terrain), a scenario the HPOM core refuses or whose rasters do not fit it (invalid_scenario, every fault's JSON pointer in details.errors)", body = Problem),
     ),
     security(("bearer" = [])))]
 pub async fn create(

@@ -26,6 +26,8 @@ pub struct JobCache {
     map: Mutex<Cached>,
     /// What the stored documents are read with ([`crate::Config::stored_document_limits`]).
     limits: hpom::check::Limits,
+    /// What the stored terrains a scenario names are read with (at least their own size).
+    terrain_limits: terrain::DecodeLimits,
 }
 
 /// The entries, and their keys oldest first.
@@ -36,22 +38,35 @@ struct Cached {
 }
 
 impl JobCache {
-    /// An empty cache that reads documents within `limits`.
-    pub fn new(limits: hpom::check::Limits) -> Self {
+    /// An empty cache that reads documents within `limits` and the terrains their
+    /// scenarios name within `terrain_limits` (or the terrains' own size).
+    pub fn new(limits: hpom::check::Limits, terrain_limits: terrain::DecodeLimits) -> Self {
         JobCache {
             map: Mutex::default(),
             limits,
+            terrain_limits,
         }
     }
 
-    /// The compiled job, from the cache, or read (its library) and compiled now and kept
-    /// (the oldest entry goes when the cache is full).
+    /// The compiled job, from the cache, or read (its library, and the stored terrains its
+    /// scenario's map names, attached to the map) and compiled now and kept (the oldest
+    /// entry goes when the cache is full).
     pub async fn get(&self, store: &Store, job: &store::Job) -> Result<Arc<Loaded>, ServiceError> {
         if let Some((l, _)) = self.cached(job.id) {
             return Ok(l);
         }
         let library = store.get_library(job.library).await?;
-        let loaded = Arc::new(load_with(&library.body, &job.scenario, &self.limits)?);
+        let Loaded { compiled, scenario } = load_with(&library.body, &job.scenario, &self.limits)?;
+        let (compiled, scenario) =
+            crate::terrains::attach_stored(store, self.terrain_limits, compiled, scenario)
+                .await
+                .map_err(|e| match e {
+                    ServiceError::Store(e) => ServiceError::Store(e),
+                    other => ServiceError::Internal(format!(
+                        "a stored job's terrain does not load: {other}"
+                    )),
+                })?;
+        let loaded = Arc::new(Loaded { compiled, scenario });
         if let Ok(mut m) = self.map.lock() {
             let c = &mut *m;
             let entry = (loaded.clone(), Arc::new(job.clone()));
@@ -87,7 +102,8 @@ impl JobCache {
 }
 
 /// Checks a stored library and scenario again (they were checked when stored), within the
-/// default limits.
+/// default limits. The rasters the scenario's map names are not read ([`JobCache::get`]
+/// attaches them).
 pub fn load(library: &Value, scenario: &Value) -> Result<Loaded, ServiceError> {
     load_with(library, scenario, &hpom::check::Limits::DEFAULT)
 }

@@ -305,3 +305,153 @@ async fn terrain_uploads_have_their_own_size_limit() {
     assert_eq!(r.body["details"]["limit"], 4096);
     app.stop().await;
 }
+
+/// A DEM under the CE-4 waypoints (x from -55 to -15, y from -10 to 8, 0.5 m cells): a
+/// plane rising 2 cm a metre to the east.
+fn ce4_dem() -> Vec<u8> {
+    let dem =
+        terrain::Dem::from_fn(80, 36, 0.5, -55.0, 8.0, |x, _| (10.0 + 0.02 * x) as f32).unwrap();
+    terrain::encode_geotiff(&dem).unwrap()
+}
+
+/// The CE-4 scenario over a stored DEM instead of its edges.
+fn ce4_over(dem: &str) -> Value {
+    let mut scenario = ce4_scenario();
+    scenario["name"] = serde_json::json!("ce4-over-a-stored-dem");
+    let map = scenario["map"].as_object_mut().unwrap();
+    map.remove("edges");
+    map.insert("terrain".into(), serde_json::json!({"dem": dem}));
+    scenario
+}
+
+/// A job whose scenario names a stored DEM is checked against it, and its session plans
+/// the moves over it: every move of the accepted plan has a path whose heights are the DEM's.
+#[tokio::test]
+async fn a_job_over_a_stored_dem_plans_its_moves_on_it() {
+    use crate::sessions::{drive, session_for};
+    let app = spawn_app().await;
+    let r = upload(&app, "", ce4_dem()).await;
+    assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);
+    let id = r.body["id"].as_str().unwrap().to_string();
+    let session = session_for(
+        &app,
+        ce4_over(&format!("terrain:{id}")),
+        serde_json::json!({"timeout_seconds": 60, "first_only": true}),
+    )
+    .await;
+    let s = drive(&app, &session, std::time::Duration::from_secs(240)).await;
+    assert_eq!(s["stage"], "accepted", "{s}");
+    let n = s["iteration"].as_i64().unwrap();
+    let t = app
+        .get(&format!(
+            "/api/v1/sessions/{session}/iterations/{n}/timeline"
+        ))
+        .await;
+    assert_eq!(t.status, StatusCode::OK, "{}", t.text);
+    let moves: Vec<&Value> = t.body["behaviors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|b| b.get("path").is_some_and(|p| !p.is_null()))
+        .collect();
+    assert_eq!(moves.len(), 3, "S1 to S2 to S3 to the target: {}", t.text);
+    for b in moves {
+        let path = b["path"].as_array().unwrap();
+        assert!(path.len() >= 2, "{b}");
+        for p in path {
+            let (x, z) = (p["x"].as_f64().unwrap(), p["z"].as_f64().unwrap());
+            assert!(
+                (z - (10.0 + 0.02 * x)).abs() < 0.05,
+                "{} at x {x}: z {z}",
+                b["id"]
+            );
+        }
+        assert!(b["path_length_m"].as_f64().unwrap() > 5.0, "{b}");
+    }
+    app.stop().await;
+}
+
+/// What a job's scenario may name as a DEM: `terrain:ID` of a stored DEM under its
+/// waypoints; anything else is refused naming the field.
+#[tokio::test]
+async fn a_job_names_a_stored_dem_or_is_refused() {
+    let app = spawn_app().await;
+    create_library(&app, "yutu2", "1").await;
+    let job = |scenario: Value| serde_json::json!({"library": {"name": "yutu2", "version": "1"}, "scenario": scenario});
+    let dem = upload(&app, "", ce4_dem()).await.body["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let mask = terrain::HazardMask::from_fn(4, 4, 1.0, -40.0, 0.0, |_, _| false).unwrap();
+    let mask = upload(
+        &app,
+        "?kind=hazards",
+        terrain::encode_hazard_geotiff(&mask).unwrap(),
+    )
+    .await;
+    let mask = mask.body["id"].as_str().unwrap().to_string();
+    let elsewhere = upload(&app, "", sample_dem_bytes()).await.body["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let cases = [
+        (
+            "dem.tif".to_string(),
+            "invalid_scenario",
+            "/scenario/map/terrain/dem",
+            "terrain:ID",
+        ),
+        (
+            "terrain:nope".into(),
+            "invalid_scenario",
+            "/scenario/map/terrain/dem",
+            "terrain:ID",
+        ),
+        (
+            format!("terrain:{}", uuid::Uuid::now_v7()),
+            "unknown_terrain",
+            "/scenario/map/terrain/dem",
+            "no terrain",
+        ),
+        (
+            format!("terrain:{mask}"),
+            "invalid_scenario",
+            "/scenario/map/terrain/dem",
+            "not a dem",
+        ),
+        (
+            format!("terrain:{elsewhere}"),
+            "invalid_scenario",
+            "/scenario/map/waypoints/0",
+            "off the DEM",
+        ),
+    ];
+    for (name, code, pointer, says) in cases {
+        let r = app.post("/api/v1/jobs", &job(ce4_over(&name))).await;
+        assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, code);
+        assert_eq!(
+            r.body["details"]["errors"][0]["path"], pointer,
+            "{name}: {}",
+            r.text
+        );
+        assert!(
+            r.body["message"].as_str().unwrap().contains(says),
+            "{name}: {}",
+            r.text
+        );
+    }
+    // A hazard mask must be one.
+    let mut scenario = ce4_over(&format!("terrain:{dem}"));
+    scenario["map"]["terrain"]["hazards"] = serde_json::json!(format!("terrain:{dem}"));
+    let r = app.post("/api/v1/jobs", &job(scenario)).await;
+    assert_problem(&r, StatusCode::UNPROCESSABLE_ENTITY, "invalid_scenario");
+    assert_eq!(
+        r.body["details"]["errors"][0]["path"],
+        "/scenario/map/terrain/hazards"
+    );
+    let mut scenario = ce4_over(&format!("terrain:{dem}"));
+    scenario["map"]["terrain"]["hazards"] = serde_json::json!(format!("terrain:{mask}"));
+    let r = app.post("/api/v1/jobs", &job(scenario)).await;
+    assert_eq!(r.status, StatusCode::CREATED, "{}", r.text);
+    app.stop().await;
+}

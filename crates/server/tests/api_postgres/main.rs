@@ -54,6 +54,8 @@ mod sessions;
 mod sse;
 #[path = "../api/stages.rs"]
 mod stages;
+#[path = "../api/terrains.rs"]
+mod terrains;
 #[path = "../api/timeline.rs"]
 mod timeline;
 #[path = "../api/validate.rs"]
