@@ -4,7 +4,7 @@
 // Usage: node tests/console/e2e.mjs BASE_URL      (a running `hpom serve` without API keys)
 // Env:   CHROMIUM (default /usr/bin/chromium); HPOM_CONSOLE_SCREENSHOT=PATH to save a picture
 //        of the accepted CE-4 session; HPOM_CONSOLE_OUT=DIR for the screenshots of part 6;
-//        HPOM_CONSOLE_WALKS=ce4,revision,polling,timeline to run only some parts (in that order).
+//        HPOM_CONSOLE_WALKS=ce4,revision,polling,timeline,terrain to run only some parts (in that order).
 // Exit 0 when every check holds; 1 otherwise, with a screenshot in the temp dir (its path is
 // printed). Run by `cargo test -p server --test api console`.
 //
@@ -28,10 +28,14 @@
 //    The timeline component draws 1,000 behaviors in under 200 ms (performance.now() in the
 //    page). Full-page screenshots of these views go to HPOM_CONSOLE_OUT (default: a folder in
 //    the temp dir), each path printed.
+// 7. Terrain: the CE-4 day over its DEM and hazard mask (tests/scenarios/ce4-yutu2/terrain/),
+//    uploaded with POST /api/v1/terrains: the site map draws the hillshade and the hazards in
+//    the browser, a path per move, and the rover where a hovered behavior leaves it (the
+//    CE-4 walk of part 3 checks the map without a DEM).
 
 import { chromium } from 'playwright-core';
 import { createHash } from 'node:crypto';
-import { mkdir, readFile } from 'node:fs/promises';
+import { mkdir, readFile, writeFile } from 'node:fs/promises';
 import { tmpdir } from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -46,6 +50,7 @@ const data = path.join(here, '..', 'scenarios', 'ce4-yutu2');
 const LIBRARY = path.join(data, 'library.json');
 const SCENARIO = path.join(data, 'scenario.json');
 const LATE_CHARGE = path.join(data, 'late-charge.json');
+const TERRAIN = path.join(data, 'terrain.json');
 const OUT = process.env.HPOM_CONSOLE_OUT || path.join(tmpdir(), 'hpom-console-e2e');
 const KEY = 'console-e2e-key-0123456789';
 const ISO_MS = /^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z$/;
@@ -238,6 +243,10 @@ async function walkCe4() {
   }
   await page.getByRole('button', { name: `Iteration ${iterations}`, exact: true }).click();
   await waitText('#iteration-h', `Iteration ${iterations}`);
+
+  // The site map: the waypoints, the rover's start, one path per move of the accepted plan;
+  // the CE-4 scenario has graph waypoints and no DEM, so no hillshade.
+  await checkMap(id, { dem: false });
 
   // The fine plan, like Table 1.
   const fine = page.locator('table.fine-plan tbody tr');
@@ -444,6 +453,55 @@ async function apiSession(scenarioFile, name) {
 }
 
 const count = (testid) => page.locator(`[data-testid="${testid}"]`).count();
+
+/** Whether a timeline behavior is a move: its own `path`, or an instruction's `path` parameter. */
+const isMove = (b) => (Array.isArray(b.path) && b.path.length >= 2) || (b.instructions ?? []).some((i) => Array.isArray(i.params?.path) && i.params.path.length >= 2);
+
+/**
+ * The site map of session `id`'s shown (latest) iteration: one `terrain-path` per move of its
+ * timeline, the waypoints, the start; with `dem`, the hillshade and the hazards drawn; hovering
+ * a move's bar on the timeline puts the rover marker at the end of its path.
+ */
+async function checkMap(id, { dem }) {
+  const s = await call('GET', `/api/v1/sessions/${id}`);
+  const tl = await call('GET', `/api/v1/sessions/${id}/iterations/${s.iteration}/timeline`);
+  const moves = tl.behaviors.filter(isMove).map((b) => b.id);
+  const map = page.locator('[data-testid="terrain-map"]');
+  await map.waitFor();
+  check(moves.length >= 3, `the accepted plan has its moves (${moves.join(', ')})`);
+  const drawn = await map.locator('[data-testid="terrain-path"]').evaluateAll((els) => els.map((e) => e.dataset.behavior));
+  check(JSON.stringify(drawn) === JSON.stringify(moves), `the map has one terrain-path per move (${drawn.length})`);
+  const scenario = (await call('GET', `/api/v1/jobs/${s.job_id}`)).scenario;
+  check((await map.locator('[data-testid="terrain-waypoint"]').count()) === scenario.map.waypoints.length, 'every waypoint is on the map');
+  check((await map.locator('[data-testid="terrain-rover-start"]').count()) === 1, "the rover's start is on the map");
+  if (dem) {
+    await map.locator('[data-testid="terrain-hillshade"]').waitFor({ state: 'attached' });
+    const href = await map.locator('[data-testid="terrain-hillshade"]').getAttribute('href');
+    check(href.startsWith('data:image/png'), 'the DEM is drawn as a hillshade in the browser');
+    await map.locator('[data-testid="terrain-hazards"]').waitFor({ state: 'attached' });
+    log('ok: the hazards are drawn over it');
+  } else {
+    await sleep(300);
+    check((await map.locator('[data-testid="terrain-hillshade"]').count()) === 0, 'no hillshade without a DEM');
+  }
+  // Hovering a move on the timeline shows where it leaves the rover: the end of its path.
+  const last = moves[moves.length - 1];
+  const path = tl.behaviors.find((b) => b.id === last).path ?? null;
+  await page.locator(`[data-testid="timeline-behavior"][data-id="${last}"]`).hover();
+  const rover = map.locator('[data-testid="terrain-rover"]');
+  await page.waitForFunction((b) => {
+    const r = document.querySelector('[data-testid="terrain-rover"]');
+    return r && r.getAttribute('visibility') === 'visible' && r.dataset.behavior === b;
+  }, last);
+  if (path) {
+    const end = path[path.length - 1];
+    const [cx, cy] = [Number(await rover.getAttribute('cx')), Number(await rover.getAttribute('cy'))];
+    check(Math.abs(cx - end.x) < 1e-6 && Math.abs(cy + end.y) < 1e-6, `hovering ${last} puts the rover at the end of its path (${end.x}, ${end.y})`);
+  }
+  await waitText('[data-testid="terrain-map-facts"]', last);
+  check((await map.locator(`[data-testid="terrain-path"][data-behavior="${last}"].hovered`).count()) === 1, 'and marks its path');
+  await page.mouse.move(0, 0);
+}
 
 /** A full-page screenshot, and one of `part` (the plan in time, by default) at full size. */
 async function shot(name, part = '.plan-time') {
@@ -686,9 +744,33 @@ async function walkTimeline() {
   await shot('timeline-1000-behaviors', '.tl-root');
 }
 
+/** The CE-4 day over its DEM and hazard mask, uploaded as terrains: the map draws them. */
+async function walkTerrain() {
+  const upload = async (file, kind) => {
+    const res = await fetch(`${base}/api/v1/terrains?kind=${kind}`, {
+      method: 'POST',
+      headers: { 'content-type': 'image/tiff' },
+      body: await readFile(path.join(data, 'terrain', file)),
+    });
+    check(res.status === 201 || res.status === 200, `${file} is stored as a terrain (${res.status})`);
+    return (await res.json()).id;
+  };
+  const scenario = JSON.parse(await readFile(TERRAIN, 'utf8'));
+  scenario.map.terrain = { dem: `terrain:${await upload('dem.tif', 'dem')}`, hazards: `terrain:${await upload('hazards.tif', 'hazards')}` };
+  const file = path.join(tmpdir(), `hpom-e2e-terrain-${Date.now()}.json`);
+  await writeFile(file, JSON.stringify(scenario));
+  const s = await apiSession(file, 'ce4-terrain');
+  check(s.stage === 'accepted', `the CE-4 day over its DEM is accepted (${s.id})`);
+  await page.goto(`${base}/sessions/${s.id}`);
+  await page.locator('[data-testid="timeline-behavior"]').first().waitFor();
+  await checkMap(s.id, { dem: true });
+  await page.locator('[data-testid="terrain-map"]').scrollIntoViewIfNeeded();
+  await shot('terrain-map', '[data-testid="terrain-map"]');
+}
+
 let failed = false;
 try {
-  const walks = { ce4: walkCe4, revision: walkRevision, polling: walkPollingAndCancel, timeline: walkTimeline };
+  const walks = { ce4: walkCe4, revision: walkRevision, polling: walkPollingAndCancel, timeline: walkTimeline, terrain: walkTerrain };
   const only = (process.env.HPOM_CONSOLE_WALKS || Object.keys(walks).join(',')).split(',');
   for (const name of only) await walks[name.trim()]();
   check(pageErrors.length === 0, `no script errors (${pageErrors.map((e) => e.message)})`);

@@ -1,11 +1,12 @@
 // The iterations of stages 5–7: the buttons that choose one, and the chosen one drawn (its
-// artifacts, the plan in time with its margins, the report, the diff with another
-// iteration, the fine plan, the planner output and the coarse plan).
+// artifacts, the plan in time with its margins and the site map, the report, the diff with
+// another iteration, the fine plan, the planner output and the coarse plan).
 
 import { api } from './api.js';
 import { fill, h, isoAt, num, showProblem, time } from './dom.js';
 import { artifactLinks } from './artifacts.js';
 import { diffOf, diffView } from './diff.js';
+import { createMap } from './map.js';
 import { loadMargins } from './margins.js';
 import { reportView } from './report.js';
 import { createTimeline } from './timeline.js';
@@ -122,6 +123,10 @@ async function loadIteration(view, n) {
   const viewer = h('div', { class: 'viewer', hidden: true });
   const tlRoot = h('div', { class: 'tl-root' });
   const marginsRoot = h('p', { class: 'margins', 'data-testid': 'margins' });
+  const mapRoot = h('div', { class: 'map-root' });
+  // The behaviors a finding or the session's infeasibility names: their paths are highlighted.
+  const named = new Set(flagged);
+  if (n === view.session?.iteration) for (const r of view.session?.state?.infeasibility?.reasons ?? []) for (const b of r.behaviors ?? []) named.add(b);
   const risk = new Map();
   const diff = before && !before.error && tl && !tl.error ? diffOf(before, tl, beforeReport, it.report) : null;
   const show = (id) => showOnTimeline(view, id);
@@ -161,6 +166,7 @@ async function loadIteration(view, n) {
       ),
       tlRoot,
       marginsRoot,
+      mapRoot,
     ),
     reportView(it.report, show),
     diffView(view.iterations.map((i) => i.number), n, from, diff, before, causes, pickers),
@@ -171,10 +177,13 @@ async function loadIteration(view, n) {
   if (tl?.error) {
     showProblem(tlRoot, tl.error);
   } else if (tl) {
+    view.map = createMap(mapRoot, view.job?.scenario, tl, named);
+    const map = view.map;
     view.timeline = createTimeline(tlRoot, tl, {
       compare: diff ? { data: before, label: `Iteration ${from}` } : null,
       marks,
       onSelect: (id) => markBehavior(view, id),
+      onHover: (id) => map?.hover(id),
       classOf: (id) => risk.get(id),
     });
     view.timelineOf = n;
@@ -196,6 +205,7 @@ function markBehavior(view, id) {
 function showOnTimeline(view, id) {
   markBehavior(view, id);
   view.timeline?.select(id);
+  view.map?.highlight(id);
   view.timeline?.svg.scrollIntoView({ block: 'nearest' });
 }
 

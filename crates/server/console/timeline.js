@@ -160,7 +160,8 @@ function tickLabel(t, step, prev) {
  * Draws the timeline and the energy plot of `data` into `root`. `options`: `compare` (another
  * iteration's timeline data and its `label`, drawn as a lane), `marks` (a Map of behavior id
  * to a class: `diff-added`, `diff-changed`), `classOf(id)` (another class for a bar, read at
- * every drawing: the margins' risk), `onSelect(id)` when a bar is chosen. Returns a
+ * every drawing: the margins' risk), `onSelect(id)` when a bar is chosen, `onHover(id)` when
+ * the pointer or the focus comes to a behavior (null: leaves it). Returns a
  * controller: `select(id)`, `setView(t0, t1)`, `keep()` and `restore(kept)`, `redraw()`, `drawMs` (the last drawing's time).
  */
 export function createTimeline(root, data, options = {}) {
@@ -611,19 +612,34 @@ export function createTimeline(root, data, options = {}) {
   }
   const target = (e) => e.target.closest?.('[data-id]');
 
+  // The behavior under the pointer or the focus, for `options.onHover` (the site map).
+  let hovered = null;
+  const hover = (id) => {
+    if (id === hovered) return;
+    hovered = id;
+    options.onHover?.(id);
+  };
   svg.addEventListener('pointerover', (e) => {
     const el = target(e);
     if (el && !drag) showTip(el, e.clientX, e.clientY);
     else if (!el) hideTip();
+    hover(el?.dataset.id ?? null);
   });
-  svg.addEventListener('pointerleave', hideTip);
+  svg.addEventListener('pointerleave', () => {
+    hideTip();
+    hover(null);
+  });
   svg.addEventListener('focusin', (e) => {
     const el = target(e);
+    hover(el?.dataset.id ?? null);
     if (!el) return hideTip();
     const r = el.getBoundingClientRect();
     showTip(el, Math.max(r.left, svg.getBoundingClientRect().left + GUTTER), r.bottom - 10);
   });
-  svg.addEventListener('focusout', hideTip);
+  svg.addEventListener('focusout', () => {
+    hideTip();
+    hover(null);
+  });
 
   // --- Pointer: wheel zoom, drag pan, click expands -----------------------------------------
 

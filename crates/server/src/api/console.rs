@@ -69,6 +69,7 @@ const ASSETS: &[Asset] = &[
     asset!("events.js", JS),
     asset!("forms.js", JS),
     asset!("iterations.js", JS),
+    asset!("map.js", JS),
     asset!("operations.js", JS),
     asset!("report.js", JS),
     asset!("signoff.js", JS),
