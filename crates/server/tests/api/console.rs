@@ -85,6 +85,7 @@ async fn console_page_and_assets_are_served() {
             "events.js",
             "forms.js",
             "iterations.js",
+            "map.js",
             "margins.js",
             "operations.js",
             "report.js",
