@@ -1978,6 +1978,79 @@ components:
       - kind
       - actions
       type: object
+    hpom.ArgDef:
+      additionalProperties: false
+      description: One argument of a command.
+      properties:
+        bytes:
+          description: Encoded size, bytes.
+          format: uint64
+          minimum: 0
+          type: integer
+        decimals:
+          description: 'Float: decimal places it is encoded with (default 3).'
+          format: uint32
+          maximum: 9
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+        name:
+          description: The instruction parameter it carries.
+          type: string
+        range:
+          description: 'Float and integer: `[min, max]`, both included.'
+          items:
+            format: double
+            type: number
+          maxItems: 2
+          minItems: 2
+          type:
+          - array
+          - 'null'
+        type:
+          $ref: '#/components/schemas/hpom.ArgType'
+          description: Its type on board.
+        unit:
+          description: Unit, for people.
+          type:
+          - string
+          - 'null'
+        values:
+          description: 'Enum: the members, in encoding order.'
+          items:
+            type: string
+          type: array
+        width:
+          description: 'String: most characters.'
+          format: uint32
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+      required:
+      - name
+      - type
+      - bytes
+      type: object
+    hpom.ArgType:
+      description: The type of a command argument.
+      oneOf:
+      - const: float
+        description: A real number, rounded to `decimals`.
+        type: string
+      - const: integer
+        description: A whole number.
+        type: string
+      - const: enum
+        description: One of `values`, sent by name (encoded as its index).
+        type: string
+      - const: boolean
+        description: '`true` or `false`.'
+        type: string
+      - const: string
+        description: Text of at most `width` characters.
+        type: string
     hpom.Behavior:
       additionalProperties: false
       description: 'Layer 2: a constrained behavior.'
@@ -2102,6 +2175,81 @@ components:
       - kind
       - type
       - default
+      type: object
+    hpom.CommandDef:
+      additionalProperties: false
+      description: 'One command of the dictionary: the stem a virtual instruction is uplinked as.'
+      properties:
+        args:
+          description: The arguments in encoding order, each one of the instruction's parameters.
+          items:
+            $ref: '#/components/schemas/hpom.ArgDef'
+          type: array
+        bytes:
+          description: Fixed size of the encoded command (opcode, time tag, length), bytes.
+          format: uint64
+          minimum: 0
+          type: integer
+        description:
+          description: Free text.
+          type: string
+        instruction:
+          description: The virtual instruction (of kind `command`).
+          type: string
+        stem:
+          description: The command's stem in the flight dictionary (`YT2_DRV_MOVE`).
+          type: string
+      required:
+      - instruction
+      - stem
+      - bytes
+      type: object
+    hpom.CommandDictionary:
+      additionalProperties: false
+      description: |-
+        The command dictionary of a rover type: for each commanded virtual instruction its stem
+        and typed arguments, and the figures of uplink packaging (docs/design/commanding.md).
+
+        An instruction is *commanded* when its kind is `command` and it is not listed in
+        `ground_only`; a `delay` or `computation` never is. A commanded instruction without an
+        entry is a stage-7 finding wherever a plan uses it (not a library fault).
+      properties:
+        commands:
+          description: The commands, one per commanded instruction.
+          items:
+            $ref: '#/components/schemas/hpom.CommandDef'
+          type: array
+        description:
+          description: Free text (where the figures come from).
+          type: string
+        ground_only:
+          description: |-
+            Instructions of kind `command` carried out by the ground (or a relay), producing no
+            rover command.
+          items:
+            type: string
+          type: array
+        lead_s:
+          default: 0.0
+          description: Seconds a package must be on board before its first command executes.
+          format: double
+          minimum: 0.0
+          type: number
+        max_package_bytes:
+          description: 'Largest package, bytes with the overhead (absent: no limit but the window''s).'
+          format: uint64
+          minimum: 1
+          type:
+          - integer
+          - 'null'
+        package_overhead_bytes:
+          default: 0
+          description: Bytes every uplink package adds to its commands (file header, checksum, framing).
+          format: uint64
+          minimum: 0
+          type: integer
+      required:
+      - commands
       type: object
     hpom.ConstSource:
       additionalProperties: false
@@ -2423,6 +2571,14 @@ components:
         description:
           description: Free text for operators.
           type: string
+        dictionary:
+          anyOf:
+          - $ref: '#/components/schemas/hpom.CommandDictionary'
+          - type: 'null'
+          description: |-
+            The command dictionary: how each commanded instruction is encoded for uplink, and
+            how commands are packaged ([`crate::commanding`]). Absent: every instruction is a
+            row of `commands.csv` with its raw parameters, and nothing is packaged.
         format:
           description: Always `hpom-library`.
           type: string
@@ -2733,6 +2889,14 @@ components:
             type: number
           description: Consumption per work mode, watts.
           type: object
+        uplink_bps:
+          description: |-
+            Ground-to-rover uplink rate, bits per second, where the scenario's window gives
+            none (`forecasts.communication[k].uplink_bps`).
+          format: double
+          type:
+          - number
+          - 'null'
         wings:
           description: The solar wings.
           items:
@@ -3226,6 +3390,14 @@ components:
         start:
           $ref: '#/components/schemas/hpom.UtcTime'
           description: First instant with a link.
+        uplink_bps:
+          description: |-
+            Ground-to-rover uplink rate in this window, bits per second (absent: the
+            library's `rover.uplink_bps`).
+          format: double
+          type:
+          - number
+          - 'null'
       required:
       - start
       - end

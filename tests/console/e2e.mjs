@@ -28,7 +28,7 @@
 //    The timeline component draws 1,000 behaviors in under 200 ms (performance.now() in the
 //    page). Full-page screenshots of these views go to HPOM_CONSOLE_OUT (default: a folder in
 //    the temp dir), each path printed.
-// 7. Terrain: the CE-4 day over its DEM and hazard mask (tests/scenarios/ce4-yutu2/terrain/),
+// 7. Terrain: the CE-4 day over its DEM and hazard mask (tests/scenarios/ce4-terrain/),
 //    uploaded with POST /api/v1/terrains: the site map draws the hillshade and the hazards in
 //    the browser, a path per move, and the rover where a hovered behavior leaves it (the
 //    CE-4 walk of part 3 checks the map without a DEM).
@@ -50,7 +50,8 @@ const data = path.join(here, '..', 'scenarios', 'ce4-yutu2');
 const LIBRARY = path.join(data, 'library.json');
 const SCENARIO = path.join(data, 'scenario.json');
 const LATE_CHARGE = path.join(data, 'late-charge.json');
-const TERRAIN = path.join(data, 'terrain.json');
+const TERRAIN_DIR = path.join(here, '..', 'scenarios', 'ce4-terrain');
+const TERRAIN = path.join(TERRAIN_DIR, 'scenario.json');
 const OUT = process.env.HPOM_CONSOLE_OUT || path.join(tmpdir(), 'hpom-console-e2e');
 const KEY = 'console-e2e-key-0123456789';
 const ISO_MS = /^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{3}Z$/;
@@ -750,7 +751,7 @@ async function walkTerrain() {
     const res = await fetch(`${base}/api/v1/terrains?kind=${kind}`, {
       method: 'POST',
       headers: { 'content-type': 'image/tiff' },
-      body: await readFile(path.join(data, 'terrain', file)),
+      body: await readFile(path.join(TERRAIN_DIR, file)),
     });
     check(res.status === 201 || res.status === 200, `${file} is stored as a terrain (${res.status})`);
     return (await res.json()).id;
