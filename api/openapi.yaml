@@ -475,6 +475,58 @@ components:
       - to
       - changes
       type: object
+    ElevationView:
+      description: A terrain downsampled for drawing.
+      properties:
+        bounds:
+          $ref: '#/components/schemas/TerrainBoundsView'
+          description: |-
+            The area the cells cover: the terrain's west and north edges, and as far east and
+            south as whole cells reach (the last column and row may cover less of the terrain).
+        cell_m:
+          description: The side of a cell, metres (the terrain's cell size times the block size).
+          format: double
+          type: number
+        height:
+          description: Rows.
+          format: int64
+          minimum: 0
+          type: integer
+        max:
+          description: The greatest value, or null when no cell is known.
+          format: double
+          type:
+          - number
+          - 'null'
+        min:
+          description: The least value, or null when no cell is known.
+          format: double
+          type:
+          - number
+          - 'null'
+        values:
+          description: |-
+            `width × height` values, row-major from the north edge (row 0 north, column 0 west):
+            for a DEM the mean elevation (m) of each block's known cells, null when it has none;
+            for a hazard mask 1 when any cell of the block is a hazard, else 0.
+          items:
+            format: double
+            type:
+            - number
+            - 'null'
+          type: array
+        width:
+          description: Columns.
+          format: int64
+          minimum: 0
+          type: integer
+      required:
+      - width
+      - height
+      - cell_m
+      - bounds
+      - values
+      type: object
     EnergyPoint:
       description: The battery charge at an instant.
       properties:
@@ -567,6 +619,10 @@ components:
       - beyond_tolerance
       - message
       type: object
+    GeoTiff:
+      description: 'A GeoTIFF file''s bytes (for the document: a binary body).'
+      format: binary
+      type: string
     Health:
       description: The answer of `/healthz` and `/readyz`.
       properties:
@@ -1503,6 +1559,88 @@ components:
       - energy
       - position
       type: object
+    TerrainBoundsView:
+      description: The edges of a raster in the site frame (x east, y north), metres.
+      properties:
+        max_x:
+          description: The east edge.
+          format: double
+          type: number
+        max_y:
+          description: The north edge.
+          format: double
+          type: number
+        min_x:
+          description: The west edge.
+          format: double
+          type: number
+        min_y:
+          description: The south edge.
+          format: double
+          type: number
+      required:
+      - min_x
+      - min_y
+      - max_x
+      - max_y
+      type: object
+    TerrainKind:
+      description: What a terrain raster is.
+      enum:
+      - dem
+      - hazards
+      type: string
+    TerrainView:
+      description: 'A stored terrain: what decoding its GeoTIFF found.'
+      properties:
+        bounds:
+          $ref: '#/components/schemas/TerrainBoundsView'
+          description: Where the raster lies.
+        bytes:
+          description: How many bytes were uploaded.
+          format: int64
+          minimum: 0
+          type: integer
+        created_at:
+          description: When it was first stored.
+          type: string
+        height:
+          description: Rows.
+          format: int64
+          minimum: 1
+          type: integer
+        id:
+          description: Its id; a scenario names it as `terrain:ID`.
+          format: uuid
+          type: string
+        kind:
+          $ref: '#/components/schemas/TerrainKind'
+          description: DEM or hazard mask.
+        resolution_m:
+          description: Cell size, metres (square cells).
+          exclusiveMinimum: 0
+          format: double
+          type: number
+        sha256:
+          description: SHA-256 of the uploaded bytes, hex.
+          pattern: ^[0-9a-f]{64}$
+          type: string
+        width:
+          description: Columns.
+          format: int64
+          minimum: 1
+          type: integer
+      required:
+      - id
+      - kind
+      - width
+      - height
+      - resolution_m
+      - bounds
+      - sha256
+      - bytes
+      - created_at
+      type: object
     Threshold:
       description: The charge a behavior needs at its start.
       properties:
@@ -1840,6 +1978,79 @@ components:
       - kind
       - actions
       type: object
+    hpom.ArgDef:
+      additionalProperties: false
+      description: One argument of a command.
+      properties:
+        bytes:
+          description: Encoded size, bytes.
+          format: uint64
+          minimum: 0
+          type: integer
+        decimals:
+          description: 'Float: decimal places it is encoded with (default 3).'
+          format: uint32
+          maximum: 9
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+        name:
+          description: The instruction parameter it carries.
+          type: string
+        range:
+          description: 'Float and integer: `[min, max]`, both included.'
+          items:
+            format: double
+            type: number
+          maxItems: 2
+          minItems: 2
+          type:
+          - array
+          - 'null'
+        type:
+          $ref: '#/components/schemas/hpom.ArgType'
+          description: Its type on board.
+        unit:
+          description: Unit, for people.
+          type:
+          - string
+          - 'null'
+        values:
+          description: 'Enum: the members, in encoding order.'
+          items:
+            type: string
+          type: array
+        width:
+          description: 'String: most characters.'
+          format: uint32
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+      required:
+      - name
+      - type
+      - bytes
+      type: object
+    hpom.ArgType:
+      description: The type of a command argument.
+      oneOf:
+      - const: float
+        description: A real number, rounded to `decimals`.
+        type: string
+      - const: integer
+        description: A whole number.
+        type: string
+      - const: enum
+        description: One of `values`, sent by name (encoded as its index).
+        type: string
+      - const: boolean
+        description: '`true` or `false`.'
+        type: string
+      - const: string
+        description: Text of at most `width` characters.
+        type: string
     hpom.Behavior:
       additionalProperties: false
       description: 'Layer 2: a constrained behavior.'
@@ -1964,6 +2175,81 @@ components:
       - kind
       - type
       - default
+      type: object
+    hpom.CommandDef:
+      additionalProperties: false
+      description: 'One command of the dictionary: the stem a virtual instruction is uplinked as.'
+      properties:
+        args:
+          description: The arguments in encoding order, each one of the instruction's parameters.
+          items:
+            $ref: '#/components/schemas/hpom.ArgDef'
+          type: array
+        bytes:
+          description: Fixed size of the encoded command (opcode, time tag, length), bytes.
+          format: uint64
+          minimum: 0
+          type: integer
+        description:
+          description: Free text.
+          type: string
+        instruction:
+          description: The virtual instruction (of kind `command`).
+          type: string
+        stem:
+          description: The command's stem in the flight dictionary (`YT2_DRV_MOVE`).
+          type: string
+      required:
+      - instruction
+      - stem
+      - bytes
+      type: object
+    hpom.CommandDictionary:
+      additionalProperties: false
+      description: |-
+        The command dictionary of a rover type: for each commanded virtual instruction its stem
+        and typed arguments, and the figures of uplink packaging (docs/design/commanding.md).
+
+        An instruction is *commanded* when its kind is `command` and it is not listed in
+        `ground_only`; a `delay` or `computation` never is. A commanded instruction without an
+        entry is a stage-7 finding wherever a plan uses it (not a library fault).
+      properties:
+        commands:
+          description: The commands, one per commanded instruction.
+          items:
+            $ref: '#/components/schemas/hpom.CommandDef'
+          type: array
+        description:
+          description: Free text (where the figures come from).
+          type: string
+        ground_only:
+          description: |-
+            Instructions of kind `command` carried out by the ground (or a relay), producing no
+            rover command.
+          items:
+            type: string
+          type: array
+        lead_s:
+          default: 0.0
+          description: Seconds a package must be on board before its first command executes.
+          format: double
+          minimum: 0.0
+          type: number
+        max_package_bytes:
+          description: 'Largest package, bytes with the overhead (absent: no limit but the window''s).'
+          format: uint64
+          minimum: 1
+          type:
+          - integer
+          - 'null'
+        package_overhead_bytes:
+          default: 0
+          description: Bytes every uplink package adds to its commands (file header, checksum, framing).
+          format: uint64
+          minimum: 0
+          type: integer
+      required:
+      - commands
       type: object
     hpom.ConstSource:
       additionalProperties: false
@@ -2285,6 +2571,14 @@ components:
         description:
           description: Free text for operators.
           type: string
+        dictionary:
+          anyOf:
+          - $ref: '#/components/schemas/hpom.CommandDictionary'
+          - type: 'null'
+          description: |-
+            The command dictionary: how each commanded instruction is encoded for uplink, and
+            how commands are packaged ([`crate::commanding`]). Absent: every instruction is a
+            row of `commands.csv` with its raw parameters, and nothing is packaged.
         format:
           description: Always `hpom-library`.
           type: string
@@ -2595,6 +2889,14 @@ components:
             type: number
           description: Consumption per work mode, watts.
           type: object
+        uplink_bps:
+          description: |-
+            Ground-to-rover uplink rate, bits per second, where the scenario's window gives
+            none (`forecasts.communication[k].uplink_bps`).
+          format: double
+          type:
+          - number
+          - 'null'
         wings:
           description: The solar wings.
           items:
@@ -3088,6 +3390,14 @@ components:
         start:
           $ref: '#/components/schemas/hpom.UtcTime'
           description: First instant with a link.
+        uplink_bps:
+          description: |-
+            Ground-to-rover uplink rate in this window, bits per second (absent: the
+            library's `rover.uplink_bps`).
+          format: double
+          type:
+          - number
+          - 'null'
       required:
       - start
       - end
@@ -3259,7 +3569,7 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a scenario the HPOM core refuses (invalid_scenario, every fault's JSON pointer in details.errors)
+          description: Wrong fields or types (invalid_body), limits out of range (invalid_limits), no such library (unknown_library), a `map.terrain` raster that is no stored terrain (unknown_terrain), a scenario the HPOM core refuses or whose rasters do not fit it (invalid_scenario, every fault's JSON pointer in details.errors)
       security:
       - bearer: []
       summary: Creates a job.
@@ -5225,6 +5535,186 @@ paths:
         `cancelled` and `failed`.
       tags:
       - sessions
+  /api/v1/terrains:
+    post:
+      operationId: create_terrain
+      parameters:
+      - description: 'What the GeoTIFF is: `dem` (the default) or `hazards`.'
+        in: query
+        name: kind
+        required: false
+        schema:
+          $ref: '#/components/schemas/TerrainKind'
+      requestBody:
+        content:
+          image/tiff:
+            schema:
+              $ref: '#/components/schemas/GeoTiff'
+        description: The GeoTIFF file, at most `--max-terrain-bytes` (64 MiB by default)
+        required: true
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainView'
+          description: These bytes were already stored as this kind
+          links:
+            get_terrain:
+              operationId: get_terrain
+              parameters:
+                path.id: $response.body#/id
+            get_terrain_elevation:
+              operationId: get_terrain_elevation
+              parameters:
+                path.id: $response.body#/id
+        '201':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainView'
+          description: Stored
+          headers:
+            location:
+              description: The terrain's URL
+              schema:
+                type: string
+          links:
+            get_terrain:
+              operationId: get_terrain
+              parameters:
+                path.id: $response.body#/id
+            get_terrain_elevation:
+              operationId: get_terrain_elevation
+              parameters:
+                path.id: $response.body#/id
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Bad query (code invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '413':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Body over `--max-terrain-bytes` (code payload_too_large, details.limit)
+        '415':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: 'Not `content-type: image/tiff` (code unsupported_media_type)'
+        '422':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a readable single-band GeoTIFF of this kind, or more cells than `--max-terrain-cells` (code invalid_terrain, the decoder's reason in details.reason)
+      security:
+      - bearer: []
+      summary: |-
+        Stores a terrain: the body is a single-band GeoTIFF (a DEM of float32 or float64
+        elevations, or with `?kind=hazards` a mask whose nonzero cells are hazards), placed by
+        ModelPixelScale and ModelTiepoint or a ModelTransformation without rotation, square cells.
+        The same bytes of the same kind again are the stored terrain (200).
+      tags:
+      - terrains
+  /api/v1/terrains/{id}:
+    get:
+      operationId: get_terrain
+      parameters:
+      - description: The terrain's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/TerrainView'
+          description: The terrain
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such terrain
+      security:
+      - bearer: []
+      summary: One terrain's metadata.
+      tags:
+      - terrains
+  /api/v1/terrains/{id}/elevation:
+    get:
+      operationId: get_terrain_elevation
+      parameters:
+      - description: The terrain's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The longer side of the preview at most, in cells (1 to 1024, default 256).
+        in: query
+        name: max_side
+        required: false
+        schema:
+          format: int32
+          maximum: 1024
+          minimum: 1
+          type: integer
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ElevationView'
+          description: The downsampled grid
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id) or max_side out of range (invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such terrain
+      security:
+      - bearer: []
+      summary: |-
+        A terrain downsampled for the console's map: blocks of whole cells, the longer side at
+        most `max_side`; a DEM's mean elevations (null: unknown), a hazard mask's 0/1 (1: any
+        hazard in the block).
+      tags:
+      - terrains
   /api/v1/validate:
     post:
       operationId: validate_plan
@@ -5316,6 +5806,8 @@ tags:
   name: libraries
 - description: Scenarios to plan
   name: jobs
+- description: GeoTIFF DEMs and hazard masks that scenarios name as terrain:ID
+  name: terrains
 - description: 'HITL sessions: the HPOM state machine, iterations, artifacts, command sequences'
   name: sessions
 - description: Direct planning and validation of PDDL
