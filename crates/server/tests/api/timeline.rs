@@ -93,13 +93,31 @@ async fn the_ce4_timeline_has_windows_behaviors_energy_and_coarse_spans() {
             assert!(ISO_MS(c["start"].as_str().unwrap()) && ISO_MS(c["end"].as_str().unwrap()));
         }
     }
-    // The instructions are the accepted command sequence.
+    // Every accepted command is one of the timeline's instructions (the dictionary leaves
+    // out what the ground does: delays, computations, the relay's set-up).
     let cmds = app.get(&format!("/api/v1/sessions/{id}/commands")).await;
-    let n_ins: usize = behaviors
+    let instructions: BTreeSet<(String, String, String)> = behaviors
         .iter()
-        .map(|b| b["instructions"].as_array().unwrap().len())
-        .sum();
-    assert_eq!(n_ins, cmds.body["commands"].as_array().unwrap().len());
+        .flat_map(|b| {
+            b["instructions"].as_array().unwrap().iter().map(move |i| {
+                (
+                    b["id"].as_str().unwrap().to_string(),
+                    i["name"].as_str().unwrap().to_string(),
+                    i["start"].as_str().unwrap().to_string(),
+                )
+            })
+        })
+        .collect();
+    let commands = cmds.body["commands"].as_array().unwrap();
+    assert!(!commands.is_empty() && commands.len() <= instructions.len());
+    for c in commands {
+        let key = (
+            c["behavior_id"].as_str().unwrap().to_string(),
+            c["name"].as_str().unwrap().to_string(),
+            c["start"].as_str().unwrap().to_string(),
+        );
+        assert!(instructions.contains(&key), "{c}");
+    }
 
     // Energy: in time order, from the first behavior's start charge, ending at the last's end.
     let energy = t["energy"].as_array().unwrap();
