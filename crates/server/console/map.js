@@ -276,7 +276,16 @@ export function createMap(root, scenario, timeline, flagged = new Set()) {
     startMark,
     rover,
   );
-  const scale = s('text', { class: 'map-scale', x: x0 + 8 * u, y: Y(y0) - 8 * u, 'font-size': 10 * u }, `${num(w, 1)} m across; north up`);
+  // A scale bar of a round length: the SVG may be letterboxed, so no width is stated.
+  const bar = niceLength(w / 5);
+  const bx = x0 + 8 * u;
+  const by = Y(y0) - 8 * u;
+  const scale = s(
+    'g',
+    { class: 'map-scale', 'data-testid': 'terrain-scale' },
+    s('line', { x1: bx, y1: by, x2: bx + bar, y2: by, 'stroke-width': 2 * u }),
+    s('text', { x: bx, y: by - 4 * u, 'font-size': 10 * u }, `${bar} m; north up`),
+  );
   svg.append(scale);
   const note = h('p', { class: 'hint' }, moves.length
     ? `${moves.length} planned move${moves.length === 1 ? '' : 's'}; hover a behavior on the timeline to see where the rover is, or a path for its figures.`
@@ -343,4 +352,10 @@ export function createMap(root, scenario, timeline, flagged = new Set()) {
     },
     svg,
   };
+}
+
+/** The round length (1, 2 or 5 × 10^k metres) at or below `x`. */
+function niceLength(x) {
+  const k = 10 ** Math.floor(Math.log10(Math.max(x, 1e-3)));
+  return [5, 2, 1].map((m) => m * k).find((v) => v <= x) ?? k;
 }
