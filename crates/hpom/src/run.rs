@@ -601,7 +601,7 @@ pub fn command_plan(job: &Job, fine: &FinePlan) -> (Vec<CommandRow>, Vec<UplinkP
             bytes: p.bytes,
             commands: p.commands.clone(),
             sha256: String::new(),
-            window_capacity_bytes: w.map_or(0, |w| ((w.end - w.start) * w.bps / 8.0) as u64),
+            window_capacity_bytes: w.as_ref().map_or(0, crate::uplink::capacity_bytes),
             uplink_bps: w.map_or(0.0, |w| w.bps),
         });
     }
@@ -655,6 +655,47 @@ pub fn uplink_inputs(
         lead_s: dict.lead_s,
     };
     (cmds, windows, rules)
+}
+
+/// One communication window as the uplink uses it ([`uplink_windows`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct UplinkWindowUse {
+    /// The window (0-based, the scenario's order).
+    pub window: usize,
+    /// Its start, ISO 8601 UTC with milliseconds.
+    pub start: String,
+    /// Its end.
+    pub end: String,
+    /// Its uplink rate, bits per second (0: no uplink).
+    pub uplink_bps: f64,
+    /// What it can carry in all, bytes ([`crate::uplink::capacity_bytes`]).
+    pub capacity_bytes: u64,
+    /// The bytes of the packages sent in it (with their overhead).
+    pub used_bytes: u64,
+}
+
+/// Every window of `job` with its capacity and the bytes `packages` use of it.
+pub fn uplink_windows(job: &Job, packages: &[UplinkPackage]) -> Vec<UplinkWindowUse> {
+    job.windows
+        .iter()
+        .enumerate()
+        .map(|(k, &(start, end))| {
+            let bps = job.uplink_bps.get(k).copied().unwrap_or(0.0);
+            let w = crate::uplink::UplinkWindow { start, end, bps };
+            UplinkWindowUse {
+                window: k,
+                start: iso(job, start),
+                end: iso(job, end),
+                uplink_bps: bps,
+                capacity_bytes: crate::uplink::capacity_bytes(&w),
+                used_bytes: packages
+                    .iter()
+                    .filter(|p| p.window == k)
+                    .map(|p| p.bytes)
+                    .sum(),
+            }
+        })
+        .collect()
 }
 
 /// The uplink manifest, `package,window,uplink_start,uplink_end,bytes,commands,sha256`

@@ -112,6 +112,16 @@ pub struct Packing {
     pub unplaced: Vec<Unplaced>,
 }
 
+/// What a window can carry in all, bytes: its length times its rate over 8, rounded down
+/// (0 for a window without uplink).
+pub fn capacity_bytes(w: &UplinkWindow) -> u64 {
+    if w.bps > 0.0 && w.end > w.start {
+        ((w.end - w.start) * w.bps / 8.0) as u64
+    } else {
+        0
+    }
+}
+
 fn seconds(bytes: u64, bps: f64) -> f64 {
     bytes as f64 * 8.0 / bps
 }
