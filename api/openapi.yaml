@@ -207,6 +207,15 @@ components:
       - revision
       - event
       type: object
+    ArgKind:
+      description: The type of a command argument on board.
+      enum:
+      - float
+      - integer
+      - enum
+      - boolean
+      - string
+      type: string
     BehaviorMargins:
       description: One behavior's margins.
       properties:
@@ -281,20 +290,40 @@ components:
     Command:
       description: One time-tagged command of the accepted sequence.
       properties:
+        args:
+          description: Its arguments in the dictionary's order, typed and encoded (empty without one).
+          items:
+            $ref: '#/components/schemas/CommandArg'
+          type: array
         behavior:
           description: That behavior's kind (`enter_ttc`, `perceive`, ...).
           type: string
         behavior_id:
           description: The behavior instance it belongs to.
           type: string
+        bytes:
+          description: Encoded size, bytes (null without a dictionary).
+          format: int64
+          minimum: 0
+          type:
+          - integer
+          - 'null'
         end:
           description: End.
           type: string
         name:
           description: The instruction.
           type: string
+        package:
+          description: The uplink package (1-based) that carries it (null when not packaged).
+          minimum: 1
+          type:
+          - integer
+          - 'null'
         params:
-          description: Its parameters.
+          description: |-
+            Its parameters: with a command dictionary, its arguments as encoded (floats rounded
+            to their decimal places, enums by name); without one, every parameter raw.
           type: object
         seq:
           description: 1-based position.
@@ -303,6 +332,17 @@ components:
         start:
           description: Start, ISO 8601 UTC.
           type: string
+        stem:
+          description: The command's stem in the dictionary (null without a dictionary).
+          type:
+          - string
+          - 'null'
+        window:
+          description: The communication window (0-based) that package is sent in.
+          minimum: 0
+          type:
+          - integer
+          - 'null'
       required:
       - seq
       - start
@@ -311,6 +351,34 @@ components:
       - behavior
       - name
       - params
+      - args
+      type: object
+    CommandArg:
+      description: One argument of a command, encoded by the dictionary.
+      properties:
+        name:
+          description: The argument (the instruction parameter it carries).
+          type: string
+        text:
+          description: |-
+            The value as `commands.csv` writes it (JSON text, floats with exactly their decimal
+            places).
+          type: string
+        type:
+          $ref: '#/components/schemas/ArgKind'
+          description: Its type on board.
+        unit:
+          description: Unit, for people (null when unitless).
+          type:
+          - string
+          - 'null'
+        value:
+          $ref: '#/components/schemas/hpom.Value'
+      required:
+      - name
+      - type
+      - value
+      - text
       type: object
     CommandSequence:
       description: |-
@@ -347,6 +415,11 @@ components:
           - 'null'
         signed_by:
           description: Who signed it, when signed.
+          type:
+          - string
+          - 'null'
+        uplink_sha256:
+          description: SHA-256 of the uplink manifest (`GET .../uplink`); null without uplink packages.
           type:
           - string
           - 'null'
@@ -924,6 +997,20 @@ components:
       required:
       - job_id
       type: object
+    PackageHash:
+      description: An uplink package's hash.
+      properties:
+        package:
+          description: The package (1-based).
+          minimum: 1
+          type: integer
+        sha256:
+          description: SHA-256 of its own rows of `commands.csv`.
+          type: string
+      required:
+      - package
+      - sha256
+      type: object
     PageInfo:
       description: The cursor part of a page.
       properties:
@@ -1370,6 +1457,11 @@ components:
           description: The (session-global) iteration whose commands were signed.
           format: int64
           type: integer
+        packages:
+          description: Each uplink package's SHA-256 (of its own rows of `commands.csv`).
+          items:
+            $ref: '#/components/schemas/PackageHash'
+          type: array
         revision:
           description: The session's revision after the sign-off.
           format: int64
@@ -1380,12 +1472,20 @@ components:
         signed_at:
           description: When, ISO 8601 UTC with milliseconds.
           type: string
+        uplink_sha256:
+          description: |-
+            SHA-256 of the uplink manifest of the signed commands (every package's window,
+            times, size, commands and hash); null without uplink packages.
+          type:
+          - string
+          - 'null'
       required:
       - sha256
       - iteration
       - by
       - signed_at
       - revision
+      - packages
       type: object
     SlackQuantiles:
       description: Percentiles of a behavior's slack, seconds.
@@ -1711,6 +1811,134 @@ components:
       - start
       - end
       type: object
+    UplinkPackageView:
+      description: One uplink package (the schema of [`hpom::run::UplinkPackage`]).
+      properties:
+        bytes:
+          description: Size with the per-package overhead, bytes.
+          format: int64
+          minimum: 0
+          type: integer
+        commands:
+          description: The commands it carries, by `seq`, in time order.
+          items:
+            minimum: 0
+            type: integer
+          type: array
+        package:
+          description: 1-based, in time order.
+          minimum: 1
+          type: integer
+        sha256:
+          description: SHA-256 of its own rows of `commands.csv` under the same header.
+          type: string
+        uplink_bps:
+          description: The window's uplink rate, bits per second.
+          format: double
+          type: number
+        uplink_end:
+          description: |-
+            Uplink end: its bytes over the window's rate after the start; at least the
+            library's lead time before its first command.
+          type: string
+        uplink_start:
+          description: Uplink start, ISO 8601 UTC with milliseconds.
+          type: string
+        window:
+          description: The communication window it is sent in (0-based).
+          minimum: 0
+          type: integer
+        window_capacity_bytes:
+          description: What its window can carry in all, bytes.
+          format: int64
+          minimum: 0
+          type: integer
+      required:
+      - package
+      - window
+      - uplink_start
+      - uplink_end
+      - bytes
+      - commands
+      - sha256
+      - window_capacity_bytes
+      - uplink_bps
+      type: object
+    UplinkView:
+      description: The uplink of the accepted commands.
+      properties:
+        commands_sha256:
+          description: 'SHA-256 of the `commands.csv` bytes: what a sign-off signs.'
+          type: string
+        iteration:
+          description: The (session-global) iteration whose fine plan it is.
+          format: int64
+          type: integer
+        packages:
+          description: |-
+            The packages in time order; every command of `GET .../commands` is in exactly one
+            (empty when the library has no command dictionary).
+          items:
+            $ref: '#/components/schemas/UplinkPackageView'
+          type: array
+        session:
+          description: The session.
+          format: uuid
+          type: string
+        uplink_sha256:
+          description: |-
+            SHA-256 of the uplink manifest (`package,window,uplink_start,uplink_end,bytes,
+            commands,sha256` per package); null without packages.
+          type:
+          - string
+          - 'null'
+        windows:
+          description: Every communication window of the job, with its capacity and use.
+          items:
+            $ref: '#/components/schemas/UplinkWindowView'
+          type: array
+      required:
+      - session
+      - iteration
+      - packages
+      - commands_sha256
+      - windows
+      type: object
+    UplinkWindowView:
+      description: A communication window as the uplink uses it.
+      properties:
+        capacity_bytes:
+          description: 'What it can carry in all, bytes: its length times its rate over 8.'
+          format: int64
+          minimum: 0
+          type: integer
+        end:
+          description: Its end.
+          type: string
+        start:
+          description: Its start, ISO 8601 UTC with milliseconds.
+          type: string
+        uplink_bps:
+          description: 'Its uplink rate, bits per second (0: no uplink).'
+          format: double
+          type: number
+        used_bytes:
+          description: The bytes of the packages sent in it.
+          format: int64
+          minimum: 0
+          type: integer
+        window:
+          description: The window (0-based, the scenario's order).
+          minimum: 0
+          type: integer
+      required:
+      - window
+      - start
+      - end
+      - capacity_bytes
+      - used_bytes
+      - uplink_bps
+      type: object
     ValidateRequest:
       additionalProperties: false
       description: |-
@@ -1840,6 +2068,79 @@ components:
       - kind
       - actions
       type: object
+    hpom.ArgDef:
+      additionalProperties: false
+      description: One argument of a command.
+      properties:
+        bytes:
+          description: Encoded size, bytes.
+          format: uint64
+          minimum: 0
+          type: integer
+        decimals:
+          description: 'Float: decimal places it is encoded with (default 3).'
+          format: uint32
+          maximum: 9
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+        name:
+          description: The instruction parameter it carries.
+          type: string
+        range:
+          description: 'Float and integer: `[min, max]`, both included.'
+          items:
+            format: double
+            type: number
+          maxItems: 2
+          minItems: 2
+          type:
+          - array
+          - 'null'
+        type:
+          $ref: '#/components/schemas/hpom.ArgType'
+          description: Its type on board.
+        unit:
+          description: Unit, for people.
+          type:
+          - string
+          - 'null'
+        values:
+          description: 'Enum: the members, in encoding order.'
+          items:
+            type: string
+          type: array
+        width:
+          description: 'String: most characters.'
+          format: uint32
+          minimum: 0
+          type:
+          - integer
+          - 'null'
+      required:
+      - name
+      - type
+      - bytes
+      type: object
+    hpom.ArgType:
+      description: The type of a command argument.
+      oneOf:
+      - const: float
+        description: A real number, rounded to `decimals`.
+        type: string
+      - const: integer
+        description: A whole number.
+        type: string
+      - const: enum
+        description: One of `values`, sent by name (encoded as its index).
+        type: string
+      - const: boolean
+        description: '`true` or `false`.'
+        type: string
+      - const: string
+        description: Text of at most `width` characters.
+        type: string
     hpom.Behavior:
       additionalProperties: false
       description: 'Layer 2: a constrained behavior.'
@@ -1964,6 +2265,81 @@ components:
       - kind
       - type
       - default
+      type: object
+    hpom.CommandDef:
+      additionalProperties: false
+      description: 'One command of the dictionary: the stem a virtual instruction is uplinked as.'
+      properties:
+        args:
+          description: The arguments in encoding order, each one of the instruction's parameters.
+          items:
+            $ref: '#/components/schemas/hpom.ArgDef'
+          type: array
+        bytes:
+          description: Fixed size of the encoded command (opcode, time tag, length), bytes.
+          format: uint64
+          minimum: 0
+          type: integer
+        description:
+          description: Free text.
+          type: string
+        instruction:
+          description: The virtual instruction (of kind `command`).
+          type: string
+        stem:
+          description: The command's stem in the flight dictionary (`YT2_DRV_MOVE`).
+          type: string
+      required:
+      - instruction
+      - stem
+      - bytes
+      type: object
+    hpom.CommandDictionary:
+      additionalProperties: false
+      description: |-
+        The command dictionary of a rover type: for each commanded virtual instruction its stem
+        and typed arguments, and the figures of uplink packaging (docs/design/commanding.md).
+
+        An instruction is *commanded* when its kind is `command` and it is not listed in
+        `ground_only`; a `delay` or `computation` never is. A commanded instruction without an
+        entry is a stage-7 finding wherever a plan uses it (not a library fault).
+      properties:
+        commands:
+          description: The commands, one per commanded instruction.
+          items:
+            $ref: '#/components/schemas/hpom.CommandDef'
+          type: array
+        description:
+          description: Free text (where the figures come from).
+          type: string
+        ground_only:
+          description: |-
+            Instructions of kind `command` carried out by the ground (or a relay), producing no
+            rover command.
+          items:
+            type: string
+          type: array
+        lead_s:
+          default: 0.0
+          description: Seconds a package must be on board before its first command executes.
+          format: double
+          minimum: 0.0
+          type: number
+        max_package_bytes:
+          description: 'Largest package, bytes with the overhead (absent: no limit but the window''s).'
+          format: uint64
+          minimum: 1
+          type:
+          - integer
+          - 'null'
+        package_overhead_bytes:
+          default: 0
+          description: Bytes every uplink package adds to its commands (file header, checksum, framing).
+          format: uint64
+          minimum: 0
+          type: integer
+      required:
+      - commands
       type: object
     hpom.ConstSource:
       additionalProperties: false
@@ -2285,6 +2661,14 @@ components:
         description:
           description: Free text for operators.
           type: string
+        dictionary:
+          anyOf:
+          - $ref: '#/components/schemas/hpom.CommandDictionary'
+          - type: 'null'
+          description: |-
+            The command dictionary: how each commanded instruction is encoded for uplink, and
+            how commands are packaged ([`crate::commanding`]). Absent: every instruction is a
+            row of `commands.csv` with its raw parameters, and nothing is packaged.
         format:
           description: Always `hpom-library`.
           type: string
@@ -2595,6 +2979,14 @@ components:
             type: number
           description: Consumption per work mode, watts.
           type: object
+        uplink_bps:
+          description: |-
+            Ground-to-rover uplink rate, bits per second, where the scenario's window gives
+            none (`forecasts.communication[k].uplink_bps`).
+          format: double
+          type:
+          - number
+          - 'null'
         wings:
           description: The solar wings.
           items:
@@ -3088,6 +3480,14 @@ components:
         start:
           $ref: '#/components/schemas/hpom.UtcTime'
           description: First instant with a link.
+        uplink_bps:
+          description: |-
+            Ground-to-rover uplink rate in this window, bits per second (absent: the
+            library's `rover.uplink_bps`).
+          format: double
+          type:
+          - number
+          - 'null'
       required:
       - start
       - end
@@ -3362,6 +3762,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/items/0/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/items/0/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -3377,6 +3781,10 @@ paths:
               parameters:
                 path.id: $response.body#/items/0/id
                 path.n: $response.body#/items/0/iteration
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/items/0/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -3390,6 +3798,10 @@ paths:
               parameters:
                 path.id: $response.body#/items/0/id
                 path.n: $response.body#/items/0/iteration
+            get_uplink:
+              operationId: get_uplink
+              parameters:
+                path.id: $response.body#/items/0/id
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -3482,6 +3894,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -3494,6 +3910,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -3504,6 +3924,10 @@ paths:
                 path.id: $response.body#/id
             get_timeline:
               operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            get_uplink:
+              operationId: get_uplink
               parameters:
                 path.id: $response.body#/id
             list_iterations:
@@ -4064,6 +4488,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -4076,6 +4504,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -4086,6 +4518,10 @@ paths:
                 path.id: $response.body#/id
             get_timeline:
               operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            get_uplink:
+              operationId: get_uplink
               parameters:
                 path.id: $response.body#/id
             list_iterations:
@@ -4199,6 +4635,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -4214,6 +4654,10 @@ paths:
               parameters:
                 path.id: $response.body#/id
                 path.n: $response.body#/iteration
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -4223,6 +4667,10 @@ paths:
               parameters:
                 path.id: $response.body#/id
                 path.n: $response.body#/iteration
+            get_uplink:
+              operationId: get_uplink
+              parameters:
+                path.id: $response.body#/id
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -4317,6 +4765,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -4329,6 +4781,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -4339,6 +4795,10 @@ paths:
                 path.id: $response.body#/id
             get_timeline:
               operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            get_uplink:
+              operationId: get_uplink
               parameters:
                 path.id: $response.body#/id
             list_iterations:
@@ -4497,7 +4957,8 @@ paths:
       - bearer: []
       summary: |-
         The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
-        as JSON); the bytes a sign-off hashes.
+        as JSON), with a command dictionary followed by `stem,bytes,package,window`; the bytes a
+        sign-off hashes.
       tags:
       - sessions
   /api/v1/sessions/{id}/compare:
@@ -5200,6 +5661,154 @@ paths:
         session's workers, ending accepted or awaiting revision). A report that does not fit
         (an unknown behavior, a time before the session's start, a list out of plan order, ...)
         changes nothing: 422 naming the field.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/uplink:
+    get:
+      operationId: get_uplink
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/UplinkView'
+          description: The packages in time order, their hashes and every window's capacity and use
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not accepted (code not_accepted)
+      security:
+      - bearer: []
+      summary: The uplink packages of the accepted commands, their hashes and the windows' use.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/uplink/day.seq.json:
+    get:
+      operationId: get_day_seqjson
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                type: object
+          description: The day as SeqJSON (seq-json-schema 1.3)
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not accepted (code not_accepted)
+      security:
+      - bearer: []
+      summary: |-
+        The whole day's commands as one SeqJSON sequence (`{name}-day`), with the packages and
+        the signed hashes in the metadata.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/uplink/{k}/seq.json:
+    get:
+      operationId: get_package_seqjson
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The package, from 1
+        in: path
+        name: k
+        required: true
+        schema:
+          format: int64
+          minimum: 1
+          type: integer
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                type: object
+          description: The package as SeqJSON (seq-json-schema 1.3)
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID or not a whole number (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session, or no such package
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not accepted (code not_accepted)
+      security:
+      - bearer: []
+      summary: |-
+        Uplink package `k` as a NASA-AMMOS SeqJSON sequence (`{name}-package-{k}`): one command
+        step per command with its stem, absolute time tag and typed arguments; the package's
+        window, uplink times, size and hash in the metadata.
       tags:
       - sessions
   /api/v1/stages:

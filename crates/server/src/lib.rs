@@ -128,6 +128,15 @@ pub fn app(state: AppState) -> Router {
             "/sessions/{id}/commands.csv",
             get(api::sessions::commands_csv),
         )
+        .route("/sessions/{id}/uplink", get(api::uplink::get))
+        .route(
+            "/sessions/{id}/uplink/day.seq.json",
+            get(api::uplink::day_seqjson),
+        )
+        .route(
+            "/sessions/{id}/uplink/{k}/seq.json",
+            get(api::uplink::package_seqjson),
+        )
         .route("/sessions/{id}/events", get(api::sessions::events));
     Router::new()
         .route("/", get(api::console::index))

@@ -46,6 +46,11 @@ pub struct SignoffView {
     pub signed_at: String,
     /// The session's revision after the sign-off.
     pub revision: i64,
+    /// SHA-256 of the uplink manifest of the signed commands (every package's window,
+    /// times, size, commands and hash); null without uplink packages.
+    pub uplink_sha256: Option<String>,
+    /// Each uplink package's SHA-256 (of its own rows of `commands.csv`).
+    pub packages: Vec<crate::api::uplink::PackageHash>,
 }
 
 /// A telemetry report with the revision it was based on.
@@ -186,7 +191,7 @@ pub async fn signoff(
             format!("the signer's name must have 1 to {MAX_SIGNER} characters"),
         ));
     }
-    let (s, signoff) = state.sessions.sign_off(id, req.revision, by).await?;
+    let (s, signoff, accepted) = state.sessions.sign_off(id, req.revision, by).await?;
     Ok((
         StatusCode::CREATED,
         Json(SignoffView {
@@ -195,6 +200,8 @@ pub async fn signoff(
             by: signoff.by,
             signed_at: signoff.signed_at,
             revision: s.revision,
+            packages: crate::api::uplink::package_hashes(&accepted.packages),
+            uplink_sha256: accepted.uplink_sha256,
         }),
     ))
 }

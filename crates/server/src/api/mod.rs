@@ -13,6 +13,7 @@ pub mod plan;
 pub mod sessions;
 pub mod stages;
 pub mod timeline;
+pub mod uplink;
 pub mod validate;
 
 use serde::{Deserialize, Serialize};

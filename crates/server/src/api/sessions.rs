@@ -664,9 +664,101 @@ pub struct Command {
     pub behavior: String,
     /// The instruction.
     pub name: String,
-    /// Its parameters.
+    /// Its parameters: with a command dictionary, its arguments as encoded (floats rounded
+    /// to their decimal places, enums by name); without one, every parameter raw.
     #[schema(value_type = Object)]
     pub params: Value,
+    /// The command's stem in the dictionary (null without a dictionary).
+    pub stem: Option<String>,
+    /// Its arguments in the dictionary's order, typed and encoded (empty without one).
+    pub args: Vec<CommandArg>,
+    /// Encoded size, bytes (null without a dictionary).
+    #[schema(minimum = 0)]
+    pub bytes: Option<u64>,
+    /// The uplink package (1-based) that carries it (null when not packaged).
+    #[schema(minimum = 1)]
+    pub package: Option<usize>,
+    /// The communication window (0-based) that package is sent in.
+    #[schema(minimum = 0)]
+    pub window: Option<usize>,
+}
+
+/// The type of a command argument on board.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ArgKind {
+    /// A real number with a fixed number of decimal places.
+    Float,
+    /// A whole number.
+    Integer,
+    /// One of a list of names (sent by name).
+    Enum,
+    /// `true` or `false`.
+    Boolean,
+    /// Text.
+    String,
+}
+
+impl From<hpom::model::ArgType> for ArgKind {
+    fn from(t: hpom::model::ArgType) -> ArgKind {
+        use hpom::model::ArgType as T;
+        match t {
+            T::Float => ArgKind::Float,
+            T::Integer => ArgKind::Integer,
+            T::Enum => ArgKind::Enum,
+            T::Boolean => ArgKind::Boolean,
+            T::String => ArgKind::String,
+        }
+    }
+}
+
+/// One argument of a command, encoded by the dictionary.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct CommandArg {
+    /// The argument (the instruction parameter it carries).
+    pub name: String,
+    /// Its type on board.
+    #[serde(rename = "type")]
+    pub ty: ArgKind,
+    /// The value as encoded (a float rounded to its decimal places, an enum's name).
+    #[schema(schema_with = crate::openapi::value_ref)]
+    pub value: Value,
+    /// The value as `commands.csv` writes it (JSON text, floats with exactly their decimal
+    /// places).
+    pub text: String,
+    /// Unit, for people (null when unitless).
+    pub unit: Option<String>,
+}
+
+impl From<hpom::commanding::CommandArg> for CommandArg {
+    fn from(a: hpom::commanding::CommandArg) -> CommandArg {
+        CommandArg {
+            name: a.name,
+            ty: a.ty.into(),
+            value: serde_json::to_value(&a.value).unwrap_or(Value::Null),
+            text: a.text,
+            unit: a.unit,
+        }
+    }
+}
+
+impl From<hpom::run::CommandRow> for Command {
+    fn from(c: hpom::run::CommandRow) -> Command {
+        Command {
+            seq: c.seq,
+            start: c.start,
+            end: c.end,
+            behavior_id: c.behavior_id,
+            behavior: c.behavior,
+            name: c.name,
+            params: serde_json::to_value(&c.params).unwrap_or(Value::Null),
+            stem: c.stem,
+            args: c.args.into_iter().map(CommandArg::from).collect(),
+            bytes: c.bytes,
+            package: c.package,
+            window: c.window,
+        }
+    }
 }
 
 /// The accepted command sequence (what is still to uplink: behaviors the rover has done
@@ -687,6 +779,8 @@ pub struct CommandSequence {
     pub signed_by: Option<String>,
     /// When it was signed (ISO 8601 UTC with milliseconds), when signed.
     pub signed_at: Option<String>,
+    /// SHA-256 of the uplink manifest (`GET .../uplink`); null without uplink packages.
+    pub uplink_sha256: Option<String>,
     /// In time order.
     pub commands: Vec<Command>,
 }
@@ -713,19 +807,8 @@ pub fn served(id: SessionId, c: AcceptedCommands) -> Served {
             signed_by: c.signoff.as_ref().map(|s| s.by.clone()),
             signed_at: c.signoff.as_ref().map(|s| s.signed_at.clone()),
             sha256: c.sha256,
-            commands: c
-                .rows
-                .into_iter()
-                .map(|c| Command {
-                    seq: c.seq,
-                    start: c.start,
-                    end: c.end,
-                    behavior_id: c.behavior_id,
-                    behavior: c.behavior,
-                    name: c.name,
-                    params: serde_json::to_value(&c.params).unwrap_or(Value::Null),
-                })
-                .collect(),
+            uplink_sha256: c.uplink_sha256,
+            commands: c.rows.into_iter().map(Command::from).collect(),
         },
         csv: c.csv,
     }
@@ -762,7 +845,8 @@ pub async fn commands(
 }
 
 /// The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
-/// as JSON); the bytes a sign-off hashes.
+/// as JSON), with a command dictionary followed by `stem,bytes,package,window`; the bytes a
+/// sign-off hashes.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/commands.csv", operation_id = "get_commands_csv", tag = "sessions",
     params(("id" = Uuid, Path, description = "The session's id")),
     responses(

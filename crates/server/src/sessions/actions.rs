@@ -28,6 +28,21 @@ pub struct AcceptedCommands {
     pub sha256: String,
     /// The sign-off of exactly these bytes, if any.
     pub signoff: Option<Signoff>,
+    /// The uplink packages, in time order (none without a command dictionary).
+    pub packages: Vec<hpom::run::UplinkPackage>,
+    /// SHA-256 of the uplink manifest ([`hpom::run::uplink_csv`]), with packages.
+    pub uplink_sha256: Option<String>,
+    /// Every communication window with its capacity and the bytes the packages use.
+    pub windows: Vec<hpom::run::UplinkWindowUse>,
+}
+
+/// Which SeqJSON sequence of the accepted commands to give.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SeqJsonPart {
+    /// Uplink package `k` (1-based).
+    Package(usize),
+    /// The whole day.
+    Day,
 }
 
 /// A transition computed and ready to commit.
@@ -82,20 +97,22 @@ impl SessionRunner {
     }
 
     /// Signs the accepted commands of session `id` at `revision` off as `by`: the SHA-256 of
-    /// the exact bytes `commands.csv` serves now.
+    /// the exact bytes `commands.csv` serves now. Returns the session, the sign-off and the
+    /// commands it covers (with their uplink packages and hashes).
     pub async fn sign_off(
         &self,
         id: SessionId,
         revision: i64,
         by: String,
-    ) -> Result<(SessionSummary, Signoff), ServiceError> {
+    ) -> Result<(SessionSummary, Signoff, AcceptedCommands), ServiceError> {
         let (stored, machine) = self.accepted_at(id, revision, "sign_off").await?;
         let (loaded, _) = self.jobs.by_id(&self.store, stored.job).await?;
         let signed_at = iso_millis(Timestamp::now());
-        let (computed, signoff) = off_thread(move || {
+        let (computed, signoff, accepted) = off_thread(move || {
+            let accepted = accepted_commands(&loaded, &machine);
             let signoff = Signoff {
                 iteration: machine.history.len() as u32,
-                sha256: accepted_commands(&loaded, &machine).sha256,
+                sha256: accepted.sha256.clone(),
                 by,
                 signed_at,
                 revision: revision + 1,
@@ -104,10 +121,11 @@ impl SessionRunner {
                 signoff: signoff.clone(),
             };
             let (next, effects) = hpom::transition(&loaded.compiled, &machine, event)?;
-            Ok((compute(id, revision, &machine, next, effects)?, signoff))
+            let computed = compute(id, revision, &machine, next, effects)?;
+            Ok((computed, signoff, accepted))
         })
         .await?;
-        Ok((self.commit(id, computed).await?, signoff))
+        Ok((self.commit(id, computed).await?, signoff, accepted))
     }
 
     /// Takes a telemetry report of an accepted (or signed) session at `revision`: reconciles
@@ -144,6 +162,40 @@ impl SessionRunner {
 
     /// The accepted command sequence of session `id` (`not_accepted` before acceptance).
     pub async fn commands(&self, id: SessionId) -> Result<AcceptedCommands, ServiceError> {
+        let (loaded, machine) = self.accepted(id).await?;
+        off_thread(move || Ok(accepted_commands(&loaded, &machine))).await
+    }
+
+    /// One SeqJSON sequence of the accepted commands of session `id` (`not_accepted` before
+    /// acceptance): a package's, `None` when there is no such package, or the day's.
+    pub async fn seqjson(
+        &self,
+        id: SessionId,
+        part: SeqJsonPart,
+    ) -> Result<Option<Value>, ServiceError> {
+        let (loaded, machine) = self.accepted(id).await?;
+        off_thread(move || {
+            let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
+            let out = hpom::output(&job, &machine);
+            let name = &loaded.scenario.name;
+            Ok(match part {
+                SeqJsonPart::Day => Some(hpom::seqjson::day_sequence(name, &out)),
+                SeqJsonPart::Package(k) => out
+                    .uplink
+                    .iter()
+                    .find(|p| p.package == k)
+                    .map(|p| hpom::seqjson::package_sequence(name, &out, p)),
+            })
+        })
+        .await
+    }
+
+    /// The job and machine state of session `id` once it is accepted with a fine plan and
+    /// idle; `not_accepted` otherwise.
+    async fn accepted(
+        &self,
+        id: SessionId,
+    ) -> Result<(Arc<Loaded>, Arc<hpom::Session>), ServiceError> {
         let (stored, machine) = self.current(id).await?;
         if machine.stage != Stage::Accepted || machine.running || machine.round.fine().is_none() {
             return Err(ServiceError::Conflict {
@@ -156,7 +208,7 @@ impl SessionRunner {
             });
         }
         let (loaded, _) = self.jobs.by_id(&self.store, stored.job).await?;
-        off_thread(move || Ok(accepted_commands(&loaded, &machine))).await
+        Ok((loaded, machine))
     }
 
     /// The session and its machine state, if it is still at `revision`.
@@ -306,6 +358,9 @@ pub fn accepted_commands(loaded: &Loaded, machine: &hpom::Session) -> AcceptedCo
         rows,
         csv,
         sha256,
+        windows: hpom::run::uplink_windows(&job, &out.uplink),
+        packages: out.uplink,
+        uplink_sha256: out.uplink_sha256,
     }
 }
 

@@ -21,7 +21,7 @@ pub mod persist;
 mod stages;
 mod write;
 
-pub use actions::{AcceptedCommands, accepted_commands, iso_millis};
+pub use actions::{AcceptedCommands, SeqJsonPart, accepted_commands, iso_millis};
 pub use jobs::{JobCache, Loaded, load, load_with};
 pub use persist::read_machine;
 pub use write::transition_write;

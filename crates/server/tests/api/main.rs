@@ -30,4 +30,5 @@ mod sse;
 mod stages;
 mod stored_once;
 mod timeline;
+mod uplink;
 mod validate;

@@ -56,5 +56,7 @@ mod sse;
 mod stages;
 #[path = "../api/timeline.rs"]
 mod timeline;
+#[path = "../api/uplink.rs"]
+mod uplink;
 #[path = "../api/validate.rs"]
 mod validate;
