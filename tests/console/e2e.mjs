@@ -15,6 +15,7 @@
 //    shown, view refreshed); proceed; stage 2 review the behaviors; proceed; stages 3-7 run; the
 //    consistency report; accepted; fine plan, artifacts, command table, commands.csv; the
 //    sequence shown unsigned with the SHA-256 of the downloaded bytes, signed off for uplink;
+//    the uplink packages per window, as many as the API serves;
 //    telemetry within tolerance from another client shown, the sign-off standing.
 // 4. With an API key in the tab, an iteration limit of 1: the report is inconsistent and the
 //    session waits for revision; reorder at stage 2, revise, accept; events over fetch.
@@ -262,16 +263,34 @@ async function walkCe4() {
   const count = await rows.count();
   check(count === api.commands.length && count > 20, `the command table has every command (${count})`);
   const cells = await Promise.all([...Array(count).keys()].map((i) => rows.nth(i).locator('td').allTextContents()));
-  check(cells[0][3].includes('enter_ttc') && cells[0][1] === '2019-12-23T22:31:50.000Z', 'the first command enters TT&C at 2019-12-23T22:31:50.000Z');
+  // The relay link steps of entering TT&C are ground-only: the first rover command is b02's mast pointing.
+  check(
+    cells[0][3].includes('b02') && cells[0][4] === 'mast_pointing' && cells[0][1] === '2019-12-23T22:37:00.001Z' && cells[0][6] === 'YT2_MAST_POINT',
+    `the first command is b02's mast pointing (YT2_MAST_POINT) at 2019-12-23T22:37:00.001Z (${cells[0].slice(0, 7)})`,
+  );
   check(cells.slice(-10).some((c) => c[3].includes('explore')), 'an explore command is near the end');
   check(cells.every((c) => ISO_MS.test(c[1]) && ISO_MS.test(c[2])), 'every command time is ISO 8601 UTC with milliseconds');
   check(cells.every((c, i) => i === 0 || c[1] >= cells[i - 1][1]), 'the commands are in time order');
   const [download] = await Promise.all([page.waitForEvent('download'), page.getByRole('link', { name: 'Download commands.csv' }).click()]);
   const csv = await readFile(await download.path(), 'utf8');
   check(
-    csv.startsWith('seq,start,end,behavior_id,name,params\n') && csv.trim().split('\n').length === count + 1,
+    csv.startsWith('seq,start,end,behavior_id,name,params,stem,bytes,package,window\n') && csv.trim().split('\n').length === count + 1,
     `commands.csv downloads with a header and ${count} rows`,
   );
+  // The uplink packages, per window, as many as the server has.
+  const uplink = await (await fetch(`${base}/api/v1/sessions/${id}/uplink`)).json();
+  const packages = page.locator('[data-testid="uplink"] [data-testid="uplink-package"]');
+  await packages.first().waitFor();
+  const shownPackages = await packages.count();
+  check(shownPackages === uplink.packages.length && shownPackages > 0, `the uplink view shows every package (${shownPackages})`);
+  const firstPackage = await packages.first().textContent();
+  check(
+    firstPackage.includes(uplink.packages[0].uplink_start) && firstPackage.includes(`${uplink.packages[0].bytes} bytes`) && firstPackage.includes('YT2_MAST_POINT'),
+    `package 1 shows its send time, size and stems (${firstPackage.slice(0, 90)}…)`,
+  );
+  const meters = page.locator('[data-testid="uplink"] meter');
+  check((await meters.count()) === uplink.windows.length, `a bar of bytes used against capacity per window (${uplink.windows.length})`);
+  check((await page.locator('#signoff-uplink-sha256').textContent()).trim() === uplink.uplink_sha256, 'the sign-off box shows the uplink hash');
   // Sign-off for uplink: shown unsigned with the hash of the bytes served, then signed.
   const box = page.locator('#signoff');
   check((await box.getAttribute('class')).includes('unsigned'), 'the accepted sequence is shown not signed off');

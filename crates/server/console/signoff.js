@@ -5,7 +5,7 @@ import { api } from './api.js';
 import { fill, h, num, showProblem, time } from './dom.js';
 
 /** The sign-off state of the served sequence, and the action when it is unsigned. */
-export function signoffBox(view, seq) {
+export function signoffBox(view, seq, uplink) {
   const earlier = (view.session?.state?.signoffs ?? []).filter((so) => so.sha256 !== seq.sha256 || so.iteration !== seq.iteration);
   const error = h('div', { class: 'action-error', 'aria-live': 'assertive' });
   const name = h('input', { id: 'signoff-by', type: 'text', autocomplete: 'name', maxlength: '200', required: true });
@@ -34,6 +34,14 @@ export function signoffBox(view, seq) {
       seq.signed ? [' at ', time(seq.signed_at)] : ': no flight director has signed this command sequence.',
     ),
     h('p', null, `Iteration ${seq.iteration}, SHA-256 of commands.csv `, h('code', { id: 'plan-sha256' }, seq.sha256)),
+    seq.uplink_sha256 &&
+      h(
+        'p',
+        { class: 'hint' },
+        'It covers each command\'s encoding, package and window. Uplink manifest ',
+        h('code', { id: 'signoff-uplink-sha256' }, seq.uplink_sha256),
+        (uplink?.packages ?? []).map((p) => [`; package ${p.package} `, h('code', null, p.sha256.slice(0, 12))]),
+      ),
     earlier.length > 0 &&
       h(
         'p',
