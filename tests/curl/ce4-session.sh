@@ -4,8 +4,9 @@
 # at stage 1 reviews every operation and chooses its option, at stage 2 reviews the coarse
 # behavior sequence and sets the trial shots of the first perception, advances, follows the
 # automatic stages, reads the consistency report of the last iteration, accepts when the
-# session waits for revision, signs the command sequence off (checking X-Plan-Sha256 against
-# the bytes), reports telemetry at the end of b04 with 50 % charge, follows the round planned
+# session waits for revision, prints the uplink packages (checking that they hold every
+# command once and are of the same commands), signs the command sequence off (checking
+# X-Plan-Sha256 against the bytes, and the uplink hash the sign-off shows), reports telemetry at the end of b04 with 50 % charge, follows the round planned
 # from it (revising to the quicker option at S3 when window 0 cannot hold the charge), checks
 # that the new commands have another hash and are unsigned, and prints them (CSV) on stdout.
 # The session id is the last line of stdout. Progress goes to stderr. Exits non-zero on any
@@ -144,11 +145,27 @@ fetch_csv() {
 CSV="$(mktemp)"
 trap 'rm -f "$CSV"' EXIT
 HASH="$(fetch_csv "$CSV")"
+
+# The uplink: the packages the commands are sent in, each inside its window, and their
+# hashes; every command of commands.csv is in exactly one package.
+UPLINK="$(call GET "/api/v1/sessions/$SESSION/uplink")"
+jq -r '"uplink: \(.packages | length) packages, \([.packages[].bytes] | add) bytes, uplink sha256 \(.uplink_sha256)",
+  (.packages[] | "  package \(.package) in window \(.window): \(.uplink_start) - \(.uplink_end), \(.bytes) bytes, commands \(.commands[0])-\(.commands[-1]) (\(.commands | length)), sha256 \(.sha256)"),
+  (.windows[] | "  window \(.window): \(.used_bytes) of \(.capacity_bytes) bytes")' <<<"$UPLINK" >&2
+(( $(jq '.packages | length' <<<"$UPLINK") > 0 )) || { echo "no uplink packages" >&2; exit 1; }
+[[ "$(jq -r .commands_sha256 <<<"$UPLINK")" == "$HASH" ]] || { echo "the uplink is of other commands" >&2; exit 1; }
+rows="$(($(wc -l <"$CSV") - 1))"
+[[ "$(jq '[.packages[].commands[]] | sort == ([range(1; '"$rows"' + 1)])' <<<"$UPLINK")" == true ]] \
+  || { echo "the packages do not hold each of the $rows commands once" >&2; exit 1; }
+call GET "/api/v1/sessions/$SESSION/uplink/1/seq.json" \
+  | jq -r '"  package 1 as SeqJSON: \(.id), \(.steps | length) steps, first \(.steps[0].stem) at \(.steps[0].time.tag)"' >&2
 rev="$(call GET "/api/v1/sessions/$SESSION" | jq -r .revision)"
 signed="$(call POST "/api/v1/sessions/$SESSION/signoff" \
   "$(jq -cn --argjson r "$rev" --arg by "${CE4_SIGNER:-flight director}" '{revision: $r, by: $by}')")"
 [[ "$(jq -r .sha256 <<<"$signed")" == "$HASH" ]] || { echo "signed another hash: $signed" >&2; exit 1; }
-echo "signed off by $(jq -r .by <<<"$signed") at $(jq -r .signed_at <<<"$signed"): iteration $(jq -r .iteration <<<"$signed"), sha256 $HASH" >&2
+[[ "$(jq -r .uplink_sha256 <<<"$signed")" == "$(jq -r .uplink_sha256 <<<"$UPLINK")" ]] \
+  || { echo "the sign-off shows another uplink: $signed" >&2; exit 1; }
+echo "signed off by $(jq -r .by <<<"$signed") at $(jq -r .signed_at <<<"$signed"): iteration $(jq -r .iteration <<<"$signed"), sha256 $HASH, uplink sha256 $(jq -r .uplink_sha256 <<<"$signed")" >&2
 [[ "$(call GET "/api/v1/sessions/$SESSION/commands" | jq -r .signed)" == true ]] || { echo "not signed" >&2; exit 1; }
 
 # Telemetry: the rover reports at the end of b04 with 50 % charge at S2 (the plan predicts

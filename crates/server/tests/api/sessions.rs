@@ -384,6 +384,7 @@ async fn the_curl_script_drives_ce4_to_accepted() {
     assert!(stderr.contains("consistent=true"), "{stderr}");
     // Signed, reported, planned again from the report: the last sequence is unsigned.
     assert!(stderr.contains("signed off by flight director"), "{stderr}");
+    assert!(stderr.contains("uplink: 4 packages"), "{stderr}");
     assert!(stderr.contains("telemetry at "), "{stderr}");
     assert!(stderr.contains("state energy: the charge"), "{stderr}");
     assert!(stderr.contains("unsigned"), "{stderr}");
