@@ -62,6 +62,38 @@ use utoipa_swagger_ui::SwaggerUi;
 /// in the response).
 pub const REQUEST_ID: HeaderName = HeaderName::from_static("x-request-id");
 
+/// The routes of an accepted session under `/api/v1`: sign-off, telemetry, the commands and
+/// their uplink.
+fn accepted_routes() -> Router<AppState> {
+    Router::new()
+        .route(
+            "/sessions/{id}/signoff",
+            axum::routing::post(api::execution::signoff),
+        )
+        .route(
+            "/sessions/{id}/telemetry",
+            axum::routing::post(api::execution::telemetry),
+        )
+        .route(
+            "/sessions/{id}/reconciliation",
+            get(api::execution::reconciliation),
+        )
+        .route("/sessions/{id}/commands", get(api::sessions::commands))
+        .route(
+            "/sessions/{id}/commands.csv",
+            get(api::sessions::commands_csv),
+        )
+        .route("/sessions/{id}/uplink", get(api::uplink::get))
+        .route(
+            "/sessions/{id}/uplink/day.seq.json",
+            get(api::uplink::day_seqjson),
+        )
+        .route(
+            "/sessions/{id}/uplink/{k}/seq.json",
+            get(api::uplink::package_seqjson),
+        )
+}
+
 /// The whole service as a router: routes, auth, and the layers listed in the crate docs.
 pub fn app(state: AppState) -> Router {
     let body_limit = state.config.body_limit;
@@ -111,32 +143,7 @@ pub fn app(state: AppState) -> Router {
             "/sessions/{id}/iterations/{n}/{artifact}",
             get(api::sessions::artifact),
         )
-        .route(
-            "/sessions/{id}/signoff",
-            axum::routing::post(api::execution::signoff),
-        )
-        .route(
-            "/sessions/{id}/telemetry",
-            axum::routing::post(api::execution::telemetry),
-        )
-        .route(
-            "/sessions/{id}/reconciliation",
-            get(api::execution::reconciliation),
-        )
-        .route("/sessions/{id}/commands", get(api::sessions::commands))
-        .route(
-            "/sessions/{id}/commands.csv",
-            get(api::sessions::commands_csv),
-        )
-        .route("/sessions/{id}/uplink", get(api::uplink::get))
-        .route(
-            "/sessions/{id}/uplink/day.seq.json",
-            get(api::uplink::day_seqjson),
-        )
-        .route(
-            "/sessions/{id}/uplink/{k}/seq.json",
-            get(api::uplink::package_seqjson),
-        )
+        .merge(accepted_routes())
         .route("/sessions/{id}/events", get(api::sessions::events));
     Router::new()
         .route("/", get(api::console::index))
