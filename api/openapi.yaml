@@ -207,6 +207,15 @@ components:
       - revision
       - event
       type: object
+    ArgKind:
+      description: The type of a command argument on board.
+      enum:
+      - float
+      - integer
+      - enum
+      - boolean
+      - string
+      type: string
     BehaviorMargins:
       description: One behavior's margins.
       properties:
@@ -281,20 +290,40 @@ components:
     Command:
       description: One time-tagged command of the accepted sequence.
       properties:
+        args:
+          description: Its arguments in the dictionary's order, typed and encoded (empty without one).
+          items:
+            $ref: '#/components/schemas/CommandArg'
+          type: array
         behavior:
           description: That behavior's kind (`enter_ttc`, `perceive`, ...).
           type: string
         behavior_id:
           description: The behavior instance it belongs to.
           type: string
+        bytes:
+          description: Encoded size, bytes (null without a dictionary).
+          format: int64
+          minimum: 0
+          type:
+          - integer
+          - 'null'
         end:
           description: End.
           type: string
         name:
           description: The instruction.
           type: string
+        package:
+          description: The uplink package (1-based) that carries it (null when not packaged).
+          minimum: 1
+          type:
+          - integer
+          - 'null'
         params:
-          description: Its parameters.
+          description: |-
+            Its parameters: with a command dictionary, its arguments as encoded (floats rounded
+            to their decimal places, enums by name); without one, every parameter raw.
           type: object
         seq:
           description: 1-based position.
@@ -303,6 +332,17 @@ components:
         start:
           description: Start, ISO 8601 UTC.
           type: string
+        stem:
+          description: The command's stem in the dictionary (null without a dictionary).
+          type:
+          - string
+          - 'null'
+        window:
+          description: The communication window (0-based) that package is sent in.
+          minimum: 0
+          type:
+          - integer
+          - 'null'
       required:
       - seq
       - start
@@ -311,6 +351,34 @@ components:
       - behavior
       - name
       - params
+      - args
+      type: object
+    CommandArg:
+      description: One argument of a command, encoded by the dictionary.
+      properties:
+        name:
+          description: The argument (the instruction parameter it carries).
+          type: string
+        text:
+          description: |-
+            The value as `commands.csv` writes it (JSON text, floats with exactly their decimal
+            places).
+          type: string
+        type:
+          $ref: '#/components/schemas/ArgKind'
+          description: Its type on board.
+        unit:
+          description: Unit, for people (null when unitless).
+          type:
+          - string
+          - 'null'
+        value:
+          $ref: '#/components/schemas/hpom.Value'
+      required:
+      - name
+      - type
+      - value
+      - text
       type: object
     CommandSequence:
       description: |-
@@ -347,6 +415,11 @@ components:
           - 'null'
         signed_by:
           description: Who signed it, when signed.
+          type:
+          - string
+          - 'null'
+        uplink_sha256:
+          description: SHA-256 of the uplink manifest (`GET .../uplink`); null without uplink packages.
           type:
           - string
           - 'null'
@@ -980,6 +1053,20 @@ components:
       required:
       - job_id
       type: object
+    PackageHash:
+      description: An uplink package's hash.
+      properties:
+        package:
+          description: The package (1-based).
+          minimum: 1
+          type: integer
+        sha256:
+          description: SHA-256 of its own rows of `commands.csv`.
+          type: string
+      required:
+      - package
+      - sha256
+      type: object
     PageInfo:
       description: The cursor part of a page.
       properties:
@@ -1426,6 +1513,11 @@ components:
           description: The (session-global) iteration whose commands were signed.
           format: int64
           type: integer
+        packages:
+          description: Each uplink package's SHA-256 (of its own rows of `commands.csv`).
+          items:
+            $ref: '#/components/schemas/PackageHash'
+          type: array
         revision:
           description: The session's revision after the sign-off.
           format: int64
@@ -1436,12 +1528,20 @@ components:
         signed_at:
           description: When, ISO 8601 UTC with milliseconds.
           type: string
+        uplink_sha256:
+          description: |-
+            SHA-256 of the uplink manifest of the signed commands (every package's window,
+            times, size, commands and hash); null without uplink packages.
+          type:
+          - string
+          - 'null'
       required:
       - sha256
       - iteration
       - by
       - signed_at
       - revision
+      - packages
       type: object
     SlackQuantiles:
       description: Percentiles of a behavior's slack, seconds.
@@ -1848,6 +1948,134 @@ components:
       - index
       - start
       - end
+      type: object
+    UplinkPackageView:
+      description: One uplink package (the schema of [`hpom::run::UplinkPackage`]).
+      properties:
+        bytes:
+          description: Size with the per-package overhead, bytes.
+          format: int64
+          minimum: 0
+          type: integer
+        commands:
+          description: The commands it carries, by `seq`, in time order.
+          items:
+            minimum: 0
+            type: integer
+          type: array
+        package:
+          description: 1-based, in time order.
+          minimum: 1
+          type: integer
+        sha256:
+          description: SHA-256 of its own rows of `commands.csv` under the same header.
+          type: string
+        uplink_bps:
+          description: The window's uplink rate, bits per second.
+          format: double
+          type: number
+        uplink_end:
+          description: |-
+            Uplink end: its bytes over the window's rate after the start; at least the
+            library's lead time before its first command.
+          type: string
+        uplink_start:
+          description: Uplink start, ISO 8601 UTC with milliseconds.
+          type: string
+        window:
+          description: The communication window it is sent in (0-based).
+          minimum: 0
+          type: integer
+        window_capacity_bytes:
+          description: What its window can carry in all, bytes.
+          format: int64
+          minimum: 0
+          type: integer
+      required:
+      - package
+      - window
+      - uplink_start
+      - uplink_end
+      - bytes
+      - commands
+      - sha256
+      - window_capacity_bytes
+      - uplink_bps
+      type: object
+    UplinkView:
+      description: The uplink of the accepted commands.
+      properties:
+        commands_sha256:
+          description: 'SHA-256 of the `commands.csv` bytes: what a sign-off signs.'
+          type: string
+        iteration:
+          description: The (session-global) iteration whose fine plan it is.
+          format: int64
+          type: integer
+        packages:
+          description: |-
+            The packages in time order; every command of `GET .../commands` is in exactly one
+            (empty when the library has no command dictionary).
+          items:
+            $ref: '#/components/schemas/UplinkPackageView'
+          type: array
+        session:
+          description: The session.
+          format: uuid
+          type: string
+        uplink_sha256:
+          description: |-
+            SHA-256 of the uplink manifest (`package,window,uplink_start,uplink_end,bytes,
+            commands,sha256` per package); null without packages.
+          type:
+          - string
+          - 'null'
+        windows:
+          description: Every communication window of the job, with its capacity and use.
+          items:
+            $ref: '#/components/schemas/UplinkWindowView'
+          type: array
+      required:
+      - session
+      - iteration
+      - packages
+      - commands_sha256
+      - windows
+      type: object
+    UplinkWindowView:
+      description: A communication window as the uplink uses it.
+      properties:
+        capacity_bytes:
+          description: 'What it can carry in all, bytes: its length times its rate over 8.'
+          format: int64
+          minimum: 0
+          type: integer
+        end:
+          description: Its end.
+          type: string
+        start:
+          description: Its start, ISO 8601 UTC with milliseconds.
+          type: string
+        uplink_bps:
+          description: 'Its uplink rate, bits per second (0: no uplink).'
+          format: double
+          type: number
+        used_bytes:
+          description: The bytes of the packages sent in it.
+          format: int64
+          minimum: 0
+          type: integer
+        window:
+          description: The window (0-based, the scenario's order).
+          minimum: 0
+          type: integer
+      required:
+      - window
+      - start
+      - end
+      - capacity_bytes
+      - used_bytes
+      - uplink_bps
       type: object
     ValidateRequest:
       additionalProperties: false
@@ -3672,6 +3900,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/items/0/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/items/0/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -3687,6 +3919,10 @@ paths:
               parameters:
                 path.id: $response.body#/items/0/id
                 path.n: $response.body#/items/0/iteration
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/items/0/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -3700,6 +3936,10 @@ paths:
               parameters:
                 path.id: $response.body#/items/0/id
                 path.n: $response.body#/items/0/iteration
+            get_uplink:
+              operationId: get_uplink
+              parameters:
+                path.id: $response.body#/items/0/id
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -3792,6 +4032,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -3804,6 +4048,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -3814,6 +4062,10 @@ paths:
                 path.id: $response.body#/id
             get_timeline:
               operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            get_uplink:
+              operationId: get_uplink
               parameters:
                 path.id: $response.body#/id
             list_iterations:
@@ -4374,6 +4626,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -4386,6 +4642,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -4396,6 +4656,10 @@ paths:
                 path.id: $response.body#/id
             get_timeline:
               operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            get_uplink:
+              operationId: get_uplink
               parameters:
                 path.id: $response.body#/id
             list_iterations:
@@ -4509,6 +4773,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -4524,6 +4792,10 @@ paths:
               parameters:
                 path.id: $response.body#/id
                 path.n: $response.body#/iteration
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -4533,6 +4805,10 @@ paths:
               parameters:
                 path.id: $response.body#/id
                 path.n: $response.body#/iteration
+            get_uplink:
+              operationId: get_uplink
+              parameters:
+                path.id: $response.body#/id
             list_iterations:
               operationId: list_iterations
               parameters:
@@ -4627,6 +4903,10 @@ paths:
               operationId: get_comparison
               parameters:
                 path.id: $response.body#/id
+            get_day_seqjson:
+              operationId: get_day_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_iteration:
               operationId: get_iteration
               parameters:
@@ -4639,6 +4919,10 @@ paths:
               operationId: get_margins
               parameters:
                 path.id: $response.body#/id
+            get_package_seqjson:
+              operationId: get_package_seqjson
+              parameters:
+                path.id: $response.body#/id
             get_reconciliation:
               operationId: get_reconciliation
               parameters:
@@ -4649,6 +4933,10 @@ paths:
                 path.id: $response.body#/id
             get_timeline:
               operationId: get_timeline
+              parameters:
+                path.id: $response.body#/id
+            get_uplink:
+              operationId: get_uplink
               parameters:
                 path.id: $response.body#/id
             list_iterations:
@@ -4807,7 +5095,8 @@ paths:
       - bearer: []
       summary: |-
         The accepted command sequence as CSV: `seq,start,end,behavior_id,name,params` (params
-        as JSON); the bytes a sign-off hashes.
+        as JSON), with a command dictionary followed by `stem,bytes,package,window`; the bytes a
+        sign-off hashes.
       tags:
       - sessions
   /api/v1/sessions/{id}/compare:
@@ -5510,6 +5799,154 @@ paths:
         session's workers, ending accepted or awaiting revision). A report that does not fit
         (an unknown behavior, a time before the session's start, a list out of plan order, ...)
         changes nothing: 422 naming the field.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/uplink:
+    get:
+      operationId: get_uplink
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/UplinkView'
+          description: The packages in time order, their hashes and every window's capacity and use
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not accepted (code not_accepted)
+      security:
+      - bearer: []
+      summary: The uplink packages of the accepted commands, their hashes and the windows' use.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/uplink/day.seq.json:
+    get:
+      operationId: get_day_seqjson
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                type: object
+          description: The day as SeqJSON (seq-json-schema 1.3)
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not accepted (code not_accepted)
+      security:
+      - bearer: []
+      summary: |-
+        The whole day's commands as one SeqJSON sequence (`{name}-day`), with the packages and
+        the signed hashes in the metadata.
+      tags:
+      - sessions
+  /api/v1/sessions/{id}/uplink/{k}/seq.json:
+    get:
+      operationId: get_package_seqjson
+      parameters:
+      - description: The session's id
+        in: path
+        name: id
+        required: true
+        schema:
+          format: uuid
+          type: string
+      - description: The package, from 1
+        in: path
+        name: k
+        required: true
+        schema:
+          format: int64
+          minimum: 1
+          type: integer
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                type: object
+          description: The package as SeqJSON (seq-json-schema 1.3)
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not a UUID or not a whole number (code invalid_id)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+        '404':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: No such session, or no such package
+        '409':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: Not accepted (code not_accepted)
+      security:
+      - bearer: []
+      summary: |-
+        Uplink package `k` as a NASA-AMMOS SeqJSON sequence (`{name}-package-{k}`): one command
+        step per command with its stem, absolute time tag and typed arguments; the package's
+        window, uplink times, size and hash in the metadata.
       tags:
       - sessions
   /api/v1/stages:

@@ -14,6 +14,7 @@ pub mod sessions;
 pub mod stages;
 pub mod terrains;
 pub mod timeline;
+pub mod uplink;
 pub mod validate;
 
 use serde::{Deserialize, Serialize};

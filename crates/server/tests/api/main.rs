@@ -31,4 +31,5 @@ mod stages;
 mod stored_once;
 mod terrains;
 mod timeline;
+mod uplink;
 mod validate;

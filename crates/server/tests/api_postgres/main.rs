@@ -58,5 +58,7 @@ mod stages;
 mod terrains;
 #[path = "../api/timeline.rs"]
 mod timeline;
+#[path = "../api/uplink.rs"]
+mod uplink;
 #[path = "../api/validate.rs"]
 mod validate;
