@@ -75,8 +75,8 @@ impl Raster {
 /// the decoder's reason.
 fn invalid(kind: TerrainKind, e: &TerrainError) -> ServiceError {
     let what = match kind {
-        TerrainKind::Dem => "a DEM",
-        TerrainKind::Hazards => "a hazard mask",
+        TerrainKind::Dem => "DEM",
+        TerrainKind::Hazards => "hazard mask",
     };
     ServiceError::Invalid {
         code: "invalid_terrain",
