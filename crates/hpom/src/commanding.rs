@@ -286,7 +286,7 @@ pub fn audit_uplink(job: &crate::procedure::Job, fine: &FinePlan) -> Vec<ReportI
     let Some(dict) = job.dictionary.as_ref() else {
         return Vec::new();
     };
-    let (rows, _) = crate::run::command_plan(job, fine);
+    let rows = crate::run::command_rows(job, fine);
     let (cmds, windows, rules) = crate::run::uplink_inputs(job, dict, &rows);
     let packing = crate::uplink::pack(&cmds, &windows, &rules);
     let row = |seq: usize| rows.iter().find(|r| r.seq == seq);

@@ -536,6 +536,19 @@ pub fn commands(out: &RunOutput) -> Vec<CommandRow> {
 /// The command rows of a fine plan and their uplink packages ([`crate::uplink::pack`]).
 /// Without a dictionary: every instruction, raw, and no packages.
 pub fn command_plan(job: &Job, fine: &FinePlan) -> (Vec<CommandRow>, Vec<UplinkPackage>) {
+    let mut rows = command_rows(job, fine);
+    let Some(dict) = job.dictionary.as_ref() else {
+        return (rows, Vec::new());
+    };
+    let (cmds, windows, rules) = uplink_inputs(job, dict, &rows);
+    let packing = crate::uplink::pack(&cmds, &windows, &rules);
+    let packages = packaged(job, &mut rows, &windows, &packing);
+    (rows, packages)
+}
+
+/// A fine plan's commands in time order, numbered, formatted by the dictionary (without
+/// packages: [`command_plan`] adds them).
+pub fn command_rows(job: &Job, fine: &FinePlan) -> Vec<CommandRow> {
     use crate::commanding::{Commanding, commanding, format_args};
     let dict = job.dictionary.as_ref();
     let mut rows = Vec::new();
@@ -579,11 +592,17 @@ pub fn command_plan(job: &Job, fine: &FinePlan) -> (Vec<CommandRow>, Vec<UplinkP
     for (k, r) in rows.iter_mut().enumerate() {
         r.seq = k + 1;
     }
-    let Some(dict) = dict else {
-        return (rows, Vec::new());
-    };
-    let (cmds, windows, rules) = uplink_inputs(job, dict, &rows);
-    let packing = crate::uplink::pack(&cmds, &windows, &rules);
+    rows
+}
+
+/// The packages of `packing` as the output lists them, each row told its package and
+/// window, each package hashed as `commands.csv` writes its rows.
+fn packaged(
+    job: &Job,
+    rows: &mut [CommandRow],
+    windows: &[crate::uplink::UplinkWindow],
+    packing: &crate::uplink::Packing,
+) -> Vec<UplinkPackage> {
     let mut packages = Vec::with_capacity(packing.packages.len());
     for (k, p) in packing.packages.iter().enumerate() {
         for s in &p.commands {
@@ -614,7 +633,7 @@ pub fn command_plan(job: &Job, fine: &FinePlan) -> (Vec<CommandRow>, Vec<UplinkP
             .collect();
         pkg.sha256 = sha256_hex(commands_csv(&own).as_bytes());
     }
-    (rows, packages)
+    packages
 }
 
 /// What the packer is given for a command list: each dictionary command (its size), the

@@ -196,25 +196,15 @@ impl Round {
         if self.level() <= level {
             return self;
         }
+        // The prefix ends at the first missing part: dropping the one at `level` is enough.
         let mut parts = self.into_parts();
-        let keep = usize::from(level);
-        if keep < 6 {
-            parts.report = None;
-        }
-        if keep < 5 {
-            parts.fine = None;
-        }
-        if keep < 4 {
-            parts.problem = None;
-        }
-        if keep < 3 {
-            parts.coarse = None;
-        }
-        if keep < 2 {
-            parts.iterand = None;
-        }
-        if keep < 1 {
-            parts.behaviors = None;
+        match level {
+            0 => parts.behaviors = None,
+            1 => parts.iterand = None,
+            2 => parts.coarse = None,
+            3 => parts.problem = None,
+            4 => parts.fine = None,
+            _ => parts.report = None,
         }
         Round::from_prefix(parts)
     }
