@@ -281,13 +281,18 @@ fn argument_fault(a: &ArgDef, ins: &PlannedInstruction) -> Option<(Option<Value>
 /// Stage 7's uplink check of a fine plan (with a dictionary): its commands packed
 /// ([`crate::uplink::pack`]), every command that cannot be sent in time an error finding
 /// with a suggestion, and the packing re-checked by [`crate::uplink::verify`] (a rule it
-/// breaks is a fault of hpom, reported as an error all the same).
-pub fn audit_uplink(job: &crate::procedure::Job, fine: &FinePlan) -> Vec<ReportItem> {
+/// breaks is a fault of hpom, reported as an error all the same). Nothing is sent before
+/// `not_before`, the time of the telemetry report the plan starts from.
+pub fn audit_uplink(
+    job: &crate::procedure::Job,
+    fine: &FinePlan,
+    not_before: f64,
+) -> Vec<ReportItem> {
     let Some(dict) = job.dictionary.as_ref() else {
         return Vec::new();
     };
     let rows = crate::run::command_rows(job, fine);
-    let (cmds, windows, rules) = crate::run::uplink_inputs(job, dict, &rows);
+    let (cmds, windows, rules) = crate::run::uplink_inputs(job, dict, &rows, not_before);
     let packing = crate::uplink::pack(&cmds, &windows, &rules);
     let row = |seq: usize| rows.iter().find(|r| r.seq == seq);
     let item = |seq: Option<usize>, message: String, suggestion: String| {

@@ -178,7 +178,8 @@ pub fn consistency_analysis_with(
     }
     if let Some(d) = &ctx.job.dictionary {
         items.extend(crate::commanding::audit_dictionary(d, fine));
-        items.extend(crate::commanding::audit_uplink(ctx.job, fine));
+        let not_before = execution.map_or(0.0, |e| e.at);
+        items.extend(crate::commanding::audit_uplink(ctx.job, fine, not_before));
     }
     let consistent = !items.iter().any(|i| i.severity >= Severity::Warning);
     let fixable = items

@@ -122,8 +122,10 @@ pub struct Reconciliation {
 pub struct Execution {
     /// The report's time, seconds from the scenario's start.
     pub at: f64,
-    /// The rover's state at `at`: the report's charge, position and heading, the rest as
-    /// the plan had it.
+    /// The rover's state when the new round's commands can first execute: the report's
+    /// charge, position and heading at `at`, the rest as the plan had it, held in the idle
+    /// mode until the new commands can be on board (uplink and lead; `at` without a
+    /// dictionary).
     pub state: SimState,
     /// The behaviors done, in plan order.
     pub completed: Vec<String>,
@@ -255,8 +257,8 @@ pub fn reconcile(
     let beyond = findings.iter().any(|f| f.beyond_tolerance);
     let remaining = order[done..].iter().any(|f| !f.instance.inserted);
     let replanned = beyond && remaining;
-    let execution = replanned.then(|| {
-        let state = resumed_state(
+    let execution = if replanned {
+        let mut state = resumed_state(
             job,
             &order,
             done,
@@ -264,14 +266,26 @@ pub fn reconcile(
             at,
             (actual_point, actual_waypoint),
         );
-        Execution {
+        let from = commandable_from(job, &order[done..], at);
+        crate::expand::idle_until(ctx, &mut state, from).map_err(|m| {
+            refuse(
+                "/at",
+                format!(
+                    "the rover's hold from the report until the new commands are on board ({}) cannot be computed: {m}",
+                    job.origin.plus(from).to_iso()
+                ),
+            )
+        })?;
+        Some(Execution {
             at,
             state,
             completed: report.completed.clone(),
             executed: history(&order[..done], at),
             instances: order[..done].iter().map(|f| f.instance.clone()).collect(),
-        }
-    });
+        })
+    } else {
+        None
+    };
     Ok((
         Reconciliation {
             at: job.origin.plus(at).to_iso(),
@@ -588,6 +602,42 @@ impl Findings<'_> {
             );
         }
     }
+}
+
+/// When the new round's first command can execute: the report's time, plus (with a
+/// dictionary) the uplink of the largest behavior's commands in the first window that can
+/// carry them after the report, and the lead a package needs on board. Largest, as the
+/// planner may put any remaining behavior first; the rover holds until then. With no
+/// window that can, the report's time: stage 7 then says which commands cannot be sent.
+fn commandable_from(job: &Job, remaining: &[&FineBehavior], at: f64) -> f64 {
+    use crate::commanding::{Commanding, commanding};
+    let Some(dict) = job.dictionary.as_ref() else {
+        return at;
+    };
+    let bytes = remaining
+        .iter()
+        .map(|f| {
+            f.planned
+                .instructions
+                .iter()
+                .filter_map(|i| match commanding(Some(dict), &i.name, i.kind) {
+                    Commanding::Command(def) => Some(def.size()),
+                    _ => None,
+                })
+                .sum::<u64>()
+        })
+        .max()
+        .unwrap_or(0);
+    let rules = crate::run::uplink_rules(dict);
+    // A package holds no more than the limit allows; the rest follows in the next one.
+    let bytes = rules
+        .max_package
+        .map_or(bytes, |m| bytes.min(m.saturating_sub(rules.overhead)));
+    if bytes == 0 {
+        return at;
+    }
+    crate::uplink::first_delivery(&crate::run::job_windows(job), &rules, bytes, at)
+        .map_or(at, |t| t.max(at))
 }
 
 /// The state a replan starts from: the reported charge, place and heading, and the rest of

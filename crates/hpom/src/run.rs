@@ -424,6 +424,12 @@ pub fn plan_lines(job: &Job, fine: Option<&FinePlan>) -> (Vec<OutBehavior>, Vec<
     (behaviors, instructions)
 }
 
+/// The instant before which a session's commands cannot be sent: the time of the telemetry
+/// report its plan starts from, else the scenario's start.
+pub fn not_before(session: &Session) -> f64 {
+    session.execution.as_ref().map_or(0.0, |e| e.at)
+}
+
 /// The printable result of a finished session.
 pub fn output(job: &Job, session: &Session) -> RunOutput {
     let fine = session.round.fine().map(|f| &**f);
@@ -451,7 +457,7 @@ pub fn output(job: &Job, session: &Session) -> RunOutput {
         uplink_sha256: None,
     };
     if let Some(fine) = fine {
-        let (rows, packages) = command_plan(job, fine);
+        let (rows, packages) = command_plan(job, fine, not_before(session));
         out.commands = rows;
         out.uplink = packages;
     }
@@ -533,14 +539,20 @@ pub fn commands(out: &RunOutput) -> Vec<CommandRow> {
     out.commands.clone()
 }
 
-/// The command rows of a fine plan and their uplink packages ([`crate::uplink::pack`]).
-/// Without a dictionary: every instruction, raw, and no packages.
-pub fn command_plan(job: &Job, fine: &FinePlan) -> (Vec<CommandRow>, Vec<UplinkPackage>) {
+/// The command rows of a fine plan and their uplink packages ([`crate::uplink::pack`]),
+/// none sent before `not_before` (the time of the telemetry report the plan starts from,
+/// 0 for a plan from the scenario's start). Without a dictionary: every instruction, raw,
+/// and no packages.
+pub fn command_plan(
+    job: &Job,
+    fine: &FinePlan,
+    not_before: f64,
+) -> (Vec<CommandRow>, Vec<UplinkPackage>) {
     let mut rows = command_rows(job, fine);
     let Some(dict) = job.dictionary.as_ref() else {
         return (rows, Vec::new());
     };
-    let (cmds, windows, rules) = uplink_inputs(job, dict, &rows);
+    let (cmds, windows, rules) = uplink_inputs(job, dict, &rows, not_before);
     let packing = crate::uplink::pack(&cmds, &windows, &rules);
     let packages = packaged(job, &mut rows, &windows, &packing);
     (rows, packages)
@@ -637,12 +649,14 @@ fn packaged(
 }
 
 /// What the packer is given for a command list: each dictionary command (its size), the
-/// job's windows with their rates, and the dictionary's rules. Rows without a size (a
-/// command the dictionary lacks) are not packaged; stage 7 reports them.
+/// job's windows with their rates from `not_before` on ([`crate::uplink::not_before`]),
+/// and the dictionary's rules. Rows without a size (a command the dictionary lacks) are
+/// not packaged; stage 7 reports them.
 pub fn uplink_inputs(
     job: &Job,
     dict: &crate::model::CommandDictionary,
     rows: &[CommandRow],
+    not_before: f64,
 ) -> (
     Vec<crate::uplink::UplinkCommand>,
     Vec<crate::uplink::UplinkWindow>,
@@ -658,8 +672,13 @@ pub fn uplink_inputs(
             })
         })
         .collect();
-    let windows = job
-        .windows
+    let windows = crate::uplink::not_before(&job_windows(job), not_before);
+    (cmds, windows, uplink_rules(dict))
+}
+
+/// The job's communication windows with their uplink rates, in the scenario's order.
+pub fn job_windows(job: &Job) -> Vec<crate::uplink::UplinkWindow> {
+    job.windows
         .iter()
         .enumerate()
         .map(|(k, &(start, end))| crate::uplink::UplinkWindow {
@@ -667,13 +686,16 @@ pub fn uplink_inputs(
             end,
             bps: job.uplink_bps.get(k).copied().unwrap_or(0.0),
         })
-        .collect();
-    let rules = crate::uplink::UplinkRules {
+        .collect()
+}
+
+/// The dictionary's packaging figures.
+pub fn uplink_rules(dict: &crate::model::CommandDictionary) -> crate::uplink::UplinkRules {
+    crate::uplink::UplinkRules {
         overhead: dict.package_overhead_bytes,
         max_package: dict.max_package_bytes,
         lead_s: dict.lead_s,
-    };
-    (cmds, windows, rules)
+    }
 }
 
 /// One communication window as the uplink uses it ([`uplink_windows`]).
@@ -693,20 +715,27 @@ pub struct UplinkWindowUse {
     pub used_bytes: u64,
 }
 
-/// Every window of `job` with its capacity and the bytes `packages` use of it.
-pub fn uplink_windows(job: &Job, packages: &[UplinkPackage]) -> Vec<UplinkWindowUse> {
-    job.windows
+/// Every window of `job` with its capacity from `not_before` on (as [`command_plan`]) and
+/// the bytes `packages` use of it.
+pub fn uplink_windows(
+    job: &Job,
+    packages: &[UplinkPackage],
+    not_before: f64,
+) -> Vec<UplinkWindowUse> {
+    job_windows(job)
         .iter()
         .enumerate()
-        .map(|(k, &(start, end))| {
-            let bps = job.uplink_bps.get(k).copied().unwrap_or(0.0);
-            let w = crate::uplink::UplinkWindow { start, end, bps };
+        .map(|(k, w)| {
+            let usable = crate::uplink::UplinkWindow {
+                start: w.start.max(not_before),
+                ..*w
+            };
             UplinkWindowUse {
                 window: k,
-                start: iso(job, start),
-                end: iso(job, end),
-                uplink_bps: bps,
-                capacity_bytes: crate::uplink::capacity_bytes(&w),
+                start: iso(job, w.start),
+                end: iso(job, w.end),
+                uplink_bps: w.bps,
+                capacity_bytes: crate::uplink::capacity_bytes(&usable),
                 used_bytes: packages
                     .iter()
                     .filter(|p| p.window == k)

@@ -122,6 +122,39 @@ pub fn capacity_bytes(w: &UplinkWindow) -> u64 {
     }
 }
 
+/// The windows as seen from `not_before` (a telemetry report's time): none starts before
+/// it, as the link before a report is spent. A window that closed before it can carry
+/// nothing.
+pub fn not_before(windows: &[UplinkWindow], not_before: f64) -> Vec<UplinkWindow> {
+    windows
+        .iter()
+        .map(|w| UplinkWindow {
+            start: w.start.max(not_before),
+            ..*w
+        })
+        .collect()
+}
+
+/// The first instant at which a package of `bytes` (without the overhead), sent from
+/// `not_before` on, is on board with its lead: the end of its uplink in the first window
+/// that can carry it whole, plus `lead_s`. `None` when no window can, or the package is
+/// larger than a package may be.
+pub fn first_delivery(
+    windows: &[UplinkWindow],
+    rules: &UplinkRules,
+    bytes: u64,
+    not_before: f64,
+) -> Option<f64> {
+    let size = rules.overhead.saturating_add(bytes);
+    if rules.max_package.is_some_and(|m| size > m) {
+        return None;
+    }
+    windows.iter().filter(|w| w.bps > 0.0).find_map(|w| {
+        let end = w.start.max(not_before) + seconds(size, w.bps);
+        (end <= w.end).then_some(end + rules.lead_s)
+    })
+}
+
 fn seconds(bytes: u64, bps: f64) -> f64 {
     bytes as f64 * 8.0 / bps
 }

@@ -365,4 +365,19 @@ proptest! {
         let feasible = start + need <= (start + len).min(at - 5.0);
         prop_assert_eq!(p.packages.len() == 1, feasible);
     }
+
+    /// A command timed at `first_delivery` (after a report at `report`) is packaged, and
+    /// nothing is sent before the report.
+    #[test]
+    fn a_command_at_its_first_delivery_is_sent_after_the_report((cmds, windows, rules) in day(), report in 0.0f64..20_000.0) {
+        let bytes = cmds.first().map_or(1, |c| c.bytes);
+        if let Some(t) = hpom::uplink::first_delivery(&windows, &rules, bytes, report) {
+            let seen = hpom::uplink::not_before(&windows, report);
+            let c = UplinkCommand { seq: 1, time: t, bytes };
+            let p = pack(&[c], &seen, &rules);
+            prop_assert_eq!(p.packages.len(), 1, "{:?}", p);
+            prop_assert!(p.packages[0].start >= report);
+            prop_assert!(breaks(&[c], &seen, &rules, &p).is_empty());
+        }
+    }
 }

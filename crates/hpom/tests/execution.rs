@@ -106,8 +106,8 @@ fn check_low_charge_report(next: &Session, before: usize) {
     assert_eq!(rec.new_iteration, Some(before as u32 + 1));
 }
 
-/// The new round plans from the report: history first, as it was; everything else at or
-/// after the report's time, from the reported charge, with the old sign-off not holding.
+/// The new round plans from the report: history first, as it was; everything else once
+/// its commands can be on board after the report, from the reported charge, with the old sign-off not holding.
 fn check_replanned_round(next: &Session, s: &Session, before: usize, old_hash: &str, at: f64) {
     assert!(next.history.len() > before);
     assert!(next.signoff(old_hash).is_none());
@@ -117,7 +117,8 @@ fn check_replanned_round(next: &Session, s: &Session, before: usize, old_hash: &
     // Its PDDL starts from the report: the reported charge, nothing before the report's
     // time, no action for the behaviors done.
     let problem = round.problem.as_ref().unwrap();
-    assert!(problem.standard_problem.contains("(= (energy) 50)"));
+    // 50 % reported, and a little charge in the Sun while the new commands go up.
+    assert!(problem.standard_problem.contains("(= (energy) 50."));
     assert!(problem.standard_problem.contains("(resumed)"));
     assert!(problem.standard_problem.contains("    (done_b04)"));
     assert!(!problem.standard_domain.contains("b04_perceive"));
@@ -210,6 +211,7 @@ fn check_accepted_replan(
             f.planned.start
         );
     }
+    check_replan_uplink(job, &out, at);
     let first = &rest[0].planned;
     assert!(
         (first.energy_start - 50.0).abs() < 1.0,
@@ -276,6 +278,28 @@ fn check_later_reports(
     assert_eq!(later.round.fine(), next.round.fine());
 }
 
+/// The re-plan's commands go up after the report, each package on board a lead before
+/// its first command, and none of the history is sent again.
+fn check_replan_uplink(job: &hpom::procedure::Job, out: &hpom::run::RunOutput, at: f64) {
+    let report = job.origin.plus(at).to_iso();
+    assert!(!out.uplink.is_empty());
+    for p in &out.uplink {
+        assert!(p.uplink_start >= report, "{p:?} before {report}");
+        let first = out
+            .commands
+            .iter()
+            .find(|c| c.seq == p.commands[0])
+            .unwrap();
+        let on_board = hpom::time::Utc::parse(&p.uplink_end)
+            .unwrap()
+            .since(job.origin);
+        assert!(on_board + 60.0 <= first.at + 1e-6, "{p:?}");
+    }
+    let sent: usize = out.uplink.iter().map(|p| p.commands.len()).sum();
+    assert_eq!(sent, out.commands.len());
+    assert!(out.commands.iter().all(|c| c.at >= at));
+}
+
 /// The first coarse plan of a round from telemetry at `at` after b04.
 fn check_round(coarse: &hpom::expand::CoarsePlan, accepted: &Session, at: f64) {
     let done: Vec<_> = coarse.behaviors.iter().take_while(|b| b.executed).collect();
@@ -287,9 +311,15 @@ fn check_round(coarse: &hpom::expand::CoarsePlan, accepted: &Session, at: f64) {
         assert_eq!(b.start, behavior(accepted, &b.id).start);
     }
     let rest = &coarse.behaviors[done.len()..];
-    assert!(rest.iter().all(|b| !b.executed && b.start >= at - 1e-6));
+    // The rover holds until the new commands are on board: at least the dictionary's
+    // 60 s lead after the report, charging a little in the Sun meanwhile.
+    assert!(rest.iter().all(|b| !b.executed && b.start >= at + 60.0));
     assert_eq!(rest[0].id, "b05");
-    assert_eq!(rest[0].energy_start, 50.0);
+    assert!(
+        (50.0..51.0).contains(&rest[0].energy_start),
+        "{}",
+        rest[0].energy_start
+    );
 }
 
 #[test]

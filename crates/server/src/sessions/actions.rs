@@ -358,7 +358,7 @@ pub fn accepted_commands(loaded: &Loaded, machine: &hpom::Session) -> AcceptedCo
         rows,
         csv,
         sha256,
-        windows: hpom::run::uplink_windows(&job, &out.uplink),
+        windows: hpom::run::uplink_windows(&job, &out.uplink, hpom::run::not_before(machine)),
         packages: out.uplink,
         uplink_sha256: out.uplink_sha256,
     }

@@ -454,7 +454,9 @@ async fn kill_9_after_telemetry_then_a_restart_finishes_the_replanning() {
         .cloned()
         .unwrap();
     assert_eq!(first_rest["id"], "b05");
-    assert_eq!(first_rest["energy_start"], 50.0);
+    // 50 % reported, and a little Sun while the rover holds for the new commands' uplink.
+    let e = first_rest["energy_start"].as_f64().unwrap();
+    assert!((50.0..51.0).contains(&e), "{first_rest}");
     let rec = app
         .get(&format!("/api/v1/sessions/{id}/reconciliation"))
         .await;
