@@ -216,6 +216,84 @@ components:
       - boolean
       - string
       type: string
+    AuditList:
+      description: A page of the audit trail.
+      properties:
+        items:
+          description: The entries, oldest first.
+          items:
+            $ref: '#/components/schemas/AuditView'
+          type: array
+        next:
+          description: The `after` of the next page (the last `seq`), null when this page is the end.
+          format: int64
+          type:
+          - integer
+          - 'null'
+      required:
+      - items
+      type: object
+    AuditView:
+      description: One write.
+      properties:
+        actor:
+          description: 'Who made it: the API key holder''s name (`local` without keys).'
+          type: string
+        at:
+          description: When it was recorded, ISO 8601 UTC with milliseconds.
+          type: string
+        method:
+          description: The HTTP method.
+          type: string
+        path:
+          description: The path requested.
+          type: string
+        resource:
+          description: The resource it made or touched.
+          type:
+          - string
+          - 'null'
+        revision:
+          description: The session's revision it produced.
+          format: int64
+          type:
+          - integer
+          - 'null'
+        role:
+          description: Their role.
+          type: string
+        route:
+          description: The route template.
+          type: string
+        seq:
+          description: 'Its number: the order of recording.'
+          format: int64
+          type: integer
+        session_id:
+          description: The session concerned.
+          format: uuid
+          type:
+          - string
+          - 'null'
+        status:
+          description: The response's status.
+          format: int32
+          minimum: 0
+          type: integer
+        what:
+          description: What it was.
+          type: string
+      required:
+      - seq
+      - at
+      - actor
+      - role
+      - what
+      - method
+      - route
+      - path
+      - status
+      type: object
     BehaviorMargins:
       description: One behavior's margins.
       properties:
@@ -394,6 +472,11 @@ components:
           description: The (session-global) iteration whose fine plan it is.
           format: int64
           type: integer
+        quorum:
+          description: Different signers it needs (`hpom serve --signoff-quorum`).
+          format: int32
+          minimum: 0
+          type: integer
         session:
           description: The session.
           format: uuid
@@ -405,19 +488,29 @@ components:
           type: string
         signed:
           description: |-
-            Whether a flight director signed exactly this sequence off (this iteration, this
-            hash); a later plan is unsigned until signed again.
+            Whether exactly this sequence is signed off (this iteration, this hash, by as many
+            different names as the quorum asks); a later plan is unsigned until signed again.
           type: boolean
         signed_at:
-          description: When it was signed (ISO 8601 UTC with milliseconds), when signed.
+          description: When the quorum was completed (ISO 8601 UTC with milliseconds), when signed.
           type:
           - string
           - 'null'
         signed_by:
-          description: Who signed it, when signed.
+          description: Who completed the quorum, when signed.
           type:
           - string
           - 'null'
+        signers:
+          description: Every signature of exactly this sequence so far, in order.
+          items:
+            $ref: '#/components/schemas/SignerView'
+          type: array
+        still_needed:
+          description: Signatures still needed (0 once signed).
+          format: int32
+          minimum: 0
+          type: integer
         uplink_sha256:
           description: SHA-256 of the uplink manifest (`GET .../uplink`); null without uplink packages.
           type:
@@ -428,6 +521,9 @@ components:
       - iteration
       - sha256
       - signed
+      - signers
+      - quorum
+      - still_needed
       - commands
       type: object
     CompareRequest:
@@ -1484,16 +1580,34 @@ components:
       - created_at
       - updated_at
       type: object
+    SignerView:
+      description: One signature of a command sequence.
+      properties:
+        by:
+          description: Who signed.
+          type: string
+        signed_at:
+          description: When, ISO 8601 UTC with milliseconds.
+          type: string
+      required:
+      - by
+      - signed_at
+      type: object
     SignoffRequest:
       additionalProperties: false
       description: A sign-off request.
       properties:
         by:
-          description: Who signs (1 to 200 characters, not all blank).
+          description: |-
+            Who signs (1 to 200 characters, not all blank). With API keys the signer is the
+            key's holder: leave it out, or give exactly that name. Without keys (loopback
+            only) it is required.
           maxLength: 200
           minLength: 1
           pattern: \S
-          type: string
+          type:
+          - string
+          - 'null'
         revision:
           description: The session's revision the flight director saw.
           format: int64
@@ -1501,7 +1615,6 @@ components:
           type: integer
       required:
       - revision
-      - by
       type: object
     SignoffView:
       description: A sign-off as recorded.
@@ -1518,6 +1631,11 @@ components:
           items:
             $ref: '#/components/schemas/PackageHash'
           type: array
+        quorum:
+          description: Different signers the sequence needs (`hpom serve --signoff-quorum`).
+          format: int32
+          minimum: 0
+          type: integer
         revision:
           description: The session's revision after the sign-off.
           format: int64
@@ -1525,9 +1643,22 @@ components:
         sha256:
           description: SHA-256 (lower-case hex) of the exact `commands.csv` bytes signed.
           type: string
+        signed:
+          description: 'Whether the sequence is signed now: `quorum` different names have signed it.'
+          type: boolean
         signed_at:
           description: When, ISO 8601 UTC with milliseconds.
           type: string
+        signers:
+          description: Every signature of these bytes so far, in order.
+          items:
+            $ref: '#/components/schemas/SignerView'
+          type: array
+        still_needed:
+          description: Signatures still needed (0 once signed).
+          format: int32
+          minimum: 0
+          type: integer
         uplink_sha256:
           description: |-
             SHA-256 of the uplink manifest of the signed commands (every package's window,
@@ -1542,6 +1673,10 @@ components:
       - signed_at
       - revision
       - packages
+      - signed
+      - signers
+      - quorum
+      - still_needed
       type: object
     SlackQuantiles:
       description: Percentiles of a behavior's slack, seconds.
@@ -3674,6 +3809,66 @@ info:
   version: 0.1.0
 openapi: 3.1.0
 paths:
+  /api/v1/audit:
+    get:
+      operationId: list_audit
+      parameters:
+      - description: Only entries after this `seq` (the `next` of the previous page).
+        in: query
+        name: after
+        required: false
+        schema:
+          format: int64
+          minimum: 0
+          type: integer
+      - description: At most this many (1 to 1000, default 100).
+        in: query
+        name: limit
+        required: false
+        schema:
+          format: int32
+          maximum: 1000
+          minimum: 1
+          type: integer
+      - description: Only this actor's writes (an API key holder's name).
+        in: query
+        name: actor
+        required: false
+        schema:
+          type: string
+      - description: Only writes to this session.
+        in: query
+        name: session
+        required: false
+        schema:
+          format: uuid
+          type: string
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/AuditList'
+          description: A page of the trail, oldest first
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: A bad query (invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: The key's role is below admin
+      security:
+      - bearer: []
+      summary: 'The audit trail: every write the API answered with success, in order.'
+      tags:
+      - audit
   /api/v1/jobs:
     get:
       operationId: list_jobs
@@ -4583,6 +4778,74 @@ paths:
       tags:
       - planning
   /api/v1/sessions:
+    get:
+      operationId: list_sessions
+      parameters:
+      - description: 'Only sessions with this status: `waiting_operator`, `running` or `finished`.'
+        in: query
+        name: status
+        required: false
+        schema:
+          type: string
+      - description: Only sessions at this stage (`solving`, `awaiting_revision`, `accepted`, ...).
+        in: query
+        name: stage
+        required: false
+        schema:
+          type: string
+      - description: Only sessions waiting for `operator` (an action) or `worker` (a stage running).
+        in: query
+        name: waiting_for
+        required: false
+        schema:
+          type: string
+      - description: Only this job's sessions.
+        in: query
+        name: job
+        required: false
+        schema:
+          format: uuid
+          type: string
+      - description: 'The `next` cursor of the previous page: only sessions older than it.'
+        in: query
+        name: after
+        required: false
+        schema:
+          format: uuid
+          type: string
+      - description: At most this many (1 to 200, default 50).
+        in: query
+        name: limit
+        required: false
+        schema:
+          format: int32
+          maximum: 200
+          minimum: 1
+          type: integer
+      responses:
+        '200':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/SessionList'
+          description: A page of sessions
+        '400':
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+          description: An unknown status, stage or waiting_for, or a bad limit (invalid_query)
+        '401':
+          $ref: '#/components/responses/Unauthorized'
+        '403':
+          $ref: '#/components/responses/Forbidden'
+      security:
+      - bearer: []
+      summary: |-
+        Lists sessions across jobs, newest first, by status, stage, what they wait for, or job:
+        where an operator finds their work.
+      tags:
+      - sessions
     post:
       operationId: create_session
       requestBody:
@@ -6243,6 +6506,8 @@ tags:
   name: libraries
 - description: Scenarios to plan
   name: jobs
+- description: 'The audit trail: who did what, in order'
+  name: audit
 - description: GeoTIFF DEMs and hazard masks that scenarios name as terrain:ID
   name: terrains
 - description: 'HITL sessions: the HPOM state machine, iterations, artifacts, command sequences'

@@ -36,12 +36,12 @@ $('key-forget').addEventListener('click', () => {
  * A list of `path` with the API's cursor pages: `render(items)` fills the table; the pager
  * offers the newest page and the next older one.
  */
-function pagedList(path, pager, errorBox, render) {
+function pagedList(path, pager, errorBox, render, cursor = 'before', query = () => ({})) {
   const state = { cursors: [null] };
   async function load() {
     const before = state.cursors[state.cursors.length - 1];
-    const q = new URLSearchParams({ limit: String(PAGE) });
-    if (before) q.set('before', before);
+    const q = new URLSearchParams({ limit: String(PAGE), ...query() });
+    if (before) q.set(cursor, before);
     try {
       const page = await api('GET', `${path}?${q}`);
       showProblem(errorBox, null);
@@ -202,6 +202,44 @@ $('job-form').addEventListener('submit', async (e) => {
 
 // --- Sessions ------------------------------------------------------------------------------
 
+/** What a listed session waits for, in words: the operator's actions, or a worker. */
+function waitsFor(s) {
+  if (!s.waiting_for) return s.status === 'finished' ? 'nothing (finished)' : s.status;
+  return s.waiting_for.kind === 'operator'
+    ? `an operator: ${s.waiting_for.actions.join(', ')}`
+    : 'a worker (a stage is running)';
+}
+
+const sessionList = pagedList(
+  '/api/v1/sessions',
+  $('sessions-pager'),
+  $('sessions-list-error'),
+  (items) =>
+    fill(
+      $('sessions-table').tBodies[0],
+      items.length === 0 && h('tr', null, h('td', { colspan: '5' }, 'None.')),
+      items.map((s) =>
+        h(
+          'tr',
+          { 'data-session': s.id },
+          h('td', null, sessionLink(s.id)),
+          h('td', null, s.stage),
+          h('td', null, waitsFor(s)),
+          h('td', null, h('code', null, s.job_id.slice(0, 8))),
+          h('td', null, time(s.updated_at)),
+        ),
+      ),
+    ),
+  'after',
+  () => {
+    const v = $('sessions-waiting').value;
+    if (v === 'finished') return { status: 'finished' };
+    return v ? { waiting_for: v } : {};
+  },
+);
+
+$('sessions-waiting').addEventListener('change', () => sessionList.reset());
+
 const RECENT = 'hpom.recentSessions';
 
 function recent() {
@@ -310,6 +348,8 @@ function sessionInUrl() {
 
 function route() {
   const id = sessionInUrl();
+  // A session's own URL shows the session first; the lists follow.
+  $('main').classList.toggle('session-first', Boolean(id));
   if (id && id !== shown) {
     shown = id;
     document.title = `Session ${id} — hpom operator console`;
@@ -324,6 +364,7 @@ window.addEventListener('popstate', route);
 /** Loads the lists again, and the open session (after the key changed). */
 function refreshAll() {
   libraryList.reset().then(() => jobList.reset());
+  sessionList.reset();
   shown = null;
   route();
 }

@@ -8,7 +8,10 @@ import { fill, h, num, showProblem, time } from './dom.js';
 export function signoffBox(view, seq, uplink) {
   const earlier = (view.session?.state?.signoffs ?? []).filter((so) => so.sha256 !== seq.sha256 || so.iteration !== seq.iteration);
   const error = h('div', { class: 'action-error', 'aria-live': 'assertive' });
-  const name = h('input', { id: 'signoff-by', type: 'text', autocomplete: 'name', maxlength: '200', required: true });
+  // With API keys the signer is the key's holder: the name may stay empty (a different
+  // one is refused). Without keys it is required by the server, which says so.
+  const name = h('input', { id: 'signoff-by', type: 'text', autocomplete: 'name', maxlength: '200', placeholder: 'your key\'s name' });
+  const signers = seq.signers ?? [];
   const form =
     !seq.signed &&
     h(
@@ -31,8 +34,16 @@ export function signoffBox(view, seq, uplink) {
       'p',
       { class: 'signoff-state' },
       h('strong', null, seq.signed ? `Signed off for uplink by ${seq.signed_by}` : 'Not signed off for uplink'),
-      seq.signed ? [' at ', time(seq.signed_at)] : ': no flight director has signed this command sequence.',
+      seq.signed ? [' at ', time(seq.signed_at)] : signers.length === 0 ? ': no flight director has signed this command sequence.' : '.',
     ),
+    (seq.quorum ?? 1) > 1 &&
+      h(
+        'p',
+        { id: 'signoff-quorum' },
+        `${seq.quorum} different signers needed. `,
+        signers.length > 0 ? ['Signed by ', signers.map((so, i) => [i > 0 ? ', ' : '', so.by, ' (', time(so.signed_at), ')']), '. '] : 'No signature yet. ',
+        seq.still_needed > 0 ? `${seq.still_needed} more needed.` : 'Complete.',
+      ),
     h('p', null, `Iteration ${seq.iteration}, SHA-256 of commands.csv `, h('code', { id: 'plan-sha256' }, seq.sha256)),
     seq.uplink_sha256 &&
       h(
@@ -59,8 +70,10 @@ async function signOff(view, by, error) {
   const revision = view.session.revision;
   showProblem(error, null);
   try {
-    const r = await api('POST', `${view.base}/signoff`, { revision, by });
-    fill(view.el.note, `Signed off by ${r.by} at revision ${r.revision}: SHA-256 ${r.sha256}.`);
+    const body = by.trim() === '' ? { revision } : { revision, by };
+    const r = await api('POST', `${view.base}/signoff`, body);
+    const more = r.signed ? '' : ` ${r.still_needed} more signature(s) needed.`;
+    fill(view.el.note, `Signed off by ${r.by} at revision ${r.revision}: SHA-256 ${r.sha256}.${more}`);
   } catch (err) {
     const extra =
       err.code === 'stale_revision'

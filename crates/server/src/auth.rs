@@ -12,7 +12,7 @@ use serde_json::json;
 /// The role a request needs: `None` for public routes (health, the docs, the console page).
 ///
 /// Reading (`GET`) needs `viewer`, and so does `POST /api/v1/validate` (it changes nothing);
-/// creating libraries needs `admin`; every other change (planning runs, jobs, later session
+/// creating libraries and reading the audit trail need `admin`; every other change (planning runs, jobs, later session
 /// actions) needs `operator`.
 pub fn required_role(method: &Method, route: &str) -> Option<Role> {
     let public = !route.starts_with("/api/v1/")
@@ -22,6 +22,7 @@ pub fn required_role(method: &Method, route: &str) -> Option<Role> {
         return None;
     }
     Some(match (method.as_str(), route) {
+        ("GET" | "HEAD", "/api/v1/audit") => Role::Admin,
         ("GET" | "HEAD" | "OPTIONS", _) => Role::Viewer,
         ("POST", "/api/v1/validate") => Role::Viewer,
         ("POST", "/api/v1/libraries") => Role::Admin,
@@ -29,12 +30,24 @@ pub fn required_role(method: &Method, route: &str) -> Option<Role> {
     })
 }
 
-/// Who is calling: the role of the key presented (every role when authentication is off).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Who is calling: the name and role of the key presented. Without keys (authentication
+/// off, loopback only) every caller is [`LOCAL`] with every role; a public route called
+/// without a key is [`ANONYMOUS`], a viewer.
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Caller {
+    /// The key holder's name: what every write of theirs is recorded under.
+    pub name: String,
     /// The role.
     pub role: Role,
+    /// Whether the name comes from a key (authentication on).
+    pub authenticated: bool,
 }
+
+/// The actor of writes made with authentication off.
+pub const LOCAL: &str = "local";
+
+/// The caller of a public route without a key.
+pub const ANONYMOUS: &str = "anonymous";
 
 /// The middleware: checks the bearer key against the policy and records the [`Caller`].
 pub async fn authenticate(
@@ -50,16 +63,29 @@ pub async fn authenticate(
         .as_deref()
         .and_then(|r| required_role(req.method(), r));
     let keys = &state.config.keys;
-    let role = if keys.is_empty() {
-        Role::Admin
+    let caller = if keys.is_empty() {
+        Caller {
+            name: LOCAL.into(),
+            role: Role::Admin,
+            authenticated: false,
+        }
     } else {
+        let anonymous = Caller {
+            name: ANONYMOUS.into(),
+            role: Role::Viewer,
+            authenticated: false,
+        };
         match bearer(&req) {
-            Some(key) => match keys.role_of(key) {
-                Some(role) => role,
-                None if needed.is_none() => Role::Viewer,
+            Some(key) => match keys.holder_of(key) {
+                Some(h) => Caller {
+                    name: h.name,
+                    role: h.role,
+                    authenticated: true,
+                },
+                None if needed.is_none() => anonymous,
                 None => return Err(ApiError::Unauthorized("the API key is not valid".into())),
             },
-            None if needed.is_none() => Role::Viewer,
+            None if needed.is_none() => anonymous,
             None => {
                 return Err(ApiError::Unauthorized(
                     "an API key is required: send the header Authorization: Bearer KEY".into(),
@@ -67,6 +93,7 @@ pub async fn authenticate(
             }
         }
     };
+    let role = caller.role;
     if let Some(needed) = needed
         && role < needed
     {
@@ -79,7 +106,7 @@ pub async fn authenticate(
             details: json!({"required": needed.as_str(), "role": role.as_str()}),
         });
     }
-    req.extensions_mut().insert(Caller { role });
+    req.extensions_mut().insert(caller);
     Ok(next.run(req).await)
 }
 
@@ -108,5 +135,6 @@ mod tests {
             Some(Role::Operator)
         );
         assert_eq!(required_role(&post, "/api/v1/libraries"), Some(Role::Admin));
+        assert_eq!(required_role(&get, "/api/v1/audit"), Some(Role::Admin));
     }
 }

@@ -18,10 +18,13 @@ pub const DEFAULT_MAX_TERRAIN_BYTES: usize = 64 * 1024 * 1024;
 pub const DEFAULT_MAX_TERRAIN_CELLS: u64 = 25_000_000;
 
 const SERVE_NOTES: &str = "\
-API keys: give each as ROLE:KEY, with the roles viewer (read, validate), operator (also plan,
-create jobs, act on sessions) and admin (also libraries); keys need at least 16 characters.
-Prefer a file (--api-keys-file, one ROLE:KEY a line, # comments): keys on the command line show
-in the process list. Clients send `Authorization: Bearer KEY`. Without any key, authentication
+API keys: give each as ROLE:NAME:KEY, with the roles viewer (read, validate), operator (also
+plan, create jobs, act on sessions, sign) and admin (also libraries, the audit trail); keys need
+at least 16 characters, names are unique and every write is recorded under its key's name.
+ROLE:NAME:sha256:HEX gives the key by its SHA-256 (the file then holds no secret); ROLE:KEY is
+named key-XXXXXXXX, the first 8 hex digits of the key's SHA-256. Prefer a file
+(--api-keys-file, one entry a line, # comments): keys on the command line show in the process
+list. Clients send `Authorization: Bearer KEY`. Without any key, authentication
 is off and the server refuses to listen on anything but a loopback address.
 
 Prints `listening on http://ADDR` on stdout once bound. Logs go to stderr (level from RUST_LOG,
@@ -59,6 +62,10 @@ pub struct ServeArgs {
     /// by another one this long after its last renewal. 2 to 30.
     #[arg(long, env = "HPOM_LEASE_SECONDS", default_value_t = 15.0)]
     pub lease_seconds: f64,
+    /// How many different names must sign the same command sequence (the same SHA-256)
+    /// before it counts as signed. 1 to 10.
+    #[arg(long, env = "HPOM_SIGNOFF_QUORUM", default_value_t = 1)]
+    pub signoff_quorum: u32,
     /// How often, in milliseconds, a PostgreSQL server looks for work and events that other
     /// servers queued or appended (its own are seen at once). 50 to 10000.
     #[arg(long, env = "HPOM_POLL_MS", default_value_t = 250)]
@@ -66,7 +73,7 @@ pub struct ServeArgs {
     /// The address to listen on, IP:PORT (port 0: any free port).
     #[arg(long, env = "HPOM_LISTEN", default_value = "127.0.0.1:8080")]
     pub listen: SocketAddr,
-    /// A file of API keys, one ROLE:KEY a line.
+    /// A file of API keys, one ROLE:NAME:KEY (or ROLE:NAME:sha256:HEX, or ROLE:KEY) a line.
     #[arg(long, env = "HPOM_API_KEYS_FILE")]
     pub api_keys_file: Option<PathBuf>,
     /// API keys as ROLE:KEY, comma-separated in the environment variable.
@@ -244,10 +251,28 @@ impl Role {
     }
 }
 
-/// The configured API keys. Compared in constant time; never logged.
+/// The configured API keys, each with its holder's name. Only their SHA-256 digests are
+/// kept; a presented key is hashed and compared with every digest in constant time. Never
+/// logged.
 #[derive(Clone, Default)]
 pub struct ApiKeys {
-    keys: Vec<(Vec<u8>, Role)>,
+    keys: Vec<KeyEntry>,
+}
+
+#[derive(Clone)]
+struct KeyEntry {
+    digest: [u8; 32],
+    role: Role,
+    name: String,
+}
+
+/// Who holds a key: the name every write of theirs is recorded under, and the role.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Holder {
+    /// The holder's name (unique in the keys file).
+    pub name: String,
+    /// The role.
+    pub role: Role,
 }
 
 impl std::fmt::Debug for ApiKeys {
@@ -256,15 +281,44 @@ impl std::fmt::Debug for ApiKeys {
     }
 }
 
+/// The longest holder's name.
+pub const MAX_NAME_LENGTH: usize = 100;
+
+fn digest(key: &str) -> [u8; 32] {
+    use sha2::Digest;
+    sha2::Sha256::digest(key.as_bytes()).into()
+}
+
+/// The name a `ROLE:KEY` entry (without a name) is recorded under: `key-` and the first 8
+/// hex digits of the key's SHA-256, so that it names the key without revealing it.
+pub fn derived_name(key: &str) -> String {
+    let d = digest(key);
+    format!("key-{}", hex(&d[..4]))
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 impl ApiKeys {
     /// No keys: authentication off.
     pub fn none() -> Self {
         ApiKeys::default()
     }
 
-    /// Adds a key with a role.
-    pub fn with(mut self, key: &str, role: Role) -> Self {
-        self.keys.push((key.as_bytes().to_vec(), role));
+    /// Adds a key with a role, under the name [`derived_name`] gives it.
+    pub fn with(self, key: &str, role: Role) -> Self {
+        let name = derived_name(key);
+        self.named(&name, key, role)
+    }
+
+    /// Adds a key with a role and its holder's name.
+    pub fn named(mut self, name: &str, key: &str, role: Role) -> Self {
+        self.keys.push(KeyEntry {
+            digest: digest(key),
+            role,
+            name: name.to_string(),
+        });
         self
     }
 
@@ -278,51 +332,133 @@ impl ApiKeys {
         self.keys.len()
     }
 
-    /// The role of `key`, if it is one of the keys. Every key is compared, in time that
-    /// depends only on the lengths.
+    /// The role of `key`, if it is one of the keys.
     pub fn role_of(&self, key: &str) -> Option<Role> {
-        let given = key.as_bytes();
+        self.holder_of(key).map(|h| h.role)
+    }
+
+    /// Who holds `key`, if it is one of the keys. Every digest is compared, in constant
+    /// time.
+    pub fn holder_of(&self, key: &str) -> Option<Holder> {
+        let given = digest(key);
         let mut found = None;
-        for (k, role) in &self.keys {
-            let mut diff = u8::from(k.len() != given.len());
-            for (i, b) in k.iter().enumerate() {
-                diff |= b ^ given.get(i).copied().unwrap_or(0);
-            }
+        for k in &self.keys {
+            let diff = k
+                .digest
+                .iter()
+                .zip(&given)
+                .fold(0u8, |acc, (a, b)| acc | (a ^ b));
             if diff == 0 {
-                found = Some(*role);
+                found = Some(Holder {
+                    name: k.name.clone(),
+                    role: k.role,
+                });
             }
         }
         found
     }
 
-    /// Parses `ROLE:KEY` entries (`source` names where they came from, for messages).
+    /// The keys of a keys file's text (one entry a line, `#` comments); `source` names the
+    /// file in messages.
+    pub fn parse_file(text: &str, source: &str) -> Result<ApiKeys, ConfigError> {
+        let mut keys = ApiKeys::none();
+        keys.add_entries(text.lines().enumerate().filter_map(|(i, l)| {
+            let l = l.trim();
+            (!l.is_empty() && !l.starts_with('#')).then(|| (format!("{source}:{}", i + 1), l))
+        }))?;
+        Ok(keys)
+    }
+
+    /// Parses `ROLE:KEY`, `ROLE:NAME:KEY` and `ROLE:NAME:sha256:HEX` entries (`source`
+    /// names where they came from, for messages). Names are unique.
     fn add_entries<'a>(
         &mut self,
         entries: impl Iterator<Item = (String, &'a str)>,
     ) -> Result<(), ConfigError> {
         for (source, entry) in entries {
-            let entry = entry.trim();
-            let Some((role, key)) = entry.split_once(':') else {
+            let k = parse_entry(&source, entry.trim())?;
+            if self.keys.iter().any(|o| o.name == k.name) {
                 return Err(ConfigError::BadKey(format!(
-                    "{source}: expected ROLE:KEY (roles viewer, operator, admin)"
-                )));
-            };
-            let role = Role::parse(role).ok_or_else(|| {
-                ConfigError::BadKey(format!(
-                    "{source}: unknown role {:?} (roles viewer, operator, admin)",
-                    role.trim()
-                ))
-            })?;
-            let key = key.trim();
-            if key.chars().count() < MIN_KEY_LENGTH || key.chars().any(char::is_whitespace) {
-                return Err(ConfigError::BadKey(format!(
-                    "{source}: a key needs at least {MIN_KEY_LENGTH} characters and no spaces"
+                    "{source}: the name {:?} is given to another key already",
+                    k.name
                 )));
             }
-            self.keys.push((key.as_bytes().to_vec(), role));
+            if self.keys.iter().any(|o| o.digest == k.digest) {
+                return Err(ConfigError::BadKey(format!(
+                    "{source}: the same key is listed twice"
+                )));
+            }
+            self.keys.push(k);
         }
         Ok(())
     }
+}
+
+/// One entry of the keys file or `--api-key`.
+fn parse_entry(source: &str, entry: &str) -> Result<KeyEntry, ConfigError> {
+    let bad = |m: String| ConfigError::BadKey(format!("{source}: {m}"));
+    let Some((role, rest)) = entry.split_once(':') else {
+        return Err(bad(
+            "expected ROLE:NAME:KEY, ROLE:NAME:sha256:HEX or ROLE:KEY (roles viewer, operator, admin)"
+                .into(),
+        ));
+    };
+    let role = Role::parse(role).ok_or_else(|| {
+        bad(format!(
+            "unknown role {:?} (roles viewer, operator, admin)",
+            role.trim()
+        ))
+    })?;
+    let parts: Vec<&str> = rest.split(':').map(str::trim).collect();
+    let (name, secret) = match parts.as_slice() {
+        [key] => (derived_name(key), Secret::Plain(key)),
+        [name, key] => ((*name).to_string(), Secret::Plain(key)),
+        [name, "sha256", hex] => ((*name).to_string(), Secret::Hashed(hex)),
+        _ => {
+            return Err(bad(
+                "expected ROLE:NAME:KEY or ROLE:NAME:sha256:HEX (a key holds no ':')".into(),
+            ));
+        }
+    };
+    let name_ok = !name.is_empty()
+        && name.chars().count() <= MAX_NAME_LENGTH
+        && name
+            .chars()
+            .all(|c| c.is_alphanumeric() || " .-_@".contains(c));
+    if !name_ok {
+        return Err(bad(format!(
+            "a name has 1 to {MAX_NAME_LENGTH} letters, digits, spaces or . - _ @"
+        )));
+    }
+    let digest = match secret {
+        Secret::Plain(key) => {
+            if key.chars().count() < MIN_KEY_LENGTH || key.chars().any(char::is_whitespace) {
+                return Err(bad(format!(
+                    "a key needs at least {MIN_KEY_LENGTH} characters and no spaces"
+                )));
+            }
+            digest(key)
+        }
+        Secret::Hashed(h) => parse_digest(h)
+            .ok_or_else(|| bad("sha256: needs the key's SHA-256 as 64 hex digits".into()))?,
+    };
+    Ok(KeyEntry { digest, role, name })
+}
+
+enum Secret<'a> {
+    Plain(&'a str),
+    Hashed(&'a str),
+}
+
+fn parse_digest(h: &str) -> Option<[u8; 32]> {
+    if h.len() != 64 || !h.is_ascii() {
+        return None;
+    }
+    let mut out = [0u8; 32];
+    for (i, b) in out.iter_mut().enumerate() {
+        *b = u8::from_str_radix(h.get(2 * i..2 * i + 2)?, 16).ok()?;
+    }
+    Some(out)
 }
 
 /// Faults of the configuration (exit code 2 from `hpom serve`).
@@ -364,6 +500,8 @@ pub struct Config {
     pub db_writers: Option<u32>,
     /// How long a claim on automatic work lasts without renewal.
     pub lease: Duration,
+    /// Different signers a command sequence needs (`--signoff-quorum`).
+    pub signoff_quorum: u32,
     /// How often a server sharing its database looks for others' work and events.
     pub poll_interval: Duration,
     /// The address to listen on.
@@ -413,6 +551,7 @@ impl Config {
             db_connections: None,
             db_writers: None,
             lease: Duration::from_secs(15),
+            signoff_quorum: 1,
             poll_interval: Duration::from_millis(250),
             listen: SocketAddr::from(([127, 0, 0, 1], 8080)),
             keys: ApiKeys::none(),
@@ -466,12 +605,7 @@ impl Config {
                 path: path.clone(),
                 error,
             })?;
-            let entries = text.lines().enumerate().filter_map(|(i, l)| {
-                let l = l.trim();
-                (!l.is_empty() && !l.starts_with('#'))
-                    .then(|| (format!("{}:{}", path.display(), i + 1), l))
-            });
-            keys.add_entries(entries)?;
+            keys = ApiKeys::parse_file(&text, &path.display().to_string())?;
         }
         keys.add_entries(
             args.api_keys
@@ -487,6 +621,12 @@ impl Config {
             ));
         }
         config.lease = Duration::from_secs_f64(args.lease_seconds);
+        if !(1..=10).contains(&args.signoff_quorum) {
+            return Err(ConfigError::OutOfRange(
+                "--signoff-quorum must be between 1 and 10".into(),
+            ));
+        }
+        config.signoff_quorum = args.signoff_quorum;
         if let Some(n) = args.db_connections
             && !(1..=1000).contains(&n)
         {
@@ -601,6 +741,39 @@ mod tests {
         )
         .unwrap();
         Config::from_args(&cli.serve)
+    }
+
+    #[test]
+    fn named_and_hashed_keys_name_their_holders() {
+        let hash = "6e3a6d7c5e6d4a1b4c1c0a8f2f0a3b1f0e9d8c7b6a5f4e3d2c1b0a9f8e7d6c5b";
+        let keys = ApiKeys::parse_file(
+            &format!(
+                "# operators\noperator:Ana Li:ana-key-0123456789\noperator:Ben:sha256:{}\nviewer:fedcba9876543210\n",
+                hex(&digest("ben-key-0123456789"))
+            ),
+            "keys",
+        )
+        .unwrap();
+        let h = keys.holder_of("ana-key-0123456789").unwrap();
+        assert_eq!((h.name.as_str(), h.role), ("Ana Li", Role::Operator));
+        assert_eq!(keys.holder_of("ben-key-0123456789").unwrap().name, "Ben");
+        assert_eq!(
+            keys.holder_of("fedcba9876543210").unwrap().name,
+            derived_name("fedcba9876543210")
+        );
+        assert!(derived_name("fedcba9876543210").starts_with("key-"));
+        assert_eq!(keys.holder_of(hash), None);
+        let twice = "operator:Ana:0123456789abcdef\nadmin:Ana:fedcba9876543210";
+        let e = ApiKeys::parse_file(twice, "keys").unwrap_err().to_string();
+        assert!(e.contains("keys:2") && e.contains("Ana"), "{e}");
+        for bad in [
+            "operator:Ana:sha256:abc",
+            "operator::0123456789abcdef",
+            "operator:Ana:short",
+            "operator:a:b:c:d",
+        ] {
+            assert!(ApiKeys::parse_file(bad, "keys").is_err(), "{bad}");
+        }
     }
 
     #[test]

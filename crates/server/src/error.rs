@@ -195,6 +195,13 @@ impl From<StoreError> for ApiError {
                 message: e.to_string(),
                 details: json!({"expected": expected, "current": current}),
             },
+            ref e @ StoreError::Database(_) if e.database_away() => {
+                tracing::warn!(error = %e, "the database does not answer");
+                ApiError::Unavailable {
+                    code: "database_unavailable",
+                    message: "the database does not answer; try again shortly".into(),
+                }
+            }
             StoreError::Database(sqlx_error) => {
                 ApiError::Internal(format!("database: {sqlx_error}"))
             }

@@ -11,7 +11,7 @@
 //! planning runs and automatic stages are durable work claimed from the database with
 //! leases ([`work`]); events are stored, then streamed ([`api::events::sse`]), so a client that
 //! reconnects misses nothing. The layers, outside in: request id, trace, panic → 500 JSON,
-//! error normalizer, timeout, body limit, auth. Handlers ([`api`]) extract, call one
+//! error normalizer, timeout, body limit, auth, the audit trail ([`audit`]). Handlers ([`api`]) extract, call one
 //! service function ([`sessions`], [`planning`], [`catalog`], [`terrains`]) and map its
 //! [`fault::ServiceError`]; imports point from the handlers down to the services, never up.
 //!
@@ -19,6 +19,7 @@
 //! is docs/api.md and `api/openapi.yaml`.
 
 pub mod api;
+pub mod audit;
 pub mod auth;
 pub mod catalog;
 pub mod claims;
@@ -113,6 +114,7 @@ pub fn app(state: AppState) -> Router {
         )
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
+        .layer(middleware::from_fn_with_state(state.clone(), audit::record))
         .layer(middleware::from_fn_with_state(
             state.clone(),
             auth::authenticate,
@@ -164,6 +166,7 @@ fn v1_routes(terrain_limit: usize) -> Router<AppState> {
         .route("/libraries/{id}", get(api::libraries::get))
         .route("/jobs", get(api::jobs::list).post(api::jobs::create))
         .route("/jobs/{id}", get(api::jobs::get))
+        .route("/audit", get(api::audit::list))
         .route(
             "/terrains",
             axum::routing::post(api::terrains::create).layer::<_, std::convert::Infallible>(
@@ -183,7 +186,10 @@ fn v1_routes(terrain_limit: usize) -> Router<AppState> {
             "/jobs/{id}/sessions",
             get(api::sessions::list_for_job).post(api::sessions::create_for_job),
         )
-        .route("/sessions", axum::routing::post(api::sessions::create))
+        .route(
+            "/sessions",
+            get(api::sessions::list).post(api::sessions::create),
+        )
         .route("/sessions/{id}", get(api::sessions::get))
         .route(
             "/sessions/{id}/actions",

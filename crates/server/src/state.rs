@@ -56,6 +56,7 @@ impl AppState {
         );
         sessions.planners = config.planners.clone();
         sessions.solver_nice = config.solver_nice;
+        sessions.signoff_quorum = config.signoff_quorum;
         let sessions = Arc::new(sessions);
         AppState {
             sessions,

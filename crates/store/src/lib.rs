@@ -15,6 +15,7 @@
 //! Design: docs/design/storage.md (two backends through `Any`, pools, WAL, one-statement
 //! transitions, caches, and the measurements behind them)
 
+mod audit;
 mod batch;
 mod checkpoint;
 mod claims;
@@ -33,6 +34,7 @@ mod terrains;
 #[cfg(test)]
 mod tests;
 
+pub use audit::{AuditEntry, AuditFilter, NewAudit};
 pub use claims::Lease;
 pub use comparisons::Comparison;
 pub use events::{Event, EventKind, EventStream, NewEvent};
@@ -44,7 +46,8 @@ pub use json::JsonText;
 pub use libraries::{Created, Library, LibrarySummary, NewLibrary};
 pub use runs::{CancelOutcome, NewRun, PlanningRun, RunFinish, RunStatus, RunSummary};
 pub use sessions::{
-    Iteration, IterationWrite, NewSession, Session, SessionStatus, SessionSummary, Transition,
+    Iteration, IterationWrite, NewSession, Session, SessionFilter, SessionStatus, SessionSummary,
+    Transition,
 };
 pub use summaries::DEFAULT_CAPACITY as SUMMARY_CACHE_CAPACITY;
 pub use terrains::{NewTerrain, Terrain, TerrainBounds, TerrainKind};
@@ -222,6 +225,35 @@ pub enum StoreError {
     /// Any other database fault (I/O, busy beyond the timeout, ...).
     #[error("database error: {0}")]
     Database(sqlx::Error),
+}
+
+impl StoreError {
+    /// Whether the database is away (down, restarting, unreachable, out of connections, or
+    /// locked past the busy timeout) rather than the request or the service at fault: the
+    /// same request may succeed when tried again.
+    pub fn database_away(&self) -> bool {
+        let StoreError::Database(e) = self else {
+            return false;
+        };
+        match e {
+            sqlx::Error::Io(_)
+            | sqlx::Error::Tls(_)
+            | sqlx::Error::PoolTimedOut
+            | sqlx::Error::PoolClosed
+            | sqlx::Error::WorkerCrashed
+            | sqlx::Error::Protocol(_) => true,
+            sqlx::Error::Database(d) => d.code().is_some_and(|c| {
+                // PostgreSQL: connection exceptions (08…), operator intervention (57P…:
+                // shutdown, crash, cannot connect now), too many connections (53300).
+                // SQLite: busy or locked (5, 6) and their extended codes.
+                c.starts_with("08")
+                    || c.starts_with("57P")
+                    || c == "53300"
+                    || matches!(c.as_ref(), "5" | "6" | "261" | "262" | "517")
+            }),
+            _ => false,
+        }
+    }
 }
 
 impl From<sqlx::Error> for StoreError {

@@ -124,8 +124,12 @@ impl Store {
             body: new.body,
             created_at: Timestamp::now(),
         };
-        sqlx::query(
-            "INSERT INTO libraries (id, name, version, body, created_at) VALUES ($1, $2, $3, $4, $5)",
+        // Another server may store the same name and version between the read above and
+        // this insert (several servers on one PostgreSQL database): then nothing is
+        // inserted, and the row that won is compared as if it had been read first.
+        let inserted = sqlx::query(
+            "INSERT INTO libraries (id, name, version, body, created_at) VALUES ($1, $2, $3, $4, $5)
+             ON CONFLICT (name, version) DO NOTHING",
         )
         .bind(lib.id.to_string())
         .bind(&lib.name)
@@ -133,9 +137,22 @@ impl Store {
         .bind(lib.body.to_string())
         .bind(lib.created_at.0)
         .execute(&mut *tx)
-        .await?;
+        .await?
+        .rows_affected();
         tx.commit().await?;
-        Ok(Created::New(lib))
+        if inserted == 1 {
+            return Ok(Created::New(lib));
+        }
+        let winner = self.find_library(&lib.name, &lib.version).await?;
+        if winner.body == lib.body {
+            Ok(Created::Existing(winner))
+        } else {
+            Err(StoreError::LibraryVersionExists {
+                name: lib.name,
+                version: lib.version,
+                id: winner.id,
+            })
+        }
     }
 
     /// The library version with this id.

@@ -192,6 +192,17 @@ pub struct Iteration {
     pub updated_at: Timestamp,
 }
 
+/// Which sessions [`Store::find_sessions`] lists (every field `None`: all).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SessionFilter {
+    /// Only this job's.
+    pub job: Option<JobId>,
+    /// Only sessions with this status.
+    pub status: Option<SessionStatus>,
+    /// Only sessions at this stage.
+    pub stage: Option<Stage>,
+}
+
 /// One transition of a session, as the state machine returned it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Transition {
@@ -226,6 +237,11 @@ pub struct Transition {
     /// this long from the commit, for a worker that goes on with the next automatic stage
     /// itself.
     pub lease: Option<crate::Lease>,
+    /// The commit must survive a power cut (a sign-off, an acceptance, a telemetry
+    /// report): on SQLite it is made with `synchronous = FULL` (the others with `NORMAL`,
+    /// which WAL keeps consistent but may lose the last commits of a power cut); every
+    /// PostgreSQL commit is durable.
+    pub durable: bool,
 }
 
 #[derive(sqlx::FromRow)]
@@ -765,6 +781,37 @@ impl Store {
         Ok(Page::from_rows(items, &page, |s| s.id.0))
     }
 
+    /// Sessions across jobs, newest first, as `filter` selects them (a page of
+    /// `page.limit`, older than `page.before`).
+    pub async fn find_sessions(
+        &self,
+        filter: &SessionFilter,
+        page: PageRequest,
+    ) -> Result<Page<SessionSummary>> {
+        let rows: Vec<SummaryRow> = sqlx::query_as(
+            "SELECT id, job_id, stage, status, revision, iteration, summary, last_error,
+                    created_at, updated_at
+             FROM sessions
+             WHERE ($1 IS NULL OR id < $1)
+               AND ($2 IS NULL OR job_id = $2)
+               AND ($3 IS NULL OR status = $3)
+               AND ($4 IS NULL OR stage = $4)
+             ORDER BY id DESC LIMIT $5",
+        )
+        .bind(page.sql_before())
+        .bind(filter.job.map(|j| j.to_string()))
+        .bind(filter.status.map(|s| s.as_str().to_string()))
+        .bind(filter.stage.map(|s| s.name().to_string()))
+        .bind(page.sql_limit() + 1)
+        .fetch_all(&self.pool)
+        .await?;
+        let items = rows
+            .into_iter()
+            .map(SummaryRow::into_summary)
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Page::from_rows(items, &page, |s| s.id.0))
+    }
+
     /// Commits one transition: the session's new row (revision + 1), its iteration artifacts
     /// and its events, in one transaction. If the session moved on since
     /// `expected_revision`, nothing is written: [`StoreError::StaleRevision`]. Returns the
@@ -783,6 +830,12 @@ impl Store {
         // A kept write connection ([`crate::stash`]), back in the stash once committed; on
         // any error it goes back to the pool, whose ping flushes the rollback.
         let mut conn = self.writes.take(&self.writer).await?;
+        let durable = t.durable;
+        if durable {
+            sqlx::raw_sql("PRAGMA synchronous = FULL")
+                .execute(&mut *conn)
+                .await?;
+        }
         // PostgreSQL returned above: `BEGIN IMMEDIATE`, as in [`Store::write_tx`].
         let mut tx = sqlx::Connection::begin_with(&mut *conn, "BEGIN IMMEDIATE").await?;
         // The row as it is after the update (what the caller gets back) comes with it: the
@@ -843,6 +896,11 @@ impl Store {
         }
         let written = numbered(stream, t.events, seqs, now);
         tx.commit().await?;
+        if durable {
+            sqlx::raw_sql("PRAGMA synchronous = NORMAL")
+                .execute(&mut *conn)
+                .await?;
+        }
         self.writes.put(conn);
         let updated = updated.into_summary()?;
         self.committed(&updated);

@@ -413,7 +413,8 @@ pub const TRANSITIONS: &[(&str, &str, &str)] = &[
     ("*", "stage_failed", "failed"),
 ];
 
-fn event_name(e: &Event) -> &'static str {
+/// The action's name as the API and the logs spell it (`accept`, `sign_off`, ...).
+pub fn event_name(e: &Event) -> &'static str {
     match e {
         Event::Proceed => "proceed",
         Event::ChooseOption { .. } => "choose_option",
@@ -461,12 +462,20 @@ impl Session {
     /// the last sign-off is of this iteration with this hash (`sha256`: of the commands as
     /// served now). Any later iteration, or other bytes, are unsigned.
     pub fn signoff(&self, sha256: &str) -> Option<&Signoff> {
-        let last = self.signoffs.last()?;
-        (self.stage == Stage::Accepted
-            && !self.running
-            && last.iteration as usize == self.history.len()
-            && last.sha256 == sha256)
-            .then_some(last)
+        self.signers(sha256).last().copied()
+    }
+
+    /// Every sign-off of the current iteration's commands with this hash, in order (one
+    /// per signer: a second one by the same name is refused); empty unless accepted.
+    /// Whether they are enough is the service's rule (its quorum).
+    pub fn signers(&self, sha256: &str) -> Vec<&Signoff> {
+        if self.stage != Stage::Accepted || self.running {
+            return Vec::new();
+        }
+        self.signoffs
+            .iter()
+            .filter(|s| s.iteration as usize == self.history.len() && s.sha256 == sha256)
+            .collect()
     }
 
     /// A new round from the operations: stage 2's behaviors are dropped too.
@@ -679,6 +688,13 @@ fn sign_off(
     }
     if signoff.iteration as usize != session.history.len() {
         return Err(reject.because("the sign-off is not for the current iteration"));
+    }
+    if session
+        .signers(&signoff.sha256)
+        .iter()
+        .any(|s| s.by == signoff.by)
+    {
+        return Err(reject.because(&format!("{} has signed these commands already", signoff.by)));
     }
     let mut s = session.clone();
     s.signoffs.push(signoff);

@@ -5,9 +5,12 @@
 //! latest report). The logic is [`hpom::execution`]; this module parses, checks the
 //! revision and the stage, and commits the transition.
 
+use crate::audit::Audited;
+use crate::auth::Caller;
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath};
 use crate::state::AppState;
+use axum::Extension;
 use axum::Json;
 use axum::extract::State;
 use axum::http::StatusCode;
@@ -28,9 +31,21 @@ pub struct SignoffRequest {
     #[serde(deserialize_with = "crate::extract::integer")]
     #[schema(minimum = 0)]
     pub revision: i64,
-    /// Who signs (1 to 200 characters, not all blank).
+    /// Who signs (1 to 200 characters, not all blank). With API keys the signer is the
+    /// key's holder: leave it out, or give exactly that name. Without keys (loopback
+    /// only) it is required.
+    #[serde(default)]
     #[schema(min_length = 1, max_length = 200, pattern = "\\S")]
+    pub by: Option<String>,
+}
+
+/// One signature of a command sequence.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+pub struct SignerView {
+    /// Who signed.
     pub by: String,
+    /// When, ISO 8601 UTC with milliseconds.
+    pub signed_at: String,
 }
 
 /// A sign-off as recorded.
@@ -51,6 +66,62 @@ pub struct SignoffView {
     pub uplink_sha256: Option<String>,
     /// Each uplink package's SHA-256 (of its own rows of `commands.csv`).
     pub packages: Vec<crate::api::uplink::PackageHash>,
+    /// Whether the sequence is signed now: `quorum` different names have signed it.
+    pub signed: bool,
+    /// Every signature of these bytes so far, in order.
+    pub signers: Vec<SignerView>,
+    /// Different signers the sequence needs (`hpom serve --signoff-quorum`).
+    pub quorum: u32,
+    /// Signatures still needed (0 once signed).
+    pub still_needed: u32,
+}
+
+/// The signatures of a command sequence as the views show them.
+pub fn signers_view(signers: &[hpom::execution::Signoff]) -> Vec<SignerView> {
+    signers
+        .iter()
+        .map(|s| SignerView {
+            by: s.by.clone(),
+            signed_at: s.signed_at.clone(),
+        })
+        .collect()
+}
+
+/// Signatures still needed for `quorum`.
+pub fn still_needed(quorum: u32, signers: usize) -> u32 {
+    quorum.saturating_sub(u32::try_from(signers).unwrap_or(u32::MAX))
+}
+
+/// Who signs: the key's holder (a `by` that differs is refused), or, without keys, the
+/// `by` of the body (required).
+fn signer(caller: &Caller, by: Option<&str>) -> Result<String, ApiError> {
+    let by = by.map(str::trim);
+    if let Some(b) = by
+        && (b.is_empty() || b.chars().count() > MAX_SIGNER)
+    {
+        return Err(ApiError::invalid_field(
+            "invalid_signoff",
+            "/by",
+            format!("the signer's name must have 1 to {MAX_SIGNER} characters"),
+        ));
+    }
+    match (caller.authenticated, by) {
+        (true, Some(b)) if b != caller.name => Err(ApiError::invalid_field(
+            "invalid_signoff",
+            "/by",
+            format!(
+                "the signer is the key's holder, {}; the body names {b}",
+                caller.name
+            ),
+        )),
+        (true, _) => Ok(caller.name.clone()),
+        (false, Some(b)) => Ok(b.to_string()),
+        (false, None) => Err(ApiError::invalid_field(
+            "invalid_signoff",
+            "/by",
+            "without API keys a sign-off names its signer in by".to_string(),
+        )),
+    }
 }
 
 /// A telemetry report with the revision it was based on.
@@ -180,20 +251,24 @@ fn reconciliation_view(v: Value) -> Result<ReconciliationView, ApiError> {
     security(("bearer" = [])))]
 pub async fn signoff(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     ApiPath(id): ApiPath<SessionId>,
     ApiJson(req): ApiJson<SignoffRequest>,
-) -> Result<(StatusCode, Json<SignoffView>), ApiError> {
-    let by = req.by.trim().to_string();
-    if by.is_empty() || by.chars().count() > MAX_SIGNER {
-        return Err(ApiError::invalid_field(
-            "invalid_signoff",
-            "/by",
-            format!("the signer's name must have 1 to {MAX_SIGNER} characters"),
-        ));
-    }
+) -> Result<(StatusCode, Extension<Audited>, Json<SignoffView>), ApiError> {
+    let by = signer(&caller, req.by.as_deref())?;
     let (s, signoff, accepted) = state.sessions.sign_off(id, req.revision, by).await?;
+    let quorum = accepted.quorum;
+    let audited = Audited::session(
+        format!(
+            "signed off iteration {} sha256 {}",
+            signoff.iteration, signoff.sha256
+        ),
+        id,
+        s.revision,
+    );
     Ok((
         StatusCode::CREATED,
+        Extension(audited),
         Json(SignoffView {
             sha256: signoff.sha256,
             iteration: i64::from(signoff.iteration),
@@ -202,6 +277,10 @@ pub async fn signoff(
             revision: s.revision,
             packages: crate::api::uplink::package_hashes(&accepted.packages),
             uplink_sha256: accepted.uplink_sha256,
+            signed: accepted.signoff.is_some(),
+            still_needed: still_needed(quorum, accepted.signers.len()),
+            signers: signers_view(&accepted.signers),
+            quorum,
         }),
     ))
 }
@@ -226,16 +305,20 @@ pub async fn signoff(
     security(("bearer" = [])))]
 pub async fn telemetry(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     ApiPath(id): ApiPath<SessionId>,
     ApiJson(req): ApiJson<TelemetryRequest>,
-) -> Result<(StatusCode, Json<TelemetryAccepted>), ApiError> {
+) -> Result<(StatusCode, Extension<Audited>, Json<TelemetryAccepted>), ApiError> {
     let report = req.report()?;
+    let at = req.at.clone();
     let (s, stage, rec) = state
         .sessions
-        .report_telemetry(id, req.revision, report)
+        .report_telemetry(id, req.revision, report, &caller.name)
         .await?;
+    let audited = Audited::session(format!("telemetry at {at}"), id, s.revision);
     Ok((
         StatusCode::ACCEPTED,
+        Extension(audited),
         Json(TelemetryAccepted {
             revision: s.revision,
             stage: stage.name().to_string(),

@@ -44,7 +44,7 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
     state.store.ping().await.map_err(|e| {
         tracing::warn!(error = %e, "readiness check failed");
         ApiError::Unavailable {
-            code: "not_ready",
+            code: "database_unavailable",
             message: "the database does not answer".into(),
         }
     })?;

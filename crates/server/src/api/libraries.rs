@@ -5,13 +5,14 @@
 //! pointer. It is stored under its `name` and the version given by `?version=` (default `1`).
 
 use super::{PageInfo, PageQuery, time};
+use crate::audit::Audited;
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::state::AppState;
-use axum::Json;
 use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use axum::{Extension, Json};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use store::{Created, Library, LibraryId, LibrarySummary};
@@ -130,15 +131,32 @@ pub async fn create(
         q.version.as_deref(),
     )
     .await?;
+    let note = |what: String, lib: &store::Library| {
+        Extension(Audited {
+            what: format!("{what} library {} version {}", lib.name, lib.version),
+            resource: Some(format!("/api/v1/libraries/{}", lib.id)),
+            ..Audited::default()
+        })
+    };
     Ok(match created {
         Created::New(lib) => {
             let mut headers = HeaderMap::new();
             if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/libraries/{}", lib.id)) {
                 headers.insert(header::LOCATION, v);
             }
-            (StatusCode::CREATED, headers, Json(LibraryView::from(lib))).into_response()
+            let audited = note("stored".into(), &lib);
+            (
+                StatusCode::CREATED,
+                headers,
+                audited,
+                Json(LibraryView::from(lib)),
+            )
+                .into_response()
         }
-        Created::Existing(lib) => (StatusCode::OK, Json(LibraryView::from(lib))).into_response(),
+        Created::Existing(lib) => {
+            let audited = note("the same body again for".into(), &lib);
+            (StatusCode::OK, audited, Json(LibraryView::from(lib))).into_response()
+        }
     })
 }
 

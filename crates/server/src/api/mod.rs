@@ -1,5 +1,6 @@
 //! The handlers of `/api/v1`, one module per resource, and the types they exchange.
 
+pub mod audit;
 pub mod compare;
 pub mod console;
 pub mod diff;

@@ -3,14 +3,16 @@
 
 use super::events::{resume_point, sse};
 use super::time;
+use crate::audit::Audited;
+use crate::auth::Caller;
 use crate::error::{ApiError, Problem};
 use crate::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::sessions::AcceptedCommands;
 use crate::state::AppState;
-use axum::Json;
 use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use axum::{Extension, Json};
 use hpom::expand::BehaviorEdit;
 use hpom::{Event, Stage};
 use serde::{Deserialize, Serialize};
@@ -290,7 +292,14 @@ async fn create_for(state: &AppState, job_id: JobId) -> Result<Response, ApiErro
     if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/sessions/{}", s.id)) {
         headers.insert(header::LOCATION, v);
     }
-    Ok((StatusCode::CREATED, headers, Json(view(s, None))).into_response())
+    let audited = Audited::session(format!("created session of job {job_id}"), s.id, s.revision);
+    Ok((
+        StatusCode::CREATED,
+        headers,
+        Extension(audited),
+        Json(view(s, None)),
+    )
+        .into_response())
 }
 
 /// Starts a session for a job, at stage 1 (operation planning, waiting for the operator).
@@ -336,6 +345,102 @@ pub async fn list_for_job(
     ApiQuery(q): ApiQuery<super::PageQuery>,
 ) -> Result<Json<SessionList>, ApiError> {
     let found = state.store.list_sessions(id, q.request()?).await?;
+    Ok(Json(SessionList {
+        items: found.items.into_iter().map(|s| view(s, None)).collect(),
+        page: super::PageInfo { next: found.next },
+    }))
+}
+
+/// The query of `GET /api/v1/sessions`.
+#[derive(Clone, Debug, Default, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct SessionsQuery {
+    /// Only sessions with this status: `waiting_operator`, `running` or `finished`.
+    pub status: Option<String>,
+    /// Only sessions at this stage (`solving`, `awaiting_revision`, `accepted`, ...).
+    pub stage: Option<String>,
+    /// Only sessions waiting for `operator` (an action) or `worker` (a stage running).
+    pub waiting_for: Option<String>,
+    /// Only this job's sessions.
+    pub job: Option<Uuid>,
+    /// The `next` cursor of the previous page: only sessions older than it.
+    pub after: Option<Uuid>,
+    /// At most this many (1 to 200, default 50).
+    #[param(minimum = 1, maximum = 200)]
+    pub limit: Option<u32>,
+}
+
+impl SessionsQuery {
+    /// The store's filter, refusing unknown names; `None` when `status` and `waiting_for`
+    /// contradict each other (nothing can match).
+    fn filter(&self) -> Result<Option<store::SessionFilter>, ApiError> {
+        let bad = |what: &str, v: &str, known: &str| {
+            ApiError::bad_request(
+                "invalid_query",
+                format!("{what} {v:?} is not one of {known}"),
+            )
+        };
+        let status = match self.status.as_deref() {
+            None => None,
+            Some("waiting_operator") => Some(SessionStatus::WaitingOperator),
+            Some("running") => Some(SessionStatus::Running),
+            Some("finished") => Some(SessionStatus::Finished),
+            Some(v) => return Err(bad("status", v, "waiting_operator, running, finished")),
+        };
+        let waiting = match self.waiting_for.as_deref() {
+            None => None,
+            Some("operator") => Some(SessionStatus::WaitingOperator),
+            Some("worker") => Some(SessionStatus::Running),
+            Some(v) => return Err(bad("waiting_for", v, "operator, worker")),
+        };
+        let stage = match self.stage.as_deref() {
+            None => None,
+            Some(v) => Some(Stage::from_name(v).ok_or_else(|| {
+                bad(
+                    "stage",
+                    v,
+                    "the stages of GET /api/v1/stages, awaiting_revision, accepted, cancelled, failed",
+                )
+            })?),
+        };
+        if let (Some(s), Some(w)) = (status, waiting)
+            && s != w
+        {
+            return Ok(None);
+        }
+        Ok(Some(store::SessionFilter {
+            job: self.job.map(JobId),
+            status: status.or(waiting),
+            stage,
+        }))
+    }
+}
+
+/// Lists sessions across jobs, newest first, by status, stage, what they wait for, or job:
+/// where an operator finds their work.
+#[utoipa::path(get, path = "/api/v1/sessions", operation_id = "list_sessions", tag = "sessions",
+    params(SessionsQuery),
+    responses(
+        (status = 200, description = "A page of sessions", body = SessionList),
+        (status = 400, description = "An unknown status, stage or waiting_for, or a bad limit (invalid_query)", body = Problem),
+    ),
+    security(("bearer" = [])))]
+pub async fn list(
+    State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<SessionsQuery>,
+) -> Result<Json<SessionList>, ApiError> {
+    let page = super::PageQuery {
+        limit: q.limit,
+        before: q.after,
+    }
+    .request()?;
+    let Some(filter) = q.filter()? else {
+        return Ok(Json(SessionList {
+            items: Vec::new(),
+            page: super::PageInfo { next: None },
+        }));
+    };
+    let found = state.store.find_sessions(&filter, page).await?;
     Ok(Json(SessionList {
         items: found.items.into_iter().map(|s| view(s, None)).collect(),
         page: super::PageInfo { next: found.next },
@@ -421,12 +526,18 @@ pub async fn get(
     security(("bearer" = [])))]
 pub async fn act(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     ApiPath(id): ApiPath<SessionId>,
     ApiJson(req): ApiJson<ActionRequest>,
-) -> Result<Json<SessionView>, ApiError> {
+) -> Result<(Extension<Audited>, Json<SessionView>), ApiError> {
     let event = to_event(req.event)?;
-    let s = state.sessions.act(id, req.revision, event).await?;
-    Ok(Json(view(s, None)))
+    let what = format!("action {}", hpom::session::event_name(&event));
+    let s = state
+        .sessions
+        .act(id, req.revision, event, &caller.name)
+        .await?;
+    let audited = Audited::session(what, id, s.revision);
+    Ok((Extension(audited), Json(view(s, None))))
 }
 
 /// An iteration in a list.
@@ -772,13 +883,19 @@ pub struct CommandSequence {
     /// SHA-256 (lower-case hex) of the exact bytes `commands.csv` serves for it (also the
     /// `X-Plan-Sha256` header of both).
     pub sha256: String,
-    /// Whether a flight director signed exactly this sequence off (this iteration, this
-    /// hash); a later plan is unsigned until signed again.
+    /// Whether exactly this sequence is signed off (this iteration, this hash, by as many
+    /// different names as the quorum asks); a later plan is unsigned until signed again.
     pub signed: bool,
-    /// Who signed it, when signed.
+    /// Who completed the quorum, when signed.
     pub signed_by: Option<String>,
-    /// When it was signed (ISO 8601 UTC with milliseconds), when signed.
+    /// When the quorum was completed (ISO 8601 UTC with milliseconds), when signed.
     pub signed_at: Option<String>,
+    /// Every signature of exactly this sequence so far, in order.
+    pub signers: Vec<crate::api::execution::SignerView>,
+    /// Different signers it needs (`hpom serve --signoff-quorum`).
+    pub quorum: u32,
+    /// Signatures still needed (0 once signed).
+    pub still_needed: u32,
     /// SHA-256 of the uplink manifest (`GET .../uplink`); null without uplink packages.
     pub uplink_sha256: Option<String>,
     /// In time order.
@@ -806,6 +923,9 @@ pub fn served(id: SessionId, c: AcceptedCommands) -> Served {
             signed: c.signoff.is_some(),
             signed_by: c.signoff.as_ref().map(|s| s.by.clone()),
             signed_at: c.signoff.as_ref().map(|s| s.signed_at.clone()),
+            still_needed: crate::api::execution::still_needed(c.quorum, c.signers.len()),
+            signers: crate::api::execution::signers_view(&c.signers),
+            quorum: c.quorum,
             sha256: c.sha256,
             uplink_sha256: c.uplink_sha256,
             commands: c.rows.into_iter().map(Command::from).collect(),

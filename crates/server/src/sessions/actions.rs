@@ -26,8 +26,12 @@ pub struct AcceptedCommands {
     pub csv: String,
     /// SHA-256 (lower-case hex) of the CSV bytes.
     pub sha256: String,
-    /// The sign-off of exactly these bytes, if any.
+    /// The sign-off that made the quorum for exactly these bytes, if they are signed.
     pub signoff: Option<Signoff>,
+    /// Every sign-off of exactly these bytes, in order, one per signer.
+    pub signers: Vec<Signoff>,
+    /// Different signers these bytes need (`--signoff-quorum`).
+    pub quorum: u32,
     /// The uplink packages, in time order (none without a command dictionary).
     pub packages: Vec<hpom::run::UplinkPackage>,
     /// SHA-256 of the uplink manifest ([`hpom::run::uplink_csv`]), with packages.
@@ -71,6 +75,7 @@ impl SessionRunner {
         id: SessionId,
         revision: i64,
         event: Event,
+        actor: &str,
     ) -> Result<SessionSummary, ServiceError> {
         let is_cancel = matches!(event, Event::Cancel);
         let (stored, machine) = self.at_revision(id, revision).await?;
@@ -89,7 +94,7 @@ impl SessionRunner {
             compute(id, revision, &machine, next, effects)
         })
         .await?;
-        let s = self.commit(id, computed).await?;
+        let s = self.commit(id, done_by(computed, actor)).await?;
         if is_cancel {
             self.cancel(id);
         }
@@ -108,8 +113,9 @@ impl SessionRunner {
         let (stored, machine) = self.accepted_at(id, revision, "sign_off").await?;
         let (loaded, _) = self.jobs.by_id(&self.store, stored.job).await?;
         let signed_at = iso_millis(Timestamp::now());
+        let quorum = self.signoff_quorum;
         let (computed, signoff, accepted) = off_thread(move || {
-            let accepted = accepted_commands(&loaded, &machine);
+            let accepted = accepted_commands(&loaded, &machine, quorum);
             let signoff = Signoff {
                 iteration: machine.history.len() as u32,
                 sha256: accepted.sha256.clone(),
@@ -122,9 +128,13 @@ impl SessionRunner {
             };
             let (next, effects) = hpom::transition(&loaded.compiled, &machine, event)?;
             let computed = compute(id, revision, &machine, next, effects)?;
+            let mut accepted = accepted;
+            accepted.signers.push(signoff.clone());
+            accepted.signoff = accepted.signers.get((quorum.max(1) - 1) as usize).cloned();
             Ok((computed, signoff, accepted))
         })
         .await?;
+        let computed = done_by(computed, &signoff.by);
         Ok((self.commit(id, computed).await?, signoff, accepted))
     }
 
@@ -137,6 +147,7 @@ impl SessionRunner {
         id: SessionId,
         revision: i64,
         report: Telemetry,
+        actor: &str,
     ) -> Result<(SessionSummary, Stage, Value), ServiceError> {
         let (stored, machine) = self.accepted_at(id, revision, "telemetry").await?;
         let (loaded, _) = self.jobs.by_id(&self.store, stored.job).await?;
@@ -157,13 +168,15 @@ impl SessionRunner {
         })
         .await?;
         let stage = computed.next.stage;
+        let computed = done_by(computed, actor);
         Ok((self.commit(id, computed).await?, stage, reconciliation))
     }
 
     /// The accepted command sequence of session `id` (`not_accepted` before acceptance).
     pub async fn commands(&self, id: SessionId) -> Result<AcceptedCommands, ServiceError> {
         let (loaded, machine) = self.accepted(id).await?;
-        off_thread(move || Ok(accepted_commands(&loaded, &machine))).await
+        let quorum = self.signoff_quorum;
+        off_thread(move || Ok(accepted_commands(&loaded, &machine, quorum))).await
     }
 
     /// One SeqJSON sequence of the accepted commands of session `id` (`not_accepted` before
@@ -258,6 +271,17 @@ impl SessionRunner {
     }
 }
 
+/// The transition's events name the operator who caused it (`actor`); those of the
+/// automatic stages name none: the service ran them.
+fn done_by(mut computed: Computed, actor: &str) -> Computed {
+    for e in &mut computed.write.events {
+        if let Some(data) = e.data.as_object_mut() {
+            data.insert("actor".into(), Value::String(actor.to_string()));
+        }
+    }
+    computed
+}
+
 /// The store write of the transition from `machine` (at `revision`) to `next`.
 fn compute(
     id: SessionId,
@@ -346,15 +370,22 @@ fn telemetry_event(
 }
 
 /// The command sequence of an accepted machine state.
-pub fn accepted_commands(loaded: &Loaded, machine: &hpom::Session) -> AcceptedCommands {
+pub fn accepted_commands(
+    loaded: &Loaded,
+    machine: &hpom::Session,
+    quorum: u32,
+) -> AcceptedCommands {
     let job = hpom::expand::job_of(&loaded.compiled.library, &loaded.scenario);
     let out = hpom::output(&job, machine);
     let rows = hpom::run::commands(&out);
     let csv = hpom::run::commands_csv(&rows);
     let sha256 = hpom::run::sha256_hex(csv.as_bytes());
+    let signers: Vec<Signoff> = machine.signers(&sha256).into_iter().cloned().collect();
     AcceptedCommands {
         iteration: machine.history.len() as i64,
-        signoff: machine.signoff(&sha256).cloned(),
+        signoff: signers.get((quorum.max(1) - 1) as usize).cloned(),
+        signers,
+        quorum,
         rows,
         csv,
         sha256,

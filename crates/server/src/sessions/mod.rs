@@ -75,6 +75,8 @@ pub struct SessionRunner {
     pub planners: Arc<portfolio::PlannersFile>,
     /// The nice value of the threads that run stages ([`crate::solver_thread`]).
     pub solver_nice: i32,
+    /// Different signers a command sequence needs (`--signoff-quorum`).
+    pub signoff_quorum: u32,
 }
 
 impl SessionRunner {
@@ -90,6 +92,7 @@ impl SessionRunner {
             machines: persist::Machines::default(),
             planners: Arc::default(),
             solver_nice: crate::solver_thread::DEFAULT_NICE,
+            signoff_quorum: 1,
         }
     }
 

@@ -141,6 +141,7 @@ pub fn transition_write(
         events,
         execution,
         lease: None,
+        durable: durable(prev, next),
     })
 }
 
@@ -157,4 +158,15 @@ fn planner_output(f: &hpom::solve::FinePlan) -> Option<JsonText> {
         validated: f.validated,
     })
     .ok()
+}
+
+/// Whether the transition signs, accepts or takes a telemetry report: what must survive a
+/// power cut ([`store::Transition::durable`]).
+fn durable(prev: Option<&hpom::Session>, next: &hpom::Session) -> bool {
+    let Some(prev) = prev else {
+        return false;
+    };
+    next.signoffs.len() > prev.signoffs.len()
+        || next.reconciliations.len() > prev.reconciliations.len()
+        || (next.stage == hpom::Stage::Accepted && prev.stage != hpom::Stage::Accepted)
 }

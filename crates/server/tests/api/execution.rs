@@ -338,7 +338,7 @@ async fn telemetry_within_tolerance_and_refused_reports_change_nothing() {
     let r = op
         .post(
             &format!("/api/v1/sessions/{other}/signoff"),
-            &json!({"revision": 0, "by": "FD"}),
+            &json!({"revision": 0}),
         )
         .await;
     assert_problem(

@@ -21,6 +21,7 @@ mod hostile;
 mod libraries_jobs;
 mod margins;
 mod openapi;
+mod people;
 mod plan;
 mod portfolio;
 mod resume;

@@ -40,10 +40,16 @@ mod libraries_jobs;
 mod margins;
 #[path = "../api/openapi.rs"]
 mod openapi;
+#[path = "../api/outage.rs"]
+mod outage;
+#[path = "../api/people.rs"]
+mod people;
 #[path = "../api/plan.rs"]
 mod plan;
 #[path = "../api/portfolio.rs"]
 mod portfolio;
+#[path = "../api/races.rs"]
+mod races;
 #[path = "../api/resume.rs"]
 mod resume;
 #[path = "../api_postgres/servers.rs"]

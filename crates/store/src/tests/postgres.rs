@@ -94,6 +94,7 @@ async fn a_transition_numbers_its_events_after_one_appended_while_it_waited() {
         ],
         execution: vec![],
         lease: None,
+        durable: false,
     };
     let committing = tokio::spawn({
         let store = store.clone();

@@ -56,6 +56,7 @@ async fn first_transition(store: &Store, id: SessionId) -> Transition {
         ],
         execution: vec![],
         lease: None,
+        durable: false,
     };
     let (s1, evs) = store.commit_transition(t.clone()).await.unwrap();
     assert_eq!(s1.revision, 1);
@@ -230,6 +231,7 @@ pub(super) fn t2_for(id: SessionId) -> Transition {
         events: vec![],
         execution: vec![],
         lease: None,
+        durable: false,
     }
 }
 
