@@ -348,6 +348,18 @@ async function walkCe4() {
   await page.locator('#job-table tbody tr', { hasText: 'ce4' }).first().getByRole('button', { name: 'Sessions' }).click();
   await waitText('#job-sessions', 'accepted (finished)');
   log("ok: the job's sessions are listed by the server, this one accepted");
+  // The Sessions page: every session and what it waits for, filtered by the server.
+  await page.locator('#sessions-waiting').selectOption('finished');
+  await page.locator(`#sessions-table tr[data-session="${id}"]`).waitFor();
+  check((await page.locator(`#sessions-table tr[data-session="${id}"]`).textContent()).includes('nothing (finished)'), 'the Sessions page says the accepted session waits for nothing');
+  await page.locator('#sessions-waiting').selectOption('operator');
+  await page.locator(`#sessions-table tr[data-session="${id}"]`).waitFor({ state: 'detached' });
+  log('ok: the Sessions page lists the session among the finished, not among those waiting for an operator');
+  // A session's own URL shows the session first.
+  await page.goto(`${base}/sessions/${id}`);
+  await page.locator('#main.session-first').waitFor();
+  await waitText('#session-stage', 'Accepted');
+  log('ok: /sessions/{id} shows the session first');
   check(pageErrors.length === 0, 'no script errors');
   if (process.env.HPOM_CONSOLE_SCREENSHOT) {
     await page.locator('#session').scrollIntoViewIfNeeded();
