@@ -38,159 +38,95 @@ components:
   schemas:
     Action:
       description: An operator action, mapped to the HPOM machine's event.
+      discriminator:
+        mapping:
+          accept: '#/components/schemas/ActionAccept'
+          cancel: '#/components/schemas/ActionCancel'
+          choose_option: '#/components/schemas/ActionChooseOption'
+          proceed: '#/components/schemas/ActionProceed'
+          reorder: '#/components/schemas/ActionReorder'
+          revise: '#/components/schemas/ActionRevise'
+          set_behavior_parameter: '#/components/schemas/ActionSetBehaviorParameter'
+          set_branch: '#/components/schemas/ActionSetBranch'
+          set_operations: '#/components/schemas/ActionSetOperations'
+          set_parameter: '#/components/schemas/ActionSetParameter'
+        propertyName: type
       oneOf:
-      - description: Take the stage's state and go on (stage 1 or 2); also `advance`.
-        properties:
-          type:
-            enum:
-            - proceed
+      - $ref: '#/components/schemas/ActionProceed'
+      - $ref: '#/components/schemas/ActionChooseOption'
+      - $ref: '#/components/schemas/ActionSetParameter'
+      - $ref: '#/components/schemas/ActionSetOperations'
+      - $ref: '#/components/schemas/ActionReorder'
+      - $ref: '#/components/schemas/ActionSetBehaviorParameter'
+      - $ref: '#/components/schemas/ActionSetBranch'
+      - $ref: '#/components/schemas/ActionRevise'
+      - $ref: '#/components/schemas/ActionAccept'
+      - $ref: '#/components/schemas/ActionCancel'
+    ActionAccept:
+      description: 'From awaiting_revision: take the fine plan as it is.'
+      properties:
+        type:
+          enum:
+          - accept
+          type: string
+      required:
+      - type
+      type: object
+    ActionCancel:
+      description: Stop the session.
+      properties:
+        type:
+          enum:
+          - cancel
+          type: string
+      required:
+      - type
+      type: object
+    ActionChooseOption:
+      description: 'Stage 1: choose the option of the operation at index `operation`.'
+      properties:
+        operation:
+          description: 0-based index in the operation plan.
+          minimum: 0
+          type: integer
+        option:
+          description: The option's name.
+          type: string
+        type:
+          enum:
+          - choose_option
+          type: string
+      required:
+      - operation
+      - option
+      - type
+      type: object
+    ActionProceed:
+      description: Take the stage's state and go on (stage 1 or 2); also `advance`.
+      properties:
+        type:
+          enum:
+          - proceed
+          type: string
+      required:
+      - type
+      type: object
+    ActionReorder:
+      description: 'Stage 2: a new order of the behaviors (every id once).'
+      properties:
+        order:
+          description: Behavior instance ids.
+          items:
             type: string
-        required:
-        - type
-        type: object
-      - description: 'Stage 1: choose the option of the operation at index `operation`.'
-        properties:
-          operation:
-            description: 0-based index in the operation plan.
-            minimum: 0
-            type: integer
-          option:
-            description: The option's name.
-            type: string
-          type:
-            enum:
-            - choose_option
-            type: string
-        required:
-        - operation
-        - option
-        - type
-        type: object
-      - description: 'Stage 1: set a parameter of an operation.'
-        properties:
-          name:
-            description: The parameter.
-            type: string
-          operation:
-            description: 0-based index in the operation plan.
-            minimum: 0
-            type: integer
-          type:
-            enum:
-            - set_parameter
-            type: string
-          value:
-            $ref: '#/components/schemas/hpom.Value'
-        required:
-        - operation
-        - name
-        - value
-        - type
-        type: object
-      - description: |-
-          Stage 1: replace the list of operations (add, remove, reorder), each
-          `{operation, option?, params?}` as in a scenario.
-        properties:
-          operations:
-            items:
-              $ref: '#/components/schemas/hpom.PlannedOperation'
-            type: array
-          type:
-            enum:
-            - set_operations
-            type: string
-        required:
-        - operations
-        - type
-        type: object
-      - description: 'Stage 2: a new order of the behaviors (every id once).'
-        properties:
-          order:
-            description: Behavior instance ids.
-            items:
-              type: string
-            type: array
-          type:
-            enum:
-            - reorder
-            type: string
-        required:
-        - order
-        - type
-        type: object
-      - description: 'Stage 2: set a parameter of one behavior instance.'
-        properties:
-          behavior:
-            description: The behavior instance's id (`b01`, ...).
-            type: string
-          name:
-            description: The parameter.
-            type: string
-          type:
-            enum:
-            - set_behavior_parameter
-            type: string
-          value:
-            $ref: '#/components/schemas/hpom.Value'
-        required:
-        - behavior
-        - name
-        - value
-        - type
-        type: object
-      - description: |-
-          Stage 2: set a branch point of one behavior's instruction sequence (a repeat count,
-          an optional part on or off, a choice's variant).
-        properties:
-          behavior:
-            description: The behavior instance's id.
-            type: string
-          name:
-            description: The branch point.
-            type: string
-          type:
-            enum:
-            - set_branch
-            type: string
-          value:
-            $ref: '#/components/schemas/hpom.Value'
-        required:
-        - behavior
-        - name
-        - value
-        - type
-        type: object
-      - description: 'From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.'
-        properties:
-          to:
-            $ref: '#/components/schemas/RevisionTarget'
-            description: The stage to go back to.
-          type:
-            enum:
-            - revise
-            type: string
-        required:
-        - to
-        - type
-        type: object
-      - description: 'From awaiting_revision: take the fine plan as it is.'
-        properties:
-          type:
-            enum:
-            - accept
-            type: string
-        required:
-        - type
-        type: object
-      - description: Stop the session.
-        properties:
-          type:
-            enum:
-            - cancel
-            type: string
-        required:
-        - type
-        type: object
+          type: array
+        type:
+          enum:
+          - reorder
+          type: string
+      required:
+      - order
+      - type
+      type: object
     ActionRequest:
       additionalProperties: false
       description: An operator action with the revision it was based on.
@@ -206,6 +142,103 @@ components:
       required:
       - revision
       - event
+      type: object
+    ActionRevise:
+      description: 'From awaiting_revision: back to `operation_planning` or `coarse_behaviors`.'
+      properties:
+        to:
+          $ref: '#/components/schemas/RevisionTarget'
+          description: The stage to go back to.
+        type:
+          enum:
+          - revise
+          type: string
+      required:
+      - to
+      - type
+      type: object
+    ActionSetBehaviorParameter:
+      description: 'Stage 2: set a parameter of one behavior instance.'
+      properties:
+        behavior:
+          description: The behavior instance's id (`b01`, ...).
+          type: string
+        name:
+          description: The parameter.
+          type: string
+        type:
+          enum:
+          - set_behavior_parameter
+          type: string
+        value:
+          $ref: '#/components/schemas/hpom.Value'
+      required:
+      - behavior
+      - name
+      - value
+      - type
+      type: object
+    ActionSetBranch:
+      description: |-
+        Stage 2: set a branch point of one behavior's instruction sequence (a repeat count,
+        an optional part on or off, a choice's variant).
+      properties:
+        behavior:
+          description: The behavior instance's id.
+          type: string
+        name:
+          description: The branch point.
+          type: string
+        type:
+          enum:
+          - set_branch
+          type: string
+        value:
+          $ref: '#/components/schemas/hpom.Value'
+      required:
+      - behavior
+      - name
+      - value
+      - type
+      type: object
+    ActionSetOperations:
+      description: |-
+        Stage 1: replace the list of operations (add, remove, reorder), each
+        `{operation, option?, params?}` as in a scenario.
+      properties:
+        operations:
+          items:
+            $ref: '#/components/schemas/hpom.PlannedOperation'
+          type: array
+        type:
+          enum:
+          - set_operations
+          type: string
+      required:
+      - operations
+      - type
+      type: object
+    ActionSetParameter:
+      description: 'Stage 1: set a parameter of an operation.'
+      properties:
+        name:
+          description: The parameter.
+          type: string
+        operation:
+          description: 0-based index in the operation plan.
+          minimum: 0
+          type: integer
+        type:
+          enum:
+          - set_parameter
+          type: string
+        value:
+          $ref: '#/components/schemas/hpom.Value'
+      required:
+      - operation
+      - name
+      - value
+      - type
       type: object
     ArgKind:
       description: The type of a command argument on board.
@@ -2262,23 +2295,21 @@ components:
       - bytes
       type: object
     hpom.ArgType:
-      description: The type of a command argument.
-      oneOf:
-      - const: float
-        description: A real number, rounded to `decimals`.
-        type: string
-      - const: integer
-        description: A whole number.
-        type: string
-      - const: enum
-        description: One of `values`, sent by name (encoded as its index).
-        type: string
-      - const: boolean
-        description: '`true` or `false`.'
-        type: string
-      - const: string
-        description: Text of at most `width` characters.
-        type: string
+      description: |-
+        The type of a command argument.
+
+        - `float`: A real number, rounded to `decimals`.
+        - `integer`: A whole number.
+        - `enum`: One of `values`, sent by name (encoded as its index).
+        - `boolean`: `true` or `false`.
+        - `string`: Text of at most `width` characters.
+      enum:
+      - float
+      - integer
+      - enum
+      - boolean
+      - string
+      type: string
     hpom.Behavior:
       additionalProperties: false
       description: 'Layer 2: a constrained behavior.'
@@ -2334,14 +2365,15 @@ components:
       - sequence
       type: object
     hpom.Bracket:
-      description: Which side of a TT&C bracket a behavior is (see [`Constraints::bracket`]).
-      oneOf:
-      - const: open
-        description: 'Opens the bracket: the work after it belongs to its window.'
-        type: string
-      - const: close
-        description: 'Closes the bracket: the work before it (back to the open) belongs to its window.'
-        type: string
+      description: |-
+        Which side of a TT&C bracket a behavior is (see [`Constraints::bracket`]).
+
+        - `open`: Opens the bracket: the work after it belongs to its window.
+        - `close`: Closes the bracket: the work before it (back to the open) belongs to its window.
+      enum:
+      - open
+      - close
+      type: string
     hpom.BranchItem:
       additionalProperties: false
       description: '`{"branch": {...}}`: a branch point.'
@@ -2353,17 +2385,17 @@ components:
       - branch
       type: object
     hpom.BranchKind:
-      description: The kinds of branch point.
-      oneOf:
-      - const: repeat
-        description: Repeat `items` N times (N from the variable, an int ≥ 0).
-        type: string
-      - const: choice
-        description: Choose the variant named by the variable's value.
-        type: string
-      - const: optional
-        description: Include `items` if the variable is true.
-        type: string
+      description: |-
+        The kinds of branch point.
+
+        - `repeat`: Repeat `items` N times (N from the variable, an int ≥ 0).
+        - `choice`: Choose the variant named by the variable's value.
+        - `optional`: Include `items` if the variable is true.
+      enum:
+      - repeat
+      - choice
+      - optional
+      type: string
     hpom.BranchPoint:
       additionalProperties: false
       description: 'A branch point: expands the sequence by pattern (SPEC §2 layer 3).'
@@ -2721,17 +2753,17 @@ components:
       - instruction
       type: object
     hpom.InstructionKind:
-      description: What a virtual instruction stands for (SPEC §2 layer 4).
-      oneOf:
-      - const: command
-        description: A real rover command whose parameters are computed.
-        type: string
-      - const: delay
-        description: A time placeholder (an active delay).
-        type: string
-      - const: computation
-        description: A computation request to a sub-planner.
-        type: string
+      description: |-
+        What a virtual instruction stands for (SPEC §2 layer 4).
+
+        - `command`: A real rover command whose parameters are computed.
+        - `delay`: A time placeholder (an active delay).
+        - `computation`: A computation request to a sub-planner.
+      enum:
+      - command
+      - delay
+      - computation
+      type: string
     hpom.InstructionParam:
       additionalProperties: false
       description: One row of an instruction's parameter table.
@@ -2998,35 +3030,29 @@ components:
       - type
       type: object
     hpom.ParamType:
-      description: The type of a parameter (SPEC §2 layer 4; the issue's list plus `path`).
-      oneOf:
-      - const: int
-        description: A whole number.
-        type: string
-      - const: float
-        description: A real number.
-        type: string
-      - const: bool
-        description: '`true` or `false`.'
-        type: string
-      - const: string
-        description: Free text.
-        type: string
-      - const: enum
-        description: One of a declared list of names (`values`).
-        type: string
-      - const: angle
-        description: An angle in degrees.
-        type: string
-      - const: duration
-        description: A duration in seconds.
-        type: string
-      - const: position
-        description: A waypoint name or a point `{x, y}` of the local frame.
-        type: string
-      - const: path
-        description: A list of points (a sub-planner's path).
-        type: string
+      description: |-
+        The type of a parameter (SPEC §2 layer 4; the issue's list plus `path`).
+
+        - `int`: A whole number.
+        - `float`: A real number.
+        - `bool`: `true` or `false`.
+        - `string`: Free text.
+        - `enum`: One of a declared list of names (`values`).
+        - `angle`: An angle in degrees.
+        - `duration`: A duration in seconds.
+        - `position`: A waypoint name or a point `{x, y}` of the local frame.
+        - `path`: A list of points (a sub-planner's path).
+      enum:
+      - int
+      - float
+      - bool
+      - string
+      - enum
+      - angle
+      - duration
+      - position
+      - path
+      type: string
     hpom.PlannedOperation:
       additionalProperties: false
       description: One operation of the job's plan.
@@ -3521,7 +3547,9 @@ components:
         description: A point in the local frame.
       - description: A list (a path is a list of points).
         items:
-          $ref: '#/components/schemas/hpom.Value'
+          not:
+            not:
+              $ref: '#/components/schemas/hpom.Value'
         type: array
       description: A computed or given value.
     hpom.ValueSource:

@@ -10,7 +10,11 @@
 //! each operation that returns a resource ([`PRODUCERS`]) to those under it and those whose
 //! body names it ([`REFERENCES`]).
 //!
-//! Design: docs/design/server.md (the OpenAPI document as the contract)
+//! The document is also shaped for code generators ([`generators`]): the same instances
+//! allowed and refused, in forms that generated clients take whole.
+//!
+//! Design: docs/design/server.md (the OpenAPI document as the contract),
+//! docs/design/openapi-for-generators.md
 //!
 //! [`auth::authenticate`]: crate::auth::authenticate
 
@@ -23,6 +27,8 @@ use utoipa::openapi::schema::Schema;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::openapi::{Ref, RefOr};
 use utoipa::{Modify, OpenApi};
+
+pub mod generators;
 
 /// The API description as the handlers' annotations give it; [`document`] completes it.
 #[derive(OpenApi)]
@@ -224,6 +230,7 @@ const METHODS: [&str; 8] = [
 pub fn document(config: &Config) -> Value {
     let mut doc = serde_json::to_value(ApiDoc::openapi()).unwrap_or(Value::Null);
     add_hpom_schemas(&mut doc);
+    generators::shape(&mut doc);
     non_nullable_parameters(&mut doc);
     add_common_responses(&mut doc);
     add_links(&mut doc);
