@@ -15,6 +15,7 @@ mod console;
 mod diff;
 mod errors;
 mod execution;
+mod generated_client;
 mod health;
 mod helpers;
 mod hostile;
