@@ -3547,6 +3547,7 @@ components:
         description: A point in the local frame.
       - description: A list (a path is a list of points).
         items:
+          description: 'A `hpom.Value`, stated as a double `not`: code generators, which cannot type a union that holds itself, read any JSON here'
           not:
             not:
               $ref: '#/components/schemas/hpom.Value'

@@ -25,7 +25,7 @@ const SCHEMAS: &str = "#/components/schemas/";
 
 /// Restates the tagged unions and the self-holding unions of the document's component
 /// schemas (the module docs).
-pub(super) fn shape(doc: &mut Value) {
+pub fn shape(doc: &mut Value) {
     let Some(schemas) = doc
         .pointer_mut("/components/schemas")
         .and_then(Value::as_object_mut)
@@ -196,14 +196,21 @@ fn is_union(schema: &Value) -> bool {
 }
 
 /// States each reference to `target` in `v` that is not under an object's properties as a
-/// double negation of it (the module docs); what else stands beside the reference (its
-/// description) stays beside the negation.
+/// double negation of it (the module docs), with a description that says so unless one
+/// stands beside the reference already (it stays).
 fn hide_self_references(v: &mut Value, target: &str) {
     match v {
         Value::Object(m) => {
             if m.get("$ref").and_then(Value::as_str) == Some(target) {
                 let reference = m.remove("$ref").unwrap_or(Value::Null);
                 m.insert("not".into(), json!({"not": {"$ref": reference}}));
+                let name = target.strip_prefix(SCHEMAS).unwrap_or(target);
+                m.entry("description").or_insert_with(|| {
+                    json!(format!(
+                        "A `{name}`, stated as a double `not`: code generators, which cannot \
+                         type a union that holds itself, read any JSON here"
+                    ))
+                });
                 return;
             }
             for (key, x) in m.iter_mut() {
