@@ -5,9 +5,10 @@
 //! `tests/api/health.rs` says so, and fails under `HPOM_REQUIRE_POSTGRES=1`.
 //!
 //! Left out: `schemathesis`, the Schemathesis run (it checks the OpenAPI document against the
-//! handlers, which do not depend on the backend, and takes over a minute), and `stored_once`,
+//! handlers, which do not depend on the backend, and takes over a minute), `stored_once`,
 //! which rebuilds a SQLite file as older servers left it, to test SQLite's migrations 0006
-//! and 0007.
+//! and 0007, and `generated_client`, the generated clients (they test the document, as the
+//! Schemathesis run does).
 
 #![cfg(hpom_pg)]
 // Test code: a failed unwrap is a failed test.
