@@ -137,7 +137,8 @@ pub fn not_before(windows: &[UplinkWindow], not_before: f64) -> Vec<UplinkWindow
 
 /// The first instant at which a package of `bytes` (without the overhead), sent from
 /// `not_before` on, is on board with its lead: the end of its uplink in the first window
-/// that can carry it whole, plus `lead_s`. `None` when no window can, or the package is
+/// that can carry it whole, plus `lead_s`, rounded up to a millisecond with one to spare.
+/// `None` when no window can, or the package is
 /// larger than a package may be.
 pub fn first_delivery(
     windows: &[UplinkWindow],
@@ -149,9 +150,12 @@ pub fn first_delivery(
     if rules.max_package.is_some_and(|m| size > m) {
         return None;
     }
+    // Up to the next whole millisecond, and one more: the planner's times are milliseconds,
+    // and a command timed here must still pass the packer's `start + send ≤ time − lead`
+    // after the rounding of both sides.
     windows.iter().filter(|w| w.bps > 0.0).find_map(|w| {
         let end = w.start.max(not_before) + seconds(size, w.bps);
-        (end <= w.end).then_some(end + rules.lead_s)
+        (end <= w.end).then(|| ((end + rules.lead_s) * 1000.0).ceil() / 1000.0 + 0.001)
     })
 }
 
