@@ -360,6 +360,10 @@ async function walkCe4() {
   await page.locator('#main.session-first').waitFor();
   await waitText('#session-stage', 'Accepted');
   log('ok: /sessions/{id} shows the session first');
+  // Back to the start page, so that nothing of this session's view is still loading when
+  // the next part starts counting requests.
+  await page.goto(base + '/');
+  await page.locator('#library-table tbody tr', { hasText: 'yutu2' }).waitFor();
   check(pageErrors.length === 0, 'no script errors');
   if (process.env.HPOM_CONSOLE_SCREENSHOT) {
     await page.locator('#session').scrollIntoViewIfNeeded();
