@@ -6,7 +6,7 @@
 
 use crate::construct::{ActionRole, ProblemFiles, verify_standard};
 use crate::expand::{
-    BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, FaultKind, InstanceSequence,
+    BehaviorInstance, BehaviorSequence, CoarsePlan, Ctx, EPSILON, FaultKind, InstanceSequence,
     OperationPlan, PlannedBehavior, SimState, StageError, expand_behavior, idle_until,
     resolve_behavior,
 };
@@ -126,9 +126,20 @@ pub fn solving(
     observer: &mut dyn Observer,
 ) -> Result<SolveOutcome, StageError> {
     let (domain, problem) = verify_standard(files)?;
-    let solved = match solver {
-        Some(s) => s.solve(&domain, &problem, files, options, observer),
-        None => planner::solve(&domain, &problem, options, observer).map_err(|e| e.to_string()),
+    // Every behavior pinned: the plan is already known; only its validation is left.
+    let settled = solver
+        .is_none()
+        .then(|| settled_plan(&domain, &problem, coarse, files))
+        .flatten();
+    let solved = match (settled, solver) {
+        (Some(best), _) => Ok(Solved::Plan {
+            best,
+            stopped: None,
+        }),
+        (None, Some(s)) => s.solve(&domain, &problem, files, options, observer),
+        (None, None) => {
+            planner::solve(&domain, &problem, options, observer).map_err(|e| e.to_string())
+        }
     }
     .map_err(StageError::Planner)?;
     let (found, proved) = match solved {
@@ -178,6 +189,92 @@ pub fn solving(
         makespan: report.makespan,
         unpinned: false,
     }))
+}
+
+/// The plan of an iteration in which every behavior still to plan is pinned, if it
+/// validates: each pinned action at its pin, with the duration its action declares.
+///
+/// Why the planner need not search then: a pin admits one start tick (its `released_*`
+/// literal comes one ε before it and its `unstarted_*` one is cleared one ε after), and the
+/// goal needs every behavior's action, so every valid plan has these steps at these times.
+/// The only other steps a plan could have are free insertions; the planner's action
+/// elimination drops any whose removal still validates, which this plan does. So the
+/// planner would return this plan, after a search that costs as much as the first
+/// iteration's (half of a 1,000-behavior session). A plan that does not validate (a pin
+/// that no longer fits) goes to the planner as before.
+fn settled_plan(
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    coarse: &CoarsePlan,
+    files: &ProblemFiles,
+) -> Option<planner::Found> {
+    let open: Vec<&PlannedBehavior> = coarse.behaviors.iter().filter(|b| !b.executed).collect();
+    if open.is_empty() || open.iter().any(|b| b.pinned.is_none()) || !coarse_is_sole(files, &open) {
+        return None;
+    }
+    let action_of: BTreeMap<&str, &str> = (files.actions.iter())
+        .filter_map(|(name, role)| match role {
+            ActionRole::Behavior(id) => Some((id.as_str(), name.as_str())),
+            ActionRole::Insert(_) | ActionRole::Sized { .. } => None,
+        })
+        .collect();
+    let duration_of: BTreeMap<&str, f64> = (domain.actions.iter())
+        .filter_map(|a| match a {
+            pddl::ActionDef::Durative(d) => match d.duration.as_slice() {
+                [c] if c.op == pddl::CompOp::Eq && c.timing.is_none() => match c.value {
+                    pddl::NumExpr::Number(x, _) => Some((d.name.as_str(), x)),
+                    _ => None,
+                },
+                _ => None,
+            },
+            pddl::ActionDef::Instant(_) => None,
+        })
+        .collect();
+    let mut steps = Vec::with_capacity(open.len());
+    for b in open {
+        let name = *action_of.get(b.id.as_str())?;
+        let duration = *duration_of.get(name)?;
+        steps.push((crate::expand::round_ms(b.pinned?), name, duration));
+    }
+    steps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    // The planner starts nothing at the instant of a timed literal (it starts one ε before
+    // the next event or after it), which VAL allows when the literal touches nothing the
+    // start does: such a plan is the planner's to refuse, and the loop's to release the
+    // pins of (the blocking-pin scenario), so it goes to the planner as before.
+    let mut tils: Vec<f64> = (problem.init.iter())
+        .filter_map(|e| match e {
+            pddl::InitElement::Timed(t, _, _) => Some(*t),
+            _ => None,
+        })
+        .collect();
+    tils.sort_by(f64::total_cmp);
+    let at_a_literal = |t: f64| {
+        let k = tils.partition_point(|x| *x < t - EPSILON / 2.0);
+        tils.get(k).is_some_and(|x| *x < t + EPSILON / 2.0)
+    };
+    if steps.iter().any(|(t, _, _)| at_a_literal(*t)) {
+        return None;
+    }
+    // As the planner does: the plan is judged as printed and read back.
+    let mut text = String::new();
+    for (t, name, d) in &steps {
+        text.push_str(&format!("{t}: ({name}) [{d}]\n"));
+    }
+    let plan = pddl::parse_plan(&text).ok()?;
+    let report = validate::validate(domain, problem, &plan, &validate::Options::default());
+    report.valid.then(|| planner::Found {
+        value: report.value.unwrap_or(report.makespan),
+        plan,
+    })
+}
+
+/// Whether `open` are all the behaviors the problem's actions stand for (so that the goal
+/// is theirs alone).
+fn coarse_is_sole(files: &ProblemFiles, open: &[&PlannedBehavior]) -> bool {
+    let behaviors = (files.actions.values())
+        .filter(|r| matches!(r, ActionRole::Behavior(_)))
+        .count();
+    behaviors == open.len()
 }
 
 /// One step of the planner's plan: its start, its duration, and what its action stands for.
