@@ -164,6 +164,13 @@ impl Checker<'_> {
             return schedule.clone();
         }
         let mut needed = indispensable(self.task, &steps);
+        // The printable plan of `steps`, kept in step with them: a candidate's removals are
+        // made in it and undone when the candidate is rejected, instead of printing every
+        // step's names again for each validation (most of a 1,500-step plan's elimination).
+        let mut plan = to_plan(self.task, schedule);
+        if plan.steps.len() != n {
+            return schedule.clone();
+        }
         let mut validations = 0;
         let mut i = 0;
         while i < steps.len() && validations < 4 * n {
@@ -180,14 +187,9 @@ impl Checker<'_> {
             // fail, so it stops there.
             let mut candidate_needed = needed.clone();
             candidate_needed.remove(i);
+            let mut removed = vec![(i, plan.steps.remove(i))];
             let accepted = loop {
                 validations += 1;
-                let plan = to_plan(
-                    self.task,
-                    &Schedule {
-                        steps: candidate.clone(),
-                    },
-                );
                 let report = self.validator.validate(&plan);
                 if report.valid {
                     let better = match (report.value, self.best.as_ref()) {
@@ -206,6 +208,7 @@ impl Checker<'_> {
                     {
                         candidate.remove(j);
                         candidate_needed.remove(j);
+                        removed.push((j, plan.steps.remove(j)));
                     }
                     _ => break false,
                 }
@@ -214,6 +217,9 @@ impl Checker<'_> {
                 steps = candidate;
                 needed = indispensable(self.task, &steps);
             } else {
+                for (k, step) in removed.into_iter().rev() {
+                    plan.steps.insert(k, step);
+                }
                 i += 1;
             }
         }

@@ -206,10 +206,11 @@ impl TemporalRelaxation {
             let iv = &mut s.intervals[w];
             iv.clear();
             let mut open = facts.contains(*f).then_some(now);
-            for &(t, add, idx) in &self.toggles[w] {
-                if idx < next_til {
-                    continue;
-                }
+            // A window's toggles are in timed-literal order: the past ones are a prefix,
+            // skipped at once rather than one by one at every evaluation.
+            let toggles = &self.toggles[w];
+            let first = toggles.partition_point(|&(_, _, idx)| idx < next_til);
+            for &(t, add, _) in &toggles[first..] {
                 match (add, open) {
                     (true, None) => open = Some(t),
                     (false, Some(o)) => {
