@@ -427,6 +427,7 @@ pub fn job_of(lib: &Library, sc: &Scenario) -> Job {
             .map(|w| w.uplink_bps.or(lib.rover.uplink_bps).unwrap_or(0.0))
             .collect(),
         dictionary: lib.dictionary.clone(),
+        graph: Default::default(),
     }
 }
 

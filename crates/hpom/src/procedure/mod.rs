@@ -45,6 +45,8 @@ pub struct Job {
     pub uplink_bps: Vec<f64>,
     /// The library's command dictionary, if it has one.
     pub dictionary: Option<crate::model::CommandDictionary>,
+    /// The waypoint graph of `map`, built on first use (`Default` for a new job).
+    pub graph: path::GraphCache,
 }
 
 /// The rover's state at the start of an instruction.
@@ -467,6 +469,7 @@ pub(crate) mod tests {
             windows: vec![(0.0, 1000.0)],
             uplink_bps: vec![0.0],
             dictionary: None,
+            graph: Default::default(),
         }
     }
 

@@ -136,36 +136,99 @@ fn astar(
 /// Shortest path between two waypoints of a graph map (or the straight line when the map
 /// has no edges).
 pub fn plan_on_graph(map: &Map, from: &str, to: &str) -> Result<PlannedPath, String> {
-    let index: HashMap<&str, usize> = map
-        .waypoints
-        .iter()
-        .enumerate()
-        .map(|(i, w)| (w.name.as_str(), i))
-        .collect();
+    plan_on(&Graph::of(map), from, to)
+}
+
+/// A waypoint graph's index, adjacency and heuristic factor, built once per job
+/// ([`GraphCache`]): every move of every stage plans on it, and building it again for each
+/// (a map of 500 waypoints) was a tenth of a long traverse's stage 4.
+#[derive(Debug)]
+pub struct Graph {
+    index: HashMap<String, usize>,
+    pts: Vec<Point>,
+    /// The adjacency, or the fault of an edge naming no waypoint.
+    adj: Result<Vec<Vec<(usize, f64)>>, String>,
+    has_edges: bool,
+    /// The least cost factor (clamped to [0, 1]): the heuristic's, so that it never
+    /// overestimates.
+    factor: f64,
+}
+
+impl Graph {
+    /// The graph of `map`'s waypoints and edges.
+    pub fn of(map: &Map) -> Graph {
+        let index: HashMap<String, usize> = (map.waypoints.iter().enumerate())
+            .map(|(i, w)| (w.name.clone(), i))
+            .collect();
+        let pts: Vec<Point> = map.waypoints.iter().map(|w| w.point()).collect();
+        let mut adj: Vec<Vec<(usize, f64)>> = vec![Vec::new(); pts.len()];
+        let mut min_factor = f64::INFINITY;
+        let mut fault = None;
+        for e in &map.edges {
+            let (Some(&a), Some(&b)) = (index.get(&e.from), index.get(&e.to)) else {
+                let missing = if index.contains_key(&e.from) {
+                    &e.to
+                } else {
+                    &e.from
+                };
+                fault = Some(format!("no waypoint '{missing}' on the map"));
+                break;
+            };
+            let c = pts[a].distance(pts[b]) * e.cost;
+            min_factor = min_factor.min(e.cost);
+            adj[a].push((b, c));
+            adj[b].push((a, c));
+        }
+        Graph {
+            index,
+            pts,
+            adj: fault.map_or(Ok(adj), Err),
+            has_edges: !map.edges.is_empty(),
+            factor: min_factor.clamp(0.0, 1.0),
+        }
+    }
+}
+
+/// A job's [`Graph`], built on first use and shared by the job's clones. A job's map does
+/// not change once the job is made ([`crate::expand::job_of`]); the cache compares equal
+/// to any other, as it only mirrors the map.
+#[derive(Clone, Default)]
+pub struct GraphCache(std::sync::Arc<std::sync::OnceLock<Graph>>);
+
+impl GraphCache {
+    /// The graph of `map`, which must be the job's map.
+    pub fn get(&self, map: &Map) -> &Graph {
+        self.0.get_or_init(|| Graph::of(map))
+    }
+}
+
+impl PartialEq for GraphCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for GraphCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("GraphCache")
+    }
+}
+
+/// Shortest path between two waypoints of `graph` (the straight line without edges).
+fn plan_on(graph: &Graph, from: &str, to: &str) -> Result<PlannedPath, String> {
     let idx = |name: &str| {
-        index
-            .get(name)
-            .copied()
-            .ok_or_else(|| format!("no waypoint '{name}' on the map"))
+        (graph.index.get(name).copied()).ok_or_else(|| format!("no waypoint '{name}' on the map"))
     };
     let (s, t) = (idx(from)?, idx(to)?);
-    let pts: Vec<Point> = map.waypoints.iter().map(|w| w.point()).collect();
-    if map.edges.is_empty() {
+    let pts = &graph.pts;
+    if !graph.has_edges {
         return Ok(PlannedPath::flat(
             vec![pts[s], pts[t]],
             pts[s].distance(pts[t]),
         ));
     }
-    let mut adj: Vec<Vec<(usize, f64)>> = vec![Vec::new(); pts.len()];
-    let mut min_factor = f64::INFINITY;
-    for e in &map.edges {
-        let (a, b) = (idx(&e.from)?, idx(&e.to)?);
-        let c = pts[a].distance(pts[b]) * e.cost;
-        min_factor = min_factor.min(e.cost);
-        adj[a].push((b, c));
-        adj[b].push((a, c));
-    }
-    let k = min_factor.clamp(0.0, 1.0);
+    let adj = graph.adj.as_ref().map_err(Clone::clone)?;
+    let k = graph.factor;
     let found = astar(
         pts.len(),
         s,
@@ -407,7 +470,7 @@ fn plan(
         return plan_on_grid(grid, from, to, job.rover.drive.max_slope_deg);
     }
     match (&req.state.waypoint, to_name) {
-        (Some(a), Some(b)) => plan_on_graph(&job.map, a, b),
+        (Some(a), Some(b)) => plan_on(job.graph.get(&job.map), a, b),
         _ => Ok(PlannedPath::flat(vec![from, to], from.distance(to))),
     }
 }
