@@ -1,8 +1,9 @@
-//! Stage 6 — solving: the standard-form problem goes to the project's planner; its plan
-//! (already checked by the independent validator inside `planner::solve`, and checked again
-//! here) is mapped back to behavior instances; each behavior's virtual instructions are
-//! recomputed from the rover's state at its actual start (dynamic values only), giving the
-//! fine plan.
+//! Stage 6 — solving: the standard-form problem goes to the project's planner (or, when
+//! every behavior is pinned, the pinned plan is taken without a search: `settled_plan`);
+//! the plan (already checked by the independent validator inside `planner::solve`, and
+//! checked again here) is mapped back to behavior instances; each behavior's virtual
+//! instructions are recomputed from the rover's state at its actual start (dynamic values
+//! only), giving the fine plan.
 
 use crate::construct::{ActionRole, ProblemFiles, verify_standard};
 use crate::expand::{
@@ -131,11 +132,16 @@ pub fn solving(
         .is_none()
         .then(|| settled_plan(&domain, &problem, coarse, files))
         .flatten();
+    // The settled plan's verdict is the check below already: it is not validated twice.
+    let mut verdict = None;
     let solved = match (settled, solver) {
-        (Some(best), _) => Ok(Solved::Plan {
-            best,
-            stopped: None,
-        }),
+        (Some((best, report)), _) => {
+            verdict = Some(report);
+            Ok(Solved::Plan {
+                best,
+                stopped: None,
+            })
+        }
         (None, Some(s)) => s.solve(&domain, &problem, files, options, observer),
         (None, None) => {
             planner::solve(&domain, &problem, options, observer).map_err(|e| e.to_string())
@@ -166,7 +172,9 @@ pub fn solving(
             )));
         }
     };
-    let report = validate::validate(&domain, &problem, &best.plan, &validate::Options::default());
+    let report = verdict.unwrap_or_else(|| {
+        validate::validate(&domain, &problem, &best.plan, &validate::Options::default())
+    });
     if !report.valid {
         return Err(StageError::Planner(format!(
             "the plan does not validate: {}",
@@ -191,8 +199,9 @@ pub fn solving(
     }))
 }
 
-/// The plan of an iteration in which every behavior still to plan is pinned, if it
-/// validates: each pinned action at its pin, with the duration its action declares.
+/// The plan of an iteration in which every behavior still to plan is pinned, with the
+/// validator's verdict, if it validates: each pinned action at its pin, with the duration
+/// its action declares.
 ///
 /// Why the planner need not search then: a pin admits one start tick (its `released_*`
 /// literal comes one ε before it and its `unstarted_*` one is cleared one ε after), and the
@@ -207,7 +216,7 @@ fn settled_plan(
     problem: &pddl::Problem,
     coarse: &CoarsePlan,
     files: &ProblemFiles,
-) -> Option<planner::Found> {
+) -> Option<(planner::Found, validate::Report)> {
     let open: Vec<&PlannedBehavior> = coarse.behaviors.iter().filter(|b| !b.executed).collect();
     if open.is_empty() || open.iter().any(|b| b.pinned.is_none()) || !coarse_is_sole(files, &open) {
         return None;
@@ -262,10 +271,11 @@ fn settled_plan(
     }
     let plan = pddl::parse_plan(&text).ok()?;
     let report = validate::validate(domain, problem, &plan, &validate::Options::default());
-    report.valid.then(|| planner::Found {
+    let found = planner::Found {
         value: report.value.unwrap_or(report.makespan),
         plan,
-    })
+    };
+    report.valid.then_some((found, report))
 }
 
 /// Whether `open` are all the behaviors the problem's actions stand for (so that the goal
