@@ -4810,23 +4810,45 @@ paths:
     get:
       operationId: list_sessions
       parameters:
-      - description: 'Only sessions with this status: `waiting_operator`, `running` or `finished`.'
+      - description: Only sessions with this status.
         in: query
         name: status
         required: false
         schema:
+          description: A session's status, as a filter.
+          enum:
+          - waiting_operator
+          - running
+          - finished
           type: string
-      - description: Only sessions at this stage (`solving`, `awaiting_revision`, `accepted`, ...).
+      - description: Only sessions at this stage.
         in: query
         name: stage
         required: false
         schema:
+          description: A session's stage, as a filter.
+          enum:
+          - operation_planning
+          - coarse_behaviors
+          - instruction_generation
+          - instruction_expansion
+          - problem_construction
+          - solving
+          - consistency_analysis
+          - awaiting_revision
+          - accepted
+          - cancelled
+          - failed
           type: string
-      - description: Only sessions waiting for `operator` (an action) or `worker` (a stage running).
+      - description: Only sessions waiting for an operator (an action) or a worker (a stage running).
         in: query
         name: waiting_for
         required: false
         schema:
+          description: Whom a session waits for, as a filter.
+          enum:
+          - operator
+          - worker
           type: string
       - description: Only this job's sessions.
         in: query

@@ -57,6 +57,12 @@ pub enum ServiceError {
 }
 
 impl ServiceError {
+    /// Whether the database is away ([`StoreError::database_away`]): the same work may
+    /// succeed once it is back.
+    pub fn database_away(&self) -> bool {
+        matches!(self, ServiceError::Store(e) if e.database_away())
+    }
+
     /// An [`ServiceError::InvalidField`].
     pub fn invalid_field(
         code: &'static str,

@@ -351,16 +351,87 @@ pub async fn list_for_job(
     }))
 }
 
+/// A session's status, as a filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum StatusFilter {
+    /// Waiting for an operator's action.
+    WaitingOperator,
+    /// A stage is running.
+    Running,
+    /// Accepted, cancelled or failed.
+    Finished,
+}
+
+/// Whom a session waits for, as a filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum WaitingForFilter {
+    /// An operator (an action).
+    Operator,
+    /// A worker (a stage running or queued).
+    Worker,
+}
+
+/// A session's stage, as a filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum StageFilter {
+    /// `operation_planning`.
+    OperationPlanning,
+    /// `coarse_behaviors`.
+    CoarseBehaviors,
+    /// `instruction_generation`.
+    InstructionGeneration,
+    /// `instruction_expansion`.
+    InstructionExpansion,
+    /// `problem_construction`.
+    ProblemConstruction,
+    /// `solving`.
+    Solving,
+    /// `consistency_analysis`.
+    ConsistencyAnalysis,
+    /// `awaiting_revision`.
+    AwaitingRevision,
+    /// `accepted`.
+    Accepted,
+    /// `cancelled`.
+    Cancelled,
+    /// `failed`.
+    Failed,
+}
+
+impl StageFilter {
+    fn stage(self) -> Stage {
+        match self {
+            StageFilter::OperationPlanning => Stage::OperationPlanning,
+            StageFilter::CoarseBehaviors => Stage::CoarseBehaviors,
+            StageFilter::InstructionGeneration => Stage::InstructionGeneration,
+            StageFilter::InstructionExpansion => Stage::InstructionExpansion,
+            StageFilter::ProblemConstruction => Stage::ProblemConstruction,
+            StageFilter::Solving => Stage::Solving,
+            StageFilter::ConsistencyAnalysis => Stage::ConsistencyAnalysis,
+            StageFilter::AwaitingRevision => Stage::AwaitingRevision,
+            StageFilter::Accepted => Stage::Accepted,
+            StageFilter::Cancelled => Stage::Cancelled,
+            StageFilter::Failed => Stage::Failed,
+        }
+    }
+}
+
 /// The query of `GET /api/v1/sessions`.
 #[derive(Clone, Debug, Default, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct SessionsQuery {
-    /// Only sessions with this status: `waiting_operator`, `running` or `finished`.
-    pub status: Option<String>,
-    /// Only sessions at this stage (`solving`, `awaiting_revision`, `accepted`, ...).
-    pub stage: Option<String>,
-    /// Only sessions waiting for `operator` (an action) or `worker` (a stage running).
-    pub waiting_for: Option<String>,
+    /// Only sessions with this status.
+    #[param(inline)]
+    pub status: Option<StatusFilter>,
+    /// Only sessions at this stage.
+    #[param(inline)]
+    pub stage: Option<StageFilter>,
+    /// Only sessions waiting for an operator (an action) or a worker (a stage running).
+    #[param(inline)]
+    pub waiting_for: Option<WaitingForFilter>,
     /// Only this job's sessions.
     pub job: Option<Uuid>,
     /// The `next` cursor of the previous page: only sessions older than it.
@@ -371,48 +442,28 @@ pub struct SessionsQuery {
 }
 
 impl SessionsQuery {
-    /// The store's filter, refusing unknown names; `None` when `status` and `waiting_for`
-    /// contradict each other (nothing can match).
-    fn filter(&self) -> Result<Option<store::SessionFilter>, ApiError> {
-        let bad = |what: &str, v: &str, known: &str| {
-            ApiError::bad_request(
-                "invalid_query",
-                format!("{what} {v:?} is not one of {known}"),
-            )
-        };
-        let status = match self.status.as_deref() {
-            None => None,
-            Some("waiting_operator") => Some(SessionStatus::WaitingOperator),
-            Some("running") => Some(SessionStatus::Running),
-            Some("finished") => Some(SessionStatus::Finished),
-            Some(v) => return Err(bad("status", v, "waiting_operator, running, finished")),
-        };
-        let waiting = match self.waiting_for.as_deref() {
-            None => None,
-            Some("operator") => Some(SessionStatus::WaitingOperator),
-            Some("worker") => Some(SessionStatus::Running),
-            Some(v) => return Err(bad("waiting_for", v, "operator, worker")),
-        };
-        let stage = match self.stage.as_deref() {
-            None => None,
-            Some(v) => Some(Stage::from_name(v).ok_or_else(|| {
-                bad(
-                    "stage",
-                    v,
-                    "the stages of GET /api/v1/stages, awaiting_revision, accepted, cancelled, failed",
-                )
-            })?),
-        };
+    /// The store's filter; `None` when `status` and `waiting_for` contradict each other
+    /// (nothing can match).
+    fn filter(&self) -> Option<store::SessionFilter> {
+        let status = self.status.map(|s| match s {
+            StatusFilter::WaitingOperator => SessionStatus::WaitingOperator,
+            StatusFilter::Running => SessionStatus::Running,
+            StatusFilter::Finished => SessionStatus::Finished,
+        });
+        let waiting = self.waiting_for.map(|w| match w {
+            WaitingForFilter::Operator => SessionStatus::WaitingOperator,
+            WaitingForFilter::Worker => SessionStatus::Running,
+        });
         if let (Some(s), Some(w)) = (status, waiting)
             && s != w
         {
-            return Ok(None);
+            return None;
         }
-        Ok(Some(store::SessionFilter {
+        Some(store::SessionFilter {
             job: self.job.map(JobId),
             status: status.or(waiting),
-            stage,
-        }))
+            stage: self.stage.map(StageFilter::stage),
+        })
     }
 }
 
@@ -434,7 +485,7 @@ pub async fn list(
         before: q.after,
     }
     .request()?;
-    let Some(filter) = q.filter()? else {
+    let Some(filter) = q.filter() else {
         return Ok(Json(SessionList {
             items: Vec::new(),
             page: super::PageInfo { next: None },

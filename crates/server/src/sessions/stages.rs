@@ -63,7 +63,7 @@ impl SessionRunner {
     /// from `permits` like any other work, without a claim (a claim is a write and a wake of
     /// the claim loop; five automatic stages follow each operator action in a round). A
     /// stage that goes wrong fails the session with the error recorded rather than leaving
-    /// it `running` for ever.
+    /// it `running` for ever; one that meets the database away is left to run again.
     pub(crate) async fn run_claimed(
         self: &Arc<Self>,
         id: SessionId,
@@ -81,6 +81,13 @@ impl SessionRunner {
                         Some(p) => p,
                         None => return,
                     };
+                }
+                // The database is away: the stage is not at fault. Its lease is given up
+                // (or lapses), and the stage runs again once the database is back.
+                Err(e) if e.database_away() => {
+                    tracing::warn!(session = %id, error = %e, "session stage waits for the database");
+                    self.give_up(id).await;
+                    return;
                 }
                 Err(e) => {
                     tracing::error!(session = %id, error = %e, "session stage failed");
