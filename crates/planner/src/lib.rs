@@ -11,7 +11,9 @@
 //! Design: docs/design/planner-search.md (search, heuristics, configurations, slack removal)
 //! and docs/design/grounding.md (the ground task and the grounder).
 
+pub mod bound;
 pub mod ground;
+mod improve;
 pub mod relaxed;
 pub mod schedule;
 pub mod search;
@@ -19,6 +21,7 @@ pub mod solve;
 pub mod task;
 pub mod temporal;
 
+pub use bound::{MakespanBound, makespan_bound};
 pub use ground::{GroundError, GroundLimits, ground};
 pub use solve::{Found, Observer, SolveError, SolveOptions, Solved, solve};
 pub use task::*;

@@ -71,6 +71,11 @@ pub trait Control {
     fn finished(&self) -> bool {
         false
     }
+    /// The best plan known, as scheduled (for the plan-neighbourhood improvement of the
+    /// anytime phase); `None` if there is none or the caller keeps none.
+    fn incumbent(&self) -> Option<Schedule> {
+        None
+    }
 }
 
 /// One step of a found plan.
@@ -165,14 +170,27 @@ struct Running {
 }
 
 #[derive(Clone, Debug)]
-struct State {
-    facts: FactSet,
-    nums: Vec<f64>,
+pub(crate) struct State {
+    pub(crate) facts: FactSet,
+    pub(crate) nums: Vec<f64>,
     /// Sorted by end time.
     running: Vec<Running>,
     next_til: usize,
     /// Time of the last happening; `None` before the first.
     last: Option<f64>,
+}
+
+impl State {
+    /// A state with these facts and values, nothing running, before any happening.
+    pub(crate) fn at_rest(facts: FactSet, nums: Vec<f64>) -> Self {
+        State {
+            facts,
+            nums,
+            running: Vec::new(),
+            next_til: 0,
+            last: None,
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -205,7 +223,7 @@ fn time_of(tick: i64) -> f64 {
 }
 
 /// The first tick at or after `t` (with slack for rounding of values on the grid).
-fn tick_at_or_after(t: f64) -> i64 {
+pub(crate) fn tick_at_or_after(t: f64) -> i64 {
     ((t / TICK) - 1e-6).ceil() as i64
 }
 
@@ -246,7 +264,7 @@ struct Engine<'a> {
     end_facts: Vec<Option<Vec<FactId>>>,
 }
 
-fn apply_effects(
+pub(crate) fn apply_effects(
     e: &Effects,
     when: fn(&TimedCondition) -> &Condition,
     pre: &State,
@@ -312,11 +330,11 @@ fn apply_effects(
     true
 }
 
-fn at_start(c: &TimedCondition) -> &Condition {
+pub(crate) fn at_start(c: &TimedCondition) -> &Condition {
     &c.at_start
 }
 
-fn at_end(c: &TimedCondition) -> &Condition {
+pub(crate) fn at_end(c: &TimedCondition) -> &Condition {
     &c.at_end
 }
 

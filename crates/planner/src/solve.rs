@@ -6,13 +6,15 @@
 //! if that fails too, it is a planner bug and reported as [`SolveError::InvalidPlan`], never
 //! emitted.
 
+use crate::bound::{MakespanBound, makespan_bound};
 use crate::ground::{GroundError, GroundLimits, ground};
+use crate::improve::Improver;
 use crate::schedule::compress;
 use crate::search::{self, Control, Outcome, Progress, Schedule, Slice, Stop};
-use crate::task::Task;
+use crate::task::{Expr, Task};
 use pddl::{Domain, Name, Plan, PlanStep, Problem};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Mutex, mpsc};
 
 /// Everything the planner can be told.
 #[derive(Clone, Debug, Default)]
@@ -21,9 +23,12 @@ pub struct SolveOptions {
     pub ground: GroundLimits,
     /// Search options (first plan only, memory cap).
     pub search: search::Options,
-    /// Search threads (0 and 1 both mean one). With more, the configurations of the
-    /// improvement phase run in parallel and share the best makespan; one thread is
-    /// deterministic, several are not (which thread finds a plan first depends on timing).
+    /// Search threads (0 and 1 both mean one). Thread 0 runs the one-thread pipeline whole
+    /// and prunes by its own plans only, so that what it finds does not depend on the
+    /// others; each extra thread runs the improvement phase's configurations (and the
+    /// plan-neighbourhood improvement) from the start, pruned by the best plan of all. One
+    /// thread is deterministic; with several, which plans come first depends on timing, but
+    /// the best is never worse than thread 0's, which is the one-thread result.
     pub threads: usize,
 }
 
@@ -38,6 +43,9 @@ pub trait Observer {
     fn budget_used(&self) -> Option<f64> {
         None
     }
+    /// The lower bound on the makespan of every valid plan ([`crate::bound`]), told once
+    /// before the search when the plan's value is its makespan.
+    fn bound_known(&mut self, _bound: &MakespanBound) {}
 }
 
 /// A validated plan.
@@ -95,29 +103,16 @@ pub fn to_plan(task: &Task, schedule: &Schedule) -> Plan {
     Plan { steps }
 }
 
-struct Checker<'a> {
-    /// Stop the current phase once this share of the budget is used.
-    phase_share: f64,
-    /// ... but only once there is a plan (a phase that searches for the first one goes on).
-    share_needs_plan: bool,
-    best_makespan: f64,
-    /// Validates every plan the search reports and every variant of it that action
-    /// elimination and compression try: one validator, so each step is grounded once.
+/// Makes a schedule the search found printable: greedy action elimination, slack removal,
+/// and the validator's verdict on the printed text. Each thread has its own (one validator,
+/// so each step is grounded once per thread).
+struct Polish<'a> {
     validator: validate::Validator<'a>,
     task: &'a Task,
-    observer: &'a mut dyn Observer,
-    best: Option<Found>,
-    error: Option<String>,
     maximize: bool,
-    /// With several threads: the incumbent they share ...
-    shared: Option<&'a Shared>,
-    /// ... and the plans they found, to validate here.
-    inbox: Option<mpsc::Receiver<Schedule>>,
-    /// The main search's latest progress, passed on with the other threads' plans.
-    last: Progress,
 }
 
-impl Checker<'_> {
+impl Polish<'_> {
     /// Validates a plan as printed (text round trip included).
     fn check_plan(&mut self, schedule: &Schedule) -> Result<Found, String> {
         let plan = to_plan(self.task, schedule);
@@ -137,27 +132,41 @@ impl Checker<'_> {
         }
     }
 
-    fn better(&self, value: f64) -> bool {
-        match &self.best {
-            None => true,
-            Some(b) if self.maximize => value > b.value,
-            Some(b) => value < b.value,
+    /// Eliminates, compresses and validates `schedule`: the validated plan and the schedule
+    /// it prints (the compressed one if it validates, else the search's own). `best` is
+    /// the best value so far (elimination keeps a maximised metric from falling below it);
+    /// `stop` is asked now and then during elimination.
+    fn finish(
+        &mut self,
+        schedule: &Schedule,
+        best: Option<f64>,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> Result<(Found, Schedule), String> {
+        let reduced = self.eliminate(schedule, best, stop);
+        if let Some(c) = compress(self.task, &reduced)
+            && let Ok(f) = self.check_plan(&c)
+        {
+            return Ok((f, c));
         }
+        self.check_plan(&reduced).map(|f| (f, reduced))
     }
-}
 
-impl Checker<'_> {
     /// Greedy action elimination (Nakhost & Müller, ICAPS 2010): for each step in turn,
     /// drop it and every later step that then fails, and keep the shorter plan if it still
     /// reaches the goal. Searches guided by a relaxed plan leave detours (a crate loaded and
     /// unloaded again, a truck driven back and forth) that no rescheduling removes. The
     /// validator judges each candidate at the steps' own times and names the step that
     /// fails, which is the next one to drop. Bounded: at most `4 n` validations, and it
-    /// stops when the observer asks. Steps that [`indispensable`] proves needed are not
+    /// stops when `stop` says so. Steps that [`indispensable`] proves needed are not
     /// tried, and a cascade that would drop one stops: in an HPOM plan that is nearly every
     /// step (each behavior's action alone achieves its part of the goal), and those failing
     /// validations were most of the time a large plan took to solve.
-    fn eliminate(&mut self, schedule: &Schedule, progress: &Progress) -> Schedule {
+    fn eliminate(
+        &mut self,
+        schedule: &Schedule,
+        best: Option<f64>,
+        stop: &mut dyn FnMut() -> bool,
+    ) -> Schedule {
         let mut steps = schedule.steps.clone();
         let n = steps.len();
         if !(2..=2000).contains(&n) {
@@ -171,7 +180,7 @@ impl Checker<'_> {
                 i += 1;
                 continue;
             }
-            if validations % 32 == 0 && self.observer.check(progress).is_some() {
+            if validations % 32 == 0 && stop() {
                 break;
             }
             let mut candidate = steps.clone();
@@ -190,8 +199,8 @@ impl Checker<'_> {
                 );
                 let report = self.validator.validate(&plan);
                 if report.valid {
-                    let better = match (report.value, self.best.as_ref()) {
-                        (Some(v), Some(b)) if self.maximize => v >= b.value,
+                    let better = match (report.value, best) {
+                        (Some(v), Some(b)) if self.maximize => v >= b,
                         _ => true,
                     };
                     break better;
@@ -218,6 +227,52 @@ impl Checker<'_> {
             }
         }
         Schedule { steps }
+    }
+}
+
+/// The control of thread 0, which runs the one-thread pipeline whole: it reports to the
+/// observer, validates its own plans, and collects the other threads' (validated there).
+struct Checker<'a> {
+    /// Stop the current phase once this share of the budget is used.
+    phase_share: f64,
+    /// ... but only once there is a plan (a phase that searches for the first one goes on).
+    share_needs_plan: bool,
+    /// The best makespan of thread 0's own plans: its searches prune by this alone, so
+    /// that they run as they would with one thread whatever the others find.
+    own_makespan: f64,
+    polish: Polish<'a>,
+    observer: &'a mut dyn Observer,
+    best: Option<Found>,
+    /// The schedule of thread 0's own best plan, which its plan-neighbourhood improvement
+    /// starts from (not the other threads', so that it runs as it would alone).
+    own_schedule: Option<Schedule>,
+    error: Option<String>,
+    /// The incumbent and the signals the threads share ...
+    shared: &'a Shared,
+    /// ... and the plans the other threads found and validated.
+    inbox: Option<mpsc::Receiver<(Found, Schedule)>>,
+    /// The main search's latest progress, passed on with the other threads' plans.
+    last: Progress,
+}
+
+impl Checker<'_> {
+    fn better(&self, value: f64) -> bool {
+        match &self.best {
+            None => true,
+            Some(b) if self.polish.maximize => value > b.value,
+            Some(b) => value < b.value,
+        }
+    }
+
+    /// Takes a validated plan (this thread's or another's) as the incumbent if it is better.
+    fn accept(&mut self, found: Found, schedule: Schedule, progress: &Progress) {
+        let makespan = schedule.makespan();
+        self.shared.tighten(makespan);
+        if self.better(found.value) {
+            self.observer.plan_found(&found.plan, found.value, progress);
+            self.best = Some(found);
+            self.shared.offer(&schedule);
+        }
     }
 }
 
@@ -284,14 +339,14 @@ fn indispensable(task: &Task, steps: &[search::Step]) -> Vec<bool> {
 }
 
 impl Checker<'_> {
-    /// Validates the plans other threads sent.
+    /// Takes the plans other threads found.
     fn drain(&mut self) {
         let Some(inbox) = self.inbox.take() else {
             return;
         };
-        while let Ok(plan) = inbox.try_recv() {
+        while let Ok((found, schedule)) = inbox.try_recv() {
             let progress = self.last.clone();
-            Control::improved(self, &plan, &progress);
+            self.accept(found, schedule, &progress);
         }
         self.inbox = Some(inbox);
     }
@@ -299,17 +354,22 @@ impl Checker<'_> {
 
 impl Control for Checker<'_> {
     fn bound(&self) -> f64 {
-        let shared = self.shared.map_or(f64::INFINITY, Shared::bound);
-        self.best_makespan.min(shared)
+        self.own_makespan
     }
 
     fn finished(&self) -> bool {
-        self.shared.is_some_and(|s| s.done.load(Ordering::SeqCst))
+        self.shared.done.load(Ordering::SeqCst)
     }
 
     fn check(&mut self, progress: &Progress) -> Option<Stop> {
-        if let Some(stop) = self.observer.check(progress) {
-            return Some(stop);
+        match self.observer.check(progress) {
+            // The other threads give way first: they stop and free their states, and this
+            // one goes on as it would alone.
+            Some(Stop::Memory) if self.shared.live.load(Ordering::SeqCst) > 0 => {
+                self.shared.shed.store(true, Ordering::SeqCst);
+            }
+            Some(stop) => return Some(stop),
+            None => {}
         }
         self.last.clone_from(progress);
         self.drain();
@@ -324,28 +384,24 @@ impl Control for Checker<'_> {
     }
 
     fn improved(&mut self, schedule: &Schedule, progress: &Progress) {
-        let reduced = self.eliminate(schedule, progress);
-        let schedule = &reduced;
-        let compressed = compress(self.task, schedule)
-            .and_then(|c| self.check_plan(&c).ok().map(|f| (f, c.makespan())));
-        let (found, makespan) = match compressed {
-            Some(f) => f,
-            None => match self.check_plan(schedule) {
-                Ok(f) => (f, schedule.makespan()),
-                Err(why) => {
-                    self.error.get_or_insert(why);
-                    return;
+        let best = self.best.as_ref().map(|b| b.value);
+        let mut stop = || self.observer.check(progress).is_some();
+        match self.polish.finish(schedule, best, &mut stop) {
+            Ok((found, printed)) => {
+                if printed.makespan() < self.own_makespan {
+                    self.own_makespan = printed.makespan();
+                    self.own_schedule = Some(printed.clone());
                 }
-            },
-        };
-        self.best_makespan = self.best_makespan.min(makespan);
-        if let Some(shared) = self.shared {
-            shared.tighten(self.best_makespan);
+                self.accept(found, printed, progress);
+            }
+            Err(why) => {
+                self.error.get_or_insert(why);
+            }
         }
-        if self.better(found.value) {
-            self.observer.plan_found(&found.plan, found.value, progress);
-            self.best = Some(found);
-        }
+    }
+
+    fn incumbent(&self) -> Option<Schedule> {
+        self.own_schedule.clone()
     }
 }
 
@@ -401,47 +457,65 @@ pub fn solve(
         .metric
         .as_ref()
         .is_some_and(|m| m.optimization == pddl::Optimization::Maximize);
+    let by_makespan = value_is_makespan(&task);
+    let lower = by_makespan.then(|| makespan_bound(&task)).flatten();
+    if let Some(b) = &lower {
+        observer.bound_known(b);
+    }
     let threads = options.threads.max(1);
-    let mut search_options = options.search.clone();
-    // Each thread's search keeps its own states: the memory cap is shared out.
-    search_options.memory_limit /= threads;
+    let search_options = options.search.clone();
     let configs = improvement_configs(&task, &search_options);
-    let shared = Shared::new(search_options.bound);
+    let shared = Shared::new(search_options.bound, lower);
     let (found_tx, found_rx) = mpsc::channel();
+    let polish = |task| Polish {
+        validator: validate::Validator::new(domain, problem, &validate::Options::default()),
+        task,
+        maximize,
+    };
     let mut checker = Checker {
         phase_share: if task.tils.is_empty() { 0.5 } else { 0.15 },
         share_needs_plan: false,
-        best_makespan: f64::INFINITY,
-        validator: validate::Validator::new(domain, problem, &validate::Options::default()),
-        task: &task,
+        own_makespan: search_options.bound,
+        polish: polish(&task),
         observer,
         best: None,
+        own_schedule: None,
         error: None,
-        maximize,
-        shared: (threads > 1).then_some(&shared),
+        shared: &shared,
         inbox: (threads > 1).then_some(found_rx),
         last: Progress::default(),
     };
     let task = &task;
     let turns = std::thread::scope(|scope| {
-        // Threads 1.. take every `threads`-th configuration from the start, while this one
-        // looks for the first plan one action at a time and then takes the rest.
-        for k in 1..threads.min(configs.len()) {
-            let mine: Vec<search::Options> =
-                configs.iter().skip(k).step_by(threads).cloned().collect();
+        // Thread 0 (this one) runs the one-thread pipeline whole; threads 1.. add searches
+        // of their own from the start, never taking work from it.
+        for k in 1..threads {
+            let mine = extra_configs(&configs, k, search_options.memory_limit / 2);
             let tx = found_tx.clone();
             let shared = &shared;
+            let polish = polish(task);
+            shared.live.fetch_add(1, Ordering::SeqCst);
             scope.spawn(move || {
-                let mut worker = Worker { shared, found: tx };
-                let result = take_turns(task, &mine, &mut worker);
-                if result.exhausted {
+                let mut worker = Worker {
+                    shared,
+                    found: tx,
+                    polish,
+                };
+                let mut improver = Improver::new(task, by_makespan);
+                let result = take_turns(task, &mine, &mut worker, &mut improver);
+                // A search that ran out of states before anyone had a plan proves there is
+                // none. Below a bound it proves less (a plan it pruned may compress below
+                // the bound), so thread 0 goes on then.
+                if result.exhausted && shared.bound().is_infinite() {
                     shared.done.store(true, Ordering::SeqCst);
                 }
+                drop(worker);
+                shared.live.fetch_sub(1, Ordering::SeqCst);
             });
         }
         drop(found_tx);
-        let mine: Vec<search::Options> = configs.iter().step_by(threads).cloned().collect();
-        let result = main_thread(task, &search_options, &mine, &mut checker);
+        let mut improver = Improver::new(task, by_makespan);
+        let result = main_thread(task, &search_options, &configs, &mut checker, &mut improver);
         shared.stop.store(true, Ordering::SeqCst);
         result
     });
@@ -461,6 +535,27 @@ pub fn solve(
         return Ok(unsolvable(task, Outcome::Exhausted));
     }
     Ok(unsolvable(task, turns.outcome))
+}
+
+/// Whether the value of a plan is its makespan: no metric, or minimising `(total-time)`.
+fn value_is_makespan(task: &Task) -> bool {
+    task.metric.as_ref().is_none_or(|m| {
+        m.optimization == pddl::Optimization::Minimize && matches!(m.expr, Expr::TotalTime)
+    })
+}
+
+/// The configurations of extra thread `k`: those of the improvement phase, from the `k - 1`-th
+/// on (so that each extra thread starts with another), with `memory` bytes of states in all.
+fn extra_configs(configs: &[search::Options], k: usize, memory: usize) -> Vec<search::Options> {
+    let n = configs.len().max(1);
+    (0..configs.len())
+        .filter_map(|i| configs.get((i + k - 1) % n))
+        .map(|c| {
+            let mut c = c.clone();
+            c.memory_limit = memory;
+            c
+        })
+        .collect()
 }
 
 /// Why a search ended, for the caller: the limit that stopped it, if it was not internal.
@@ -492,6 +587,7 @@ fn main_thread(
     options: &search::Options,
     configs: &[search::Options],
     checker: &mut Checker<'_>,
+    improver: &mut Option<Improver>,
 ) -> Turns {
     let mut first = options.clone();
     first.sequential = true;
@@ -511,7 +607,7 @@ fn main_thread(
         };
     }
     checker.phase_share = f64::INFINITY;
-    take_turns(task, configs, checker)
+    take_turns(task, configs, checker, improver)
 }
 
 /// Phase 2, concurrent and anytime, below the best makespan so far: `configs` take turns of
@@ -520,8 +616,14 @@ fn main_thread(
 /// has found. Until some plan is known only the first configuration runs, so that a deep
 /// first plan (depots p09 of IPC 2002) is not slowed by the others. Expansions, not
 /// seconds, decide the turns, so a single thread is repeatable; the time limit only decides
-/// how far it gets.
-fn take_turns(task: &Task, configs: &[search::Options], control: &mut dyn Control) -> Turns {
+/// how far it gets. Once there is an incumbent, the plan-neighbourhood improvement
+/// ([`crate::improve`]) takes a turn of one move after each round of the configurations.
+fn take_turns(
+    task: &Task,
+    configs: &[search::Options],
+    control: &mut dyn Control,
+    improver: &mut Option<Improver>,
+) -> Turns {
     let mut turns = Turns {
         outcome: Outcome::Stopped(Stop::Budget),
         stopped: None,
@@ -572,6 +674,13 @@ fn take_turns(task: &Task, configs: &[search::Options], control: &mut dyn Contro
                 return turns;
             }
         }
+        if let Some(stop) = improver.as_mut().and_then(|i| i.turn(task, control)) {
+            turns.stopped = (stop != Stop::Budget).then_some(stop);
+            return turns;
+        }
+        if control.finished() {
+            return turns;
+        }
     }
     turns
 }
@@ -580,19 +689,32 @@ fn take_turns(task: &Task, configs: &[search::Options], control: &mut dyn Contro
 struct Shared {
     /// The main thread is done: the others stop.
     stop: AtomicBool,
-    /// Some thread's search ended by itself: no other can do better.
+    /// Some thread's search ended by itself (no other can do better), or a plan meets the
+    /// makespan bound.
     done: AtomicBool,
+    /// The heap is at the memory limit: the extra threads stop and free their states.
+    shed: AtomicBool,
+    /// Extra threads still running.
+    live: AtomicUsize,
     /// The best makespan known, as `f64` bits (non-negative, so the bits order as the
     /// numbers do).
     bound: AtomicU64,
+    /// The lower bound on the makespan, where the value is the makespan.
+    lower: Option<MakespanBound>,
+    /// The best plan's schedule, for the extra threads' plan-neighbourhood improvement.
+    incumbent: Mutex<Option<Schedule>>,
 }
 
 impl Shared {
-    fn new(bound: f64) -> Self {
+    fn new(bound: f64, lower: Option<MakespanBound>) -> Self {
         Shared {
             stop: AtomicBool::new(false),
             done: AtomicBool::new(false),
+            shed: AtomicBool::new(false),
+            live: AtomicUsize::new(0),
             bound: AtomicU64::new(bound.max(0.0).to_bits()),
+            lower,
+            incumbent: Mutex::new(None),
         }
     }
 
@@ -600,17 +722,34 @@ impl Shared {
         f64::from_bits(self.bound.load(Ordering::SeqCst))
     }
 
+    /// Records a validated plan's makespan; one that meets the lower bound ends the search.
     fn tighten(&self, makespan: f64) {
         self.bound
             .fetch_min(makespan.max(0.0).to_bits(), Ordering::SeqCst);
+        if self.lower.is_some_and(|l| l.met_by(makespan)) {
+            self.done.store(true, Ordering::SeqCst);
+        }
+    }
+
+    /// Offers a validated schedule as the incumbent of the improvement.
+    fn offer(&self, schedule: &Schedule) {
+        if let Ok(mut slot) = self.incumbent.lock() {
+            let better = slot
+                .as_ref()
+                .is_none_or(|s| schedule.makespan() < s.makespan());
+            if better {
+                *slot = Some(schedule.clone());
+            }
+        }
     }
 }
 
-/// The control of a search on another thread: it stops when the main thread does, prunes
-/// by the shared incumbent, and sends its plans to the main thread, which validates them.
+/// The control of a search on an extra thread: it stops when the main thread does, prunes
+/// by the shared incumbent, validates its own plans and sends them to the main thread.
 struct Worker<'s> {
     shared: &'s Shared,
-    found: mpsc::Sender<Schedule>,
+    found: mpsc::Sender<(Found, Schedule)>,
+    polish: Polish<'s>,
 }
 
 impl Control for Worker<'_> {
@@ -619,9 +758,16 @@ impl Control for Worker<'_> {
     }
 
     fn improved(&mut self, plan: &Schedule, _progress: &Progress) {
-        self.shared.tighten(plan.makespan());
-        // The main thread hangs up only once it has stopped; the plan is then drained.
-        let _ = self.found.send(plan.clone());
+        let shared = self.shared;
+        let mut stop = || shared.stop.load(Ordering::SeqCst);
+        // A plan that fails validation here is dropped: thread 0's own plans decide
+        // whether the planner reports an error.
+        if let Ok((found, printed)) = self.polish.finish(plan, None, &mut stop) {
+            shared.tighten(printed.makespan());
+            shared.offer(&printed);
+            // The main thread hangs up only once it has stopped; the plan is then drained.
+            let _ = self.found.send((found, printed));
+        }
     }
 
     fn bound(&self) -> f64 {
@@ -629,7 +775,13 @@ impl Control for Worker<'_> {
     }
 
     fn finished(&self) -> bool {
-        self.shared.stop.load(Ordering::SeqCst) || self.shared.done.load(Ordering::SeqCst)
+        self.shared.stop.load(Ordering::SeqCst)
+            || self.shared.done.load(Ordering::SeqCst)
+            || self.shared.shed.load(Ordering::SeqCst)
+    }
+
+    fn incumbent(&self) -> Option<Schedule> {
+        self.shared.incumbent.lock().ok().and_then(|s| s.clone())
     }
 }
 

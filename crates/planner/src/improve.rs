@@ -1,0 +1,398 @@
+//! Plan-neighbourhood improvement for makespan: a large neighbourhood search over plans
+//! (destroy and repair, Shaw 1998) in the spirit of LPG's action-graph moves (Gerevini,
+//! Saetti & Serina 2003: remove the actions of a flaw, insert others, reschedule) and of
+//! plan adaptation, run beside the search configurations of the anytime phase.
+//!
+//! The first plans of the sequential phase tend to give most of the work to one agent (one
+//! satellite takes every image, one rover every sample), and searching again under a makespan
+//! bound rarely moves that work elsewhere. A *move* here does:
+//!
+//! 1. **Destroy.** Pick a goal fact whose achieving step ends late in the incumbent, and one
+//!    object of that step (the agent, the instrument, ...). Remove the step and the steps of
+//!    that object that served it: those after the object's previous goal-achieving step.
+//! 2. **Replay.** Run the remaining steps one at a time from the initial state; a step whose
+//!    conditions no longer hold is dropped (its object's later work, for instance).
+//! 3. **Repair.** From the replayed state, search (the sequential engine, a few thousand
+//!    expansions) for the goal fact with every action of that object *disabled*: another
+//!    agent must do the work (**reassignment**). Then search for whatever of the whole goal the
+//!    drop cascade undid. A second kind of move keeps the object allowed, which re-plans the
+//!    chain at the end (**reordering**: the object does its goals in another order).
+//! 4. **Reschedule.** The steps in sequence go through slack removal
+//!    ([`crate::schedule::compress`]), which lifts them to the partial order of their
+//!    happenings: work moved to an idle agent runs in parallel with the rest.
+//!
+//! Only a candidate whose rescheduled makespan beats the incumbent goes on to the caller
+//! ([`Control::improved`]), which eliminates redundant steps, compresses and **validates the
+//! printed plan** (crate `validate`): an invalid candidate is never reported. Moves are
+//! deterministic and are tried latest goal first; a new incumbent restarts the list.
+//!
+//! Limits: tasks without timed literals and whose value is the makespan; the destroy step's
+//! notion of "the object's work" is syntactic (steps naming the object).
+
+use crate::schedule::compress;
+use crate::search::{
+    self, Control, Outcome, Progress, Schedule, State, Step, Stop, TICK, apply_effects, at_end,
+    at_start, tick_at_or_after,
+};
+use crate::task::{ActionKind, Condition, FactId, GroundAtom, Task};
+
+/// Expansions of each repair search.
+const REPAIR_EXPANSIONS: u64 = 4000;
+/// How many of the latest goals each incumbent's moves start from.
+const LATEST_GOALS: usize = 12;
+
+/// One destroy-and-repair move.
+#[derive(Clone, Debug)]
+struct Move {
+    /// The goal fact whose chain is re-planned.
+    goal: FactId,
+    /// Steps of the incumbent to remove.
+    remove: Vec<usize>,
+    /// The object whose actions the repair may not use, if any.
+    disable: Option<String>,
+}
+
+/// The neighbourhood search's state between turns.
+pub(crate) struct Improver {
+    /// The makespan of the incumbent the moves were made for.
+    built_for: f64,
+    moves: Vec<Move>,
+    /// For each schema and argument position, whether more than one object fills it (only
+    /// such objects can hand their work to another).
+    replaceable: Vec<Vec<bool>>,
+}
+
+impl Improver {
+    /// An improver for `task`, or `None` where it does not apply (timed literals, or a
+    /// metric other than the makespan).
+    pub(crate) fn new(task: &Task, value_is_makespan: bool) -> Option<Self> {
+        if !task.tils.is_empty() || !value_is_makespan {
+            return None;
+        }
+        let schemas = task.actions.iter().map(|a| a.schema + 1).max().unwrap_or(0);
+        let mut seen: Vec<Vec<Option<&str>>> = vec![Vec::new(); schemas];
+        let mut replaceable: Vec<Vec<bool>> = vec![Vec::new(); schemas];
+        for a in &task.actions {
+            let (s, r) = (&mut seen[a.schema], &mut replaceable[a.schema]);
+            s.resize(s.len().max(a.args.len()), None);
+            r.resize(r.len().max(a.args.len()), false);
+            for (k, arg) in a.args.iter().enumerate() {
+                match s[k] {
+                    None => s[k] = Some(arg),
+                    Some(o) if o != arg => r[k] = true,
+                    Some(_) => {}
+                }
+            }
+        }
+        Some(Improver {
+            built_for: f64::NAN,
+            moves: Vec::new(),
+            replaceable,
+        })
+    }
+
+    /// One move from the incumbent, if there is one to try; `Some` when the caller asked
+    /// to stop during it.
+    pub(crate) fn turn(&mut self, task: &Task, control: &mut dyn Control) -> Option<Stop> {
+        let incumbent = control.incumbent()?;
+        let makespan = incumbent.makespan();
+        if makespan.to_bits() != self.built_for.to_bits() {
+            self.built_for = makespan;
+            self.moves = self.moves_for(task, &incumbent);
+        }
+        let m = self.moves.pop()?;
+        let mut sub = Sub {
+            parent: control,
+            stop: None,
+        };
+        let candidate = apply(task, &incumbent, &m, &mut sub);
+        if let Some(stop) = sub.stop {
+            return Some(stop);
+        }
+        let candidate = candidate?;
+        let better = compress(task, &candidate)
+            .is_some_and(|c| c.makespan() < makespan - TICK / 2.0)
+            || candidate.makespan() < makespan - TICK / 2.0;
+        if better {
+            let progress = Progress {
+                best: Some(makespan),
+                ..Progress::default()
+            };
+            control.improved(&candidate, &progress);
+        }
+        None
+    }
+
+    /// The moves from `plan`, the one to try first last.
+    fn moves_for(&self, task: &Task, plan: &Schedule) -> Vec<Move> {
+        let steps = &plan.steps;
+        let init = task.init_state();
+        let goals: Vec<FactId> = task
+            .goal
+            .pos
+            .iter()
+            .copied()
+            .filter(|g| !init.contains(*g))
+            .collect();
+        let adds: Vec<Vec<FactId>> = steps
+            .iter()
+            .map(|s| {
+                task.action(s.action)
+                    .map(|a| a.facts_added())
+                    .unwrap_or_default()
+            })
+            .collect();
+        let is_goal_step = |j: usize| adds[j].iter().any(|f| goals.binary_search(f).is_ok());
+        // Each goal's last achiever, latest end first.
+        let mut achieved: Vec<(f64, FactId, usize)> = goals
+            .iter()
+            .filter_map(|g| {
+                let i = (0..steps.len()).rev().find(|&j| adds[j].contains(g))?;
+                let s = &steps[i];
+                Some((s.time + s.duration.unwrap_or(0.0), *g, i))
+            })
+            .collect();
+        achieved.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        let mut out = Vec::new();
+        for &(_, goal, i) in achieved.iter().take(LATEST_GOALS) {
+            let Some(action) = task.action(steps[i].action) else {
+                continue;
+            };
+            let mut first_chain = None;
+            for (k, o) in action.args.iter().enumerate() {
+                let swappable = self
+                    .replaceable
+                    .get(action.schema)
+                    .and_then(|r| r.get(k))
+                    .copied()
+                    .unwrap_or(false);
+                if !swappable {
+                    continue;
+                }
+                let names = |j: usize| {
+                    task.action(steps[j].action)
+                        .is_some_and(|a| a.args.iter().any(|x| x == o))
+                };
+                let from = (0..i).rev().find(|&j| names(j) && is_goal_step(j));
+                let chain: Vec<usize> = (from.map_or(0, |f| f + 1)..=i)
+                    .filter(|&j| names(j))
+                    .collect();
+                first_chain.get_or_insert_with(|| chain.clone());
+                out.push(Move {
+                    goal,
+                    remove: chain,
+                    disable: Some(o.clone()),
+                });
+            }
+            if let Some(chain) = first_chain {
+                out.push(Move {
+                    goal,
+                    remove: chain,
+                    disable: None,
+                });
+            }
+        }
+        out.reverse();
+        out
+    }
+}
+
+/// The control of a repair search: it stops when the caller's control says so, reports
+/// nothing and prunes nothing (its times are not the plan's).
+struct Sub<'c> {
+    parent: &'c mut dyn Control,
+    stop: Option<Stop>,
+}
+
+impl Control for Sub<'_> {
+    fn check(&mut self, progress: &Progress) -> Option<Stop> {
+        let stop = self.parent.check(progress);
+        if stop.is_some() {
+            self.stop = stop;
+        }
+        stop
+    }
+}
+
+/// The candidate plan of move `m` on `plan`, in sequence (one step at a time), or `None`
+/// when a repair finds nothing.
+fn apply(task: &Task, plan: &Schedule, m: &Move, control: &mut Sub<'_>) -> Option<Schedule> {
+    let kept: Vec<Step> = plan
+        .steps
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| !m.remove.contains(j))
+        .map(|(_, s)| s.clone())
+        .collect();
+    let start = State::at_rest(task.init_state(), task.init_nums.clone());
+    let (mut steps, state) = replay(task, start, &kept);
+    let goal = Condition {
+        pos: vec![m.goal],
+        ..Condition::truth()
+    };
+    let (more, state) = repair(task, state, goal, m.disable.as_deref(), control)?;
+    steps.extend(more);
+    if !task.goal.holds_in(&state.facts, &state.nums, None) {
+        let (more, _) = repair(task, state, task.goal.clone(), None, control)?;
+        steps.extend(more);
+    }
+    Some(in_sequence(steps))
+}
+
+/// A plan from `state` to `goal` that uses no action naming `disable`, replayed: its steps
+/// and the state after them.
+fn repair(
+    task: &Task,
+    state: State,
+    goal: Condition,
+    disable: Option<&str>,
+    control: &mut Sub<'_>,
+) -> Option<(Vec<Step>, State)> {
+    if goal.holds_in(&state.facts, &state.nums, None) {
+        return Some((Vec::new(), state));
+    }
+    let sub = restart(task, &state, goal, disable);
+    let options = search::Options {
+        first_only: true,
+        sequential: true,
+        max_expansions: REPAIR_EXPANSIONS,
+        memory_limit: 256 << 20,
+        ..search::Options::default()
+    };
+    let plan = match search::search(&sub, &options, control) {
+        Outcome::Solved { mut plans, .. } => plans.pop()?,
+        _ => return None,
+    };
+    let (steps, after) = replay(task, state, &plan.steps);
+    (steps.len() == plan.steps.len()).then_some((steps, after))
+}
+
+/// `task` from `state` to `goal`, with the actions naming `disable` made inapplicable (their
+/// start needs a fact that never holds, so the relaxation knows too).
+fn restart(task: &Task, state: &State, goal: Condition, disable: Option<&str>) -> Task {
+    let mut sub = task.clone();
+    sub.init = state
+        .facts
+        .iter()
+        .filter(|f| f.index() < task.facts.len())
+        .collect();
+    sub.init_nums.clone_from(&state.nums);
+    sub.goal = goal;
+    if let Some(o) = disable {
+        let never = FactId(sub.facts.len() as u32);
+        sub.facts.push(GroundAtom {
+            name: "hpom-disabled".into(),
+            args: Vec::new(),
+        });
+        for a in sub
+            .actions
+            .iter_mut()
+            .filter(|a| a.args.iter().any(|x| x == o))
+        {
+            match &mut a.kind {
+                ActionKind::Instant(i) => i.precondition.pos.push(never),
+                ActionKind::Durative(d) => d.at_start.pos.push(never),
+            }
+        }
+        sub.rebuild_index();
+    }
+    sub
+}
+
+/// The duration step `step` takes in `state`: its own if still allowed, else the least
+/// allowed (as the search chooses); `None` when none is.
+fn duration_in(task: &Task, state: &State, step: &Step) -> Option<Option<f64>> {
+    let Some(d) = task.action(step.action)?.durative() else {
+        return Some(None);
+    };
+    let b = d.bounds_in(&state.nums)?;
+    if !b.is_feasible() {
+        return None;
+    }
+    let allowed = |v: f64| {
+        (v > b.min || (v == b.min && !b.min_strict)) && (v < b.max || (v == b.max && !b.max_strict))
+    };
+    let v = match step.duration {
+        Some(v) if allowed(v) => v,
+        _ if b.is_fixed() => b.min,
+        _ => if b.min_strict { b.min + TICK } else { b.min }.max(TICK),
+    };
+    (allowed(v) && (v == 0.0 || v >= TICK)).then_some(Some(v))
+}
+
+/// Runs `steps` one at a time from `state` (each durative step starts, then ends, before the
+/// next), dropping every step that cannot run where it is; the steps kept (with the
+/// durations they ran with) and the state after them.
+fn replay(task: &Task, mut state: State, steps: &[Step]) -> (Vec<Step>, State) {
+    let mut kept = Vec::new();
+    for step in steps {
+        if let Some(next) = run_one(task, &state, step) {
+            state = next.1;
+            kept.push(next.0);
+        }
+    }
+    (kept, state)
+}
+
+/// The state after `step` alone from `s`, if it can run there.
+fn run_one(task: &Task, s: &State, step: &Step) -> Option<(Step, State)> {
+    let action = task.action(step.action)?;
+    let duration = duration_in(task, s, step)?;
+    let mut n = s.clone();
+    match &action.kind {
+        ActionKind::Instant(i) => {
+            if !i.precondition.holds_in(&s.facts, &s.nums, None)
+                || !apply_effects(&i.effects, at_start, s, None, &mut n)
+            {
+                return None;
+            }
+        }
+        ActionKind::Durative(d) => {
+            let dur = duration?;
+            if !d.at_start.holds_in(&s.facts, &s.nums, Some(dur)) {
+                return None;
+            }
+            if dur == 0.0 {
+                // One happening: both conditions before it, then both effects.
+                if !d.at_end.holds_in(&s.facts, &s.nums, Some(dur))
+                    || !apply_effects(&d.start, at_start, s, Some(dur), &mut n)
+                    || !apply_effects(&d.end, at_end, s, Some(dur), &mut n)
+                {
+                    return None;
+                }
+            } else {
+                if !apply_effects(&d.start, at_start, s, Some(dur), &mut n)
+                    || !d.over_all.holds_in(&n.facts, &n.nums, Some(dur))
+                    || !d.at_end.holds_in(&n.facts, &n.nums, Some(dur))
+                {
+                    return None;
+                }
+                let mid = n.clone();
+                if !apply_effects(&d.end, at_end, &mid, Some(dur), &mut n) {
+                    return None;
+                }
+            }
+        }
+    }
+    let step = Step {
+        action: step.action,
+        time: 0.0,
+        duration,
+    };
+    Some((step, n))
+}
+
+/// The steps one after another on the 1 ms grid, each starting 1 ms after the previous ends.
+fn in_sequence(steps: Vec<Step>) -> Schedule {
+    let mut tick: i64 = 0;
+    let steps = steps
+        .into_iter()
+        .map(|mut s| {
+            s.time = tick as f64 / 1000.0;
+            let end = s.time + s.duration.unwrap_or(0.0);
+            tick = tick_at_or_after(end + TICK).max(tick + 1);
+            s
+        })
+        .collect();
+    Schedule { steps }
+}
