@@ -5,9 +5,10 @@
 //! process of its own, one at a time, as a user would run it: the wall time is the
 //! command's, nothing one problem leaves behind (memory, threads) weighs on the next, and
 //! a crash is that problem's result. Each printed plan is validated again from its text. The
-//! table gives, per problem, the result, the time to the first plan, the best value and when
-//! it was found, the wall time and the validator's verdict; totals per folder and overall
-//! close it.
+//! table gives, per problem, the result, the time to the first plan, the best value, the
+//! planner's lower bound on the makespan and the gap `(value - bound) / value` (where the
+//! value is the makespan), when the best plan was found, the wall time and the validator's
+//! verdict; totals per folder (with the mean gap) and overall close it.
 
 use crate::pddl_cmd::{load_domain, load_problem};
 use std::path::{Path, PathBuf};
@@ -40,6 +41,8 @@ struct Outcome {
     /// Seconds to the first and to the best plan, from its stderr.
     first: Option<f64>,
     best_at: Option<f64>,
+    /// The lower bound on the makespan from the summary line, if the planner told one.
+    bound: Option<f64>,
     /// Wall seconds of the whole command.
     wall: f64,
 }
@@ -69,6 +72,7 @@ fn plan_one(domain: &Path, problem: &Path, args: &BenchArgs) -> Outcome {
                 plan: String::new(),
                 first: None,
                 best_at: None,
+                bound: None,
                 wall: start.elapsed().as_secs_f64(),
             };
         }
@@ -83,6 +87,13 @@ fn plan_one(domain: &Path, problem: &Path, args: &BenchArgs) -> Outcome {
         .filter_map(|l| l.split(' ').next())
         .filter_map(|t| t.parse().ok())
         .collect();
+    // "; best value V, N steps, T s (why), lower bound B, gap G %"
+    let bound = err
+        .lines()
+        .filter(|l| l.starts_with("; best value "))
+        .filter_map(|l| l.split(", lower bound ").nth(1))
+        .filter_map(|l| l.split(',').next())
+        .find_map(|b| b.trim().parse().ok());
     let result = match out.status.code() {
         Some(0) => "solved",
         Some(1) => "unsolvable",
@@ -96,6 +107,7 @@ fn plan_one(domain: &Path, problem: &Path, args: &BenchArgs) -> Outcome {
         plan: String::from_utf8_lossy(&out.stdout).into_owned(),
         first: times.first().copied(),
         best_at: times.last().copied(),
+        bound,
         wall,
     }
 }
@@ -136,11 +148,13 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
 /// Runs `hpom bench`; exit 0 when every plan produced validated, 2 on unreadable folders.
 pub fn run(args: BenchArgs) -> ExitCode {
     outln!(
-        "{:<48} {:<8} {:>9} {:>12} {:>9} {:>9} {:>6}",
+        "{:<48} {:<8} {:>9} {:>12} {:>12} {:>6} {:>9} {:>9} {:>6}",
         "problem",
         "result",
         "first s",
         "value",
+        "bound",
+        "gap %",
         "best s",
         "wall s",
         "valid"
@@ -156,6 +170,7 @@ pub fn run(args: BenchArgs) -> ExitCode {
         }
         let (mut solved, mut valid) = (0, 0);
         let mut firsts = Vec::new();
+        let mut gaps: Vec<f64> = Vec::new();
         for (dpath, ppath) in &list {
             let label = format!(
                 "{}/{}",
@@ -173,8 +188,10 @@ pub fn run(args: BenchArgs) -> ExitCode {
             let o = plan_one(dpath, ppath, &args);
             if o.result != "solved" {
                 outln!(
-                    "{label:<48} {:<8} {:>9} {:>12} {:>9} {:>9.3}",
+                    "{label:<48} {:<8} {:>9} {:>12} {:>12} {:>6} {:>9} {:>9.3}",
                     o.result,
+                    "-",
+                    "-",
                     "-",
                     "-",
                     "-",
@@ -193,19 +210,28 @@ pub fn run(args: BenchArgs) -> ExitCode {
             let value = report.and_then(|r| r.value).unwrap_or(f64::NAN);
             let first = o.first.unwrap_or(o.wall);
             firsts.push(first);
+            let gap = o
+                .bound
+                .filter(|_| value.is_finite() && value > 0.0)
+                .map(|b| 100.0 * (value - b).max(0.0) / value);
+            gaps.extend(gap);
             outln!(
-                "{label:<48} {:<8} {first:>9.3} {value:>12.3} {:>9.3} {:>9.3} {:>6}",
+                "{label:<48} {:<8} {first:>9.3} {value:>12.3} {:>12} {:>6} {:>9.3} {:>9.3} {:>6}",
                 "solved",
+                o.bound.map_or("-".into(), |b| format!("{b:.3}")),
+                gap.map_or("-".into(), |g| format!("{g:.1}")),
                 o.best_at.unwrap_or(first),
                 o.wall,
                 if ok { "yes" } else { "NO" }
             );
         }
+        let mean_gap = (!gaps.is_empty()).then(|| gaps.iter().sum::<f64>() / gaps.len() as f64);
         outln!(
-            "{:<48} solved {solved}/{} valid {valid}/{solved} median first plan {}",
+            "{:<48} solved {solved}/{} valid {valid}/{solved} median first plan {} mean gap {}",
             format!("total {}", dir.display()),
             list.len(),
-            median(firsts).map_or("-".into(), |m| format!("{m:.3} s"))
+            median(firsts).map_or("-".into(), |m| format!("{m:.3} s")),
+            mean_gap.map_or("-".into(), |g| format!("{g:.1} %"))
         );
         all_total += list.len();
         all_solved += solved;

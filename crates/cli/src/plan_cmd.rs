@@ -64,6 +64,8 @@ struct Clock {
     last_report: Instant,
     /// The best plan so far, for the watchdog.
     best: Arc<Mutex<Option<(pddl::Plan, f64)>>>,
+    /// The planner's lower bound on the makespan, once told.
+    bound: Arc<Mutex<Option<f64>>>,
 }
 
 impl Observer for Clock {
@@ -90,6 +92,20 @@ impl Observer for Clock {
 
     fn budget_used(&self) -> Option<f64> {
         Some(self.start.elapsed().as_secs_f64() / self.limit.as_secs_f64().max(1e-9))
+    }
+
+    fn bound_known(&mut self, bound: &planner::MakespanBound) {
+        if self.verbose {
+            eprintln!(
+                "; makespan lower bound {:.3} (a chain of {} steps), after {:.3} s",
+                bound.makespan,
+                bound.chain,
+                self.start.elapsed().as_secs_f64()
+            );
+        }
+        if let Ok(mut b) = self.bound.lock() {
+            *b = Some(bound.makespan);
+        }
     }
 
     fn plan_found(&mut self, plan: &pddl::Plan, value: f64, progress: &Progress) {
@@ -147,6 +163,7 @@ pub fn run(args: PlanArgs) -> ExitCode {
     let limit = Duration::from_secs_f64(args.timeout);
     let search_limit = limit.saturating_sub(ENDING.min(limit.mul_f64(0.05)));
     let best = Arc::new(Mutex::new(None));
+    let bound = Arc::new(Mutex::new(None));
     let peak = Arc::new(AtomicUsize::new(0));
     let mut clock = Clock {
         start,
@@ -156,6 +173,7 @@ pub fn run(args: PlanArgs) -> ExitCode {
         verbose: args.verbose,
         last_report: start,
         best: best.clone(),
+        bound: bound.clone(),
     };
     let (tx, rx) = mpsc::channel();
     let solver = std::thread::Builder::new()
@@ -169,8 +187,8 @@ pub fn run(args: PlanArgs) -> ExitCode {
         eprintln!("cannot start the planner thread: {e}");
         return ExitCode::from(4);
     }
-    match wait_for_the_planner(&rx, start, limit, &best) {
-        Ok(result) => report(result, &args, start, &peak),
+    match wait_for_the_planner(&rx, start, limit, &best, &bound) {
+        Ok(result) => report(result, &args, start, &peak, &bound),
         Err(code) => code,
     }
 }
@@ -193,6 +211,7 @@ fn wait_for_the_planner(
     start: Instant,
     limit: Duration,
     best: &Mutex<Option<(pddl::Plan, f64)>>,
+    bound: &Mutex<Option<f64>>,
 ) -> Result<Result<Solved, planner::SolveError>, ExitCode> {
     let waited = limit.saturating_sub(start.elapsed());
     match rx.recv_timeout(waited) {
@@ -204,9 +223,10 @@ fn wait_for_the_planner(
                 Some((plan, value)) => {
                     out!("{plan}");
                     eprintln!(
-                        "; best value {value:.3}, {} steps, {:.3} s (time limit)",
+                        "; best value {value:.3}, {} steps, {:.3} s (time limit){}",
                         plan.steps.len(),
-                        start.elapsed().as_secs_f64()
+                        start.elapsed().as_secs_f64(),
+                        gap_note(value, bound)
                     );
                     0
                 }
@@ -228,6 +248,22 @@ fn wait_for_the_planner(
     }
 }
 
+/// `, lower bound B, gap G %` for the summary line, when the planner told a makespan bound
+/// (the value is then the makespan); the gap is `(value - bound) / value`.
+fn gap_note(value: f64, bound: &Mutex<Option<f64>>) -> String {
+    match bound.lock().ok().and_then(|b| *b) {
+        Some(b) => {
+            let gap = if value > 0.0 {
+                100.0 * (value - b).max(0.0) / value
+            } else {
+                0.0
+            };
+            format!(", lower bound {b:.3}, gap {gap:.1} %")
+        }
+        None => String::new(),
+    }
+}
+
 /// Prints the planner's result (the plan on stdout, the summary on stderr) and its exit
 /// code.
 fn report(
@@ -235,18 +271,21 @@ fn report(
     args: &PlanArgs,
     start: Instant,
     peak: &AtomicUsize,
+    bound: &Mutex<Option<f64>>,
 ) -> ExitCode {
     match result {
         Ok(Solved::Plan { best, stopped }) => {
             out!("{}", best.plan);
-            let why = stopped.map_or("search space exhausted".to_string(), |s| {
-                limit_name(s).to_string()
-            });
+            let why = stopped.map_or(
+                "search space exhausted or lower bound met".to_string(),
+                |s| limit_name(s).to_string(),
+            );
             eprintln!(
-                "; best value {:.3}, {} steps, {:.3} s ({why})",
+                "; best value {:.3}, {} steps, {:.3} s ({why}){}",
                 best.value,
                 best.plan.steps.len(),
-                start.elapsed().as_secs_f64()
+                start.elapsed().as_secs_f64(),
+                gap_note(best.value, bound)
             );
             ExitCode::SUCCESS
         }

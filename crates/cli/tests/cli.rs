@@ -334,9 +334,15 @@ fn bench_runs_each_problem_as_a_command_and_validates_its_plan() {
     };
     let p01 = row("p01.pddl");
     assert_eq!(
-        (p01[1].as_str(), p01[3].as_str(), p01[6].as_str()),
+        (p01[1].as_str(), p01[3].as_str(), p01[8].as_str()),
         ("solved", "86.001", "yes")
     );
+    // The makespan bound and the gap: the bound is below the plan's makespan.
+    let bound: f64 = p01[4]
+        .parse()
+        .unwrap_or_else(|_| panic!("bound column: {t}"));
+    assert!(bound > 0.0 && bound <= 86.001, "{t}");
+    assert!(p01[5].parse::<f64>().is_ok(), "{t}");
     assert_eq!(row("p03-unreachable.pddl")[1], "unsolvable");
     assert!(t.contains("overall solved 2/4 valid 2/2"), "{t}");
     let out = hpom(&["bench", "no/such/folder"]);
