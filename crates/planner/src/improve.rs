@@ -396,3 +396,88 @@ fn in_sequence(steps: Vec<Step>) -> Schedule {
         .collect();
     Schedule { steps }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ground::{GroundLimits, ground};
+    use crate::solve::to_plan;
+
+    const DOMAIN: &str = "(define (domain walk)
+  (:requirements :typing :durative-actions)
+  (:types place agent)
+  (:predicates (at ?r - agent ?p - place) (link ?a ?b - place) (visited ?p - place))
+  (:durative-action move
+    :parameters (?r - agent ?a ?b - place)
+    :duration (= ?duration 1)
+    :condition (and (at start (at ?r ?a)) (over all (link ?a ?b)))
+    :effect (and (at start (not (at ?r ?a))) (at end (at ?r ?b)) (at end (visited ?b)))))";
+
+    const PROBLEM: &str = "(define (problem p) (:domain walk)
+  (:objects a b c - place r s - agent)
+  (:init (at r a) (at s a) (link a b) (link b c) (link a c))
+  (:goal (and (visited b) (visited c))))";
+
+    /// Keeps one incumbent and records what is reported.
+    struct Keep {
+        incumbent: Schedule,
+        reported: Vec<Schedule>,
+    }
+
+    impl Control for Keep {
+        fn check(&mut self, _: &Progress) -> Option<Stop> {
+            None
+        }
+        fn improved(&mut self, plan: &Schedule, _: &Progress) {
+            self.reported.push(plan.clone());
+        }
+        fn incumbent(&self) -> Option<Schedule> {
+            Some(self.incumbent.clone())
+        }
+    }
+
+    #[test]
+    fn a_late_goal_moves_to_the_idle_agent_and_the_candidate_validates() {
+        let d = pddl::parse_domain(DOMAIN).unwrap_or_else(|e| panic!("{e:?}"));
+        let p = pddl::parse_problem(PROBLEM).unwrap_or_else(|e| panic!("{e:?}"));
+        let task = ground(&d, &p, &GroundLimits::default()).unwrap_or_else(|e| panic!("{e}"));
+        let step = |args: [&str; 3], time: f64| Step {
+            action: task
+                .find_action("move", &args)
+                .unwrap_or_else(|| panic!("no (move {args:?})")),
+            time,
+            duration: Some(1.0),
+        };
+        // r does both goals, one after the other; s idles.
+        let incumbent = Schedule {
+            steps: vec![step(["r", "a", "b"], 0.0), step(["r", "b", "c"], 1.001)],
+        };
+        let mut control = Keep {
+            incumbent,
+            reported: Vec::new(),
+        };
+        let mut improver = Improver::new(&task, true).unwrap_or_else(|| panic!("applies"));
+        for _ in 0..8 {
+            assert_eq!(improver.turn(&task, &mut control), None);
+        }
+        let best = control
+            .reported
+            .iter()
+            .filter_map(|c| compress(&task, c))
+            .min_by(|a, b| a.makespan().total_cmp(&b.makespan()))
+            .unwrap_or_else(|| panic!("no candidate reported"));
+        assert!((best.makespan() - 1.0).abs() < 1e-9, "{best:?}");
+        let plan = to_plan(&task, &best);
+        let report = validate::validate(&d, &p, &plan, &validate::Options::default());
+        assert!(report.valid, "{plan}\n{:?}", report.failure);
+        assert!(plan.to_string().contains("(move s a c)"), "{plan}");
+    }
+
+    #[test]
+    fn it_does_not_apply_to_other_metrics() {
+        let d = pddl::parse_domain(DOMAIN).unwrap_or_else(|e| panic!("{e:?}"));
+        let p = pddl::parse_problem(PROBLEM).unwrap_or_else(|e| panic!("{e:?}"));
+        let task = ground(&d, &p, &GroundLimits::default()).unwrap_or_else(|e| panic!("{e}"));
+        assert!(Improver::new(&task, false).is_none());
+    }
+}
