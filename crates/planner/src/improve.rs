@@ -41,6 +41,21 @@ const REPAIR_EXPANSIONS: u64 = 4000;
 /// How many of the latest goals each incumbent's moves start from.
 const LATEST_GOALS: usize = 12;
 
+/// Moves of one turn at most (a turn comes after each search configuration's slice).
+const MOVES_PER_TURN: usize = 16;
+
+/// How one move went.
+enum Tried {
+    /// The caller asked to stop.
+    Stopped(Stop),
+    /// The incumbent improved.
+    Improved,
+    /// Tried, no better.
+    NoBetter,
+    /// Nothing to try: no incumbent, or every move on it tried.
+    Idle,
+}
+
 /// One destroy-and-repair move.
 #[derive(Clone, Debug)]
 struct Move {
@@ -91,25 +106,43 @@ impl Improver {
         })
     }
 
-    /// One move from the incumbent, if there is one to try; `Some` when the caller asked
-    /// to stop during it.
+    /// Up to [`MOVES_PER_TURN`] moves from the incumbent, until one improves it; `Some`
+    /// when the caller asked to stop during them.
     pub(crate) fn turn(&mut self, task: &Task, control: &mut dyn Control) -> Option<Stop> {
-        let incumbent = control.incumbent()?;
+        for _ in 0..MOVES_PER_TURN {
+            match self.one_move(task, control) {
+                Tried::Stopped(stop) => return Some(stop),
+                Tried::Improved | Tried::Idle => return None,
+                Tried::NoBetter => {}
+            }
+        }
+        None
+    }
+
+    /// One move from the incumbent.
+    fn one_move(&mut self, task: &Task, control: &mut dyn Control) -> Tried {
+        let Some(incumbent) = control.incumbent() else {
+            return Tried::Idle;
+        };
         let makespan = incumbent.makespan();
         if makespan.to_bits() != self.built_for.to_bits() {
             self.built_for = makespan;
             self.moves = self.moves_for(task, &incumbent);
         }
-        let m = self.moves.pop()?;
+        let Some(m) = self.moves.pop() else {
+            return Tried::Idle;
+        };
         let mut sub = Sub {
             parent: control,
             stop: None,
         };
         let candidate = apply(task, &incumbent, &m, &mut sub);
         if let Some(stop) = sub.stop {
-            return Some(stop);
+            return Tried::Stopped(stop);
         }
-        let candidate = candidate?;
+        let Some(candidate) = candidate else {
+            return Tried::NoBetter;
+        };
         let better = compress(task, &candidate)
             .is_some_and(|c| c.makespan() < makespan - TICK / 2.0)
             || candidate.makespan() < makespan - TICK / 2.0;
@@ -119,8 +152,12 @@ impl Improver {
                 ..Progress::default()
             };
             control.improved(&candidate, &progress);
+            let now = control.incumbent().map_or(makespan, |s| s.makespan());
+            if now < makespan {
+                return Tried::Improved;
+            }
         }
-        None
+        Tried::NoBetter
     }
 
     /// The moves from `plan`, the one to try first last.

@@ -617,7 +617,7 @@ fn main_thread(
 /// first plan (depots p09 of IPC 2002) is not slowed by the others. Expansions, not
 /// seconds, decide the turns, so a single thread is repeatable; the time limit only decides
 /// how far it gets. Once there is an incumbent, the plan-neighbourhood improvement
-/// ([`crate::improve`]) takes a turn of one move after each round of the configurations.
+/// ([`crate::improve`]) takes a turn of a few moves after each configuration's slice.
 fn take_turns(
     task: &Task,
     configs: &[search::Options],
@@ -670,16 +670,13 @@ fn take_turns(
                     live -= 1;
                 }
             }
+            if let Some(stop) = improver.as_mut().and_then(|i| i.turn(task, control)) {
+                turns.stopped = (stop != Stop::Budget).then_some(stop);
+                return turns;
+            }
             if control.finished() {
                 return turns;
             }
-        }
-        if let Some(stop) = improver.as_mut().and_then(|i| i.turn(task, control)) {
-            turns.stopped = (stop != Stop::Budget).then_some(stop);
-            return turns;
-        }
-        if control.finished() {
-            return turns;
         }
     }
     turns
