@@ -8,8 +8,11 @@
 //! [`SolveError::InvalidPlan`], never an output. Deterministic with one thread
 //! ([`SolveOptions::threads`]): the same input and options give the same plans.
 //!
-//! Design: docs/design/planner-search.md (search, heuristics, configurations, slack removal)
-//! and docs/design/grounding.md (the ground task and the grounder).
+//! Design: docs/design/planner-search.md (search, heuristics, configurations, slack removal),
+//! docs/design/grounding.md (the ground task and the grounder) and
+//! docs/design/planner-round-three.md (threads that never lose what one thread finds, the
+//! makespan lower bound of [`bound`], the plan-neighbourhood improvement of the anytime
+//! phase).
 
 pub mod bound;
 pub mod ground;
