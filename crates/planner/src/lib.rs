@@ -8,10 +8,15 @@
 //! [`SolveError::InvalidPlan`], never an output. Deterministic with one thread
 //! ([`SolveOptions::threads`]): the same input and options give the same plans.
 //!
-//! Design: docs/design/planner-search.md (search, heuristics, configurations, slack removal)
-//! and docs/design/grounding.md (the ground task and the grounder).
+//! Design: docs/design/planner-search.md (search, heuristics, configurations, slack removal),
+//! docs/design/grounding.md (the ground task and the grounder) and
+//! docs/design/planner-round-three.md (threads that never lose what one thread finds, the
+//! makespan lower bound of [`bound`], the plan-neighbourhood improvement of the anytime
+//! phase).
 
+pub mod bound;
 pub mod ground;
+mod improve;
 pub mod relaxed;
 pub mod schedule;
 pub mod search;
@@ -19,6 +24,7 @@ pub mod solve;
 pub mod task;
 pub mod temporal;
 
+pub use bound::{MakespanBound, makespan_bound};
 pub use ground::{GroundError, GroundLimits, ground};
 pub use solve::{Found, Observer, SolveError, SolveOptions, Solved, solve};
 pub use task::*;
