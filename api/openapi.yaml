@@ -1593,16 +1593,6 @@ components:
         status:
           description: '`waiting_operator`, `running` or `finished`.'
           type: string
-        steps:
-          description: |-
-            With `?view=full`: who did each step of the session, oldest first (its entries of
-            the audit trail: the operator's actions, sign-offs and telemetry; the automatic
-            stages are the service's and are not listed).
-          items:
-            $ref: '#/components/schemas/StepView'
-          type:
-          - array
-          - 'null'
         updated_at:
           description: When its last transition was committed.
           type: string
@@ -1775,29 +1765,6 @@ components:
       - operator
       - automatic
       type: string
-    StepView:
-      description: One step of a session as the audit trail recorded it.
-      properties:
-        actor:
-          description: Who did it (an API key holder's name; `local` without keys).
-          type: string
-        at:
-          description: When, ISO 8601 UTC with milliseconds.
-          type: string
-        revision:
-          description: The session's revision the step produced.
-          format: int64
-          type:
-          - integer
-          - 'null'
-        what:
-          description: What it was (`action accept`, `signed off iteration 2 sha256 …`).
-          type: string
-      required:
-      - actor
-      - what
-      - at
-      type: object
     TelemetryAccepted:
       description: |-
         The answer to a telemetry report: its reconciliation, and whether a new planning round

@@ -61,24 +61,6 @@ pub struct SessionView {
     pub created_at: String,
     /// When its last transition was committed.
     pub updated_at: String,
-    /// With `?view=full`: who did each step of the session, oldest first (its entries of
-    /// the audit trail: the operator's actions, sign-offs and telemetry; the automatic
-    /// stages are the service's and are not listed).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub steps: Option<Vec<StepView>>,
-}
-
-/// One step of a session as the audit trail recorded it.
-#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
-pub struct StepView {
-    /// The session's revision the step produced.
-    pub revision: Option<i64>,
-    /// Who did it (an API key holder's name; `local` without keys).
-    pub actor: String,
-    /// What it was (`action accept`, `signed off iteration 2 sha256 …`).
-    pub what: String,
-    /// When, ISO 8601 UTC with milliseconds.
-    pub at: String,
 }
 
 /// What the session waits for; `has_fine_plan` is asked only where it matters (it reads
@@ -144,29 +126,7 @@ fn view(s: store::SessionSummary, full: Option<Value>) -> SessionView {
         state: full.map_or(s.summary, |v| store::JsonText::from_value(&v)),
         created_at: time(s.created_at),
         updated_at: time(s.updated_at),
-        steps: None,
     }
-}
-
-/// Who did each step of session `id` (its first 1000 entries of the audit trail).
-async fn steps(state: &AppState, id: SessionId) -> Result<Vec<StepView>, ApiError> {
-    let filter = store::AuditFilter {
-        session: Some(id),
-        limit: 1000,
-        ..store::AuditFilter::default()
-    };
-    Ok(state
-        .store
-        .list_audit(&filter)
-        .await?
-        .into_iter()
-        .map(|e| StepView {
-            revision: e.entry.revision,
-            actor: e.entry.actor,
-            what: e.entry.what,
-            at: time(e.at),
-        })
-        .collect())
 }
 
 /// A session to create with `POST /api/v1/sessions`.
@@ -597,9 +557,7 @@ pub async fn get(
         }
         SessionViewKind::Full => {
             let (s, full) = state.sessions.full_state(id).await?;
-            let mut v = view(s, Some(full));
-            v.steps = Some(steps(&state, id).await?);
-            Ok(Json(v))
+            Ok(Json(view(s, Some(full))))
         }
     }
 }

@@ -164,21 +164,6 @@ async fn trail(app: &TestApp, job: &str, id: &str) {
         }
     }
     assert_eq!(seen, seqs);
-    // The session's full view says who did each step.
-    let full = app
-        .with_key(Some(VERA))
-        .get(&format!("/api/v1/sessions/{id}?view=full"))
-        .await;
-    let steps = full.body["steps"].as_array().unwrap();
-    assert!(
-        steps
-            .iter()
-            .any(|s| s["actor"] == "Ana Li" && s["what"] == "action proceed"),
-        "{steps:?}"
-    );
-    let last = steps.last().unwrap();
-    assert_eq!(last["actor"], "Ben Wu");
-    assert_eq!(last["revision"], now.body["revision"]);
     // The session's events name the operator of each action.
     let events = app
         .with_key(Some(VERA))
