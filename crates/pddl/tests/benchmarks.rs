@@ -4,22 +4,9 @@
 
 use std::path::{Path, PathBuf};
 
-fn root() -> Option<PathBuf> {
-    let root = std::env::var_os("HPOM_BENCHMARKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/benchmarks")
-        });
-    if root.is_dir() {
-        Some(root)
-    } else {
-        eprintln!(
-            "skipping: no benchmarks at {} (set HPOM_BENCHMARKS)",
-            root.display()
-        );
-        None
-    }
-}
+#[path = "../../../tests/support/benchmarks.rs"]
+mod shared;
+use shared::root;
 
 /// Each problem file with the domain file that belongs to it.
 fn pairs(root: &Path) -> Vec<(PathBuf, PathBuf)> {

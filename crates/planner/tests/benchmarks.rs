@@ -7,25 +7,9 @@ use planner::{GroundLimits, Task, ground};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-fn root() -> Option<PathBuf> {
-    let root = std::env::var_os("HPOM_BENCHMARKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/benchmarks"
-            ))
-        });
-    if root.is_dir() {
-        Some(root)
-    } else {
-        eprintln!(
-            "skipping: no benchmarks at {} (set HPOM_BENCHMARKS)",
-            root.display()
-        );
-        None
-    }
-}
+#[path = "../../../tests/support/benchmarks.rs"]
+mod shared;
+use shared::root;
 
 /// Each problem file with the domain file that belongs to it, sorted.
 fn pairs(root: &Path) -> Vec<(PathBuf, PathBuf)> {

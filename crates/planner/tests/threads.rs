@@ -8,27 +8,10 @@
 
 use planner::search::{Progress, Stop};
 use planner::{MakespanBound, Observer, SolveOptions, Solved};
-use std::path::PathBuf;
 
-fn root() -> Option<PathBuf> {
-    let root = std::env::var_os("HPOM_BENCHMARKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/benchmarks"
-            ))
-        });
-    if root.is_dir() {
-        Some(root)
-    } else {
-        eprintln!(
-            "skipping: no benchmarks at {} (set HPOM_BENCHMARKS)",
-            root.display()
-        );
-        None
-    }
-}
+#[path = "../../../tests/support/benchmarks.rs"]
+mod shared;
+use shared::root;
 
 /// Stops after `limit` checks; keeps every plan's value and the bound.
 #[derive(Default)]

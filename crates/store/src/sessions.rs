@@ -763,22 +763,11 @@ impl Store {
                 id: job.to_string(),
             });
         }
-        let rows: Vec<SummaryRow> = sqlx::query_as(
-            "SELECT id, job_id, stage, status, revision, iteration, summary, last_error,
-                    created_at, updated_at
-             FROM sessions WHERE job_id = $1 AND ($2 IS NULL OR id < $2)
-             ORDER BY id DESC LIMIT $3",
-        )
-        .bind(job.to_string())
-        .bind(page.sql_before())
-        .bind(page.sql_limit() + 1)
-        .fetch_all(&self.pool)
-        .await?;
-        let items = rows
-            .into_iter()
-            .map(SummaryRow::into_summary)
-            .collect::<Result<Vec<_>>>()?;
-        Ok(Page::from_rows(items, &page, |s| s.id.0))
+        let filter = SessionFilter {
+            job: Some(job),
+            ..SessionFilter::default()
+        };
+        self.find_sessions(&filter, page).await
     }
 
     /// Sessions across jobs, newest first, as `filter` selects them (a page of

@@ -373,51 +373,30 @@ pub enum WaitingForFilter {
     Worker,
 }
 
-/// A session's stage, as a filter.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum StageFilter {
-    /// `operation_planning`.
-    OperationPlanning,
-    /// `coarse_behaviors`.
-    CoarseBehaviors,
-    /// `instruction_generation`.
-    InstructionGeneration,
-    /// `instruction_expansion`.
-    InstructionExpansion,
-    /// `problem_construction`.
-    ProblemConstruction,
-    /// `solving`.
-    Solving,
-    /// `consistency_analysis`.
-    ConsistencyAnalysis,
-    /// `awaiting_revision`.
-    AwaitingRevision,
-    /// `accepted`.
-    Accepted,
-    /// `cancelled`.
-    Cancelled,
-    /// `failed`.
-    Failed,
-}
+/// A session's stage, as a filter: one of [`Stage::ALL`] by its [`Stage::name`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(transparent)]
+pub struct StageFilter(Stage);
 
 impl StageFilter {
     fn stage(self) -> Stage {
-        match self {
-            StageFilter::OperationPlanning => Stage::OperationPlanning,
-            StageFilter::CoarseBehaviors => Stage::CoarseBehaviors,
-            StageFilter::InstructionGeneration => Stage::InstructionGeneration,
-            StageFilter::InstructionExpansion => Stage::InstructionExpansion,
-            StageFilter::ProblemConstruction => Stage::ProblemConstruction,
-            StageFilter::Solving => Stage::Solving,
-            StageFilter::ConsistencyAnalysis => Stage::ConsistencyAnalysis,
-            StageFilter::AwaitingRevision => Stage::AwaitingRevision,
-            StageFilter::Accepted => Stage::Accepted,
-            StageFilter::Cancelled => Stage::Cancelled,
-            StageFilter::Failed => Stage::Failed,
-        }
+        self.0
     }
 }
+
+// By hand, so that the document's list of stages is the model's own (`Stage::ALL`) and
+// cannot drift from it.
+impl utoipa::PartialSchema for StageFilter {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::schema::Schema> {
+        utoipa::openapi::schema::ObjectBuilder::new()
+            .schema_type(utoipa::openapi::schema::Type::String)
+            .description(Some("A session's stage, as a filter."))
+            .enum_values(Some(Stage::ALL.map(Stage::name)))
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for StageFilter {}
 
 /// The query of `GET /api/v1/sessions`.
 #[derive(Clone, Debug, Default, Deserialize, IntoParams)]
