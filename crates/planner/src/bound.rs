@@ -24,7 +24,8 @@
 //! resource contention); it is exact where one causal chain decides the makespan.
 
 use crate::search::TICK;
-use crate::task::{ActionKind, FactId, Formula, Task};
+use crate::task::{ActionKind, FactId, Task};
+use crate::temporal::{RelaxedParts, positive};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
@@ -54,14 +55,6 @@ impl MakespanBound {
     }
 }
 
-fn positive(f: &Formula, out: &mut Vec<FactId>) {
-    match f {
-        Formula::Lit(id, true) => out.push(*id),
-        Formula::And(fs) => fs.iter().for_each(|f| positive(f, out)),
-        _ => {}
-    }
-}
-
 /// One action of the relaxation.
 struct Relaxed {
     /// Conditions needed at the start (and over all).
@@ -75,52 +68,21 @@ struct Relaxed {
 }
 
 fn relax(task: &Task) -> Vec<Relaxed> {
-    let mut out = Vec::with_capacity(task.actions.len());
-    for a in &task.actions {
-        let mut r = Relaxed {
-            start: Vec::new(),
-            end: Vec::new(),
-            add_start: Vec::new(),
-            add_end: Vec::new(),
-            duration: 0.0,
+    let relaxed = |a: &crate::task::Action| {
+        let parts = RelaxedParts::of(&a.kind);
+        let duration = match &a.kind {
+            ActionKind::Instant(_) => 0.0,
+            ActionKind::Durative(d) => d.constant_bounds().map_or(0.0, |b| (b.min - TICK).max(0.0)),
         };
-        match &a.kind {
-            ActionKind::Instant(i) => {
-                r.start.extend_from_slice(&i.precondition.pos);
-                positive(&i.precondition.rest, &mut r.start);
-                r.add_start.extend_from_slice(&i.effects.add);
-                for c in &i.effects.conditional {
-                    r.add_start.extend_from_slice(&c.add);
-                }
-            }
-            ActionKind::Durative(d) => {
-                let own = |f: &FactId| d.start.add.binary_search(f).is_err();
-                r.start.extend_from_slice(&d.at_start.pos);
-                positive(&d.at_start.rest, &mut r.start);
-                let mut all = d.over_all.pos.clone();
-                positive(&d.over_all.rest, &mut all);
-                r.start.extend(all.into_iter().filter(own));
-                let mut end = d.at_end.pos.clone();
-                positive(&d.at_end.rest, &mut end);
-                r.end.extend(end.into_iter().filter(own));
-                r.add_start.extend_from_slice(&d.start.add);
-                r.add_end.extend_from_slice(&d.end.add);
-                for c in &d.start.conditional {
-                    r.add_start.extend_from_slice(&c.add);
-                }
-                for c in &d.end.conditional {
-                    r.add_end.extend_from_slice(&c.add);
-                }
-                r.duration = d.constant_bounds().map_or(0.0, |b| (b.min - TICK).max(0.0));
-            }
+        Relaxed {
+            start: parts.start,
+            end: parts.end,
+            add_start: parts.add_start,
+            add_end: parts.add_end,
+            duration,
         }
-        for v in [&mut r.start, &mut r.end] {
-            v.sort_unstable();
-            v.dedup();
-        }
-        out.push(r);
-    }
-    out
+    };
+    task.actions.iter().map(relaxed).collect()
 }
 
 /// Non-negative times as ordered keys (the bits of a non-negative `f64` order as it does).

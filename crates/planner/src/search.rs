@@ -718,6 +718,16 @@ impl<'a> Engine<'a> {
         self.invariants_hold(&n).then_some(n)
     }
 
+    /// `s` advanced until nothing runs (its actions' ends and the timed literals before
+    /// them), or `None` if an end or an invariant fails on the way.
+    fn run_to_end(&self, s: &State) -> Option<State> {
+        let mut s = self.advance(s)?;
+        while !s.running.is_empty() {
+            s = self.advance(&s)?;
+        }
+        Some(s)
+    }
+
     fn is_goal(&self, s: &State) -> bool {
         if !s.running.is_empty() {
             return false;
@@ -891,6 +901,75 @@ impl<'a> Engine<'a> {
         result
     }
 
+    /// Stores `child` (reached from node `idx`, of estimate `h`, by `op`) and queues it,
+    /// unless it reaches `bound` or a state as good was seen.
+    #[allow(clippy::too_many_arguments)]
+    fn enqueue(
+        &mut self,
+        idx: u32,
+        h: u32,
+        op: Op,
+        child: State,
+        preferred: bool,
+        bound: f64,
+        options: &Options,
+    ) {
+        // One action at a time, a state with an action running has one successor,
+        // the advance to its end: the start and the advances to the end are taken as
+        // one step, so that only states at rest are evaluated (half as many).
+        let (child, started) = if options.sequential && !child.running.is_empty() {
+            let Some(done) = self.run_to_end(&child) else {
+                return;
+            };
+            (done, Some(child))
+        } else {
+            (child, None)
+        };
+        if child.last.unwrap_or(0.0) >= bound - TICK / 2.0 {
+            return;
+        }
+        let key = self.key(&child);
+        // The started state, if any, is stored (for the plan's steps) just before.
+        let new_idx = (self.nodes.len() + usize::from(started.is_some())) as u32;
+        match self.seen.get(&key).copied() {
+            Some(old) => {
+                let old_t = self.nodes[old as usize].state.last.unwrap_or(0.0);
+                if old_t <= child.last.unwrap_or(0.0) {
+                    return;
+                }
+                self.nodes[old as usize].replaced = true;
+                self.seen.insert(key, new_idx);
+            }
+            None => {
+                self.progress.memory += Self::node_bytes(&child) + key.len() * 8;
+                self.seen.insert(key, new_idx);
+            }
+        }
+        let (parent, op) = match started {
+            Some(started) => {
+                self.progress.memory += Self::node_bytes(&started);
+                // Never queued: it is only a link of the plan's chain.
+                self.nodes.push(Node {
+                    state: started,
+                    parent: idx,
+                    op,
+                    h: Some(Some(h)),
+                    replaced: false,
+                });
+                (new_idx - 1, Op::Advance)
+            }
+            None => (idx, op),
+        };
+        self.nodes.push(Node {
+            state: child,
+            parent,
+            op,
+            h: None,
+            replaced: false,
+        });
+        self.push(h, new_idx, preferred, options.time_ties);
+    }
+
     fn search_on(
         &mut self,
         options: &Options,
@@ -967,39 +1046,13 @@ impl<'a> Engine<'a> {
             self.successors(&state, options.sequential, succ);
             self.progress.generated += succ.len() as u64;
             for (op, child) in succ.drain(..) {
-                if child.last.unwrap_or(0.0) >= bound - TICK / 2.0 {
-                    continue;
-                }
-                let key = self.key(&child);
                 let preferred = match op {
                     Op::Start { action, .. } | Op::Instant { action, .. } => {
                         est.helpful.contains(&action)
                     }
                     _ => est.waits || !state.running.is_empty(),
                 };
-                let new_idx = self.nodes.len() as u32;
-                match self.seen.get(&key).copied() {
-                    Some(old) => {
-                        let old_t = self.nodes[old as usize].state.last.unwrap_or(0.0);
-                        if old_t <= child.last.unwrap_or(0.0) {
-                            continue;
-                        }
-                        self.nodes[old as usize].replaced = true;
-                        self.seen.insert(key, new_idx);
-                    }
-                    None => {
-                        self.progress.memory += Self::node_bytes(&child) + key.len() * 8;
-                        self.seen.insert(key, new_idx);
-                    }
-                }
-                self.nodes.push(Node {
-                    state: child,
-                    parent: idx,
-                    op,
-                    h: None,
-                    replaced: false,
-                });
-                self.push(h, new_idx, preferred, options.time_ties);
+                self.enqueue(idx, h, op, child, preferred, bound, options);
             }
         }
         let plans = std::mem::take(&mut self.run.plans);

@@ -59,6 +59,11 @@ pub struct TemporalRelaxation {
     toggles: Vec<Vec<(Micros, bool, usize)>>,
     goal: Vec<FactId>,
     goal_windows: Vec<u32>,
+    /// For each action, how many ordinary conditions it waits on (the sweep's counters
+    /// start from these).
+    conditions: Vec<u32>,
+    /// The actions with no ordinary conditions.
+    unconditioned: Vec<u32>,
 }
 
 /// Reusable buffers.
@@ -71,13 +76,73 @@ pub struct TemporalScratch {
     marked: Vec<bool>,
     in_plan: Vec<bool>,
     intervals: Vec<Vec<(Micros, Micros)>>,
+    /// The ordinary facts true now, in id order: the sweep's first events, kept out of the
+    /// heap (see [`TemporalRelaxation::evaluate`]).
+    now_facts: Vec<u32>,
 }
 
-fn positive(f: &Formula, out: &mut Vec<FactId>) {
+/// The facts `f` needs true: its positive literals, through conjunctions.
+pub(crate) fn positive(f: &Formula, out: &mut Vec<FactId>) {
     match f {
         Formula::Lit(id, true) => out.push(*id),
         Formula::And(fs) => fs.iter().for_each(|f| positive(f, out)),
         _ => {}
+    }
+}
+
+/// What a delete relaxation keeps of one action (this one and [`crate::bound`]'s): the
+/// positive facts it needs at its start (at-start and over-all conditions its own start
+/// does not add), at its end (likewise), and the facts it adds at each, conditional
+/// effects included. Conditions are sorted and without repeats.
+pub(crate) struct RelaxedParts {
+    pub(crate) start: Vec<FactId>,
+    pub(crate) end: Vec<FactId>,
+    pub(crate) add_start: Vec<FactId>,
+    pub(crate) add_end: Vec<FactId>,
+}
+
+impl RelaxedParts {
+    pub(crate) fn of(kind: &ActionKind) -> Self {
+        let mut r = RelaxedParts {
+            start: Vec::new(),
+            end: Vec::new(),
+            add_start: Vec::new(),
+            add_end: Vec::new(),
+        };
+        match kind {
+            ActionKind::Instant(i) => {
+                r.start.extend_from_slice(&i.precondition.pos);
+                positive(&i.precondition.rest, &mut r.start);
+                r.add_start.extend_from_slice(&i.effects.add);
+                for c in &i.effects.conditional {
+                    r.add_start.extend_from_slice(&c.add);
+                }
+            }
+            ActionKind::Durative(d) => {
+                let own = |f: &FactId| d.start.add.binary_search(f).is_err();
+                r.start.extend_from_slice(&d.at_start.pos);
+                positive(&d.at_start.rest, &mut r.start);
+                let mut all = d.over_all.pos.clone();
+                positive(&d.over_all.rest, &mut all);
+                r.start.extend(all.into_iter().filter(own));
+                let mut end = d.at_end.pos.clone();
+                positive(&d.at_end.rest, &mut end);
+                r.end.extend(end.into_iter().filter(own));
+                r.add_start.extend_from_slice(&d.start.add);
+                r.add_end.extend_from_slice(&d.end.add);
+                for c in &d.start.conditional {
+                    r.add_start.extend_from_slice(&c.add);
+                }
+                for c in &d.end.conditional {
+                    r.add_end.extend_from_slice(&c.add);
+                }
+            }
+        }
+        for v in [&mut r.start, &mut r.end] {
+            v.sort_unstable();
+            v.dedup();
+        }
+        r
     }
 }
 
@@ -126,43 +191,32 @@ impl TemporalRelaxation {
         };
         let mut actions = Vec::with_capacity(task.actions.len());
         for a in &task.actions {
+            let parts = RelaxedParts::of(&a.kind);
             let mut r = RelaxedAction {
                 pre_start: Vec::new(),
                 pre_end: Vec::new(),
                 win_start: Vec::new(),
                 win_all: Vec::new(),
                 win_end: Vec::new(),
-                add_start: Vec::new(),
-                add_end: Vec::new(),
+                add_start: parts.add_start,
+                add_end: parts.add_end,
                 duration: 0,
             };
             match &a.kind {
-                ActionKind::Instant(i) => {
-                    let mut pre = i.precondition.pos.clone();
-                    positive(&i.precondition.rest, &mut pre);
-                    split(&pre, &mut r.pre_start, &mut r.win_start);
-                    r.add_start.extend_from_slice(&i.effects.add);
-                    for c in &i.effects.conditional {
-                        r.add_start.extend_from_slice(&c.add);
-                    }
-                }
+                ActionKind::Instant(_) => split(&parts.start, &mut r.pre_start, &mut r.win_start),
                 ActionKind::Durative(d) => {
-                    let mut pre = d.at_start.pos.clone();
-                    positive(&d.at_start.rest, &mut pre);
-                    split(&pre, &mut r.pre_start, &mut r.win_start);
-                    let own = |f: &&FactId| d.start.add.binary_search(f).is_err();
-                    let all: Vec<FactId> = d.over_all.pos.iter().filter(own).copied().collect();
-                    split(&all, &mut r.pre_start, &mut r.win_all);
-                    let end: Vec<FactId> = d.at_end.pos.iter().filter(own).copied().collect();
-                    split(&end, &mut r.pre_end, &mut r.win_end);
-                    r.add_start.extend_from_slice(&d.start.add);
-                    r.add_end.extend_from_slice(&d.end.add);
-                    for c in &d.start.conditional {
-                        r.add_start.extend_from_slice(&c.add);
-                    }
-                    for c in &d.end.conditional {
-                        r.add_end.extend_from_slice(&c.add);
-                    }
+                    // A window fact needed over all must hold for the whole duration, not
+                    // only at the start: those are told apart here.
+                    let mut all = d.over_all.pos.clone();
+                    positive(&d.over_all.rest, &mut all);
+                    all.sort_unstable();
+                    let (over_all, at_start): (Vec<FactId>, Vec<FactId>) = parts
+                        .start
+                        .iter()
+                        .partition(|f| all.binary_search(f).is_ok());
+                    split(&at_start, &mut r.pre_start, &mut r.win_start);
+                    split(&over_all, &mut r.pre_start, &mut r.win_all);
+                    split(&parts.end, &mut r.pre_end, &mut r.win_end);
                     r.duration = d
                         .constant_bounds()
                         .map(|b| micros(b.min.max(0.0)))
@@ -187,6 +241,13 @@ impl TemporalRelaxation {
         positive(&task.goal.rest, &mut goal_all);
         let (mut goal, mut goal_windows) = (Vec::new(), Vec::new());
         split(&goal_all, &mut goal, &mut goal_windows);
+        let conditions: Vec<u32> = actions
+            .iter()
+            .map(|a| (a.pre_start.len() + a.pre_end.len()) as u32)
+            .collect();
+        let unconditioned = (0..actions.len() as u32)
+            .filter(|&i| conditions[i as usize] == 0)
+            .collect();
         TemporalRelaxation {
             actions,
             consumers,
@@ -195,6 +256,8 @@ impl TemporalRelaxation {
             toggles,
             goal,
             goal_windows,
+            conditions,
+            unconditioned,
         }
     }
 
@@ -292,21 +355,22 @@ impl TemporalRelaxation {
         s.time.resize(n, NEVER);
         s.supporter.clear();
         s.supporter.resize(n, u32::MAX);
-        s.waiting.clear();
-        s.waiting.extend(
-            self.actions
-                .iter()
-                .map(|a| (a.pre_start.len() + a.pre_end.len()) as u32),
-        );
+        s.waiting.clone_from(&self.conditions);
         s.start_at.clear();
         s.start_at.resize(self.actions.len(), NEVER);
         let mut queue: BinaryHeap<Reverse<(Micros, u32)>> = BinaryHeap::new();
+        // The facts true now are most of the sweep's events and all come first: a sorted
+        // list merged with the heap pops them in the heap's own order (time, then id)
+        // without pushing each one.
+        s.now_facts.clear();
         for f in facts.iter() {
             if f.index() < n && self.window_of[f.index()].is_none() {
                 s.time[f.index()] = now;
-                queue.push(Reverse((now, f.0)));
+                s.now_facts.push(f.0);
             }
         }
+        s.now_facts.sort_unstable();
+        let mut next_now = 0;
         for &(f, t) in pending {
             let t = micros(t);
             if f.index() < n && t < s.time[f.index()] {
@@ -325,12 +389,26 @@ impl TemporalRelaxation {
             }
         }
         // Actions with no ordinary conditions start as early as their windows allow.
-        for (i, a) in self.actions.iter().enumerate() {
-            if a.pre_start.is_empty() && a.pre_end.is_empty() {
-                self.schedule(i, now, now, s, &mut queue);
-            }
+        for &i in &self.unconditioned {
+            self.schedule(i as usize, now, now, s, &mut queue);
         }
-        while let Some(Reverse((t, f))) = queue.pop() {
+        loop {
+            let listed = s.now_facts.get(next_now).copied();
+            let (t, f) = match (listed, queue.peek()) {
+                (Some(f), Some(&Reverse(top))) if top < (now, f) => {
+                    queue.pop();
+                    top
+                }
+                (Some(f), _) => {
+                    next_now += 1;
+                    (now, f)
+                }
+                (None, Some(&Reverse(top))) => {
+                    queue.pop();
+                    top
+                }
+                (None, None) => break,
+            };
             if s.time[f as usize] != t {
                 continue;
             }
