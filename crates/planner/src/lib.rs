@@ -23,6 +23,7 @@ pub mod search;
 pub mod solve;
 pub mod task;
 pub mod temporal;
+mod timeline;
 
 pub use bound::{MakespanBound, makespan_bound};
 pub use ground::{GroundError, GroundLimits, ground};

@@ -12,6 +12,7 @@ use crate::improve::Improver;
 use crate::schedule::compress;
 use crate::search::{self, Control, Outcome, Progress, Schedule, Slice, Stop};
 use crate::task::{Expr, Task};
+use crate::timeline::{Timeline, Verdict};
 use pddl::{Domain, Name, Plan, PlanStep, Problem};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Mutex, mpsc};
@@ -180,15 +181,21 @@ impl Polish<'_> {
         if plan.steps.len() != n {
             return schedule.clone();
         }
-        let mut validations = 0;
+        let mut timeline = Timeline::new(self.task, &steps);
+        let (mut validations, mut plays) = (0, 0);
         let mut i = 0;
         while i < steps.len() && validations < 4 * n {
             if needed.get(i).copied().unwrap_or(false) {
                 i += 1;
                 continue;
             }
-            if validations % 32 == 0 && stop() {
+            if (validations + plays) % 32 == 0 && stop() {
                 break;
+            }
+            // The model's answer first: a candidate it sees fail is not validated.
+            if plays < 8 * n && !may_drop(&timeline, i, &needed, &mut plays) {
+                i += 1;
+                continue;
             }
             let mut candidate = steps.clone();
             candidate.remove(i);
@@ -225,6 +232,7 @@ impl Polish<'_> {
             if accepted {
                 steps = candidate;
                 needed = indispensable(self.task, &steps);
+                timeline = Timeline::new(self.task, &steps);
             } else {
                 for (k, step) in removed.into_iter().rev() {
                     plan.steps.insert(k, step);
@@ -278,6 +286,32 @@ impl Checker<'_> {
             self.observer.plan_found(&found.plan, found.value, progress);
             self.best = Some(found);
             self.shared.offer(&schedule);
+        }
+    }
+}
+
+/// Whether dropping step `i` (and the steps not `needed` that then fail, in turn) may leave
+/// a plan that reaches the goal, as the planner's model plays it ([`Timeline`]): `false`
+/// only when the model sees it fail, so the validator is not asked. Counts its plays (at
+/// most one per step of the plan; past that, the validator decides).
+fn may_drop(timeline: &Timeline<'_>, i: usize, needed: &[bool], plays: &mut usize) -> bool {
+    let limit = *plays + needed.len();
+    let mut skip = vec![false; needed.len()];
+    skip[i] = true;
+    loop {
+        if *plays >= limit {
+            return true;
+        }
+        *plays += 1;
+        match timeline.without(&skip) {
+            None | Some(Verdict::Reaches) => return true,
+            Some(Verdict::MissesGoal) => return false,
+            Some(Verdict::Fails(j)) => {
+                if j < i || skip.get(j).is_none_or(|&s| s) || needed[j] {
+                    return false;
+                }
+                skip[j] = true;
+            }
         }
     }
 }
@@ -479,7 +513,7 @@ pub fn solve(
         maximize,
     };
     let mut checker = Checker {
-        phase_share: if task.tils.is_empty() { 0.5 } else { 0.15 },
+        phase_share: first_plan_share(&task, threads),
         share_needs_plan: false,
         own_makespan: search_options.bound,
         polish: polish(&task),
@@ -541,6 +575,21 @@ pub fn solve(
         return Ok(unsolvable(task, Outcome::Exhausted));
     }
     Ok(unsolvable(task, turns.outcome))
+}
+
+/// The share of the budget after which thread 0's first-plan search (one action at a time)
+/// gives way to the improvement configurations, if it has no plan by then. With one thread
+/// it is half (a fifth and less where timed literals make the temporal guidance of the
+/// configurations the better bet). With more threads those configurations already run on
+/// the others from the start, so thread 0 keeps searching for its first plan to the end:
+/// a shared machine slows it, and a share measured by the clock would stop it short of
+/// where it gets alone (depots p05 of IPC 2002 at 10 s, first plan at 4.6 s alone).
+fn first_plan_share(task: &Task, threads: usize) -> f64 {
+    match (threads, task.tils.is_empty()) {
+        (0 | 1, true) => 0.5,
+        (0 | 1, false) => 0.15,
+        _ => 1.0,
+    }
 }
 
 /// Whether the value of a plan is its makespan: no metric, or minimising `(total-time)`.

@@ -128,8 +128,25 @@ enum Ground {
 }
 
 /// What identifies a step's grounding: its action, its arguments, and its duration when
-/// the action is durative (the duration is a number in its constraints and effects).
-type StepKey = (String, Vec<String>, Option<u64>);
+/// the action is durative (the duration is a number in its constraints and effects), as
+/// one string (names hold no spaces), so that a step grounded before is found without
+/// allocating: a planner validates thousands of variants of one long plan.
+type StepKey = String;
+
+/// Writes `step`'s [`StepKey`] into `key`.
+fn step_key(step: &pddl::plan::PlanStep, durative: bool, key: &mut String) {
+    use std::fmt::Write;
+    key.clear();
+    key.push_str(step.action.as_str());
+    for a in &step.args {
+        key.push(' ');
+        key.push_str(a.as_str());
+    }
+    if let Some(d) = step.duration.filter(|_| durative) {
+        // Formatting into a String cannot fail.
+        let _ = write!(key, " {:x}", d.to_bits());
+    }
+}
 
 /// A step's grounding and its name `(action args)`, kept by the validator for every plan
 /// that has the step: events borrow them instead of each plan cloning its formulas (the
@@ -234,6 +251,7 @@ impl<'a> Validator<'a> {
         let mut steps = Vec::with_capacity(plan.steps.len());
         // VAL times untimed steps 1, 2, 3, ... (`planBuilder::defaultTime`).
         let mut default_time = 1.0;
+        let mut key = String::new();
         for (i, step) in plan.steps.iter().enumerate() {
             let time = step.time.unwrap_or_else(|| {
                 let t = default_time;
@@ -242,12 +260,8 @@ impl<'a> Validator<'a> {
             });
             let def = self.actions.get(step.action.as_str()).copied();
             let durative = matches!(def, Some(ActionDef::Durative(_)));
-            let key: StepKey = (
-                step.action.as_str().to_string(),
-                step.args.iter().map(|a| a.as_str().to_string()).collect(),
-                step.duration.filter(|_| durative).map(f64::to_bits),
-            );
-            let grounded = match self.steps.get(&key) {
+            step_key(step, durative, &mut key);
+            let grounded = match self.steps.get(key.as_str()) {
                 Some(g) => g.clone(),
                 None => {
                     let g = ground_step(&mut self.g, def, step).map(|ground| {
@@ -256,7 +270,7 @@ impl<'a> Validator<'a> {
                             name: step_name(step),
                         })
                     });
-                    self.steps.insert(key, g.clone());
+                    self.steps.insert(key.clone(), g.clone());
                     g
                 }
             };
