@@ -6,7 +6,8 @@
 //! move in turn along a line of waypoints 6 m apart, inside one long window, under a fixed
 //! forecast sun (so no lunar night interrupts them); charges are inserted where energy
 //! requires. Each case runs a few times; the table gives the best wall-clock time, the
-//! iterations, the time per iteration and per behavior.
+//! iterations, the time per iteration and per behavior. Names given after `--` run only
+//! those cases.
 
 #![allow(clippy::unwrap_used, missing_docs)]
 
@@ -92,6 +93,16 @@ fn main() {
             hpom::scenario::traverse_windows(400, 100).to_string(),
         ),
     ];
+    // `cargo bench -p hpom --bench run -- NAME...` runs only the cases named (cargo adds
+    // `--bench` itself).
+    let only: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let cases: Vec<(String, String)> = cases
+        .into_iter()
+        .filter(|(name, _)| only.is_empty() || only.contains(name))
+        .collect();
     let mut breakdown = Vec::new();
     println!(
         "| case | behaviors | iterations | outcome | best run | per iteration | per behavior·iteration |"
