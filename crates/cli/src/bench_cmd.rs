@@ -27,9 +27,11 @@ pub struct BenchArgs {
     /// Stop each problem at its first plan.
     #[arg(long)]
     first: bool,
-    /// Search threads per problem (default: as `hpom plan`, the cores up to 4).
-    #[arg(long)]
-    threads: Option<usize>,
+    /// Search threads per problem (default: as `hpom plan`, the cores up to 4). A list
+    /// (`--threads 1,2`) runs each problem with each count in turn and says, per folder,
+    /// where more threads did worse than fewer.
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(usize))]
+    threads: Vec<usize>,
 }
 
 /// What one `hpom plan` run printed.
@@ -47,8 +49,9 @@ struct Outcome {
     wall: f64,
 }
 
-/// Runs `hpom plan` on one problem, as a child process.
-fn plan_one(domain: &Path, problem: &Path, args: &BenchArgs) -> Outcome {
+/// Runs `hpom plan` on one problem, as a child process, with `threads` search threads
+/// (`None`: its default).
+fn plan_one(domain: &Path, problem: &Path, args: &BenchArgs, threads: Option<usize>) -> Outcome {
     let start = Instant::now();
     let mut cmd = match std::env::current_exe() {
         Ok(exe) => Command::new(exe),
@@ -61,7 +64,7 @@ fn plan_one(domain: &Path, problem: &Path, args: &BenchArgs) -> Outcome {
     if args.first {
         cmd.arg("--first");
     }
-    if let Some(n) = args.threads {
+    if let Some(n) = threads {
         cmd.args(["--threads", &n.to_string()]);
     }
     let out = match cmd.output() {
@@ -145,6 +148,77 @@ fn median(mut v: Vec<f64>) -> Option<f64> {
     Some(v[v.len() / 2])
 }
 
+/// What one folder's rows add up to.
+#[derive(Default)]
+struct Tally {
+    solved: usize,
+    valid: usize,
+    firsts: Vec<f64>,
+    gaps: Vec<f64>,
+}
+
+/// Prints the row of one run of one problem and counts it; the validated value of its plan,
+/// if any.
+fn row(
+    label: &str,
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    o: &Outcome,
+    tally: &mut Tally,
+) -> Option<f64> {
+    if o.result != "solved" {
+        outln!(
+            "{label:<48} {:<8} {:>9} {:>12} {:>12} {:>6} {:>9} {:>9.3}",
+            o.result,
+            "-",
+            "-",
+            "-",
+            "-",
+            "-",
+            o.wall
+        );
+        return None;
+    }
+    tally.solved += 1;
+    let report = pddl::parse_plan(&o.plan)
+        .ok()
+        .map(|p| validate::validate(domain, problem, &p, &validate::Options::default()));
+    let ok = report.as_ref().is_some_and(|r| r.valid);
+    if ok {
+        tally.valid += 1;
+    }
+    let value = report.and_then(|r| r.value).unwrap_or(f64::NAN);
+    let first = o.first.unwrap_or(o.wall);
+    tally.firsts.push(first);
+    let gap = o
+        .bound
+        .filter(|_| value.is_finite() && value > 0.0)
+        .map(|b| 100.0 * (value - b).max(0.0) / value);
+    tally.gaps.extend(gap);
+    outln!(
+        "{label:<48} {:<8} {first:>9.3} {value:>12.3} {:>12} {:>6} {:>9.3} {:>9.3} {:>6}",
+        "solved",
+        o.bound.map_or("-".into(), |b| format!("{b:.3}")),
+        gap.map_or("-".into(), |g| format!("{g:.1}")),
+        o.best_at.unwrap_or(first),
+        o.wall,
+        if ok { "yes" } else { "NO" }
+    );
+    (ok && value.is_finite()).then_some(value)
+}
+
+/// Whether `more` (the value with more threads) is worse than `fewer`'s, for a metric
+/// maximised or not; no plan is worse than any.
+fn worse(more: Option<f64>, fewer: Option<f64>, maximize: bool) -> bool {
+    const SLACK: f64 = 1e-6;
+    match (more, fewer) {
+        (None, Some(_)) => true,
+        (Some(m), Some(f)) if maximize => m < f - SLACK * f.abs().max(1.0),
+        (Some(m), Some(f)) => m > f + SLACK * f.abs().max(1.0),
+        _ => false,
+    }
+}
+
 /// Runs `hpom bench`; exit 0 when every plan produced validated, 2 on unreadable folders.
 pub fn run(args: BenchArgs) -> ExitCode {
     outln!(
@@ -159,6 +233,11 @@ pub fn run(args: BenchArgs) -> ExitCode {
         "wall s",
         "valid"
     );
+    let counts: Vec<Option<usize>> = if args.threads.is_empty() {
+        vec![None]
+    } else {
+        args.threads.iter().copied().map(Some).collect()
+    };
     let (mut all_total, mut all_solved, mut all_valid) = (0, 0, 0);
     let mut bad_input = false;
     for dir in &args.dirs {
@@ -168,74 +247,74 @@ pub fn run(args: BenchArgs) -> ExitCode {
             bad_input = true;
             continue;
         }
-        let (mut solved, mut valid) = (0, 0);
-        let mut firsts = Vec::new();
-        let mut gaps: Vec<f64> = Vec::new();
+        let mut tally = Tally::default();
+        // Where a thread count did worse than the one before it in the list.
+        let mut losses: Vec<String> = Vec::new();
         for (dpath, ppath) in &list {
-            let label = format!(
+            let name = format!(
                 "{}/{}",
                 dir.file_name().and_then(|n| n.to_str()).unwrap_or("?"),
                 ppath.file_name().and_then(|n| n.to_str()).unwrap_or("?")
             );
             let Some((_, domain)) = load_domain(dpath) else {
-                outln!("{label:<48} {:<8}", "bad-input");
+                outln!("{name:<48} {:<8}", "bad-input");
                 continue;
             };
             let Some(problem) = load_problem(ppath, &domain) else {
-                outln!("{label:<48} {:<8}", "bad-input");
+                outln!("{name:<48} {:<8}", "bad-input");
                 continue;
             };
-            let o = plan_one(dpath, ppath, &args);
-            if o.result != "solved" {
-                outln!(
-                    "{label:<48} {:<8} {:>9} {:>12} {:>12} {:>6} {:>9} {:>9.3}",
-                    o.result,
-                    "-",
-                    "-",
-                    "-",
-                    "-",
-                    "-",
-                    o.wall
-                );
-                continue;
+            let maximize = problem
+                .metric
+                .as_ref()
+                .is_some_and(|m| m.optimization == pddl::Optimization::Maximize);
+            let mut previous: Option<(usize, Option<f64>)> = None;
+            for &threads in &counts {
+                let label = match threads {
+                    Some(n) if counts.len() > 1 => format!("{name} [{n}t]"),
+                    _ => name.clone(),
+                };
+                let o = plan_one(dpath, ppath, &args, threads);
+                let value = row(&label, &domain, &problem, &o, &mut tally);
+                if let (Some((n, before)), Some(now)) = (previous, threads)
+                    && now > n
+                    && worse(value, before, maximize)
+                {
+                    let show = |v: Option<f64>| v.map_or("none".into(), |v| format!("{v:.3}"));
+                    losses.push(format!(
+                        "{name} ({n}t {}, {now}t {})",
+                        show(before),
+                        show(value)
+                    ));
+                }
+                previous = threads.map(|n| (n, value));
             }
-            solved += 1;
-            let report = pddl::parse_plan(&o.plan)
-                .ok()
-                .map(|p| validate::validate(&domain, &problem, &p, &validate::Options::default()));
-            let ok = report.as_ref().is_some_and(|r| r.valid);
-            if ok {
-                valid += 1;
-            }
-            let value = report.and_then(|r| r.value).unwrap_or(f64::NAN);
-            let first = o.first.unwrap_or(o.wall);
-            firsts.push(first);
-            let gap = o
-                .bound
-                .filter(|_| value.is_finite() && value > 0.0)
-                .map(|b| 100.0 * (value - b).max(0.0) / value);
-            gaps.extend(gap);
-            outln!(
-                "{label:<48} {:<8} {first:>9.3} {value:>12.3} {:>12} {:>6} {:>9.3} {:>9.3} {:>6}",
-                "solved",
-                o.bound.map_or("-".into(), |b| format!("{b:.3}")),
-                gap.map_or("-".into(), |g| format!("{g:.1}")),
-                o.best_at.unwrap_or(first),
-                o.wall,
-                if ok { "yes" } else { "NO" }
-            );
         }
-        let mean_gap = (!gaps.is_empty()).then(|| gaps.iter().sum::<f64>() / gaps.len() as f64);
+        let mean_gap = (!tally.gaps.is_empty())
+            .then(|| tally.gaps.iter().sum::<f64>() / tally.gaps.len() as f64);
+        let runs = list.len() * counts.len();
         outln!(
-            "{:<48} solved {solved}/{} valid {valid}/{solved} median first plan {} mean gap {}",
+            "{:<48} solved {}/{runs} valid {}/{} median first plan {} mean gap {}",
             format!("total {}", dir.display()),
-            list.len(),
-            median(firsts).map_or("-".into(), |m| format!("{m:.3} s")),
+            tally.solved,
+            tally.valid,
+            tally.solved,
+            median(tally.firsts).map_or("-".into(), |m| format!("{m:.3} s")),
             mean_gap.map_or("-".into(), |g| format!("{g:.1} %"))
         );
-        all_total += list.len();
-        all_solved += solved;
-        all_valid += valid;
+        if counts.len() > 1 {
+            outln!(
+                "{:<48} more threads worse on {} of {}{}{}",
+                format!("threads {}", dir.display()),
+                losses.len(),
+                list.len(),
+                if losses.is_empty() { "" } else { ": " },
+                losses.join(", ")
+            );
+        }
+        all_total += runs;
+        all_solved += tally.solved;
+        all_valid += tally.valid;
     }
     outln!("overall solved {all_solved}/{all_total} valid {all_valid}/{all_solved}");
     if bad_input {

@@ -350,6 +350,30 @@ fn bench_runs_each_problem_as_a_command_and_validates_its_plan() {
 }
 
 #[test]
+fn bench_with_a_list_of_thread_counts_runs_each_and_compares_them() {
+    let out = hpom(&[
+        "bench",
+        "tests/pddl/rover-comm",
+        "--timeout",
+        "2",
+        "--threads",
+        "1,2",
+    ]);
+    assert_eq!(out.status.code(), Some(0), "{}", text(&out.stderr));
+    let t = text(&out.stdout);
+    for label in ["rover-comm/p01.pddl [1t]", "rover-comm/p01.pddl [2t]"] {
+        let row = t
+            .lines()
+            .find(|l| l.starts_with(label))
+            .unwrap_or_else(|| panic!("no row {label}: {t}"));
+        assert!(row.contains("86.001") && row.ends_with("yes"), "{row}");
+    }
+    assert!(t.contains("overall solved 4/8 valid 4/4"), "{t}");
+    // Both counts find the same plans here: no loss to report.
+    assert!(t.contains("more threads worse on 0 of 4"), "{t}");
+}
+
+#[test]
 fn run_refuses_a_library_with_an_800_kb_expression_naming_the_limit_and_exits_2() {
     let ws = workspace();
     let read = |f: &str| {

@@ -944,4 +944,57 @@ mod tests {
         let steps = plan(&t, &[("a", "b"), ("b", "a"), ("a", "b"), ("b", "c")]);
         assert_eq!(indispensable(&t, &steps), [false, false, false, true]);
     }
+
+    #[test]
+    fn the_timeline_drops_a_detour_and_keeps_what_the_goal_needs() {
+        let t = task();
+        let steps = plan(&t, &[("a", "b"), ("b", "a"), ("a", "b"), ("b", "c")]);
+        let timeline = Timeline::new(&t, &steps);
+        let needed = indispensable(&t, &steps);
+        assert_eq!(timeline.without(&[false; 4]), Some(Verdict::Reaches));
+        // Without the way back, the second (move a b) starts where the rover is not: it
+        // fails, is not needed, and dropping it too leaves a plan to the goal.
+        assert_eq!(
+            timeline.without(&[false, true, false, false]),
+            Some(Verdict::Fails(2))
+        );
+        let mut plays = 0;
+        assert!(may_drop(&timeline, 1, &needed, &mut plays));
+        assert_eq!(plays, 2);
+        // Without the second (move a b) the rover is back at a when the needed last move
+        // starts: that candidate is not worth a validation.
+        assert!(!may_drop(&timeline, 2, &needed, &mut plays));
+        assert_eq!(plays, 3);
+        // Without the last one the goal is missed.
+        assert_eq!(
+            timeline.without(&[false, false, false, true]),
+            Some(Verdict::MissesGoal)
+        );
+    }
+
+    #[test]
+    fn elimination_without_validations_leaves_the_shortest_plan() {
+        let domain = pddl::parse_domain(DOMAIN).unwrap_or_else(|e| panic!("{e:?}"));
+        let problem = pddl::parse_problem(
+            "(define (problem p) (:domain walk)
+  (:objects a b c - place)
+  (:init (at a) (link a b) (link b a) (link b c))
+  (:goal (visited c)))",
+        )
+        .unwrap_or_else(|e| panic!("{e:?}"));
+        let t = task();
+        let mut polish = Polish {
+            validator: validate::Validator::new(&domain, &problem, &validate::Options::default()),
+            task: &t,
+            maximize: false,
+        };
+        let steps = plan(&t, &[("a", "b"), ("b", "a"), ("a", "b"), ("b", "c")]);
+        let reduced = polish.eliminate(&Schedule { steps }, None, &mut || false);
+        let moves: Vec<&[String]> = reduced
+            .steps
+            .iter()
+            .map(|s| t.actions[s.action.index()].args.as_slice())
+            .collect();
+        assert_eq!(moves, [["a", "b"], ["b", "c"]]);
+    }
 }

@@ -130,9 +130,18 @@ impl<'t> Timeline<'t> {
         if self.whole != Verdict::Reaches {
             return None;
         }
-        let first = skip.iter().position(|&s| s).unwrap_or(self.steps.len());
-        Some(match self.checkpoints.get(first).and_then(Option::as_ref) {
-            Some((from, point)) => self.play(*from, point.clone(), skip, None),
+        // The earliest checkpoint of a dropped step: before it the variant plays as the
+        // whole schedule does.
+        let mut from: Option<&(usize, Point)> = None;
+        for (k, _) in skip.iter().enumerate().filter(|(_, s)| **s) {
+            match self.checkpoints.get(k).and_then(Option::as_ref) {
+                Some(c) if from.is_none_or(|f| c.0 < f.0) => from = Some(c),
+                Some(_) => {}
+                None => return Some(self.play(0, self.start(), skip, None)),
+            }
+        }
+        Some(match from {
+            Some((at, point)) => self.play(*at, point.clone(), skip, None),
             None => self.play(0, self.start(), skip, None),
         })
     }

@@ -955,22 +955,13 @@ fn compare(domain: &pddl::Domain, problem: &Problem, cap: usize) -> Result<Optio
     )))
 }
 
-fn root() -> Option<PathBuf> {
-    let root = std::env::var_os("HPOM_BENCHMARKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/benchmarks"
-            ))
-        });
-    root.is_dir().then_some(root)
-}
+#[path = "../../../tests/support/benchmarks.rs"]
+mod shared;
+use shared::root;
 
 #[test]
 fn small_benchmarks_agree_with_the_oracle() {
     let Some(root) = root() else {
-        eprintln!("skipping: no benchmarks (set HPOM_BENCHMARKS)");
         return;
     };
     let mut failures = Vec::new();
