@@ -62,15 +62,14 @@ fn median(mut times: Vec<Duration>) -> Duration {
     times.get(times.len() / 2).copied().unwrap_or_default()
 }
 
+#[path = "../../../tests/support/benchmarks.rs"]
+mod shared;
+
 fn main() {
-    let root = std::env::var_os("HPOM_BENCHMARKS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/benchmarks"
-            ))
-        });
+    // Absent benchmarks are said by `root` itself; nothing is measured then.
+    let Some(root) = shared::root() else {
+        return;
+    };
     let filter = std::env::var("HPOM_BENCH_FILTER").unwrap_or_default();
     let sets = sets(&root);
     if sets.is_empty() {

@@ -96,6 +96,8 @@ pub(crate) fn positive(f: &Formula, out: &mut Vec<FactId>) {
 /// effects included. Conditions are sorted and without repeats.
 pub(crate) struct RelaxedParts {
     pub(crate) start: Vec<FactId>,
+    /// Those of `start` needed over all (sorted).
+    pub(crate) over_all: Vec<FactId>,
     pub(crate) end: Vec<FactId>,
     pub(crate) add_start: Vec<FactId>,
     pub(crate) add_end: Vec<FactId>,
@@ -105,6 +107,7 @@ impl RelaxedParts {
     pub(crate) fn of(kind: &ActionKind) -> Self {
         let mut r = RelaxedParts {
             start: Vec::new(),
+            over_all: Vec::new(),
             end: Vec::new(),
             add_start: Vec::new(),
             add_end: Vec::new(),
@@ -122,9 +125,10 @@ impl RelaxedParts {
                 let own = |f: &FactId| d.start.add.binary_search(f).is_err();
                 r.start.extend_from_slice(&d.at_start.pos);
                 positive(&d.at_start.rest, &mut r.start);
-                let mut all = d.over_all.pos.clone();
-                positive(&d.over_all.rest, &mut all);
-                r.start.extend(all.into_iter().filter(own));
+                r.over_all.extend_from_slice(&d.over_all.pos);
+                positive(&d.over_all.rest, &mut r.over_all);
+                r.over_all.retain(own);
+                r.start.extend_from_slice(&r.over_all);
                 let mut end = d.at_end.pos.clone();
                 positive(&d.at_end.rest, &mut end);
                 r.end.extend(end.into_iter().filter(own));
@@ -138,7 +142,7 @@ impl RelaxedParts {
                 }
             }
         }
-        for v in [&mut r.start, &mut r.end] {
+        for v in [&mut r.start, &mut r.over_all, &mut r.end] {
             v.sort_unstable();
             v.dedup();
         }
@@ -207,13 +211,10 @@ impl TemporalRelaxation {
                 ActionKind::Durative(d) => {
                     // A window fact needed over all must hold for the whole duration, not
                     // only at the start: those are told apart here.
-                    let mut all = d.over_all.pos.clone();
-                    positive(&d.over_all.rest, &mut all);
-                    all.sort_unstable();
                     let (over_all, at_start): (Vec<FactId>, Vec<FactId>) = parts
                         .start
                         .iter()
-                        .partition(|f| all.binary_search(f).is_ok());
+                        .partition(|f| parts.over_all.binary_search(f).is_ok());
                     split(&at_start, &mut r.pre_start, &mut r.win_start);
                     split(&over_all, &mut r.pre_start, &mut r.win_all);
                     split(&parts.end, &mut r.pre_end, &mut r.win_end);

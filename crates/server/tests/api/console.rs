@@ -179,20 +179,10 @@ fn run_e2e(base: &str) -> (bool, String) {
         .stderr(err)
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    let passed = loop {
-        if let Some(status) = child.try_wait().unwrap() {
-            break status.success();
-        }
-        if start.elapsed() > BROWSER_LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            break false;
-        }
-        std::thread::sleep(Duration::from_millis(100));
-    };
+    let ended = finished_within(&mut child, BROWSER_LIMIT);
+    let passed = ended == Some(true);
     let mut text = std::fs::read_to_string(log.path()).unwrap_or_default();
-    if start.elapsed() > BROWSER_LIMIT {
+    if ended.is_none() {
         text.push_str(&format!("\nkilled after {BROWSER_LIMIT:?}\n"));
     }
     (passed, text)

@@ -75,21 +75,11 @@ async fn run(mut cmd: Command) -> (bool, String, String) {
             .stderr(log.reopen().unwrap())
             .spawn()
             .unwrap_or_else(|e| panic!("{cmd:?} does not start: {e}"));
-        let start = Instant::now();
-        let passed = loop {
-            if let Some(status) = child.try_wait().unwrap() {
-                break status.success();
-            }
-            if start.elapsed() > LIMIT {
-                let _ = child.kill();
-                let _ = child.wait();
-                break false;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        };
+        let ended = finished_within(&mut child, LIMIT);
+        let passed = ended == Some(true);
         let stdout = std::fs::read_to_string(out.path()).unwrap_or_default();
         let mut stderr = std::fs::read_to_string(log.path()).unwrap_or_default();
-        if start.elapsed() > LIMIT {
+        if ended.is_none() {
             stderr.push_str(&format!("\nkilled after {LIMIT:?}\n"));
         }
         (passed, stdout, stderr)

@@ -376,3 +376,24 @@ pub async fn read_events(
         }
     }
 }
+
+/// Waits for `child` to exit, killing it past `limit`: whether it exited with success, or
+/// `None` when it was killed (an outside tool that hangs fails its test instead of
+/// stalling the suite).
+pub fn finished_within(
+    child: &mut std::process::Child,
+    limit: std::time::Duration,
+) -> Option<bool> {
+    let start = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return Some(status.success());
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
