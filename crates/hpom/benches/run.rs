@@ -110,8 +110,10 @@ fn main() {
     println!("|---|---|---|---|---|---|---|");
     for (name, sc_text) in cases {
         let (lib, sc) = hpom::load(&lib_text, &sc_text, &registry).unwrap();
+        // Runs vary by up to 1.8x on a shared 2-core machine: the best of a few is the
+        // figure that compares between commits.
         let reps = if name.ends_with("1000") || name.ends_with("x100") {
-            1
+            3
         } else {
             5
         };

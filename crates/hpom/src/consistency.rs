@@ -20,7 +20,7 @@ use crate::solve::{FinePlan, Iterand};
 use crate::time::human_duration;
 use crate::value::{ParamType, Value};
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 
 /// Stage 7's result.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -381,18 +381,19 @@ pub fn feed_back(
     let mut sequences = Vec::with_capacity(fine.behaviors.len());
     let mut planned = Vec::with_capacity(fine.behaviors.len());
     let mut settling = true;
+    // An overlap with the next behavior is no fault of this one's: it is pinned, and the
+    // walk stops after it.
+    let faulty: HashSet<&str> = (report.items.iter())
+        .filter(|i| i.severity == Severity::Error && i.field != "overlap")
+        .map(|i| i.behavior_id.as_str())
+        .collect();
     for (k, fb) in fine.behaviors.iter().enumerate() {
         sequences.push(crate::expand::resolve_behavior(ctx.lib, &fb.instance)?);
         behaviors.push(fb.instance.clone());
         let mut p = fb.planned.clone();
         p.pinned = None;
         if settling {
-            // An overlap with the next behavior is no fault of this one's: it is pinned, and
-            // the walk stops after it.
-            let error = report.items.iter().any(|i| {
-                i.behavior_id == p.id && i.severity == Severity::Error && i.field != "overlap"
-            });
-            if error {
+            if faulty.contains(p.id.as_str()) {
                 settling = false;
             } else {
                 p.pinned = Some(p.start);

@@ -15,7 +15,7 @@ use crate::procedure::{Job, Outputs, ProcedureRequest, Registry, RoverSnapshot};
 use crate::scenario::{PlannedOperation, Scenario};
 use crate::value::{ParamType, Point, Value};
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 /// A fault of a stage, naming what failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error, Serialize, Deserialize)]
@@ -1099,6 +1099,28 @@ pub fn expand_behavior(
     state: &mut SimState,
     previous: Option<&PlannedBehavior>,
 ) -> Result<PlannedBehavior, StageError> {
+    expand(ctx, inst, seq, state, previous, Detail::Full)
+}
+
+/// How much of a behavior [`expand`] computes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Detail {
+    /// Everything the plan shows.
+    Full,
+    /// All but the operator's note: a sampled start ([`insertion_slots`]) needs only the
+    /// duration and whether it computes.
+    Timing,
+}
+
+/// [`expand_behavior`], the note left empty when `detail` is [`Detail::Timing`].
+fn expand(
+    ctx: &Ctx,
+    inst: &BehaviorInstance,
+    seq: &InstanceSequence,
+    state: &mut SimState,
+    previous: Option<&PlannedBehavior>,
+    detail: Detail,
+) -> Result<PlannedBehavior, StageError> {
     let x = Expansion::new(ctx, inst)?;
     x.preconditions(state)?;
     let state_before = state.clone();
@@ -1113,13 +1135,18 @@ pub fn expand_behavior(
             .filter(|p| p.name == *name);
         let planned = x.instruction(name, args, prev, state)?;
         min_energy = min_energy.min(state.energy);
-        all_params.extend(planned.params.iter().map(|(k, v)| (k.clone(), v.clone())));
+        if detail == Detail::Full {
+            all_params.extend(planned.params.iter().map(|(k, v)| (k.clone(), v.clone())));
+        }
         instructions.push(planned);
     }
     x.effects(state)?;
     let duration = state.time - start;
     let bounds = x.constraints(state, duration)?;
-    let note = x.note(all_params, state, start, energy_start);
+    let note = match detail {
+        Detail::Full => x.note(all_params, state, start, energy_start),
+        Detail::Timing => String::new(),
+    };
     let c = &x.kind.constraints;
     Ok(PlannedBehavior {
         id: inst.id.clone(),
@@ -1242,7 +1269,7 @@ impl<'a> Expansion<'a> {
             instruction: name,
             args,
             state: &*state,
-            cache: HashMap::new(),
+            cache: Vec::new(),
         };
         let Values {
             mut locals,
@@ -1507,7 +1534,8 @@ struct Source<'a> {
     instruction: &'a str,
     args: &'a BTreeMap<String, Value>,
     state: &'a SimState,
-    cache: HashMap<String, Outputs>,
+    /// Outputs by procedure and inputs (an instruction calls a few procedures at most).
+    cache: Vec<(String, BTreeMap<String, Value>, Outputs)>,
 }
 
 impl Source<'_> {
@@ -1535,36 +1563,37 @@ impl Source<'_> {
                 for (k, text) in &p.inputs {
                     inputs.insert(k.clone(), eval(ctx.lib, text, &scope)?);
                 }
-                let key = format!(
-                    "{}{}",
-                    p.procedure,
-                    serde_json::to_string(&inputs).unwrap_or_default()
-                );
-                if !cache.contains_key(&key) {
-                    let req = ProcedureRequest {
-                        procedure: p.procedure.clone(),
-                        behavior_id: inst.id.clone(),
-                        behavior: inst.behavior.clone(),
-                        instruction: instruction.to_string(),
-                        state: snapshot(ctx.job, state),
-                        params: inst.params.clone(),
-                        branches: inst.branches.clone(),
-                        inputs,
-                    };
-                    let out = ctx.registry.call(ctx.job, &req).map_err(|e| ValueFault {
-                        message: e.to_string(),
-                        procedure: Some(p.procedure.clone()),
-                        unavailable: matches!(
-                            e,
-                            crate::procedure::ProcedureError::Timeout { .. }
-                                | crate::procedure::ProcedureError::Transport { .. }
-                        ),
-                    })?;
-                    cache.insert(key.clone(), out);
-                }
-                cache
-                    .get(&key)
-                    .and_then(|o| o.get(&p.output))
+                let known = (cache.iter())
+                    .position(|(name, given, _)| *name == p.procedure && *given == inputs);
+                let k = match known {
+                    Some(k) => k,
+                    None => {
+                        let req = ProcedureRequest {
+                            procedure: p.procedure.clone(),
+                            behavior_id: inst.id.clone(),
+                            behavior: inst.behavior.clone(),
+                            instruction: instruction.to_string(),
+                            state: snapshot(ctx.job, state),
+                            params: inst.params.clone(),
+                            branches: inst.branches.clone(),
+                            inputs,
+                        };
+                        let out = ctx.registry.call(ctx.job, &req).map_err(|e| ValueFault {
+                            message: e.to_string(),
+                            procedure: Some(p.procedure.clone()),
+                            unavailable: matches!(
+                                e,
+                                crate::procedure::ProcedureError::Timeout { .. }
+                                    | crate::procedure::ProcedureError::Transport { .. }
+                            ),
+                        })?;
+                        cache.push((req.procedure, req.inputs, out));
+                        cache.len() - 1
+                    }
+                };
+                cache[k]
+                    .2
+                    .get(&p.output)
                     .cloned()
                     .ok_or_else(|| ValueFault {
                         message: format!("procedure '{}' returned no '{}'", p.procedure, p.output),
@@ -1865,7 +1894,7 @@ pub fn insertion_slots(
         let mut s = state.clone();
         s.time = t;
         s.energy = energy;
-        expand_behavior(ctx, inst, seq, &mut s, None)
+        expand(ctx, inst, seq, &mut s, None, Detail::Timing)
             .ok()
             .map(|p| p.duration.max(MIN_INSERTED_DURATION))
     };

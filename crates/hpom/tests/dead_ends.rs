@@ -311,7 +311,7 @@ fn solving(
     s.running = true;
     let r = &s.round;
     s.round = hpom::Round::Problem {
-        behaviors: r.behaviors().unwrap().clone(),
+        behaviors: std::sync::Arc::new(r.behaviors().unwrap().clone()),
         iterand: r.iterand().unwrap().clone(),
         coarse: coarse.map_or_else(|| r.coarse().unwrap().clone(), std::sync::Arc::new),
         problem: std::sync::Arc::new(files),

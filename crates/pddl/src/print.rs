@@ -7,25 +7,38 @@
 //! same tree back (`parse(print(x)) == x`), which the benchmark tests check for every file.
 
 use crate::ast::*;
+use std::borrow::Cow;
 use std::fmt::Write as _;
 
 const WIDTH: usize = 96;
 
-/// An s-expression being printed.
-enum Out {
-    Atom(String),
-    List(Vec<Out>),
+/// An s-expression being printed, borrowing the tree's names. Lists and groups carry their
+/// length on one line, so that laying out a tree measures each node once.
+enum Out<'a> {
+    Atom(Cow<'a, str>),
+    List(Vec<Out<'a>>, usize),
     /// Items printed side by side without parentheses and never broken apart: one group of
     /// a typed list (`a b - t`).
-    Group(Vec<Out>),
+    Group(Vec<Out<'a>>, usize),
 }
 
-fn atom(s: impl Into<String>) -> Out {
+fn atom<'a>(s: impl Into<Cow<'a, str>>) -> Out<'a> {
     Out::Atom(s.into())
 }
 
-fn list(items: Vec<Out>) -> Out {
-    Out::List(items)
+/// The items' length on one line, separated by spaces.
+fn spaced_len(items: &[Out]) -> usize {
+    items.iter().map(flat_len).sum::<usize>() + items.len().saturating_sub(1)
+}
+
+fn list(items: Vec<Out<'_>>) -> Out<'_> {
+    let n = 2 + spaced_len(&items);
+    Out::List(items, n)
+}
+
+fn group(items: Vec<Out<'_>>) -> Out<'_> {
+    let n = spaced_len(&items);
+    Out::Group(items, n)
 }
 
 /// Formats a number the way PDDL reads it back exactly: shortest round-trip decimal, never an
@@ -38,43 +51,35 @@ pub fn format_number(v: f64) -> String {
 fn flat(o: &Out, s: &mut String) {
     match o {
         Out::Atom(a) => s.push_str(a),
-        Out::Group(items) => {
-            for (i, it) in items.iter().enumerate() {
-                if i > 0 {
-                    s.push(' ');
-                }
-                flat(it, s);
-            }
-        }
-        Out::List(items) => {
+        Out::Group(items, _) => spaced(items, s),
+        Out::List(items, _) => {
             s.push('(');
-            for (i, it) in items.iter().enumerate() {
-                if i > 0 {
-                    s.push(' ');
-                }
-                flat(it, s);
-            }
+            spaced(items, s);
             s.push(')');
         }
+    }
+}
+
+fn spaced(items: &[Out], s: &mut String) {
+    for (i, it) in items.iter().enumerate() {
+        if i > 0 {
+            s.push(' ');
+        }
+        flat(it, s);
     }
 }
 
 fn flat_len(o: &Out) -> usize {
     match o {
         Out::Atom(a) => a.len(),
-        Out::List(items) => {
-            2 + items.iter().map(flat_len).sum::<usize>() + items.len().saturating_sub(1)
-        }
-        Out::Group(items) => {
-            items.iter().map(flat_len).sum::<usize>() + items.len().saturating_sub(1)
-        }
+        Out::List(_, n) | Out::Group(_, n) => *n,
     }
 }
 
 /// How many leading items share the opening line when a list breaks.
 fn keep_on_head(items: &[Out]) -> usize {
     match items.first() {
-        Some(Out::Atom(h)) => match h.as_str() {
+        Some(Out::Atom(h)) => match h.as_ref() {
             "forall" | "exists" | "at" | "over" | "when" | "define" => 2,
             ":action" | ":durative-action" | "domain" | "problem" => 2,
             _ => 1,
@@ -84,7 +89,7 @@ fn keep_on_head(items: &[Out]) -> usize {
 }
 
 fn pretty(o: &Out, indent: usize, force: bool, s: &mut String) {
-    let Out::List(items) = o else {
+    let Out::List(items, _) = o else {
         flat(o, s);
         return;
     };
@@ -103,7 +108,7 @@ fn pretty(o: &Out, indent: usize, force: bool, s: &mut String) {
     let mut i = head;
     while i < items.len() {
         s.push('\n');
-        s.push_str(&" ".repeat(indent + 2));
+        s.extend(std::iter::repeat_n(' ', indent + 2));
         // Keyword arguments (`:parameters (...)`) stay with their keyword.
         if let Out::Atom(k) = &items[i]
             && k.starts_with(':')
@@ -122,67 +127,71 @@ fn pretty(o: &Out, indent: usize, force: bool, s: &mut String) {
     s.push(')');
 }
 
-fn typed_list(items: &[Typed], var: bool) -> Vec<Out> {
+fn typed_list(items: &[Typed], var: bool) -> Vec<Out<'_>> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < items.len() {
         let ty = &items[i].ty;
         let mut j = i;
-        let mut group = Vec::new();
+        let mut members = Vec::new();
         while j < items.len() && items[j].ty == *ty {
             let n = &items[j].name.text;
-            group.push(atom(if var { format!("?{n}") } else { n.clone() }));
+            members.push(if var {
+                atom(format!("?{n}"))
+            } else {
+                atom(n.as_str())
+            });
             j += 1;
         }
         let is_object = matches!(ty, Type::Name(n) if n.text == "object");
         // An untyped tail must stay last: a later group would otherwise capture it.
         if !is_object || j < items.len() {
-            group.push(atom("-"));
-            group.push(type_out(ty));
+            members.push(atom("-"));
+            members.push(type_out(ty));
         }
-        out.push(Out::Group(group));
+        out.push(group(members));
         i = j;
     }
     out
 }
 
-fn type_out(t: &Type) -> Out {
+fn type_out(t: &Type) -> Out<'_> {
     match t {
-        Type::Name(n) => atom(n.text.clone()),
+        Type::Name(n) => atom(n.text.as_str()),
         Type::Either(ns) => {
             let mut v = vec![atom("either")];
-            v.extend(ns.iter().map(|n| atom(n.text.clone())));
+            v.extend(ns.iter().map(|n| atom(n.text.as_str())));
             list(v)
         }
     }
 }
 
-fn term(t: &Term) -> Out {
+fn term(t: &Term) -> Out<'_> {
     match t {
         Term::Var(n) => atom(format!("?{}", n.text)),
-        Term::Const(n) => atom(n.text.clone()),
+        Term::Const(n) => atom(n.text.as_str()),
     }
 }
 
-fn atom_out(a: &Atom) -> Out {
-    let mut v = vec![atom(a.predicate.text.clone())];
+fn atom_out(a: &Atom) -> Out<'_> {
+    let mut v = vec![atom(a.predicate.text.as_str())];
     v.extend(a.args.iter().map(term));
     list(v)
 }
 
-fn fluent(f: &FluentRef) -> Out {
-    let mut v = vec![atom(f.function.text.clone())];
+fn fluent(f: &FluentRef) -> Out<'_> {
+    let mut v = vec![atom(f.function.text.as_str())];
     v.extend(f.args.iter().map(term));
     list(v)
 }
 
-fn num(e: &NumExpr) -> Out {
+fn num(e: &NumExpr) -> Out<'_> {
     match e {
         NumExpr::Number(v, _) => atom(format_number(*v)),
         NumExpr::Fluent(f) => fluent(f),
         NumExpr::Duration(_) => atom("?duration"),
         NumExpr::TotalTime(_) => list(vec![atom("total-time")]),
-        NumExpr::Procedure(n) => atom(n.text.clone()),
+        NumExpr::Procedure(n) => atom(n.text.as_str()),
         NumExpr::Op(op, args, _) => {
             let mut v = vec![atom(op.symbol())];
             v.extend(args.iter().map(num));
@@ -191,7 +200,7 @@ fn num(e: &NumExpr) -> Out {
     }
 }
 
-fn condition(c: &Condition) -> Out {
+fn condition(c: &Condition) -> Out<'_> {
     match c {
         Condition::And(cs, _) => {
             let mut v = vec![atom("and")];
@@ -221,7 +230,7 @@ fn condition(c: &Condition) -> Out {
     }
 }
 
-fn effect(e: &Effect) -> Out {
+fn effect(e: &Effect) -> Out<'_> {
     match e {
         Effect::And(es, _) => {
             let mut v = vec![atom("and")];
@@ -238,7 +247,7 @@ fn effect(e: &Effect) -> Out {
     }
 }
 
-fn dur_condition(c: &DurCondition) -> Out {
+fn dur_condition(c: &DurCondition) -> Out<'_> {
     match c {
         DurCondition::And(cs, _) => {
             let mut v = vec![atom("and")];
@@ -268,7 +277,7 @@ fn instant(i: Instant) -> &'static str {
     }
 }
 
-fn dur_effect(e: &DurEffect) -> Out {
+fn dur_effect(e: &DurEffect) -> Out<'_> {
     match e {
         DurEffect::And(es, _) => {
             let mut v = vec![atom("and")];
@@ -285,8 +294,9 @@ fn dur_effect(e: &DurEffect) -> Out {
     }
 }
 
-fn duration(cs: &[DurationConstraint]) -> Out {
-    let one = |c: &DurationConstraint| {
+fn duration(cs: &[DurationConstraint]) -> Out<'_> {
+    let one = |c| -> Out<'_> {
+        let c: &DurationConstraint = c;
         let inner = list(vec![atom(c.op.symbol()), atom("?duration"), num(&c.value)]);
         match c.timing {
             Some(i) => list(vec![atom("at"), atom(instant(i)), inner]),
@@ -304,7 +314,7 @@ fn duration(cs: &[DurationConstraint]) -> Out {
     }
 }
 
-fn requirements(rs: &[RequirementDecl]) -> Option<Out> {
+fn requirements(rs: &[RequirementDecl]) -> Option<Out<'_>> {
     if rs.is_empty() {
         return None;
     }
@@ -313,14 +323,14 @@ fn requirements(rs: &[RequirementDecl]) -> Option<Out> {
     Some(list(v))
 }
 
-fn signature(s: &Signature) -> Out {
-    let mut v = vec![atom(s.name.text.clone())];
+fn signature(s: &Signature) -> Out<'_> {
+    let mut v = vec![atom(s.name.text.as_str())];
     v.extend(typed_list(&s.parameters, true));
     list(v)
 }
 
 fn render(define: Out) -> String {
-    let Out::List(items) = define else {
+    let Out::List(items, _) = define else {
         return String::new();
     };
     let mut s = String::new();
@@ -330,7 +340,7 @@ fn render(define: Out) -> String {
     flat(&items[1], &mut s);
     for it in &items[2..] {
         s.push_str("\n  ");
-        let force = matches!(it, Out::List(v) if matches!(v.first(), Some(Out::Atom(h)) if h == ":action" || h == ":durative-action" || h == ":predicates" || h == ":init"));
+        let force = matches!(it, Out::List(v, _) if matches!(v.first(), Some(Out::Atom(h)) if h == ":action" || h == ":durative-action" || h == ":predicates" || h == ":init"));
         pretty(it, 2, force, &mut s);
     }
     s.push_str(")\n");
@@ -341,7 +351,7 @@ fn render(define: Out) -> String {
 pub fn print_domain(d: &Domain) -> String {
     let mut v = vec![
         atom("define"),
-        list(vec![atom("domain"), atom(d.name.text.clone())]),
+        list(vec![atom("domain"), atom(d.name.text.as_str())]),
     ];
     v.extend(requirements(&d.requirements));
     if !d.types.is_empty() {
@@ -370,14 +380,14 @@ pub fn print_domain(d: &Domain) -> String {
     }
     if !d.processes.is_empty() {
         let mut t = vec![atom(":processes")];
-        t.extend(d.processes.iter().map(|p| atom(p.text.clone())));
+        t.extend(d.processes.iter().map(|p| atom(p.text.as_str())));
         v.push(list(t));
     }
     for a in &d.actions {
         v.push(match a {
             ActionDef::Instant(a) => list(vec![
                 atom(":action"),
-                atom(a.name.text.clone()),
+                atom(a.name.text.as_str()),
                 atom(":parameters"),
                 list(typed_list(&a.parameters, true)),
                 atom(":precondition"),
@@ -387,7 +397,7 @@ pub fn print_domain(d: &Domain) -> String {
             ]),
             ActionDef::Durative(a) => list(vec![
                 atom(":durative-action"),
-                atom(a.name.text.clone()),
+                atom(a.name.text.as_str()),
                 atom(":parameters"),
                 list(typed_list(&a.parameters, true)),
                 atom(":duration"),
@@ -406,9 +416,9 @@ pub fn print_domain(d: &Domain) -> String {
 pub fn print_problem(p: &Problem) -> String {
     let mut v = vec![
         atom("define"),
-        list(vec![atom("problem"), atom(p.name.text.clone())]),
+        list(vec![atom("problem"), atom(p.name.text.as_str())]),
     ];
-    v.push(list(vec![atom(":domain"), atom(p.domain.text.clone())]));
+    v.push(list(vec![atom(":domain"), atom(p.domain.text.as_str())]));
     v.extend(requirements(&p.requirements));
     if !p.objects.is_empty() {
         let mut t = vec![atom(":objects")];

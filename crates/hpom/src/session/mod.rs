@@ -161,7 +161,7 @@ pub struct IterationRecord {
     /// The fine plan.
     pub fine: Option<Arc<FinePlan>>,
     /// The consistency report.
-    pub report: Option<ConsistencyReport>,
+    pub report: Option<Arc<ConsistencyReport>>,
     /// Why no plan.
     pub infeasibility: Option<Infeasibility>,
 }
@@ -511,7 +511,9 @@ impl Session {
     ) -> Result<(Session, Vec<Effect>), String> {
         let seq = self.round.behaviors().ok_or("no behaviors yet")?;
         let behaviors = f(seq).map_err(|e| e.to_string())?;
-        self.round = Round::Behaviors { behaviors };
+        self.round = Round::Behaviors {
+            behaviors: Arc::new(behaviors),
+        };
         self.clear_from_stage3();
         Ok(self.wait(Stage::CoarseBehaviors))
     }
@@ -525,7 +527,7 @@ impl Session {
                 coarse: coarse.clone(),
                 problem: self.round.problem().cloned(),
                 fine: self.round.fine().cloned(),
-                report: self.round.report().cloned(),
+                report: self.round.report_arc().cloned(),
                 infeasibility: self.infeasibility.clone(),
             });
         }
@@ -812,7 +814,9 @@ fn completed(mut s: Session, output: StageOutput) -> Result<(Session, Vec<Effect
     let replanning = s.execution.is_some();
     match (s.stage, output) {
         (Stage::CoarseBehaviors, StageOutput::Behaviors(behaviors)) if level == 0 => {
-            s.round = Round::Behaviors { behaviors };
+            s.round = Round::Behaviors {
+                behaviors: Arc::new(behaviors),
+            };
             Ok(s.wait(Stage::CoarseBehaviors))
         }
         (Stage::InstructionGeneration, StageOutput::Sequences { sequences }) => {

@@ -29,19 +29,19 @@ pub enum Round {
     /// Stage 2's behaviors.
     Behaviors {
         /// The operator's behaviors.
-        behaviors: BehaviorSequence,
+        behaviors: Arc<BehaviorSequence>,
     },
     /// Stage 3's sequences.
     Sequences {
         /// The operator's behaviors.
-        behaviors: BehaviorSequence,
+        behaviors: Arc<BehaviorSequence>,
         /// What the iteration plans (the fed-back behaviors in later iterations).
         iterand: Arc<Iterand>,
     },
     /// Stage 4's coarse plan.
     Coarse {
         /// The operator's behaviors.
-        behaviors: BehaviorSequence,
+        behaviors: Arc<BehaviorSequence>,
         /// What the iteration plans.
         iterand: Arc<Iterand>,
         /// The coarse plan (the fed-back one in later iterations).
@@ -50,7 +50,7 @@ pub enum Round {
     /// Stage 5's problem files.
     Problem {
         /// The operator's behaviors.
-        behaviors: BehaviorSequence,
+        behaviors: Arc<BehaviorSequence>,
         /// What the iteration plans.
         iterand: Arc<Iterand>,
         /// The coarse plan.
@@ -61,7 +61,7 @@ pub enum Round {
     /// Stage 6's fine plan.
     Fine {
         /// The operator's behaviors.
-        behaviors: BehaviorSequence,
+        behaviors: Arc<BehaviorSequence>,
         /// What the iteration plans.
         iterand: Arc<Iterand>,
         /// The coarse plan (with the pins released, when it was solved so).
@@ -74,7 +74,7 @@ pub enum Round {
     /// Stage 7's report.
     Analysed {
         /// The operator's behaviors.
-        behaviors: BehaviorSequence,
+        behaviors: Arc<BehaviorSequence>,
         /// What the iteration planned.
         iterand: Arc<Iterand>,
         /// The coarse plan.
@@ -84,19 +84,19 @@ pub enum Round {
         /// The fine plan.
         fine: Arc<FinePlan>,
         /// Fine versus coarse.
-        report: ConsistencyReport,
+        report: Arc<ConsistencyReport>,
     },
 }
 
 /// A round's results as optional parts, in stage order (as stored).
 #[derive(Default)]
 struct Parts {
-    behaviors: Option<BehaviorSequence>,
+    behaviors: Option<Arc<BehaviorSequence>>,
     iterand: Option<Arc<Iterand>>,
     coarse: Option<Arc<CoarsePlan>>,
     problem: Option<Arc<ProblemFiles>>,
     fine: Option<Arc<FinePlan>>,
-    report: Option<ConsistencyReport>,
+    report: Option<Arc<ConsistencyReport>>,
 }
 
 impl Round {
@@ -185,6 +185,11 @@ impl Round {
 
     /// Stage 7's report.
     pub fn report(&self) -> Option<&ConsistencyReport> {
+        self.report_arc().map(|r| &**r)
+    }
+
+    /// Stage 7's report as shared (an iteration's record keeps it without a copy).
+    pub fn report_arc(&self) -> Option<&Arc<ConsistencyReport>> {
         match self {
             Round::Analysed { report, .. } => Some(report),
             _ => None,
@@ -215,7 +220,7 @@ impl Round {
             return None;
         };
         let iterand = Arc::new(Iterand {
-            behaviors: behaviors.clone(),
+            behaviors: BehaviorSequence::clone(&behaviors),
             sequences,
         });
         Some(Round::Sequences { behaviors, iterand })
@@ -304,7 +309,7 @@ impl Round {
             coarse,
             problem,
             fine,
-            report,
+            report: Arc::new(report),
         })
     }
 
@@ -524,12 +529,12 @@ impl TryFrom<SessionParts> for Session {
     fn try_from(f: SessionParts) -> Result<Session, String> {
         let (least, most) = Round::level_bounds(f.stage, f.running);
         let parts = Parts {
-            behaviors: f.behaviors,
+            behaviors: f.behaviors.map(Arc::new),
             iterand: f.iterand,
             coarse: f.coarse,
             problem: f.problem,
             fine: f.fine,
-            report: f.report,
+            report: f.report.map(Arc::new),
         };
         let round = Round::from_prefix(parts).cut(most);
         if round.level() < least {

@@ -86,7 +86,7 @@ async fn record(state: &AppState, id: SessionId, n: i64) -> Result<IterationReco
         coarse: coarse.into(),
         problem: None,
         fine: fine.map(Into::into),
-        report,
+        report: report.map(std::sync::Arc::new),
         infeasibility: None,
     })
 }

@@ -65,7 +65,7 @@ pub fn transition_write(
             Some(&rec.coarse),
             rec.problem.as_ref(),
             rec.fine.as_ref(),
-            rec.report.as_ref(),
+            rec.report.as_deref(),
         ));
     }
     if let Some((number, coarse, problem, fine)) = super::persist::in_progress(next) {
