@@ -7,9 +7,12 @@
 //! forecast sun (so no lunar night interrupts them); charges are inserted where energy
 //! requires. Each case runs a few times; the table gives the best wall-clock time, the
 //! iterations, the time per iteration and per behavior. Names given after `--` run only
-//! those cases.
+//! those cases. The allocator is the one the `hpom` binary runs the loop on (mimalloc).
 
 #![allow(clippy::unwrap_used, missing_docs)]
+
+#[global_allocator]
+static HEAP: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use std::path::Path;
 use std::time::Instant;

@@ -24,6 +24,7 @@ use pddl::{
 };
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
+use std::sync::Arc;
 
 // Kept here as well: it was stage 5's before it moved to the module that owns the behavior.
 pub use crate::expand::energy_needed;
@@ -59,6 +60,41 @@ pub struct ProblemFiles {
     pub extended_problem: String,
     /// PDDL action name → what it stands for.
     pub actions: BTreeMap<String, ActionRole>,
+    /// The standard form as stage 5 built it ([`Built`]); never stored.
+    #[serde(skip)]
+    pub built: Built,
+}
+
+/// The standard form's domain and problem as stage 5 built them, so that stage 6 in the
+/// same process solves them without reading the text again: the printer keeps
+/// `parse(print(x)) == x`, so they are what reading the text would give. Files read from
+/// storage have none, and stage 6 reads their text; so do files whose text was changed
+/// after stage 5 (the texts they were built as are kept to compare). No part of the files'
+/// equality.
+#[derive(Clone, Default)]
+pub struct Built(Option<Arc<BuiltForm>>);
+
+/// One form as built, and the text it was printed as.
+struct BuiltForm {
+    parsed: Arc<(pddl::Domain, pddl::Problem)>,
+    domain_text: String,
+    problem_text: String,
+}
+
+impl PartialEq for Built {
+    fn eq(&self, _: &Built) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for Built {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if self.0.is_some() {
+            "Built(..)"
+        } else {
+            "Built(none)"
+        })
+    }
 }
 
 /// A PDDL name from free text: lower case, `[a-z0-9_-]`, starting with a letter.
@@ -626,6 +662,7 @@ impl<'a> Construction<'a> {
             extended_domain: pddl::print_domain(&extended),
             extended_problem: problem_text,
             actions: self.actions,
+            built: Built::default(),
         };
         check_pair(
             "extended",
@@ -645,7 +682,14 @@ impl<'a> Construction<'a> {
         debug_assert!(pddl::parse_domain(&files.standard_domain).is_ok_and(|d| d == standard));
         debug_assert!(pddl::parse_domain(&files.extended_domain).is_ok_and(|d| d == extended));
         debug_assert!(pddl::parse_problem(&files.standard_problem).is_ok_and(|p| p == problem));
-        Ok(files)
+        Ok(ProblemFiles {
+            built: Built(Some(Arc::new(BuiltForm {
+                parsed: Arc::new((standard, problem)),
+                domain_text: files.standard_domain.clone(),
+                problem_text: files.standard_problem.clone(),
+            }))),
+            ..files
+        })
     }
 
     /// The domain of one form (`extended`: procedures by name, declared in `:processes`).
@@ -860,15 +904,28 @@ fn change_energy(delta: f64, procedure: &str) -> EnergyEffects {
 /// the standard form, parsed.
 pub fn verify(files: &ProblemFiles) -> Result<(pddl::Domain, pddl::Problem), StageError> {
     parse_checked("extended", &files.extended_domain, &files.extended_problem)?;
-    verify_standard(files)
+    parse_checked("standard", &files.standard_domain, &files.standard_problem)
 }
 
 /// Parses and checks the standard form only: what stage 6 solves. Stage 5 verified both
 /// forms when it wrote them ([`verify`]), and the extended form is an artifact that nothing
 /// after it reads, so parsing it again at each solve (a third of stage 6's parsing) was
-/// wasted.
-pub fn verify_standard(files: &ProblemFiles) -> Result<(pddl::Domain, pddl::Problem), StageError> {
-    parse_checked("standard", &files.standard_domain, &files.standard_problem)
+/// wasted. Files stage 5 built in this process are taken as built ([`Built`]): stage 5
+/// checked them.
+pub fn verify_standard(
+    files: &ProblemFiles,
+) -> Result<Arc<(pddl::Domain, pddl::Problem)>, StageError> {
+    match &files.built.0 {
+        Some(b)
+            if b.domain_text == files.standard_domain
+                && b.problem_text == files.standard_problem =>
+        {
+            Ok(Arc::clone(&b.parsed))
+        }
+        _ => {
+            parse_checked("standard", &files.standard_domain, &files.standard_problem).map(Arc::new)
+        }
+    }
 }
 
 /// One form's domain and problem, parsed and checked (`which` names the form in a fault).
@@ -925,6 +982,7 @@ mod tests {
             extended_domain: DOMAIN.into(),
             extended_problem: extended_problem.into(),
             actions: BTreeMap::new(),
+            built: Built::default(),
         }
     }
 

@@ -1469,17 +1469,15 @@ fn values(
     let mut locals: BTreeMap<String, Value> = BTreeMap::new();
     let mut dynamic = Vec::new();
     for p in &ins.params {
-        let field = format!("params/{}", p.name);
+        let field = || format!("params/{}", p.name);
         let reuse = prev
             .filter(|_| !p.value.is_dynamic())
             .and_then(|pp| pp.params.get(&p.name));
         let v = match reuse {
             Some(v) => v.clone(),
             None => {
-                let v = src
-                    .value(&p.value, &locals)
-                    .map_err(|m| (field.clone(), m))?;
-                (p.ty.admit(&v, &p.values)).map_err(|m| (field.clone(), m.into()))?
+                let v = src.value(&p.value, &locals).map_err(|m| (field(), m))?;
+                (p.ty.admit(&v, &p.values)).map_err(|m| (field(), m.into()))?
             }
         };
         if p.value.is_dynamic() {

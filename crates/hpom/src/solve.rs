@@ -126,11 +126,12 @@ pub fn solving(
     solver: Option<&dyn TaskSolver>,
     observer: &mut dyn Observer,
 ) -> Result<SolveOutcome, StageError> {
-    let (domain, problem) = verify_standard(files)?;
+    let parsed = verify_standard(files)?;
+    let (domain, problem) = (&parsed.0, &parsed.1);
     // Every behavior pinned: the plan is already known; only its validation is left.
     let settled = solver
         .is_none()
-        .then(|| settled_plan(&domain, &problem, coarse, files))
+        .then(|| settled_plan(domain, problem, coarse, files))
         .flatten();
     // The settled plan's verdict is the check below already: it is not validated twice.
     let mut verdict = None;
@@ -142,9 +143,9 @@ pub fn solving(
                 stopped: None,
             })
         }
-        (None, Some(s)) => s.solve(&domain, &problem, files, options, observer),
+        (None, Some(s)) => s.solve(domain, problem, files, options, observer),
         (None, None) => {
-            planner::solve(&domain, &problem, options, observer).map_err(|e| e.to_string())
+            planner::solve(domain, problem, options, observer).map_err(|e| e.to_string())
         }
     }
     .map_err(StageError::Planner)?;
@@ -173,7 +174,7 @@ pub fn solving(
         }
     };
     let report = verdict.unwrap_or_else(|| {
-        validate::validate(&domain, &problem, &best.plan, &validate::Options::default())
+        validate::validate(domain, problem, &best.plan, &validate::Options::default())
     });
     if !report.valid {
         return Err(StageError::Planner(format!(

@@ -59,7 +59,7 @@ fn compare_settled(scenario: &serde_json::Value) -> usize {
                     let StageOutput::Fine(fine) = &**output else {
                         panic!("a settled iteration has a plan: {output:?}");
                     };
-                    let (domain, pddl_problem) = hpom::construct::verify_standard(problem).unwrap();
+                    let (domain, pddl_problem) = hpom::construct::verify(problem).unwrap();
                     let mut budget =
                         hpom::solve::ExpansionBudget::new(sc.settings.planner_expansions);
                     let solved = planner::solve(&domain, &pddl_problem, &options, &mut budget);

@@ -406,6 +406,7 @@ impl Rows<'_> {
             extended_domain: text(&row.domain_extended, "extended domain")?,
             extended_problem: text(&row.problem_extended, "extended problem")?,
             actions,
+            built: hpom::construct::Built::default(),
         })
     }
 
