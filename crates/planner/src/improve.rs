@@ -9,14 +9,23 @@
 //!
 //! 1. **Destroy.** Pick a goal fact whose achieving step ends late in the incumbent, and one
 //!    object of that step (the agent, the instrument, ...). Remove the step and the steps of
-//!    that object that served it: those after the object's previous goal-achieving step.
+//!    that object that served it: those after the object's previous goal-achieving step. A
+//!    second, wider move also removes the steps that handed the goal's objects to the agent
+//!    earlier (the boarding of a passenger, the loading of a package, the sample a rover took
+//!    before its previous goal), found by following the goal step's conditions that name
+//!    both back to their achievers.
 //! 2. **Replay.** Run the remaining steps one at a time from the initial state; a step whose
-//!    conditions no longer hold is dropped (its object's later work, for instance).
+//!    conditions no longer hold is first replaced by a *sibling* (the same schema on the same
+//!    objects but for at most two, such as the passenger counts a domain keeps in objects),
+//!    and dropped when none runs (its object's later work, for instance).
 //! 3. **Repair.** From the replayed state, search (the sequential engine, a few thousand
 //!    expansions) for the goal fact with every action of that object *disabled*: another
 //!    agent must do the work (**reassignment**). Then search for whatever of the whole goal the
 //!    drop cascade undid. A second kind of move keeps the object allowed, which re-plans the
-//!    chain at the end (**reordering**: the object does its goals in another order).
+//!    chain at the end (**reordering**: the object does its goals in another order); a third
+//!    re-plans it *before* the object's previous goal chain and replays the rest after it
+//!    (**reordering earlier**: an agent that waits for its earlier goal does the later one
+//!    in the meantime).
 //! 4. **Reschedule.** The steps in sequence go through slack removal
 //!    ([`crate::schedule::compress`]), which lifts them to the partial order of their
 //!    happenings: work moved to an idle agent runs in parallel with the rest.
@@ -24,7 +33,10 @@
 //! Only a candidate whose rescheduled makespan beats the incumbent goes on to the caller
 //! ([`Control::improved`]), which eliminates redundant steps, compresses and **validates the
 //! printed plan** (crate `validate`): an invalid candidate is never reported. Moves are
-//! deterministic and are tried latest goal first; a new incumbent restarts the list.
+//! deterministic and are tried latest goal first; a new incumbent restarts the list. The
+//! moves may cost, in expansions of their repair searches (and one per replayed step), as
+//! many as the search configurations have made: they never take more than about half of
+//! the anytime phase from the searches that find the other improvements.
 //!
 //! Limits: tasks without timed literals and whose value is the makespan; the destroy step's
 //! notion of "the object's work" is syntactic (steps naming the object).
@@ -65,6 +77,9 @@ struct Move {
     remove: Vec<usize>,
     /// The object whose actions the repair may not use, if any.
     disable: Option<String>,
+    /// Where the repair goes: before this step of the incumbent (the rest replayed after
+    /// it), or after all of it.
+    before: Option<usize>,
 }
 
 /// The neighbourhood search's state between turns.
@@ -75,6 +90,9 @@ pub(crate) struct Improver {
     /// For each schema and argument position, whether more than one object fills it (only
     /// such objects can hand their work to another).
     replaceable: Vec<Vec<bool>>,
+    /// Expansions the moves have cost so far (their repair searches, and one per replayed
+    /// step).
+    spent: u64,
 }
 
 impl Improver {
@@ -103,13 +121,24 @@ impl Improver {
             built_for: f64::NAN,
             moves: Vec::new(),
             replaceable,
+            spent: 0,
         })
     }
 
-    /// Up to [`MOVES_PER_TURN`] moves from the incumbent, until one improves it; `Some`
-    /// when the caller asked to stop during them.
-    pub(crate) fn turn(&mut self, task: &Task, control: &mut dyn Control) -> Option<Stop> {
+    /// Up to [`MOVES_PER_TURN`] moves from the incumbent, until one improves it or the
+    /// moves have cost `allowance` expansions in all (the search configurations' own, so that
+    /// the moves never take more than half of the phase); `Some` when the caller asked to
+    /// stop during them.
+    pub(crate) fn turn(
+        &mut self,
+        task: &Task,
+        control: &mut dyn Control,
+        allowance: u64,
+    ) -> Option<Stop> {
         for _ in 0..MOVES_PER_TURN {
+            if self.spent >= allowance {
+                return None;
+            }
             match self.one_move(task, control) {
                 Tried::Stopped(stop) => return Some(stop),
                 Tried::Improved | Tried::Idle => return None,
@@ -135,8 +164,12 @@ impl Improver {
         let mut sub = Sub {
             parent: control,
             stop: None,
+            expanded: 0,
+            running: 0,
         };
         let candidate = apply(task, &incumbent, &m, &mut sub);
+        // A move costs its repairs' expansions and one per step replayed.
+        self.spent += sub.expanded + incumbent.steps.len() as u64;
         if let Some(stop) = sub.stop {
             return Tried::Stopped(stop);
         }
@@ -215,17 +248,56 @@ impl Improver {
                     .filter(|&j| names(j))
                     .collect();
                 first_chain.get_or_insert_with(|| chain.clone());
+                // The goal's object may have come to the agent earlier (a passenger boarded,
+                // a package loaded, a sample taken before the agent's previous goal): a
+                // second move removes that too, or the object stays with the agent and no
+                // other can finish its goal.
+                let mut wider = chain.clone();
+                wider.extend(
+                    handed_over(task, steps, &adds, i, o, goal)
+                        .into_iter()
+                        .filter(|j| !chain.contains(j)),
+                );
+                wider.sort_unstable();
+                let widened = wider.len() > chain.len();
+                // The object's previous goal chain starts here: doing this goal before it
+                // (**reordering earlier**) lets an agent that waits for its earlier goal do
+                // the later one in the meantime.
+                let earlier = from.map(|f| {
+                    let before = (0..f).rev().find(|&j| names(j) && is_goal_step(j));
+                    (before.map_or(0, |b| b + 1)..=f)
+                        .find(|&j| names(j))
+                        .unwrap_or(f)
+                });
                 out.push(Move {
                     goal,
-                    remove: chain,
+                    remove: chain.clone(),
                     disable: Some(o.clone()),
+                    before: None,
                 });
+                if widened {
+                    out.push(Move {
+                        goal,
+                        remove: wider,
+                        disable: Some(o.clone()),
+                        before: None,
+                    });
+                }
+                if let Some(p) = earlier {
+                    out.push(Move {
+                        goal,
+                        remove: chain,
+                        disable: None,
+                        before: Some(p),
+                    });
+                }
             }
             if let Some(chain) = first_chain {
                 out.push(Move {
                     goal,
                     remove: chain,
                     disable: None,
+                    before: None,
                 });
             }
         }
@@ -234,15 +306,73 @@ impl Improver {
     }
 }
 
+/// The steps before step `i` that gave the goal's objects to `agent`: walking back from
+/// `i` through the facts its conditions need that name both `agent` and an object of
+/// `goal` (`(boarded p3 slow0)`, `(in package1 truck1)`, `(have_soil_analysis rover0 wp2)`),
+/// each fact's last achiever before the step that needs it, and so on from there.
+fn handed_over(
+    task: &Task,
+    steps: &[Step],
+    adds: &[Vec<FactId>],
+    i: usize,
+    agent: &str,
+    goal: FactId,
+) -> Vec<usize> {
+    let Some(goal_args) = task.fact(goal).map(|g| &g.args) else {
+        return Vec::new();
+    };
+    let links = |f: &FactId| {
+        task.fact(*f).is_some_and(|a| {
+            a.args.iter().any(|x| x == agent) && a.args.iter().any(|x| goal_args.contains(x))
+        })
+    };
+    let mut found = Vec::new();
+    let mut todo = vec![i];
+    while let Some(k) = todo.pop() {
+        let Some(action) = task.action(steps[k].action) else {
+            continue;
+        };
+        let needs: Vec<FactId> = match &action.kind {
+            ActionKind::Instant(a) => a.precondition.pos.clone(),
+            ActionKind::Durative(d) => [&d.at_start.pos, &d.over_all.pos, &d.at_end.pos]
+                .into_iter()
+                .flatten()
+                .copied()
+                .collect(),
+        };
+        for f in needs.iter().filter(|f| links(f)) {
+            if let Some(j) = (0..k).rev().find(|&j| adds[j].contains(f))
+                && !found.contains(&j)
+            {
+                found.push(j);
+                todo.push(j);
+            }
+        }
+    }
+    found
+}
+
 /// The control of a repair search: it stops when the caller's control says so, reports
 /// nothing and prunes nothing (its times are not the plan's).
 struct Sub<'c> {
     parent: &'c mut dyn Control,
     stop: Option<Stop>,
+    /// Expansions of the repair searches so far, as last checked (every 256).
+    expanded: u64,
+    /// The running repair search's expansions at its last check.
+    running: u64,
+}
+
+impl Sub<'_> {
+    /// The running repair search has ended: its expansions count.
+    fn finish_search(&mut self) {
+        self.expanded += std::mem::take(&mut self.running);
+    }
 }
 
 impl Control for Sub<'_> {
     fn check(&mut self, progress: &Progress) -> Option<Stop> {
+        self.running = progress.expanded;
         let stop = self.parent.check(progress);
         if stop.is_some() {
             self.stop = stop;
@@ -254,20 +384,22 @@ impl Control for Sub<'_> {
 /// The candidate plan of move `m` on `plan`, in sequence (one step at a time), or `None`
 /// when a repair finds nothing.
 fn apply(task: &Task, plan: &Schedule, m: &Move, control: &mut Sub<'_>) -> Option<Schedule> {
-    let kept: Vec<Step> = plan
-        .steps
-        .iter()
-        .enumerate()
-        .filter(|(j, _)| !m.remove.contains(j))
-        .map(|(_, s)| s.clone())
-        .collect();
+    let cut = m.before.unwrap_or(plan.steps.len());
+    let kept = |range: std::ops::Range<usize>| -> Vec<Step> {
+        range
+            .filter(|j| !m.remove.contains(j))
+            .filter_map(|j| plan.steps.get(j).cloned())
+            .collect()
+    };
     let start = State::at_rest(task.init_state(), task.init_nums.clone());
-    let (mut steps, state) = replay(task, start, &kept);
+    let (mut steps, state) = replay_adapting(task, start, &kept(0..cut));
     let goal = Condition {
         pos: vec![m.goal],
         ..Condition::truth()
     };
     let (more, state) = repair(task, state, goal, m.disable.as_deref(), control)?;
+    steps.extend(more);
+    let (more, state) = replay_adapting(task, state, &kept(cut..plan.steps.len()));
     steps.extend(more);
     if !task.goal.holds_in(&state.facts, &state.nums, None) {
         let (more, _) = repair(task, state, task.goal.clone(), None, control)?;
@@ -296,7 +428,9 @@ fn repair(
         memory_limit: 256 << 20,
         ..search::Options::default()
     };
-    let plan = match search::search(&sub, &options, control) {
+    let outcome = search::search(&sub, &options, control);
+    control.finish_search();
+    let plan = match outcome {
         Outcome::Solved { mut plans, .. } => plans.pop()?,
         _ => return None,
     };
@@ -360,6 +494,51 @@ fn duration_in(task: &Task, state: &State, step: &Step) -> Option<Option<f64>> {
 /// Runs `steps` one at a time from `state` (each durative step starts, then ends, before the
 /// next), dropping every step that cannot run where it is; the steps kept (with the
 /// durations they ran with) and the state after them.
+/// [`replay`], but a step that no longer runs is first replaced by a sibling that does: the
+/// same action schema on the same objects but for at most [`SIBLING_DIFFERENCES`] of them
+/// (`(board p1 slow0 n1 n0 n1)` for `(board p1 slow0 n1 n1 n2)` once an earlier passenger is
+/// gone: the count the domain keeps in objects changed, the step's purpose did not).
+/// Without it, removing one step of an agent drops all its later work.
+fn replay_adapting(task: &Task, mut state: State, steps: &[Step]) -> (Vec<Step>, State) {
+    let mut kept = Vec::new();
+    for step in steps {
+        let next = run_one(task, &state, step).or_else(|| sibling(task, &state, step));
+        if let Some(next) = next {
+            state = next.1;
+            kept.push(next.0);
+        }
+    }
+    (kept, state)
+}
+
+/// Most arguments a sibling of a step may differ in ([`replay_adapting`]).
+const SIBLING_DIFFERENCES: usize = 2;
+
+/// The first action (by id) of `step`'s schema that differs from it in at most
+/// [`SIBLING_DIFFERENCES`] arguments, and runs in `s`.
+fn sibling(task: &Task, s: &State, step: &Step) -> Option<(Step, State)> {
+    let action = task.action(step.action)?;
+    let near = |b: &crate::task::Action| {
+        b.schema == action.schema
+            && b.args.len() == action.args.len()
+            && b.args
+                .iter()
+                .zip(&action.args)
+                .filter(|(x, y)| x != y)
+                .count()
+                <= SIBLING_DIFFERENCES
+    };
+    (0..task.actions.len())
+        .filter(|&k| k != step.action.index() && near(&task.actions[k]))
+        .find_map(|k| {
+            let candidate = Step {
+                action: crate::task::ActionId(k as u32),
+                ..step.clone()
+            };
+            run_one(task, s, &candidate)
+        })
+}
+
 fn replay(task: &Task, mut state: State, steps: &[Step]) -> (Vec<Step>, State) {
     let mut kept = Vec::new();
     for step in steps {
@@ -495,7 +674,7 @@ mod tests {
         };
         let mut improver = Improver::new(&task, true).unwrap_or_else(|| panic!("applies"));
         for _ in 0..8 {
-            assert_eq!(improver.turn(&task, &mut control), None);
+            assert_eq!(improver.turn(&task, &mut control, u64::MAX), None);
         }
         let best = control
             .reported
@@ -508,6 +687,84 @@ mod tests {
         let report = validate::validate(&d, &p, &plan, &validate::Options::default());
         assert!(report.valid, "{plan}\n{:?}", report.failure);
         assert!(plan.to_string().contains("(move s a c)"), "{plan}");
+    }
+
+    const LIFTS: &str = "(define (domain lifts)
+  (:requirements :typing :durative-actions)
+  (:types lift floor person count)
+  (:predicates (lift-at ?l - lift ?f - floor) (person-at ?p - person ?f - floor)
+               (in ?p - person ?l - lift) (load ?l - lift ?c - count) (next ?c ?d - count))
+  (:durative-action move
+    :parameters (?l - lift ?a ?b - floor)
+    :duration (= ?duration 10)
+    :condition (at start (lift-at ?l ?a))
+    :effect (and (at start (not (lift-at ?l ?a))) (at end (lift-at ?l ?b))))
+  (:durative-action board
+    :parameters (?p - person ?l - lift ?f - floor ?c ?d - count)
+    :duration (= ?duration 1)
+    :condition (and (at start (person-at ?p ?f)) (at start (load ?l ?c)) (at start (next ?c ?d))
+                    (over all (lift-at ?l ?f)))
+    :effect (and (at start (not (person-at ?p ?f))) (at start (not (load ?l ?c)))
+                 (at end (in ?p ?l)) (at end (load ?l ?d))))
+  (:durative-action leave
+    :parameters (?p - person ?l - lift ?f - floor ?c ?d - count)
+    :duration (= ?duration 1)
+    :condition (and (at start (in ?p ?l)) (at start (load ?l ?d)) (at start (next ?c ?d))
+                    (over all (lift-at ?l ?f)))
+    :effect (and (at start (not (in ?p ?l))) (at start (not (load ?l ?d)))
+                 (at end (person-at ?p ?f)) (at end (load ?l ?c)))))";
+
+    const TWO_LIFTS: &str = "(define (problem p) (:domain lifts)
+  (:objects a b - lift f0 f1 f2 - floor p q - person c0 c1 c2 - count)
+  (:init (lift-at a f0) (lift-at b f2) (person-at p f0) (person-at q f0)
+         (load a c0) (load b c0) (next c0 c1) (next c1 c2))
+  (:goal (and (person-at p f1) (person-at q f2))))";
+
+    /// Lift a takes both passengers in at once and drops them in turn; lift b idles. Moving
+    /// q to b needs q's boarding of a removed too (it came long before a's previous goal),
+    /// and then a's later steps count one passenger fewer.
+    #[test]
+    fn a_goal_whose_object_boarded_long_before_moves_to_the_idle_agent() {
+        let d = pddl::parse_domain(LIFTS).unwrap_or_else(|e| panic!("{e:?}"));
+        let p = pddl::parse_problem(TWO_LIFTS).unwrap_or_else(|e| panic!("{e:?}"));
+        let task = ground(&d, &p, &GroundLimits::default()).unwrap_or_else(|e| panic!("{e}"));
+        let step = |name: &str, args: &[&str], time: f64, duration: f64| Step {
+            action: task
+                .find_action(name, args)
+                .unwrap_or_else(|| panic!("no ({name} {args:?})")),
+            time,
+            duration: Some(duration),
+        };
+        let incumbent = Schedule {
+            steps: vec![
+                step("board", &["p", "a", "f0", "c0", "c1"], 0.0, 1.0),
+                step("board", &["q", "a", "f0", "c1", "c2"], 1.001, 1.0),
+                step("move", &["a", "f0", "f1"], 2.002, 10.0),
+                step("leave", &["p", "a", "f1", "c1", "c2"], 12.003, 1.0),
+                step("move", &["a", "f1", "f2"], 13.004, 10.0),
+                step("leave", &["q", "a", "f2", "c0", "c1"], 23.005, 1.0),
+            ],
+        };
+        let mut control = Keep {
+            incumbent,
+            reported: Vec::new(),
+        };
+        let mut improver = Improver::new(&task, true).unwrap_or_else(|| panic!("applies"));
+        for _ in 0..8 {
+            assert_eq!(improver.turn(&task, &mut control, u64::MAX), None);
+        }
+        let best = control
+            .reported
+            .iter()
+            .filter_map(|c| compress(&task, c))
+            .min_by(|a, b| a.makespan().total_cmp(&b.makespan()))
+            .unwrap_or_else(|| panic!("no candidate reported"));
+        let plan = to_plan(&task, &best);
+        let report = validate::validate(&d, &p, &plan, &validate::Options::default());
+        assert!(report.valid, "{plan}\n{:?}", report.failure);
+        assert!(best.makespan() < 23.0, "{plan}");
+        assert!(plan.to_string().contains("(board q b f0 c0 c1)"), "{plan}");
+        assert!(plan.to_string().contains("(leave p a f1 c0 c1)"), "{plan}");
     }
 
     #[test]

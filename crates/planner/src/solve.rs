@@ -686,6 +686,8 @@ fn take_turns(
     };
     let mut searches: Vec<Option<search::Search<'_>>> = Vec::new();
     let mut live = configs.len();
+    // The configurations' expansions so far: the moves may spend as many.
+    let mut searched: u64 = 0;
     while live > 0 {
         for (i, config) in configs.iter().enumerate() {
             let first_alive = searches.first().is_none_or(|s| s.is_some());
@@ -725,7 +727,8 @@ fn take_turns(
                     live -= 1;
                 }
             }
-            if let Some(stop) = improver.as_mut().and_then(|i| i.turn(task, control)) {
+            searched += SLICE;
+            if let Some(stop) = (improver.as_mut()).and_then(|i| i.turn(task, control, searched)) {
                 turns.stopped = (stop != Stop::Budget).then_some(stop);
                 return turns;
             }
