@@ -17,7 +17,8 @@
 //! 2. **Replay.** Run the remaining steps one at a time from the initial state; a step whose
 //!    conditions no longer hold is first replaced by a *sibling* (the same schema on the same
 //!    objects but for at most two, such as the passenger counts a domain keeps in objects),
-//!    and dropped when none runs (its object's later work, for instance).
+//!    and dropped when none runs (its object's later work, for instance). Only the wider and
+//!    the earlier moves (below) replay so; they are tried after the others.
 //! 3. **Repair.** From the replayed state, search (the sequential engine, a few thousand
 //!    expansions) for the goal fact with every action of that object *disabled*: another
 //!    agent must do the work (**reassignment**). Then search for whatever of the whole goal the
@@ -80,6 +81,9 @@ struct Move {
     /// Where the repair goes: before this step of the incumbent (the rest replayed after
     /// it), or after all of it.
     before: Option<usize>,
+    /// Whether the replay replaces a step that no longer runs by a sibling
+    /// ([`replay_adapting`]) before it drops it.
+    adapt: bool,
 }
 
 /// The neighbourhood search's state between turns.
@@ -223,7 +227,10 @@ impl Improver {
             })
             .collect();
         achieved.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        // The first round's moves come first, in their order; the wider and earlier ones
+        // after them (they cost more, and help where the first ones cannot).
         let mut out = Vec::new();
+        let mut second = Vec::new();
         for &(_, goal, i) in achieved.iter().take(LATEST_GOALS) {
             let Some(action) = task.action(steps[i].action) else {
                 continue;
@@ -274,21 +281,24 @@ impl Improver {
                     remove: chain.clone(),
                     disable: Some(o.clone()),
                     before: None,
+                    adapt: false,
                 });
                 if widened {
-                    out.push(Move {
+                    second.push(Move {
                         goal,
                         remove: wider,
                         disable: Some(o.clone()),
                         before: None,
+                        adapt: true,
                     });
                 }
                 if let Some(p) = earlier {
-                    out.push(Move {
+                    second.push(Move {
                         goal,
                         remove: chain,
                         disable: None,
                         before: Some(p),
+                        adapt: true,
                     });
                 }
             }
@@ -298,9 +308,11 @@ impl Improver {
                     remove: chain,
                     disable: None,
                     before: None,
+                    adapt: false,
                 });
             }
         }
+        out.extend(second);
         out.reverse();
         out
     }
@@ -392,14 +404,18 @@ fn apply(task: &Task, plan: &Schedule, m: &Move, control: &mut Sub<'_>) -> Optio
             .collect()
     };
     let start = State::at_rest(task.init_state(), task.init_nums.clone());
-    let (mut steps, state) = replay_adapting(task, start, &kept(0..cut));
+    let play = |state, steps: &[Step]| match m.adapt {
+        true => replay_adapting(task, state, steps),
+        false => replay(task, state, steps),
+    };
+    let (mut steps, state) = play(start, &kept(0..cut));
     let goal = Condition {
         pos: vec![m.goal],
         ..Condition::truth()
     };
     let (more, state) = repair(task, state, goal, m.disable.as_deref(), control)?;
     steps.extend(more);
-    let (more, state) = replay_adapting(task, state, &kept(cut..plan.steps.len()));
+    let (more, state) = play(state, &kept(cut..plan.steps.len()));
     steps.extend(more);
     if !task.goal.holds_in(&state.facts, &state.nums, None) {
         let (more, _) = repair(task, state, task.goal.clone(), None, control)?;
@@ -693,11 +709,12 @@ mod tests {
   (:requirements :typing :durative-actions)
   (:types lift floor person count)
   (:predicates (lift-at ?l - lift ?f - floor) (person-at ?p - person ?f - floor)
-               (in ?p - person ?l - lift) (load ?l - lift ?c - count) (next ?c ?d - count))
+               (in ?p - person ?l - lift) (load ?l - lift ?c - count) (next ?c ?d - count)
+               (serves ?l - lift ?f - floor))
   (:durative-action move
     :parameters (?l - lift ?a ?b - floor)
     :duration (= ?duration 10)
-    :condition (at start (lift-at ?l ?a))
+    :condition (and (at start (lift-at ?l ?a)) (at start (serves ?l ?b)))
     :effect (and (at start (not (lift-at ?l ?a))) (at end (lift-at ?l ?b))))
   (:durative-action board
     :parameters (?p - person ?l - lift ?f - floor ?c ?d - count)
@@ -717,12 +734,14 @@ mod tests {
     const TWO_LIFTS: &str = "(define (problem p) (:domain lifts)
   (:objects a b - lift f0 f1 f2 - floor p q - person c0 c1 c2 - count)
   (:init (lift-at a f0) (lift-at b f2) (person-at p f0) (person-at q f0)
-         (load a c0) (load b c0) (next c0 c1) (next c1 c2))
+         (load a c0) (load b c0) (next c0 c1) (next c1 c2)
+         (serves a f0) (serves a f1) (serves a f2) (serves b f0) (serves b f2))
   (:goal (and (person-at p f1) (person-at q f2))))";
 
-    /// Lift a takes both passengers in at once and drops them in turn; lift b idles. Moving
-    /// q to b needs q's boarding of a removed too (it came long before a's previous goal),
-    /// and then a's later steps count one passenger fewer.
+    /// Lift a takes both passengers in at once and drops them in turn; lift b, which does
+    /// not serve p's floor, idles. Moving q to b needs q's boarding of a removed too (it
+    /// came long before a's previous goal), and then a's later steps count one passenger
+    /// fewer.
     #[test]
     fn a_goal_whose_object_boarded_long_before_moves_to_the_idle_agent() {
         let d = pddl::parse_domain(LIFTS).unwrap_or_else(|e| panic!("{e:?}"));
