@@ -668,6 +668,24 @@ mod tests {
         }
     }
 
+    /// The shortest candidate (compressed) that eight turns of moves from `incumbent` report.
+    fn best_after_moves(task: &Task, incumbent: Schedule) -> Schedule {
+        let mut control = Keep {
+            incumbent,
+            reported: Vec::new(),
+        };
+        let mut improver = Improver::new(task, true).unwrap_or_else(|| panic!("applies"));
+        for _ in 0..8 {
+            assert_eq!(improver.turn(task, &mut control, u64::MAX), None);
+        }
+        control
+            .reported
+            .iter()
+            .filter_map(|c| compress(task, c))
+            .min_by(|a, b| a.makespan().total_cmp(&b.makespan()))
+            .unwrap_or_else(|| panic!("no candidate reported"))
+    }
+
     #[test]
     fn a_late_goal_moves_to_the_idle_agent_and_the_candidate_validates() {
         let d = pddl::parse_domain(DOMAIN).unwrap_or_else(|e| panic!("{e:?}"));
@@ -684,20 +702,7 @@ mod tests {
         let incumbent = Schedule {
             steps: vec![step(["r", "a", "b"], 0.0), step(["r", "b", "c"], 1.001)],
         };
-        let mut control = Keep {
-            incumbent,
-            reported: Vec::new(),
-        };
-        let mut improver = Improver::new(&task, true).unwrap_or_else(|| panic!("applies"));
-        for _ in 0..8 {
-            assert_eq!(improver.turn(&task, &mut control, u64::MAX), None);
-        }
-        let best = control
-            .reported
-            .iter()
-            .filter_map(|c| compress(&task, c))
-            .min_by(|a, b| a.makespan().total_cmp(&b.makespan()))
-            .unwrap_or_else(|| panic!("no candidate reported"));
+        let best = best_after_moves(&task, incumbent);
         assert!((best.makespan() - 1.0).abs() < 1e-9, "{best:?}");
         let plan = to_plan(&task, &best);
         let report = validate::validate(&d, &p, &plan, &validate::Options::default());
@@ -764,20 +769,7 @@ mod tests {
                 step("leave", &["q", "a", "f2", "c0", "c1"], 23.005, 1.0),
             ],
         };
-        let mut control = Keep {
-            incumbent,
-            reported: Vec::new(),
-        };
-        let mut improver = Improver::new(&task, true).unwrap_or_else(|| panic!("applies"));
-        for _ in 0..8 {
-            assert_eq!(improver.turn(&task, &mut control, u64::MAX), None);
-        }
-        let best = control
-            .reported
-            .iter()
-            .filter_map(|c| compress(&task, c))
-            .min_by(|a, b| a.makespan().total_cmp(&b.makespan()))
-            .unwrap_or_else(|| panic!("no candidate reported"));
+        let best = best_after_moves(&task, incumbent);
         let plan = to_plan(&task, &best);
         let report = validate::validate(&d, &p, &plan, &validate::Options::default());
         assert!(report.valid, "{plan}\n{:?}", report.failure);
