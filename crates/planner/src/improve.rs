@@ -97,6 +97,8 @@ pub(crate) struct Improver {
     /// Expansions the moves have cost so far (their repair searches, and one per replayed
     /// step).
     spent: u64,
+    /// For each schema, its ground actions in id order (where a step's siblings are).
+    by_schema: Vec<Vec<u32>>,
 }
 
 impl Improver {
@@ -109,6 +111,10 @@ impl Improver {
         let schemas = task.actions.iter().map(|a| a.schema + 1).max().unwrap_or(0);
         let mut seen: Vec<Vec<Option<&str>>> = vec![Vec::new(); schemas];
         let mut replaceable: Vec<Vec<bool>> = vec![Vec::new(); schemas];
+        let mut by_schema: Vec<Vec<u32>> = vec![Vec::new(); schemas];
+        for (k, a) in task.actions.iter().enumerate() {
+            by_schema[a.schema].push(k as u32);
+        }
         for a in &task.actions {
             let (s, r) = (&mut seen[a.schema], &mut replaceable[a.schema]);
             s.resize(s.len().max(a.args.len()), None);
@@ -126,6 +132,7 @@ impl Improver {
             moves: Vec::new(),
             replaceable,
             spent: 0,
+            by_schema,
         })
     }
 
@@ -171,7 +178,7 @@ impl Improver {
             expanded: 0,
             running: 0,
         };
-        let candidate = apply(task, &incumbent, &m, &mut sub);
+        let candidate = apply(task, &self.by_schema, &incumbent, &m, &mut sub);
         // A move costs its repairs' expansions and one per step replayed.
         self.spent += sub.expanded + incumbent.steps.len() as u64;
         if let Some(stop) = sub.stop {
@@ -395,7 +402,13 @@ impl Control for Sub<'_> {
 
 /// The candidate plan of move `m` on `plan`, in sequence (one step at a time), or `None`
 /// when a repair finds nothing.
-fn apply(task: &Task, plan: &Schedule, m: &Move, control: &mut Sub<'_>) -> Option<Schedule> {
+fn apply(
+    task: &Task,
+    by_schema: &[Vec<u32>],
+    plan: &Schedule,
+    m: &Move,
+    control: &mut Sub<'_>,
+) -> Option<Schedule> {
     let cut = m.before.unwrap_or(plan.steps.len());
     let kept = |range: std::ops::Range<usize>| -> Vec<Step> {
         range
@@ -405,7 +418,7 @@ fn apply(task: &Task, plan: &Schedule, m: &Move, control: &mut Sub<'_>) -> Optio
     };
     let start = State::at_rest(task.init_state(), task.init_nums.clone());
     let play = |state, steps: &[Step]| match m.adapt {
-        true => replay_adapting(task, state, steps),
+        true => replay_adapting(task, by_schema, state, steps),
         false => replay(task, state, steps),
     };
     let (mut steps, state) = play(start, &kept(0..cut));
@@ -515,10 +528,15 @@ fn duration_in(task: &Task, state: &State, step: &Step) -> Option<Option<f64>> {
 /// (`(board p1 slow0 n1 n0 n1)` for `(board p1 slow0 n1 n1 n2)` once an earlier passenger is
 /// gone: the count the domain keeps in objects changed, the step's purpose did not).
 /// Without it, removing one step of an agent drops all its later work.
-fn replay_adapting(task: &Task, mut state: State, steps: &[Step]) -> (Vec<Step>, State) {
+fn replay_adapting(
+    task: &Task,
+    by_schema: &[Vec<u32>],
+    mut state: State,
+    steps: &[Step],
+) -> (Vec<Step>, State) {
     let mut kept = Vec::new();
     for step in steps {
-        let next = run_one(task, &state, step).or_else(|| sibling(task, &state, step));
+        let next = run_one(task, &state, step).or_else(|| sibling(task, by_schema, &state, step));
         if let Some(next) = next {
             state = next.1;
             kept.push(next.0);
@@ -530,13 +548,12 @@ fn replay_adapting(task: &Task, mut state: State, steps: &[Step]) -> (Vec<Step>,
 /// Most arguments a sibling of a step may differ in ([`replay_adapting`]).
 const SIBLING_DIFFERENCES: usize = 2;
 
-/// The first action (by id) of `step`'s schema that differs from it in at most
+/// The first action (by id) of `step`'s schema (`by_schema`) that differs from it in at most
 /// [`SIBLING_DIFFERENCES`] arguments, and runs in `s`.
-fn sibling(task: &Task, s: &State, step: &Step) -> Option<(Step, State)> {
+fn sibling(task: &Task, by_schema: &[Vec<u32>], s: &State, step: &Step) -> Option<(Step, State)> {
     let action = task.action(step.action)?;
     let near = |b: &crate::task::Action| {
-        b.schema == action.schema
-            && b.args.len() == action.args.len()
+        b.args.len() == action.args.len()
             && b.args
                 .iter()
                 .zip(&action.args)
@@ -544,11 +561,11 @@ fn sibling(task: &Task, s: &State, step: &Step) -> Option<(Step, State)> {
                 .count()
                 <= SIBLING_DIFFERENCES
     };
-    (0..task.actions.len())
-        .filter(|&k| k != step.action.index() && near(&task.actions[k]))
-        .find_map(|k| {
+    (by_schema.get(action.schema)?.iter())
+        .filter(|&&k| k != step.action.0 && near(&task.actions[k as usize]))
+        .find_map(|&k| {
             let candidate = Step {
-                action: crate::task::ActionId(k as u32),
+                action: crate::task::ActionId(k),
                 ..step.clone()
             };
             run_one(task, s, &candidate)
