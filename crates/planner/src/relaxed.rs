@@ -104,6 +104,9 @@ pub struct Estimate {
     /// Whether the relaxed plan relies on a fact that only a running action's end or a
     /// future timed literal supplies, so that letting time pass is helpful.
     pub waits: bool,
+    /// The time by which the relaxation reaches every goal, where it models time (the
+    /// temporal relaxation): no plan from the state ends earlier.
+    pub end: Option<f64>,
 }
 
 /// Reusable buffers of an evaluation.
@@ -345,6 +348,7 @@ impl Relaxation {
                 h: None,
                 helpful: Vec::new(),
                 waits: false,
+                end: None,
             };
         }
         s.marked.clear();
@@ -394,6 +398,7 @@ impl Relaxation {
             h: Some(h),
             helpful,
             waits,
+            end: None,
         }
     }
 }

@@ -7,7 +7,8 @@
 //! and at least ε before the next scheduled event, or *advance* to the next event. Every
 //! happening is kept ε apart, so every plan found is valid under VAL's semantics; actions
 //! start only at decision epochs. Lazy greedy best-first search on [`crate::relaxed`], anytime
-//! after the first plan (pruned by the best makespan).
+//! after the first plan: a state is pruned when it cannot end before the best makespan (its
+//! clock, its last running action's end, or the temporal relaxation's end reaches it).
 //!
 //! Design: docs/design/planner-search.md
 
@@ -146,6 +147,12 @@ pub struct Options {
     /// relaxed plan takes each fact from its *earliest* achiever, which spreads work over
     /// agents that can act in parallel.
     pub temporal_guidance: bool,
+    /// Break ties between states of equal heuristic value by the makespan they promise
+    /// (the temporal relaxation's end, or the end of the last running action if later),
+    /// earliest first: of two ways to the same facts in as many steps, the shorter goes
+    /// first (driverlog's road through s4 over the long one, zenotravel's zoom over fly),
+    /// which counting steps cannot tell apart. Takes precedence over `time_ties`.
+    pub makespan_guidance: bool,
 }
 
 impl Default for Options {
@@ -158,6 +165,7 @@ impl Default for Options {
             max_expansions: u64::MAX,
             time_ties: false,
             temporal_guidance: false,
+            makespan_guidance: false,
         }
     }
 }
@@ -217,6 +225,23 @@ struct Node {
     replaced: bool,
 }
 
+/// How a queue orders states of equal priority.
+#[derive(Clone, Copy)]
+enum Tie {
+    /// First in, first out.
+    FirstIn,
+    /// Earliest clock first, then first in: among states equally close to the goal, the
+    /// one whose clock is earliest keeps agents working in parallel.
+    Clock,
+    /// The earliest promised end (in ticks) first, then first in.
+    Promise(u64),
+}
+
+/// Whole ticks in `t` seconds (none below zero).
+fn ticks(t: f64) -> u64 {
+    (t / TICK).round().max(0.0) as u64
+}
+
 fn time_of(tick: i64) -> f64 {
     // Division, not multiplication by 0.001, gives the double nearest to the decimal.
     tick as f64 / 1000.0
@@ -245,6 +270,8 @@ struct Engine<'a> {
     task: &'a Task,
     relax: Relaxation,
     temporal: Option<TemporalRelaxation>,
+    /// Whether the temporal relaxation's relaxed plan guides (else it only tells the end).
+    temporal_steps: bool,
     tscratch: TemporalScratch,
     scratch: Scratch,
     nodes: Vec<Node>,
@@ -345,6 +372,7 @@ impl<'a> Engine<'a> {
             task,
             relax: Relaxation::new(task),
             temporal: TemporalRelaxation::new(task),
+            temporal_steps: true,
             tscratch: TemporalScratch::default(),
             scratch: Scratch::default(),
             nodes: Vec::new(),
@@ -747,9 +775,29 @@ impl<'a> Engine<'a> {
         self.task.goal.holds_in(&facts, &s.nums, None)
     }
 
-    /// The heuristic estimate of a stored state: the temporal relaxation where the task has
-    /// timed literals, the layered one otherwise.
+    /// The heuristic estimate of a stored state: the temporal relaxation where it guides,
+    /// the layered one otherwise (with the temporal relaxation's end, where it is built).
     fn estimate(&mut self, idx: u32) -> Estimate {
+        if self.temporal.is_some() && !self.temporal_steps {
+            let end = self.temporal_estimate(idx).end;
+            let mut est = self.layered_estimate(idx);
+            est.end = end;
+            return est;
+        }
+        if self.temporal.is_some() {
+            return self.temporal_estimate(idx);
+        }
+        self.layered_estimate(idx)
+    }
+
+    fn layered_estimate(&mut self, idx: u32) -> Estimate {
+        let s = &self.nodes[idx as usize].state;
+        let soon = self.soon(s);
+        self.relax
+            .evaluate(&s.facts, &s.nums, &soon, &mut self.scratch)
+    }
+
+    fn temporal_estimate(&mut self, idx: u32) -> Estimate {
         let s = &self.nodes[idx as usize].state;
         if let Some(t) = &self.temporal {
             let mut pending = Vec::new();
@@ -768,9 +816,7 @@ impl<'a> Engine<'a> {
                 &mut self.tscratch,
             );
         }
-        let soon = self.soon(s);
-        self.relax
-            .evaluate(&s.facts, &s.nums, &soon, &mut self.scratch)
+        Estimate::default()
     }
 
     fn soon(&self, s: &State) -> Vec<FactId> {
@@ -789,16 +835,16 @@ impl<'a> Engine<'a> {
         soon
     }
 
-    /// Queues a node at heuristic `prio`. Ties go first in, first out; with `by_time`,
-    /// earlier states first, then first in: among states equally close to the goal, the one
-    /// whose clock is earliest keeps agents working in parallel.
-    fn push(&mut self, prio: u32, node: u32, preferred: bool, by_time: bool) {
+    /// Queues a node at priority `prio`, ties broken as `tie` says.
+    fn push(&mut self, prio: u32, node: u32, preferred: bool, tie: Tie) {
         self.seq += 1;
-        let tie = if by_time {
-            let t = self.nodes[node as usize].state.last.unwrap_or(0.0);
-            ((t / TICK).round().max(0.0) as u64) << 24 | (self.seq & 0xff_ffff)
-        } else {
-            self.seq
+        let tie = match tie {
+            Tie::FirstIn => self.seq,
+            Tie::Clock => {
+                let t = self.nodes[node as usize].state.last.unwrap_or(0.0);
+                ticks(t) << 24 | (self.seq & 0xff_ffff)
+            }
+            Tie::Promise(t) => t << 24 | (self.seq & 0xff_ffff),
         };
         self.open[0].push(Reverse((prio, tie, node)));
         if preferred {
@@ -867,7 +913,7 @@ impl<'a> Engine<'a> {
             replaced: false,
         });
         self.seen.insert(key, 0);
-        self.push(0, 0, true, false);
+        self.push(0, 0, true, Tie::FirstIn);
         None
     }
 
@@ -907,7 +953,7 @@ impl<'a> Engine<'a> {
     fn enqueue(
         &mut self,
         idx: u32,
-        h: u32,
+        (h, end): (u32, f64),
         op: Op,
         child: State,
         preferred: bool,
@@ -925,7 +971,12 @@ impl<'a> Engine<'a> {
         } else {
             (child, None)
         };
-        if child.last.unwrap_or(0.0) >= bound - TICK / 2.0 {
+        // A plan ends after every running action: the last to end bounds it from below.
+        let ends_by = child
+            .running
+            .last()
+            .map_or(child.last.unwrap_or(0.0), |r| r.end);
+        if ends_by >= bound - TICK / 2.0 {
             return;
         }
         let key = self.key(&child);
@@ -967,7 +1018,16 @@ impl<'a> Engine<'a> {
             h: None,
             replaced: false,
         });
-        self.push(h, new_idx, preferred, options.time_ties);
+        let (prio, tie) = if options.makespan_guidance {
+            // The child's own end is known only once it is evaluated (lazily): until then
+            // it promises its parent's, or the end of what it started if that is later.
+            (h, Tie::Promise(ticks(end.max(ends_by))))
+        } else if options.time_ties {
+            (h, Tie::Clock)
+        } else {
+            (h, Tie::FirstIn)
+        };
+        self.push(prio, new_idx, preferred, tie);
     }
 
     fn search_on(
@@ -1036,6 +1096,11 @@ impl<'a> Engine<'a> {
             self.progress.evaluated += 1;
             self.nodes[idx as usize].h = Some(est.h);
             let Some(h) = est.h else { continue };
+            // The relaxation's end is a lower bound on every plan from here: one that
+            // cannot end before the incumbent is not worth expanding.
+            if est.end.is_some_and(|end| end >= bound - TICK / 2.0) {
+                continue;
+            }
             if h < self.run.best_h {
                 self.run.best_h = h;
                 self.run.boost += BOOST;
@@ -1052,7 +1117,8 @@ impl<'a> Engine<'a> {
                     }
                     _ => est.waits || !state.running.is_empty(),
                 };
-                self.enqueue(idx, h, op, child, preferred, bound, options);
+                let end = est.end.unwrap_or(0.0);
+                self.enqueue(idx, (h, end), op, child, preferred, bound, options);
             }
         }
         let plans = std::mem::take(&mut self.run.plans);
@@ -1089,6 +1155,12 @@ impl<'a> Search<'a> {
         let mut engine = Engine::new(task);
         if options.temporal_guidance && engine.temporal.is_none() {
             engine.temporal = Some(TemporalRelaxation::build(task));
+        }
+        if options.makespan_guidance && engine.temporal.is_none() {
+            // The layered relaxation counts the numeric steps (refuels) the temporal one
+            // ignores; the temporal one tells the end.
+            engine.temporal = Some(TemporalRelaxation::build(task));
+            engine.temporal_steps = false;
         }
         Search {
             engine,

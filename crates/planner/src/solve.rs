@@ -849,7 +849,10 @@ const SLICE: u64 = 2048;
 /// timed literals, the layered relaxation or the temporal one, whose relaxed plan takes every
 /// fact from its earliest achiever and so spreads work over agents that act in parallel
 /// (satellite-time p06 of IPC 2002: 239 → 56 at 5 s). With timed literals every
-/// configuration is guided by the temporal relaxation already.
+/// configuration is guided by the temporal relaxation already. Last, ties broken by the
+/// makespan a state promises ([`search::Options::makespan_guidance`]), which takes the
+/// shorter of two equally long ways (driverlog-time p08 412 → 288, elevator p01 of IPC
+/// 2008 108 → 80, at 10 s with one thread).
 fn improvement_configs(task: &Task, base: &search::Options) -> Vec<search::Options> {
     let mut out = Vec::new();
     let guidance: &[bool] = if task.tils.is_empty() {
@@ -866,6 +869,10 @@ fn improvement_configs(task: &Task, base: &search::Options) -> Vec<search::Optio
             out.push(o);
         }
     }
+    let mut o = base.clone();
+    o.sequential = false;
+    o.makespan_guidance = true;
+    out.push(o);
     out
 }
 

@@ -456,9 +456,12 @@ impl TemporalRelaxation {
                 h: None,
                 helpful: Vec::new(),
                 waits: false,
+                end: None,
             };
         }
-        self.extract(facts, s)
+        let mut estimate = self.extract(facts, s);
+        estimate.end = Some(goal_time as f64 / 1e6);
+        estimate
     }
 
     fn schedule(
@@ -529,6 +532,7 @@ impl TemporalRelaxation {
             h: Some(h),
             helpful,
             waits,
+            end: None,
         }
     }
 }

@@ -289,3 +289,52 @@ fn a_cancelled_search_on_two_threads_stops_promptly() {
     assert!(matches!(r, Solved::Stopped(Stop::Cancelled)), "{r:?}");
     assert!(start.elapsed() < Duration::from_secs(5));
 }
+
+/// A rover at `a` must visit `b` and `c`: `b` is 40 s away, `c` 10 s, and `b` and `c` are
+/// 10 s apart. Both first legs are in the relaxed plan (two steps either way), and the
+/// search generates the one to `b` first.
+const TWO_VISITS_DOMAIN: &str = "(define (domain two-visits)
+  (:requirements :typing :durative-actions :fluents)
+  (:types place)
+  (:predicates (at ?p - place) (visited ?p - place) (road ?from ?to - place))
+  (:functions (length ?from ?to - place))
+  (:durative-action drive :parameters (?from ?to - place)
+    :duration (= ?duration (length ?from ?to))
+    :condition (and (at start (at ?from)) (over all (road ?from ?to)))
+    :effect (and (at start (not (at ?from))) (at end (at ?to)) (at end (visited ?to)))))";
+
+const TWO_VISITS_PROBLEM: &str = "(define (problem two-visits-1) (:domain two-visits)
+  (:objects a b c - place)
+  (:init (at a) (road a b) (road a c) (road b c) (road c b)
+    (= (length a b) 40) (= (length a c) 10) (= (length b c) 10) (= (length c b) 10))
+  (:goal (and (visited b) (visited c))))";
+
+struct Unlimited;
+
+impl planner::search::Control for Unlimited {
+    fn check(&mut self, _: &Progress) -> Option<Stop> {
+        None
+    }
+}
+
+fn first_plan_makespan(makespan_guidance: bool) -> f64 {
+    let d = pddl::parse_domain(TWO_VISITS_DOMAIN).unwrap();
+    let p = pddl::parse_problem(TWO_VISITS_PROBLEM).unwrap();
+    let task = planner::ground(&d, &p, &Default::default()).unwrap();
+    let options = planner::search::Options {
+        first_only: true,
+        makespan_guidance,
+        ..Default::default()
+    };
+    match planner::search::search(&task, &options, &mut Unlimited) {
+        planner::search::Outcome::Solved { plans, .. } => plans.last().unwrap().makespan(),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn ties_broken_by_the_promised_makespan_take_the_shorter_way() {
+    assert!((first_plan_makespan(true) - 20.0).abs() < 0.01);
+    // The control: first in, first out drives to `b` first.
+    assert!(first_plan_makespan(false) > 45.0);
+}
