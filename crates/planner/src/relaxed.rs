@@ -11,7 +11,10 @@
 //!
 //! The estimate is the number of steps of the relaxed plan extracted from the layered
 //! exploration; its steps whose conditions already hold are the *helpful actions* the search
-//! tries first.
+//! tries first. Amounts count once, after extraction: where the plan's steps together use up
+//! more of a variable than the state has (their constant decreases summed), the earliest
+//! reachable step that raises it joins the plan with what it needs, so that a rover is told
+//! to recharge before its battery runs flat far from the sun.
 
 use crate::task::{
     ActionId, ActionKind, AssignOp, CompOp, Comparison, Effects, FactId, FactSet, Formula,
@@ -34,6 +37,10 @@ pub struct Relaxation {
     consumers: Vec<Vec<u32>>,
     goal: Vec<FactId>,
     facts: usize,
+    /// What each action uses up for certain: (variable, amount) of its constant decreases.
+    spends: Vec<Vec<(u32, f64)>>,
+    /// For each variable, the actions that may raise it (a recharge, a refuel).
+    raisers: Vec<Vec<u32>>,
 }
 
 /// A numeric condition of a relaxed action and the variable moves that may satisfy it
@@ -122,6 +129,18 @@ pub struct Scratch {
     unsat: Vec<u32>,
     marked: Vec<bool>,
     in_plan: Vec<bool>,
+    /// For each variable, what the relaxed plan's steps use up of it.
+    spent: Vec<f64>,
+}
+
+/// A relaxed plan being extracted.
+#[derive(Default)]
+struct Extracted {
+    /// Its steps, in the order extracted.
+    steps: Vec<u32>,
+    h: u32,
+    helpful: Vec<ActionId>,
+    waits: bool,
 }
 
 const UNREACHED: u32 = u32::MAX;
@@ -143,6 +162,7 @@ impl Relaxation {
         let mut num_pre: Vec<Vec<NumPre>> = Vec::with_capacity(task.actions.len());
         let mut moves: Vec<Vec<u32>> = Vec::with_capacity(task.actions.len());
         let mut helps: Vec<Vec<(u32, u32)>> = vec![Vec::new(); 2 * task.nums.len()];
+        let mut spends = Vec::with_capacity(task.actions.len());
         for (i, a) in task.actions.iter().enumerate() {
             let (conds, effects): (Vec<&Comparison>, Vec<&Effects>) = match &a.kind {
                 ActionKind::Instant(x) => (x.precondition.num.iter().collect(), vec![&x.effects]),
@@ -166,6 +186,20 @@ impl Relaxation {
                 });
             }
             num_pre.push(list);
+            let mut spent = Vec::new();
+            for e in &effects {
+                for n in &e.num {
+                    let amount = match (n.op, n.value.constant()) {
+                        (AssignOp::Decrease, Some(c)) => c,
+                        (AssignOp::Increase, Some(c)) => -c,
+                        _ => continue,
+                    };
+                    if amount > 0.0 {
+                        spent.push((n.var.0, amount));
+                    }
+                }
+            }
+            spends.push(spent);
             let mut mv = Vec::new();
             for e in effects {
                 effect_moves(e, &mut mv);
@@ -205,6 +239,14 @@ impl Relaxation {
             pre.push(p);
             add.push(ad);
         }
+        let mut raisers = vec![Vec::new(); task.nums.len()];
+        for (i, mv) in moves.iter().enumerate() {
+            for m in mv.iter().filter(|m| *m % 2 == 1) {
+                if let Some(r) = raisers.get_mut((m / 2) as usize) {
+                    r.push(i as u32);
+                }
+            }
+        }
         let mut consumers = vec![Vec::new(); n];
         for (i, p) in pre.iter().enumerate() {
             for f in p {
@@ -226,6 +268,8 @@ impl Relaxation {
             consumers,
             goal,
             facts: n,
+            spends,
+            raisers,
         }
     }
 
@@ -355,10 +399,22 @@ impl Relaxation {
         s.marked.resize(self.facts, false);
         s.in_plan.clear();
         s.in_plan.resize(self.pre.len(), false);
+        let mut plan = Extracted::default();
         let mut todo: Vec<FactId> = self.goal.clone();
-        let mut h = 0u32;
-        let mut helpful = Vec::new();
-        let mut waits = false;
+        self.extract(&mut todo, s, &mut plan);
+        if self.refill(nums, s, &mut plan, &mut todo) {
+            self.extract(&mut todo, s, &mut plan);
+        }
+        Estimate {
+            h: Some(plan.h),
+            helpful: plan.helpful,
+            waits: plan.waits,
+            end: None,
+        }
+    }
+
+    /// Adds to `plan` the relaxed actions that support the facts of `todo`, and theirs.
+    fn extract(&self, todo: &mut Vec<FactId>, s: &mut Scratch, plan: &mut Extracted) {
         while let Some(g) = todo.pop() {
             let gi = g.index();
             if s.marked[gi] || s.level[gi] == 0 {
@@ -367,38 +423,94 @@ impl Relaxation {
             s.marked[gi] = true;
             let a = s.achiever[gi];
             if a == u32::MAX {
-                waits = true; // supplied by a running action or a timed literal
+                plan.waits = true; // supplied by a running action or a timed literal
                 continue;
             }
-            if !s.in_plan[a as usize] {
-                s.in_plan[a as usize] = true;
-                h += 1;
-                let pre = &self.pre[a as usize];
-                let num_ok = !s.num_false[a as usize].iter().any(|x| *x);
-                if num_ok && pre.iter().all(|p| s.level[p.index()] == 0) {
-                    helpful.push(ActionId(a));
+            self.add_step(a, s, plan, todo);
+        }
+    }
+
+    /// Puts action `a` into the relaxed plan, with the actions that made its numeric
+    /// conditions reachable; their conditions go to `todo`.
+    fn add_step(&self, a: u32, s: &mut Scratch, plan: &mut Extracted, todo: &mut Vec<FactId>) {
+        if s.in_plan[a as usize] {
+            return;
+        }
+        s.in_plan[a as usize] = true;
+        plan.h += 1;
+        plan.steps.push(a);
+        let pre = &self.pre[a as usize];
+        let num_ok = !s.num_false[a as usize].iter().any(|x| *x);
+        if num_ok && pre.iter().all(|p| s.level[p.index()] == 0) {
+            plan.helpful.push(ActionId(a));
+        }
+        todo.extend_from_slice(pre);
+        // The actions that made its numeric conditions reachable join the plan.
+        for k in 0..s.num_false[a as usize].len() {
+            let b = s.num_achiever[a as usize][k];
+            if s.num_false[a as usize][k] && b != u32::MAX && !s.in_plan[b as usize] {
+                s.in_plan[b as usize] = true;
+                plan.h += 1;
+                plan.steps.push(b);
+                let bpre = &self.pre[b as usize];
+                if bpre.iter().all(|p| s.level[p.index()] == 0) {
+                    plan.helpful.push(ActionId(b));
                 }
-                todo.extend_from_slice(pre);
-                // The actions that made its numeric conditions reachable join the plan.
-                for k in 0..s.num_false[a as usize].len() {
-                    let b = s.num_achiever[a as usize][k];
-                    if s.num_false[a as usize][k] && b != u32::MAX && !s.in_plan[b as usize] {
-                        s.in_plan[b as usize] = true;
-                        h += 1;
-                        let bpre = &self.pre[b as usize];
-                        if bpre.iter().all(|p| s.level[p.index()] == 0) {
-                            helpful.push(ActionId(b));
-                        }
-                        todo.extend_from_slice(bpre);
-                    }
-                }
+                todo.extend_from_slice(bpre);
             }
         }
-        Estimate {
-            h: Some(h),
-            helpful,
-            waits,
-            end: None,
+    }
+
+    /// Where the relaxed plan's steps together use up more of a variable than the state
+    /// has (a rover's energy over the navigations it plans) and none of them raises it,
+    /// adds the earliest reachable action that does (a recharge) and puts the facts it
+    /// needs on `todo`. Deletes are relaxed, but consumption adds up: without this, a plan
+    /// that runs the battery flat far from the sun looks as good as one that recharges on
+    /// the way, until it is too late. True if a step was added.
+    fn refill(
+        &self,
+        nums: &[f64],
+        s: &mut Scratch,
+        plan: &mut Extracted,
+        todo: &mut Vec<FactId>,
+    ) -> bool {
+        s.spent.clear();
+        s.spent.resize(nums.len(), 0.0);
+        let mut any = false;
+        for &a in &plan.steps {
+            for &(v, amount) in &self.spends[a as usize] {
+                s.spent[v as usize] += amount;
+                any = true;
+            }
         }
+        if !any {
+            return false;
+        }
+        let mut added = false;
+        for (v, &has) in nums.iter().enumerate() {
+            // A plan that raises the variable itself (a truck's deliveries free the
+            // capacity its loads take) is left as it is.
+            if s.spent[v] <= has + 1e-9 || self.raisers[v].iter().any(|b| s.in_plan[*b as usize]) {
+                continue;
+            }
+            let reached = |b: &u32| s.unsat[*b as usize] == 0;
+            let level = |b: &u32| {
+                self.pre[*b as usize]
+                    .iter()
+                    .map(|p| s.level[p.index()])
+                    .max()
+                    .unwrap_or(0)
+            };
+            let Some(b) = self.raisers[v]
+                .iter()
+                .filter(|b| reached(b))
+                .min_by_key(|b| level(b))
+            else {
+                continue;
+            };
+            self.add_step(*b, s, plan, todo);
+            added = true;
+        }
+        added
     }
 }
