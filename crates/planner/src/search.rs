@@ -237,9 +237,9 @@ enum Tie {
     Promise(u64),
 }
 
-/// Whole ticks in `t` seconds (none below zero).
+/// Whole ticks in `t` seconds, within what a queue's tie key holds (40 bits, 35 years).
 fn ticks(t: f64) -> u64 {
-    (t / TICK).round().max(0.0) as u64
+    ((t / TICK).round().max(0.0) as u64).min((1 << 40) - 1)
 }
 
 fn time_of(tick: i64) -> f64 {
@@ -778,16 +778,16 @@ impl<'a> Engine<'a> {
     /// The heuristic estimate of a stored state: the temporal relaxation where it guides,
     /// the layered one otherwise (with the temporal relaxation's end, where it is built).
     fn estimate(&mut self, idx: u32) -> Estimate {
-        if self.temporal.is_some() && !self.temporal_steps {
-            let end = self.temporal_estimate(idx).end;
-            let mut est = self.layered_estimate(idx);
-            est.end = end;
-            return est;
+        match (self.temporal.is_some(), self.temporal_steps) {
+            (false, _) => self.layered_estimate(idx),
+            (true, true) => self.temporal_estimate(idx),
+            (true, false) => {
+                let end = self.temporal_estimate(idx).end;
+                let mut est = self.layered_estimate(idx);
+                est.end = end;
+                est
+            }
         }
-        if self.temporal.is_some() {
-            return self.temporal_estimate(idx);
-        }
-        self.layered_estimate(idx)
     }
 
     fn layered_estimate(&mut self, idx: u32) -> Estimate {
