@@ -112,10 +112,8 @@ impl Improver {
         let mut seen: Vec<Vec<Option<&str>>> = vec![Vec::new(); schemas];
         let mut replaceable: Vec<Vec<bool>> = vec![Vec::new(); schemas];
         let mut by_schema: Vec<Vec<u32>> = vec![Vec::new(); schemas];
-        for (k, a) in task.actions.iter().enumerate() {
-            by_schema[a.schema].push(k as u32);
-        }
-        for a in &task.actions {
+        for (id, a) in task.actions.iter().enumerate() {
+            by_schema[a.schema].push(id as u32);
             let (s, r) = (&mut seen[a.schema], &mut replaceable[a.schema]);
             s.resize(s.len().max(a.args.len()), None);
             r.resize(r.len().max(a.args.len()), false);

@@ -129,8 +129,8 @@ pub struct Scratch {
     unsat: Vec<u32>,
     marked: Vec<bool>,
     in_plan: Vec<bool>,
-    /// For each variable, what the relaxed plan's steps use up of it.
-    spent: Vec<f64>,
+    /// What the relaxed plan's steps use up, per variable they touch.
+    spent: Vec<(u32, f64)>,
 }
 
 /// A relaxed plan being extracted.
@@ -474,23 +474,25 @@ impl Relaxation {
         plan: &mut Extracted,
         todo: &mut Vec<FactId>,
     ) -> bool {
+        // Only the variables the plan spends are visited: a few, where the task has many.
         s.spent.clear();
-        s.spent.resize(nums.len(), 0.0);
-        let mut any = false;
         for &a in &plan.steps {
             for &(v, amount) in &self.spends[a as usize] {
-                s.spent[v as usize] += amount;
-                any = true;
+                match s.spent.iter_mut().find(|(w, _)| *w == v) {
+                    Some((_, total)) => *total += amount,
+                    None => s.spent.push((v, amount)),
+                }
             }
         }
-        if !any {
-            return false;
-        }
+        s.spent.sort_unstable_by_key(|(v, _)| *v);
         let mut added = false;
-        for (v, &has) in nums.iter().enumerate() {
+        for k in 0..s.spent.len() {
+            let (v, total) = s.spent[k];
+            let v = v as usize;
             // A plan that raises the variable itself (a truck's deliveries free the
             // capacity its loads take) is left as it is.
-            if s.spent[v] <= has + 1e-9 || self.raisers[v].iter().any(|b| s.in_plan[*b as usize]) {
+            let has = nums.get(v).copied().unwrap_or(f64::INFINITY);
+            if total <= has + 1e-9 || self.raisers[v].iter().any(|b| s.in_plan[*b as usize]) {
                 continue;
             }
             let reached = |b: &u32| s.unsat[*b as usize] == 0;
