@@ -54,7 +54,7 @@ pub trait Observer {
 pub struct Found {
     /// The plan as it will be printed.
     pub plan: Plan,
-    /// The validator's value: the metric, or the makespan without one.
+    /// The validator's value: the metric, or VAL's step count without one.
     pub value: f64,
 }
 
@@ -592,9 +592,10 @@ fn first_plan_share(task: &Task, threads: usize) -> f64 {
     }
 }
 
-/// Whether the value of a plan is its makespan: no metric, or minimising `(total-time)`.
+/// Whether the value of a plan is its makespan: the metric minimises `(total-time)`.
+/// Without a metric the validator values a plan, as VAL does, by its step count.
 fn value_is_makespan(task: &Task) -> bool {
-    task.metric.as_ref().is_none_or(|m| {
+    task.metric.as_ref().is_some_and(|m| {
         m.optimization == pddl::Optimization::Minimize && matches!(m.expr, Expr::TotalTime)
     })
 }

@@ -338,3 +338,35 @@ fn ties_broken_by_the_promised_makespan_take_the_shorter_way() {
     // The control: first in, first out drives to `b` first.
     assert!(first_plan_makespan(false) > 45.0);
 }
+
+/// Whether solving told a makespan bound.
+struct BoundTold(bool);
+
+impl Observer for BoundTold {
+    fn check(&mut self, _: &Progress) -> Option<Stop> {
+        None
+    }
+    fn bound_known(&mut self, _: &planner::MakespanBound) {
+        self.0 = true;
+    }
+}
+
+fn bound_told(problem: &str) -> bool {
+    let d = pddl::parse_domain(TWO_VISITS_DOMAIN).unwrap();
+    let p = pddl::parse_problem(problem).unwrap();
+    let mut told = BoundTold(false);
+    let solved = planner::solve(&d, &p, &SolveOptions::default(), &mut told).unwrap();
+    assert!(matches!(solved, Solved::Plan { .. }), "{solved:?}");
+    told.0
+}
+
+#[test]
+fn a_makespan_bound_is_told_only_where_the_value_is_the_makespan() {
+    // Without a metric the value is the step count (VAL's), which the bound does not bound.
+    assert!(!bound_told(TWO_VISITS_PROBLEM));
+    let timed = TWO_VISITS_PROBLEM.replace(
+        "(:goal (and (visited b) (visited c))))",
+        "(:goal (and (visited b) (visited c))) (:metric minimize (total-time)))",
+    );
+    assert!(bound_told(&timed));
+}
