@@ -94,6 +94,10 @@ async fn schemathesis_finds_no_failure() {
         format!("Authorization: Bearer {ADMIN}"),
         "--checks".into(),
         "all".into(),
+        // `--checks all` brings back what the config file turns off (ST301 on the one
+        // DELETE, which cancels and keeps; see schemathesis.toml): the flag keeps it off.
+        "--exclude-checks".into(),
+        "use_after_free".into(),
         "--phases".into(),
         "examples,coverage,fuzzing,stateful".into(),
         "--max-examples".into(),
